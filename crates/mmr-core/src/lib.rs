@@ -1,0 +1,2 @@
+//! mmr-core: kinodynamic motion planning for a team of mobile manipulator robots (MMRs)
+//! that carry one rigid object together (Patra, Sinha, Guha).
