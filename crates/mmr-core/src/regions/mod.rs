@@ -1,0 +1,258 @@
+//! Free-space decomposition (section "Static Obstacle-free Region"): targeted seeds in
+//! narrow gaps first (Algorithms 1 and 2), then random seeds in what no region covers yet,
+//! each grown into a convex obstacle-free polygon by IRIS region inflation.
+
+pub mod iris;
+pub mod seeding;
+
+use crate::geometry::{ConvexPolygon, HalfPlane, Point2};
+use crate::scenario::Scenario;
+use iris::{Ellipse, IrisWorkspace};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use seeding::ObstacleEdge;
+use serde::Serialize;
+use std::time::Instant;
+use thiserror::Error;
+
+/// Why the decomposition failed.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum RegionError {
+    /// The scenario itself is invalid.
+    #[error(transparent)]
+    Scenario(#[from] crate::scenario::ScenarioError),
+    /// The ellipse SOCP did not solve.
+    #[error("maximum inscribed ellipse near [{:.3}, {:.3}] failed: Clarabel status {status}", origin[0], origin[1])]
+    Solver {
+        /// Where (metres).
+        origin: Point2,
+        /// Clarabel's status or error.
+        status: String,
+    },
+    /// The ellipse collapsed (zero area), so no polygon could be grown.
+    #[error("region inflation from seed [{:.3}, {:.3}] produced a degenerate ellipse", seed[0], seed[1])]
+    DegenerateEllipse {
+        /// The seed (metres).
+        seed: Point2,
+    },
+    /// The seed is not in free space.
+    #[error("seed [{:.3}, {:.3}] is not in free space", seed[0], seed[1])]
+    SeedNotFree {
+        /// The seed (metres).
+        seed: Point2,
+    },
+}
+
+/// How a region's seed was chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SeedKind {
+    /// Midpoint of a connecting edge of Algorithm 2 (a narrow gap).
+    Targeted,
+    /// A random free point not yet covered by any region.
+    Random,
+}
+
+/// A convex obstacle-free polygon `P = {x : A x <= b}` (Eqn. 12) with unit rows.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FreeRegion {
+    /// The seed it was grown from, `[x, y]` metres; always inside the region.
+    pub seed: Point2,
+    /// Targeted or random.
+    pub kind: SeedKind,
+    /// Unit outward face normals `a_i` (rows of `A`).
+    #[serde(rename = "A")]
+    pub normals: Vec<Point2>,
+    /// Offsets `b_i` (metres): `a_i . x <= b_i`.
+    #[serde(rename = "b")]
+    pub offsets: Vec<f64>,
+    /// Counter-clockwise vertices (metres).
+    pub vertices: Vec<Point2>,
+    /// Area in square metres.
+    pub area_m2: f64,
+    /// The maximum-area inscribed ellipse found by IRIS.
+    pub ellipse: Ellipse,
+    /// IRIS iterations used.
+    pub iterations: usize,
+}
+
+impl FreeRegion {
+    /// The faces as half-planes.
+    pub fn half_planes(&self) -> impl Iterator<Item = HalfPlane> + '_ {
+        self.normals.iter().zip(&self.offsets).map(|(&normal, &offset)| HalfPlane { normal, offset })
+    }
+
+    /// `true` when `p` satisfies every face within `tolerance` metres.
+    pub fn contains(&self, p: Point2, tolerance: f64) -> bool {
+        self.half_planes().all(|h| h.violation(p) <= tolerance)
+    }
+
+    /// Signed clearance of `p`: the smallest `b_i - a_i . p` (metres; negative outside).
+    pub fn clearance(&self, p: Point2) -> f64 {
+        self.half_planes().map(|h| -h.violation(p)).fold(f64::INFINITY, f64::min)
+    }
+}
+
+/// A targeted seed of Algorithm 1 and what became of it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TargetedSeed {
+    /// Rank in the sorted seed list (1 = shortest edge), as numbered in the paper's Fig. 4.
+    pub rank: usize,
+    /// The seed point (metres).
+    pub point: Point2,
+    /// The connecting edge it is the midpoint of. Obstacle indices at or beyond the number
+    /// of scenario obstacles denote the sides of the bounds (left, bottom, right, top).
+    pub edge: ObstacleEdge,
+    /// Index of the region grown from it, if any.
+    pub region: Option<usize>,
+    /// Why it was skipped, if it was.
+    pub skipped: Option<String>,
+}
+
+/// The decomposition of the free space into convex regions.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FreeRegions {
+    /// Targeted regions first (in seed order), then random ones.
+    pub regions: Vec<FreeRegion>,
+    /// Every targeted seed with its fate.
+    pub targeted_seeds: Vec<TargetedSeed>,
+    /// Estimated fraction of the free area covered by the union of the regions.
+    pub coverage: f64,
+    /// How many random seeds were drawn.
+    pub random_seeds_drawn: usize,
+    /// Wall time of the decomposition (seconds).
+    pub elapsed_s: f64,
+}
+
+impl FreeRegions {
+    /// Indices of the regions containing `p` (within `tolerance` metres).
+    pub fn containing(&self, p: Point2, tolerance: f64) -> Vec<usize> {
+        (0..self.regions.len()).filter(|&i| self.regions[i].contains(p, tolerance)).collect()
+    }
+}
+
+/// Thin strips just outside the world bounds, standing for its four walls in Algorithm 1.
+fn bound_strips(b: [f64; 4]) -> Vec<ConvexPolygon> {
+    let t = 0.05 * (b[2] - b[0]).max(b[3] - b[1]);
+    let rects = [
+        [b[0] - t, b[1] - t, b[0], b[3] + t],
+        [b[0] - t, b[1] - t, b[2] + t, b[1]],
+        [b[2], b[1] - t, b[2] + t, b[3] + t],
+        [b[0] - t, b[3], b[2] + t, b[3] + t],
+    ];
+    rects
+        .iter()
+        .filter_map(|r| ConvexPolygon::new(&[[r[0], r[1]], [r[2], r[1]], [r[2], r[3]], [r[0], r[3]]]).ok())
+        .collect()
+}
+
+/// Low-discrepancy (Halton, bases 2 and 3) sample points in the bounds.
+fn halton_points(count: usize, b: [f64; 4]) -> Vec<Point2> {
+    fn radical_inverse(mut i: usize, base: usize) -> f64 {
+        let (mut f, mut r) = (1.0, 0.0);
+        while i > 0 {
+            f /= base as f64;
+            r += f * (i % base) as f64;
+            i /= base;
+        }
+        r
+    }
+    (1..=count)
+        .map(|i| [b[0] + (b[2] - b[0]) * radical_inverse(i, 2), b[1] + (b[3] - b[1]) * radical_inverse(i, 3)])
+        .collect()
+}
+
+/// Decomposes the scenario's free space: Algorithm 1 seeds (skipping those inside an
+/// obstacle or an existing region, as in the paper's Fig. 4), then random seeds drawn
+/// among uncovered free sample points until `regions.coverage_target` or the try budget.
+pub fn decompose(scenario: &Scenario) -> Result<FreeRegions, RegionError> {
+    let started = Instant::now();
+    let settings = &scenario.regions;
+    let bounds = scenario.world.bounds;
+    let obstacles = scenario.obstacle_polygons()?;
+    let obstacle_vertices: Vec<&[Point2]> = obstacles.iter().map(|o| o.vertices()).collect();
+    let mut rng = ChaCha8Rng::seed_from_u64(scenario.random_seed);
+    let mut workspace = IrisWorkspace::default();
+
+    let mut seeding_obstacles = obstacles.clone();
+    if settings.bounds_as_obstacles {
+        seeding_obstacles.extend(bound_strips(bounds));
+    }
+    let seeds = seeding::targeted_seeds(&seeding_obstacles, &mut rng);
+
+    let inside_bounds = |p: Point2| p[0] > bounds[0] && p[0] < bounds[2] && p[1] > bounds[1] && p[1] < bounds[3];
+    let in_obstacle = |p: Point2| obstacles.iter().position(|o| o.contains(p, 1e-9));
+
+    let mut regions: Vec<FreeRegion> = Vec::new();
+    let mut targeted_seeds = Vec::with_capacity(seeds.len());
+    for (rank, (point, edge)) in seeds.into_iter().enumerate() {
+        let skipped = if !inside_bounds(point) {
+            Some("outside the world bounds".to_string())
+        } else if let Some(o) = in_obstacle(point) {
+            Some(format!("inside (or on) obstacle {o}"))
+        } else if let Some(r) = regions.iter().position(|r| r.contains(point, 0.0)) {
+            Some(format!("inside region {r}"))
+        } else {
+            None
+        };
+        let region = if skipped.is_none() {
+            regions.push(grow(point, SeedKind::Targeted, &obstacle_vertices, bounds, scenario, &mut workspace)?);
+            Some(regions.len() - 1)
+        } else {
+            None
+        };
+        targeted_seeds.push(TargetedSeed { rank: rank + 1, point, edge, region, skipped });
+    }
+
+    // Coverage bookkeeping on free sample points.
+    let samples: Vec<Point2> = halton_points(settings.coverage_samples, bounds).into_iter().filter(|&p| in_obstacle(p).is_none()).collect();
+    let mut covered: Vec<bool> = samples.iter().map(|&p| regions.iter().any(|r| r.contains(p, 0.0))).collect();
+    let mut covered_count = covered.iter().filter(|&&c| c).count();
+    let total = samples.len().max(1);
+    let mut drawn = 0;
+    while (covered_count as f64) / (total as f64) < settings.coverage_target && drawn < settings.max_random_seeds {
+        let uncovered: Vec<usize> = (0..samples.len()).filter(|&i| !covered[i]).collect();
+        if uncovered.is_empty() {
+            break;
+        }
+        drawn += 1;
+        let seed = samples[uncovered[rng.random_range(0..uncovered.len())]];
+        let region = grow(seed, SeedKind::Random, &obstacle_vertices, bounds, scenario, &mut workspace)?;
+        for &i in &uncovered {
+            if region.contains(samples[i], 0.0) {
+                covered[i] = true;
+                covered_count += 1;
+            }
+        }
+        regions.push(region);
+    }
+    Ok(FreeRegions {
+        regions,
+        targeted_seeds,
+        coverage: covered_count as f64 / total as f64,
+        random_seeds_drawn: drawn,
+        elapsed_s: started.elapsed().as_secs_f64(),
+    })
+}
+
+fn grow(
+    seed: Point2,
+    kind: SeedKind,
+    obstacles: &[&[Point2]],
+    bounds: [f64; 4],
+    scenario: &Scenario,
+    workspace: &mut IrisWorkspace,
+) -> Result<FreeRegion, RegionError> {
+    let inflation = iris::inflate(seed, obstacles, bounds, &scenario.regions.iris, workspace)?;
+    let area_m2 = crate::geometry::polygon::signed_area(&inflation.vertices);
+    Ok(FreeRegion {
+        seed,
+        kind,
+        normals: inflation.half_planes.iter().map(|h| h.normal).collect(),
+        offsets: inflation.half_planes.iter().map(|h| h.offset).collect(),
+        vertices: inflation.vertices,
+        area_m2,
+        ellipse: inflation.ellipse,
+        iterations: inflation.iterations,
+    })
+}

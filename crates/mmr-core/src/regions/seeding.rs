@@ -1,0 +1,169 @@
+//! Targeted seeds in narrow gaps: the paper's Algorithm 1 (seed point generation) and
+//! Algorithm 2 (ConnectStaticObstacles), exactly as stated there.
+
+use crate::geometry::{ConvexPolygon, Point2};
+use parry2d_f64::math::Isometry;
+use parry2d_f64::query::{self, ClosestPoints};
+use rand::Rng;
+use serde::Serialize;
+
+/// A shortest segment between two obstacles (an element of `L_edge`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ObstacleEdge {
+    /// Indices `i < j` of the two obstacles.
+    pub obstacles: [usize; 2],
+    /// The closest points `p_i` on obstacle i and `p_j` on obstacle j (metres).
+    pub points: [Point2; 2],
+    /// `dist(p_i, p_j)` in metres (zero when the obstacles touch or overlap).
+    pub length_m: f64,
+}
+
+impl ObstacleEdge {
+    /// Midpoint of the segment: the targeted seed.
+    pub fn midpoint(&self) -> Point2 {
+        [(self.points[0][0] + self.points[1][0]) / 2.0, (self.points[0][1] + self.points[1][1]) / 2.0]
+    }
+
+    fn touches(&self, obstacle: usize) -> bool {
+        self.obstacles[0] == obstacle || self.obstacles[1] == obstacle
+    }
+
+    fn other(&self, obstacle: usize) -> usize {
+        if self.obstacles[0] == obstacle {
+            self.obstacles[1]
+        } else {
+            self.obstacles[0]
+        }
+    }
+}
+
+/// Algorithm 1, lines 3–7: the closest point pair of every two obstacles, computed with
+/// parry. The paper loops over ordered pairs `i != j`; the pair `(j, i)` gives the same
+/// segment, so each unordered pair is listed once, in order `(0,1), (0,2), ..., (1,2), ...`.
+pub fn closest_pairs(obstacles: &[ConvexPolygon]) -> Vec<ObstacleEdge> {
+    let shapes: Vec<Option<parry2d_f64::shape::ConvexPolygon>> = obstacles.iter().map(|o| o.to_parry()).collect();
+    let id = Isometry::identity();
+    let mut edges = Vec::new();
+    for i in 0..obstacles.len() {
+        for j in (i + 1)..obstacles.len() {
+            let pair = match (&shapes[i], &shapes[j]) {
+                (Some(a), Some(b)) => match query::closest_points(&id, a, &id, b, f64::INFINITY) {
+                    Ok(ClosestPoints::WithinMargin(p, q)) => Some(([p.x, p.y], [q.x, q.y])),
+                    Ok(ClosestPoints::Intersecting) => {
+                        let c = obstacles[i].closest_boundary_point(obstacles[j].centroid_of_vertices());
+                        Some((c, c))
+                    }
+                    _ => None,
+                },
+                _ => None,
+            };
+            // parry refuses nothing for convex polygons; the exact vertex–edge routine is the
+            // fallback should it ever do so.
+            let (p, q) = pair.unwrap_or_else(|| {
+                let (p, q, _) = crate::geometry::closest_points(obstacles[i].vertices(), obstacles[j].vertices());
+                (p, q)
+            });
+            let (p, q) = centred_pair(obstacles[i].vertices(), obstacles[j].vertices(), p, q);
+            edges.push(ObstacleEdge { obstacles: [i, j], points: [p, q], length_m: (p[0] - q[0]).hypot(p[1] - q[1]) });
+        }
+    }
+    edges
+}
+
+/// When the closest points are not unique (two parallel faces, as at a doorway between two
+/// wall ends), moves the pair to the middle of the set of closest pairs, so the seed lies on
+/// the centre line of the gap rather than at a corner. The distance is unchanged.
+fn centred_pair(a: &[Point2], b: &[Point2], p: Point2, q: Point2) -> (Point2, Point2) {
+    let d = (q[0] - p[0]).hypot(q[1] - p[1]);
+    if d <= 1e-12 {
+        return (p, q);
+    }
+    let n = [(q[0] - p[0]) / d, (q[1] - p[1]) / d];
+    let t = [-n[1], n[0]];
+    let dot = |u: Point2, v: Point2| u[0] * v[0] + u[1] * v[1];
+    let tol = 1e-9 * (1.0 + d);
+    // Supporting face of `a` in direction n and of `b` in direction -n, as tangent intervals.
+    let face = |poly: &[Point2], dir: Point2| {
+        let top = poly.iter().map(|&v| dot(v, dir)).fold(f64::NEG_INFINITY, f64::max);
+        poly.iter().filter(|&&v| dot(v, dir) >= top - tol).fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+            (lo.min(dot(v, t)), hi.max(dot(v, t)))
+        })
+    };
+    let (alo, ahi) = face(a, n);
+    let (blo, bhi) = face(b, [-n[0], -n[1]]);
+    let (lo, hi) = (alo.max(blo), ahi.min(bhi));
+    if hi <= lo + tol {
+        return (p, q);
+    }
+    let shift = 0.5 * (lo + hi) - dot(p, t);
+    ([p[0] + shift * t[0], p[1] + shift * t[1]], [q[0] + shift * t[0], q[1] + shift * t[1]])
+}
+
+/// Index (into `edges`) of the shortest edge among those for which `keep` holds; ties go
+/// to the earliest.
+fn shortest_edge(edges: &[ObstacleEdge], keep: impl Fn(&ObstacleEdge) -> bool) -> Option<usize> {
+    let mut best: Option<usize> = None;
+    for (k, e) in edges.iter().enumerate() {
+        if keep(e) && best.is_none_or(|b| e.length_m < edges[b].length_m) {
+            best = Some(k);
+        }
+    }
+    best
+}
+
+/// Algorithm 2 (ConnectStaticObstacles): grows the set of connecting edges `E_c` from the
+/// shortest edge; each round takes, for every newly added obstacle, its shortest remaining
+/// edge; when a round adds no unconnected obstacle but some remain, one is drawn at random
+/// from `O \ O_con` (with `rng`, so runs are reproducible).
+pub fn connect_static_obstacles(obstacle_count: usize, edges: &[ObstacleEdge], rng: &mut impl Rng) -> Vec<ObstacleEdge> {
+    let mut remaining: Vec<ObstacleEdge> = edges.to_vec();
+    let mut connected_edges = Vec::new();
+    let Some(first) = shortest_edge(&remaining, |_| true) else {
+        return connected_edges;
+    };
+    let edge = remaining.remove(first);
+    let mut added: Vec<usize> = vec![edge.obstacles[0], edge.obstacles[1]];
+    let mut connected: Vec<bool> = vec![false; obstacle_count];
+    connected[edge.obstacles[0]] = true;
+    connected[edge.obstacles[1]] = true;
+    connected_edges.push(edge);
+    while !added.is_empty() {
+        let mut new: Vec<usize> = Vec::new();
+        for &oi in &added {
+            let Some(k) = shortest_edge(&remaining, |e| e.touches(oi)) else {
+                continue;
+            };
+            let edge = remaining.remove(k);
+            new.push(edge.other(oi));
+            connected_edges.push(edge);
+        }
+        added.clear();
+        for o in new {
+            if !connected[o] && !added.contains(&o) {
+                added.push(o);
+            }
+        }
+        if !added.is_empty() {
+            for &o in &added {
+                connected[o] = true;
+            }
+        } else {
+            let unconnected: Vec<usize> = (0..obstacle_count).filter(|&o| !connected[o]).collect();
+            if !unconnected.is_empty() {
+                let o = unconnected[rng.random_range(0..unconnected.len())];
+                connected[o] = true;
+                added.push(o);
+            }
+        }
+    }
+    connected_edges
+}
+
+/// Algorithm 1: closest pairs, the connecting edges of Algorithm 2, and their midpoints
+/// sorted from the shortest edge to the longest (`MidPointSorted`).
+pub fn targeted_seeds(obstacles: &[ConvexPolygon], rng: &mut impl Rng) -> Vec<(Point2, ObstacleEdge)> {
+    let edges = closest_pairs(obstacles);
+    let mut connected = connect_static_obstacles(obstacles.len(), &edges, rng);
+    connected.sort_by(|a, b| a.length_m.total_cmp(&b.length_m));
+    connected.into_iter().map(|e| (e.midpoint(), e)).collect()
+}

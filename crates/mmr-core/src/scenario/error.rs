@@ -1,0 +1,56 @@
+use crate::geometry::PolygonError;
+use thiserror::Error;
+
+/// Everything that can be wrong with a scenario. Each variant names the field.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ScenarioError {
+    /// The file could not be read.
+    #[error("cannot read scenario {path}: {message}")]
+    Io {
+        /// The path given.
+        path: String,
+        /// The operating system's message.
+        message: String,
+    },
+    /// The YAML does not match the scenario format (syntax, unknown field, wrong type).
+    #[error("{origin}:{line}:{column}: field `{path}`: {message}")]
+    Parse {
+        /// The file name (or `<string>`).
+        origin: String,
+        /// The field path, e.g. `world.obstacles[2][0]`.
+        path: String,
+        /// 1-based line (0 when unknown).
+        line: usize,
+        /// 1-based column (0 when unknown).
+        column: usize,
+        /// What is wrong.
+        message: String,
+    },
+    /// A static obstacle is not a usable convex polygon.
+    #[error("field `{field}`: {source}")]
+    Obstacle {
+        /// e.g. `world.obstacles[3]`.
+        field: String,
+        /// Why.
+        source: PolygonError,
+    },
+    /// A numeric field is out of its valid range (NaN, negative radius, bad bounds, ...).
+    #[error("field `{field}`: {message}")]
+    InvalidValue {
+        /// The field path.
+        field: String,
+        /// What is wrong, with the value.
+        message: String,
+    },
+    /// A start or goal pose is not in free space.
+    #[error("field `{field}`: {message}")]
+    NotInFreeSpace {
+        /// `task.start` or `task.goal`.
+        field: String,
+        /// Which obstacle it is in, or that it is outside the bounds.
+        message: String,
+    },
+    /// The resolved scenario could not be written as YAML.
+    #[error("cannot serialise scenario: {0}")]
+    Serialize(String),
+}

@@ -1,0 +1,139 @@
+//! Scenario files: the world (bounds, static convex obstacles), the task (start and goal
+//! poses of the object), dynamic obstacles, and every planner setting, with defaults equal
+//! to the paper's simulation setup ("Simulation Setup" section).
+//!
+//! A scenario is read from YAML ([`Scenario::from_yaml_str`], [`Scenario::from_file`]);
+//! unknown fields are rejected, parse errors name the field path with line and column, and
+//! [`Scenario::validate`] rejects geometric nonsense (non-convex obstacles, obstacles outside
+//! the bounds, a start inside an obstacle, NaN, negative radii) with a [`ScenarioError`]
+//! naming the field. The field reference is `scenarios/README.md`.
+
+mod error;
+mod settings;
+mod validate;
+
+pub use error::ScenarioError;
+pub use settings::{IrisSettings, PlannerSettings, RegionSettings};
+
+use crate::geometry::{ConvexPolygon, Point2};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// A full scenario: what the user wrote plus every default filled in.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// A free-form name shown in reports.
+    #[serde(default)]
+    pub name: String,
+    /// The static environment.
+    pub world: World,
+    /// Start and goal of the carried object.
+    pub task: Task,
+    /// Moving obstacles (may be empty).
+    #[serde(default)]
+    pub dynamic_obstacles: Vec<DynamicObstacle>,
+    /// Free-space decomposition settings (Algorithms 1 and 2, IRIS).
+    #[serde(default)]
+    pub regions: RegionSettings,
+    /// Safety distances and operating speed shared by the planners.
+    #[serde(default)]
+    pub planner: PlannerSettings,
+    /// Seed of every random choice (random obstacle pick of Algorithm 2, random region
+    /// seeds), so runs are reproducible.
+    #[serde(default = "default_random_seed")]
+    pub random_seed: u64,
+}
+
+fn default_random_seed() -> u64 {
+    7
+}
+
+/// The bounded static world `W` with its convex obstacles `O` (section "Environment").
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct World {
+    /// `[xmin, ymin, xmax, ymax]` in metres.
+    pub bounds: [f64; 4],
+    /// Convex static obstacles, each a list of `[x, y]` vertices in metres (either winding).
+    #[serde(default)]
+    pub obstacles: Vec<Vec<Point2>>,
+}
+
+/// What to transport where.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Task {
+    /// Start pose of the object's centre `[x, y, psi]` (metres, metres, radians).
+    pub start: [f64; 3],
+    /// Goal pose of the object's centre `[x, y, psi]` (metres, metres, radians).
+    pub goal: [f64; 3],
+    /// Distance of the object centre to the goal that counts as arrival (metres).
+    #[serde(default = "default_goal_tolerance")]
+    pub goal_tolerance_m: f64,
+}
+
+fn default_goal_tolerance() -> f64 {
+    0.1
+}
+
+/// A circular moving obstacle (section "Dynamic Obstacle Avoidance").
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DynamicObstacle {
+    /// Position at t = 0, `[x, y]` metres.
+    pub position: Point2,
+    /// Velocity at t = 0, `[vx, vy]` metres per second.
+    pub velocity: Point2,
+    /// Radius of the circle approximating its shape, metres (`r_dyn`).
+    pub radius: f64,
+}
+
+impl Scenario {
+    /// Parses YAML text; `origin` names the source in error messages (a file name).
+    /// The result is validated.
+    pub fn from_yaml_str(text: &str, origin: &str) -> Result<Self, ScenarioError> {
+        let de = serde_yaml_ng::Deserializer::from_str(text);
+        let scenario: Scenario = serde_path_to_error::deserialize(de).map_err(|e| {
+            let path = e.path().to_string();
+            let inner = e.into_inner();
+            let (line, column) = inner.location().map(|l| (l.line(), l.column())).unwrap_or((0, 0));
+            ScenarioError::Parse { origin: origin.to_string(), path, line, column, message: strip_location(&inner.to_string()) }
+        })?;
+        scenario.validate()?;
+        Ok(scenario)
+    }
+
+    /// Reads and parses a YAML scenario file (validated).
+    pub fn from_file(path: impl AsRef<Path>) -> Result<Self, ScenarioError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| ScenarioError::Io { path: path.display().to_string(), message: e.to_string() })?;
+        Self::from_yaml_str(&text, &path.display().to_string())
+    }
+
+    /// The scenario with every default filled in, as YAML.
+    pub fn to_yaml(&self) -> Result<String, ScenarioError> {
+        serde_yaml_ng::to_string(self).map_err(|e| ScenarioError::Serialize(e.to_string()))
+    }
+
+    /// The obstacles as validated convex polygons (counter-clockwise).
+    pub fn obstacle_polygons(&self) -> Result<Vec<ConvexPolygon>, ScenarioError> {
+        self.world
+            .obstacles
+            .iter()
+            .enumerate()
+            .map(|(i, o)| {
+                ConvexPolygon::new(o).map_err(|source| ScenarioError::Obstacle { field: format!("world.obstacles[{i}]"), source })
+            })
+            .collect()
+    }
+}
+
+/// serde_yaml_ng appends " at line L column C" to messages; we report those separately.
+fn strip_location(message: &str) -> String {
+    match message.find(" at line ") {
+        Some(i) => message[..i].to_string(),
+        None => message.to_string(),
+    }
+}

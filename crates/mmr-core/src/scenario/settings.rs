@@ -1,0 +1,72 @@
+//! Planner settings with the paper's defaults.
+
+use serde::{Deserialize, Serialize};
+
+/// Free-space decomposition: targeted seeds (Algorithms 1 and 2), then random seeds until a
+/// coverage target; every seed grown by IRIS.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RegionSettings {
+    /// Stop adding random regions once this fraction of the free area is covered (0..1].
+    pub coverage_target: f64,
+    /// The try budget: how many random seeds may be drawn at most.
+    pub max_random_seeds: usize,
+    /// Number of quasi-uniform sample points used to estimate coverage (and to draw random
+    /// seeds from the uncovered ones). More points, finer estimate.
+    pub coverage_samples: usize,
+    /// Also treat the four sides of the world bounds as obstacles in Algorithm 1, so that a
+    /// gap between an obstacle and the boundary gets a targeted seed too. Off by default, as
+    /// in the paper, where only the static obstacles are connected: walls that touch the
+    /// boundary would otherwise take their shortest (zero-length) edges to the boundary.
+    pub bounds_as_obstacles: bool,
+    /// Region inflation settings.
+    pub iris: IrisSettings,
+}
+
+impl Default for RegionSettings {
+    fn default() -> Self {
+        Self {
+            coverage_target: 0.95,
+            max_random_seeds: 200,
+            coverage_samples: 4000,
+            bounds_as_obstacles: false,
+            iris: IrisSettings::default(),
+        }
+    }
+}
+
+/// IRIS region inflation (Deits and Tedrake) as used in section "Static Obstacle-free Region".
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct IrisSettings {
+    /// Iteration cap (separating lines + maximum ellipse = one iteration).
+    pub max_iterations: usize,
+    /// Stop when the inscribed ellipse's area grows by less than this fraction.
+    pub relative_area_tolerance: f64,
+    /// Semi-axis of the initial circular ellipse at the seed (metres).
+    pub initial_radius_m: f64,
+}
+
+impl Default for IrisSettings {
+    fn default() -> Self {
+        Self { max_iterations: 12, relative_area_tolerance: 0.02, initial_radius_m: 1e-3 }
+    }
+}
+
+/// Settings shared by the offline and the online planner.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlannerSettings {
+    /// Static safety distance `d_safe` (metres), Eqn. StaticObstacleConstr.
+    pub d_safe_m: f64,
+    /// Dynamic safety distance `d_safe,dyn` (metres), Eqn. doa.
+    pub d_safe_dyn_m: f64,
+    /// Operating speed of the formation `v_op` used to time the reference (metres/second).
+    pub operating_speed_mps: f64,
+}
+
+impl Default for PlannerSettings {
+    fn default() -> Self {
+        Self { d_safe_m: 0.05, d_safe_dyn_m: 0.1, operating_speed_mps: 0.15 }
+    }
+}
