@@ -5,12 +5,17 @@
 //! 1. **Separating lines.** Map every obstacle into the frame of the current ellipse
 //!    `E = {C u + d : |u| <= 1}` (`u = C^-1 (x - d)`), where distance to the ellipse becomes
 //!    Euclidean distance to the unit disk. Obstacles are taken nearest first; one whose every
-//!    vertex already lies beyond a chosen line is pruned. For the others we take the exact
-//!    closest point of the obstacle to the set `K = conv(E ∪ {seed})` and the line through
-//!    it perpendicular to the closest-pair segment. While the seed is inside `E`, `K = E`
-//!    and this is IRIS's tangent line; otherwise the line also keeps the seed on the free
-//!    side (restrictive inflation in the manner of FIRI), so the seed ends inside its region
-//!    without stopping early. No solver is needed in 2-D.
+//!    vertex already lies beyond a chosen line is pruned. The seed is a point or a segment
+//!    (a targeted seed keeps its whole connecting edge, so a door region spans the door).
+//!    While the seed lies inside `E`, the line is IRIS's: tangent to the grown ellipse at
+//!    the obstacle's exact closest point. Otherwise the line passes through the obstacle's
+//!    exact closest point to `K = conv(P ∪ seed)`, `P` the regular 32-gon inscribed in `E`,
+//!    perpendicular to the closest-pair segment; it keeps the whole seed (and all of `E` but
+//!    slivers of at most 0.5 % of its radius) on the free side: restrictive inflation in the
+//!    manner of FIRI, so the seed ends inside its region by construction, without stopping
+//!    early. Every line is checked to keep the seed and to leave the obstacle on its far
+//!    side; a line that fails (sets that touch numerically) is replaced by the line through
+//!    the obstacle's closest point to the seed segment. No solver is needed.
 //! 2. **Maximum-area inscribed ellipse** of the polygon, a Clarabel SOCP: maximise
 //!    `t <= sqrt(det C)` subject to `|C a_i| <= b_i - a_i . d` for every unit row `a_i`.
 //!    For a symmetric 2x2 `C`, `det C >= t^2` with `trace C >= 0` is exactly the 4-D
@@ -97,12 +102,13 @@ pub struct IrisWorkspace {
     half_planes: Vec<HalfPlane>,
 }
 
-/// Grows an obstacle-free convex polygon around `seed` inside `bounds`
-/// (`[xmin, ymin, xmax, ymax]`), away from `obstacles` (counter-clockwise convex vertex lists).
+/// Grows an obstacle-free convex polygon around the seed segment `seed` (both ends equal
+/// for a point seed) inside `bounds` (`[xmin, ymin, xmax, ymax]`), away from `obstacles`
+/// (counter-clockwise convex vertex lists). The region contains the whole seed segment.
 ///
-/// The seed must be strictly inside the bounds and outside every obstacle.
+/// The seed must be strictly inside the bounds and off every obstacle.
 pub fn inflate(
-    seed: Point2,
+    seed: [Point2; 2],
     obstacles: &[&[Point2]],
     bounds: [f64; 4],
     settings: &IrisSettings,
@@ -114,12 +120,17 @@ pub fn inflate(
         HalfPlane { normal: [1.0, 0.0], offset: bounds[2] },
         HalfPlane { normal: [0.0, 1.0], offset: bounds[3] },
     ];
-    let mut ellipse = Ellipse::circle(seed, settings.initial_radius_m);
+    let middle = [(seed[0][0] + seed[1][0]) / 2.0, (seed[0][1] + seed[1][1]) / 2.0];
+    let inside_bounds = |p: Point2| p[0] > bounds[0] && p[0] < bounds[2] && p[1] > bounds[1] && p[1] < bounds[3];
+    if !(inside_bounds(seed[0]) && inside_bounds(seed[1])) || obstacles.iter().any(|o| crate::geometry::convex_polygons_intersect(o, &seed)) {
+        return Err(RegionError::SeedNotFree { seed: middle });
+    }
+    let mut ellipse = Ellipse::circle(middle, settings.initial_radius_m);
     let mut iterations = 0;
     loop {
         iterations += 1;
         separating_lines(seed, &ellipse, obstacles, &bound_planes, workspace)?;
-        let next = maximum_inscribed_ellipse(&workspace.half_planes, seed)?;
+        let next = maximum_inscribed_ellipse(&workspace.half_planes, middle)?;
         let gain = (next.determinant() - ellipse.determinant()) / ellipse.determinant();
         ellipse = next;
         if gain < settings.relative_area_tolerance || iterations >= settings.max_iterations {
@@ -133,20 +144,23 @@ pub fn inflate(
     Ok(Inflation { half_planes, vertices, ellipse, iterations })
 }
 
-/// Step 1: the lines separating every obstacle from `conv(ellipse ∪ {seed})`.
+/// Step 1: the lines separating every obstacle from the ellipse and the seed segment.
 fn separating_lines(
-    seed: Point2,
+    seed: [Point2; 2],
     ellipse: &Ellipse,
     obstacles: &[&[Point2]],
     bound_planes: &[HalfPlane; 4],
     ws: &mut IrisWorkspace,
 ) -> Result<(), RegionError> {
-    let inv = ellipse.inverse_shape().ok_or(RegionError::DegenerateEllipse { seed })?;
+    let middle = [(seed[0][0] + seed[1][0]) / 2.0, (seed[0][1] + seed[1][1]) / 2.0];
+    let inv = ellipse.inverse_shape().ok_or(RegionError::DegenerateEllipse { seed: middle })?;
     let to_frame = |x: Point2| {
         let v = [x[0] - ellipse.center[0], x[1] - ellipse.center[1]];
         [inv[0][0] * v[0] + inv[0][1] * v[1], inv[1][0] * v[0] + inv[1][1] * v[1]]
     };
-    let seed_u = to_frame(seed);
+    let seed_u = [to_frame(seed[0]), to_frame(seed[1])];
+    let seed_in_ellipse = seed_u.iter().all(|u| u[0].hypot(u[1]) <= 1.0);
+    let hull = if seed_in_ellipse { Vec::new() } else { inscribed_hull(seed_u) };
     ws.half_planes.clear();
     ws.half_planes.extend_from_slice(bound_planes);
     ws.order.clear();
@@ -165,60 +179,73 @@ fn separating_lines(
         }
         ws.transformed.clear();
         ws.transformed.extend(obstacle.iter().map(|&v| to_frame(v)));
-        let (on_obstacle, normal_u) = separating_point(&ws.transformed, seed_u);
+        let (on_obstacle, normal_u) = if seed_in_ellipse {
+            let x = closest_to_origin(&ws.transformed);
+            (x, if x[0].hypot(x[1]) > 1e-15 { x } else { [1.0, 0.0] })
+        } else {
+            let (o, k, d) = crate::geometry::closest_points(&ws.transformed, &hull);
+            if d > 1e-12 && !crate::geometry::convex_polygons_intersect(&ws.transformed, &hull) {
+                (o, [o[0] - k[0], o[1] - k[1]])
+            } else {
+                (o, [0.0, 0.0]) // rejected below: falls back to the seed-segment line
+            }
+        };
         // Line n . u <= n . o in the ellipse frame, mapped to the world frame.
         let a = [inv[0][0] * normal_u[0] + inv[1][0] * normal_u[1], inv[0][1] * normal_u[0] + inv[1][1] * normal_u[1]];
         let beta = normal_u[0] * on_obstacle[0] + normal_u[1] * on_obstacle[1];
         let offset = beta + a[0] * ellipse.center[0] + a[1] * ellipse.center[1];
-        let mut h = HalfPlane::new(a, offset).ok_or(RegionError::DegenerateEllipse { seed })?;
-        if h.violation(seed) > 0.0 {
+        let line = HalfPlane::new(a, offset).filter(|h| {
+            h.violation(seed[0]) <= 0.0 && h.violation(seed[1]) <= 0.0 && obstacle.iter().all(|&v| h.violation(v) >= -1e-9)
+        });
+        let h = match line {
+            Some(h) => h,
             // Numerically touching sets: fall back to the line separating the obstacle from
-            // the seed alone (it may trim the ellipse; the next ellipse respects it).
-            let o = closest_to_point(obstacle, seed);
-            let n = [o[0] - seed[0], o[1] - seed[1]];
-            h = HalfPlane::new(n, n[0] * o[0] + n[1] * o[1]).ok_or(RegionError::SeedNotFree { seed })?;
-        }
+            // the seed segment alone (it may trim the ellipse; the next ellipse respects it).
+            None => {
+                let (o, k, _) = crate::geometry::closest_points(obstacle, &seed);
+                let n = [o[0] - k[0], o[1] - k[1]];
+                HalfPlane::new(n, n[0] * o[0] + n[1] * o[1]).ok_or(RegionError::SeedNotFree { seed: middle })?
+            }
+        };
         ws.half_planes.push(h);
     }
     Ok(())
 }
 
-/// In the ellipse frame: the point of the obstacle `poly` nearest to `K = conv(unit disk ∪ {s})`
-/// and the direction from `K` to it (the separating line's normal).
-fn separating_point(poly: &[Point2], s: Point2) -> (Point2, Point2) {
-    let x = closest_to_origin(poly);
-    let rx = x[0].hypot(x[1]);
-    let disk_distance = rx - 1.0;
-    let rs = s[0].hypot(s[1]);
-    if rs > 1.0 + 1e-12 {
-        // K = disk ∪ triangle(s, t1, t2), with t1, t2 the tangent points seen from s.
-        let c = 1.0 / rs;
-        let h = (1.0 - c * c).max(0.0).sqrt();
-        let e = [s[0] / rs, s[1] / rs];
-        let t1 = [c * e[0] - h * e[1], c * e[1] + h * e[0]];
-        let t2 = [c * e[0] + h * e[1], c * e[1] - h * e[0]];
-        let tri = if crate::geometry::cross([t1[0] - s[0], t1[1] - s[1]], [t2[0] - s[0], t2[1] - s[1]]) > 0.0 {
-            [s, t1, t2]
-        } else {
-            [s, t2, t1]
-        };
-        let (o, k, d) = crate::geometry::closest_points(poly, &tri);
-        if d < disk_distance && d > 1e-12 {
-            return (o, [o[0] - k[0], o[1] - k[1]]);
-        }
-    }
-    if rx > 1e-15 {
-        (x, x)
-    } else {
-        (x, [1.0, 0.0])
-    }
+/// Number of sides of the polygon inscribed in the unit disk in restrictive steps.
+const HULL_SIDES: usize = 32;
+
+/// In the ellipse frame: the convex hull (counter-clockwise) of the regular polygon
+/// inscribed in the unit disk and the seed segment's ends.
+fn inscribed_hull(seed_u: [Point2; 2]) -> Vec<Point2> {
+    let r = 1.0;
+    let mut pts: Vec<Point2> = (0..HULL_SIDES)
+        .map(|k| {
+            let a = 2.0 * std::f64::consts::PI * k as f64 / HULL_SIDES as f64;
+            [r * a.cos(), r * a.sin()]
+        })
+        .collect();
+    pts.extend(seed_u);
+    convex_hull(pts)
 }
 
-/// Closest point of a convex polygon to `p` (world frame).
-fn closest_to_point(poly: &[Point2], p: Point2) -> Point2 {
-    let shifted: Vec<Point2> = poly.iter().map(|v| [v[0] - p[0], v[1] - p[1]]).collect();
-    let q = closest_to_origin(&shifted);
-    [q[0] + p[0], q[1] + p[1]]
+/// Andrew's monotone chain; counter-clockwise, collinear points dropped.
+fn convex_hull(mut pts: Vec<Point2>) -> Vec<Point2> {
+    pts.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    let turn = |o: Point2, a: Point2, b: Point2| crate::geometry::cross([a[0] - o[0], a[1] - o[1]], [b[0] - o[0], b[1] - o[1]]);
+    let mut hull: Vec<Point2> = Vec::with_capacity(pts.len() + 1);
+    for pass in 0..2 {
+        let start = hull.len();
+        let iter: Box<dyn Iterator<Item = &Point2>> = if pass == 0 { Box::new(pts.iter()) } else { Box::new(pts.iter().rev()) };
+        for &p in iter {
+            while hull.len() >= start + 2 && turn(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0 {
+                hull.pop();
+            }
+            hull.push(p);
+        }
+        hull.pop();
+    }
+    hull
 }
 
 /// Exact closest point of a convex polygon to the origin (the origin itself if inside).

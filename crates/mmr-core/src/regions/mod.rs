@@ -196,7 +196,8 @@ pub fn decompose(scenario: &Scenario) -> Result<FreeRegions, RegionError> {
             None
         };
         let region = if skipped.is_none() {
-            regions.push(grow(point, SeedKind::Targeted, &obstacle_vertices, bounds, scenario, &mut workspace)?);
+            let segment = targeted_segment(&edge, &obstacle_vertices);
+            regions.push(grow(segment, SeedKind::Targeted, &obstacle_vertices, bounds, scenario, &mut workspace)?);
             Some(regions.len() - 1)
         } else {
             None
@@ -217,7 +218,7 @@ pub fn decompose(scenario: &Scenario) -> Result<FreeRegions, RegionError> {
         }
         drawn += 1;
         let seed = samples[uncovered[rng.random_range(0..uncovered.len())]];
-        let region = grow(seed, SeedKind::Random, &obstacle_vertices, bounds, scenario, &mut workspace)?;
+        let region = grow([seed, seed], SeedKind::Random, &obstacle_vertices, bounds, scenario, &mut workspace)?;
         for &i in &uncovered {
             if region.contains(samples[i], 0.0) {
                 covered[i] = true;
@@ -235,8 +236,31 @@ pub fn decompose(scenario: &Scenario) -> Result<FreeRegions, RegionError> {
     })
 }
 
+/// The seed segment of a targeted region: the connecting edge pulled in by
+/// [`TARGETED_SEGMENT_INSET_M`] at both ends (its ends lie on the obstacles themselves).
+/// Where the edge crosses a third obstacle only its midpoint seeds the region.
+fn targeted_segment(edge: &ObstacleEdge, obstacles: &[&[Point2]]) -> [Point2; 2] {
+    let [p, q] = edge.points;
+    let len = edge.length_m;
+    let m = edge.midpoint();
+    if len <= 2.0 * TARGETED_SEGMENT_INSET_M {
+        return [m, m];
+    }
+    let t = TARGETED_SEGMENT_INSET_M / len;
+    let segment = [[p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])], [q[0] - t * (q[0] - p[0]), q[1] - t * (q[1] - p[1])]];
+    if obstacles.iter().any(|o| crate::geometry::convex_polygons_intersect(o, &segment)) {
+        [m, m]
+    } else {
+        segment
+    }
+}
+
+/// How far inside the obstacles' closest points a targeted region's seed segment ends
+/// (metres): a targeted region contains its whole connecting edge up to this distance.
+pub const TARGETED_SEGMENT_INSET_M: f64 = 1e-6;
+
 fn grow(
-    seed: Point2,
+    seed: [Point2; 2],
     kind: SeedKind,
     obstacles: &[&[Point2]],
     bounds: [f64; 4],
@@ -244,6 +268,7 @@ fn grow(
     workspace: &mut IrisWorkspace,
 ) -> Result<FreeRegion, RegionError> {
     let inflation = iris::inflate(seed, obstacles, bounds, &scenario.regions.iris, workspace)?;
+    let seed = [(seed[0][0] + seed[1][0]) / 2.0, (seed[0][1] + seed[1][1]) / 2.0];
     let area_m2 = crate::geometry::polygon::signed_area(&inflation.vertices);
     Ok(FreeRegion {
         seed,

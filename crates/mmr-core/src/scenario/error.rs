@@ -50,7 +50,50 @@ pub enum ScenarioError {
         /// Which obstacle it is in, or that it is outside the bounds.
         message: String,
     },
+    /// A semantic error with the place in the source file where the field is written.
+    #[error("{origin}:{line}:{column}: {source}")]
+    Located {
+        /// The file name (or `<string>`).
+        origin: String,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        column: usize,
+        /// The error, which names the field.
+        source: Box<ScenarioError>,
+    },
     /// The resolved scenario could not be written as YAML.
     #[error("cannot serialise scenario: {0}")]
     Serialize(String),
+}
+
+impl ScenarioError {
+    /// The field path this error is about, if it names one.
+    pub fn field(&self) -> Option<&str> {
+        match self {
+            ScenarioError::Parse { path, .. } => Some(path),
+            ScenarioError::Obstacle { field, .. } | ScenarioError::InvalidValue { field, .. } | ScenarioError::NotInFreeSpace { field, .. } => {
+                Some(field)
+            }
+            ScenarioError::Located { source, .. } => source.field(),
+            ScenarioError::Io { .. } | ScenarioError::Serialize(_) => None,
+        }
+    }
+
+    /// The error itself, without the source location wrapper.
+    pub fn inner(&self) -> &ScenarioError {
+        match self {
+            ScenarioError::Located { source, .. } => source.inner(),
+            other => other,
+        }
+    }
+
+    /// Attaches the line and column of the named field in `text`, when it can be found.
+    pub(crate) fn located(self, origin: &str, text: &str) -> ScenarioError {
+        let Some(field) = self.field() else { return self };
+        match super::locate::locate(text, field) {
+            Some((line, column)) => ScenarioError::Located { origin: origin.to_string(), line, column, source: Box::new(self) },
+            None => self,
+        }
+    }
 }

@@ -9,6 +9,7 @@
 //! naming the field. The field reference is `scenarios/README.md`.
 
 mod error;
+mod locate;
 mod settings;
 mod validate;
 
@@ -100,7 +101,7 @@ impl Scenario {
             let (line, column) = inner.location().map(|l| (l.line(), l.column())).unwrap_or((0, 0));
             ScenarioError::Parse { origin: origin.to_string(), path, line, column, message: strip_location(&inner.to_string()) }
         })?;
-        scenario.validate()?;
+        scenario.validate().map_err(|e| e.located(origin, text))?;
         Ok(scenario)
     }
 

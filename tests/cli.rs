@@ -1,0 +1,50 @@
+//! The `mmr` binary: outputs are written and bad input exits with code 2 and a message.
+
+use std::process::Command;
+
+fn mmr() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_mmr"))
+}
+
+fn scenario(name: &str) -> String {
+    format!("{}/../../scenarios/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
+fn temp_dir(tag: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("mmr-cli-test-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+#[test]
+fn regions_writes_json_and_svg() {
+    let out = temp_dir("regions");
+    let o = mmr().args(["regions", &scenario("case1.yaml"), "--out"]).arg(&out).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("regions.json")).unwrap()).unwrap();
+    let regions = json["regions"].as_array().unwrap();
+    assert!(!regions.is_empty());
+    for key in ["seed", "kind", "A", "b", "vertices", "area_m2"] {
+        assert!(regions[0].get(key).is_some(), "regions[0] lacks {key}");
+    }
+    assert!(json["scenario"]["planner"]["d_safe_m"].as_f64() == Some(0.05), "scenario defaults not filled in");
+    assert!(json["coverage"].as_f64().unwrap() >= 0.95);
+    let svg = std::fs::read_to_string(out.join("regions.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.matches("<polygon").count() > regions.len());
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn bad_scenario_exits_2_with_the_field() {
+    let dir = temp_dir("bad");
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad.yaml");
+    std::fs::write(&bad, "world:\n  bounds: [0, 0, 10, 10]\n  obstacles:\n    - [[1, 1], [2, 1]]\ntask: {start: [5, 5, 0], goal: [8, 8, 0]}\n").unwrap();
+    let o = mmr().arg("regions").arg(&bad).arg("--out").arg(dir.join("out")).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("world.obstacles[0]") && err.contains(":4:"), "{err}");
+    let o = mmr().args(["regions", "no/such/file.yaml"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let _ = std::fs::remove_dir_all(&dir);
+}
