@@ -349,6 +349,10 @@ pub fn maximum_inscribed_ellipse(planes: &[HalfPlane], origin: Point2) -> Result
         .verbose(false)
         .presolve_enable(false)
         .max_iter(100)
+        .tol_gap_abs(1e-7)
+        .tol_gap_rel(1e-7)
+        .tol_feas(1e-7)
+        .equilibrate_enable(false)
         .build()
         .map_err(|e| RegionError::Solver { origin, status: format!("settings: {e:?}") })?;
     let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings)
