@@ -1,0 +1,354 @@
+//! Convex-cone self-collision limits ("Self Collision Avoidance", Eqns. convexcone and
+//! SCAextremum) and the object-overlap lower bound on q2.
+//!
+//! # Cones
+//! The plane around the object is divided into `n` convex cones `K(E_i, p)` with apex at
+//! the object CoM `p`. Cone `i` is bounded by the unit vectors `a_i` (clockwise side) and
+//! `a_{i+1}` (counter-clockwise side); we take `a_i` as the bisector of the directions of
+//! grasps `i-1` and `i` (for equispaced grasps exactly the paper's split into equal cones).
+//! `E_i = [a_{i+1}^perp; -a_i^perp]` (`perp` = rotation by +90 deg) and
+//! `K(E_i, p) = {x : E_i (x - p) <= 0}`. For `n = 2` with opposite grasps each cone is a
+//! half-plane. Grasps must be CCW ordered with angular gaps `<= pi` so every cone is convex.
+//!
+//! # q3 limits (Eqn. SCAextremum, generalised)
+//! Because `q_i1` is free the base may have any heading about its mount, so its footprint
+//! is bounded by the disk of radius `r_v` (furthest footprint vertex from the mount,
+//! plus the team's `self_collision_margin_m`) centred at `p_i`. In the object frame the
+//! base centre is `c = r_i + q2 d(q3)` with `d(q3) = [cos(gamma_i - q3), sin(gamma_i - q3)]`.
+//! For a bounding line with inward unit normal `n_j` the disk stays inside iff
+//! `n_j . r_i + q2 cos(gamma_i - q3 - nu_j) >= r_v`, i.e.
+//! `|gamma_i - q3 - nu_j| <= acos(k_j)` with `k_j = (r_v - n_j . r_i) / q2`.
+//! For a radial `gamma_i`, `n_j . r_i = |r_i| sin(beta)` and the upper end of the
+//! clockwise line's interval is exactly the paper's
+//! `alpha_bar = pi/2 + beta_i1 - acos((|r_i| sin beta_i1 - r_v) / q2)`, likewise
+//! `alpha_under` from `beta_i2`.
+//!
+//! **Soundness over the q2 range.** The paper evaluates the formula at `q2max`. That is
+//! the binding value only if `|r_i| sin(beta) >= r_v` (the grasp point is further than
+//! `r_v` from the cone side). Otherwise (`k_j > 0`, e.g. the default pentagon:
+//! `0.30 sin 36 deg = 0.176 < r_v = 0.192`) the bound *tightens* as `q2` decreases, so
+//! the paper's limits are unsafe for short reaches. We take the conservative bound over
+//! the whole admissible range `[q2_lo, q2max]`: `k_j* = max(k_j(q2_lo), k_j(q2max))`.
+//!
+//! # q2 lower bound (object overlap)
+//! The cone keeps bases apart but not off the object. For each admissible `q3` the
+//! distance from `c(q2, q3)` to the (convex) object polygon is non-decreasing in `q2`
+//! (convex in `q2` and zero at the grasp point, which lies on the object), so there is a
+//! smallest `t*(q3)` with `dist >= r_v`. The bound is `q2_lo = max_{q3 in I} t*(q3)`,
+//! evaluated on a grid of `q3` with the radius inflated by `q2max * (grid step) / 2`,
+//! which makes the sampled bound rigorous between grid points. Since the cone interval
+//! `I` depends on `q2_lo` (through `k_j*`) and `q2_lo` on `I`, we search the smallest
+//! `s >= q2min` with `q2_lo(I(s)) <= s` and use `q2 in [s, q2max]`, `q3 in I(s)`.
+//!
+//! # When the limits are empty
+//! If `k_j* > 1` the base disk cannot be inside the cone at any `q3` (the cone is too
+//! narrow for `r_v` at that reach); if no `s` works, the team is infeasible. Both give
+//! [`FormationError::SelfCollisionInfeasible`] naming the robot, robot count and sizes.
+//! With the default robot (`r_v = 0.192` m, `q2 <= 0.220` m) and regular polygons of
+//! circumradius 0.30 m this happens for `n >= 8` (a cone of half-angle `pi/n` must hold a
+//! 0.192 m disk at most 0.52 m from the apex); see `tests/formation_cone.rs`.
+
+use std::f64::consts::{PI, TAU};
+
+use super::config::{Limits, TeamConfig};
+use super::error::FormationError;
+use super::geometry::{self, rot};
+
+/// `v` rotated by +90 degrees.
+pub fn perp(v: [f64; 2]) -> [f64; 2] {
+    [-v[1], v[0]]
+}
+
+fn dot(a: [f64; 2], b: [f64; 2]) -> f64 {
+    a[0] * b[0] + a[1] * b[1]
+}
+
+/// A convex cone `K(E_i, p)` with apex at the object CoM, in the object frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cone {
+    /// Unit vector `a_i` of the clockwise boundary ray.
+    pub a_cw: [f64; 2],
+    /// Unit vector `a_{i+1}` of the counter-clockwise boundary ray.
+    pub a_ccw: [f64; 2],
+}
+
+impl Cone {
+    /// The affine matrix `E_i = [a_{i+1}^perp; -a_i^perp]` (rows) of Eqn. convexcone.
+    pub fn e_matrix(&self) -> [[f64; 2]; 2] {
+        let p1 = perp(self.a_ccw);
+        let p0 = perp(self.a_cw);
+        [p1, [-p0[0], -p0[1]]]
+    }
+
+    /// The cone rotated into the world frame for object yaw `psi` (rad).
+    pub fn rotated(&self, psi: f64) -> Cone {
+        Cone { a_cw: rot(psi, self.a_cw), a_ccw: rot(psi, self.a_ccw) }
+    }
+
+    /// `E_i (x - apex)` (m); `x` is inside the cone iff both entries are `<= 0`.
+    pub fn eval(&self, apex: [f64; 2], x: [f64; 2]) -> [f64; 2] {
+        let e = self.e_matrix();
+        let d = [x[0] - apex[0], x[1] - apex[1]];
+        [dot(e[0], d), dot(e[1], d)]
+    }
+}
+
+/// Per-robot result of the self-collision analysis.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SelfCollisionLimits {
+    /// The robot's cone in the object frame (`None` for a single robot).
+    pub cone: Option<Cone>,
+    /// `beta_i1`: angle between `^o r_i` and `a_i` (rad).
+    pub beta1: f64,
+    /// `beta_i2`: angle between `^o r_i` and `a_{i+1}` (rad).
+    pub beta2: f64,
+    /// The paper's `alpha_bar_i` evaluated literally at `q2max` (rad), `None` when the
+    /// `acos` argument is outside `[-1, 1]` or for a single robot.
+    pub paper_alpha_bar: Option<f64>,
+    /// The paper's `alpha_under_i` evaluated literally at `q2max` (rad).
+    pub paper_alpha_under: Option<f64>,
+    /// Cone-only q3 interval `[alpha_under_i, alpha_bar_i]` (rad), conservative over the
+    /// admissible q2 range (infinite ends where a side never binds).
+    pub cone_q3: Limits,
+    /// Smallest q2 (m) keeping the base off the object over the final q3 range.
+    pub q2_object_min: f64,
+    /// Final admissible q2 `[max(q2min, q2_lo), q2max]` (m).
+    pub q2: Limits,
+    /// Final admissible q3 `[max(q3min, alpha_under), min(q3max, alpha_bar)]` (rad).
+    pub q3: Limits,
+}
+
+/// Number of q3 grid points for the object-overlap bound.
+const GRID: usize = 4096;
+
+struct Line {
+    n: [f64; 2],
+    nu: f64,
+}
+
+/// Computes the cones (object frame) of a validated team. `None` entries for `n = 1`.
+pub fn cones(team: &TeamConfig) -> Result<Vec<Option<Cone>>, FormationError> {
+    let (dirs, gaps) = geometry::grasp_gaps(&team.object.grasps)?;
+    let n = dirs.len();
+    if n < 2 {
+        return Ok(vec![None; n]);
+    }
+    Ok((0..n)
+        .map(|i| {
+            let gprev = gaps[(i + n - 1) % n];
+            let a = dirs[i] - 0.5 * gprev;
+            let b = dirs[i] + 0.5 * gaps[i];
+            Some(Cone { a_cw: [a.cos(), a.sin()], a_ccw: [b.cos(), b.sin()] })
+        })
+        .collect())
+}
+
+/// Intersects a list of disjoint intervals with the periodic arc `[m - w, m + w] + 2 pi k`.
+fn intersect_arc(pieces: &[(f64, f64)], m: f64, w: f64) -> Vec<(f64, f64)> {
+    if w >= PI {
+        return pieces.to_vec();
+    }
+    let mut out = Vec::new();
+    for &(a, b) in pieces {
+        let k0 = ((a - (m + w)) / TAU).floor() as i64;
+        let k1 = ((b - (m - w)) / TAU).ceil() as i64;
+        for k in k0..=k1 {
+            let lo = (m - w + TAU * k as f64).max(a);
+            let hi = (m + w + TAU * k as f64).min(b);
+            if lo <= hi {
+                out.push((lo, hi));
+            }
+        }
+    }
+    out
+}
+
+/// Picks the piece containing `pref` (or nearest to it, preferring wider pieces).
+fn pick(pieces: &[(f64, f64)], pref: f64) -> Option<(f64, f64)> {
+    pieces.iter().copied().min_by(|x, y| {
+        let dx = if pref < x.0 { x.0 - pref } else if pref > x.1 { pref - x.1 } else { 0.0 };
+        let dy = if pref < y.0 { y.0 - pref } else if pref > y.1 { pref - y.1 } else { 0.0 };
+        dx.total_cmp(&dy).then((y.1 - y.0).total_cmp(&(x.1 - x.0)))
+    })
+}
+
+/// Self-collision limits of every robot of a validated team (see module docs).
+pub fn self_collision_limits(team: &TeamConfig) -> Result<Vec<SelfCollisionLimits>, FormationError> {
+    team.validate()?;
+    let robot = &team.robot;
+    let n = team.n_robots();
+    let obj = geometry::ccw(&team.object.vertices);
+    let r_v_raw = geometry::max_norm(&robot.footprint);
+    let r_v = r_v_raw + team.self_collision_margin_m;
+    let (q2min, q2max) = (robot.q2.lower, robot.q2.upper);
+    let (dirs, gaps) = geometry::grasp_gaps(&team.object.grasps)?;
+    let cones = cones(team)?;
+    let err = |i: usize, reason: String| FormationError::SelfCollisionInfeasible {
+        robot: i,
+        n_robots: n,
+        object_radius: geometry::max_norm(&team.object.vertices),
+        r_v: r_v_raw,
+        q2_min: q2min,
+        q2_max: q2max,
+        reason,
+    };
+    let (plo, phi) = (robot.q3.lower, robot.q3.upper);
+    let step = (phi - plo) / (GRID as f64 - 1.0);
+    let infl = 0.5 * q2max * step;
+
+    let mut out = Vec::with_capacity(n);
+    for (i, g) in team.object.grasps.iter().enumerate() {
+        let r = g.point;
+        let gamma = g.angle;
+        let rn = r[0].hypot(r[1]);
+        // Preferred q3: base radially outward of its grasp.
+        let q3_radial = geometry_wrap_near(gamma - dirs[i], 0.5 * (plo + phi));
+        let (beta1, beta2) = if n >= 2 { (0.5 * gaps[(i + n - 1) % n], 0.5 * gaps[i]) } else { (PI, PI) };
+        let lines: Vec<Line> = match cones[i] {
+            Some(c) => {
+                let n1 = perp(c.a_cw);
+                let p2 = perp(c.a_ccw);
+                let n2 = [-p2[0], -p2[1]];
+                vec![Line { n: n1, nu: n1[1].atan2(n1[0]) }, Line { n: n2, nu: n2[1].atan2(n2[0]) }]
+            }
+            None => Vec::new(),
+        };
+        let paper = |beta: f64| {
+            let arg = (rn * beta.sin() - r_v) / q2max;
+            (n >= 2 && (-1.0..=1.0).contains(&arg)).then(|| 0.5 * PI + beta - arg.acos())
+        };
+        let paper_alpha_bar = paper(beta1);
+        let paper_alpha_under = paper(beta2).map(|a| -a);
+
+        // Cone-only interval for q2 in [s, q2max]; None if some line is infeasible.
+        let cone_interval = |s: f64, window: (f64, f64), pref: f64| -> Option<(f64, f64)> {
+            let mut pieces = vec![window];
+            for l in &lines {
+                let h = dot(l.n, r);
+                let k = ((r_v - h) / s).max((r_v - h) / q2max);
+                if k > 1.0 {
+                    return None;
+                }
+                if k <= -1.0 {
+                    continue;
+                }
+                pieces = intersect_arc(&pieces, gamma - l.nu, k.acos());
+            }
+            pick(&pieces, pref)
+        };
+
+        // t*(q3) on the grid over the physical window (inflated radius).
+        let tstar: Vec<f64> = (0..GRID)
+            .map(|k| {
+                let q3 = plo + step * k as f64;
+                min_clear_reach(r, gamma - q3, &obj, r_v + infl, q2max).unwrap_or(f64::INFINITY)
+            })
+            .collect();
+        let q2_lo_over = |lo: f64, hi: f64| -> f64 {
+            let k0 = (((lo - plo) / step) - 0.5).floor().max(0.0) as usize;
+            let k1 = ((((hi - plo) / step) + 0.5).ceil().max(0.0) as usize).min(GRID - 1);
+            tstar[k0.min(GRID - 1)..=k1].iter().fold(0.0, |m, &t| m.max(t))
+        };
+        // Final interval for a given s: cone interval intersected with the physical window.
+        let final_q3 = |s: f64| -> Option<(f64, f64)> {
+            if lines.is_empty() {
+                return Some((plo, phi));
+            }
+            cone_interval(s, (plo, phi), q3_radial)
+        };
+        let ok = |s: f64| -> bool {
+            match final_q3(s) {
+                Some((lo, hi)) => q2_lo_over(lo, hi) <= s,
+                None => false,
+            }
+        };
+        let s = if ok(q2min) {
+            q2min
+        } else {
+            let m = 64;
+            let mut found = None;
+            let mut prev = q2min;
+            for k in 1..=m {
+                let s = q2min + (q2max - q2min) * k as f64 / m as f64;
+                if ok(s) {
+                    found = Some((prev, s));
+                    break;
+                }
+                prev = s;
+            }
+            let Some((mut a, mut b)) = found else {
+                let reason = match final_q3(q2max) {
+                    None => "the base disk of radius r_v does not fit inside the cone at any q3 \
+                             (cone too narrow for this robot count / object size)"
+                        .to_string(),
+                    Some((lo, hi)) => format!(
+                        "the base cannot clear the object: it needs q2 >= {} m over q3 in [{lo}, {hi}] rad",
+                        q2_lo_over(lo, hi)
+                    ),
+                };
+                return Err(err(i, reason));
+            };
+            for _ in 0..40 {
+                let mid = 0.5 * (a + b);
+                if ok(mid) {
+                    b = mid;
+                } else {
+                    a = mid;
+                }
+            }
+            b
+        };
+        let Some((lo, hi)) = final_q3(s) else {
+            return Err(err(i, "empty q3 interval".into()));
+        };
+        // Cone-only interval (reported as alpha_under / alpha_bar) at the chosen s.
+        let cone_q3 = if lines.is_empty() {
+            Limits::new(f64::NEG_INFINITY, f64::INFINITY)
+        } else {
+            let c = cone_interval(s, (q3_radial - PI, q3_radial + PI), q3_radial);
+            let (a, b) = c.unwrap_or((lo, hi));
+            Limits::new(
+                if a <= q3_radial - PI + 1e-12 { f64::NEG_INFINITY } else { a },
+                if b >= q3_radial + PI - 1e-12 { f64::INFINITY } else { b },
+            )
+        };
+        out.push(SelfCollisionLimits {
+            cone: cones[i],
+            beta1,
+            beta2,
+            paper_alpha_bar,
+            paper_alpha_under,
+            cone_q3,
+            q2_object_min: q2_lo_over(lo, hi),
+            q2: Limits::new(s, q2max),
+            q3: Limits::new(lo, hi),
+        });
+    }
+    Ok(out)
+}
+
+/// `a` shifted by a multiple of `2 pi` to lie within `pi` of `centre`.
+fn geometry_wrap_near(a: f64, centre: f64) -> f64 {
+    centre + super::arm::wrap_pi(a - centre)
+}
+
+/// Smallest `t in [0, tmax]` with `dist(r + t [cos b, sin b], P) >= rho` (distance is
+/// non-decreasing in `t` because `r` lies on the convex polygon `P`); `None` if even
+/// `tmax` does not clear. The returned value errs on the safe (larger) side.
+fn min_clear_reach(r: [f64; 2], b: f64, poly: &[[f64; 2]], rho: f64, tmax: f64) -> Option<f64> {
+    let d = [b.cos(), b.sin()];
+    let dist = |t: f64| geometry::point_polygon_distance([r[0] + t * d[0], r[1] + t * d[1]], poly);
+    if dist(tmax) < rho {
+        return None;
+    }
+    let (mut lo, mut hi) = (0.0, tmax);
+    for _ in 0..48 {
+        let mid = 0.5 * (lo + hi);
+        if dist(mid) >= rho {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    Some(hi)
+}
