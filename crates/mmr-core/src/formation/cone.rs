@@ -249,54 +249,77 @@ pub fn self_collision_limits(team: &TeamConfig) -> Result<Vec<SelfCollisionLimit
             let k1 = ((((hi - plo) / step) + 0.5).ceil().max(0.0) as usize).min(GRID - 1);
             tstar[k0.min(GRID - 1)..=k1].iter().fold(0.0, |m, &t| m.max(t))
         };
-        // Final interval for a given s: cone interval intersected with the physical window.
+        // Admissible q3 interval for q2 in [s, q2max]: the cone interval intersected with
+        // the connected run of grid points (around the cone interval's preferred point)
+        // whose object-clearing reach t* is <= s. Each grid point certifies +-step/2.
         let final_q3 = |s: f64| -> Option<(f64, f64)> {
-            if lines.is_empty() {
-                return Some((plo, phi));
-            }
-            cone_interval(s, (plo, phi), q3_radial)
-        };
-        let ok = |s: f64| -> bool {
-            match final_q3(s) {
-                Some((lo, hi)) => q2_lo_over(lo, hi) <= s,
-                None => false,
-            }
-        };
-        let s = if ok(q2min) {
-            q2min
-        } else {
-            let m = 64;
-            let mut found = None;
-            let mut prev = q2min;
-            for k in 1..=m {
-                let s = q2min + (q2max - q2min) * k as f64 / m as f64;
-                if ok(s) {
-                    found = Some((prev, s));
-                    break;
-                }
-                prev = s;
-            }
-            let Some((mut a, mut b)) = found else {
-                let reason = match final_q3(q2max) {
-                    None => "the base disk of radius r_v does not fit inside the cone at any q3 \
-                             (cone too narrow for this robot count / object size)"
-                        .to_string(),
-                    Some((lo, hi)) => format!(
-                        "the base cannot clear the object: it needs q2 >= {} m over q3 in [{lo}, {hi}] rad",
-                        q2_lo_over(lo, hi)
-                    ),
-                };
-                return Err(err(i, reason));
+            let (clo, chi) = if lines.is_empty() {
+                (plo, phi)
+            } else {
+                cone_interval(s, (plo, phi), q3_radial)?
             };
+            let pref = q3_radial.clamp(clo, chi);
+            let kr = (((pref - plo) / step).round().max(0.0) as usize).min(GRID - 1);
+            if tstar[kr] > s {
+                return None;
+            }
+            let (mut ka, mut kb) = (kr, kr);
+            while ka > 0 && tstar[ka - 1] <= s {
+                ka -= 1;
+            }
+            while kb + 1 < GRID && tstar[kb + 1] <= s {
+                kb += 1;
+            }
+            let olo = if ka == 0 { plo } else { plo + (ka as f64 - 0.5) * step };
+            let ohi = if kb + 1 == GRID { phi } else { plo + (kb as f64 + 0.5) * step };
+            let (lo, hi) = (clo.max(olo), chi.min(ohi));
+            (lo <= hi).then_some((lo, hi))
+        };
+        // Choose s maximising the area (q2max - s) * width(q3) of the admissible box;
+        // ties (e.g. zero area) go to the smallest s.
+        let area = |s: f64| final_q3(s).map(|(lo, hi)| ((q2max - s) * (hi - lo), lo, hi));
+        const SCAN: usize = 256;
+        let mut best: Option<(f64, f64)> = None; // (area, s)
+        let mut first_ok: Option<usize> = None;
+        for k in 0..=SCAN {
+            let s = q2min + (q2max - q2min) * k as f64 / SCAN as f64;
+            if let Some((ar, _, _)) = area(s) {
+                first_ok.get_or_insert(k);
+                if best.is_none_or(|(b, _)| ar > b) {
+                    best = Some((ar, s));
+                }
+            }
+        }
+        // Refine the smallest feasible s by bisection (feasibility is monotone in s when
+        // the cone binds through q2min; we keep the better of both candidates).
+        if let Some(k) = first_ok.filter(|&k| k > 0) {
+            let mut a = q2min + (q2max - q2min) * (k - 1) as f64 / SCAN as f64;
+            let mut b = q2min + (q2max - q2min) * k as f64 / SCAN as f64;
             for _ in 0..40 {
                 let mid = 0.5 * (a + b);
-                if ok(mid) {
+                if area(mid).is_some() {
                     b = mid;
                 } else {
                     a = mid;
                 }
             }
-            b
+            if let Some((ar, _, _)) = area(b) {
+                if best.is_none_or(|(bb, _)| ar > bb) {
+                    best = Some((ar, b));
+                }
+            }
+        }
+        let Some((_, s)) = best else {
+            let reason = if !lines.is_empty() && cone_interval(q2max, (plo, phi), q3_radial).is_none() {
+                "the base disk of radius r_v does not fit inside the cone at any q3 \
+                 (cone too narrow for this robot count / object size)"
+                    .to_string()
+            } else {
+                "no reach q2 <= q2max keeps the base disk of radius r_v off the object \
+                 inside the cone"
+                    .to_string()
+            };
+            return Err(err(i, reason));
         };
         let Some((lo, hi)) = final_q3(s) else {
             return Err(err(i, "empty q3 interval".into()));
