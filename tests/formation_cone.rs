@@ -9,7 +9,7 @@ use std::f64::consts::PI;
 
 fn team(n: usize) -> TeamConfig {
     if n == 2 {
-        TeamConfig::hardware()
+        TeamConfig::plate_with_sim_robots()
     } else {
         TeamConfig { object: ObjectConfig::regular_polygon(n, 0.30), ..Default::default() }
     }
@@ -68,6 +68,12 @@ fn limits_table_and_empty_cases() {
     ];
     for (n, q3, q2) in expect {
         let m = FormationModel::new(&team(n)).unwrap();
+        let s = m.self_collision(0).unwrap();
+        println!(
+            "n={n}: q2 [{:.4}, {:.4}] q3 [{:.4}, {:.4}] cone [{:.4}, {:.4}] paper {:?}/{:?} r_obj {:.4}",
+            s.q2.lower, s.q2.upper, s.q3.lower, s.q3.upper, s.cone_q3.lower, s.cone_q3.upper,
+            s.paper_alpha_under, s.paper_alpha_bar, m.r_obj()
+        );
         for i in 0..n {
             let b = m.admissible_box(i).unwrap();
             assert!((b.q3.upper - q3).abs() < 2e-4 && (b.q3.lower + q3).abs() < 2e-4, "n={n}: {b:?}");
@@ -193,4 +199,37 @@ fn margin_shrinks_limits_and_large_margin_is_an_error() {
     assert!(b.q3.width() < base.q3.width() && b.q2.lower > base.q2.lower);
     let t = TeamConfig { self_collision_margin_m: 0.05, ..team(5) };
     assert!(matches!(FormationModel::new(&t), Err(FormationError::SelfCollisionInfeasible { .. })));
+}
+
+#[test]
+fn hardware_team_and_single_robot() {
+    let m = FormationModel::new(&TeamConfig::hardware()).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    for i in 0..2 {
+        let b = m.admissible_box(i).unwrap();
+        assert_eq!((b.q3.lower, b.q3.upper), (0.0, 0.0));
+        assert!(b.q2.lower > m.r_v() && b.q2.lower < b.q2.upper);
+    }
+    for _ in 0..200 {
+        let arms: Vec<[f64; 3]> = (0..2)
+            .map(|i| {
+                let b = m.admissible_box(i).unwrap();
+                [sample_in(&mut rng, b.q1), sample_in(&mut rng, b.q2), 0.0]
+            })
+            .collect();
+        let x = m.formation_from_object_pose([0.0, 0.0, rng.random_range(-PI..PI)], &arms).unwrap();
+        assert_eq!(violations(&m, &x), (false, false, false));
+    }
+    // One robot: no cone, only the object bound.
+    let mut t = TeamConfig::default();
+    t.object.grasps.truncate(1);
+    let m = FormationModel::new(&t).unwrap();
+    let s = m.self_collision(0).unwrap();
+    assert!(s.cone.is_none() && s.paper_alpha_bar.is_none());
+    for _ in 0..200 {
+        let b = m.admissible_box(0).unwrap();
+        let arms = [[sample_in(&mut rng, b.q1), sample_in(&mut rng, b.q2), sample_in(&mut rng, b.q3)]];
+        let x = m.formation_from_object_pose([0.0, 0.0, 0.0], &arms).unwrap();
+        assert_eq!(violations(&m, &x), (false, false, false));
+    }
 }

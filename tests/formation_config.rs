@@ -144,9 +144,9 @@ fn layout_indices() {
 fn joint_and_input_checks() {
     let m = FormationModel::new(&TeamConfig::default()).unwrap();
     let b = m.admissible_box(0).unwrap();
-    let x = m.formation_from_object_pose([0.0; 3], &vec![[0.0, 0.21, 0.0]; 5]).unwrap();
+    let x = m.formation_from_object_pose([0.0; 3], &[[0.0, 0.21, 0.0]; 5]).unwrap();
     m.check_joint_limits(&x, 0.0).unwrap();
-    let x = m.formation_from_object_pose([0.0; 3], &vec![[0.0, 0.21, b.q3.upper + 0.01]; 5]).unwrap();
+    let x = m.formation_from_object_pose([0.0; 3], &[[0.0, 0.21, b.q3.upper + 0.01]; 5]).unwrap();
     assert!(matches!(m.check_joint_limits(&x, 0.0), Err(FormationError::JointLimitViolated { robot: 0, joint: "q3", .. })));
     m.check_physical_joint_limits(&x, 0.0).unwrap();
     let mut u = vec![0.0; 30];

@@ -119,7 +119,7 @@ fn formation_from_object_pose_satisfies_grasp_exactly() {
         }
     }
     // A perturbed configuration is reported with the robot index.
-    let mut x = m.formation_from_object_pose([0.0; 3], &vec![[0.0, 0.2, 0.0]; 5]).unwrap();
+    let mut x = m.formation_from_object_pose([0.0; 3], &[[0.0, 0.2, 0.0]; 5]).unwrap();
     let l = m.layout();
     x[l.q3(3)] += 0.01;
     match m.check_grasp(&x, 1e-6) {

@@ -36,17 +36,26 @@
 //! (convex in `q2` and zero at the grasp point, which lies on the object), so there is a
 //! smallest `t*(q3)` with `dist >= r_v`. The bound is `q2_lo = max_{q3 in I} t*(q3)`,
 //! evaluated on a grid of `q3` with the radius inflated by `q2max * (grid step) / 2`,
-//! which makes the sampled bound rigorous between grid points. Since the cone interval
-//! `I` depends on `q2_lo` (through `k_j*`) and `q2_lo` on `I`, we search the smallest
-//! `s >= q2min` with `q2_lo(I(s)) <= s` and use `q2 in [s, q2max]`, `q3 in I(s)`.
+//! which makes the sampled bound rigorous between grid points.
+//!
+//! # Choice of the admissible box
+//! The cone interval `I_cone(s)` for `q2 in [s, q2max]` widens with `s` when a side
+//! has `|r_i| sin(beta) < r_v`, and the object bound couples `s` and the q3 range. For a
+//! candidate `s` the q3 range is `I(s) = I_cone(s)` intersected with the connected set of
+//! `q3` (around the radial direction) whose `t*(q3) <= s`. We scan `s` over
+//! `[q2min, q2max]` (plus a bisection of the smallest feasible `s`) and keep the `s`
+//! maximising the box area `(q2max - s) * |I(s)|`. Every `(q2, q3)` in
+//! `[s, q2max] x I(s)` (and any `q1`) keeps the base disk inside its cone and off the
+//! object, hence no base/base and no base/object overlap.
 //!
 //! # When the limits are empty
 //! If `k_j* > 1` the base disk cannot be inside the cone at any `q3` (the cone is too
 //! narrow for `r_v` at that reach); if no `s` works, the team is infeasible. Both give
 //! [`FormationError::SelfCollisionInfeasible`] naming the robot, robot count and sizes.
 //! With the default robot (`r_v = 0.192` m, `q2 <= 0.220` m) and regular polygons of
-//! circumradius 0.30 m this happens for `n >= 8` (a cone of half-angle `pi/n` must hold a
-//! 0.192 m disk at most 0.52 m from the apex); see `tests/formation_cone.rs`.
+//! circumradius 0.30 m the box is empty for `n >= 9` and nearly degenerate for `n = 8`
+//! (q3 within +-0.018 rad): a cone of half-angle `pi/n` must hold a 0.192 m disk at most
+//! 0.52 m from the apex. See `tests/formation_cone.rs` for the table of limits.
 
 use std::f64::consts::{PI, TAU};
 

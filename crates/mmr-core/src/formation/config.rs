@@ -220,9 +220,17 @@ pub struct TeamConfig {
 }
 
 impl TeamConfig {
-    /// Two MMRs carrying the hardware plate ([`ObjectConfig::hardware_plate`]) with the
-    /// default robot.
+    /// Two MMRs carrying the hardware plate ([`ObjectConfig::hardware_plate`]). The robot
+    /// is the default one except `q3 = [0, 0]`: the hardware arm has joint 5 fixed
+    /// ([`ArmModel::hardware`]), so its EE yaw relative to the arm is always 0.
     pub fn hardware() -> Self {
+        let mut robot = RobotConfig::default();
+        robot.q3 = Limits::new(0.0, 0.0);
+        TeamConfig { object: ObjectConfig::hardware_plate(), robot, self_collision_margin_m: 0.0 }
+    }
+
+    /// The hardware plate carried by two robots with the *simulation* arm (free q3).
+    pub fn plate_with_sim_robots() -> Self {
         TeamConfig { object: ObjectConfig::hardware_plate(), ..Default::default() }
     }
 

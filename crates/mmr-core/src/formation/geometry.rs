@@ -113,8 +113,8 @@ pub(crate) fn point_polygon_distance(x: [f64; 2], p: &[[f64; 2]]) -> f64 {
 
 /// Directions (rad, in `(-pi, pi]`) of the grasp points seen from the CoM, and the CCW
 /// angular gaps `g_i` from grasp `i` to grasp `i+1 (mod n)`. Errors unless the grasps are
-/// strictly CCW ordered (gaps sum to one revolution) with every gap in `(0, pi]`... or,
-/// for a single robot, returns a gap of `2 pi`.
+/// strictly CCW ordered (gaps sum to one revolution) with every gap in `(0, pi]`. For a
+/// single robot the only gap is `2 pi` (no cones are built).
 pub(crate) fn grasp_gaps(grasps: &[GraspConfig]) -> Result<(Vec<f64>, Vec<f64>), FormationError> {
     let n = grasps.len();
     let dirs: Vec<f64> = grasps.iter().map(|g| g.point[1].atan2(g.point[0])).collect();
