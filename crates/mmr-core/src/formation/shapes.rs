@@ -34,7 +34,7 @@ impl FormationModel {
     fn robot(&self, x: &[f64], i: usize) -> Result<[f64; 6], FormationError> {
         self.check_x(x)?;
         self.layout.robot_states(x, i).ok_or(FormationError::CountMismatch {
-            what: "robot index",
+            what: "robot index (must be below the robot count)",
             expected: self.n_robots(),
             got: i,
         })
