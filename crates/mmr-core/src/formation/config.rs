@@ -224,8 +224,7 @@ impl TeamConfig {
     /// is the default one except `q3 = [0, 0]`: the hardware arm has joint 5 fixed
     /// ([`ArmModel::hardware`]), so its EE yaw relative to the arm is always 0.
     pub fn hardware() -> Self {
-        let mut robot = RobotConfig::default();
-        robot.q3 = Limits::new(0.0, 0.0);
+        let robot = RobotConfig { q3: Limits::new(0.0, 0.0), ..RobotConfig::default() };
         TeamConfig { object: ObjectConfig::hardware_plate(), robot, self_collision_margin_m: 0.0 }
     }
 
