@@ -4,10 +4,13 @@
 //!
 //! The pipeline, one module per stage, data flowing forward as plain values:
 //! [`scenario`] -> [`regions`] (targeted seeding + IRIS) -> global path -> reference ->
-//! NMPC -> simulation.
+//! NMPC -> simulation. [`formation`] is the kinematic model the planners share.
 
 #![deny(missing_docs)]
 
+/// Formation kinematic model: configuration layout, grasp constraints, Table 1 arm and
+/// RPR mapping, collision shapes and convex-cone self-collision limits.
+pub mod formation;
 pub mod geometry;
 pub mod regions;
 pub mod scenario;
