@@ -10,7 +10,7 @@ fn defaults_are_the_paper_setup_and_validate() {
     assert_eq!(t.n_robots(), 5);
     assert_eq!(t.object.vertices.len(), 5);
     for (k, g) in t.object.grasps.iter().enumerate() {
-        assert!((g.point[0].hypot(g.point[1]) - 0.30).abs() < 1e-12);
+        assert!((g.point[0].hypot(g.point[1]) - 0.35).abs() < 1e-12);
         assert!((g.angle - 2.0 * PI * k as f64 / 5.0).abs() < 1e-12);
     }
     let r = &t.robot;
@@ -21,7 +21,7 @@ fn defaults_are_the_paper_setup_and_validate() {
     let m = FormationModel::new(&t).unwrap();
     let rv = 0.15f64.hypot(0.12);
     assert!((m.r_base() - rv).abs() < 1e-15 && (m.r_v() - rv).abs() < 1e-15);
-    assert!((m.r_obj() - 0.30).abs() < 1e-12);
+    assert!((m.r_obj() - 0.35).abs() < 1e-12);
     assert!((m.r_arm() - 0.5 * (0.22 - rv)).abs() < 1e-12);
 }
 

@@ -117,10 +117,11 @@ impl ObjectConfig {
 }
 
 impl Default for ObjectConfig {
-    /// The paper's pentagon (five grasps at the vertices), circumradius 0.30 m (chosen:
-    /// the paper does not give the size).
+    /// The paper's pentagon (five grasps at the vertices), circumradius 0.35 m (chosen:
+    /// the paper does not give the size; with it the default formation is too wide for the
+    /// 1.5 m door of case 1 unless the arms turn, see scenarios/README.md).
     fn default() -> Self {
-        Self::regular_polygon(5, 0.30)
+        Self::regular_polygon(5, 0.35)
     }
 }
 
@@ -150,7 +151,7 @@ pub struct ArmRateLimits {
 
 /// One mobile manipulator ("Mobile Manipulator's Model"); all robots of a team share it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct RobotConfig {
     /// Convex base footprint `V_i` in the base frame (m): origin at the arm mount `p_i`,
     /// x along the base heading `phi_i`. The mount must be strictly inside.
@@ -207,7 +208,7 @@ impl RobotConfig {
 
 /// A team: one object and `n = object.grasps.len()` identical robots.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct TeamConfig {
     /// The carried object.
     pub object: ObjectConfig,

@@ -1,3 +1,4 @@
+use crate::formation::FormationError;
 use crate::geometry::PolygonError;
 use thiserror::Error;
 
@@ -42,6 +43,12 @@ pub enum ScenarioError {
         /// What is wrong, with the value.
         message: String,
     },
+    /// The team (robots, arm limits, object, grasps) is invalid.
+    #[error("field `team`: {source}")]
+    Team {
+        /// What is wrong, naming the sub-field.
+        source: FormationError,
+    },
     /// A start or goal pose is not in free space.
     #[error("field `{field}`: {message}")]
     NotInFreeSpace {
@@ -76,6 +83,7 @@ impl ScenarioError {
                 Some(field)
             }
             ScenarioError::Located { source, .. } => source.field(),
+            ScenarioError::Team { .. } => Some("team"),
             ScenarioError::Io { .. } | ScenarioError::Serialize(_) => None,
         }
     }

@@ -16,6 +16,7 @@ mod validate;
 pub use error::ScenarioError;
 pub use settings::{IrisSettings, PlannerSettings, RegionSettings};
 
+use crate::formation::TeamConfig;
 use crate::geometry::{ConvexPolygon, Point2};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -34,6 +35,9 @@ pub struct Scenario {
     /// Moving obstacles (may be empty).
     #[serde(default)]
     pub dynamic_obstacles: Vec<DynamicObstacle>,
+    /// The robots and the carried object (default: the paper's five MMRs around a pentagon).
+    #[serde(default)]
+    pub team: TeamConfig,
     /// Free-space decomposition settings (Algorithms 1 and 2, IRIS).
     #[serde(default)]
     pub regions: RegionSettings,

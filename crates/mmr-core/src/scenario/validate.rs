@@ -59,6 +59,7 @@ impl Scenario {
             finite(&format!("dynamic_obstacles[{i}].velocity"), &d.velocity)?;
             positive(&format!("dynamic_obstacles[{i}].radius"), d.radius)?;
         }
+        self.team.validate().map_err(|source| ScenarioError::Team { source })?;
         let r = &self.regions;
         if !(r.coverage_target.is_finite() && r.coverage_target > 0.0 && r.coverage_target <= 1.0) {
             return Err(ScenarioError::InvalidValue {
