@@ -205,11 +205,23 @@ pub fn self_collision_limits(team: &TeamConfig) -> Result<Vec<SelfCollisionLimit
     let step = (phi - plo) / (GRID as f64 - 1.0);
     let infl = 0.5 * q2max * step;
 
-    let mut out = Vec::with_capacity(n);
+    let mut out: Vec<SelfCollisionLimits> = Vec::with_capacity(n);
+    // The limits depend only on the robot's situation seen from its grasp direction: robots
+    // whose situation is a rotation of an earlier one's (every robot of a regular polygon)
+    // reuse its result instead of recomputing the grid.
+    let mut memo: Vec<(Vec<i64>, usize)> = Vec::new();
     for (i, g) in team.object.grasps.iter().enumerate() {
         let r = g.point;
         let gamma = g.angle;
         let rn = r[0].hypot(r[1]);
+        let key = situation_key(&obj, r, gamma, dirs[i], cones[i].as_ref(), rn);
+        if let Some(&(_, j)) = memo.iter().find(|(k, _)| *k == key) {
+            let mut copy = out[j].clone();
+            copy.cone = cones[i];
+            out.push(copy);
+            continue;
+        }
+        memo.push((key, i));
         // Preferred q3: base radially outward of its grasp.
         let q3_radial = geometry_wrap_near(gamma - dirs[i], 0.5 * (plo + phi));
         let (beta1, beta2) = if n >= 2 { (0.5 * gaps[(i + n - 1) % n], 0.5 * gaps[i]) } else { (PI, PI) };
@@ -357,6 +369,33 @@ pub fn self_collision_limits(team: &TeamConfig) -> Result<Vec<SelfCollisionLimit
         });
     }
     Ok(out)
+}
+
+/// A rotation-invariant fingerprint (rounded to 1e-9) of everything the limits of one
+/// robot depend on: the object polygon, the grasp and the cone, all seen in the frame of
+/// the grasp direction `dir`.
+fn situation_key(obj: &[[f64; 2]], r: [f64; 2], gamma: f64, dir: f64, cone: Option<&Cone>, rn: f64) -> Vec<i64> {
+    let (sn, cs) = (-dir).sin_cos();
+    let rot = |v: [f64; 2]| [cs * v[0] - sn * v[1], sn * v[0] + cs * v[1]];
+    let q = |x: f64| (x * 1e9).round() as i64;
+    let mut verts: Vec<(i64, i64)> = obj.iter().map(|&v| {
+        let w = rot(v);
+        (q(w[0]), q(w[1]))
+    }).collect();
+    verts.sort_unstable();
+    let rr = rot(r);
+    let mut key = vec![q(rn), q(rr[0]), q(rr[1]), q(geometry_wrap_near(gamma - dir, 0.0))];
+    match cone {
+        Some(c) => {
+            for a in [c.a_cw, c.a_ccw] {
+                let w = rot(a);
+                key.extend([q(w[0]), q(w[1])]);
+            }
+        }
+        None => key.push(i64::MIN),
+    }
+    key.extend(verts.into_iter().flat_map(|(x, y)| [x, y]));
+    key
 }
 
 /// `a` shifted by a multiple of `2 pi` to lie within `pi` of `centre`.
