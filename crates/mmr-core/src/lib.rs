@@ -3,8 +3,9 @@
 //! for Collaborative Object Transportation by Multiple Mobile Manipulators*).
 //!
 //! The pipeline, one module per stage, data flowing forward as plain values:
-//! [`scenario`] -> [`regions`] (targeted seeding + IRIS) -> global path -> reference ->
-//! NMPC -> simulation. [`formation`] is the kinematic model the planners share.
+//! [`scenario`] -> [`regions`] (targeted seeding + IRIS) -> [`global_plan`] ->
+//! [`reference`] -> NMPC -> simulation. [`sqp`] is the nonlinear-program solver both
+//! optimizations use. [`formation`] is the kinematic model the planners share.
 
 #![deny(missing_docs)]
 
@@ -12,5 +13,8 @@
 /// RPR mapping, collision shapes and convex-cone self-collision limits.
 pub mod formation;
 pub mod geometry;
+pub mod global_plan;
+pub mod reference;
 pub mod regions;
 pub mod scenario;
+pub mod sqp;
