@@ -1,0 +1,828 @@
+//! The SQP iteration: [`SqpSolver`].
+
+use std::time::Instant;
+
+use clarabel::solver::SolverStatus;
+
+use super::hessian::HessianWorkspace;
+use super::merit::{l1_violation, max_violation, MeritHistory};
+use super::problem::{NlpProblem, PatternEntry};
+use super::qp::{BoundLayout, Changed, QpSubproblem, INF_BOUND};
+use super::settings::{HessianMode, SqpSettings};
+use super::sparse::{first_non_finite, mat_t_vec, mat_vec, norm_inf, validate_pattern};
+use super::status::{IterationRecord, KktResiduals, Multipliers, SqpError, SqpResult, SqpStatus};
+
+/// IPOPT's `s_max` for the multiplier-based scaling of the KKT residuals.
+const S_MAX: f64 = 100.0;
+
+/// Sparse SQP solver with Clarabel QP subproblems.
+///
+/// Create it once per problem *shape* (dimensions and sparsity patterns) with
+/// [`SqpSolver::new`]; every buffer, the QP Hessian pattern, its symbolic factorisation and
+/// (after the first solve) the Clarabel solver are kept and reused by later
+/// [`SqpSolver::solve`] calls, e.g. for each NMPC cycle with a new start point and new
+/// problem data of the same structure. The iterations themselves do not allocate.
+pub struct SqpSolver {
+    settings: SqpSettings,
+    n: usize,
+    meq: usize,
+    mineq: usize,
+    jg_pat: Vec<PatternEntry>,
+    jh_pat: Vec<PatternEntry>,
+    jg_vals: Vec<f64>,
+    jh_vals: Vec<f64>,
+    hess: HessianWorkspace,
+    layout: Option<BoundLayout>,
+    qp: Option<QpSubproblem>,
+    eqp: Option<QpSubproblem>,
+    built_qp_settings: super::settings::QpSettings,
+    total_rebuilds: usize,
+    // iterate
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+    x: Vec<f64>,
+    xt: Vec<f64>,
+    d: Vec<f64>,
+    dsoc: Vec<f64>,
+    grad: Vec<f64>,
+    g: Vec<f64>,
+    h: Vec<f64>,
+    gt: Vec<f64>,
+    ht: Vec<f64>,
+    lam: Vec<f64>,
+    mu: Vec<f64>,
+    zl: Vec<f64>,
+    zu: Vec<f64>,
+    lam_qp: Vec<f64>,
+    mu_qp: Vec<f64>,
+    zl_qp: Vec<f64>,
+    zu_qp: Vec<f64>,
+    wn: Vec<f64>,
+    wo: Vec<f64>,
+    sv: Vec<f64>,
+    gsoc: Vec<f64>,
+    hsoc: Vec<f64>,
+    hist: MeritHistory,
+}
+
+/// Which QP produced the step.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum QpKind {
+    Normal,
+    Elastic,
+}
+
+enum StepOutcome {
+    Step { kind: QpKind, lin_viol: f64 },
+    Stop(SqpStatus),
+}
+
+impl SqpSolver {
+    /// Reads the problem's dimensions and sparsity patterns, validates them and allocates
+    /// the workspace. The Clarabel solver itself is built lazily by the first solve.
+    pub fn new<P: NlpProblem + ?Sized>(problem: &P, settings: SqpSettings) -> Result<Self, SqpError> {
+        validate_settings(&settings)?;
+        let n = problem.num_variables();
+        let meq = problem.num_equalities();
+        let mineq = problem.num_inequalities();
+        let jg_pat = problem.equality_jacobian_pattern();
+        let jh_pat = problem.inequality_jacobian_pattern();
+        validate_pattern(&jg_pat, meq, n, "equality jacobian")?;
+        validate_pattern(&jh_pat, mineq, n, "inequality jacobian")?;
+        let needs_hess = match settings.hessian {
+            HessianMode::Exact => true,
+            HessianMode::GaussNewton { constraint_curvature } => constraint_curvature,
+            HessianMode::DampedBfgs => false,
+        };
+        let hess_pat = if needs_hess { problem.hessian_pattern() } else { Vec::new() };
+        validate_pattern(&hess_pat, n, n, "hessian")?;
+        let res_pat = if matches!(settings.hessian, HessianMode::GaussNewton { .. }) {
+            let p = problem.residual_jacobian_pattern();
+            validate_pattern(&p, problem.num_residuals(), n, "residual jacobian")?;
+            p
+        } else {
+            Vec::new()
+        };
+        let hess = HessianWorkspace::new(problem, &settings, hess_pat, &jg_pat, &jh_pat, res_pat)?;
+        let z = |k: usize| vec![0.0; k];
+        Ok(Self {
+            built_qp_settings: settings.qp.clone(),
+            hist: MeritHistory::new(settings.nonmonotone_memory.max(1)),
+            settings,
+            n,
+            meq,
+            mineq,
+            jg_vals: z(jg_pat.len()),
+            jh_vals: z(jh_pat.len()),
+            jg_pat,
+            jh_pat,
+            hess,
+            layout: None,
+            qp: None,
+            eqp: None,
+            total_rebuilds: 0,
+            lower: z(n),
+            upper: z(n),
+            x: z(n),
+            xt: z(n),
+            d: z(n),
+            dsoc: z(n),
+            grad: z(n),
+            g: z(meq),
+            h: z(mineq),
+            gt: z(meq),
+            ht: z(mineq),
+            lam: z(meq),
+            mu: z(mineq),
+            zl: z(n),
+            zu: z(n),
+            lam_qp: z(meq),
+            mu_qp: z(mineq),
+            zl_qp: z(n),
+            zu_qp: z(n),
+            wn: z(n),
+            wo: z(n),
+            sv: z(n),
+            gsoc: z(meq),
+            hsoc: z(mineq),
+        })
+    }
+
+    /// The settings in use.
+    pub fn settings(&self) -> &SqpSettings {
+        &self.settings
+    }
+
+    /// Mutable settings. Changing [`SqpSettings::qp`] makes the next solve rebuild the
+    /// Clarabel solver; changing [`SqpSettings::hessian`] or
+    /// [`SqpSettings::augmented_convexification`] has no effect (they shape the workspace:
+    /// create a new solver instead).
+    pub fn settings_mut(&mut self) -> &mut SqpSettings {
+        &mut self.settings
+    }
+
+    /// Total number of Clarabel solver constructions over the lifetime of this solver.
+    pub fn qp_rebuilds_total(&self) -> usize {
+        self.total_rebuilds
+    }
+
+    /// Solves from the primal start `x0` (projected onto the bounds) with zero multipliers.
+    pub fn solve<P: NlpProblem + ?Sized>(&mut self, problem: &P, x0: &[f64]) -> Result<SqpResult, SqpError> {
+        self.solve_impl(problem, x0, None)
+    }
+
+    /// Solves from `x0` and a dual guess (e.g. the multipliers of the previous NMPC solve,
+    /// shifted). With a dual guess the start point is first tested for convergence, so a
+    /// solve started at an optimum returns after 0 iterations; the guess also gives the
+    /// first QP the curvature of the constraints.
+    pub fn solve_warm<P: NlpProblem + ?Sized>(
+        &mut self,
+        problem: &P,
+        x0: &[f64],
+        duals: &Multipliers,
+    ) -> Result<SqpResult, SqpError> {
+        self.solve_impl(problem, x0, Some(duals))
+    }
+
+    fn check_input<P: NlpProblem + ?Sized>(
+        &mut self,
+        problem: &P,
+        x0: &[f64],
+        duals: Option<&Multipliers>,
+    ) -> Result<(), SqpError> {
+        let dims = [
+            ("num_variables", self.n, problem.num_variables()),
+            ("num_equalities", self.meq, problem.num_equalities()),
+            ("num_inequalities", self.mineq, problem.num_inequalities()),
+            ("x0", self.n, x0.len()),
+        ];
+        for (what, expected, got) in dims {
+            if expected != got {
+                return Err(SqpError::DimensionMismatch { what, expected, got });
+            }
+        }
+        if let Some(i) = first_non_finite(x0) {
+            return Err(SqpError::NonFiniteInput { what: "x0", index: i });
+        }
+        if let Some(m) = duals {
+            for (what, v, len) in [
+                ("duals.eq", &m.eq, self.meq),
+                ("duals.ineq", &m.ineq, self.mineq),
+                ("duals.lower", &m.lower, self.n),
+                ("duals.upper", &m.upper, self.n),
+            ] {
+                // empty = "no guess for this block"
+                if !v.is_empty() && v.len() != len {
+                    return Err(SqpError::DimensionMismatch { what, expected: len, got: v.len() });
+                }
+                if let Some(i) = first_non_finite(v) {
+                    return Err(SqpError::NonFiniteInput { what, index: i });
+                }
+            }
+        }
+        self.lower.fill(f64::NEG_INFINITY);
+        self.upper.fill(f64::INFINITY);
+        problem.variable_bounds(&mut self.lower, &mut self.upper);
+        for j in 0..self.n {
+            let (lo, up) = (self.lower[j], self.upper[j]);
+            if lo.is_nan() || up.is_nan() || lo > up || lo >= INF_BOUND || up <= -INF_BOUND {
+                return Err(SqpError::InvalidBounds { index: j, lower: lo, upper: up });
+            }
+        }
+        Ok(())
+    }
+
+    fn solve_impl<P: NlpProblem + ?Sized>(
+        &mut self,
+        problem: &P,
+        x0: &[f64],
+        duals: Option<&Multipliers>,
+    ) -> Result<SqpResult, SqpError> {
+        let t0 = Instant::now();
+        validate_settings(&self.settings)?;
+        self.check_input(problem, x0, duals)?;
+        let s = self.settings.clone();
+        let mut rebuilds = 0usize;
+        let mut qp_solves = 0usize;
+        let mut qp_iters = 0usize;
+        let mut history = Vec::new();
+
+        // QP structure: rebuild only if the bound classification or QP settings changed
+        let layout = BoundLayout::classify(&self.lower, &self.upper);
+        if self.layout.as_ref() != Some(&layout) || self.built_qp_settings != s.qp {
+            self.qp = Some(QpSubproblem::new(
+                self.n, self.meq, self.mineq, &layout, &self.jg_pat, &self.jh_pat,
+                &self.hess.pattern, false,
+            ));
+            self.eqp = None;
+            self.layout = Some(layout);
+            self.built_qp_settings = s.qp.clone();
+        }
+        self.hess.reset();
+        self.hist.clear();
+
+        for j in 0..self.n {
+            self.x[j] = x0[j].clamp(self.lower[j], self.upper[j]);
+        }
+        let have_duals = duals.is_some();
+        self.lam.fill(0.0);
+        self.mu.fill(0.0);
+        self.zl.fill(0.0);
+        self.zu.fill(0.0);
+        if let Some(m) = duals {
+            copy_if(&mut self.lam, &m.eq);
+            copy_if(&mut self.mu, &m.ineq);
+            copy_if(&mut self.zl, &m.lower);
+            copy_if(&mut self.zu, &m.upper);
+            for v in self.mu.iter_mut().chain(self.zl.iter_mut()).chain(self.zu.iter_mut()) {
+                *v = v.max(0.0);
+            }
+        }
+
+        // evaluate at the start
+        let mut f = eval_functions(problem, &self.x, &mut self.g, &mut self.h).map_err(|c| c.at_start())?;
+        self.eval_derivatives(problem)?;
+        let mut rho = s.penalty_init;
+        if have_duals {
+            rho = rho.max(required_penalty(&self.lam, &self.mu, &s));
+        }
+        self.hist.push(f, l1_violation(&self.g, &self.h));
+        let mut kkt = self.kkt();
+        let mut iter = 0usize;
+        let mut small_steps = 0usize;
+
+        let status = if converged(&kkt, &s) {
+            SqpStatus::Converged
+        } else {
+            loop {
+                if iter >= s.max_iterations {
+                    break SqpStatus::MaxIterations;
+                }
+                // ---- QP Hessian
+                self.hess.assemble(problem, &self.x, &self.lam, &self.mu)?;
+                let (mu_ref, h_ref) = (&self.mu, &self.h);
+                let Some(conv) = self.hess.convexify(&s, &self.jg_vals, &self.jh_vals, |i| {
+                    mu_ref[i] > 0.0 || h_ref[i] >= -1e-6
+                }) else {
+                    break SqpStatus::HessianRegularizationFailed;
+                };
+                let viol0 = l1_violation(&self.g, &self.h);
+
+                // ---- step
+                let step = self.compute_step(&s, &mut rho, viol0, &mut rebuilds, &mut qp_solves, &mut qp_iters)?;
+                let (kind, lin_viol) = match step {
+                    StepOutcome::Step { kind, lin_viol } => (kind, lin_viol),
+                    StepOutcome::Stop(st) => break st,
+                };
+                if kind == QpKind::Normal {
+                    let req = required_penalty(&self.lam_qp, &self.mu_qp, &s);
+                    if rho < req {
+                        rho = req.min(s.penalty_max);
+                    }
+                }
+                let gd: f64 = self.grad.iter().zip(&self.d).map(|(a, b)| a * b).sum();
+                let dderiv = gd + rho * (lin_viol - viol0);
+                let dnorm = norm_inf(&self.d);
+                let xnorm = norm_inf(&self.x);
+
+                // ---- line search
+                let phi_ref = self.hist.reference(rho);
+                let mut alpha = 1.0;
+                let mut soc_used = false;
+                let negligible = dnorm <= 1e-14 * (1.0 + xnorm)
+                    || (dderiv >= 0.0 && dnorm <= 1e-10 * (1.0 + xnorm));
+                let dderiv = dderiv.min(0.0);
+                let ft;
+                if negligible {
+                    for j in 0..self.n {
+                        self.xt[j] = (self.x[j] + self.d[j]).clamp(self.lower[j], self.upper[j]);
+                    }
+                    match eval_functions(problem, &self.xt, &mut self.gt, &mut self.ht) {
+                        Ok(v) => ft = v,
+                        Err(_) => break SqpStatus::StepTooSmall,
+                    }
+                    small_steps += 1;
+                } else {
+                    small_steps = 0;
+                    let mut accepted: Option<f64> = None;
+                    loop {
+                        for j in 0..self.n {
+                            self.xt[j] = (self.x[j] + alpha * self.d[j]).clamp(self.lower[j], self.upper[j]);
+                        }
+                        let (phit, fval) = match eval_functions(problem, &self.xt, &mut self.gt, &mut self.ht) {
+                            Ok(v) => (v + rho * l1_violation(&self.gt, &self.ht), v),
+                            Err(_) => (f64::INFINITY, f64::NAN),
+                        };
+                        if phit <= phi_ref + s.armijo * alpha * dderiv {
+                            accepted = Some(fval);
+                            break;
+                        }
+                        if alpha == 1.0 && s.second_order_correction && self.meq + self.mineq > 0 && phit.is_finite() {
+                            if let Some(fs) = self.try_soc(problem, &s, kind, rho, phi_ref, dderiv, &mut rebuilds, &mut qp_solves, &mut qp_iters)? {
+                                accepted = Some(fs);
+                                soc_used = true;
+                                break;
+                            }
+                        }
+                        // safeguarded quadratic interpolation of φ(α)
+                        let phi0 = f + rho * viol0;
+                        let mut anew = s.backtrack_max * alpha;
+                        if phit.is_finite() {
+                            let denom = 2.0 * (phit - phi0 - dderiv * alpha);
+                            if denom > 0.0 {
+                                anew = -dderiv * alpha * alpha / denom;
+                            }
+                        }
+                        alpha = anew.clamp(s.backtrack_min * alpha, s.backtrack_max * alpha);
+                        if alpha < s.min_step {
+                            break;
+                        }
+                    }
+                    match accepted {
+                        Some(v) => ft = v,
+                        None => {
+                            break if self.infeasibility_stationary(&s) {
+                                SqpStatus::LocallyInfeasible
+                            } else {
+                                SqpStatus::LineSearchFailed
+                            };
+                        }
+                    }
+                }
+
+                // ---- accept
+                let bfgs = s.hessian == HessianMode::DampedBfgs;
+                if bfgs {
+                    self.lagrangian_grad_into_wo();
+                    for j in 0..self.n {
+                        self.sv[j] = self.xt[j] - self.x[j];
+                    }
+                }
+                std::mem::swap(&mut self.x, &mut self.xt);
+                std::mem::swap(&mut self.g, &mut self.gt);
+                std::mem::swap(&mut self.h, &mut self.ht);
+                f = ft;
+                self.lam.copy_from_slice(&self.lam_qp);
+                self.mu.copy_from_slice(&self.mu_qp);
+                self.zl.copy_from_slice(&self.zl_qp);
+                self.zu.copy_from_slice(&self.zu_qp);
+                self.eval_derivatives(problem)?;
+                if bfgs {
+                    self.lagrangian_grad(true);
+                    for j in 0..self.n {
+                        self.wn[j] -= self.wo[j];
+                    }
+                    self.hess.bfgs_update(&self.sv, &self.wn);
+                }
+                self.hist.push(f, l1_violation(&self.g, &self.h));
+                iter += 1;
+                kkt = self.kkt();
+                if s.record_history || s.verbose {
+                    let rec = IterationRecord {
+                        iter,
+                        step: if soc_used || negligible { 1.0 } else { alpha },
+                        soc: soc_used,
+                        elastic: kind == QpKind::Elastic,
+                        objective: f,
+                        feasibility: kkt.feasibility,
+                        stationarity: kkt.stationarity_scaled,
+                        penalty: rho,
+                        hessian_shift: conv.delta,
+                        step_norm: dnorm,
+                    };
+                    if s.verbose {
+                        eprintln!(
+                            "sqp {:4} f={:+.10e} feas={:.2e} stat={:.2e} compl={:.2e} step={:.3e}{}{} |d|={:.2e} rho={:.1e} sigma={:.1e} delta={:.1e}",
+                            iter, f, kkt.feasibility, kkt.stationarity_scaled, kkt.complementarity_scaled,
+                            rec.step, if soc_used { " soc" } else { "" }, if rec.elastic { " elastic" } else { "" },
+                            dnorm, rho, conv.sigma, conv.delta
+                        );
+                    }
+                    if s.record_history {
+                        history.push(rec);
+                    }
+                }
+                if converged(&kkt, &s) {
+                    break SqpStatus::Converged;
+                }
+                if small_steps >= 3 {
+                    break if self.infeasibility_stationary(&s) {
+                        SqpStatus::LocallyInfeasible
+                    } else {
+                        SqpStatus::StepTooSmall
+                    };
+                }
+                if kkt.feasibility > s.tol_feasibility && self.infeasibility_stationary(&s) {
+                    break SqpStatus::LocallyInfeasible;
+                }
+            }
+        };
+        self.total_rebuilds += rebuilds;
+        Ok(SqpResult {
+            status,
+            x: self.x.clone(),
+            objective: f,
+            multipliers: Multipliers {
+                eq: self.lam.clone(),
+                ineq: self.mu.clone(),
+                lower: self.zl.clone(),
+                upper: self.zu.clone(),
+            },
+            iterations: iter,
+            qp_solves,
+            qp_iterations: qp_iters,
+            qp_rebuilds: rebuilds,
+            residuals: kkt,
+            penalty: rho,
+            solve_time: t0.elapsed(),
+            history,
+        })
+    }
+
+    /// Loads the QP data and solves the (normal, else elastic) step QP. Fills `d` and the
+    /// `*_qp` multipliers.
+    #[allow(clippy::too_many_arguments)]
+    fn compute_step(
+        &mut self,
+        s: &SqpSettings,
+        rho: &mut f64,
+        viol0: f64,
+        rebuilds: &mut usize,
+        qp_solves: &mut usize,
+        qp_iters: &mut usize,
+    ) -> Result<StepOutcome, SqpError> {
+        let Some(qp) = self.qp.as_mut() else {
+            return Ok(StepOutcome::Stop(SqpStatus::QpFailed(SolverStatus::Unsolved)));
+        };
+        qp.set_hessian(&self.hess.values);
+        qp.set_jacobians(&self.jg_vals, &self.jh_vals);
+        qp.set_q(&self.grad, 0.0);
+        qp.set_b(&self.g, &self.h, &self.x, &self.lower, &self.upper);
+        let out = qp.solve(&s.qp, Changed::ALL)?;
+        *rebuilds += out.rebuilds;
+        *qp_solves += 1;
+        *qp_iters += out.iterations as usize;
+        match out.status {
+            SolverStatus::Solved => {}
+            SolverStatus::AlmostSolved if s.qp.accept_almost_solved => {}
+            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+                return self.elastic_step(s, rho, viol0, rebuilds, qp_solves, qp_iters);
+            }
+            st => return Ok(StepOutcome::Stop(SqpStatus::QpFailed(st))),
+        }
+        qp.extract(&mut self.d, &mut self.lam_qp, &mut self.mu_qp, &mut self.zl_qp, &mut self.zu_qp);
+        Ok(StepOutcome::Step { kind: QpKind::Normal, lin_viol: 0.0 })
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn elastic_step(
+        &mut self,
+        s: &SqpSettings,
+        rho: &mut f64,
+        viol0: f64,
+        rebuilds: &mut usize,
+        qp_solves: &mut usize,
+        qp_iters: &mut usize,
+    ) -> Result<StepOutcome, SqpError> {
+        if self.eqp.is_none() {
+            if let Some(layout) = self.layout.as_ref() {
+                self.eqp = Some(QpSubproblem::new(
+                    self.n, self.meq, self.mineq, layout, &self.jg_pat, &self.jh_pat,
+                    &self.hess.pattern, true,
+                ));
+            }
+        }
+        let Some(eqp) = self.eqp.as_mut() else {
+            return Ok(StepOutcome::Stop(SqpStatus::QpFailed(SolverStatus::Unsolved)));
+        };
+        eqp.set_hessian(&self.hess.values);
+        eqp.set_jacobians(&self.jg_vals, &self.jh_vals);
+        eqp.set_b(&self.g, &self.h, &self.x, &self.lower, &self.upper);
+        let infeasible_stationary = self.infeasibility_stationary(s);
+        let Some(eqp) = self.eqp.as_mut() else {
+            return Ok(StepOutcome::Stop(SqpStatus::QpFailed(SolverStatus::Unsolved)));
+        };
+        let mut rho_e = rho.max(s.elastic_penalty_init * norm_inf(&self.grad).max(1.0)).min(s.penalty_max);
+        let mut changed = Changed::ALL;
+        loop {
+            eqp.set_q(&self.grad, rho_e);
+            let out = eqp.solve(&s.qp, changed)?;
+            changed = Changed::Q;
+            *rebuilds += out.rebuilds;
+            *qp_solves += 1;
+            *qp_iters += out.iterations as usize;
+            let ok = out.status == SolverStatus::Solved
+                || (s.qp.accept_almost_solved && out.status == SolverStatus::AlmostSolved);
+            if !ok {
+                return Ok(StepOutcome::Stop(SqpStatus::QpFailed(out.status)));
+            }
+            let lin_viol = eqp.slack_sum();
+            let reduction = viol0 - lin_viol;
+            let enough = lin_viol <= s.tol_feasibility || reduction >= 0.1 * viol0;
+            if enough || rho_e >= s.penalty_max {
+                let no_progress = reduction <= 1e-6 * viol0.max(1.0) || infeasible_stationary;
+                if !enough && no_progress && viol0 > s.tol_feasibility {
+                    return Ok(StepOutcome::Stop(SqpStatus::LocallyInfeasible));
+                }
+                eqp.extract(&mut self.d, &mut self.lam_qp, &mut self.mu_qp, &mut self.zl_qp, &mut self.zu_qp);
+                *rho = rho_e;
+                return Ok(StepOutcome::Step { kind: QpKind::Elastic, lin_viol });
+            }
+            rho_e = (rho_e * s.elastic_penalty_increase).min(s.penalty_max);
+        }
+    }
+
+    /// Second-order correction: re-solve the QP with the constraint constants
+    /// `c(x + d) - J d` (only `b` changes). Returns the objective if `x + d_soc` passes the
+    /// Armijo test; on success `xt`, `gt`, `ht` hold the corrected point.
+    #[allow(clippy::too_many_arguments)]
+    fn try_soc<P: NlpProblem + ?Sized>(
+        &mut self,
+        problem: &P,
+        s: &SqpSettings,
+        kind: QpKind,
+        rho: f64,
+        phi_ref: f64,
+        dderiv: f64,
+        rebuilds: &mut usize,
+        qp_solves: &mut usize,
+        qp_iters: &mut usize,
+    ) -> Result<Option<f64>, SqpError> {
+        // constants: c(x+d) - J d  (gt/ht currently hold c at x + d)
+        self.gsoc.copy_from_slice(&self.gt);
+        self.hsoc.copy_from_slice(&self.ht);
+        let mut tmp_g = std::mem::take(&mut self.gt);
+        let mut tmp_h = std::mem::take(&mut self.ht);
+        tmp_g.fill(0.0);
+        tmp_h.fill(0.0);
+        mat_vec(&self.jg_pat, &self.jg_vals, &self.d, &mut tmp_g);
+        mat_vec(&self.jh_pat, &self.jh_vals, &self.d, &mut tmp_h);
+        for i in 0..self.meq {
+            self.gsoc[i] -= tmp_g[i];
+        }
+        for i in 0..self.mineq {
+            self.hsoc[i] -= tmp_h[i];
+        }
+        self.gt = tmp_g;
+        self.ht = tmp_h;
+        let qp = match kind {
+            QpKind::Normal => self.qp.as_mut(),
+            QpKind::Elastic => self.eqp.as_mut(),
+        };
+        let Some(qp) = qp else {
+            return Ok(None);
+        };
+        qp.set_b(&self.gsoc, &self.hsoc, &self.x, &self.lower, &self.upper);
+        let out = qp.solve(&s.qp, Changed::B)?;
+        *rebuilds += out.rebuilds;
+        *qp_solves += 1;
+        *qp_iters += out.iterations as usize;
+        let ok = out.status == SolverStatus::Solved
+            || (s.qp.accept_almost_solved && out.status == SolverStatus::AlmostSolved);
+        if !ok {
+            return Ok(None);
+        }
+        let y = qp.y();
+        self.dsoc.copy_from_slice(&y[..self.n]);
+        for j in 0..self.n {
+            self.xt[j] = (self.x[j] + self.dsoc[j]).clamp(self.lower[j], self.upper[j]);
+        }
+        match eval_functions(problem, &self.xt, &mut self.gt, &mut self.ht) {
+            Ok(fs) => {
+                let phis = fs + rho * l1_violation(&self.gt, &self.ht);
+                if phis <= phi_ref + s.armijo * dderiv {
+                    Ok(Some(fs))
+                } else {
+                    Ok(None)
+                }
+            }
+            Err(_) => Ok(None),
+        }
+    }
+
+    fn eval_derivatives<P: NlpProblem + ?Sized>(&mut self, problem: &P) -> Result<(), SqpError> {
+        self.grad.fill(0.0);
+        problem.gradient(&self.x, &mut self.grad);
+        if let Some(i) = first_non_finite(&self.grad) {
+            return Err(SqpError::NonFiniteEvaluation { callback: "gradient", index: i });
+        }
+        self.jg_vals.fill(0.0);
+        problem.equality_jacobian_values(&self.x, &mut self.jg_vals);
+        if let Some(i) = first_non_finite(&self.jg_vals) {
+            return Err(SqpError::NonFiniteEvaluation { callback: "equality_jacobian_values", index: i });
+        }
+        self.jh_vals.fill(0.0);
+        problem.inequality_jacobian_values(&self.x, &mut self.jh_vals);
+        if let Some(i) = first_non_finite(&self.jh_vals) {
+            return Err(SqpError::NonFiniteEvaluation { callback: "inequality_jacobian_values", index: i });
+        }
+        Ok(())
+    }
+
+    /// `wn = ∇f + J_gᵀλ + J_hᵀμ` (plus `- z_l + z_u` if `bounds`) at the current point.
+    fn lagrangian_grad(&mut self, bounds: bool) {
+        self.wn.copy_from_slice(&self.grad);
+        mat_t_vec(&self.jg_pat, &self.jg_vals, &self.lam, &mut self.wn);
+        mat_t_vec(&self.jh_pat, &self.jh_vals, &self.mu, &mut self.wn);
+        if bounds {
+            for j in 0..self.n {
+                self.wn[j] += self.zu[j] - self.zl[j];
+            }
+        }
+    }
+
+    /// `wo = ∇f + J_gᵀλ_qp + J_hᵀμ_qp - z_l,qp + z_u,qp` at the current (old) point.
+    fn lagrangian_grad_into_wo(&mut self) {
+        self.wo.copy_from_slice(&self.grad);
+        mat_t_vec(&self.jg_pat, &self.jg_vals, &self.lam_qp, &mut self.wo);
+        mat_t_vec(&self.jh_pat, &self.jh_vals, &self.mu_qp, &mut self.wo);
+        for j in 0..self.n {
+            self.wo[j] += self.zu_qp[j] - self.zl_qp[j];
+        }
+    }
+
+    fn kkt(&mut self) -> KktResiduals {
+        self.lagrangian_grad(true);
+        let stat = norm_inf(&self.wn);
+        let mut compl: f64 = 0.0;
+        for i in 0..self.mineq {
+            compl = compl.max((self.mu[i] * self.h[i]).abs());
+        }
+        for j in 0..self.n {
+            if self.lower[j] > -INF_BOUND {
+                compl = compl.max(self.zl[j] * (self.x[j] - self.lower[j]).abs());
+            }
+            if self.upper[j] < INF_BOUND {
+                compl = compl.max(self.zu[j] * (self.upper[j] - self.x[j]).abs());
+            }
+        }
+        let l1 = |v: &[f64]| v.iter().map(|a| a.abs()).sum::<f64>();
+        let nm = (self.meq + self.mineq + 2 * self.n).max(1) as f64;
+        let s_d = (S_MAX.max((l1(&self.lam) + l1(&self.mu) + l1(&self.zl) + l1(&self.zu)) / nm)) / S_MAX;
+        let nc = (self.mineq + 2 * self.n).max(1) as f64;
+        let s_c = (S_MAX.max((l1(&self.mu) + l1(&self.zl) + l1(&self.zu)) / nc)) / S_MAX;
+        KktResiduals {
+            stationarity: stat,
+            stationarity_scaled: stat / s_d,
+            feasibility: max_violation(&self.g, &self.h),
+            complementarity: compl,
+            complementarity_scaled: compl / s_c,
+        }
+    }
+
+    /// Is the current point (nearly) a stationary point of the l1 infeasibility over the
+    /// bounds? Uses the projected gradient of `Σ|gᵢ| + Σ max(hᵢ, 0)`.
+    fn infeasibility_stationary(&mut self, s: &SqpSettings) -> bool {
+        let viol = l1_violation(&self.g, &self.h);
+        if max_violation(&self.g, &self.h) <= s.tol_feasibility {
+            return false;
+        }
+        // wn = J_gᵀ sign(g) + J_hᵀ [h > 0]
+        self.wn.fill(0.0);
+        self.gsoc.iter_mut().zip(&self.g).for_each(|(w, &v)| {
+            *w = if v > 0.0 { 1.0 } else if v < 0.0 { -1.0 } else { 0.0 }
+        });
+        self.hsoc.iter_mut().zip(&self.h).for_each(|(w, &v)| *w = if v > 0.0 { 1.0 } else { 0.0 });
+        mat_t_vec(&self.jg_pat, &self.jg_vals, &self.gsoc, &mut self.wn);
+        mat_t_vec(&self.jh_pat, &self.jh_vals, &self.hsoc, &mut self.wn);
+        let mut pg: f64 = 0.0;
+        for j in 0..self.n {
+            let xn = (self.x[j] - self.wn[j]).clamp(self.lower[j], self.upper[j]);
+            pg = pg.max((xn - self.x[j]).abs());
+        }
+        pg <= s.tol_infeasibility_stationarity * viol.max(1.0)
+    }
+}
+
+fn copy_if(dst: &mut [f64], src: &[f64]) {
+    if src.len() == dst.len() {
+        dst.copy_from_slice(src);
+    }
+}
+
+fn converged(k: &KktResiduals, s: &SqpSettings) -> bool {
+    k.stationarity_scaled <= s.tol_stationarity
+        && k.feasibility <= s.tol_feasibility
+        && k.complementarity_scaled <= s.tol_complementarity
+}
+
+fn required_penalty(lam: &[f64], mu: &[f64], s: &SqpSettings) -> f64 {
+    let m = norm_inf(lam).max(norm_inf(mu));
+    (1.0 + s.penalty_margin) * m + s.penalty_margin
+}
+
+/// Name of a value callback that returned a non-finite number.
+#[derive(Debug, Clone, Copy)]
+struct NonFinite {
+    callback: &'static str,
+    index: usize,
+}
+
+impl NonFinite {
+    fn at_start(self) -> SqpError {
+        SqpError::NonFiniteEvaluation { callback: self.callback, index: self.index }
+    }
+}
+
+/// Evaluates `f`, `g`, `h`; reports the first non-finite output.
+fn eval_functions<P: NlpProblem + ?Sized>(
+    problem: &P,
+    x: &[f64],
+    g: &mut [f64],
+    h: &mut [f64],
+) -> Result<f64, NonFinite> {
+    let f = problem.objective(x);
+    if !f.is_finite() {
+        return Err(NonFinite { callback: "objective", index: 0 });
+    }
+    g.fill(0.0);
+    problem.equalities(x, g);
+    if let Some(i) = first_non_finite(g) {
+        return Err(NonFinite { callback: "equalities", index: i });
+    }
+    h.fill(0.0);
+    problem.inequalities(x, h);
+    if let Some(i) = first_non_finite(h) {
+        return Err(NonFinite { callback: "inequalities", index: i });
+    }
+    Ok(f)
+}
+
+fn validate_settings(s: &SqpSettings) -> Result<(), SqpError> {
+    let pos = |name: &'static str, v: f64| {
+        if v > 0.0 && v.is_finite() {
+            Ok(())
+        } else {
+            Err(SqpError::InvalidSettings { name, reason: "must be positive and finite" })
+        }
+    };
+    pos("tol_stationarity", s.tol_stationarity)?;
+    pos("tol_feasibility", s.tol_feasibility)?;
+    pos("tol_complementarity", s.tol_complementarity)?;
+    pos("reg_first", s.reg_first)?;
+    pos("reg_min", s.reg_min)?;
+    pos("reg_max", s.reg_max)?;
+    pos("penalty_init", s.penalty_init)?;
+    pos("penalty_max", s.penalty_max)?;
+    pos("min_step", s.min_step)?;
+    pos("augmented_max_factor", s.augmented_max_factor)?;
+    if !(s.reg_increase > 1.0) {
+        return Err(SqpError::InvalidSettings { name: "reg_increase", reason: "must be > 1" });
+    }
+    if !(s.elastic_penalty_increase > 1.0) {
+        return Err(SqpError::InvalidSettings { name: "elastic_penalty_increase", reason: "must be > 1" });
+    }
+    if !(s.armijo > 0.0 && s.armijo < 0.5) {
+        return Err(SqpError::InvalidSettings { name: "armijo", reason: "must lie in (0, 0.5)" });
+    }
+    if !(s.backtrack_min > 0.0 && s.backtrack_min <= s.backtrack_max && s.backtrack_max < 1.0) {
+        return Err(SqpError::InvalidSettings {
+            name: "backtrack_min/backtrack_max",
+            reason: "need 0 < backtrack_min <= backtrack_max < 1",
+        });
+    }
+    if s.nonmonotone_memory == 0 {
+        return Err(SqpError::InvalidSettings { name: "nonmonotone_memory", reason: "must be >= 1" });
+    }
+    Ok(())
+}
