@@ -95,16 +95,18 @@ pub(crate) struct QpSubproblem {
     jg_pos: Vec<usize>,
     jh_pos: Vec<usize>,
     solver: Option<DefaultSolver<f64>>,
+    /// Tolerance the solver currently runs with.
+    tol: f64,
 }
 
-fn clarabel_settings(s: &QpSettings) -> DefaultSettings<f64> {
+fn clarabel_settings(s: &QpSettings, tol: f64) -> DefaultSettings<f64> {
     let mut c = DefaultSettings::<f64>::default();
     c.verbose = s.verbose;
     c.presolve_enable = false;
     c.input_sparse_dropzeros = false;
-    c.tol_feas = s.tol_feas;
-    c.tol_gap_abs = s.tol_gap_abs;
-    c.tol_gap_rel = s.tol_gap_rel;
+    c.tol_feas = tol.min(s.tol_feas);
+    c.tol_gap_abs = tol.min(s.tol_gap_abs);
+    c.tol_gap_rel = tol.min(s.tol_gap_rel);
     c.max_iter = s.max_iter;
     c.iterative_refinement_enable = s.iterative_refinement_enable;
     c.iterative_refinement_reltol = s.iterative_refinement_reltol;
@@ -209,6 +211,7 @@ impl QpSubproblem {
             jg_pos,
             jh_pos,
             solver: None,
+            tol: f64::INFINITY,
         }
     }
 
@@ -262,7 +265,7 @@ impl QpSubproblem {
             &self.a,
             &self.b,
             &self.cones,
-            clarabel_settings(settings),
+            clarabel_settings(settings, self.tol),
         )
         .map_err(|e| SqpError::QpSetup(e.to_string()))?;
         self.solver = Some(s);
@@ -288,7 +291,18 @@ impl QpSubproblem {
     /// Solves the QP with the current data. Reuses the Clarabel solver via data updates
     /// when possible; rebuilds it (fresh equilibration) if the updates are refused or the
     /// solve fails numerically, once.
-    pub fn solve(&mut self, settings: &QpSettings, changed: Changed) -> Result<QpOutcome, SqpError> {
+    ///
+    /// `tol` caps Clarabel's `tol_feas`/`tol_gap_*` (adaptive accuracy); a change of the
+    /// cap is passed on with `update_settings`.
+    pub fn solve(&mut self, settings: &QpSettings, changed: Changed, tol: f64) -> Result<QpOutcome, SqpError> {
+        if tol != self.tol {
+            self.tol = tol;
+            if let Some(s) = self.solver.as_mut() {
+                if s.update_settings(clarabel_settings(settings, tol)).is_err() {
+                    self.solver = None;
+                }
+            }
+        }
         let mut rebuilds = 0;
         if !self.push_updates(changed) {
             self.build(settings)?;

@@ -20,17 +20,24 @@ pub enum HessianMode {
 
 /// Settings of the Clarabel QP subproblem solver.
 ///
-/// Tolerances are looser than Clarabel's own defaults (`1e-8`): the SQP tolerances decide
-/// convergence, and Clarabel's interior-point iterates usually end well below the
-/// tolerance that stopped them.
+/// QP accuracy is adaptive: far from a solution the QPs are solved only to the loose
+/// tolerances below (looser than the SQP tolerances, which saves interior-point
+/// iterations); as the SQP converges the cap is tightened to `0.01 ×` the current KKT
+/// error (rounded down to a power of ten), but not below [`QpSettings::tol_min`], so
+/// that QP inaccuracy never limits the attainable SQP accuracy.
 #[derive(Clone, Debug, PartialEq)]
 pub struct QpSettings {
-    /// Clarabel `tol_feas` (relative primal/dual residual). Default `1e-7`.
+    /// Loosest Clarabel `tol_feas` (relative primal/dual residual). Default `1e-6`.
     pub tol_feas: f64,
-    /// Clarabel `tol_gap_abs`. Default `1e-7`.
+    /// Loosest Clarabel `tol_gap_abs`. Default `1e-6`.
     pub tol_gap_abs: f64,
-    /// Clarabel `tol_gap_rel`. Default `1e-7`.
+    /// Loosest Clarabel `tol_gap_rel`. Default `1e-6`.
     pub tol_gap_rel: f64,
+    /// Tightest tolerance the adaptive rule may ask for. Default `1e-10`.
+    pub tol_min: f64,
+    /// Adapt the QP tolerance to the SQP progress (see above). When `false` the QPs always
+    /// use `tol_feas`/`tol_gap_*`. Default `true`.
+    pub adaptive_tolerance: bool,
     /// Clarabel `max_iter`. Default `100`.
     pub max_iter: u32,
     /// Clarabel `iterative_refinement_enable`. Default `true`.
@@ -55,9 +62,11 @@ pub struct QpSettings {
 impl Default for QpSettings {
     fn default() -> Self {
         Self {
-            tol_feas: 1e-7,
-            tol_gap_abs: 1e-7,
-            tol_gap_rel: 1e-7,
+            tol_feas: 1e-6,
+            tol_gap_abs: 1e-6,
+            tol_gap_rel: 1e-6,
+            tol_min: 1e-10,
+            adaptive_tolerance: true,
             max_iter: 100,
             iterative_refinement_enable: true,
             iterative_refinement_reltol: 1e-12,

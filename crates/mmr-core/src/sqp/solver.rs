@@ -63,6 +63,7 @@ pub struct SqpSolver {
     gsoc: Vec<f64>,
     hsoc: Vec<f64>,
     hist: MeritHistory,
+    qp_tol: f64,
 }
 
 /// Which QP produced the step.
@@ -145,6 +146,7 @@ impl SqpSolver {
             sv: z(n),
             gsoc: z(meq),
             hsoc: z(mineq),
+            qp_tol: f64::INFINITY,
         })
     }
 
@@ -307,6 +309,7 @@ impl SqpSolver {
                     break SqpStatus::HessianRegularizationFailed;
                 };
                 let viol0 = l1_violation(&self.g, &self.h);
+                self.qp_tol = qp_tolerance(&kkt, &s);
 
                 // ---- step
                 let step = self.compute_step(&s, &mut rho, viol0, &mut rebuilds, &mut qp_solves, &mut qp_iters)?;
@@ -498,7 +501,7 @@ impl SqpSolver {
         qp.set_jacobians(&self.jg_vals, &self.jh_vals);
         qp.set_q(&self.grad, 0.0);
         qp.set_b(&self.g, &self.h, &self.x, &self.lower, &self.upper);
-        let out = qp.solve(&s.qp, Changed::ALL)?;
+        let out = qp.solve(&s.qp, Changed::ALL, self.qp_tol)?;
         *rebuilds += out.rebuilds;
         *qp_solves += 1;
         *qp_iters += out.iterations as usize;
@@ -546,7 +549,7 @@ impl SqpSolver {
         let mut changed = Changed::ALL;
         loop {
             eqp.set_q(&self.grad, rho_e);
-            let out = eqp.solve(&s.qp, changed)?;
+            let out = eqp.solve(&s.qp, changed, self.qp_tol)?;
             changed = Changed::Q;
             *rebuilds += out.rebuilds;
             *qp_solves += 1;
@@ -613,7 +616,7 @@ impl SqpSolver {
             return Ok(None);
         };
         qp.set_b(&self.gsoc, &self.hsoc, &self.x, &self.lower, &self.upper);
-        let out = qp.solve(&s.qp, Changed::B)?;
+        let out = qp.solve(&s.qp, Changed::B, self.qp_tol)?;
         *rebuilds += out.rebuilds;
         *qp_solves += 1;
         *qp_iters += out.iterations as usize;
@@ -738,6 +741,21 @@ fn copy_if(dst: &mut [f64], src: &[f64]) {
     if src.len() == dst.len() {
         dst.copy_from_slice(src);
     }
+}
+
+/// Adaptive QP accuracy: `0.01 ×` the KKT error, as a power of ten, within
+/// `[qp.tol_min, loosest QP tolerance]`.
+fn qp_tolerance(k: &KktResiduals, s: &SqpSettings) -> f64 {
+    let loose = s.qp.tol_feas.max(s.qp.tol_gap_abs).max(s.qp.tol_gap_rel);
+    if !s.qp.adaptive_tolerance {
+        return loose;
+    }
+    let err = k.stationarity_scaled.max(k.feasibility).max(k.complementarity_scaled);
+    let t = 0.01 * err;
+    if !(t > 0.0) || !t.is_finite() {
+        return s.qp.tol_min.min(loose);
+    }
+    10f64.powf(t.log10().floor()).clamp(s.qp.tol_min.min(loose), loose)
 }
 
 fn converged(k: &KktResiduals, s: &SqpSettings) -> bool {
