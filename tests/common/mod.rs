@@ -2,6 +2,9 @@
 //! small-problem wrapper), written in the `h(x) <= 0` convention of `NlpProblem`.
 #![allow(dead_code)]
 
+pub mod chain;
+pub mod nmpc;
+
 use mmr_core::sqp::{NlpProblem, PatternEntry};
 
 const INF: f64 = f64::INFINITY;

@@ -313,6 +313,37 @@ impl HessianWorkspace {
         None
     }
 
+    /// More diagonal shift after the QP turned out unbounded (numerically flat model).
+    pub fn bump(&mut self, settings: &SqpSettings, sigma: f64) -> Option<Convexification> {
+        let mut delta = self.last_delta.max(settings.reg_first) * 100.0;
+        while delta <= settings.reg_max {
+            if self.try_pd(sigma, delta) {
+                self.last_delta = delta;
+                return Some(Convexification { sigma, delta });
+            }
+            delta *= settings.reg_increase;
+        }
+        None
+    }
+
+    /// Weight (0 or 1) of inequality row `i` in the last augmented convexification.
+    pub fn active_weight(&self, i: usize) -> f64 {
+        self.active.get(i).copied().unwrap_or(0.0)
+    }
+
+    /// `dᵀ H d` with the unconvexified Hessian `H`.
+    pub fn base_quad(&self, d: &[f64]) -> f64 {
+        let mut q = 0.0;
+        for j in 0..self.n {
+            for k in self.pattern.colptr[j]..self.pattern.colptr[j + 1] {
+                let i = self.pattern.rowval[k];
+                let t = self.base[k] * d[i] * d[j];
+                q += if i == j { t } else { 2.0 * t };
+            }
+        }
+        q
+    }
+
     fn try_pd(&mut self, sigma: f64, delta: f64) -> bool {
         for k in 0..self.values.len() {
             self.values[k] = self.base[k] + if sigma != 0.0 { sigma * self.aug[k] } else { 0.0 };

@@ -347,7 +347,17 @@ impl QpSubproblem {
     }
 
     /// Copies the step and the multipliers out of the last solution.
-    pub fn extract(&self, d: &mut [f64], lam: &mut [f64], mu: &mut [f64], zl: &mut [f64], zu: &mut [f64]) {
+    /// `slack` receives the QP slacks `-h - J_h d (+ t)` of the inequality rows.
+    #[allow(clippy::too_many_arguments)]
+    pub fn extract(
+        &self,
+        d: &mut [f64],
+        lam: &mut [f64],
+        mu: &mut [f64],
+        slack: &mut [f64],
+        zl: &mut [f64],
+        zu: &mut [f64],
+    ) {
         let Some(s) = self.solver.as_ref() else {
             return;
         };
@@ -356,6 +366,9 @@ impl QpSubproblem {
         lam.copy_from_slice(&z[..self.meq]);
         for (i, m) in mu.iter_mut().enumerate() {
             *m = z[self.r_ineq + i].max(0.0);
+        }
+        for (i, sl) in slack.iter_mut().enumerate() {
+            *sl = s.solution.s[self.r_ineq + i];
         }
         zl.fill(0.0);
         zu.fill(0.0);

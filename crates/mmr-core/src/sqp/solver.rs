@@ -64,6 +64,7 @@ pub struct SqpSolver {
     hsoc: Vec<f64>,
     hist: MeritHistory,
     qp_tol: f64,
+    slack_qp: Vec<f64>,
 }
 
 /// Which QP produced the step.
@@ -75,6 +76,8 @@ enum QpKind {
 
 enum StepOutcome {
     Step { kind: QpKind, lin_viol: f64 },
+    /// Clarabel found the QP unbounded (model too flat): more regularisation needed.
+    Unbounded,
     Stop(SqpStatus),
 }
 
@@ -147,6 +150,7 @@ impl SqpSolver {
             gsoc: z(meq),
             hsoc: z(mineq),
             qp_tol: f64::INFINITY,
+            slack_qp: z(mineq),
         })
     }
 
@@ -302,28 +306,55 @@ impl SqpSolver {
                 }
                 // ---- QP Hessian
                 self.hess.assemble(problem, &self.x, &self.lam, &self.mu)?;
+                // predicted-active inequalities: multiplier larger than the distance to the
+                // boundary (interior-point QP multipliers of inactive rows are tiny, not 0)
                 let (mu_ref, h_ref) = (&self.mu, &self.h);
-                let Some(conv) = self.hess.convexify(&s, &self.jg_vals, &self.jh_vals, |i| {
-                    mu_ref[i] > 0.0 || h_ref[i] >= -1e-6
+                let Some(mut conv) = self.hess.convexify(&s, &self.jg_vals, &self.jh_vals, |i| {
+                    mu_ref[i] > -h_ref[i]
                 }) else {
                     break SqpStatus::HessianRegularizationFailed;
                 };
                 let viol0 = l1_violation(&self.g, &self.h);
-                self.qp_tol = qp_tolerance(&kkt, &s);
+                self.qp_tol = qp_tolerance(&kkt, &s, have_duals || iter > 0);
 
-                // ---- step
-                let step = self.compute_step(&s, &mut rho, viol0, &mut rebuilds, &mut qp_solves, &mut qp_iters)?;
+                // ---- step (more regularisation while the QP is unbounded)
+                let mut bumps = 0;
+                let step = loop {
+                    match self.compute_step(&s, &mut rho, viol0, &mut rebuilds, &mut qp_solves, &mut qp_iters)? {
+                        StepOutcome::Unbounded if bumps < 6 => {
+                            bumps += 1;
+                            match self.hess.bump(&s, conv.sigma) {
+                                Some(c) => conv = c,
+                                None => break StepOutcome::Stop(SqpStatus::HessianRegularizationFailed),
+                            }
+                        }
+                        StepOutcome::Unbounded => {
+                            break StepOutcome::Stop(SqpStatus::QpFailed(SolverStatus::DualInfeasible))
+                        }
+                        other => break other,
+                    }
+                };
                 let (kind, lin_viol) = match step {
                     StepOutcome::Step { kind, lin_viol } => (kind, lin_viol),
                     StepOutcome::Stop(st) => break st,
+                    StepOutcome::Unbounded => break SqpStatus::QpFailed(SolverStatus::DualInfeasible),
                 };
+                if conv.sigma > 0.0 {
+                    self.correct_multipliers(conv.sigma);
+                }
+                let gd: f64 = self.grad.iter().zip(&self.d).map(|(a, b)| a * b).sum();
                 if kind == QpKind::Normal {
-                    let req = required_penalty(&self.lam_qp, &self.mu_qp, &s);
+                    // ρ >= (1+m)‖(λ, μ)‖∞ + m, and large enough for a positive predicted
+                    // reduction of the model with the unconvexified curvature (NW 18.36)
+                    let mut req = required_penalty(&self.lam_qp, &self.mu_qp, &s);
+                    if max_violation(&self.g, &self.h) > s.tol_feasibility {
+                        let dhd = self.hess.base_quad(&self.d).max(0.0);
+                        req = req.max((gd + 0.5 * dhd) / (0.9 * viol0));
+                    }
                     if rho < req {
                         rho = req.min(s.penalty_max);
                     }
                 }
-                let gd: f64 = self.grad.iter().zip(&self.d).map(|(a, b)| a * b).sum();
                 let dderiv = gd + rho * (lin_viol - viol0);
                 let dnorm = norm_inf(&self.d);
                 let xnorm = norm_inf(&self.x);
@@ -384,6 +415,12 @@ impl SqpSolver {
                     match accepted {
                         Some(v) => ft = v,
                         None => {
+                            if s.verbose {
+                                eprintln!(
+                                    "sqp line search failed: D={dderiv:.3e} gᵀd={gd:.3e} rho={rho:.3e} viol0={viol0:.3e} |d|={dnorm:.3e} phi0={:.6e} phi_ref={phi_ref:.6e}",
+                                    f + rho * viol0
+                                );
+                            }
                             break if self.infeasibility_stationary(&s) {
                                 SqpStatus::LocallyInfeasible
                             } else {
@@ -511,9 +548,12 @@ impl SqpSolver {
             SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
                 return self.elastic_step(s, rho, viol0, rebuilds, qp_solves, qp_iters);
             }
+            SolverStatus::DualInfeasible | SolverStatus::AlmostDualInfeasible => {
+                return Ok(StepOutcome::Unbounded);
+            }
             st => return Ok(StepOutcome::Stop(SqpStatus::QpFailed(st))),
         }
-        qp.extract(&mut self.d, &mut self.lam_qp, &mut self.mu_qp, &mut self.zl_qp, &mut self.zu_qp);
+        qp.extract(&mut self.d, &mut self.lam_qp, &mut self.mu_qp, &mut self.slack_qp, &mut self.zl_qp, &mut self.zu_qp);
         Ok(StepOutcome::Step { kind: QpKind::Normal, lin_viol: 0.0 })
     }
 
@@ -556,6 +596,9 @@ impl SqpSolver {
             *qp_iters += out.iterations as usize;
             let ok = out.status == SolverStatus::Solved
                 || (s.qp.accept_almost_solved && out.status == SolverStatus::AlmostSolved);
+            if matches!(out.status, SolverStatus::DualInfeasible | SolverStatus::AlmostDualInfeasible) {
+                return Ok(StepOutcome::Unbounded);
+            }
             if !ok {
                 return Ok(StepOutcome::Stop(SqpStatus::QpFailed(out.status)));
             }
@@ -567,7 +610,7 @@ impl SqpSolver {
                 if !enough && no_progress && viol0 > s.tol_feasibility {
                     return Ok(StepOutcome::Stop(SqpStatus::LocallyInfeasible));
                 }
-                eqp.extract(&mut self.d, &mut self.lam_qp, &mut self.mu_qp, &mut self.zl_qp, &mut self.zu_qp);
+                eqp.extract(&mut self.d, &mut self.lam_qp, &mut self.mu_qp, &mut self.slack_qp, &mut self.zl_qp, &mut self.zu_qp);
                 *rho = rho_e;
                 return Ok(StepOutcome::Step { kind: QpKind::Elastic, lin_viol });
             }
@@ -640,6 +683,27 @@ impl SqpSolver {
                 }
             }
             Err(_) => Ok(None),
+        }
+    }
+
+    /// Maps the multipliers of the QP with Hessian `H + σ Jₐᵀ Jₐ` to those of the model with
+    /// Hessian `H`: `λ = λ_QP + σ J_g d`, and `μᵢ = max(0, μ_QP,i + σ (J_h d)ᵢ)` for rows of
+    /// `Jₐ` that are active in the QP solution. (Without this, at an infeasible iterate the
+    /// QP multipliers are inflated by `σ g` and would blow up the penalty and the next
+    /// Lagrangian Hessian.)
+    fn correct_multipliers(&mut self, sigma: f64) {
+        self.gsoc.fill(0.0);
+        mat_vec(&self.jg_pat, &self.jg_vals, &self.d, &mut self.gsoc);
+        for i in 0..self.meq {
+            self.lam_qp[i] += sigma * self.gsoc[i];
+        }
+        self.hsoc.fill(0.0);
+        mat_vec(&self.jh_pat, &self.jh_vals, &self.d, &mut self.hsoc);
+        for i in 0..self.mineq {
+            let w = self.hess.active_weight(i);
+            if w > 0.0 && self.mu_qp[i] > self.slack_qp[i] {
+                self.mu_qp[i] = (self.mu_qp[i] + sigma * w * self.hsoc[i]).max(0.0);
+            }
         }
     }
 
@@ -745,12 +809,19 @@ fn copy_if(dst: &mut [f64], src: &[f64]) {
 
 /// Adaptive QP accuracy: `0.01 ×` the KKT error, as a power of ten, within
 /// `[qp.tol_min, loosest QP tolerance]`.
-fn qp_tolerance(k: &KktResiduals, s: &SqpSettings) -> f64 {
+///
+/// Before the first QP of a solve without a dual guess the stationarity is unknown (the
+/// multipliers are), so only the feasibility counts then.
+fn qp_tolerance(k: &KktResiduals, s: &SqpSettings, multipliers_known: bool) -> f64 {
     let loose = s.qp.tol_feas.max(s.qp.tol_gap_abs).max(s.qp.tol_gap_rel);
     if !s.qp.adaptive_tolerance {
         return loose;
     }
-    let err = k.stationarity_scaled.max(k.feasibility).max(k.complementarity_scaled);
+    let err = if multipliers_known {
+        k.stationarity_scaled.max(k.feasibility).max(k.complementarity_scaled)
+    } else {
+        k.feasibility
+    };
     let t = 0.01 * err;
     if !(t > 0.0) || !t.is_finite() {
         return s.qp.tol_min.min(loose);
