@@ -17,4 +17,5 @@ pub mod global_plan;
 pub mod reference;
 pub mod regions;
 pub mod scenario;
+/// Sparse SQP solver for nonlinear programs (formation poses, NMPC), QP subproblems by Clarabel.
 pub mod sqp;
