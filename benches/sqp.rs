@@ -32,14 +32,18 @@ fn nmpc(c: &mut Criterion) {
         p.num_inequalities()
     );
     let x0 = p.start();
-    let mut solver = SqpSolver::new(&p, SqpSettings::default()).unwrap();
+    // SQP_VERBOSE=1 prints the iterations of the setup solves
+    let verbose = std::env::var("SQP_VERBOSE").is_ok();
+    let mut solver = SqpSolver::new(&p, SqpSettings { verbose, ..Default::default() }).unwrap();
     let res = solver.solve(&p, &x0).unwrap();
     eprintln!(
         "nmpc cold: {:?}, {} iterations, {} QPs ({} Clarabel iterations), f = {:.6}, {:?}",
         res.status, res.iterations, res.qp_solves, res.qp_iterations, res.objective, res.solve_time
     );
     assert_eq!(res.status, SqpStatus::Converged);
+    solver.settings_mut().verbose = false;
     group.bench_function("cold_start", |b| b.iter(|| black_box(solver.solve(&p, &x0).unwrap().iterations)));
+    solver.settings_mut().verbose = verbose;
 
     // receding horizon: plant at predicted stage-1 state, reference moved on, shifted warm start
     let mut p2 = common::nmpc::Nmpc::new(24, 10);
