@@ -3,6 +3,8 @@
 mod render;
 
 use clap::{Parser, Subcommand};
+use mmr_core::global_plan::{self, GlobalPlan, PlanError};
+use mmr_core::reference::{self, ReferenceTrajectory};
 use mmr_core::regions::{self, RegionError};
 use mmr_core::scenario::{Scenario, ScenarioError};
 use serde::Serialize;
@@ -21,6 +23,15 @@ enum Command {
     /// Decompose the free space into convex regions (targeted seeds + IRIS); writes
     /// DIR/regions.json and DIR/regions.svg.
     Regions {
+        /// Scenario YAML file.
+        scenario: PathBuf,
+        /// Output directory (created if missing).
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+    },
+    /// Regions, then the global plan (formations at polygon intersections, shortest path,
+    /// Bezier reference); writes DIR/plan.json and DIR/plan.svg.
+    Plan {
         /// Scenario YAML file.
         scenario: PathBuf,
         /// Output directory (created if missing).
@@ -47,6 +58,12 @@ impl From<RegionError> for Failure {
             RegionError::Scenario(s) => s.into(),
             other => Failure { code: 1, message: other.to_string() },
         }
+    }
+}
+
+impl From<PlanError> for Failure {
+    fn from(e: PlanError) -> Self {
+        Failure { code: 1, message: e.to_string() }
     }
 }
 
@@ -87,10 +104,92 @@ fn run_regions(scenario_path: &Path, out: &Path) -> Result<(), Failure> {
     Ok(())
 }
 
+#[derive(Serialize)]
+struct PlanFile<'a> {
+    scenario: &'a Scenario,
+    regions: &'a [regions::FreeRegion],
+    coverage: f64,
+    nodes: &'a [global_plan::PlanNode],
+    path: &'a [usize],
+    path_regions: &'a [usize],
+    path_length_m: f64,
+    dropped: &'a [global_plan::DroppedIntersection],
+    intersections: usize,
+    reference: Vec<[f64; 4]>,
+    reference_length_m: f64,
+    reference_duration_s: f64,
+    timings: Timings,
+}
+
+#[derive(Serialize, Clone, Copy)]
+struct Timings {
+    regions_s: f64,
+    formations_s: f64,
+    graph_s: f64,
+    reference_s: f64,
+    total_s: f64,
+}
+
+/// The offline stage: regions, plan, reference.
+pub(crate) fn offline(scenario: &Scenario) -> Result<(regions::FreeRegions, GlobalPlan, ReferenceTrajectory, f64), Failure> {
+    let free = regions::decompose(scenario)?;
+    let plan = global_plan::plan(scenario, &free)?;
+    let t = std::time::Instant::now();
+    let waypoints: Vec<[f64; 2]> = plan.path.iter().map(|&k| [plan.nodes[k].object[0], plan.nodes[k].object[1]]).collect();
+    let headings: Vec<f64> = plan.path.iter().map(|&k| plan.nodes[k].object[2]).collect();
+    let model_r_obj = mmr_core::formation::FormationModel::new(&scenario.team).map(|m| m.r_obj()).map_err(|e| Failure { code: 2, message: e.to_string() })?;
+    let reference = reference::build(
+        &waypoints,
+        &headings,
+        &free.regions,
+        model_r_obj + scenario.planner.d_safe_m,
+        scenario.planner.operating_speed_mps,
+        scenario.planner.step_s,
+    );
+    Ok((free, plan, reference, t.elapsed().as_secs_f64()))
+}
+
+fn run_plan(scenario_path: &Path, out: &Path) -> Result<(), Failure> {
+    let started = std::time::Instant::now();
+    let scenario = Scenario::from_file(scenario_path)?;
+    let (free, plan, reference, reference_s) = offline(&scenario)?;
+    let total_s = started.elapsed().as_secs_f64();
+    std::fs::create_dir_all(out).map_err(|e| io_failure(out, e))?;
+    let timings = Timings { regions_s: free.elapsed_s, formations_s: plan.timings.formations_s, graph_s: plan.timings.graph_s, reference_s, total_s };
+    let file = PlanFile {
+        scenario: &scenario,
+        regions: &free.regions,
+        coverage: free.coverage,
+        nodes: &plan.nodes,
+        path: &plan.path,
+        path_regions: &plan.path_regions,
+        path_length_m: plan.path_length_m,
+        dropped: &plan.dropped,
+        intersections: plan.intersections,
+        reference: reference.samples.iter().map(|s| [s.t, s.position[0], s.position[1], s.psi]).collect(),
+        reference_length_m: reference.length_m,
+        reference_duration_s: reference.duration_s,
+        timings,
+    };
+    write_json(&out.join("plan.json"), &file)?;
+    write_text(&out.join("plan.svg"), &render::plan_svg(&scenario, &free, &plan, &reference))?;
+    println!("scenario      {}", scenario_path.display());
+    println!("regions       {} (coverage {:.1} %)", free.regions.len(), 100.0 * free.coverage);
+    println!("intersections {} ({} nodes, {} dropped)", plan.intersections, plan.nodes.len() - 2, plan.dropped.len());
+    println!("path          {} nodes, {:.2} m (smoothed {:.2} m, {:.1} s at {:.2} m/s)", plan.path.len(), plan.path_length_m, reference.length_m, reference.duration_s, scenario.planner.operating_speed_mps);
+    println!(
+        "time          regions {:.1} ms, formations {:.1} ms, graph {:.1} ms, reference {:.1} ms, total {:.1} ms",
+        1e3 * timings.regions_s, 1e3 * timings.formations_s, 1e3 * timings.graph_s, 1e3 * timings.reference_s, 1e3 * total_s
+    );
+    println!("wrote         {}, {}", out.join("plan.json").display(), out.join("plan.svg").display());
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Regions { scenario, out } => run_regions(scenario, out),
+        Command::Plan { scenario, out } => run_plan(scenario, out),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

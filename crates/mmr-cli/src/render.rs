@@ -6,7 +6,7 @@ use mmr_core::scenario::Scenario;
 use std::fmt::Write;
 
 /// World-to-SVG mapping: y up, a fixed pixel scale.
-struct Canvas {
+pub struct Canvas {
     bounds: [f64; 4],
     scale: f64,
     body: String,
@@ -29,6 +29,15 @@ impl Canvas {
             let _ = write!(d, "{x:.2},{y:.2} ");
         }
         let _ = writeln!(self.body, r#"<polygon points="{}" {style}/>"#, d.trim_end());
+    }
+
+    fn polyline(&mut self, pts: &[Point2], style: &str) {
+        let mut d = String::new();
+        for p in pts {
+            let (x, y) = self.px(*p);
+            let _ = write!(d, "{x:.2},{y:.2} ");
+        }
+        let _ = writeln!(self.body, r#"<polyline points="{}" {style}/>"#, d.trim_end());
     }
 
     fn circle(&mut self, c: Point2, r_px: f64, style: &str) {
@@ -72,7 +81,7 @@ pub fn regions_svg(scenario: &Scenario, free: &FreeRegions) -> String {
     for r in &free.regions {
         let style = match r.kind {
             SeedKind::Targeted => r##"fill="#2da44e" fill-opacity="0.18" stroke="#1a7f37" stroke-width="1.5""##,
-            SeedKind::Random => r##"fill="#0969da" fill-opacity="0.10" stroke="#0969da" stroke-width="1""##,
+            SeedKind::Random | SeedKind::Endpoint => r##"fill="#0969da" fill-opacity="0.10" stroke="#0969da" stroke-width="1""##,
         };
         c.polygon(&r.vertices, style);
     }
@@ -86,4 +95,45 @@ pub fn regions_svg(scenario: &Scenario, free: &FreeRegions) -> String {
         c.circle(r.seed, 2.5, r##"fill="#0969da""##);
     }
     c.finish()
+}
+
+/// Regions around the path, the path, the reference and the formation at each path node,
+/// like the paper's Fig. 6.
+pub fn plan_svg(scenario: &Scenario, free: &FreeRegions, plan: &mmr_core::global_plan::GlobalPlan, reference: &mmr_core::reference::ReferenceTrajectory) -> String {
+    let mut c = Canvas::new(scenario.world.bounds);
+    let on_path: Vec<usize> = plan.path_regions.clone();
+    for (k, r) in free.regions.iter().enumerate() {
+        let style = if on_path.contains(&k) {
+            r##"fill="#2da44e" fill-opacity="0.16" stroke="#1a7f37" stroke-width="1.2""##
+        } else {
+            r##"fill="none" stroke="#0969da" stroke-opacity="0.35" stroke-width="0.8""##
+        };
+        c.polygon(&r.vertices, style);
+    }
+    draw_world(&mut c, scenario);
+    let path: Vec<Point2> = plan.path.iter().map(|&k| [plan.nodes[k].object[0], plan.nodes[k].object[1]]).collect();
+    c.polyline(&path, r##"fill="none" stroke="black" stroke-width="2""##);
+    let reference_points: Vec<Point2> = reference.samples.iter().map(|s| s.position).collect();
+    c.polyline(&reference_points, r##"fill="none" stroke="#cf222e" stroke-width="1.5" stroke-dasharray="6 3""##);
+    if let Ok(model) = mmr_core::formation::FormationModel::new(&scenario.team) {
+        for &k in &plan.path {
+            draw_formation(&mut c, &model, &plan.nodes[k].configuration());
+        }
+    }
+    c.finish()
+}
+
+/// Bases, arms and the object of one formation configuration.
+pub fn draw_formation(c: &mut Canvas, model: &mmr_core::formation::FormationModel, x: &[f64]) {
+    if let Ok(obj) = model.object_polygon_world(x) {
+        c.polygon(&obj, r##"fill="#54aeff" fill-opacity="0.6" stroke="#0550ae" stroke-width="1""##);
+    }
+    for i in 0..model.n_robots() {
+        if let Ok(base) = model.base_footprint_world(x, i) {
+            c.polygon(&base, r##"fill="#4ac26b" fill-opacity="0.7" stroke="#116329" stroke-width="1""##);
+        }
+        if let Ok((a, b)) = model.arm_segment(x, i) {
+            c.polyline(&[a, b], r##"stroke="#cf222e" stroke-width="2""##);
+        }
+    }
 }

@@ -33,6 +33,7 @@ pub struct FormationPoseProblem<'a> {
     psi_ref: f64,
     nominal_joints: Vec<[f64; 3]>,
     fixed_object: Option<[f64; 3]>,
+    fixed_heading: Option<f64>,
     object_clearance: f64,
     base_clearance: f64,
     grasp_pattern_len: usize,
@@ -41,8 +42,19 @@ pub struct FormationPoseProblem<'a> {
 impl<'a> FormationPoseProblem<'a> {
     /// The problem for the polygon `faces` (unit normals), start and goal object centres,
     /// the heading the regulariser pulls towards, and the safety distance `d_safe` (m).
-    /// With `fixed_object` the object pose is held (the start and goal nodes).
-    pub fn new(model: &'a FormationModel, faces: Vec<HalfPlane>, start: Point2, goal: Point2, psi_ref: f64, d_safe: f64, fixed_object: Option<[f64; 3]>) -> Self {
+    /// With `fixed_object` the object pose is held (the start and goal nodes); with
+    /// `fixed_heading` only the object heading is (the intersection nodes, one problem per
+    /// heading of a grid, so that nodes of neighbouring intersections share headings).
+    pub fn new(
+        model: &'a FormationModel,
+        faces: Vec<HalfPlane>,
+        start: Point2,
+        goal: Point2,
+        psi_ref: f64,
+        d_safe: f64,
+        fixed_object: Option<[f64; 3]>,
+        fixed_heading: Option<f64>,
+    ) -> Self {
         let nominal_joints = model
             .admissible_boxes()
             .iter()
@@ -57,6 +69,7 @@ impl<'a> FormationPoseProblem<'a> {
             psi_ref,
             nominal_joints,
             fixed_object,
+            fixed_heading,
             object_clearance: model.r_obj() + d_safe,
             base_clearance: model.r_base() + d_safe,
             grasp_pattern_len,
@@ -110,6 +123,10 @@ impl NlpProblem for FormationPoseProblem<'_> {
                 lower[col] = lim.lower;
                 upper[col] = lim.upper;
             }
+        }
+        if let Some(psi) = self.fixed_heading {
+            lower[l.psi()] = psi;
+            upper[l.psi()] = psi;
         }
         if let Some(pose) = self.fixed_object {
             for (col, v) in [(l.px(), pose[0]), (l.py(), pose[1]), (l.psi(), pose[2])] {
@@ -190,6 +207,43 @@ impl NlpProblem for FormationPoseProblem<'_> {
                 idx += 2;
             }
         }
+    }
+
+    fn num_residuals(&self) -> usize {
+        5 + 3 * self.n()
+    }
+
+    /// `f = 0.5 |r|^2` with `r = [sqrt2 (p - p_g), sqrt2 (p - p_s), sqrt(2w) (psi - psi_ref),
+    /// sqrt(2w) (q_a - q_a,nominal)]`.
+    fn residuals(&self, x: &[f64], r: &mut [f64]) {
+        let l = self.model.layout();
+        let s2 = std::f64::consts::SQRT_2;
+        let sw = (2.0 * REGULARISATION_WEIGHT).sqrt();
+        r[0] = s2 * (x[l.px()] - self.goal[0]);
+        r[1] = s2 * (x[l.py()] - self.goal[1]);
+        r[2] = s2 * (x[l.px()] - self.start[0]);
+        r[3] = s2 * (x[l.py()] - self.start[1]);
+        r[4] = sw * (x[l.psi()] - self.psi_ref);
+        for (i, q) in self.nominal_joints.iter().enumerate() {
+            r[5 + 3 * i] = sw * (x[l.q1(i)] - q[0]);
+            r[6 + 3 * i] = sw * (x[l.q2(i)] - q[1]);
+            r[7 + 3 * i] = sw * (x[l.q3(i)] - q[2]);
+        }
+    }
+
+    fn residual_jacobian_pattern(&self) -> Vec<PatternEntry> {
+        let l = self.model.layout();
+        let mut p = vec![(0, l.px()), (1, l.py()), (2, l.px()), (3, l.py()), (4, l.psi())];
+        for i in 0..self.n() {
+            p.extend([(5 + 3 * i, l.q1(i)), (6 + 3 * i, l.q2(i)), (7 + 3 * i, l.q3(i))]);
+        }
+        p
+    }
+
+    fn residual_jacobian_values(&self, _x: &[f64], values: &mut [f64]) {
+        let s2 = std::f64::consts::SQRT_2;
+        values[..4].fill(s2);
+        values[4..].fill((2.0 * REGULARISATION_WEIGHT).sqrt());
     }
 
     fn hessian_pattern(&self) -> Vec<PatternEntry> {

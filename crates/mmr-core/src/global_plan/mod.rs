@@ -17,7 +17,7 @@ use crate::formation::{FormationError, FormationModel};
 use crate::geometry::{clip_by_half_plane, HalfPlane, Point2};
 use crate::regions::{FreeRegion, FreeRegions, SeedKind};
 use crate::scenario::Scenario;
-use crate::sqp::{SqpError, SqpSettings, SqpSolver, SqpStatus};
+use crate::sqp::{HessianMode, SqpError, SqpSettings, SqpSolver, SqpStatus};
 use formation_pose::FormationPoseProblem;
 use serde::Serialize;
 use std::time::Instant;
@@ -26,6 +26,13 @@ use thiserror::Error;
 /// Spacing of the samples along an edge at which the interpolated formation is checked (m
 /// of object travel; at least 8 samples per edge).
 pub const EDGE_SAMPLE_SPACING_M: f64 = 0.05;
+
+/// Object headings tried at every intersection, spread over one symmetry sector.
+pub const HEADINGS_PER_INTERSECTION: usize = 4;
+
+/// Two formations of one intersection count as distinct when their headings differ by
+/// more than this (rad).
+pub const DISTINCT_HEADING_RAD: f64 = 0.05;
 
 /// Tolerance of the node and edge checks: a circle may cross a face by at most this (m).
 pub const CLEARANCE_TOLERANCE_M: f64 = 1e-7;
@@ -142,32 +149,112 @@ struct Planner<'a> {
     regions: &'a [FreeRegion],
     model: FormationModel,
     settings: SqpSettings,
+    /// Per robot, base offsets from the object centre (object frame) over a grid of its
+    /// admissible `(q2, q3)` box.
+    reach: Vec<Vec<Point2>>,
+    /// Largest distance between neighbouring grid offsets (m).
+    reach_spacing: f64,
+}
+
+/// Base offsets `r_i + q2 [cos(gamma_i - q3), sin(gamma_i - q3)]` over a `q2 x q3` grid of
+/// each robot's admissible box, and the grid spacing (m).
+fn reach_grid(model: &FormationModel, q2_points: usize, q3_points: usize) -> (Vec<Vec<Point2>>, f64) {
+    let mut spacing: f64 = 0.0;
+    let grids = model
+        .config()
+        .object
+        .grasps
+        .iter()
+        .zip(model.admissible_boxes())
+        .map(|(g, b)| {
+            let mut pts = Vec::with_capacity(q2_points * q3_points);
+            for a in 0..q2_points {
+                let q2 = b.q2.lower + (b.q2.upper - b.q2.lower) * a as f64 / (q2_points - 1) as f64;
+                for c in 0..q3_points {
+                    let q3 = b.q3.lower + (b.q3.upper - b.q3.lower) * c as f64 / (q3_points - 1) as f64;
+                    let ang = g.angle - q3;
+                    pts.push([g.point[0] + q2 * ang.cos(), g.point[1] + q2 * ang.sin()]);
+                }
+            }
+            let step = ((b.q2.upper - b.q2.lower) / (q2_points - 1) as f64).max(b.q2.upper * (b.q3.upper - b.q3.lower) / (q3_points - 1) as f64);
+            spacing = spacing.max(step);
+            pts
+        })
+        .collect();
+    (grids, spacing)
 }
 
 impl Planner<'_> {
-    /// Optimises a formation inside the polygon `faces`, trying a few object headings.
-    fn optimise(&self, faces: Vec<HalfPlane>, centre: Point2, fixed: Option<[f64; 3]>) -> Result<Result<(Vec<f64>, usize), String>, PlanError> {
+    /// Optimises formations inside the polygon `faces`, one per object heading of a grid of
+    /// [`HEADINGS_PER_INTERSECTION`] headings over one symmetry sector of the team
+    /// (`2 pi / n`, from the start heading), the heading held fixed, keeping every one that
+    /// converges. Nodes of neighbouring intersections then share headings, and an edge
+    /// between two of them translates the formation without rotating it, which is what
+    /// fits through a narrow region. `Err` carries the reasons when none converged.
+    fn optimise(&self, faces: Vec<HalfPlane>, centre: Point2, fixed: Option<[f64; 3]>) -> Result<Result<Vec<(Vec<f64>, usize)>, String>, PlanError> {
         let s = self.scenario.task.start;
         let g = self.scenario.task.goal;
         let n = self.model.n_robots();
         let sector = std::f64::consts::TAU / n.max(1) as f64;
         let headings: Vec<f64> = match fixed {
             Some(pose) => vec![pose[2]],
-            None => (0..4).map(|k| s[2] + sector * k as f64 / 4.0).collect(),
+            None => (0..HEADINGS_PER_INTERSECTION).map(|k| s[2] + sector * k as f64 / HEADINGS_PER_INTERSECTION as f64).collect(),
         };
+        let l = self.model.layout();
+        let mut found: Vec<(Vec<f64>, usize)> = Vec::new();
         let mut reasons = Vec::new();
+        let mut solver: Option<SqpSolver> = None;
         for psi in headings {
-            let problem = FormationPoseProblem::new(&self.model, faces.clone(), [s[0], s[1]], [g[0], g[1]], psi, self.scenario.planner.d_safe_m, fixed);
+            if fixed.is_none() && !self.heading_may_fit(&faces, psi) {
+                reasons.push(format!("heading {psi:.3} rad: the formation cannot fit at this heading (relaxation empty)"));
+                continue;
+            }
+            let heading = if fixed.is_none() { Some(psi) } else { None };
+            let problem = FormationPoseProblem::new(&self.model, faces.clone(), [s[0], s[1]], [g[0], g[1]], psi, self.scenario.planner.d_safe_m, fixed, heading);
             let pose = fixed.unwrap_or([centre[0], centre[1], psi]);
             let x0 = self.model.formation_from_object_pose(pose, problem.nominal_joints())?;
-            let mut solver = SqpSolver::new(&problem, self.settings.clone())?;
+            // One solver (and Clarabel workspace) per polygon: the headings change only
+            // bounds and data, not the pattern.
+            let solver = match &mut solver {
+                Some(s) => s,
+                None => solver.insert(SqpSolver::new(&problem, self.settings.clone())?),
+            };
             let result = solver.solve(&problem, &x0)?;
             if result.status == SqpStatus::Converged {
-                return Ok(Ok((result.x, result.iterations)));
+                if !found.iter().any(|(x, _)| (x[l.psi()] - result.x[l.psi()]).abs() < DISTINCT_HEADING_RAD) {
+                    found.push((result.x, result.iterations));
+                }
+            } else {
+                reasons.push(format!("heading {psi:.3} rad: {:?} after {} iterations (violation {:.2e} m)", result.status, result.iterations, result.residuals.feasibility));
             }
-            reasons.push(format!("heading {psi:.3} rad: {:?} after {} iterations (violation {:.2e} m)", result.status, result.iterations, result.residuals.feasibility));
         }
-        Ok(Err(reasons.join("; ")))
+        Ok(if found.is_empty() { Err(reasons.join("; ")) } else { Ok(found) })
+    }
+
+    /// A necessary condition for a formation of heading `psi` to fit in `faces`: with each
+    /// robot's reachable base offsets (a grid of its admissible `(q2, q3)` box, less the
+    /// grid spacing) chosen separately for every face, the object centres allowed by all
+    /// faces must form a non-empty polygon. When it is empty no formation of that heading
+    /// fits, and the SQP (which would take long to prove it) is skipped.
+    fn heading_may_fit(&self, faces: &[HalfPlane], psi: f64) -> bool {
+        let d = self.scenario.planner.d_safe_m;
+        let (sn, cs) = psi.sin_cos();
+        let shrink: Vec<HalfPlane> = faces
+            .iter()
+            .map(|f| {
+                // In the object frame the face normal is R(psi)^T a.
+                let a = [cs * f.normal[0] + sn * f.normal[1], -sn * f.normal[0] + cs * f.normal[1]];
+                let mut offset = f.offset - (self.model.r_obj() + d);
+                for pts in &self.reach {
+                    let least = pts.iter().map(|o| a[0] * o[0] + a[1] * o[1]).fold(f64::INFINITY, f64::min) - self.reach_spacing;
+                    offset = offset.min(f.offset - (self.model.r_base() + d) - least);
+                }
+                HalfPlane { normal: f.normal, offset }
+            })
+            .collect();
+        let b = self.scenario.world.bounds;
+        let pad = 1.0 + (b[2] - b[0]).max(b[3] - b[1]);
+        crate::geometry::vertices_of(&shrink, [b[0] - pad, b[1] - pad, b[2] + pad, b[3] + pad]).len() >= 3
     }
 
     /// Regions that contain every circle of the formation `x` with `d_safe`.
@@ -223,7 +310,10 @@ impl Planner<'_> {
         for k in candidates {
             let faces: Vec<HalfPlane> = self.regions[k].half_planes().collect();
             match self.optimise(faces, [pose[0], pose[1]], Some(pose))? {
-                Ok((x, it)) => return Ok(self.node(x, vec![k], it)),
+                Ok(mut found) => {
+                    let (x, it) = found.swap_remove(0);
+                    return Ok(self.node(x, vec![k], it));
+                }
                 Err(r) => reasons.push(format!("region {k}: {r}")),
             }
         }
@@ -235,9 +325,24 @@ impl Planner<'_> {
 pub fn plan(scenario: &Scenario, free: &FreeRegions) -> Result<GlobalPlan, PlanError> {
     let started = Instant::now();
     let model = FormationModel::new(&scenario.team)?;
-    let settings = SqpSettings { max_iterations: 60, tol_stationarity: 1e-7, tol_feasibility: 1e-9, tol_complementarity: 1e-7, ..SqpSettings::default() };
-    let planner = Planner { scenario, regions: &free.regions, model, settings };
+    // At most 12 iterations: feasible polygons converge in under 10 (Gauss-Newton, linear
+    // cost residuals), and the cap bounds the time spent proving a polygon too small.
+    // Gauss-Newton: the cost is a sum of squares of linear residuals, so its Hessian is
+    // exact; the grasp constraints' curvature is left out, which keeps every QP convex
+    // without a diagonal shift (with it, the exact Hessian is indefinite along the
+    // rotation directions and the shifted steps crawl).
+    let settings = SqpSettings {
+        max_iterations: 12,
+        tol_stationarity: 1e-7,
+        tol_feasibility: 1e-9,
+        tol_complementarity: 1e-7,
+        hessian: HessianMode::GaussNewton { constraint_curvature: false },
+        ..SqpSettings::default()
+    };
+    let (reach, reach_spacing) = reach_grid(&model, 9, 17);
+    let planner = Planner { scenario, regions: &free.regions, model, settings, reach, reach_spacing };
 
+    let min_formation_width = minimum_formation_width(&planner.model, scenario.planner.d_safe_m);
     let mut nodes = vec![planner.endpoint("start", scenario.task.start)?, planner.endpoint("goal", scenario.task.goal)?];
     let mut dropped = Vec::new();
     let mut intersections = 0;
@@ -250,13 +355,30 @@ pub fn plan(scenario: &Scenario, free: &FreeRegions) -> Result<GlobalPlan, PlanE
             }
             intersections += 1;
             let faces: Vec<HalfPlane> = r[i].half_planes().chain(r[j].half_planes()).collect();
+            let needed = planner.model.r_obj() + scenario.planner.d_safe_m;
+            let (_, inradius) = chebyshev_centre(&poly);
+            if inradius < needed {
+                dropped.push(DroppedIntersection {
+                    regions: [i, j],
+                    reason: format!("too small: its largest inscribed circle (radius {inradius:.3} m) cannot hold the object circle with d_safe ({needed:.3} m)"),
+                });
+                continue;
+            }
+            let width = minimum_width(&poly);
+            if width < min_formation_width {
+                dropped.push(DroppedIntersection {
+                    regions: [i, j],
+                    reason: format!("too narrow: {width:.3} m wide, the formation needs at least {min_formation_width:.3} m in every direction"),
+                });
+                continue;
+            }
             let centre = {
                 let k = poly.len() as f64;
                 let (sx, sy) = poly.iter().fold((0.0, 0.0), |(a, b), v| (a + v[0], b + v[1]));
                 [sx / k, sy / k]
             };
             match planner.optimise(faces, centre, None)? {
-                Ok((x, it)) => nodes.push(planner.node(x, vec![i, j], it)),
+                Ok(found) => nodes.extend(found.into_iter().map(|(x, it)| planner.node(x, vec![i, j], it))),
                 Err(reason) => dropped.push(DroppedIntersection { regions: [i, j], reason: format!("no formation fits: {reason}") }),
             }
         }
@@ -284,6 +406,102 @@ pub fn plan(scenario: &Scenario, free: &FreeRegions) -> Result<GlobalPlan, PlanE
         return Err(PlanError::NoPath { reason: no_path_reason(free, &nodes, &dropped), dropped });
     };
     Ok(GlobalPlan { nodes, path, path_regions, path_length_m, dropped, intersections, timings: PlanTimings { formations_s, graph_s } })
+}
+
+/// Width of a convex polygon (counter-clockwise vertices): the smallest distance between
+/// two parallel supporting lines, attained with one line through an edge (m).
+pub fn minimum_width(poly: &[Point2]) -> f64 {
+    let n = poly.len();
+    (0..n)
+        .map(|k| {
+            let (a, b) = (poly[k], poly[(k + 1) % n]);
+            let e = [b[0] - a[0], b[1] - a[1]];
+            let len = e[0].hypot(e[1]).max(1e-300);
+            poly.iter().map(|v| crate::geometry::cross(e, [v[0] - a[0], v[1] - a[1]]) / len).fold(0.0, f64::max)
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// A lower bound on the width of the formation's circles (inflated by `d_safe`) in its
+/// narrowest direction over every admissible configuration (m): an intersection narrower
+/// than this holds no formation, so its optimization is skipped.
+///
+/// For a direction `u` (in the object frame) every robot's base can at best bring its
+/// circle to `min_q u . c_i(q)` from the centre, so the formation spans at least
+/// `max_i min_q u . c_i - min_i max_q u . c_i + 2 (r_base + d_safe)` and at least the
+/// object circle; `q` runs over a grid of the admissible `(q2, q3)` box, `u` over 720
+/// directions, and the grid's spacing is subtracted so the bound stays a bound.
+pub fn minimum_formation_width(model: &FormationModel, d_safe: f64) -> f64 {
+    const DIRECTIONS: usize = 720;
+    let (offsets, spacing) = reach_grid(model, 9, 17);
+    let r_base = model.r_base() + d_safe;
+    let r_obj = model.r_obj() + d_safe;
+    let mut best = f64::INFINITY;
+    for k in 0..DIRECTIONS {
+        let t = std::f64::consts::PI * k as f64 / DIRECTIONS as f64;
+        let u = [t.cos(), t.sin()];
+        let mut hi = r_obj;
+        let mut lo = -r_obj;
+        for pts in &offsets {
+            let (mn, mx) = pts.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(mn, mx), p| {
+                let d = u[0] * p[0] + u[1] * p[1];
+                (mn.min(d), mx.max(d))
+            });
+            hi = hi.max(mn + r_base);
+            lo = lo.min(mx - r_base);
+        }
+        best = best.min(hi - lo);
+    }
+    (best - 2.0 * spacing).max(2.0 * r_obj)
+}
+
+/// The centre and radius of the largest circle inside a convex polygon (counter-clockwise
+/// vertices), exactly: the maximum over the polygon of the smallest distance to an edge
+/// line is attained at a vertex of the arrangement of the bisectors, and in 2-D it is enough
+/// to try every point equidistant from three edge lines.
+pub fn chebyshev_centre(poly: &[Point2]) -> (Point2, f64) {
+    let n = poly.len();
+    let lines: Vec<HalfPlane> = (0..n)
+        .filter_map(|k| {
+            let (a, b) = (poly[k], poly[(k + 1) % n]);
+            let normal = [b[1] - a[1], -(b[0] - a[0])];
+            HalfPlane::new(normal, normal[0] * a[0] + normal[1] * a[1])
+        })
+        .collect();
+    let depth = |p: Point2| lines.iter().map(|h| -h.violation(p)).fold(f64::INFINITY, f64::min);
+    let mut best = (poly[0], 0.0);
+    let m = lines.len();
+    for i in 0..m {
+        for j in (i + 1)..m {
+            for k in (j + 1)..m {
+                // Solve a_l . x + r = b_l for l in {i, j, k}.
+                let rows = [lines[i], lines[j], lines[k]];
+                let det3 = |m: [[f64; 3]; 3]| {
+                    m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+                };
+                let a: [[f64; 3]; 3] = [0, 1, 2].map(|q| [rows[q].normal[0], rows[q].normal[1], 1.0]);
+                let d = det3(a);
+                if d.abs() < 1e-12 {
+                    continue;
+                }
+                let rhs = [rows[0].offset, rows[1].offset, rows[2].offset];
+                let mut sol = [0.0; 3];
+                for (c, s) in sol.iter_mut().enumerate() {
+                    let mut mc = a;
+                    for q in 0..3 {
+                        mc[q][c] = rhs[q];
+                    }
+                    *s = det3(mc) / d;
+                }
+                let p = [sol[0], sol[1]];
+                let r = depth(p);
+                if r > best.1 {
+                    best = (p, r);
+                }
+            }
+        }
+    }
+    best
 }
 
 /// Shortest path by Dijkstra: `(nodes, region of each edge, length)`.

@@ -51,6 +51,10 @@ pub enum SeedKind {
     Targeted,
     /// A random free point not yet covered by any region.
     Random,
+    /// The object's start or goal position: the start and goal formations must sit well
+    /// inside some region, and a region grown from the point itself is the roomiest one
+    /// around it.
+    Endpoint,
 }
 
 /// A convex obstacle-free polygon `P = {x : A x <= b}` (Eqn. 12) with unit rows.
@@ -112,7 +116,8 @@ pub struct TargetedSeed {
 /// The decomposition of the free space into convex regions.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FreeRegions {
-    /// Targeted regions first (in seed order), then random ones.
+    /// Targeted regions first (in seed order), then the start and goal regions, then random
+    /// ones.
     pub regions: Vec<FreeRegion>,
     /// Every targeted seed with its fate.
     pub targeted_seeds: Vec<TargetedSeed>,
@@ -163,8 +168,9 @@ fn halton_points(count: usize, b: [f64; 4]) -> Vec<Point2> {
 }
 
 /// Decomposes the scenario's free space: Algorithm 1 seeds (skipping those inside an
-/// obstacle or an existing region, as in the paper's Fig. 4), then random seeds drawn
-/// among uncovered free sample points until `regions.coverage_target` or the try budget.
+/// obstacle or an existing region, as in the paper's Fig. 4), one region at the start and
+/// one at the goal, then random seeds drawn among uncovered free sample points until
+/// `regions.coverage_target` or the try budget.
 pub fn decompose(scenario: &Scenario) -> Result<FreeRegions, RegionError> {
     let started = Instant::now();
     let settings = &scenario.regions;
@@ -203,6 +209,10 @@ pub fn decompose(scenario: &Scenario) -> Result<FreeRegions, RegionError> {
             None
         };
         targeted_seeds.push(TargetedSeed { rank: rank + 1, point, edge, region, skipped });
+    }
+
+    for p in [scenario.task.start, scenario.task.goal] {
+        regions.push(grow([[p[0], p[1]], [p[0], p[1]]], SeedKind::Endpoint, &obstacle_vertices, bounds, scenario, &mut workspace)?);
     }
 
     // Coverage bookkeeping on free sample points.

@@ -63,10 +63,12 @@ pub struct PlannerSettings {
     pub d_safe_dyn_m: f64,
     /// Operating speed of the formation `v_op` used to time the reference (metres/second).
     pub operating_speed_mps: f64,
+    /// Discretisation step `Tc` of the reference and the NMPC (seconds).
+    pub step_s: f64,
 }
 
 impl Default for PlannerSettings {
     fn default() -> Self {
-        Self { d_safe_m: 0.05, d_safe_dyn_m: 0.1, operating_speed_mps: 0.15 }
+        Self { d_safe_m: 0.05, d_safe_dyn_m: 0.1, operating_speed_mps: 0.15, step_s: 0.25 }
     }
 }

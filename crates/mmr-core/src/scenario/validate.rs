@@ -81,6 +81,7 @@ impl Scenario {
         non_negative("planner.d_safe_m", self.planner.d_safe_m)?;
         non_negative("planner.d_safe_dyn_m", self.planner.d_safe_dyn_m)?;
         positive("planner.operating_speed_mps", self.planner.operating_speed_mps)?;
+        positive("planner.step_s", self.planner.step_s)?;
         Ok(())
     }
 }
