@@ -48,3 +48,25 @@ fn bad_scenario_exits_2_with_the_field() {
     assert_eq!(o.status.code(), Some(2));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn plan_writes_nodes_path_and_reference() {
+    let out = temp_dir("plan");
+    let o = mmr().args(["plan", &scenario("case1.yaml"), "--out"]).arg(&out).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("plan.json")).unwrap()).unwrap();
+    let nodes = json["nodes"].as_array().unwrap();
+    let path = json["path"].as_array().unwrap();
+    assert!(path.len() >= 3 && path[0] == 0 && path[path.len() - 1] == 1);
+    for n in nodes {
+        assert_eq!(n["object"].as_array().unwrap().len(), 3);
+        assert_eq!(n["robots"].as_array().unwrap().len(), 5);
+        assert_eq!(n["robots"][0].as_array().unwrap().len(), 6);
+    }
+    let reference = json["reference"].as_array().unwrap();
+    assert!(reference.len() > 10 && reference[0].as_array().unwrap().len() == 4);
+    assert!(json["path_length_m"].as_f64().unwrap() > 8.0);
+    assert!(!json["regions"].as_array().unwrap().is_empty());
+    assert!(std::fs::read_to_string(out.join("plan.svg")).unwrap().contains("<polyline"));
+    let _ = std::fs::remove_dir_all(&out);
+}

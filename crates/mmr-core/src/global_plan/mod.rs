@@ -403,7 +403,7 @@ pub fn plan(scenario: &Scenario, free: &FreeRegions) -> Result<GlobalPlan, PlanE
     let search = dijkstra(&adjacency, 0, 1);
     let graph_s = graph_started.elapsed().as_secs_f64();
     let Some((path, path_regions, path_length_m)) = search else {
-        return Err(PlanError::NoPath { reason: no_path_reason(free, &nodes, &dropped), dropped });
+        return Err(PlanError::NoPath { reason: no_path_reason(free, &nodes, &adjacency, &dropped), dropped });
     };
     Ok(GlobalPlan { nodes, path, path_regions, path_length_m, dropped, intersections, timings: PlanTimings { formations_s, graph_s } })
 }
@@ -537,27 +537,54 @@ fn dijkstra(adjacency: &[Vec<(usize, f64, usize)>], from: usize, to: usize) -> O
     Some((path, regions, dist[to]))
 }
 
-/// Names the narrow gaps (targeted regions) that got no node, the likely reason a path is
-/// missing.
-fn no_path_reason(free: &FreeRegions, nodes: &[PlanNode], dropped: &[DroppedIntersection]) -> String {
-    let mut gaps = Vec::new();
+/// Names the narrow gaps (targeted regions) that got no node and would join the part of
+/// the graph reachable from the start to the part that reaches the goal: the doorway no
+/// formation fits through. Falls back to every node-less gap, then to a generic reason.
+fn no_path_reason(free: &FreeRegions, nodes: &[PlanNode], adjacency: &[Vec<(usize, f64, usize)>], dropped: &[DroppedIntersection]) -> String {
+    let component = |from: usize| {
+        let mut seen = vec![false; nodes.len()];
+        let mut stack = vec![from];
+        while let Some(u) = stack.pop() {
+            if std::mem::replace(&mut seen[u], true) {
+                continue;
+            }
+            stack.extend(adjacency[u].iter().map(|e| e.0).filter(|&v| !seen[v]));
+        }
+        let mut regions: Vec<usize> = (0..nodes.len()).filter(|&u| seen[u]).flat_map(|u| nodes[u].member_of.iter().copied()).collect();
+        regions.sort_unstable();
+        regions.dedup();
+        regions
+    };
+    let (from_start, to_goal) = (component(0), component(1));
+    let touches = |k: usize, set: &[usize]| set.iter().any(|&r| r == k || !intersection_vertices(&free.regions[k], &free.regions[r]).is_empty());
+    let mut blocking = Vec::new();
+    let mut others = Vec::new();
     for seed in &free.targeted_seeds {
         let Some(k) = seed.region else { continue };
-        if free.regions[k].kind != SeedKind::Targeted {
+        if free.regions[k].kind != SeedKind::Targeted || nodes.iter().skip(2).any(|n| n.regions.contains(&k)) {
             continue;
         }
-        let has_node = nodes.iter().skip(2).any(|n| n.regions.contains(&k));
-        if !has_node {
-            let tried = dropped.iter().filter(|d| d.regions.contains(&k)).count();
-            gaps.push(format!(
-                "no formation fits through the gap between obstacles {} and {} ({:.2} m wide, region {k} seeded at [{:.2}, {:.2}]; {tried} intersections tried)",
-                seed.edge.obstacles[0], seed.edge.obstacles[1], seed.edge.length_m, seed.point[0], seed.point[1]
-            ));
+        let tried = dropped.iter().filter(|d| d.regions.contains(&k)).count();
+        let text = format!(
+            "no formation fits through the gap between obstacles {} and {} ({:.2} m wide, region {k} seeded at [{:.2}, {:.2}]; {tried} intersections tried)",
+            seed.edge.obstacles[0], seed.edge.obstacles[1], seed.edge.length_m, seed.point[0], seed.point[1]
+        );
+        if touches(k, &from_start) && touches(k, &to_goal) {
+            blocking.push((seed.edge.length_m, text));
+        } else {
+            others.push((seed.edge.length_m, text));
         }
     }
-    if gaps.is_empty() {
-        format!("the start and goal formations are not connected through the {} feasible intersection formations", nodes.len().saturating_sub(2))
+    // Widest first: the widest gap that still holds no formation is the telling one.
+    let joined = |mut v: Vec<(f64, String)>| {
+        v.sort_by(|a, b| b.0.total_cmp(&a.0));
+        v.into_iter().map(|(_, t)| t).collect::<Vec<_>>().join("; ")
+    };
+    if !blocking.is_empty() {
+        joined(blocking)
+    } else if !others.is_empty() {
+        joined(others)
     } else {
-        gaps.join("; ")
+        format!("the start and goal formations are not connected through the {} feasible intersection formations", nodes.len().saturating_sub(2))
     }
 }

@@ -1,0 +1,141 @@
+//! The offline global planner: node formations are exactly feasible (grasp, joint limits,
+//! real footprints inside their intersection, checked with parry), case 1 goes through both
+//! doorways, a too-narrow doorway gives the no-path error naming it, and every reference
+//! sample keeps the object circle inside a free polygon.
+
+use mmr_core::formation::FormationModel;
+use mmr_core::global_plan::{intersection_vertices, plan, GlobalPlan, PlanError};
+use mmr_core::reference;
+use mmr_core::regions::{decompose, FreeRegions};
+use mmr_core::scenario::Scenario;
+use parry2d_f64::math::{Isometry, Point};
+use parry2d_f64::query::PointQuery;
+use parry2d_f64::shape::ConvexPolygon as ParryPolygon;
+
+fn case1() -> Scenario {
+    Scenario::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/case1.yaml")).unwrap()
+}
+
+fn planned(s: &Scenario) -> (FreeRegions, GlobalPlan) {
+    let free = decompose(s).unwrap();
+    let p = plan(s, &free).unwrap_or_else(|e| panic!("{e}"));
+    (free, p)
+}
+
+#[test]
+fn node_formations_are_feasible_with_real_footprints_inside() {
+    let s = case1();
+    let (free, p) = planned(&s);
+    let model = FormationModel::new(&s.team).unwrap();
+    assert!(p.nodes.len() > 2);
+    for (k, node) in p.nodes.iter().enumerate() {
+        let x = node.configuration();
+        assert!(model.grasp_residual(&x).unwrap() < 1e-6, "node {k}: grasp residual {}", model.grasp_residual(&x).unwrap());
+        model.check_joint_limits(&x, 1e-9).unwrap_or_else(|e| panic!("node {k}: {e}"));
+        // The polygon the node was optimised in: one region or the intersection of two.
+        let poly = match node.regions.as_slice() {
+            [a] => free.regions[*a].vertices.clone(),
+            [a, b] => intersection_vertices(&free.regions[*a], &free.regions[*b]),
+            other => panic!("node {k} has regions {other:?}"),
+        };
+        let pts: Vec<Point<f64>> = poly.iter().map(|v| Point::new(v[0], v[1])).collect();
+        let container = ParryPolygon::from_convex_polyline(pts).unwrap();
+        let id = Isometry::identity();
+        let mut bodies = vec![model.object_polygon_world(&x).unwrap()];
+        for i in 0..model.n_robots() {
+            bodies.push(model.base_footprint_world(&x, i).unwrap());
+        }
+        for (b, body) in bodies.iter().enumerate() {
+            for v in body {
+                let q = Point::new(v[0], v[1]);
+                let inside = container.contains_point(&id, &q) || container.distance_to_point(&id, &q, true) < 1e-7;
+                assert!(inside, "node {k}: vertex {v:?} of body {b} is outside its polygon");
+            }
+        }
+    }
+}
+
+#[test]
+fn case1_goes_through_both_doorways() {
+    let s = case1();
+    let (_, p) = planned(&s);
+    let xs: Vec<[f64; 2]> = p.path.iter().map(|&k| [p.nodes[k].object[0], p.nodes[k].object[1]]).collect();
+    // Door 1 spans x in [2.25, 3.75] at y = 3: the path crosses y = 3 inside it.
+    let crosses = |a: [f64; 2], b: [f64; 2]| -> Option<[f64; 2]> {
+        // Crossing of the line y = 3 (door 1) or x = 5 (door 2).
+        if (a[1] - 3.0) * (b[1] - 3.0) < 0.0 {
+            let t = (3.0 - a[1]) / (b[1] - a[1]);
+            return Some([a[0] + t * (b[0] - a[0]), 3.0]);
+        }
+        if (a[0] - 5.0) * (b[0] - 5.0) < 0.0 {
+            let t = (5.0 - a[0]) / (b[0] - a[0]);
+            return Some([5.0, a[1] + t * (b[1] - a[1])]);
+        }
+        None
+    };
+    let crossings: Vec<[f64; 2]> = xs.windows(2).filter_map(|w| crosses(w[0], w[1])).collect();
+    assert!(crossings.iter().any(|c| c[1] == 3.0 && c[0] > 2.25 && c[0] < 3.75), "path {xs:?} misses door 1");
+    assert!(crossings.iter().any(|c| c[0] == 5.0 && c[1] > 5.0 && c[1] < 6.85), "path {xs:?} misses door 2");
+    let straight = ((s.task.goal[0] - s.task.start[0]).powi(2) + (s.task.goal[1] - s.task.start[1]).powi(2)).sqrt();
+    assert!(p.path_length_m >= straight && p.path_length_m < 1.5 * straight, "path length {}", p.path_length_m);
+    assert_eq!(p.path_regions.len(), p.path.len() - 1);
+}
+
+#[test]
+fn the_narrow_door_needs_turned_arms() {
+    // At the door the formation is in the door region (the 1.5 m strip): with the arms
+    // straight (q3 = 0) the default team cannot fit (scenarios/README.md), so some node in
+    // the door region has a turned arm.
+    let s = case1();
+    let (free, p) = planned(&s);
+    let door = free.targeted_seeds.iter().find(|t| (t.edge.length_m - 1.5).abs() < 1e-9).and_then(|t| t.region).unwrap();
+    let in_door: Vec<_> = p.path.iter().map(|&k| &p.nodes[k]).filter(|n| n.regions.contains(&door)).collect();
+    assert!(!in_door.is_empty(), "no path node in the door region");
+    for n in in_door {
+        let max_q3 = n.robots.iter().map(|r| r[5].abs()).fold(0.0, f64::max);
+        assert!(max_q3 > 0.1, "node {:?} passes the 1.5 m door with straight arms (max |q3| = {max_q3})", n.object);
+    }
+}
+
+#[test]
+fn a_doorway_narrower_than_the_folded_formation_has_no_path() {
+    let mut s = case1();
+    // Door 1 narrowed to 1.2 m: x in [2.4, 3.6].
+    s.world.obstacles[0] = vec![[0.0, 2.9], [2.4, 2.9], [2.4, 3.1], [0.0, 3.1]];
+    s.world.obstacles[1] = vec![[3.6, 2.9], [8.0, 2.9], [8.0, 3.1], [3.6, 3.1]];
+    s.validate().unwrap();
+    let free = decompose(&s).unwrap();
+    match plan(&s, &free) {
+        Err(PlanError::NoPath { reason, dropped }) => {
+            assert!(reason.contains("between obstacles 0 and 1") && reason.contains("1.20 m wide"), "{reason}");
+            assert!(!dropped.is_empty());
+        }
+        Ok(p) => panic!("found a path through a 1.2 m door: {:?}", p.path),
+        Err(e) => panic!("unexpected error {e}"),
+    }
+}
+
+#[test]
+fn every_reference_sample_keeps_the_object_circle_in_a_free_polygon() {
+    let s = case1();
+    let (free, p) = planned(&s);
+    let model = FormationModel::new(&s.team).unwrap();
+    let waypoints: Vec<[f64; 2]> = p.path.iter().map(|&k| [p.nodes[k].object[0], p.nodes[k].object[1]]).collect();
+    let headings: Vec<f64> = p.path.iter().map(|&k| p.nodes[k].object[2]).collect();
+    let clearance = model.r_obj() + s.planner.d_safe_m;
+    let r = reference::build(&waypoints, &headings, &free.regions, clearance, s.planner.operating_speed_mps, s.planner.step_s);
+    assert!(r.samples.len() > 10);
+    for smp in &r.samples {
+        let best = free.regions.iter().map(|g| g.clearance(smp.position)).fold(f64::NEG_INFINITY, f64::max);
+        assert!(best >= clearance - 1e-6, "sample at t = {} ({:?}) has clearance {best} < {clearance}", smp.t, smp.position);
+    }
+    // Timed at v_op: consecutive samples are v_op * Tc apart along the path (at most).
+    for w in r.samples.windows(2) {
+        let d = (w[1].position[0] - w[0].position[0]).hypot(w[1].position[1] - w[0].position[1]);
+        assert!(d <= s.planner.operating_speed_mps * s.planner.step_s + 1e-9);
+    }
+    let last = r.samples.last().unwrap();
+    assert!((last.position[0] - s.task.goal[0]).abs() < 1e-9 && (last.position[1] - s.task.goal[1]).abs() < 1e-9);
+    assert!((last.c - 1.0).abs() < 1e-12 && r.samples[0].c == 0.0);
+    assert!((r.duration_s - r.length_m / s.planner.operating_speed_mps).abs() < 1e-9);
+}
