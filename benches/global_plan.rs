@@ -2,7 +2,6 @@
 //! Bezier reference. Run: `cargo bench -p mmr-core --bench global_plan`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use mmr_core::formation::FormationModel;
 use mmr_core::scenario::Scenario;
 use mmr_core::{global_plan, reference, regions};
 use std::hint::black_box;
@@ -18,8 +17,7 @@ fn offline(s: &Scenario) -> f64 {
     };
     let waypoints: Vec<[f64; 2]> = plan.path.iter().map(|&k| [plan.nodes[k].object[0], plan.nodes[k].object[1]]).collect();
     let headings: Vec<f64> = plan.path.iter().map(|&k| plan.nodes[k].object[2]).collect();
-    let r_obj = FormationModel::new(&s.team).map(|m| m.r_obj()).unwrap_or(0.0);
-    let r = reference::build(&waypoints, &headings, &free.regions, r_obj + s.planner.d_safe_m, s.planner.operating_speed_mps, s.planner.step_s);
+    let r = reference::build(&waypoints, &headings, &free.regions, plan.object_radius_m + s.planner.d_safe_m, s.planner.operating_speed_mps, s.planner.step_s);
     r.length_m
 }
 

@@ -137,12 +137,11 @@ pub(crate) fn offline(scenario: &Scenario) -> Result<(regions::FreeRegions, Glob
     let t = std::time::Instant::now();
     let waypoints: Vec<[f64; 2]> = plan.path.iter().map(|&k| [plan.nodes[k].object[0], plan.nodes[k].object[1]]).collect();
     let headings: Vec<f64> = plan.path.iter().map(|&k| plan.nodes[k].object[2]).collect();
-    let model_r_obj = mmr_core::formation::FormationModel::new(&scenario.team).map(|m| m.r_obj()).map_err(|e| Failure { code: 2, message: e.to_string() })?;
     let reference = reference::build(
         &waypoints,
         &headings,
         &free.regions,
-        model_r_obj + scenario.planner.d_safe_m,
+        plan.object_radius_m + scenario.planner.d_safe_m,
         scenario.planner.operating_speed_mps,
         scenario.planner.step_s,
     );

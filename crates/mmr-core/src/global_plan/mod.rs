@@ -125,6 +125,9 @@ pub struct GlobalPlan {
     pub dropped: Vec<DroppedIntersection>,
     /// Number of region pairs that intersect.
     pub intersections: usize,
+    /// Radius of the object's circumscribing circle `r_obj` (m), for the reference's
+    /// clearance check.
+    pub object_radius_m: f64,
     /// Stage timings.
     pub timings: PlanTimings,
 }
@@ -337,6 +340,9 @@ pub fn plan(scenario: &Scenario, free: &FreeRegions) -> Result<GlobalPlan, PlanE
         tol_feasibility: 1e-9,
         tol_complementarity: 1e-7,
         hessian: HessianMode::GaussNewton { constraint_curvature: false },
+        // A modest penalty cap: a polygon too small for the formation is then proven
+        // locally infeasible in a few elastic QPs instead of a long penalty escalation.
+        penalty_max: 1e4,
         ..SqpSettings::default()
     };
     let (reach, reach_spacing) = reach_grid(&model, 9, 17);
@@ -405,7 +411,8 @@ pub fn plan(scenario: &Scenario, free: &FreeRegions) -> Result<GlobalPlan, PlanE
     let Some((path, path_regions, path_length_m)) = search else {
         return Err(PlanError::NoPath { reason: no_path_reason(free, &nodes, &adjacency, &dropped), dropped });
     };
-    Ok(GlobalPlan { nodes, path, path_regions, path_length_m, dropped, intersections, timings: PlanTimings { formations_s, graph_s } })
+    let object_radius_m = planner.model.r_obj();
+    Ok(GlobalPlan { nodes, path, path_regions, path_length_m, dropped, intersections, object_radius_m, timings: PlanTimings { formations_s, graph_s } })
 }
 
 /// Width of a convex polygon (counter-clockwise vertices): the smallest distance between
