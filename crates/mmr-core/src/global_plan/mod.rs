@@ -147,6 +147,9 @@ pub fn intersection_vertices(a: &FreeRegion, b: &FreeRegion) -> Vec<Point2> {
     poly
 }
 
+/// Formations found in one polygon (configuration, SQP iterations), or why none.
+type OptimiseOutcome = Result<Result<Vec<(Vec<f64>, usize)>, String>, PlanError>;
+
 struct Planner<'a> {
     scenario: &'a Scenario,
     regions: &'a [FreeRegion],
@@ -194,7 +197,7 @@ impl Planner<'_> {
     /// converges. Nodes of neighbouring intersections then share headings, and an edge
     /// between two of them translates the formation without rotating it, which is what
     /// fits through a narrow region. `Err` carries the reasons when none converged.
-    fn optimise(&self, faces: Vec<HalfPlane>, centre: Point2, fixed: Option<[f64; 3]>) -> Result<Result<Vec<(Vec<f64>, usize)>, String>, PlanError> {
+    fn optimise(&self, faces: Vec<HalfPlane>, centre: Point2, fixed: Option<[f64; 3]>) -> OptimiseOutcome {
         let s = self.scenario.task.start;
         let g = self.scenario.task.goal;
         let n = self.model.n_robots();
@@ -353,6 +356,7 @@ pub fn plan(scenario: &Scenario, free: &FreeRegions) -> Result<GlobalPlan, PlanE
     let mut dropped = Vec::new();
     let mut intersections = 0;
     let r = &free.regions;
+    let mut jobs: Vec<([usize; 2], Vec<HalfPlane>, Point2)> = Vec::new();
     for i in 0..r.len() {
         for j in (i + 1)..r.len() {
             let poly = intersection_vertices(&r[i], &r[j]);
@@ -383,10 +387,37 @@ pub fn plan(scenario: &Scenario, free: &FreeRegions) -> Result<GlobalPlan, PlanE
                 let (sx, sy) = poly.iter().fold((0.0, 0.0), |(a, b), v| (a + v[0], b + v[1]));
                 [sx / k, sy / k]
             };
-            match planner.optimise(faces, centre, None)? {
-                Ok(found) => nodes.extend(found.into_iter().map(|(x, it)| planner.node(x, vec![i, j], it))),
-                Err(reason) => dropped.push(DroppedIntersection { regions: [i, j], reason: format!("no formation fits: {reason}") }),
+            jobs.push(([i, j], faces, centre));
+        }
+    }
+    // The optimizations are independent: spread them over the available cores (scoped
+    // threads, results gathered in job order so the plan is deterministic).
+    let workers = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1).clamp(1, jobs.len().max(1));
+    let mut outcomes: Vec<Option<OptimiseOutcome>> = (0..jobs.len()).map(|_| None).collect();
+    std::thread::scope(|scope| {
+        let planner = &planner;
+        let handles: Vec<_> = (0..workers)
+            .map(|w| {
+                let mine: Vec<(usize, &([usize; 2], Vec<HalfPlane>, Point2))> = jobs.iter().enumerate().skip(w).step_by(workers).collect();
+                scope.spawn(move || mine.into_iter().map(|(k, (_, faces, centre))| (k, planner.optimise(faces.clone(), *centre, None))).collect::<Vec<_>>())
+            })
+            .collect();
+        for h in handles {
+            if let Ok(results) = h.join() {
+                for (k, r) in results {
+                    outcomes[k] = Some(r);
+                }
             }
+        }
+    });
+    for ((pair, _, _), outcome) in jobs.iter().zip(outcomes) {
+        let Some(outcome) = outcome else {
+            dropped.push(DroppedIntersection { regions: *pair, reason: "its optimization thread failed".into() });
+            continue;
+        };
+        match outcome? {
+            Ok(found) => nodes.extend(found.into_iter().map(|(x, it)| planner.node(x, pair.to_vec(), it))),
+            Err(reason) => dropped.push(DroppedIntersection { regions: *pair, reason: format!("no formation fits: {reason}") }),
         }
     }
     let formations_s = started.elapsed().as_secs_f64();
