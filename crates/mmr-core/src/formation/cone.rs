@@ -413,7 +413,7 @@ fn min_clear_reach(r: [f64; 2], b: f64, poly: &[[f64; 2]], rho: f64, tmax: f64) 
         return None;
     }
     let (mut lo, mut hi) = (0.0, tmax);
-    for _ in 0..48 {
+    for _ in 0..30 {
         let mid = 0.5 * (lo + hi);
         if dist(mid) >= rho {
             hi = mid;
