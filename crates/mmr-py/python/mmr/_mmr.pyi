@@ -1,0 +1,427 @@
+"""Type stubs of the native module ``mmr._mmr`` (checked against it by ``mypy.stubtest``).
+
+Array arguments accept anything ``numpy.asarray(x, dtype=float64)`` accepts; a wrong shape
+raises ``ValueError`` naming the argument. Returned arrays are fresh float64 copies.
+Units: metres, radians, seconds.
+"""
+
+import os
+from typing import Any, TypeAlias
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+_FloatArray: TypeAlias = npt.NDArray[np.float64]
+"""A numpy float64 array; the shape is given in each docstring."""
+
+_ArrayLike: TypeAlias = npt.ArrayLike
+"""Anything convertible to a float64 array."""
+
+# ---------------------------------------------------------------------------------------
+# Errors
+# ---------------------------------------------------------------------------------------
+
+class MmrError(Exception):
+    """Base class of every error raised by the mmr core.
+
+    ``kind`` is the core error variant in snake case (e.g. ``"parse"``)."""
+
+    kind: str | None
+
+class ScenarioError(MmrError):
+    """An invalid or unreadable scenario.
+
+    ``kind``: ``io``, ``parse``, ``obstacle``, ``invalid_value``, ``team``,
+    ``not_in_free_space`` or ``serialize``. ``field``: the field path (e.g.
+    ``world.obstacles[2]``); ``line``/``column``: 1-based position of the field in
+    ``origin`` (the file name, or ``<string>``), when known. For ``kind == "team"`` the
+    ``__cause__`` is the :class:`FormationError`."""
+
+    field: str | None
+    line: int | None
+    column: int | None
+    origin: str | None
+
+class RegionError(MmrError):
+    """The free-space decomposition failed.
+
+    ``kind``: ``solver``, ``degenerate_ellipse`` or ``seed_not_free``; ``point``: where
+    ``(x, y)``; ``status``: the solver status (``solver`` only)."""
+
+    point: tuple[float, float] | None
+    status: str | None
+
+class FormationError(MmrError):
+    """An invalid team or formation input.
+
+    ``kind`` is the core variant (``non_convex``, ``grasp_violated``,
+    ``joint_limit_violated``, ...); ``field`` the team field (e.g. ``robot.q2.lower``) or
+    joint (``q3``, ``u.vx``) concerned; ``robot`` the robot index, when known."""
+
+    field: str | None
+    robot: int | None
+
+class PlanningError(MmrError):
+    """Reserved for the global planner (graph search over the free regions)."""
+
+class SolverError(MmrError):
+    """Reserved for the optimisers (NMPC / SQP) failing to solve."""
+
+# ---------------------------------------------------------------------------------------
+# Scenario
+# ---------------------------------------------------------------------------------------
+
+class Scenario:
+    """A validated scenario with every default filled in (immutable).
+
+    Build it with :meth:`from_file` or :meth:`from_yaml`; both raise :class:`ScenarioError`.
+    """
+
+    @staticmethod
+    def from_file(path: str | os.PathLike[str]) -> Scenario:
+        """Reads and validates a YAML scenario file."""
+
+    @staticmethod
+    def from_yaml(text: str, origin: str = "<string>") -> Scenario:
+        """Parses and validates YAML text; ``origin`` names the source in error messages."""
+
+    def to_yaml(self) -> str:
+        """The resolved scenario (defaults filled in) as YAML text."""
+
+    def to_dict(self) -> dict[str, Any]:
+        """The resolved scenario as plain Python data (the JSON form of the YAML fields)."""
+
+    @property
+    def name(self) -> str:
+        """Free-form name."""
+
+    @property
+    def bounds(self) -> _FloatArray:
+        """World bounds ``[xmin, ymin, xmax, ymax]``, shape (4,)."""
+
+    @property
+    def obstacles(self) -> list[_FloatArray]:
+        """Static convex obstacles as written (either winding), each of shape (m, 2)."""
+
+    @property
+    def start(self) -> _FloatArray:
+        """Start pose of the object ``[x, y, psi]``, shape (3,)."""
+
+    @property
+    def goal(self) -> _FloatArray:
+        """Goal pose of the object ``[x, y, psi]``, shape (3,)."""
+
+    @property
+    def goal_tolerance_m(self) -> float:
+        """Arrival tolerance of the object centre (m)."""
+
+    @property
+    def dynamic_obstacles(self) -> list[DynamicObstacle]:
+        """Moving obstacles (possibly empty)."""
+
+    @property
+    def n_robots(self) -> int:
+        """Number of robots (= grasps of the object)."""
+
+    @property
+    def d_safe_m(self) -> float:
+        """Static safety distance ``d_safe`` (m)."""
+
+    @property
+    def d_safe_dyn_m(self) -> float:
+        """Dynamic safety distance ``d_safe,dyn`` (m)."""
+
+    @property
+    def operating_speed_mps(self) -> float:
+        """Operating speed of the formation ``v_op`` (m/s)."""
+
+    @property
+    def random_seed(self) -> int:
+        """Seed of every random choice."""
+
+    @property
+    def team(self) -> dict[str, Any]:
+        """The team (object, robot, margins) as plain Python data."""
+
+    @property
+    def region_settings(self) -> dict[str, Any]:
+        """Free-space decomposition settings as plain Python data."""
+
+    def __eq__(self, other: object) -> bool: ...
+
+class DynamicObstacle:
+    """A circular moving obstacle with constant velocity."""
+
+    @property
+    def position(self) -> _FloatArray:
+        """Position at t = 0 ``[x, y]``, shape (2,)."""
+
+    @property
+    def velocity(self) -> _FloatArray:
+        """Velocity ``[vx, vy]`` (m/s), shape (2,)."""
+
+    @property
+    def radius(self) -> float:
+        """Radius ``r_dyn`` (m)."""
+
+    def __eq__(self, other: object) -> bool: ...
+
+# ---------------------------------------------------------------------------------------
+# Free-space regions
+# ---------------------------------------------------------------------------------------
+
+def decompose(scenario: Scenario) -> FreeRegions:
+    """Decomposes the free space into convex regions (targeted seeds of Algorithms 1 and
+    2, then random seeds, each grown by IRIS). Releases the GIL. Raises
+    :class:`RegionError`."""
+
+class FreeRegions:
+    """The decomposition of the free space into convex obstacle-free regions.
+
+    ``len(regions)`` and ``regions[i]`` index :attr:`regions`."""
+
+    @staticmethod
+    def compute(scenario: Scenario) -> FreeRegions:
+        """Same as :func:`decompose`."""
+
+    @property
+    def regions(self) -> list[FreeRegion]:
+        """The regions: targeted ones first (in seed order), then random ones."""
+
+    @property
+    def targeted_seeds(self) -> list[TargetedSeed]:
+        """Every targeted seed of Algorithm 1 with its fate."""
+
+    @property
+    def coverage(self) -> float:
+        """Estimated fraction of the free area covered by the regions."""
+
+    @property
+    def random_seeds_drawn(self) -> int:
+        """Number of random seeds drawn."""
+
+    @property
+    def elapsed_s(self) -> float:
+        """Wall time of the decomposition (s)."""
+
+    def containing(self, point: _ArrayLike, tolerance: float = 0.0) -> list[int]:
+        """Indices of the regions containing ``point`` (shape (2,)) within ``tolerance``."""
+
+    def to_dict(self) -> dict[str, Any]:
+        """The decomposition as plain Python data (the fields of the CLI's regions.json)."""
+
+    def __len__(self) -> int: ...
+    def __getitem__(self, index: int) -> FreeRegion: ...
+
+class FreeRegion:
+    """A convex obstacle-free polygon ``{x : A x <= b}`` with unit rows."""
+
+    @property
+    def A(self) -> _FloatArray:
+        """Unit outward face normals, shape (m, 2)."""
+
+    @property
+    def b(self) -> _FloatArray:
+        """Offsets, shape (m,): ``A x <= b``."""
+
+    @property
+    def vertices(self) -> _FloatArray:
+        """Counter-clockwise vertices, shape (k, 2)."""
+
+    @property
+    def seed(self) -> _FloatArray:
+        """The seed it was grown from, shape (2,)."""
+
+    @property
+    def kind(self) -> str:
+        """``"targeted"`` or ``"random"``."""
+
+    @property
+    def area_m2(self) -> float:
+        """Area (m^2)."""
+
+    @property
+    def ellipse(self) -> Ellipse:
+        """The maximum-area inscribed ellipse found by IRIS."""
+
+    @property
+    def iterations(self) -> int:
+        """IRIS iterations used."""
+
+    def contains(self, point: _ArrayLike, tolerance: float = 0.0) -> bool:
+        """Whether ``point`` (shape (2,)) satisfies every face within ``tolerance``."""
+
+    def clearance(self, point: _ArrayLike) -> float:
+        """Signed clearance of ``point`` (shape (2,)): the smallest ``b_i - a_i . p``."""
+
+    def __eq__(self, other: object) -> bool: ...
+
+class Ellipse:
+    """An ellipse ``{C u + d : |u| <= 1}``."""
+
+    @property
+    def C(self) -> _FloatArray:
+        """Symmetric positive definite shape matrix, shape (2, 2)."""
+
+    @property
+    def d(self) -> _FloatArray:
+        """Centre, shape (2,)."""
+
+    @property
+    def area_m2(self) -> float:
+        """Area ``pi det C`` (m^2)."""
+
+    def __eq__(self, other: object) -> bool: ...
+
+class TargetedSeed:
+    """A targeted seed of Algorithm 1 and what became of it."""
+
+    @property
+    def rank(self) -> int:
+        """Rank in the sorted seed list (1 = shortest connecting edge)."""
+
+    @property
+    def point(self) -> _FloatArray:
+        """The seed point, shape (2,)."""
+
+    @property
+    def edge(self) -> ObstacleEdge:
+        """The connecting edge it is the midpoint of."""
+
+    @property
+    def region(self) -> int | None:
+        """Index of the region grown from it, or None if it was skipped."""
+
+    @property
+    def skipped(self) -> str | None:
+        """Why it was skipped, or None."""
+
+    def __eq__(self, other: object) -> bool: ...
+
+class ObstacleEdge:
+    """The shortest segment between two obstacles (Algorithm 1)."""
+
+    @property
+    def obstacles(self) -> tuple[int, int]:
+        """Indices ``(i, j)``, ``i < j``, of the two obstacles (indices at or beyond the
+        number of scenario obstacles are the sides of the bounds)."""
+
+    @property
+    def points(self) -> _FloatArray:
+        """The closest points on obstacle i and j, shape (2, 2)."""
+
+    @property
+    def length_m(self) -> float:
+        """Length of the segment (m)."""
+
+    def midpoint(self) -> _FloatArray:
+        """Midpoint of the segment (the targeted seed), shape (2,)."""
+
+    def __eq__(self, other: object) -> bool: ...
+
+# ---------------------------------------------------------------------------------------
+# Formation model
+# ---------------------------------------------------------------------------------------
+
+class FormationModel:
+    """The formation kinematic model of a scenario's team.
+
+    A configuration is ``pose`` (3,) ``[p_x, p_y, psi]`` of the object plus ``states``
+    (n, 6) with rows ``[x, y, phi, q1, q2, q3]`` per robot. Raises :class:`FormationError`
+    for an invalid team."""
+
+    def __init__(self, scenario: Scenario) -> None:
+        """Builds the model of ``scenario``'s team."""
+
+    @property
+    def n_robots(self) -> int:
+        """Number of robots n."""
+
+    @property
+    def team(self) -> dict[str, Any]:
+        """The team configuration as plain Python data."""
+
+    @property
+    def r_base(self) -> float:
+        """Base circle radius ``r_base`` (m)."""
+
+    @property
+    def r_v(self) -> float:
+        """Furthest footprint vertex from the arm mount ``r_v`` (m)."""
+
+    @property
+    def r_obj(self) -> float:
+        """Object circle radius ``r_obj`` (m)."""
+
+    @property
+    def r_arm(self) -> float:
+        """Arm circle radius ``r_arm`` (m)."""
+
+    @property
+    def arm_shift(self) -> float:
+        """Fraction of the arm at which the arm circle sits."""
+
+    @property
+    def footprint(self) -> _FloatArray:
+        """Base footprint in the base frame (CCW), shape (k, 2)."""
+
+    @property
+    def object_polygon(self) -> _FloatArray:
+        """Object polygon in the object frame (CCW), shape (k, 2)."""
+
+    @property
+    def admissible_boxes(self) -> _FloatArray:
+        """Admissible joint boxes (physical limits with the cone modification), shape
+        (n, 3, 2): ``[robot, (q1, q2, q3), (lower, upper)]``."""
+
+    @property
+    def joint_limits(self) -> _FloatArray:
+        """Physical joint limits, shape (3, 2): ``[(q1, q2, q3), (lower, upper)]``."""
+
+    @property
+    def input_bounds(self) -> _FloatArray:
+        """Control bounds, shape (6, 2): rows ``vx, vy, omega, q1dot, q2dot, q3dot``,
+        columns ``(lower, upper)``."""
+
+    def from_object_pose(self, pose: _ArrayLike, joints: _ArrayLike) -> tuple[_FloatArray, _FloatArray]:
+        """The configuration holding the object at ``pose`` (3,) with arm joints
+        ``joints`` (n, 3) rows ``[q1, q2, q3]``, satisfying the grasp constraints exactly.
+        Returns ``(pose (3,), states (n, 6))``."""
+
+    def grasp_residual(self, pose: _ArrayLike, states: _ArrayLike) -> float:
+        """Max-norm of the grasp constraint residual."""
+
+    def check_grasp(self, pose: _ArrayLike, states: _ArrayLike, tolerance: float) -> None:
+        """Raises :class:`FormationError` (``grasp_violated``) if a robot's grasp residual
+        exceeds ``tolerance``."""
+
+    def check_joint_limits(self, pose: _ArrayLike, states: _ArrayLike, tolerance: float = 0.0) -> None:
+        """Raises :class:`FormationError` (``joint_limit_violated``) if an arm joint
+        leaves its admissible box by more than ``tolerance``."""
+
+    def check_inputs(self, controls: _ArrayLike, tolerance: float = 0.0) -> None:
+        """Raises :class:`FormationError` (``joint_limit_violated``) if a control in
+        ``controls`` (n, 6) leaves its bounds by more than ``tolerance``."""
+
+    def ee_positions(self, pose: _ArrayLike, states: _ArrayLike) -> _FloatArray:
+        """End-effector positions, shape (n, 2)."""
+
+    def base_footprints(self, pose: _ArrayLike, states: _ArrayLike) -> _FloatArray:
+        """Base footprints in the world frame, shape (n, k, 2)."""
+
+    def object_polygon_world(self, pose: _ArrayLike) -> _FloatArray:
+        """Object polygon in the world frame at ``pose`` (3,), shape (k, 2)."""
+
+    def arm_segments(self, pose: _ArrayLike, states: _ArrayLike) -> _FloatArray:
+        """Arm segments (mount, EE) of every robot, shape (n, 2, 2)."""
+
+    def base_circles(self, pose: _ArrayLike, states: _ArrayLike) -> tuple[_FloatArray, float]:
+        """Base collision circles: ``(centres (n, 2), radius r_base)``."""
+
+    def arm_circles(self, pose: _ArrayLike, states: _ArrayLike) -> tuple[_FloatArray, float]:
+        """Arm collision circles: ``(centres (n, 2), radius r_arm)``."""
+
+    def object_circle(self, pose: _ArrayLike) -> tuple[_FloatArray, float]:
+        """Object collision circle at ``pose`` (3,): ``(centre (2,), radius r_obj)``."""

@@ -1,0 +1,162 @@
+//! The exception hierarchy of the `mmr` package and the mapping of the core's error enums
+//! onto it, variant by variant (the matches are exhaustive, so a new core variant does not
+//! compile until it is mapped here).
+//!
+//! ```text
+//! MmrError                      kind
+//! +-- ScenarioError             kind, field, line, column, origin
+//! +-- RegionError               kind, point, status
+//! +-- FormationError            kind, field, robot
+//! +-- PlanningError             (reserved: global plan)
+//! +-- SolverError               (reserved: NMPC / SQP)
+//! ```
+//!
+//! `kind` is the core variant in snake case (`"parse"`, `"not_in_free_space"`, ...).
+//! Attributes that a variant does not know are `None`. A scenario whose team is invalid
+//! raises `ScenarioError(kind="team")` whose `__cause__` is the `FormationError`.
+//! Argument shapes and dtypes are checked before the core is called and raise `ValueError`
+//! ([`crate::convert`]).
+
+use mmr_core::formation::FormationError as CoreFormationError;
+use mmr_core::regions::RegionError as CoreRegionError;
+use mmr_core::scenario::ScenarioError as CoreScenarioError;
+use pyo3::exceptions::PyException;
+use pyo3::prelude::*;
+use pyo3::{create_exception, IntoPyObjectExt, PyTypeInfo};
+
+create_exception!(mmr, MmrError, PyException, "Base class of every error raised by the mmr core.");
+create_exception!(
+    mmr,
+    ScenarioError,
+    MmrError,
+    "An invalid or unreadable scenario. `field` names the offending field path, `line` and `column` (1-based) locate it in `origin` when known."
+);
+create_exception!(mmr, RegionError, MmrError, "The free-space decomposition failed (`point`: where, `status`: solver status).");
+create_exception!(mmr, FormationError, MmrError, "An invalid team or formation input (`field` and `robot` when known).");
+create_exception!(mmr, PlanningError, MmrError, "Reserved for the global planner (graph search over the free regions).");
+create_exception!(mmr, SolverError, MmrError, "Reserved for the optimisers (NMPC / SQP) failing to solve.");
+
+/// Class-level defaults of the attributes (all `None`), so that they exist on every
+/// instance and on the classes themselves (what the stubs declare).
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    let classes: [(&str, Bound<'_, pyo3::types::PyType>, &[&str]); 6] = [
+        ("MmrError", MmrError::type_object(py), &["kind"]),
+        ("ScenarioError", ScenarioError::type_object(py), &["field", "line", "column", "origin"]),
+        ("RegionError", RegionError::type_object(py), &["point", "status"]),
+        ("FormationError", FormationError::type_object(py), &["field", "robot"]),
+        ("PlanningError", PlanningError::type_object(py), &[]),
+        ("SolverError", SolverError::type_object(py), &[]),
+    ];
+    for (name, class, attributes) in classes {
+        for attribute in attributes {
+            class.setattr(*attribute, py.None())?;
+        }
+        m.add(name, class)?;
+    }
+    Ok(())
+}
+
+/// An exception of class `T` with message `message` and the given instance attributes.
+fn raise<T: PyTypeInfo>(py: Python<'_>, message: String, attributes: Vec<(&str, Py<PyAny>)>) -> PyErr {
+    let err = PyErr::new::<T, _>(message);
+    let value = err.value(py);
+    for (name, attribute) in attributes {
+        // Setting an attribute on a fresh exception instance cannot fail in practice; if
+        // it ever did, the message still carries every detail.
+        let _ = value.setattr(name, attribute);
+    }
+    err
+}
+
+fn some<'py, T: IntoPyObjectExt<'py>>(py: Python<'py>, value: Option<T>) -> Py<PyAny> {
+    match value {
+        Some(v) => v.into_py_any(py).unwrap_or_else(|_| py.None()),
+        None => py.None(),
+    }
+}
+
+/// Maps a core `ScenarioError` to `mmr.ScenarioError`.
+pub fn scenario_error(py: Python<'_>, e: &CoreScenarioError) -> PyErr {
+    let (origin, line, column) = match e {
+        CoreScenarioError::Located { origin, line, column, .. } => (Some(origin.clone()), Some(*line), Some(*column)),
+        CoreScenarioError::Parse { origin, line, column, .. } => {
+            (Some(origin.clone()), (*line > 0).then_some(*line), (*column > 0).then_some(*column))
+        }
+        CoreScenarioError::Io { path, .. } => (Some(path.clone()), None, None),
+        _ => (None, None, None),
+    };
+    let inner = e.inner();
+    let kind = match inner {
+        CoreScenarioError::Io { .. } => "io",
+        CoreScenarioError::Parse { .. } => "parse",
+        CoreScenarioError::Obstacle { .. } => "obstacle",
+        CoreScenarioError::InvalidValue { .. } => "invalid_value",
+        CoreScenarioError::Team { .. } => "team",
+        CoreScenarioError::NotInFreeSpace { .. } => "not_in_free_space",
+        CoreScenarioError::Located { .. } => "located",
+        CoreScenarioError::Serialize(_) => "serialize",
+    };
+    let err = raise::<ScenarioError>(
+        py,
+        e.to_string(),
+        vec![
+            ("kind", some(py, Some(kind))),
+            ("field", some(py, e.field())),
+            ("line", some(py, line)),
+            ("column", some(py, column)),
+            ("origin", some(py, origin)),
+        ],
+    );
+    if let CoreScenarioError::Team { source } = inner {
+        err.set_cause(py, Some(formation_error(py, source)));
+    }
+    err
+}
+
+/// Maps a core `RegionError` to `mmr.RegionError` (or `mmr.ScenarioError` for its
+/// `Scenario` variant).
+pub fn region_error(py: Python<'_>, e: &CoreRegionError) -> PyErr {
+    let (kind, point, status) = match e {
+        CoreRegionError::Scenario(s) => return scenario_error(py, s),
+        CoreRegionError::Solver { origin, status } => ("solver", *origin, Some(status.clone())),
+        CoreRegionError::DegenerateEllipse { seed } => ("degenerate_ellipse", *seed, None),
+        CoreRegionError::SeedNotFree { seed } => ("seed_not_free", *seed, None),
+    };
+    let point = (point[0], point[1]);
+    raise::<RegionError>(
+        py,
+        e.to_string(),
+        vec![("kind", some(py, Some(kind))), ("point", some(py, Some(point))), ("status", some(py, status))],
+    )
+}
+
+/// Maps a core `FormationError` to `mmr.FormationError`.
+pub fn formation_error(py: Python<'_>, e: &CoreFormationError) -> PyErr {
+    use CoreFormationError as F;
+    let (kind, field, robot): (&str, Option<String>, Option<usize>) = match e {
+        F::NonFinite { field, .. } => ("non_finite", Some(field.clone()), None),
+        F::InvalidLimits { field, .. } => ("invalid_limits", Some(field.clone()), None),
+        F::OutOfRange { field, .. } => ("out_of_range", Some(field.clone()), None),
+        F::TooFewVertices { field, .. } => ("too_few_vertices", Some(field.clone()), None),
+        F::NonConvex { field, .. } => ("non_convex", Some(field.clone()), None),
+        F::Degenerate { field, .. } => ("degenerate", Some(field.clone()), None),
+        F::OriginOutside { field, .. } => ("origin_outside", Some(field.clone()), None),
+        F::NoRobots => ("no_robots", Some("object.grasps".to_string()), None),
+        F::CountMismatch { what, .. } => ("count_mismatch", Some(what.to_string()), None),
+        F::DimensionMismatch { what, .. } => ("dimension_mismatch", Some(what.to_string()), None),
+        F::GraspOffObject { robot, .. } => ("grasp_off_object", Some(format!("object.grasps[{robot}].point")), Some(*robot)),
+        F::GraspOrder { robot, .. } => ("grasp_order", Some(format!("object.grasps[{robot}]")), Some(*robot)),
+        F::InfeasibleQ2Range { .. } => ("infeasible_q2_range", Some("robot.q2".to_string()), None),
+        F::SelfCollisionInfeasible { robot, .. } => ("self_collision_infeasible", None, Some(*robot)),
+        F::GraspViolated { robot, .. } => ("grasp_violated", None, Some(*robot)),
+        F::JointLimitViolated { robot, joint, .. } => ("joint_limit_violated", Some(joint.to_string()), Some(*robot)),
+        F::OutOfReach { .. } => ("out_of_reach", Some("arm".to_string()), None),
+        F::YawNotReachable { .. } => ("yaw_not_reachable", Some("arm".to_string()), None),
+    };
+    raise::<FormationError>(
+        py,
+        e.to_string(),
+        vec![("kind", some(py, Some(kind))), ("field", some(py, field)), ("robot", some(py, robot))],
+    )
+}

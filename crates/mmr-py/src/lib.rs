@@ -1,0 +1,34 @@
+//! `mmr._mmr`: the native module of the `mmr` Python package, a thin layer over
+//! [`mmr_core`]. Every class mirrors one core type and holds no logic of its own:
+//! arguments are converted and shape-checked ([`convert`]), the core is called, and its
+//! errors are mapped onto the Python exception hierarchy ([`errors`]).
+//!
+//! One file per pipeline stage: [`scenario`], [`regions`], [`formation`]; the later stages
+//! (global plan, NMPC, simulation) each add one file and one `add_class` line here.
+
+#![deny(missing_docs)]
+
+pub mod convert;
+pub mod errors;
+pub mod formation;
+pub mod regions;
+pub mod scenario;
+
+use pyo3::prelude::*;
+
+/// The module initialiser: registers the classes, functions and exceptions.
+#[pymodule]
+fn _mmr(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    errors::register(m)?;
+    m.add_class::<scenario::Scenario>()?;
+    m.add_class::<scenario::DynamicObstacle>()?;
+    m.add_class::<regions::FreeRegions>()?;
+    m.add_class::<regions::FreeRegion>()?;
+    m.add_class::<regions::Ellipse>()?;
+    m.add_class::<regions::TargetedSeed>()?;
+    m.add_class::<regions::ObstacleEdge>()?;
+    m.add_function(wrap_pyfunction!(regions::decompose, m)?)?;
+    m.add_class::<formation::FormationModel>()?;
+    Ok(())
+}
