@@ -6,12 +6,31 @@ Units: metres, radians, seconds.
 """
 
 import os
-from typing import Any, TypeAlias
+from typing import Any, TypeAlias, final
 
 import numpy as np
 import numpy.typing as npt
 
 __version__: str
+
+__all__ = [
+    "DynamicObstacle",
+    "Ellipse",
+    "FormationError",
+    "FormationModel",
+    "FreeRegion",
+    "FreeRegions",
+    "MmrError",
+    "ObstacleEdge",
+    "PlanningError",
+    "RegionError",
+    "Scenario",
+    "ScenarioError",
+    "SolverError",
+    "TargetedSeed",
+    "__version__",
+    "decompose",
+]
 
 _FloatArray: TypeAlias = npt.NDArray[np.float64]
 """A numpy float64 array; the shape is given in each docstring."""
@@ -73,6 +92,7 @@ class SolverError(MmrError):
 # Scenario
 # ---------------------------------------------------------------------------------------
 
+@final
 class Scenario:
     """A validated scenario with every default filled in (immutable).
 
@@ -149,8 +169,9 @@ class Scenario:
     def region_settings(self) -> dict[str, Any]:
         """Free-space decomposition settings as plain Python data."""
 
-    def __eq__(self, other: object) -> bool: ...
+    def __eq__(self, value: object, /) -> bool: ...
 
+@final
 class DynamicObstacle:
     """A circular moving obstacle with constant velocity."""
 
@@ -166,7 +187,7 @@ class DynamicObstacle:
     def radius(self) -> float:
         """Radius ``r_dyn`` (m)."""
 
-    def __eq__(self, other: object) -> bool: ...
+    def __eq__(self, value: object, /) -> bool: ...
 
 # ---------------------------------------------------------------------------------------
 # Free-space regions
@@ -177,6 +198,7 @@ def decompose(scenario: Scenario) -> FreeRegions:
     2, then random seeds, each grown by IRIS). Releases the GIL. Raises
     :class:`RegionError`."""
 
+@final
 class FreeRegions:
     """The decomposition of the free space into convex obstacle-free regions.
 
@@ -213,8 +235,9 @@ class FreeRegions:
         """The decomposition as plain Python data (the fields of the CLI's regions.json)."""
 
     def __len__(self) -> int: ...
-    def __getitem__(self, index: int) -> FreeRegion: ...
+    def __getitem__(self, key: int, /) -> FreeRegion: ...
 
+@final
 class FreeRegion:
     """A convex obstacle-free polygon ``{x : A x <= b}`` with unit rows."""
 
@@ -256,8 +279,9 @@ class FreeRegion:
     def clearance(self, point: _ArrayLike) -> float:
         """Signed clearance of ``point`` (shape (2,)): the smallest ``b_i - a_i . p``."""
 
-    def __eq__(self, other: object) -> bool: ...
+    def __eq__(self, value: object, /) -> bool: ...
 
+@final
 class Ellipse:
     """An ellipse ``{C u + d : |u| <= 1}``."""
 
@@ -273,8 +297,9 @@ class Ellipse:
     def area_m2(self) -> float:
         """Area ``pi det C`` (m^2)."""
 
-    def __eq__(self, other: object) -> bool: ...
+    def __eq__(self, value: object, /) -> bool: ...
 
+@final
 class TargetedSeed:
     """A targeted seed of Algorithm 1 and what became of it."""
 
@@ -298,8 +323,9 @@ class TargetedSeed:
     def skipped(self) -> str | None:
         """Why it was skipped, or None."""
 
-    def __eq__(self, other: object) -> bool: ...
+    def __eq__(self, value: object, /) -> bool: ...
 
+@final
 class ObstacleEdge:
     """The shortest segment between two obstacles (Algorithm 1)."""
 
@@ -319,12 +345,13 @@ class ObstacleEdge:
     def midpoint(self) -> _FloatArray:
         """Midpoint of the segment (the targeted seed), shape (2,)."""
 
-    def __eq__(self, other: object) -> bool: ...
+    def __eq__(self, value: object, /) -> bool: ...
 
 # ---------------------------------------------------------------------------------------
 # Formation model
 # ---------------------------------------------------------------------------------------
 
+@final
 class FormationModel:
     """The formation kinematic model of a scenario's team.
 
@@ -332,7 +359,7 @@ class FormationModel:
     (n, 6) with rows ``[x, y, phi, q1, q2, q3]`` per robot. Raises :class:`FormationError`
     for an invalid team."""
 
-    def __init__(self, scenario: Scenario) -> None:
+    def __new__(cls, scenario: Scenario) -> FormationModel:
         """Builds the model of ``scenario``'s team."""
 
     @property
