@@ -22,8 +22,11 @@ pub fn configuration(pose: &Bound<'_, PyAny>, states: &Bound<'_, PyAny>, n_robot
     Ok(x)
 }
 
+/// A formation configuration as numpy arrays: `(pose (3,), states (n, 6))`.
+pub type Configuration<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>);
+
 /// Splits the core's flat `X` into `(pose (3,), states (n, 6))` arrays.
-pub fn split_configuration<'py>(py: Python<'py>, x: &[f64]) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>)> {
+pub fn split_configuration<'py>(py: Python<'py>, x: &[f64]) -> PyResult<Configuration<'py>> {
     let (pose, states) = x.split_at(FormationLayout::OBJECT_DIM.min(x.len()));
     let states: Vec<[f64; FormationLayout::ROBOT_DIM]> = states
         .chunks_exact(FormationLayout::ROBOT_DIM)
@@ -158,12 +161,14 @@ impl FormationModel {
     /// The configuration holding the object at `pose` (3,) with arm joints `joints`
     /// (n, 3) rows `[q1, q2, q3]`, satisfying the grasp constraints exactly. Returns
     /// `(pose (3,), states (n, 6))`.
+    // The core's `formation_from_object_pose`; the name says what it is built from.
+    #[allow(clippy::wrong_self_convention)]
     fn from_object_pose<'py>(
         &self,
         py: Python<'py>,
         pose: &Bound<'py, PyAny>,
         joints: &Bound<'py, PyAny>,
-    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>)> {
+    ) -> PyResult<Configuration<'py>> {
         let n = self.inner.n_robots();
         let pose = vector::<3>(pose, "pose")?;
         let joints = rows::<3>(joints, "joints", Dim::Fixed(n))?;

@@ -86,6 +86,18 @@ def test_inputs_are_checked(model: mmr.FormationModel) -> None:
     model.check_inputs(u, tolerance=1.0)
 
 
+def test_strided_arrays_are_read_in_logical_order(model: mmr.FormationModel, case1: mmr.Scenario) -> None:
+    pose, states = model.from_object_pose(case1.start, joints_mid(model))
+    fortran = np.asfortranarray(states)
+    assert not fortran.flags.c_contiguous
+    wide = np.zeros((model.n_robots, 12))
+    wide[:, ::2] = states  # a strided view
+    for variant in (fortran, wide[:, ::2], states[::-1][::-1]):
+        np.testing.assert_array_equal(model.ee_positions(pose, variant), model.ee_positions(pose, states))
+    pose_view = np.concatenate([pose, [0.0]])[:3]
+    assert model.grasp_residual(pose_view, fortran) < 1e-12
+
+
 def test_lists_and_integer_arrays_are_accepted(model: mmr.FormationModel) -> None:
     joints = joints_mid(model).tolist()
     pose, states = model.from_object_pose([1, 2, 0], joints)
