@@ -126,11 +126,12 @@ impl FreeRegion {
         array1(py, &self.inner.seed)
     }
 
-    /// `"targeted"` or `"random"`.
+    /// `"targeted"`, `"endpoint"` (grown from the start or goal) or `"random"`.
     #[getter]
     fn kind(&self) -> &'static str {
         match self.inner.kind {
             SeedKind::Targeted => "targeted",
+            SeedKind::Endpoint => "endpoint",
             SeedKind::Random => "random",
         }
     }

@@ -18,7 +18,7 @@ def test_shapes_and_types(case1_regions: mmr.FreeRegions) -> None:
         assert r.vertices.ndim == 2 and r.vertices.shape[1] == 2
         assert r.seed.shape == (2,)
         assert all(a.dtype == np.float64 for a in (r.A, r.b, r.vertices, r.seed))
-        assert r.kind in ("targeted", "random")
+        assert r.kind in ("targeted", "endpoint", "random")
         np.testing.assert_allclose(np.linalg.norm(r.A, axis=1), 1.0, atol=1e-12)  # unit rows
         assert np.all(r.A @ r.seed <= r.b + 1e-9)
         assert np.all(r.vertices @ r.A.T <= r.b + 1e-9)

@@ -259,7 +259,7 @@ class FreeRegion:
 
     @property
     def kind(self) -> str:
-        """``"targeted"`` or ``"random"``."""
+        """``"targeted"``, ``"endpoint"`` (grown from the start or goal) or ``"random"``."""
 
     @property
     def area_m2(self) -> float:
