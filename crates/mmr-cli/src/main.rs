@@ -135,16 +135,7 @@ pub(crate) fn offline(scenario: &Scenario) -> Result<(regions::FreeRegions, Glob
     let free = regions::decompose(scenario)?;
     let plan = global_plan::plan(scenario, &free)?;
     let t = std::time::Instant::now();
-    let waypoints: Vec<[f64; 2]> = plan.path.iter().map(|&k| [plan.nodes[k].object[0], plan.nodes[k].object[1]]).collect();
-    let headings: Vec<f64> = plan.path.iter().map(|&k| plan.nodes[k].object[2]).collect();
-    let reference = reference::build(
-        &waypoints,
-        &headings,
-        &free.regions,
-        plan.object_radius_m + scenario.planner.d_safe_m,
-        scenario.planner.operating_speed_mps,
-        scenario.planner.step_s,
-    );
+    let reference = reference::for_plan(scenario, &free, &plan);
     Ok((free, plan, reference, t.elapsed().as_secs_f64()))
 }
 

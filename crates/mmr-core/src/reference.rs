@@ -71,6 +71,21 @@ impl ReferenceTrajectory {
     }
 }
 
+/// The reference of a global plan: its path's object centres and headings, the clearance
+/// `r_obj + d_safe`, `v_op` and `Tc` from the scenario.
+pub fn for_plan(scenario: &crate::scenario::Scenario, free: &crate::regions::FreeRegions, plan: &crate::global_plan::GlobalPlan) -> ReferenceTrajectory {
+    let waypoints: Vec<Point2> = plan.path.iter().map(|&k| [plan.nodes[k].object[0], plan.nodes[k].object[1]]).collect();
+    let headings: Vec<f64> = plan.path.iter().map(|&k| plan.nodes[k].object[2]).collect();
+    build(
+        &waypoints,
+        &headings,
+        &free.regions,
+        plan.object_radius_m + scenario.planner.d_safe_m,
+        scenario.planner.operating_speed_mps,
+        scenario.planner.step_s,
+    )
+}
+
 fn bezier(p: [Point2; 4], s: f64) -> Point2 {
     let u = 1.0 - s;
     let w = [u * u * u, 3.0 * u * u * s, 3.0 * u * s * s, s * s * s];

@@ -7,7 +7,7 @@
 //! +-- ScenarioError             kind, field, line, column, origin
 //! +-- RegionError               kind, point, status
 //! +-- FormationError            kind, field, robot
-//! +-- PlanningError             (reserved: global plan)
+//! +-- PlanningError             kind, reason
 //! +-- SolverError               (reserved: NMPC / SQP)
 //! ```
 //!
@@ -18,6 +18,7 @@
 //! ([`crate::convert`]).
 
 use mmr_core::formation::FormationError as CoreFormationError;
+use mmr_core::global_plan::PlanError as CorePlanError;
 use mmr_core::regions::RegionError as CoreRegionError;
 use mmr_core::scenario::ScenarioError as CoreScenarioError;
 use pyo3::exceptions::PyException;
@@ -33,7 +34,12 @@ create_exception!(
 );
 create_exception!(mmr, RegionError, MmrError, "The free-space decomposition failed (`point`: where, `status`: solver status).");
 create_exception!(mmr, FormationError, MmrError, "An invalid team or formation input (`field` and `robot` when known).");
-create_exception!(mmr, PlanningError, MmrError, "Reserved for the global planner (graph search over the free regions).");
+create_exception!(
+    mmr,
+    PlanningError,
+    MmrError,
+    "The global planner found no plan (`kind`: `no_path`, `endpoint_infeasible`, `solver`; `reason`: why, e.g. which doorway no formation fits through)."
+);
 create_exception!(mmr, SolverError, MmrError, "Reserved for the optimisers (NMPC / SQP) failing to solve.");
 
 /// Class-level defaults of the attributes (all `None`), so that they exist on every
@@ -45,7 +51,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
         ("ScenarioError", ScenarioError::type_object(py), &["field", "line", "column", "origin"]),
         ("RegionError", RegionError::type_object(py), &["point", "status"]),
         ("FormationError", FormationError::type_object(py), &["field", "robot"]),
-        ("PlanningError", PlanningError::type_object(py), &[]),
+        ("PlanningError", PlanningError::type_object(py), &["reason"]),
         ("SolverError", SolverError::type_object(py), &[]),
     ];
     for (name, class, attributes) in classes {
@@ -129,6 +135,18 @@ pub fn region_error(py: Python<'_>, e: &CoreRegionError) -> PyErr {
         e.to_string(),
         vec![("kind", some(py, Some(kind))), ("point", some(py, Some(point))), ("status", some(py, status))],
     )
+}
+
+/// Maps a core `PlanError` to `mmr.PlanningError` (or `mmr.FormationError` for an invalid
+/// team).
+pub fn planning_error(py: Python<'_>, e: &CorePlanError) -> PyErr {
+    let (kind, reason) = match e {
+        CorePlanError::Formation(f) => return formation_error(py, f),
+        CorePlanError::Solver(s) => ("solver", s.to_string()),
+        CorePlanError::EndpointInfeasible { reason, .. } => ("endpoint_infeasible", reason.clone()),
+        CorePlanError::NoPath { reason, .. } => ("no_path", reason.clone()),
+    };
+    raise::<PlanningError>(py, e.to_string(), vec![("kind", some(py, Some(kind))), ("reason", some(py, Some(reason)))])
 }
 
 /// Maps a core `FormationError` to `mmr.FormationError`.

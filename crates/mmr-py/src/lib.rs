@@ -3,14 +3,15 @@
 //! arguments are converted and shape-checked ([`convert`]), the core is called, and its
 //! errors are mapped onto the Python exception hierarchy ([`errors`]).
 //!
-//! One file per pipeline stage: [`scenario`], [`regions`], [`formation`]; the later stages
-//! (global plan, NMPC, simulation) each add one file and one `add_class` line here.
+//! One file per pipeline stage: [`scenario`], [`regions`], [`formation`], [`plan`]; the
+//! later stages (NMPC, simulation) each add one file and one `add_class` line here.
 
 #![deny(missing_docs)]
 
 pub mod convert;
 pub mod errors;
 pub mod formation;
+pub mod plan;
 pub mod regions;
 pub mod scenario;
 
@@ -30,5 +31,9 @@ fn _mmr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<regions::ObstacleEdge>()?;
     m.add_function(wrap_pyfunction!(regions::decompose, m)?)?;
     m.add_class::<formation::FormationModel>()?;
+    m.add_class::<plan::GlobalPlan>()?;
+    m.add_class::<plan::PlanNode>()?;
+    m.add_class::<plan::Reference>()?;
+    m.add_function(wrap_pyfunction!(plan::plan, m)?)?;
     Ok(())
 }

@@ -17,9 +17,12 @@ from ._mmr import (
     FormationModel,
     FreeRegion,
     FreeRegions,
+    GlobalPlan,
     MmrError,
     ObstacleEdge,
+    PlanNode,
     PlanningError,
+    Reference,
     RegionError,
     Scenario,
     ScenarioError,
@@ -27,6 +30,7 @@ from ._mmr import (
     TargetedSeed,
     __version__,
     decompose,
+    plan,
 )
 
 __all__ = [
@@ -36,9 +40,12 @@ __all__ = [
     "FormationModel",
     "FreeRegion",
     "FreeRegions",
+    "GlobalPlan",
     "MmrError",
     "ObstacleEdge",
+    "PlanNode",
     "PlanningError",
+    "Reference",
     "RegionError",
     "Scenario",
     "ScenarioError",
@@ -46,4 +53,5 @@ __all__ = [
     "TargetedSeed",
     "__version__",
     "decompose",
+    "plan",
 ]

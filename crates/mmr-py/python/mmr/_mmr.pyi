@@ -20,9 +20,12 @@ __all__ = [
     "FormationModel",
     "FreeRegion",
     "FreeRegions",
+    "GlobalPlan",
     "MmrError",
     "ObstacleEdge",
+    "PlanNode",
     "PlanningError",
+    "Reference",
     "RegionError",
     "Scenario",
     "ScenarioError",
@@ -30,6 +33,7 @@ __all__ = [
     "TargetedSeed",
     "__version__",
     "decompose",
+    "plan",
 ]
 
 _FloatArray: TypeAlias = npt.NDArray[np.float64]
@@ -83,7 +87,12 @@ class FormationError(MmrError):
     robot: int | None
 
 class PlanningError(MmrError):
-    """Reserved for the global planner (graph search over the free regions)."""
+    """The global planner found no plan.
+
+    ``kind``: ``no_path``, ``endpoint_infeasible`` or ``solver``; ``reason``: why (for
+    ``no_path``, which doorway no formation fits through)."""
+
+    reason: str | None
 
 class SolverError(MmrError):
     """Reserved for the optimisers (NMPC / SQP) failing to solve."""
@@ -452,3 +461,114 @@ class FormationModel:
 
     def object_circle(self, pose: _ArrayLike) -> tuple[_FloatArray, float]:
         """Object collision circle at ``pose`` (3,): ``(centre (2,), radius r_obj)``."""
+
+# ---------------------------------------------------------------------------------------
+# Global plan
+# ---------------------------------------------------------------------------------------
+
+def plan(scenario: Scenario, regions: FreeRegions) -> GlobalPlan:
+    """Plans the global path of the scenario's formation through the free regions
+    (formation pose optimization at every polygon intersection, shortest path). Releases
+    the GIL. Raises :class:`PlanningError` (or :class:`FormationError`)."""
+
+@final
+class GlobalPlan:
+    """The global plan: feasible formations (nodes), the shortest path through them, its
+    reference trajectory, and why intersections were dropped. ``len(plan)`` is the number
+    of nodes."""
+
+    @staticmethod
+    def compute(scenario: Scenario, regions: FreeRegions) -> GlobalPlan:
+        """Same as :func:`plan`."""
+
+    @property
+    def nodes(self) -> list[PlanNode]:
+        """Every feasible formation: node 0 is the start, node 1 the goal."""
+
+    @property
+    def path(self) -> list[int]:
+        """Node indices of the shortest path, start to goal."""
+
+    @property
+    def path_regions(self) -> list[int]:
+        """The region each path edge runs in."""
+
+    @property
+    def path_length_m(self) -> float:
+        """Length of the object centre's piecewise-linear path (m)."""
+
+    @property
+    def waypoints(self) -> _FloatArray:
+        """Object centres of the path nodes, shape (P, 2)."""
+
+    @property
+    def dropped(self) -> list[tuple[tuple[int, int], str]]:
+        """``((i, j), reason)`` for every intersection without a node."""
+
+    @property
+    def intersections(self) -> int:
+        """Number of overlapping region pairs."""
+
+    @property
+    def reference(self) -> Reference:
+        """The reference trajectory of the path."""
+
+    def to_dict(self) -> dict[str, Any]:
+        """The plan as plain Python data (the node, path and timing fields of plan.json)."""
+
+    def __len__(self) -> int: ...
+
+@final
+class PlanNode:
+    """A feasible formation of the global plan."""
+
+    @property
+    def pose(self) -> _FloatArray:
+        """Object pose ``[x, y, psi]``, shape (3,)."""
+
+    @property
+    def states(self) -> _FloatArray:
+        """Robot states, shape (n, 6), rows ``[x, y, phi, q1, q2, q3]``."""
+
+    @property
+    def regions(self) -> list[int]:
+        """The regions it was optimised in (one for start and goal, two otherwise)."""
+
+    @property
+    def member_of(self) -> list[int]:
+        """Every region that contains the whole formation with ``d_safe``."""
+
+    @property
+    def sqp_iterations(self) -> int:
+        """SQP iterations of its formation pose optimization."""
+
+@final
+class Reference:
+    """The reference trajectory ``p_r``: the path smoothed with cubic Bezier corners, timed
+    at ``v_op``, sampled every ``Tc``. ``len(reference)`` is the number of samples."""
+
+    @property
+    def t(self) -> _FloatArray:
+        """Sample times (s), shape (T,)."""
+
+    @property
+    def positions(self) -> _FloatArray:
+        """Object centre positions (m), shape (T, 2)."""
+
+    @property
+    def psi(self) -> _FloatArray:
+        """Object headings (rad), shape (T,)."""
+
+    @property
+    def c(self) -> _FloatArray:
+        """Normalised path parameter ``c_t`` in [0, 1], shape (T,)."""
+
+    @property
+    def length_m(self) -> float:
+        """Length of the smoothed path (m)."""
+
+    @property
+    def duration_s(self) -> float:
+        """Duration at ``v_op`` (s)."""
+
+    def __len__(self) -> int: ...
