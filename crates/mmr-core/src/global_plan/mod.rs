@@ -17,7 +17,7 @@ use crate::formation::{FormationError, FormationModel};
 use crate::geometry::{clip_by_half_plane, HalfPlane, Point2};
 use crate::regions::{FreeRegion, FreeRegions, SeedKind};
 use crate::scenario::Scenario;
-use crate::sqp::{HessianMode, SqpError, SqpSettings, SqpSolver, SqpStatus};
+use crate::sqp::{HessianMode, QpSettings, SqpError, SqpSettings, SqpSolver, SqpStatus};
 use formation_pose::FormationPoseProblem;
 use serde::Serialize;
 use std::time::Instant;
@@ -346,6 +346,7 @@ pub fn plan(scenario: &Scenario, free: &FreeRegions) -> Result<GlobalPlan, PlanE
         // A modest penalty cap: a polygon too small for the formation is then proven
         // locally infeasible in a few elastic QPs instead of a long penalty escalation.
         penalty_max: 1e4,
+        qp: QpSettings { iterative_refinement_enable: false, ..QpSettings::default() },
         ..SqpSettings::default()
     };
     let (reach, reach_spacing) = reach_grid(&model, 9, 17);
@@ -364,7 +365,9 @@ pub fn plan(scenario: &Scenario, free: &FreeRegions) -> Result<GlobalPlan, PlanE
                 continue;
             }
             intersections += 1;
-            let faces: Vec<HalfPlane> = r[i].half_planes().chain(r[j].half_planes()).collect();
+            // Only the faces that carry an edge of the intersection constrain a formation
+            // inside it; the others are redundant rows of every QP.
+            let faces: Vec<HalfPlane> = r[i].half_planes().chain(r[j].half_planes()).filter(|h| poly.iter().filter(|&&v| h.violation(v).abs() <= 1e-9).count() >= 2).collect();
             let needed = planner.model.r_obj() + scenario.planner.d_safe_m;
             let (_, inradius) = chebyshev_centre(&poly);
             if inradius < needed {
