@@ -7,6 +7,7 @@ use mmr_core::global_plan::{self, GlobalPlan, PlanError};
 use mmr_core::reference::{self, ReferenceTrajectory};
 use mmr_core::regions::{self, RegionError};
 use mmr_core::scenario::{Scenario, ScenarioError};
+use mmr_core::simulation;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -33,6 +34,18 @@ enum Command {
     /// Bezier reference); writes DIR/plan.json and DIR/plan.svg.
     Plan {
         /// Scenario YAML file.
+        scenario: PathBuf,
+        /// Output directory (created if missing).
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+    },
+    /// Regions, plan, then the receding-horizon NMPC simulation; prints a Table-3-like
+    /// summary and writes DIR/run.json and DIR/robot_<i>.csv. Exit code 0: reached the
+    /// goal; 3: collision; 4: stopped (too many failed horizons); 5: timeout; 2: bad
+    /// input; 1: other errors.
+    Run {
+        /// Scenario YAML file.
+        #[arg(default_value = "scenarios/case1.yaml")]
         scenario: PathBuf,
         /// Output directory (created if missing).
         #[arg(long, default_value = "out")]
@@ -185,14 +198,99 @@ fn run_plan(scenario_path: &Path, out: &Path) -> Result<(), Failure> {
     Ok(())
 }
 
+impl From<mmr_core::simulation::SimulationError> for Failure {
+    fn from(e: mmr_core::simulation::SimulationError) -> Self {
+        Failure { code: 1, message: e.to_string() }
+    }
+}
+
+#[derive(Serialize)]
+struct RunFile<'a> {
+    scenario: &'a Scenario,
+    regions: &'a [regions::FreeRegion],
+    plan: RunPlan<'a>,
+    reference: Vec<[f64; 4]>,
+    steps: &'a [simulation::Step],
+    horizons: &'a [simulation::HorizonRecord],
+    outcome: simulation::Outcome,
+    summary: &'a simulation::Summary,
+}
+
+#[derive(Serialize)]
+struct RunPlan<'a> {
+    nodes: &'a [global_plan::PlanNode],
+    path: &'a [usize],
+    path_regions: &'a [usize],
+    path_length_m: f64,
+}
+
+fn robot_csv(result: &simulation::SimulationResult, i: usize) -> String {
+    let mut s = String::from("t,x,y,phi,q1,q2,q3,vx,vy,omega,q1dot,q2dot,q3dot\n");
+    for st in &result.steps {
+        let (q, u) = (st.robots.get(i).copied().unwrap_or_default(), st.controls.get(i).copied().unwrap_or_default());
+        let cells: Vec<String> = std::iter::once(st.t).chain(q).chain(u).map(|v| format!("{v:.6}")).collect();
+        s.push_str(&cells.join(","));
+        s.push('\n');
+    }
+    s
+}
+
+fn run_run(scenario_path: &Path, out: &Path) -> Result<u8, Failure> {
+    let scenario = Scenario::from_file(scenario_path)?;
+    let (free, plan, reference, _) = offline(&scenario)?;
+    let result = simulation::simulate(&scenario, &free, &plan, &reference)?;
+    std::fs::create_dir_all(out).map_err(|e| io_failure(out, e))?;
+    let file = RunFile {
+        scenario: &scenario,
+        regions: &free.regions,
+        plan: RunPlan { nodes: &plan.nodes, path: &plan.path, path_regions: &plan.path_regions, path_length_m: plan.path_length_m },
+        reference: reference.samples.iter().map(|s| [s.t, s.position[0], s.position[1], s.psi]).collect(),
+        steps: &result.steps,
+        horizons: &result.horizons,
+        outcome: result.outcome,
+        summary: &result.summary,
+    };
+    write_json(&out.join("run.json"), &file)?;
+    let n = result.steps.first().map(|s| s.robots.len()).unwrap_or(0);
+    for i in 0..n {
+        write_text(&out.join(format!("robot_{i}.csv")), &robot_csv(&result, i))?;
+    }
+    let s = &result.summary;
+    println!("scenario        {}", scenario_path.display());
+    println!("path            {} nodes, reference {:.2} m, {:.1} s", plan.path.len(), reference.length_m, reference.duration_s);
+    println!("horizons        {} ({} converged, {} feasible, {} failed)", s.horizons, s.status_counts[0], s.status_counts[1], s.status_counts[2]);
+    println!(
+        "solve time      min {:.1} ms, mean {:.1} ms, median {:.1} ms, max {:.1} ms, SD {:.1} ms",
+        1e3 * s.solve_min_s, 1e3 * s.solve_mean_s, 1e3 * s.solve_median_s, 1e3 * s.solve_max_s, 1e3 * s.solve_sd_s
+    );
+    println!("SQP iterations  mean {:.1}, max {}", s.sqp_iterations_mean, s.sqp_iterations_max);
+    match s.time_to_goal_s {
+        Some(t) => println!("time to goal    {t:.2} s"),
+        None => println!("time to goal    - (ended at {:.2} s, {:.3} m from the goal)", s.final_time_s, s.final_goal_distance_m),
+    }
+    println!("static margin   {:.4} m (min, real shapes; d_safe {:.3} m)", s.min_static_margin_m, scenario.planner.d_safe_m);
+    println!("dynamic margin  {:.4} m (min, real shapes; d_safe,dyn {:.3} m)", s.min_dynamic_margin_m, scenario.planner.d_safe_dyn_m);
+    println!("grasp error     {:.2e} (max)", s.max_grasp_residual);
+    let outcome = serde_json::to_value(result.outcome).ok().and_then(|v| v.as_str().map(str::to_string)).unwrap_or_default();
+    println!("outcome         {outcome}");
+    println!("wrote           {}, robot_<i>.csv", out.join("run.json").display());
+    Ok(match result.outcome {
+        simulation::Outcome::ReachedGoal => 0,
+        simulation::Outcome::Collision => 3,
+        simulation::Outcome::Stopped => 4,
+        simulation::Outcome::Timeout => 5,
+    })
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
-        Command::Regions { scenario, out } => run_regions(scenario, out),
-        Command::Plan { scenario, out } => run_plan(scenario, out),
+        Command::Regions { scenario, out } => run_regions(scenario, out).map(|()| 0),
+        Command::Plan { scenario, out } => run_plan(scenario, out).map(|()| 0),
+        Command::Run { scenario, out } => run_run(scenario, out),
     };
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(code) => ExitCode::from(code),
         Err(f) => {
             eprintln!("error: {}", f.message);
             ExitCode::from(f.code)

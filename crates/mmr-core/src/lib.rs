@@ -4,7 +4,7 @@
 //!
 //! The pipeline, one module per stage, data flowing forward as plain values:
 //! [`scenario`] -> [`regions`] (targeted seeding + IRIS) -> [`global_plan`] ->
-//! [`reference`] -> NMPC -> simulation. [`sqp`] is the nonlinear-program solver both
+//! [`reference`] -> [`nmpc`] -> [`simulation`]. [`sqp`] is the nonlinear-program solver both
 //! optimizations use. [`formation`] is the kinematic model the planners share.
 
 #![deny(missing_docs)]
@@ -14,8 +14,10 @@
 pub mod formation;
 pub mod geometry;
 pub mod global_plan;
+pub mod nmpc;
 pub mod reference;
 pub mod regions;
 pub mod scenario;
+pub mod simulation;
 /// Sparse SQP solver for nonlinear programs (formation poses, NMPC), QP subproblems by Clarabel.
 pub mod sqp;

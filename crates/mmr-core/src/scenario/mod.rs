@@ -17,6 +17,7 @@ pub use error::ScenarioError;
 pub use settings::{IrisSettings, PlannerSettings, RegionSettings};
 
 use crate::formation::TeamConfig;
+use crate::nmpc::NmpcSettings;
 use crate::geometry::{ConvexPolygon, Point2};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -44,6 +45,9 @@ pub struct Scenario {
     /// Safety distances and operating speed shared by the planners.
     #[serde(default)]
     pub planner: PlannerSettings,
+    /// Online planner (NMPC, Eqn. lo) and receding-horizon simulation settings.
+    #[serde(default)]
+    pub nmpc: NmpcSettings,
     /// Seed of every random choice (random obstacle pick of Algorithm 2, random region
     /// seeds), so runs are reproducible.
     #[serde(default = "default_random_seed")]
@@ -92,6 +96,54 @@ pub struct DynamicObstacle {
     pub velocity: Point2,
     /// Radius of the circle approximating its shape, metres (`r_dyn`).
     pub radius: f64,
+    /// Its true motion (what the simulator moves it by; the NMPC only sees a
+    /// constant-velocity estimate made at the start of each horizon). Default `linear`.
+    #[serde(default)]
+    pub motion: ObstacleMotion,
+}
+
+/// The true motion of a dynamic obstacle, `{type: linear}` or
+/// `{type: circular, angular_rate_radps: w}`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ObstacleMotion {
+    /// Constant velocity: `p(t) = p0 + v0 t`.
+    #[default]
+    Linear,
+    /// The velocity vector turns at a constant rate: `v(t) = R(w t) v0`. The paper's Case 2
+    /// motion `v = [0.12 cos(0.02 t), -0.12 sin(0.02 t)]` is `v0 = [0.12, 0]`, `w = -0.02`.
+    Circular {
+        /// Turn rate `w` of the velocity vector (rad/s, counter-clockwise positive).
+        angular_rate_radps: f64,
+    },
+}
+
+impl DynamicObstacle {
+    /// True position at time `t` (s).
+    pub fn position_at(&self, t: f64) -> Point2 {
+        let [px, py] = self.position;
+        let [vx, vy] = self.velocity;
+        match self.motion {
+            ObstacleMotion::Circular { angular_rate_radps: w } if w.abs() > 1e-12 => {
+                // p0 + (1/w) [[sin wt, cos wt - 1], [1 - cos wt, sin wt]] v0
+                let (s, c) = (w * t).sin_cos();
+                [px + (s * vx + (c - 1.0) * vy) / w, py + ((1.0 - c) * vx + s * vy) / w]
+            }
+            _ => [px + vx * t, py + vy * t],
+        }
+    }
+
+    /// True velocity at time `t` (s).
+    pub fn velocity_at(&self, t: f64) -> Point2 {
+        let [vx, vy] = self.velocity;
+        match self.motion {
+            ObstacleMotion::Circular { angular_rate_radps: w } => {
+                let (s, c) = (w * t).sin_cos();
+                [c * vx - s * vy, s * vx + c * vy]
+            }
+            ObstacleMotion::Linear => self.velocity,
+        }
+    }
 }
 
 impl Scenario {

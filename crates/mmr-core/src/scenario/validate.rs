@@ -58,6 +58,9 @@ impl Scenario {
             finite(&format!("dynamic_obstacles[{i}].position"), &d.position)?;
             finite(&format!("dynamic_obstacles[{i}].velocity"), &d.velocity)?;
             positive(&format!("dynamic_obstacles[{i}].radius"), d.radius)?;
+            if let super::ObstacleMotion::Circular { angular_rate_radps } = d.motion {
+                finite(&format!("dynamic_obstacles[{i}].motion.angular_rate_radps"), &[angular_rate_radps])?;
+            }
         }
         self.team.validate().map_err(|source| ScenarioError::Team { source })?;
         let r = &self.regions;
@@ -82,6 +85,7 @@ impl Scenario {
         non_negative("planner.d_safe_dyn_m", self.planner.d_safe_dyn_m)?;
         positive("planner.operating_speed_mps", self.planner.operating_speed_mps)?;
         positive("planner.step_s", self.planner.step_s)?;
+        self.nmpc.validate(self.planner.step_s)?;
         Ok(())
     }
 }

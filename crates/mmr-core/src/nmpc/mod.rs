@@ -1,0 +1,290 @@
+//! Online motion planning (section "Online Motion Planning", Eqn. lo): a nonlinear MPC
+//! over `N_h = Th / Tc` steps that plans the bases and the arms of all robots jointly,
+//! solved by the crate's [`sqp`](crate::sqp) solver in Gauss-Newton mode.
+//!
+//! * [`problem`]: the NLP of one horizon (variables, cost Eqns. tcf/tlcf, grasp, joint and
+//!   rate limits, static polygons, dynamic obstacles Eqn. doa).
+//! * [`polygons`]: which free polygon of the global plan constrains each step.
+//! * [`obstacles`]: constant-velocity prediction of the sensed dynamic obstacles.
+//! * [`fallback`]: the previous plan's tail or a controlled stop after a failed horizon.
+//! * [`settings`]: the scenario's `nmpc:` section.
+//!
+//! [`NmpcPlanner`] owns one [`HorizonProblem`] and one [`SqpSolver`] (sparsity patterns and
+//! the Clarabel workspace are built once) and warm-starts every horizon from the previous
+//! solution shifted by the time elapsed since it was computed, with its multipliers
+//! shifted alike. Non-convergence is a [`HorizonStatus`], never an error.
+
+pub mod fallback;
+pub mod obstacles;
+pub mod polygons;
+pub mod problem;
+pub mod settings;
+
+pub use obstacles::ObstacleEstimate;
+pub use problem::{Face, HorizonProblem, PredictedCircle, Weights};
+pub use settings::{NmpcMode, NmpcSettings};
+
+use crate::formation::{FormationError, FormationModel};
+use crate::global_plan::GlobalPlan;
+use crate::reference::ReferenceTrajectory;
+use crate::regions::FreeRegions;
+use crate::scenario::Scenario;
+use crate::sqp::{HessianMode, Multipliers, SqpError, SqpSettings, SqpSolver, SqpStatus};
+use serde::Serialize;
+use std::time::Instant;
+
+/// Constraint violation below which a non-converged SQP iterate still counts as a usable
+/// (feasible, suboptimal) plan (m / rad).
+pub const FEASIBLE_TOLERANCE: f64 = 1e-6;
+
+/// Errors of the online planner (bad input or model inconsistencies; never
+/// non-convergence).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum NmpcError {
+    /// The formation model rejected the team or a vector.
+    #[error("formation model: {0}")]
+    Formation(#[from] FormationError),
+    /// The SQP solver rejected the problem or the start point.
+    #[error("SQP: {0}")]
+    Sqp(#[from] SqpError),
+    /// The global plan has no path edge, or names a region that does not exist.
+    #[error("global plan unusable: {0}")]
+    Plan(String),
+}
+
+/// How a horizon ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HorizonStatus {
+    /// The SQP met every KKT tolerance.
+    Converged,
+    /// The SQP stopped early but the iterate satisfies every constraint within
+    /// [`FEASIBLE_TOLERANCE`]: usable, suboptimal.
+    Feasible,
+    /// No usable plan (infeasible iterate); the simulation falls back.
+    Failed,
+}
+
+impl HorizonStatus {
+    /// Whether the plan may be executed.
+    pub fn usable(&self) -> bool {
+        !matches!(self, HorizonStatus::Failed)
+    }
+}
+
+/// The result of one horizon.
+#[derive(Debug, Clone)]
+pub struct HorizonSolution {
+    /// Start time of the horizon (s).
+    pub t: f64,
+    /// Outcome class.
+    pub status: HorizonStatus,
+    /// The SQP's own status.
+    pub sqp_status: SqpStatus,
+    /// Formation states `X^0 .. X^Nh`.
+    pub states: Vec<Vec<f64>>,
+    /// Inputs `u^0 .. u^{Nh-1}` (`6 n` each, [`FormationLayout::input`](crate::formation::FormationLayout::input) order).
+    pub controls: Vec<Vec<f64>>,
+    /// Path-region index (into `GlobalPlan::path_regions`) constraining each step `1..=Nh`.
+    pub regions: Vec<usize>,
+    /// SQP iterations.
+    pub sqp_iterations: usize,
+    /// Wall time of the SQP solve (s).
+    pub solve_s: f64,
+    /// Final constraint violation (max-norm).
+    pub infeasibility: f64,
+    /// Final objective.
+    pub objective: f64,
+}
+
+/// The receding-horizon planner (see the module docs).
+pub struct NmpcPlanner {
+    problem: HorizonProblem,
+    solver: SqpSolver,
+    regions: Vec<Vec<Face>>,
+    progress: usize,
+    reference: ReferenceTrajectory,
+    settings: NmpcSettings,
+    d_safe: f64,
+    tc: f64,
+    execution_steps: usize,
+    previous: Option<HorizonSolution>,
+    previous_multipliers: Option<Multipliers>,
+    last_assigned: Vec<usize>,
+}
+
+impl NmpcPlanner {
+    /// Builds the horizon problem and its solver for `scenario`, the polygons of the
+    /// plan's path and the reference. `x0` is the initial formation state.
+    pub fn new(scenario: &Scenario, free: &FreeRegions, plan: &GlobalPlan, reference: ReferenceTrajectory, x0: &[f64]) -> Result<Self, NmpcError> {
+        let model = FormationModel::new(&scenario.team)?;
+        let tc = scenario.planner.step_s;
+        let s = scenario.nmpc.clone();
+        let nh = s.steps(tc);
+        if plan.path_regions.is_empty() {
+            return Err(NmpcError::Plan("the path has no edge".into()));
+        }
+        let mut regions = Vec::with_capacity(plan.path_regions.len());
+        for &r in &plan.path_regions {
+            let region = free.regions.get(r).ok_or_else(|| NmpcError::Plan(format!("path region {r} does not exist")))?;
+            regions.push(region.normals.iter().copied().zip(region.offsets.iter().copied()).collect::<Vec<Face>>());
+        }
+        let fmax = regions.iter().map(Vec::len).max().unwrap_or(0);
+        let weights = Weights { input: s.weight_input, tracking: s.weight_tracking, terminal: s.weight_terminal };
+        let problem = HorizonProblem::new(model, nh, tc, fmax, scenario.dynamic_obstacles.len(), scenario.planner.d_safe_m, scenario.planner.d_safe_dyn_m, weights, x0)?;
+        let settings = SqpSettings {
+            max_iterations: s.max_sqp_iterations,
+            tol_stationarity: 1e-6,
+            tol_feasibility: 1e-8,
+            tol_complementarity: 1e-6,
+            hessian: HessianMode::GaussNewton { constraint_curvature: s.constraint_curvature },
+            ..SqpSettings::default()
+        };
+        let solver = SqpSolver::new(&problem, settings)?;
+        let progress = polygons::progress(problem.model(), x0, &regions, 0, scenario.planner.d_safe_m);
+        Ok(NmpcPlanner {
+            problem,
+            solver,
+            regions,
+            progress,
+            reference,
+            execution_steps: s.execution_steps(tc),
+            settings: s,
+            d_safe: scenario.planner.d_safe_m,
+            tc,
+            previous: None,
+            previous_multipliers: None,
+            last_assigned: Vec::new(),
+        })
+    }
+
+    /// The horizon problem (with the data of the last horizon).
+    pub fn problem(&self) -> &HorizonProblem {
+        &self.problem
+    }
+    /// The formation model.
+    pub fn model(&self) -> &FormationModel {
+        self.problem.model()
+    }
+    /// The last usable solution.
+    pub fn previous(&self) -> Option<&HorizonSolution> {
+        self.previous.as_ref()
+    }
+    /// Steps executed per horizon (`Te / Tc`).
+    pub fn execution_steps(&self) -> usize {
+        self.execution_steps
+    }
+    /// Current progress index along the plan's path regions.
+    pub fn progress(&self) -> usize {
+        self.progress
+    }
+
+    /// The warm-start states `X^1..X^Nh` for a horizon at `t`: the previous solution
+    /// shifted by `(t - t_prev) / Tc` steps (last state held), or `X^0` held.
+    fn guess(&self, t: f64, x0: &[f64]) -> (Vec<Vec<f64>>, usize) {
+        let nh = self.problem.steps();
+        if let Some(p) = &self.previous {
+            let r = ((t - p.t) / self.tc).round();
+            if r >= 0.0 && (r as usize) < nh {
+                let s = r as usize;
+                return ((1..=nh).map(|k| p.states[(k + s).min(nh)].clone()).collect(), s);
+            }
+        }
+        (vec![x0.to_vec(); nh], 0)
+    }
+
+    /// Sets the horizon data for time `t` (s) from the measured state `x0` and the sensed
+    /// obstacles (`obstacles[d]` is slot `d`; beyond `sensing_range_m` from the object
+    /// centre, or with dynamic avoidance off, a slot is inactive) and returns the
+    /// warm-start vector and the shift used. Public for tests and benches.
+    pub fn prepare(&mut self, t: f64, x0: &[f64], obstacles: &[ObstacleEstimate]) -> Result<(Vec<f64>, usize), NmpcError> {
+        self.problem.set_initial_state(x0)?;
+        let nh = self.problem.steps();
+        let (guess, shift) = self.guess(t, x0);
+        self.progress = polygons::progress(self.problem.model(), x0, &self.regions, self.progress, self.d_safe);
+        let assigned = polygons::assign(self.problem.model(), &guess, &self.regions, self.progress, self.execution_steps, self.d_safe);
+        for (k, &j) in assigned.iter().enumerate() {
+            self.problem.set_polygon(k + 1, &self.regions[j])?;
+        }
+        let reference: Vec<[f64; 2]> = (1..=nh).map(|k| self.reference.at(t + k as f64 * self.tc).position).collect();
+        self.problem.set_reference(&reference)?;
+        let centre = [x0[0], x0[1]];
+        for d in 0..self.problem.dynamic_slots() {
+            match obstacles.get(d) {
+                Some(o) if self.settings.dynamic_avoidance && o.sensed_from(centre, self.settings.sensing_range_m) => {
+                    self.problem.set_dynamic(d, Some(&o.predict(nh, self.tc)))?
+                }
+                _ => self.problem.set_dynamic(d, None)?,
+            }
+        }
+        self.last_assigned = assigned;
+        Ok((guess.concat(), shift))
+    }
+
+    /// Plans one horizon at time `t` from the measured state `x0` (Eqn. lo). A usable
+    /// solution becomes the warm start of the next horizon.
+    pub fn plan(&mut self, t: f64, x0: &[f64], obstacles: &[ObstacleEstimate]) -> Result<HorizonSolution, NmpcError> {
+        let (z0, shift) = self.prepare(t, x0, obstacles)?;
+        let started = Instant::now();
+        let result = match &self.previous_multipliers {
+            Some(m) if self.previous.is_some() => {
+                let duals = self.shift_multipliers(m, shift);
+                self.solver.solve_warm(&self.problem, &z0, &duals)?
+            }
+            _ => self.solver.solve(&self.problem, &z0)?,
+        };
+        let solve_s = started.elapsed().as_secs_f64();
+        let infeasibility = result.residuals.feasibility;
+        let status = match result.status {
+            SqpStatus::Converged => HorizonStatus::Converged,
+            _ if infeasibility <= FEASIBLE_TOLERANCE && result.x.iter().all(|v| v.is_finite()) => HorizonStatus::Feasible,
+            _ => HorizonStatus::Failed,
+        };
+        let solution = HorizonSolution {
+            t,
+            status,
+            sqp_status: result.status,
+            states: self.problem.states(&result.x),
+            controls: self.problem.controls(&result.x),
+            regions: self.last_assigned.clone(),
+            sqp_iterations: result.iterations,
+            solve_s,
+            infeasibility,
+            objective: result.objective,
+        };
+        if status.usable() {
+            self.previous = Some(solution.clone());
+            self.previous_multipliers = Some(result.multipliers);
+        }
+        Ok(solution)
+    }
+
+    /// Shifts per-step multiplier blocks by `s` steps (last block held).
+    fn shift_multipliers(&self, m: &Multipliers, s: usize) -> Multipliers {
+        let p = &self.problem;
+        let nh = p.steps();
+        let n = p.model().n_robots();
+        let shift = |v: &[f64], start: usize, block: usize, count: usize, out: &mut Vec<f64>| {
+            for k in 0..count {
+                let src = start + (k + s).min(count - 1) * block;
+                out.extend_from_slice(v.get(src..src + block).unwrap_or(&vec![0.0; block]));
+            }
+        };
+        let mut eq = Vec::with_capacity(m.eq.len());
+        shift(&m.eq, 0, 3 * n, nh, &mut eq);
+        let (ra, rb, _) = p.inequality_blocks();
+        let mut ineq = Vec::with_capacity(m.ineq.len());
+        shift(&m.ineq, 0, 12 * n, nh, &mut ineq);
+        shift(&m.ineq, ra, (n + 1) * p.faces_per_step(), nh, &mut ineq);
+        for d in 0..p.dynamic_slots() {
+            shift(&m.ineq, ra + rb + d * nh * (2 * n + 1), 2 * n + 1, nh, &mut ineq);
+        }
+        let dim = p.state_dim();
+        let mut lower = Vec::with_capacity(m.lower.len());
+        shift(&m.lower, 0, dim, nh, &mut lower);
+        let mut upper = Vec::with_capacity(m.upper.len());
+        shift(&m.upper, 0, dim, nh, &mut upper);
+        // Polygon rows may now belong to another region: their duals are only a guess.
+        Multipliers { eq, ineq, lower, upper }
+    }
+}

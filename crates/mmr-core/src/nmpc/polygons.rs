@@ -1,0 +1,65 @@
+//! Which free polygon constrains each step of a horizon (Eqn. lo3).
+//!
+//! The global plan gives the sequence of regions `R_0, R_1, ..., R_{m-1}` its path edges
+//! run in (`GlobalPlan::path_regions`); consecutive regions overlap and the plan's nodes
+//! sit in their intersections. Rule, applied at the start of every horizon:
+//!
+//! 1. **Progress** `j_0`: the furthest index `j >= j_0(previous)` (advancing one region at
+//!    a time) such that the measured formation `X^0` lies wholly in `R_j` (every base
+//!    circle and the object circle with `d_safe`).
+//! 2. **Per step** `k = 1..=Nh`, from the warm-start prediction `X^k` (the previous
+//!    solution shifted by `Te`, or `X^0` held on the first horizon): `j_k = j_{k-1} + 1`
+//!    if the predicted formation lies wholly in `R_{j_{k-1}+1}`, or if `k >= k_switch`
+//!    (= the steps executed per horizon, `Te / Tc`) and the predicted *object circle* lies
+//!    in `R_{j_{k-1}+1}` with `d_safe`; otherwise `j_k = j_{k-1}`.
+//!
+//! The first condition keeps the warm start feasible whenever the formation already fits;
+//! the second lets the planner ask for the next region only beyond the part that will be
+//! executed, so the solver has at least `Th - Te` seconds to reshape the formation (turn
+//! the arms to pass a door) and a failed solve never leaves an unreachable constraint in
+//! the executed part. Indices never decrease along the horizon or between horizons, so a
+//! formation that lags the reference keeps its current polygon, and one that leads gets
+//! the next polygon as soon as it fits.
+
+use super::problem::Face;
+use crate::formation::FormationModel;
+
+/// Tolerance of the containment tests (m).
+pub const FIT_TOLERANCE_M: f64 = 1e-6;
+
+/// Whether every base circle and the object circle of `x` lie in the polygon with
+/// `d_safe` (`object_only`: the object circle only).
+pub fn fits(model: &FormationModel, x: &[f64], faces: &[Face], d_safe: f64, object_only: bool) -> bool {
+    let l = model.layout();
+    let inside = |c: [f64; 2], r: f64| faces.iter().all(|(a, b)| a[0] * c[0] + a[1] * c[1] <= b - r - d_safe + FIT_TOLERANCE_M);
+    if x.len() < l.len() || !inside([x[l.px()], x[l.py()]], model.r_obj()) {
+        return false;
+    }
+    object_only || (0..model.n_robots()).all(|i| inside([x[l.x(i)], x[l.y(i)]], model.r_base()))
+}
+
+/// Step 1 of the rule: the new progress index.
+pub fn progress(model: &FormationModel, x0: &[f64], regions: &[Vec<Face>], current: usize, d_safe: f64) -> usize {
+    let mut j = current.min(regions.len().saturating_sub(1));
+    while j + 1 < regions.len() && fits(model, x0, &regions[j + 1], d_safe, false) {
+        j += 1;
+    }
+    j
+}
+
+/// Step 2 of the rule: the region index of each step `1..=Nh` from the predictions.
+pub fn assign(model: &FormationModel, predicted: &[Vec<f64>], regions: &[Vec<Face>], start: usize, k_switch: usize, d_safe: f64) -> Vec<usize> {
+    let mut j = start;
+    let mut out = Vec::with_capacity(predicted.len());
+    for (idx, x) in predicted.iter().enumerate() {
+        let k = idx + 1;
+        if j + 1 < regions.len() {
+            let next = &regions[j + 1];
+            if fits(model, x, next, d_safe, false) || (k >= k_switch && fits(model, x, next, d_safe, true)) {
+                j += 1;
+            }
+        }
+        out.push(j);
+    }
+    out
+}

@@ -1,0 +1,126 @@
+//! Settings of the online planner (section "Online Motion Planning") and of the
+//! receding-horizon simulation, read from the scenario's `nmpc:` section. Defaults are
+//! the paper's "Simulation Setup": `Th = 6 s`, `Te = 2 s`,
+//! `W_u = diag(0.05, 0.05, 0.25, 2.5, 2.5, 2.5)` per robot, `W_e = diag(0.01, 0.01)`,
+//! `W_Nh = 1e3`.
+
+use crate::scenario::ScenarioError;
+use serde::{Deserialize, Serialize};
+
+/// How each horizon is solved.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NmpcMode {
+    /// Full SQP solve (Gauss-Newton) of Eqn. lo every `Te`, up to `max_sqp_iterations`.
+    #[default]
+    Sqp,
+}
+
+/// NMPC (Eqn. lo) and simulation settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NmpcSettings {
+    /// Prediction horizon `Th` (s); `N_h = Th / Tc` steps (`Tc` = `planner.step_s`).
+    pub horizon_s: f64,
+    /// Execution time `Te` (s) between replannings, a multiple of `Tc`, `0 < Te <= Th`.
+    pub execution_s: f64,
+    /// Diagonal of `W_u` per robot, `[vx, vy, omega, q1dot, q2dot, q3dot]` (Eqn. tcf).
+    pub weight_input: [f64; 6],
+    /// Diagonal of `W_e` on the object-centre tracking error `[ex, ey]` (Eqn. tcf).
+    pub weight_tracking: [f64; 2],
+    /// Terminal weight `W_Nh` on the tracking error at step `N_h` (Eqn. tlcf).
+    pub weight_terminal: f64,
+    /// Solution mode.
+    pub mode: NmpcMode,
+    /// Dynamic obstacles farther than this from the object centre at the start of a
+    /// horizon are ignored by that horizon (m). Default `1e3` (all sensed).
+    pub sensing_range_m: f64,
+    /// Impose the dynamic obstacle constraints (Eqn. doa). Default `true`; `false` exists
+    /// only to prove that tests detect the collisions avoidance prevents.
+    pub dynamic_avoidance: bool,
+    /// SQP iteration cap per horizon.
+    pub max_sqp_iterations: usize,
+    /// Add the constraints' curvature to the Gauss-Newton Hessian. Default `false`.
+    pub constraint_curvature: bool,
+    /// Simulation time limit (s); `null` means `2 x` the reference duration plus 60 s.
+    pub time_limit_s: Option<f64>,
+    /// Collision-check sub-steps per `Tc` in the simulation.
+    pub collision_substeps: usize,
+    /// The simulation stops (outcome `stopped`) after this many consecutive horizons
+    /// without a usable solution.
+    pub max_failed_horizons: usize,
+}
+
+impl Default for NmpcSettings {
+    fn default() -> Self {
+        Self {
+            horizon_s: 6.0,
+            execution_s: 2.0,
+            weight_input: [0.05, 0.05, 0.25, 2.5, 2.5, 2.5],
+            weight_tracking: [0.01, 0.01],
+            weight_terminal: 1e3,
+            mode: NmpcMode::Sqp,
+            sensing_range_m: 1e3,
+            dynamic_avoidance: true,
+            max_sqp_iterations: 30,
+            constraint_curvature: false,
+            time_limit_s: None,
+            collision_substeps: 5,
+            max_failed_horizons: 5,
+        }
+    }
+}
+
+fn invalid(field: &str, message: String) -> ScenarioError {
+    ScenarioError::InvalidValue { field: format!("nmpc.{field}"), message }
+}
+
+impl NmpcSettings {
+    /// Number of steps `N_h = round(Th / Tc)`.
+    pub fn steps(&self, step_s: f64) -> usize {
+        (self.horizon_s / step_s).round().max(1.0) as usize
+    }
+
+    /// Steps executed per horizon, `round(Te / Tc)`.
+    pub fn execution_steps(&self, step_s: f64) -> usize {
+        (self.execution_s / step_s).round().max(1.0) as usize
+    }
+
+    /// Checks ranges; `step_s` is `Tc`.
+    pub fn validate(&self, step_s: f64) -> Result<(), ScenarioError> {
+        let pos = |f: &str, v: f64| if v.is_finite() && v > 0.0 { Ok(()) } else { Err(invalid(f, format!("must be a positive number, got {v}"))) };
+        let nonneg = |f: &str, v: f64| if v.is_finite() && v >= 0.0 { Ok(()) } else { Err(invalid(f, format!("must be a non-negative number, got {v}"))) };
+        pos("horizon_s", self.horizon_s)?;
+        pos("execution_s", self.execution_s)?;
+        if self.execution_s > self.horizon_s + 1e-9 {
+            return Err(invalid("execution_s", format!("must not exceed horizon_s ({}), got {}", self.horizon_s, self.execution_s)));
+        }
+        for (f, v) in [("horizon_s", self.horizon_s), ("execution_s", self.execution_s)] {
+            let r = v / step_s;
+            if (r - r.round()).abs() > 1e-6 {
+                return Err(invalid(f, format!("must be a multiple of planner.step_s ({step_s}), got {v}")));
+            }
+        }
+        for (k, w) in self.weight_input.iter().enumerate() {
+            nonneg(&format!("weight_input[{k}]"), *w)?;
+        }
+        for (k, w) in self.weight_tracking.iter().enumerate() {
+            nonneg(&format!("weight_tracking[{k}]"), *w)?;
+        }
+        nonneg("weight_terminal", self.weight_terminal)?;
+        pos("sensing_range_m", self.sensing_range_m)?;
+        if self.max_sqp_iterations == 0 {
+            return Err(invalid("max_sqp_iterations", "must be at least 1, got 0".into()));
+        }
+        if let Some(t) = self.time_limit_s {
+            pos("time_limit_s", t)?;
+        }
+        if self.collision_substeps == 0 {
+            return Err(invalid("collision_substeps", "must be at least 1, got 0".into()));
+        }
+        if self.max_failed_horizons == 0 {
+            return Err(invalid("max_failed_horizons", "must be at least 1, got 0".into()));
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,316 @@
+//! Receding-horizon simulation (sections "Online Motion Planning" and "Results"): plan
+//! `Th`, execute `Te`, replan, until the object centre is within the goal tolerance, a
+//! collision, a stop, or the time limit.
+//!
+//! * **Plant**: the robots integrate `q_dot = u` (Eqn. stf) under the planned, piecewise
+//!   constant inputs with [`NmpcSettings::collision_substeps`] explicit sub-steps per `Tc`
+//!   (exact for this model); the carried object follows its planned pose. The grasp
+//!   residual (Eqn. gpco) of the integrated state is recorded every `Tc`.
+//! * **Dynamic obstacles** move by their true motion
+//!   ([`DynamicObstacle::position_at`](crate::scenario::DynamicObstacle::position_at));
+//!   the planner receives their exact position and velocity at the start of each horizon
+//!   and predicts them at constant velocity.
+//! * **Collision checks** use the real shapes (base polygons, object polygon, arm
+//!   segments; parry distance queries) against the static obstacles, the world bounds and
+//!   the true dynamic obstacle circles at every sub-step. The minimum static and dynamic
+//!   distances are the margins; a distance `<= 0` is a collision and ends the run.
+//! * **Fallback**: on a horizon without a usable plan the still-valid tail of the previous
+//!   plan is executed, or a controlled stop ([`nmpc::fallback`](crate::nmpc::fallback));
+//!   after [`NmpcSettings::max_failed_horizons`] consecutive failures the run ends as
+//!   `stopped`.
+//!
+//! [`NmpcSettings::collision_substeps`]: crate::nmpc::NmpcSettings::collision_substeps
+//! [`NmpcSettings::max_failed_horizons`]: crate::nmpc::NmpcSettings::max_failed_horizons
+
+mod collision;
+
+pub use collision::{CollisionChecker, Margins};
+
+use crate::formation::{FormationError, FormationModel};
+use crate::global_plan::GlobalPlan;
+use crate::nmpc::{fallback, HorizonStatus, NmpcError, NmpcPlanner, ObstacleEstimate};
+use crate::reference::ReferenceTrajectory;
+use crate::regions::FreeRegions;
+use crate::scenario::Scenario;
+use serde::Serialize;
+
+/// Why a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// The object centre came within `task.goal_tolerance_m` of the goal.
+    ReachedGoal,
+    /// A real shape touched a static obstacle, the bounds or a dynamic obstacle.
+    Collision,
+    /// Too many consecutive horizons without a usable plan.
+    Stopped,
+    /// The time limit passed.
+    Timeout,
+}
+
+/// Errors of a simulation (never a planning failure, which is an [`Outcome`]).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SimulationError {
+    /// The planner rejected its input.
+    #[error(transparent)]
+    Nmpc(#[from] NmpcError),
+    /// The formation model rejected a vector.
+    #[error("formation model: {0}")]
+    Formation(#[from] FormationError),
+    /// A collision query failed.
+    #[error("collision check: {0}")]
+    Geometry(String),
+}
+
+/// The state at one `Tc` instant and the input applied until the next one.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Step {
+    /// Time (s).
+    pub t: f64,
+    /// Object pose `[x, y, psi]`.
+    pub object: [f64; 3],
+    /// Per robot `[x, y, phi, q1, q2, q3]`.
+    pub robots: Vec<[f64; 6]>,
+    /// Per robot `[vx, vy, omega, q1dot, q2dot, q3dot]` applied on `[t, t + Tc)` (zero at the last step).
+    pub controls: Vec<[f64; 6]>,
+    /// True dynamic obstacles `[x, y, r]`.
+    pub dynamic_obstacles: Vec<[f64; 3]>,
+    /// Smallest real-shape distance to static obstacles and bounds over `[t, t + Tc]` (m).
+    pub static_margin_m: f64,
+    /// Smallest real-shape distance to dynamic obstacles over `[t, t + Tc]` (m; infinite without obstacles).
+    pub dynamic_margin_m: f64,
+    /// Max-norm grasp residual at `t` (Eqn. gpco).
+    pub grasp_residual: f64,
+}
+
+/// What happened in one horizon.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct HorizonRecord {
+    /// Start time (s).
+    pub t: f64,
+    /// SQP wall time (s).
+    pub solve_s: f64,
+    /// SQP iterations.
+    pub sqp_iterations: usize,
+    /// `converged`, `feasible` or `failed`.
+    pub status: HorizonStatus,
+    /// The SQP status (debug form).
+    pub sqp_status: String,
+    /// What was executed: `plan`, `tail` or `stop`.
+    pub executed: &'static str,
+    /// Path-region index constraining the first and the last step.
+    pub regions: [usize; 2],
+}
+
+/// Table-3-like figures of a run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary {
+    /// Outcome.
+    pub outcome: Outcome,
+    /// Simulated time at the end (s).
+    pub final_time_s: f64,
+    /// Time at which the goal was reached (s).
+    pub time_to_goal_s: Option<f64>,
+    /// Number of horizons.
+    pub horizons: usize,
+    /// Horizons per status `[converged, feasible, failed]`.
+    pub status_counts: [usize; 3],
+    /// Solve time per horizon: minimum (s).
+    pub solve_min_s: f64,
+    /// Mean (s).
+    pub solve_mean_s: f64,
+    /// Median (s).
+    pub solve_median_s: f64,
+    /// Maximum (s).
+    pub solve_max_s: f64,
+    /// Standard deviation (s).
+    pub solve_sd_s: f64,
+    /// Mean SQP iterations per horizon.
+    pub sqp_iterations_mean: f64,
+    /// Maximum SQP iterations of a horizon.
+    pub sqp_iterations_max: usize,
+    /// Smallest static margin (m).
+    pub min_static_margin_m: f64,
+    /// Smallest dynamic margin (m).
+    pub min_dynamic_margin_m: f64,
+    /// Largest grasp residual (m / rad).
+    pub max_grasp_residual: f64,
+    /// Distance of the object centre to the goal at the end (m).
+    pub final_goal_distance_m: f64,
+}
+
+/// A whole run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SimulationResult {
+    /// Why it ended.
+    pub outcome: Outcome,
+    /// States every `Tc`.
+    pub steps: Vec<Step>,
+    /// One record per horizon.
+    pub horizons: Vec<HorizonRecord>,
+    /// Figures.
+    pub summary: Summary,
+}
+
+fn to6(v: &[f64]) -> [f64; 6] {
+    let mut a = [0.0; 6];
+    for (d, s) in a.iter_mut().zip(v) {
+        *d = *s;
+    }
+    a
+}
+
+/// Runs the receding-horizon loop of `scenario` from the plan's start formation.
+pub fn simulate(scenario: &Scenario, free: &FreeRegions, plan: &GlobalPlan, reference: &ReferenceTrajectory) -> Result<SimulationResult, SimulationError> {
+    let model = FormationModel::new(&scenario.team)?;
+    let start = plan.nodes.first().ok_or_else(|| NmpcError::Plan("the plan has no start node".into()))?.configuration();
+    let mut planner = NmpcPlanner::new(scenario, free, plan, reference.clone(), &start)?;
+    let checker = CollisionChecker::new(scenario, &model)?;
+    let tc = scenario.planner.step_s;
+    let s = &scenario.nmpc;
+    let ne = planner.execution_steps();
+    let limit = s.time_limit_s.unwrap_or(2.0 * reference.duration_s + 60.0);
+    let goal = scenario.task.goal;
+    let n = model.n_robots();
+    let l = model.layout();
+    let sub = s.collision_substeps;
+
+    let mut x = start;
+    let mut t = 0.0;
+    let mut k_global = 0usize;
+    let mut steps: Vec<Step> = Vec::new();
+    let mut horizons = Vec::new();
+    let mut failed = 0usize;
+    let goal_dist = |x: &[f64]| (x[0] - goal[0]).hypot(x[1] - goal[1]);
+    let obstacles_at = |t: f64| -> Vec<[f64; 3]> { scenario.dynamic_obstacles.iter().map(|o| { let p = o.position_at(t); [p[0], p[1], o.radius] }).collect() };
+    let record = |t: f64, x: &[f64], u: Vec<[f64; 6]>, m: Margins| -> Result<Step, SimulationError> {
+        Ok(Step {
+            t,
+            object: [x[l.px()], x[l.py()], x[l.psi()]],
+            robots: (0..n).filter_map(|i| l.robot_states(x, i)).collect(),
+            controls: u,
+            dynamic_obstacles: obstacles_at(t),
+            static_margin_m: m.static_m,
+            dynamic_margin_m: m.dynamic_m,
+            grasp_residual: model.grasp_residual(x)?,
+        })
+    };
+    let outcome = 'run: loop {
+        if goal_dist(&x) <= scenario.task.goal_tolerance_m {
+            break 'run Outcome::ReachedGoal;
+        }
+        if t >= limit - 1e-9 {
+            break 'run Outcome::Timeout;
+        }
+        let estimates: Vec<ObstacleEstimate> = scenario
+            .dynamic_obstacles
+            .iter()
+            .map(|o| ObstacleEstimate { position: o.position_at(t), velocity: o.velocity_at(t), radius: o.radius })
+            .collect();
+        let previous = planner.previous().cloned();
+        let sol = planner.plan(t, &x, &estimates)?;
+        let (seq, executed) = if sol.status.usable() {
+            failed = 0;
+            (sol.states[..=ne.min(sol.states.len() - 1)].to_vec(), "plan")
+        } else {
+            failed += 1;
+            match previous.as_ref().and_then(|p| fallback::tail(&model, p, t, &x, ne, tc, &estimates)) {
+                Some(tail) => (tail, "tail"),
+                None => (fallback::stop(&x, ne), "stop"),
+            }
+        };
+        horizons.push(HorizonRecord {
+            t,
+            solve_s: sol.solve_s,
+            sqp_iterations: sol.sqp_iterations,
+            status: sol.status,
+            sqp_status: format!("{:?}", sol.sqp_status),
+            executed,
+            regions: [sol.regions.first().copied().unwrap_or(0), sol.regions.last().copied().unwrap_or(0)],
+        });
+        if failed >= s.max_failed_horizons {
+            let m = checker.margins(&model, &x, t)?;
+            steps.push(record(t, &x, vec![[0.0; 6]; n], m)?);
+            break 'run Outcome::Stopped;
+        }
+        for w in seq.windows(2) {
+            let (a, b) = (&w[0], &w[1]);
+            let u: Vec<[f64; 6]> = (0..n).map(|i| to6(&(0..6).map(|j| (b[l.robot(i) + j] - a[l.robot(i) + j]) / tc).collect::<Vec<_>>())).collect();
+            // plant: integrate the robots, check the real shapes at every sub-step
+            let mut xs = x.clone();
+            let mut m = checker.margins(&model, &xs, t)?;
+            let dt = tc / sub as f64;
+            for q in 1..=sub {
+                for (i, ui) in u.iter().enumerate() {
+                    for (j, v) in ui.iter().enumerate() {
+                        xs[l.robot(i) + j] += dt * v;
+                    }
+                }
+                let f = q as f64 / sub as f64;
+                for c in 0..3 {
+                    xs[c] = a[c] + f * (b[c] - a[c]);
+                }
+                m = m.min(checker.margins(&model, &xs, t + q as f64 * dt)?);
+            }
+            steps.push(record(t, &x, u, m)?);
+            x = xs;
+            k_global += 1;
+            t = k_global as f64 * tc;
+            if m.collision() {
+                let m2 = checker.margins(&model, &x, t)?;
+                steps.push(record(t, &x, vec![[0.0; 6]; n], m2)?);
+                break 'run Outcome::Collision;
+            }
+            if goal_dist(&x) <= scenario.task.goal_tolerance_m {
+                break;
+            }
+        }
+    };
+    if !matches!(outcome, Outcome::Collision | Outcome::Stopped) {
+        let m = checker.margins(&model, &x, t)?;
+        steps.push(record(t, &x, vec![[0.0; 6]; n], m)?);
+    }
+    let summary = summarize(outcome, &steps, &horizons, t, goal_dist(&x));
+    Ok(SimulationResult { outcome, steps, horizons, summary })
+}
+
+fn summarize(outcome: Outcome, steps: &[Step], horizons: &[HorizonRecord], t: f64, final_goal_distance_m: f64) -> Summary {
+    let mut times: Vec<f64> = horizons.iter().map(|h| h.solve_s).collect();
+    times.sort_by(f64::total_cmp);
+    let count = times.len().max(1) as f64;
+    let mean = times.iter().sum::<f64>() / count;
+    let sd = (times.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / count).sqrt();
+    let median = if times.is_empty() {
+        0.0
+    } else if times.len() % 2 == 1 {
+        times[times.len() / 2]
+    } else {
+        0.5 * (times[times.len() / 2 - 1] + times[times.len() / 2])
+    };
+    let mut counts = [0; 3];
+    for h in horizons {
+        counts[match h.status {
+            HorizonStatus::Converged => 0,
+            HorizonStatus::Feasible => 1,
+            HorizonStatus::Failed => 2,
+        }] += 1;
+    }
+    Summary {
+        outcome,
+        final_time_s: t,
+        time_to_goal_s: (outcome == Outcome::ReachedGoal).then_some(t),
+        horizons: horizons.len(),
+        status_counts: counts,
+        solve_min_s: times.first().copied().unwrap_or(0.0),
+        solve_mean_s: mean,
+        solve_median_s: median,
+        solve_max_s: times.last().copied().unwrap_or(0.0),
+        solve_sd_s: sd,
+        sqp_iterations_mean: horizons.iter().map(|h| h.sqp_iterations as f64).sum::<f64>() / count,
+        sqp_iterations_max: horizons.iter().map(|h| h.sqp_iterations).max().unwrap_or(0),
+        min_static_margin_m: steps.iter().map(|s| s.static_margin_m).fold(f64::INFINITY, f64::min),
+        min_dynamic_margin_m: steps.iter().map(|s| s.dynamic_margin_m).fold(f64::INFINITY, f64::min),
+        max_grasp_residual: steps.iter().map(|s| s.grasp_residual).fold(0.0, f64::max),
+        final_goal_distance_m,
+    }
+}
