@@ -18,6 +18,6 @@ task:
   start: [1.2, 1.2, 0.0]
   goal: [6.8, 6.8, 0.0]
 dynamic_obstacles:
-  - position: [3.0, 5.0]
+  - position: [2.4, 1.0]
     velocity: [0.045, 0.090]
     radius: 0.25

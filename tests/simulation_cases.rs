@@ -1,0 +1,60 @@
+//! Closed-loop runs: the receding-horizon NMPC brings the object to the goal with no
+//! collision of the real shapes, static margin >= d_safe - STATIC_TOLERANCE_M, grasp
+//! residual < 1e-4 at every Tc step, joint and rate limits respected; and with dynamic
+//! avoidance switched off the same scenario collides with the dynamic obstacle (so the
+//! avoidance test bites).
+
+use mmr_core::formation::FormationModel;
+use mmr_core::scenario::Scenario;
+use mmr_core::simulation::{simulate, Outcome, SimulationResult};
+use mmr_core::{global_plan, reference, regions};
+use std::path::PathBuf;
+
+/// Between two `Tc` instants the formation moves along a straight line in configuration
+/// space while the constraints hold at the instants only; the real-shape margin may dip
+/// by this much below `d_safe` in between (m).
+const STATIC_TOLERANCE_M: f64 = 5e-3;
+
+fn scenario(name: &str) -> Scenario {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenarios").join(name);
+    Scenario::from_file(path).unwrap()
+}
+
+fn run(s: &Scenario) -> SimulationResult {
+    let free = regions::decompose(s).unwrap();
+    let plan = global_plan::plan(s, &free).unwrap();
+    let model = FormationModel::new(&s.team).unwrap();
+    let wp: Vec<[f64; 2]> = plan.path.iter().map(|&k| [plan.nodes[k].object[0], plan.nodes[k].object[1]]).collect();
+    let hd: Vec<f64> = plan.path.iter().map(|&k| plan.nodes[k].object[2]).collect();
+    let r = reference::build(&wp, &hd, &free.regions, model.r_obj() + s.planner.d_safe_m, s.planner.operating_speed_mps, s.planner.step_s);
+    simulate(s, &free, &plan, &r).unwrap()
+}
+
+fn check_success(s: &Scenario, r: &SimulationResult) {
+    assert_eq!(r.outcome, Outcome::ReachedGoal, "{:#?}", r.summary);
+    let model = FormationModel::new(&s.team).unwrap();
+    for st in &r.steps {
+        assert!(st.static_margin_m >= s.planner.d_safe_m - STATIC_TOLERANCE_M, "static margin {} at t = {}", st.static_margin_m, st.t);
+        assert!(st.dynamic_margin_m > 0.0, "dynamic collision at t = {}", st.t);
+        assert!(st.grasp_residual < 1e-4, "grasp residual {} at t = {}", st.grasp_residual, st.t);
+        let mut x = st.object.to_vec();
+        let mut u = Vec::new();
+        for (q, c) in st.robots.iter().zip(&st.controls) {
+            x.extend_from_slice(q);
+            u.extend_from_slice(c);
+        }
+        model.check_joint_limits(&x, 1e-6).unwrap();
+        model.check_inputs(&u, 1e-6).unwrap();
+    }
+}
+
+#[test]
+fn case1_reaches_goal_and_avoidance_bites() {
+    let s = scenario("case1.yaml");
+    let r = run(&s);
+    check_success(&s, &r);
+    let mut off = s.clone();
+    off.nmpc.dynamic_avoidance = false;
+    let r = run(&off);
+    assert_eq!(r.outcome, Outcome::Collision, "{:#?}", r.summary);
+}
