@@ -1,6 +1,6 @@
 # Case 2 of the paper: the case-1 map with one dynamic obstacle on a curvilinear path,
-# v = [0.12 cos(0.02 t), -0.12 sin(0.02 t)] m/s from [2, 4] (curvilinear motion arrives
-# with the simulation; the planner only sees a constant-velocity estimate). Geometry and the reasons for it: scenarios/README.md.
+# v = [0.12 cos(0.02 t), -0.12 sin(0.02 t)] m/s from [2, 4] (the planner only sees a
+# constant-velocity estimate). Geometry and the reasons for it: scenarios/README.md.
 name: case2
 world:
   bounds: [0.0, 0.0, 8.0, 8.0]
@@ -22,3 +22,4 @@ dynamic_obstacles:
   - position: [2.0, 4.0]
     velocity: [0.12, 0.0]
     radius: 0.25
+    motion: {type: circular, angular_rate_radps: -0.02}

@@ -62,7 +62,7 @@ impl Default for NmpcSettings {
             mode: NmpcMode::Sqp,
             sensing_range_m: 1e3,
             dynamic_avoidance: true,
-            max_sqp_iterations: 30,
+            max_sqp_iterations: 15,
             constraint_curvature: false,
             time_limit_s: None,
             collision_substeps: 5,
