@@ -58,3 +58,23 @@ fn case1_reaches_goal_and_avoidance_bites() {
     let r = run(&off);
     assert_eq!(r.outcome, Outcome::Collision, "{:#?}", r.summary);
 }
+
+#[test]
+fn case2_curvilinear_obstacle_reaches_goal() {
+    let s = scenario("case2.yaml");
+    check_success(&s, &run(&s));
+}
+
+#[test]
+fn hardware_2mmr_reaches_goal() {
+    let s = scenario("hardware_2mmr.yaml");
+    check_success(&s, &run(&s));
+}
+
+/// About 40 s in release on 2 cores (a few slow horizons); run with `--ignored`.
+#[test]
+#[ignore]
+fn case3_two_obstacles_reaches_goal() {
+    let s = scenario("case3.yaml");
+    check_success(&s, &run(&s));
+}
