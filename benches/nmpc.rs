@@ -1,0 +1,80 @@
+//! One NMPC horizon (n = 5, N_h = 24) on case 1: the first horizon from the start formation
+//! (cold) and the second one after executing `Te` of the first (warm start, the receding
+//! horizon's steady state); and the warm horizon for team sizes 2 to 5 on the case-1 map.
+//! Run: `cargo bench -p mmr-core --bench nmpc`.
+
+use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
+use mmr_core::formation::{ObjectConfig, TeamConfig};
+use mmr_core::global_plan::{self, GlobalPlan};
+use mmr_core::nmpc::{NmpcPlanner, ObstacleEstimate};
+use mmr_core::reference::{self, ReferenceTrajectory};
+use mmr_core::regions::{self, FreeRegions};
+use mmr_core::scenario::Scenario;
+
+struct Offline {
+    scenario: Scenario,
+    free: FreeRegions,
+    plan: GlobalPlan,
+    reference: ReferenceTrajectory,
+}
+
+fn offline(team: Option<TeamConfig>) -> Offline {
+    let mut scenario = match Scenario::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/case1.yaml")) {
+        Ok(s) => s,
+        Err(e) => panic!("{e}"),
+    };
+    if let Some(t) = team {
+        scenario.team = t;
+    }
+    let free = regions::decompose(&scenario).unwrap_or_else(|e| panic!("{e}"));
+    let plan = global_plan::plan(&scenario, &free).unwrap_or_else(|e| panic!("{e}"));
+    let reference = reference::for_plan(&scenario, &free, &plan);
+    Offline { scenario, free, plan, reference }
+}
+
+fn estimates(o: &Offline, t: f64) -> Vec<ObstacleEstimate> {
+    o.scenario.dynamic_obstacles.iter().map(|d| ObstacleEstimate { position: d.position_at(t), velocity: d.velocity_at(t), radius: d.radius }).collect()
+}
+
+/// A planner that has solved the first horizon, and the state after executing `Te` of it.
+fn after_first_horizon(o: &Offline) -> (NmpcPlanner, Vec<f64>, f64) {
+    let x0 = o.plan.nodes[0].configuration();
+    let mut p = NmpcPlanner::new(&o.scenario, &o.free, &o.plan, o.reference.clone(), &x0).unwrap_or_else(|e| panic!("{e}"));
+    let sol = p.plan(0.0, &x0, &estimates(o, 0.0)).unwrap_or_else(|e| panic!("{e}"));
+    let ne = p.execution_steps();
+    let te = ne as f64 * o.scenario.planner.step_s;
+    (p, sol.states[ne.min(sol.states.len() - 1)].clone(), te)
+}
+
+fn bench(c: &mut Criterion) {
+    let case1 = offline(None);
+    let x0 = case1.plan.nodes[0].configuration();
+    let mut g = c.benchmark_group("nmpc_case1_n5");
+    g.sample_size(10);
+    g.bench_function("first_horizon_cold", |b| {
+        b.iter_batched(
+            || NmpcPlanner::new(&case1.scenario, &case1.free, &case1.plan, case1.reference.clone(), &x0).unwrap_or_else(|e| panic!("{e}")),
+            |mut p| p.plan(0.0, &x0, &estimates(&case1, 0.0)).map(|s| s.sqp_iterations),
+            BatchSize::PerIteration,
+        )
+    });
+    g.bench_function("second_horizon_warm", |b| {
+        b.iter_batched(|| after_first_horizon(&case1), |(mut p, x, t)| p.plan(t, &x, &estimates(&case1, t)).map(|s| s.sqp_iterations), BatchSize::PerIteration)
+    });
+    g.finish();
+
+    let mut g = c.benchmark_group("nmpc_warm_horizon_by_team_size");
+    g.sample_size(10);
+    for n in [2usize, 3, 4, 5] {
+        let object = if n == 2 { ObjectConfig::plate(0.5, 0.3, 0.5) } else { ObjectConfig::regular_polygon(n, 0.35) };
+        let team = TeamConfig { object, ..TeamConfig::default() };
+        let o = offline(Some(team));
+        g.bench_function(format!("n{n}"), |b| {
+            b.iter_batched(|| after_first_horizon(&o), |(mut p, x, t)| p.plan(t, &x, &estimates(&o, t)).map(|s| s.sqp_iterations), BatchSize::PerIteration)
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
