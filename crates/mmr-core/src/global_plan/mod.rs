@@ -226,7 +226,13 @@ impl Planner<'_> {
                 None => solver.insert(SqpSolver::new(&problem, self.settings.clone())?),
             };
             let result = solver.solve(&problem, &x0)?;
-            if result.status == SqpStatus::Converged {
+            // A formation is a valid node once it is feasible; optimality only shortens the
+            // path. So an iterate that stopped short of the KKT tolerances (iteration cap, no
+            // merit decrease) with every constraint and joint limit met is kept too.
+            let feasible_stop = matches!(result.status, SqpStatus::MaxIterations | SqpStatus::LineSearchFailed | SqpStatus::StepTooSmall)
+                && result.residuals.feasibility <= self.settings.tol_feasibility
+                && self.model.check_joint_limits(&result.x, 1e-9).is_ok();
+            if result.status == SqpStatus::Converged || feasible_stop {
                 if !found.iter().any(|(x, _)| (x[l.psi()] - result.x[l.psi()]).abs() < DISTINCT_HEADING_RAD) {
                     found.push((result.x, result.iterations));
                 }
