@@ -1,0 +1,38 @@
+//! Every scenario file in `scenarios/` parses and validates, and the offline planner finds a
+//! path for each of them (the scaling study included).
+
+use mmr_core::global_plan::plan;
+use mmr_core::regions::decompose;
+use mmr_core::scenario::Scenario;
+use std::path::{Path, PathBuf};
+
+fn scenario_files() -> Vec<PathBuf> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+    let mut files = Vec::new();
+    let mut dirs = vec![root];
+    while let Some(d) = dirs.pop() {
+        for entry in std::fs::read_dir(&d).unwrap() {
+            let p = entry.unwrap().path();
+            if p.is_dir() {
+                dirs.push(p);
+            } else if p.extension().is_some_and(|e| e == "yaml") {
+                files.push(p);
+            }
+        }
+    }
+    files.sort();
+    files
+}
+
+#[test]
+fn every_scenario_file_plans_a_path() {
+    let files = scenario_files();
+    assert!(files.len() >= 11, "expected the four cases and seven scaling files, found {files:?}");
+    for f in files {
+        let s = Scenario::from_file(&f).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+        let free = decompose(&s).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+        let p = plan(&s, &free).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+        assert_eq!((p.path[0], *p.path.last().unwrap()), (0, 1), "{}", f.display());
+        assert_eq!(p.nodes[0].robots.len(), s.team.n_robots());
+    }
+}
