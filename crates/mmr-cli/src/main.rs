@@ -38,6 +38,26 @@ enum Command {
         #[arg(long, default_value = "out")]
         out: PathBuf,
     },
+    /// Figures of a run.json (snapshots, margins, base pose, joints, EE tracking, grasp
+    /// error as SVG + PNG, run.gif, viewer.html) or of a plan.json (plan_snapshot.svg/png
+    /// and viewer.html replaying the reference).
+    Render {
+        /// A run.json (from `mmr run`) or plan.json (from `mmr plan`).
+        input: PathBuf,
+        /// Output directory (created if missing).
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// Snapshot times in seconds, comma separated (default: four evenly spaced).
+        #[arg(long, value_delimiter = ',')]
+        times: Vec<f64>,
+        /// Skip the animated GIF (the slowest output).
+        #[arg(long)]
+        no_gif: bool,
+        /// For a plan.json: also write every run figure of the reference replay (a
+        /// kinematic preview, not a simulation).
+        #[arg(long)]
+        replay: bool,
+    },
 }
 
 /// A failure with its exit code: 2 for bad input, 1 for everything else.
@@ -65,6 +85,25 @@ impl From<PlanError> for Failure {
     fn from(e: PlanError) -> Self {
         Failure { code: 1, message: e.to_string() }
     }
+}
+
+impl From<render::RenderError> for Failure {
+    fn from(e: render::RenderError) -> Self {
+        Failure { code: e.exit_code(), message: e.to_string() }
+    }
+}
+
+fn run_render(input: &Path, out: &Path, times: &[f64], no_gif: bool, replay: bool) -> Result<(), Failure> {
+    if let Some(t) = times.iter().find(|t| !t.is_finite()) {
+        return Err(Failure { code: 2, message: format!("--times: {t} is not a finite time") });
+    }
+    let opts = render::RenderOptions { times: times.to_vec(), gif: !no_gif, replay, ..Default::default() };
+    let done = render::render_file(input, out, &opts)?;
+    println!("input         {}", input.display());
+    for f in &done.files {
+        println!("wrote         {}", f.display());
+    }
+    Ok(())
 }
 
 fn io_failure(path: &Path, e: impl std::fmt::Display) -> Failure {
@@ -189,6 +228,7 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Regions { scenario, out } => run_regions(scenario, out),
         Command::Plan { scenario, out } => run_plan(scenario, out),
+        Command::Render { input, out, times, no_gif, replay } => run_render(input, out, times, *no_gif, *replay),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
