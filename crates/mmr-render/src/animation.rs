@@ -18,7 +18,7 @@ pub struct GifOptions {
 
 impl Default for GifOptions {
     fn default() -> Self {
-        Self { size_px: 420.0, max_frames: 150, speedup: 4.0 }
+        Self { size_px: 360.0, max_frames: 90, speedup: 6.0 }
     }
 }
 

@@ -125,7 +125,13 @@ pub enum Input {
 fn typed<T: DeserializeOwned>(path: &Path, value: Value, field: &str) -> Result<T> {
     serde_path_to_error::deserialize(value).map_err(|e| {
         let at = e.path().to_string();
-        let at = if at == "." { field.to_string() } else if field.is_empty() { at } else { format!("{field}.{at}") };
+        let at = if at == "." {
+            field.to_string()
+        } else if field.is_empty() || at.starts_with('[') {
+            format!("{field}{at}")
+        } else {
+            format!("{field}.{at}")
+        };
         RenderError::Parse { path: path.to_path_buf(), message: format!("field `{at}`: {}", e.into_inner()) }
     })
 }

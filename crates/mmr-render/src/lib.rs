@@ -19,6 +19,8 @@ pub use analysis::{Frame, Scene, Source};
 pub use data::{Input, PlanFile, RunFile};
 pub use error::{RenderError, Result};
 pub use svg::{draw_formation, plan_svg, regions_svg, Canvas};
+/// The rasteriser, re-exported so users (and tests) can decode or draw PNGs with the same version.
+pub use resvg;
 
 use std::path::{Path, PathBuf};
 

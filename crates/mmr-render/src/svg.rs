@@ -284,7 +284,7 @@ pub fn snapshot_svg(scene: &Scene, k: usize, style: &SnapshotStyle) -> String {
             Source::Run => "",
             Source::PlanReplay => "  (reference replay, not a simulation)",
         };
-        let text = format!("t = {:.1} s   static margin {:.3} m   dynamic margin {dm}{kind}", f.t, f.static_margin);
+        let text = format!("t = {:.1} s · static margin {:.3} m · dynamic margin {dm}{kind}", f.t, f.static_margin);
         c.raw(&format!(r#"<text class="caption" x="20" y="{:.1}" font-size="16">{}</text>"#, y + 4.0, escape(&text)));
     }
     c.finish()
