@@ -57,6 +57,12 @@ enum Command {
         /// kinematic preview, not a simulation).
         #[arg(long)]
         replay: bool,
+        /// GIF size: pixels of the longer world side.
+        #[arg(long, default_value_t = 360.0)]
+        gif_size: f64,
+        /// GIF: most frames (the steps are subsampled evenly).
+        #[arg(long, default_value_t = 90)]
+        gif_frames: usize,
     },
 }
 
@@ -93,11 +99,15 @@ impl From<render::RenderError> for Failure {
     }
 }
 
-fn run_render(input: &Path, out: &Path, times: &[f64], no_gif: bool, replay: bool) -> Result<(), Failure> {
+fn run_render(input: &Path, out: &Path, times: &[f64], no_gif: bool, replay: bool, gif_size: f64, gif_frames: usize) -> Result<(), Failure> {
+    if !(gif_size.is_finite() && (32.0..=4000.0).contains(&gif_size)) || gif_frames < 2 {
+        return Err(Failure { code: 2, message: format!("--gif-size must be within 32..4000 px (got {gif_size}) and --gif-frames at least 2 (got {gif_frames})") });
+    }
     if let Some(t) = times.iter().find(|t| !t.is_finite()) {
         return Err(Failure { code: 2, message: format!("--times: {t} is not a finite time") });
     }
-    let opts = render::RenderOptions { times: times.to_vec(), gif: !no_gif, replay, ..Default::default() };
+    let gif_options = render::animation::GifOptions { size_px: gif_size, max_frames: gif_frames, ..Default::default() };
+    let opts = render::RenderOptions { times: times.to_vec(), gif: !no_gif, replay, gif_options };
     let done = render::render_file(input, out, &opts)?;
     println!("input         {}", input.display());
     for f in &done.files {
@@ -228,7 +238,7 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Regions { scenario, out } => run_regions(scenario, out),
         Command::Plan { scenario, out } => run_plan(scenario, out),
-        Command::Render { input, out, times, no_gif, replay } => run_render(input, out, times, *no_gif, *replay),
+        Command::Render { input, out, times, no_gif, replay, gif_size, gif_frames } => run_render(input, out, times, *no_gif, *replay, *gif_size, *gif_frames),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
