@@ -11,9 +11,7 @@ fn options() -> &'static usvg::Options<'static> {
         let mut db = usvg::fontdb::Database::new();
         db.load_system_fonts();
         db.set_sans_serif_family("DejaVu Sans");
-        let mut o = usvg::Options::default();
-        o.fontdb = Arc::new(db);
-        o
+        usvg::Options { fontdb: Arc::new(db), ..Default::default() }
     })
 }
 
