@@ -51,6 +51,32 @@ enum Command {
         #[arg(long, default_value = "out")]
         out: PathBuf,
     },
+    /// Figures of a run.json (snapshots, margins, base pose, joints, EE tracking, grasp
+    /// error as SVG + PNG, run.gif, viewer.html) or of a plan.json (plan_snapshot.svg/png
+    /// and viewer.html replaying the reference).
+    Render {
+        /// A run.json (from `mmr run`) or plan.json (from `mmr plan`).
+        input: PathBuf,
+        /// Output directory (created if missing).
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// Snapshot times in seconds, comma separated (default: four evenly spaced).
+        #[arg(long, value_delimiter = ',')]
+        times: Vec<f64>,
+        /// Skip the animated GIF (the slowest output).
+        #[arg(long)]
+        no_gif: bool,
+        /// For a plan.json: also write every run figure of the reference replay (a
+        /// kinematic preview, not a simulation).
+        #[arg(long)]
+        replay: bool,
+        /// GIF size: pixels of the longer world side.
+        #[arg(long, default_value_t = 360.0)]
+        gif_size: f64,
+        /// GIF: most frames (the steps are subsampled evenly).
+        #[arg(long, default_value_t = 90)]
+        gif_frames: usize,
+    },
 }
 
 /// A failure with its exit code: 2 for bad input, 1 for everything else.
@@ -78,6 +104,29 @@ impl From<PlanError> for Failure {
     fn from(e: PlanError) -> Self {
         Failure { code: 1, message: e.to_string() }
     }
+}
+
+impl From<render::RenderError> for Failure {
+    fn from(e: render::RenderError) -> Self {
+        Failure { code: e.exit_code(), message: e.to_string() }
+    }
+}
+
+fn run_render(input: &Path, out: &Path, times: &[f64], no_gif: bool, replay: bool, gif_size: f64, gif_frames: usize) -> Result<(), Failure> {
+    if !(gif_size.is_finite() && (32.0..=4000.0).contains(&gif_size)) || gif_frames < 2 {
+        return Err(Failure { code: 2, message: format!("--gif-size must be within 32..4000 px (got {gif_size}) and --gif-frames at least 2 (got {gif_frames})") });
+    }
+    if let Some(t) = times.iter().find(|t| !t.is_finite()) {
+        return Err(Failure { code: 2, message: format!("--times: {t} is not a finite time") });
+    }
+    let gif_options = render::animation::GifOptions { size_px: gif_size, max_frames: gif_frames, ..Default::default() };
+    let opts = render::RenderOptions { times: times.to_vec(), gif: !no_gif, replay, gif_options };
+    let done = render::render_file(input, out, &opts)?;
+    println!("input         {}", input.display());
+    for f in &done.files {
+        println!("wrote         {}", f.display());
+    }
+    Ok(())
 }
 
 fn io_failure(path: &Path, e: impl std::fmt::Display) -> Failure {
@@ -264,6 +313,8 @@ fn run_run(scenario_path: &Path, out: &Path) -> Result<u8, Failure> {
     let outcome = serde_json::to_value(result.outcome).ok().and_then(|v| v.as_str().map(str::to_string)).unwrap_or_default();
     println!("outcome         {outcome}");
     println!("wrote           {}, robot_<i>.csv", out.join("run.json").display());
+    let rendered = render::render_file(&out.join("run.json"), out, &Default::default())?;
+    println!("rendered        {} files (snapshots, plots, run.gif, viewer.html) in {}", rendered.files.len(), out.display());
     Ok(match result.outcome {
         simulation::Outcome::ReachedGoal => 0,
         simulation::Outcome::Collision => 3,
@@ -278,6 +329,9 @@ fn main() -> ExitCode {
         Command::Regions { scenario, out } => run_regions(scenario, out).map(|()| 0),
         Command::Plan { scenario, out } => run_plan(scenario, out).map(|()| 0),
         Command::Run { scenario, out } => run_run(scenario, out),
+        Command::Render { input, out, times, no_gif, replay, gif_size, gif_frames } => {
+            run_render(input, out, times, *no_gif, *replay, *gif_size, *gif_frames).map(|()| 0)
+        }
     };
     match result {
         Ok(code) => ExitCode::from(code),
