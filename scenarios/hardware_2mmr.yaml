@@ -10,8 +10,9 @@ task:
   start: [0.7, 0.7, 0.0]
   goal: [3.3, 3.3, 0.0]
 dynamic_obstacles:
-  - position: [3.2, 0.6]
-    velocity: [-0.03, 0.06]
+  # a person walking diagonally across the path, crossing it at about t = 19 s
+  - position: [3.3, 3.9]
+    velocity: [-0.06, -0.05]
     radius: 0.2
 team:
   object:

@@ -66,9 +66,13 @@ fn case2_curvilinear_obstacle_reaches_goal() {
 }
 
 #[test]
-fn hardware_2mmr_reaches_goal() {
+fn hardware_2mmr_reaches_goal_and_avoidance_bites() {
     let s = scenario("hardware_2mmr.yaml");
     check_success(&s, &run(&s));
+    let mut off = s.clone();
+    off.nmpc.dynamic_avoidance = false;
+    let r = run(&off);
+    assert_eq!(r.outcome, Outcome::Collision, "{:#?}", r.summary);
 }
 
 /// About 40 s in release on 2 cores (a few slow horizons); run with `--ignored`.
