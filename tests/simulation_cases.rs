@@ -75,6 +75,16 @@ fn hardware_2mmr_reaches_goal_and_avoidance_bites() {
     assert_eq!(r.outcome, Outcome::Collision, "{:#?}", r.summary);
 }
 
+#[test]
+fn comparison_reaches_goal_and_avoidance_bites() {
+    let s = scenario("comparison.yaml");
+    check_success(&s, &run(&s));
+    let mut off = s.clone();
+    off.nmpc.dynamic_avoidance = false;
+    let r = run(&off);
+    assert_eq!(r.outcome, Outcome::Collision, "{:#?}", r.summary);
+}
+
 /// About 40 s in release on 2 cores (a few slow horizons); run with `--ignored`.
 #[test]
 #[ignore]
