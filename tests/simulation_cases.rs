@@ -60,9 +60,13 @@ fn case1_reaches_goal_and_avoidance_bites() {
 }
 
 #[test]
-fn case2_curvilinear_obstacle_reaches_goal() {
+fn case2_curvilinear_obstacle_reaches_goal_and_avoidance_bites() {
     let s = scenario("case2.yaml");
     check_success(&s, &run(&s));
+    let mut off = s.clone();
+    off.nmpc.dynamic_avoidance = false;
+    let r = run(&off);
+    assert_eq!(r.outcome, Outcome::Collision, "{:#?}", r.summary);
 }
 
 #[test]
@@ -85,10 +89,13 @@ fn comparison_reaches_goal_and_avoidance_bites() {
     assert_eq!(r.outcome, Outcome::Collision, "{:#?}", r.summary);
 }
 
-/// About 40 s in release on 2 cores (a few slow horizons); run with `--ignored`.
+/// The slowest case (about 40 s in release on 2 cores: a few slow horizons).
 #[test]
-#[ignore]
-fn case3_two_obstacles_reaches_goal() {
+fn case3_two_obstacles_reaches_goal_and_avoidance_bites() {
     let s = scenario("case3.yaml");
     check_success(&s, &run(&s));
+    let mut off = s.clone();
+    off.nmpc.dynamic_avoidance = false;
+    let r = run(&off);
+    assert_eq!(r.outcome, Outcome::Collision, "{:#?}", r.summary);
 }
