@@ -25,6 +25,29 @@ fn bench(c: &mut Criterion) {
         b.iter(|| iris::inflate(black_box([[3.0, 3.0], [3.0, 3.0]]), &vertices, scenario.world.bounds, &scenario.regions.iris, &mut ws))
     });
     let per_region: Vec<Point2> = free.regions.iter().map(|r| r.seed).collect();
+    // The median over the regions of each region's median inflation time (criterion below
+    // times the door region alone and all seeds together).
+    let mut medians: Vec<f64> = per_region
+        .iter()
+        .map(|s| {
+            let mut t: Vec<f64> = (0..41)
+                .map(|_| {
+                    let start = std::time::Instant::now();
+                    let _ = black_box(iris::inflate([*s, *s], &vertices, scenario.world.bounds, &scenario.regions.iris, &mut ws));
+                    start.elapsed().as_secs_f64()
+                })
+                .collect();
+            t.sort_by(f64::total_cmp);
+            t[t.len() / 2]
+        })
+        .collect();
+    medians.sort_by(f64::total_cmp);
+    eprintln!(
+        "per-region median inflation time over the {} case-1 seeds: median {:.3} ms, max {:.3} ms",
+        medians.len(),
+        1e3 * medians[medians.len() / 2],
+        1e3 * medians[medians.len() - 1]
+    );
     c.bench_function("iris_all_case1_seeds_per_call", |b| {
         b.iter(|| {
             for s in &per_region {

@@ -349,9 +349,9 @@ pub fn maximum_inscribed_ellipse(planes: &[HalfPlane], origin: Point2) -> Result
         .verbose(false)
         .presolve_enable(false)
         .max_iter(100)
-        .tol_gap_abs(1e-7)
-        .tol_gap_rel(1e-7)
-        .tol_feas(1e-7)
+        .tol_gap_abs(1e-6)
+        .tol_gap_rel(1e-6)
+        .tol_feas(1e-6)
         .equilibrate_enable(false)
         .build()
         .map_err(|e| RegionError::Solver { origin, status: format!("settings: {e:?}") })?;

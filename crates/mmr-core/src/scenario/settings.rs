@@ -49,7 +49,7 @@ pub struct IrisSettings {
 
 impl Default for IrisSettings {
     fn default() -> Self {
-        Self { max_iterations: 12, relative_area_tolerance: 0.02, initial_radius_m: 1e-3 }
+        Self { max_iterations: 12, relative_area_tolerance: 0.05, initial_radius_m: 1e-3 }
     }
 }
 
