@@ -8,7 +8,7 @@
 //! +-- RegionError               kind, point, status
 //! +-- FormationError            kind, field, robot
 //! +-- PlanningError             kind, reason
-//! +-- SolverError               (reserved: NMPC / SQP)
+//! +-- SolverError               kind, reason   (NMPC / SQP / simulation plant)
 //! ```
 //!
 //! `kind` is the core variant in snake case (`"parse"`, `"not_in_free_space"`, ...).
@@ -19,6 +19,9 @@
 
 use mmr_core::formation::FormationError as CoreFormationError;
 use mmr_core::global_plan::PlanError as CorePlanError;
+use mmr_core::nmpc::NmpcError as CoreNmpcError;
+use mmr_core::simulation::SimulationError as CoreSimulationError;
+use mmr_core::sqp::SqpError as CoreSqpError;
 use mmr_core::regions::RegionError as CoreRegionError;
 use mmr_core::scenario::ScenarioError as CoreScenarioError;
 use pyo3::exceptions::PyException;
@@ -40,7 +43,12 @@ create_exception!(
     MmrError,
     "The global planner found no plan (`kind`: `no_path`, `endpoint_infeasible`, `solver`; `reason`: why, e.g. which doorway no formation fits through)."
 );
-create_exception!(mmr, SolverError, MmrError, "Reserved for the optimisers (NMPC / SQP) failing to solve.");
+create_exception!(
+    mmr,
+    SolverError,
+    MmrError,
+    "The online planner or the simulation rejected its input (`kind`: the SQP error variant, e.g. `dimension_mismatch`, `non_finite_input`, `qp_setup`, or `collision_check`; `reason`: the message). Never raised for a horizon that does not converge, which is a status."
+);
 
 /// Class-level defaults of the attributes (all `None`), so that they exist on every
 /// instance and on the classes themselves (what the stubs declare).
@@ -52,7 +60,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
         ("RegionError", RegionError::type_object(py), &["point", "status"]),
         ("FormationError", FormationError::type_object(py), &["field", "robot"]),
         ("PlanningError", PlanningError::type_object(py), &["reason"]),
-        ("SolverError", SolverError::type_object(py), &[]),
+        ("SolverError", SolverError::type_object(py), &["reason"]),
     ];
     for (name, class, attributes) in classes {
         for attribute in attributes {
@@ -177,4 +185,49 @@ pub fn formation_error(py: Python<'_>, e: &CoreFormationError) -> PyErr {
         e.to_string(),
         vec![("kind", some(py, Some(kind))), ("field", some(py, field)), ("robot", some(py, robot))],
     )
+}
+
+/// Maps a core `NmpcError`: `Formation` to `mmr.FormationError`, `Sqp` to
+/// `mmr.SolverError` (kind: the SQP variant), `Plan` to `mmr.PlanningError` (kind
+/// `unusable_plan`).
+pub fn nmpc_error(py: Python<'_>, e: &CoreNmpcError) -> PyErr {
+    match e {
+        CoreNmpcError::Formation(f) => formation_error(py, f),
+        CoreNmpcError::Sqp(s) => sqp_error(py, s),
+        CoreNmpcError::Plan(reason) => raise::<PlanningError>(
+            py,
+            e.to_string(),
+            vec![("kind", some(py, Some("unusable_plan"))), ("reason", some(py, Some(reason.clone())))],
+        ),
+    }
+}
+
+/// Maps a core `SqpError` to `mmr.SolverError`.
+pub fn sqp_error(py: Python<'_>, e: &CoreSqpError) -> PyErr {
+    use CoreSqpError as S;
+    let kind = match e {
+        S::DimensionMismatch { .. } => "dimension_mismatch",
+        S::NonFiniteInput { .. } => "non_finite_input",
+        S::InvalidBounds { .. } => "invalid_bounds",
+        S::PatternOutOfRange { .. } => "pattern_out_of_range",
+        S::NonFiniteEvaluation { .. } => "non_finite_evaluation",
+        S::InvalidSettings { .. } => "invalid_settings",
+        S::UnsupportedMode { .. } => "unsupported_mode",
+        S::QpSetup(_) => "qp_setup",
+    };
+    raise::<SolverError>(py, format!("SQP: {e}"), vec![("kind", some(py, Some(kind))), ("reason", some(py, Some(e.to_string())))])
+}
+
+/// Maps a core `SimulationError`: `Nmpc` as [`nmpc_error`], `Formation` to
+/// `mmr.FormationError`, `Geometry` to `mmr.SolverError` (kind `collision_check`).
+pub fn simulation_error(py: Python<'_>, e: &CoreSimulationError) -> PyErr {
+    match e {
+        CoreSimulationError::Nmpc(n) => nmpc_error(py, n),
+        CoreSimulationError::Formation(f) => formation_error(py, f),
+        CoreSimulationError::Geometry(reason) => raise::<SolverError>(
+            py,
+            e.to_string(),
+            vec![("kind", some(py, Some("collision_check"))), ("reason", some(py, Some(reason.clone())))],
+        ),
+    }
 }

@@ -3,17 +3,21 @@
 //! arguments are converted and shape-checked ([`convert`]), the core is called, and its
 //! errors are mapped onto the Python exception hierarchy ([`errors`]).
 //!
-//! One file per pipeline stage: [`scenario`], [`regions`], [`formation`], [`plan`]; the
-//! later stages (NMPC, simulation) each add one file and one `add_class` line here.
+//! One file per pipeline stage: [`scenario`], [`regions`], [`formation`] (with the arm
+//! mapping in [`arm`]), [`plan`], [`nmpc`] (online planner, horizons, fallback) and
+//! [`simulation`] (closed loop).
 
 #![deny(missing_docs)]
 
+pub mod arm;
 pub mod convert;
 pub mod errors;
 pub mod formation;
+pub mod nmpc;
 pub mod plan;
 pub mod regions;
 pub mod scenario;
+pub mod simulation;
 
 use pyo3::prelude::*;
 
@@ -35,5 +39,12 @@ fn _mmr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<plan::PlanNode>()?;
     m.add_class::<plan::Reference>()?;
     m.add_function(wrap_pyfunction!(plan::plan, m)?)?;
+    m.add_class::<arm::ArmModel>()?;
+    m.add("DEFAULT_EE_HEIGHT_M", mmr_core::formation::DEFAULT_EE_HEIGHT_M)?;
+    m.add_class::<nmpc::Nmpc>()?;
+    m.add_class::<nmpc::Horizon>()?;
+    m.add_class::<simulation::Simulation>()?;
+    m.add_function(wrap_pyfunction!(simulation::simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(simulation::run, m)?)?;
     Ok(())
 }

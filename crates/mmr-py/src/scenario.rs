@@ -168,6 +168,16 @@ impl DynamicObstacle {
         self.inner.radius
     }
 
+    /// True position at time `t` (s) under the scenario's obstacle motion, shape (2,) (m).
+    fn position_at<'py>(&self, py: Python<'py>, t: f64) -> Bound<'py, PyArray1<f64>> {
+        array1(py, &self.inner.position_at(t))
+    }
+
+    /// True velocity at time `t` (s), shape (2,) (m/s).
+    fn velocity_at<'py>(&self, py: Python<'py>, t: f64) -> Bound<'py, PyArray1<f64>> {
+        array1(py, &self.inner.velocity_at(t))
+    }
+
     fn __repr__(&self) -> String {
         let d = &self.inner;
         format!("DynamicObstacle(position={:?}, velocity={:?}, radius={})", d.position, d.velocity, d.radius)

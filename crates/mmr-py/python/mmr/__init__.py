@@ -5,12 +5,20 @@ core type. Arrays are numpy float64, shapes are documented in ``_mmr.pyi``:
 
 * points ``(N, 2)``; poses ``(3,)`` as ``[x, y, psi]``;
 * polygons ``A (m, 2)``, ``b (m,)``, vertices ``(k, 2)``;
-* formation configurations ``pose (3,)`` + ``states (n, 6)`` rows ``[x, y, phi, q1, q2, q3]``.
+* formation configurations ``pose (3,)`` + ``states (n, 6)`` rows ``[x, y, phi, q1, q2, q3]``;
+* trajectories ``t (T,)``, ``poses (T, 3)``, ``states (T, n, 6)``, ``controls (T, n, 6)``
+  rows ``[vx, vy, omega, q1dot, q2dot, q3dot]`` (world-frame base velocities).
+
+The online planner is :class:`Nmpc` (one :class:`Horizon` per ``step``), the closed-loop
+simulation :func:`run` / :func:`simulate` (a :class:`Simulation` log); hardware adapters
+and the receding-horizon runner live in :mod:`mmr.adapters`.
 
 Errors derive from :class:`MmrError`; bad argument shapes raise :class:`ValueError`.
 """
 
 from ._mmr import (
+    ArmModel,
+    DEFAULT_EE_HEIGHT_M,
     DynamicObstacle,
     Ellipse,
     FormationError,
@@ -18,7 +26,9 @@ from ._mmr import (
     FreeRegion,
     FreeRegions,
     GlobalPlan,
+    Horizon,
     MmrError,
+    Nmpc,
     ObstacleEdge,
     PlanNode,
     PlanningError,
@@ -26,14 +36,19 @@ from ._mmr import (
     RegionError,
     Scenario,
     ScenarioError,
+    Simulation,
     SolverError,
     TargetedSeed,
-    __version__,
     decompose,
     plan,
+    run,
+    simulate,
+    __version__,
 )
 
 __all__ = [
+    "ArmModel",
+    "DEFAULT_EE_HEIGHT_M",
     "DynamicObstacle",
     "Ellipse",
     "FormationError",
@@ -41,7 +56,9 @@ __all__ = [
     "FreeRegion",
     "FreeRegions",
     "GlobalPlan",
+    "Horizon",
     "MmrError",
+    "Nmpc",
     "ObstacleEdge",
     "PlanNode",
     "PlanningError",
@@ -49,9 +66,12 @@ __all__ = [
     "RegionError",
     "Scenario",
     "ScenarioError",
+    "Simulation",
     "SolverError",
     "TargetedSeed",
-    "__version__",
     "decompose",
     "plan",
+    "run",
+    "simulate",
+    "__version__",
 ]

@@ -6,6 +6,7 @@ Units: metres, radians, seconds.
 """
 
 import os
+from collections.abc import Sequence
 from typing import Any, TypeAlias, final
 
 import numpy as np
@@ -14,6 +15,8 @@ import numpy.typing as npt
 __version__: str
 
 __all__ = [
+    "ArmModel",
+    "DEFAULT_EE_HEIGHT_M",
     "DynamicObstacle",
     "Ellipse",
     "FormationError",
@@ -21,7 +24,9 @@ __all__ = [
     "FreeRegion",
     "FreeRegions",
     "GlobalPlan",
+    "Horizon",
     "MmrError",
+    "Nmpc",
     "ObstacleEdge",
     "PlanNode",
     "PlanningError",
@@ -29,11 +34,14 @@ __all__ = [
     "RegionError",
     "Scenario",
     "ScenarioError",
+    "Simulation",
     "SolverError",
     "TargetedSeed",
-    "__version__",
     "decompose",
     "plan",
+    "run",
+    "simulate",
+    "__version__",
 ]
 
 _FloatArray: TypeAlias = npt.NDArray[np.float64]
@@ -90,12 +98,21 @@ class PlanningError(MmrError):
     """The global planner found no plan.
 
     ``kind``: ``no_path``, ``endpoint_infeasible`` or ``solver``; ``reason``: why (for
-    ``no_path``, which doorway no formation fits through)."""
+    ``no_path``, which doorway no formation fits through). :class:`Nmpc` raises it with
+    ``kind="unusable_plan"`` for a plan without a path edge or with an unknown region."""
 
     reason: str | None
 
 class SolverError(MmrError):
-    """Reserved for the optimisers (NMPC / SQP) failing to solve."""
+    """The online planner or the simulation rejected its input.
+
+    ``kind``: the SQP error variant (``dimension_mismatch``, ``non_finite_input``,
+    ``invalid_bounds``, ``pattern_out_of_range``, ``non_finite_evaluation``,
+    ``invalid_settings``, ``unsupported_mode``, ``qp_setup``) or ``collision_check`` (a
+    simulation distance query failed); ``reason``: the message. A horizon that does not
+    converge is never an error but a :attr:`Horizon.status`."""
+
+    reason: str | None
 
 # ---------------------------------------------------------------------------------------
 # Scenario
@@ -195,6 +212,12 @@ class DynamicObstacle:
     @property
     def radius(self) -> float:
         """Radius ``r_dyn`` (m)."""
+
+    def position_at(self, t: float) -> _FloatArray:
+        """True position at time ``t`` (s) under the scenario's obstacle motion, shape (2,)."""
+
+    def velocity_at(self, t: float) -> _FloatArray:
+        """True velocity at time ``t`` (s), shape (2,) (m/s)."""
 
     def __eq__(self, value: object, /) -> bool: ...
 
@@ -570,5 +593,299 @@ class Reference:
     @property
     def duration_s(self) -> float:
         """Duration at ``v_op`` (s)."""
+
+    def __len__(self) -> int: ...
+
+# ---------------------------------------------------------------------------------------
+# Arm (Table 1 and the Appendix mapping)
+# ---------------------------------------------------------------------------------------
+
+DEFAULT_EE_HEIGHT_M: float
+"""Constant end-effector (grasp) height in the arm base frame (m), -0.050."""
+
+@final
+class ArmModel:
+    """The 5-joint arm of Table 1 (base yaw, shoulder, elbow, wrist pitch, wrist roll)
+    and the Appendix mapping between its joints ``qf (5,)`` and the planar model's RPR
+    joints ``[q1, q2, q3]`` at a constant, top-down EE height."""
+
+    def __new__(
+        cls,
+        base_height: float = 0.070,
+        upper_arm: float = 0.100,
+        forearm: float = 0.125,
+        gripper: float = 0.120,
+        wrist_roll_fixed: float | None = None,
+    ) -> ArmModel:
+        """An arm with these lengths (m); ``wrist_roll_fixed`` (rad) locks joint 5 (then
+        ``q3`` must be 0). The defaults are the paper's simulation arm."""
+
+    @staticmethod
+    def paper_sim() -> ArmModel:
+        """The simulation arm (all five joints active)."""
+
+    @staticmethod
+    def hardware() -> ArmModel:
+        """The hardware arm: joint 5 fixed at 0, so its RPR ``q3`` is always 0."""
+
+    @property
+    def base_height(self) -> float:
+        """Shoulder height above the mount plane, DH ``d1`` (m)."""
+
+    @property
+    def upper_arm(self) -> float:
+        """Shoulder-to-elbow length (m)."""
+
+    @property
+    def forearm(self) -> float:
+        """Elbow-to-wrist length (m)."""
+
+    @property
+    def gripper(self) -> float:
+        """Wrist-to-EE (gripper) length (m)."""
+
+    @property
+    def wrist_roll_fixed(self) -> float | None:
+        """The angle joint 5 is locked at (rad), or ``None``."""
+
+    def forward(self, qf: _ArrayLike) -> _FloatArray:
+        """Base-to-gripper homogeneous transform of ``qf (5,)``, shape (4, 4)."""
+
+    def to_rpr(self, qf: _ArrayLike) -> _FloatArray:
+        """``qf (5,)`` to ``[q1, q2, q3, height]``, shape (4,) (rad, m, rad, m)."""
+
+    def from_rpr(self, q1: float, q2: float, q3: float, height: float = ...) -> _FloatArray:
+        """RPR joints at EE height ``height`` (default :data:`DEFAULT_EE_HEIGHT_M`) to
+        ``qf (5,)`` (top-down gripper, elbow-up). Raises :class:`FormationError` (kind
+        ``out_of_reach``, ``yaw_not_reachable`` or ``non_finite``)."""
+
+    def reach_at_height(self, height: float = ...) -> tuple[float, float]:
+        """Horizontal reach interval ``(q2_min, q2_max)`` (m) of a top-down EE at ``height``."""
+
+    def __eq__(self, value: object, /) -> bool: ...
+
+# ---------------------------------------------------------------------------------------
+# Online planner (NMPC)
+# ---------------------------------------------------------------------------------------
+
+_Obstacles: TypeAlias = Sequence[tuple[_ArrayLike, _ArrayLike, float] | DynamicObstacle | Any]
+"""Obstacle estimates: ``(position (2,), velocity (2,), radius)`` tuples or objects with
+``position``, ``velocity`` and ``radius`` attributes; entry ``d`` fills slot ``d``."""
+
+_Trajectory: TypeAlias = tuple[_FloatArray, _FloatArray]
+"""``(poses (K, 3), states (K, n, 6))``."""
+
+@final
+class Nmpc:
+    """The online planner of one run: plans ``Th`` every call, warm-started from the last
+    usable horizon. The state is the full formation ``pose (3,)`` + ``states (n, 6)``
+    (hardware that measures only the robots derives the pose through the grasp,
+    :func:`mmr.adapters.object_pose_from_robots`)."""
+
+    def __new__(
+        cls,
+        scenario: Scenario,
+        regions: FreeRegions,
+        plan: GlobalPlan,
+        pose: _ArrayLike | None = None,
+        states: _ArrayLike | None = None,
+    ) -> Nmpc:
+        """Planner over the plan's path regions tracking its reference, from the initial
+        formation (default: the plan's start node). Raises :class:`PlanningError` (kind
+        ``unusable_plan``), :class:`FormationError` or :class:`SolverError`."""
+
+    def step(self, pose: _ArrayLike, states: _ArrayLike, obstacles: _Obstacles | None = None, t: float = 0.0) -> Horizon:
+        """Plans one horizon at time ``t`` (s) from the measured ``pose (3,)`` + ``states
+        (n, 6)``. Non-convergence is a :attr:`Horizon.status`. Releases the GIL."""
+
+    def fallback_tail(
+        self,
+        previous: Horizon,
+        t: float,
+        pose: _ArrayLike,
+        states: _ArrayLike,
+        obstacles: _Obstacles | None = None,
+        steps: int | None = None,
+    ) -> _Trajectory | None:
+        """The still-valid tail of ``previous`` from ``t``: ``steps + 1`` states (default
+        ``execution_steps``) as ``(poses (steps+1, 3), states (steps+1, n, 6))``, or
+        ``None`` (off its time grid, too short, the measured state is not its state at
+        ``t``, or a predicted obstacle overlaps it): then :meth:`stop` applies."""
+
+    def stop(self, pose: _ArrayLike, states: _ArrayLike, steps: int | None = None) -> _Trajectory:
+        """The controlled stop: the formation held for ``steps`` steps (zero controls)."""
+
+    @property
+    def previous(self) -> Horizon | None:
+        """The last usable horizon (the next warm start), or ``None``."""
+
+    @property
+    def n_robots(self) -> int:
+        """Number of robots n."""
+
+    @property
+    def horizon_steps(self) -> int:
+        """``N_h = Th / Tc``."""
+
+    @property
+    def execution_steps(self) -> int:
+        """Steps executed per horizon, ``Te / Tc``."""
+
+    @property
+    def tc(self) -> float:
+        """Discretisation / control step ``Tc`` (s)."""
+
+    @property
+    def te(self) -> float:
+        """Execution time ``Te`` between replannings (s)."""
+
+    @property
+    def th(self) -> float:
+        """Prediction horizon ``Th`` (s)."""
+
+    @property
+    def obstacle_slots(self) -> int:
+        """Number of dynamic obstacle slots (the scenario's ``dynamic_obstacles``)."""
+
+    @property
+    def progress(self) -> int:
+        """Progress index along the plan's path regions."""
+
+    def grasp_residual(self, pose: _ArrayLike, states: _ArrayLike) -> float:
+        """Max-norm grasp residual of ``pose (3,)`` + ``states (n, 6)`` (m / rad)."""
+
+@final
+class Horizon:
+    """One horizon's solution, ``N = N_h`` steps of ``Tc``; ``len(horizon)`` is N."""
+
+    @property
+    def status(self) -> str:
+        """``"converged"``, ``"feasible"`` (usable, suboptimal) or ``"failed"`` (follow the
+        fallback)."""
+
+    @property
+    def usable(self) -> bool:
+        """Whether the plan may be executed (``status != "failed"``)."""
+
+    @property
+    def sqp_status(self) -> str:
+        """The SQP's status (e.g. ``"Converged"``, ``"MaxIterations"``)."""
+
+    @property
+    def t0(self) -> float:
+        """Start time of the horizon (s)."""
+
+    @property
+    def t(self) -> _FloatArray:
+        """State times ``t0 + k Tc``, shape (N+1,) (s)."""
+
+    @property
+    def poses(self) -> _FloatArray:
+        """Planned object poses, shape (N+1, 3)."""
+
+    @property
+    def states(self) -> _FloatArray:
+        """Planned robot states, shape (N+1, n, 6)."""
+
+    @property
+    def controls(self) -> _FloatArray:
+        """Planned inputs, shape (N, n, 6), rows ``[vx, vy, omega, q1dot, q2dot, q3dot]``
+        (world-frame base velocities), constant on ``[t_k, t_k + Tc)``."""
+
+    @property
+    def regions(self) -> list[int]:
+        """Path-region index constraining each step 1..N."""
+
+    @property
+    def iterations(self) -> int:
+        """SQP iterations."""
+
+    @property
+    def solve_s(self) -> float:
+        """Wall time of the SQP solve (s)."""
+
+    @property
+    def infeasibility(self) -> float:
+        """Final constraint violation (max-norm)."""
+
+    @property
+    def objective(self) -> float:
+        """Final objective value."""
+
+    def __len__(self) -> int: ...
+
+# ---------------------------------------------------------------------------------------
+# Closed-loop simulation
+# ---------------------------------------------------------------------------------------
+
+def simulate(scenario: Scenario, regions: FreeRegions, plan: GlobalPlan) -> Simulation:
+    """Runs the closed loop from the plan's start formation. A planning failure is an
+    :attr:`Simulation.outcome`. Releases the GIL."""
+
+def run(scenario: Scenario) -> Simulation:
+    """Decompose, plan and simulate, as ``mmr run`` does (its run.json holds the same
+    log). Releases the GIL."""
+
+@final
+class Simulation:
+    """The log of a closed-loop run, one row per ``Tc`` instant (T rows; the last holds
+    the final state with zero controls). ``len(simulation)`` is T."""
+
+    @staticmethod
+    def compute(scenario: Scenario, regions: FreeRegions, plan: GlobalPlan) -> Simulation:
+        """Same as :func:`simulate`."""
+
+    @property
+    def outcome(self) -> str:
+        """``"reached_goal"``, ``"collision"``, ``"stopped"`` or ``"timeout"``."""
+
+    @property
+    def t(self) -> _FloatArray:
+        """Times (s), shape (T,)."""
+
+    @property
+    def poses(self) -> _FloatArray:
+        """Object poses, shape (T, 3)."""
+
+    @property
+    def states(self) -> _FloatArray:
+        """Robot states, shape (T, n, 6)."""
+
+    @property
+    def controls(self) -> _FloatArray:
+        """Inputs applied on ``[t, t + Tc)``, shape (T, n, 6) (world frame; last row 0)."""
+
+    @property
+    def dynamic_obstacles(self) -> _FloatArray:
+        """True dynamic obstacles ``[x, y, r]``, shape (T, m, 3)."""
+
+    @property
+    def static_margins(self) -> _FloatArray:
+        """Smallest real-shape distance to static obstacles and bounds over ``[t, t + Tc]``,
+        shape (T,) (m)."""
+
+    @property
+    def dynamic_margins(self) -> _FloatArray:
+        """Smallest real-shape distance to dynamic obstacles, shape (T,) (m; inf without)."""
+
+    @property
+    def grasp_residuals(self) -> _FloatArray:
+        """Max-norm grasp residual at each ``t``, shape (T,)."""
+
+    @property
+    def horizons(self) -> list[dict[str, Any]]:
+        """One dict per horizon (``t``, ``solve_s``, ``sqp_iterations``, ``status``,
+        ``sqp_status``, ``executed`` = ``plan``/``tail``/``stop``, ``regions``)."""
+
+    @property
+    def summary(self) -> dict[str, Any]:
+        """The run's figures (run.json's ``summary``)."""
+
+    @property
+    def n_robots(self) -> int:
+        """Number of robots n."""
+
+    def to_dict(self) -> dict[str, Any]:
+        """``steps``, ``horizons``, ``outcome``, ``summary`` as in run.json."""
 
     def __len__(self) -> int: ...

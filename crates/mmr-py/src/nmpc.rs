@@ -1,0 +1,335 @@
+//! `mmr.Nmpc` and `mmr.Horizon`: the receding-horizon planner
+//! ([`mmr_core::nmpc::NmpcPlanner`]), one horizon's solution
+//! ([`mmr_core::nmpc::HorizonSolution`]) and the planner's fallback
+//! ([`mmr_core::nmpc::fallback`]).
+//!
+//! The measured state is the full formation configuration: object pose `pose (3,)` and
+//! robot states `states (n, 6)` (rows `[x, y, phi, q1, q2, q3]`), as everywhere in the
+//! package. Hardware that measures the robots only derives the object pose through the
+//! grasp (`mmr.adapters.object_pose_from_robots`). Obstacle estimates are a sequence of
+//! `(position (2,), velocity (2,), radius)` tuples or of objects with `position`,
+//! `velocity` and `radius` attributes (e.g. `mmr.DynamicObstacle`); entry `d` fills the
+//! planner's obstacle slot `d` (the scenario's `dynamic_obstacles` fix the number of
+//! slots; extra entries are ignored, missing ones leave their slot inactive).
+
+use crate::convert::{array1, array2, array_nd, vector};
+use crate::errors::{formation_error, nmpc_error};
+use crate::formation::configuration;
+use crate::plan::GlobalPlan;
+use crate::regions::FreeRegions;
+use crate::scenario::Scenario;
+use mmr_core::formation::FormationLayout;
+use mmr_core::nmpc::{self as core, fallback, HorizonSolution, NmpcPlanner, ObstacleEstimate};
+use numpy::{PyArray1, PyArray2, PyArrayDyn};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::{PySequence, PyTuple};
+use std::sync::Arc;
+
+/// Reads the obstacle estimates (see the module docs).
+pub fn obstacle_estimates(obstacles: &Bound<'_, PyAny>) -> PyResult<Vec<ObstacleEstimate>> {
+    let seq = obstacles
+        .downcast::<PySequence>()
+        .map_err(|_| PyValueError::new_err("argument `obstacles`: expected a sequence of (position (2,), velocity (2,), radius) or DynamicObstacle-like objects"))?;
+    let mut out = Vec::with_capacity(seq.len()?);
+    for (d, item) in seq.try_iter()?.enumerate() {
+        let item = item?;
+        let (position, velocity, radius) = if item.hasattr("position")? {
+            (item.getattr("position")?, item.getattr("velocity")?, item.getattr("radius")?)
+        } else {
+            let tuple = item.downcast::<PyTuple>().map_err(|_| {
+                PyValueError::new_err(format!("argument `obstacles[{d}]`: expected (position (2,), velocity (2,), radius) or an object with those attributes"))
+            })?;
+            if tuple.len() != 3 {
+                return Err(PyValueError::new_err(format!("argument `obstacles[{d}]`: expected 3 items (position, velocity, radius), got {}", tuple.len())));
+            }
+            (tuple.get_item(0)?, tuple.get_item(1)?, tuple.get_item(2)?)
+        };
+        let radius: f64 = radius.extract().map_err(|_| PyValueError::new_err(format!("argument `obstacles[{d}].radius`: expected a float")))?;
+        out.push(ObstacleEstimate {
+            position: vector::<2>(&position, &format!("obstacles[{d}].position"))?,
+            velocity: vector::<2>(&velocity, &format!("obstacles[{d}].velocity"))?,
+            radius,
+        });
+    }
+    Ok(out)
+}
+
+/// A state sequence (flat `X` vectors) as `(poses (K, 3), states (K, n, 6))`.
+pub type Trajectory<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArrayDyn<f64>>);
+
+/// Splits flat configurations into `(poses (K, 3), states (K, n, 6))`.
+pub fn trajectory<'py>(py: Python<'py>, xs: &[Vec<f64>], n: usize) -> PyResult<Trajectory<'py>> {
+    let o = FormationLayout::OBJECT_DIM;
+    let poses: Vec<[f64; 3]> = xs.iter().map(|x| [x[0], x[1], x[2]]).collect();
+    let states: Vec<f64> = xs.iter().flat_map(|x| x[o..o + FormationLayout::ROBOT_DIM * n].iter().copied()).collect();
+    Ok((array2(py, &poses)?, array_nd(py, &[xs.len(), n, FormationLayout::ROBOT_DIM], states)?))
+}
+
+/// The online planner of one run (stateful: it warm-starts every horizon from the last
+/// usable one and tracks the progress along the plan's regions).
+#[pyclass(module = "mmr", name = "Nmpc")]
+pub struct Nmpc {
+    planner: NmpcPlanner,
+    n: usize,
+    tc: f64,
+    te: f64,
+    th: f64,
+}
+
+#[pymethods]
+impl Nmpc {
+    /// Builds the planner of `scenario` over the plan's path regions, tracking the plan's
+    /// reference, from the initial formation `pose (3,)` + `states (n, 6)` (default: the
+    /// plan's start node). Raises `PlanningError` (kind `unusable_plan`) for a plan
+    /// without a path edge, `FormationError` or `SolverError` for a bad team or state.
+    #[new]
+    #[pyo3(signature = (scenario, regions, plan, pose = None, states = None))]
+    fn new(
+        py: Python<'_>,
+        scenario: &Scenario,
+        regions: &FreeRegions,
+        plan: &GlobalPlan,
+        pose: Option<&Bound<'_, PyAny>>,
+        states: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let n = scenario.inner.team.n_robots();
+        let x0 = match (pose, states) {
+            (Some(p), Some(s)) => configuration(p, s, n)?,
+            (None, None) => match plan.inner.nodes.first() {
+                Some(node) => node.configuration(),
+                None => return Err(nmpc_error(py, &core::NmpcError::Plan("the plan has no start node".into()))),
+            },
+            _ => return Err(PyValueError::new_err("give both `pose` and `states`, or neither")),
+        };
+        let (s, free, p, reference) = (Arc::clone(&scenario.inner), Arc::clone(&regions.inner), Arc::clone(&plan.inner), (*plan.reference).clone());
+        let planner = py.detach(move || NmpcPlanner::new(&s, &free, &p, reference, &x0)).map_err(|e| nmpc_error(py, &e))?;
+        let settings = &scenario.inner.nmpc;
+        Ok(Nmpc { planner, n, tc: scenario.inner.planner.step_s, te: settings.execution_s, th: settings.horizon_s })
+    }
+
+    /// Plans one horizon at time `t` (s) from the measured formation `pose (3,)` +
+    /// `states (n, 6)` and the obstacle estimates. A non-converged horizon is a `status`
+    /// (`"feasible"` or `"failed"`), not an exception. Releases the GIL.
+    #[pyo3(signature = (pose, states, obstacles = None, t = 0.0))]
+    fn step(&mut self, py: Python<'_>, pose: &Bound<'_, PyAny>, states: &Bound<'_, PyAny>, obstacles: Option<&Bound<'_, PyAny>>, t: f64) -> PyResult<Horizon> {
+        let x0 = configuration(pose, states, self.n)?;
+        let estimates = match obstacles {
+            Some(o) => obstacle_estimates(o)?,
+            None => Vec::new(),
+        };
+        let planner = &mut self.planner;
+        let solution = py.detach(move || planner.plan(t, &x0, &estimates)).map_err(|e| nmpc_error(py, &e))?;
+        Ok(Horizon { inner: Arc::new(solution), n: self.n, tc: self.tc })
+    }
+
+    /// The fallback after a failed horizon: the still-valid tail of `previous` (the last
+    /// usable horizon) from time `t`, `steps + 1` states (default `steps` =
+    /// `execution_steps`), as `(poses (steps+1, 3), states (steps+1, n, 6))`; `None` when
+    /// the tail is not valid (off its time grid, too short, the measured state is not its
+    /// state at `t`, or a predicted obstacle overlaps it): then `stop` applies.
+    #[pyo3(signature = (previous, t, pose, states, obstacles = None, steps = None))]
+    #[allow(clippy::too_many_arguments)]
+    fn fallback_tail<'py>(
+        &self,
+        py: Python<'py>,
+        previous: &Horizon,
+        t: f64,
+        pose: &Bound<'py, PyAny>,
+        states: &Bound<'py, PyAny>,
+        obstacles: Option<&Bound<'py, PyAny>>,
+        steps: Option<usize>,
+    ) -> PyResult<Option<Trajectory<'py>>> {
+        let x0 = configuration(pose, states, self.n)?;
+        let estimates = match obstacles {
+            Some(o) => obstacle_estimates(o)?,
+            None => Vec::new(),
+        };
+        let steps = steps.unwrap_or_else(|| self.planner.execution_steps());
+        match fallback::tail(self.planner.model(), &previous.inner, t, &x0, steps, self.tc, &estimates) {
+            Some(seq) => Ok(Some(trajectory(py, &seq, self.n)?)),
+            None => Ok(None),
+        }
+    }
+
+    /// The controlled stop: the measured formation held for `steps` steps (default
+    /// `execution_steps`), `(poses (steps+1, 3), states (steps+1, n, 6))`; its controls
+    /// are zero.
+    #[pyo3(signature = (pose, states, steps = None))]
+    fn stop<'py>(&self, py: Python<'py>, pose: &Bound<'py, PyAny>, states: &Bound<'py, PyAny>, steps: Option<usize>) -> PyResult<Trajectory<'py>> {
+        let x0 = configuration(pose, states, self.n)?;
+        let steps = steps.unwrap_or_else(|| self.planner.execution_steps());
+        trajectory(py, &fallback::stop(&x0, steps), self.n)
+    }
+
+    /// The last usable horizon (the warm start of the next one), or `None`.
+    #[getter]
+    fn previous(&self) -> Option<Horizon> {
+        self.planner.previous().map(|p| Horizon { inner: Arc::new(p.clone()), n: self.n, tc: self.tc })
+    }
+
+    /// Number of robots n.
+    #[getter]
+    fn n_robots(&self) -> usize {
+        self.n
+    }
+
+    /// Horizon steps `N_h = Th / Tc`.
+    #[getter]
+    fn horizon_steps(&self) -> usize {
+        self.planner.problem().steps()
+    }
+
+    /// Steps executed per horizon, `Te / Tc`.
+    #[getter]
+    fn execution_steps(&self) -> usize {
+        self.planner.execution_steps()
+    }
+
+    /// Control / discretisation step `Tc` (s).
+    #[getter]
+    fn tc(&self) -> f64 {
+        self.tc
+    }
+
+    /// Execution time `Te` between replannings (s).
+    #[getter]
+    fn te(&self) -> f64 {
+        self.te
+    }
+
+    /// Prediction horizon `Th` (s).
+    #[getter]
+    fn th(&self) -> f64 {
+        self.th
+    }
+
+    /// Number of dynamic obstacle slots (the scenario's `dynamic_obstacles`).
+    #[getter]
+    fn obstacle_slots(&self) -> usize {
+        self.planner.problem().dynamic_slots()
+    }
+
+    /// Current progress index along the plan's path regions.
+    #[getter]
+    fn progress(&self) -> usize {
+        self.planner.progress()
+    }
+
+    /// Max-norm grasp residual of `pose (3,)` + `states (n, 6)` under this planner's
+    /// formation model (m / rad).
+    fn grasp_residual(&self, py: Python<'_>, pose: &Bound<'_, PyAny>, states: &Bound<'_, PyAny>) -> PyResult<f64> {
+        let x = configuration(pose, states, self.n)?;
+        self.planner.model().grasp_residual(&x).map_err(|e| formation_error(py, &e))
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Nmpc(n_robots={}, Tc={}, Te={}, Th={}, N_h={})", self.n, self.tc, self.te, self.th, self.planner.problem().steps())
+    }
+}
+
+/// One horizon's solution (`N = N_h` steps of `Tc`).
+#[pyclass(module = "mmr", name = "Horizon", frozen)]
+#[derive(Debug, Clone)]
+pub struct Horizon {
+    inner: Arc<HorizonSolution>,
+    n: usize,
+    tc: f64,
+}
+
+#[pymethods]
+impl Horizon {
+    /// `"converged"`, `"feasible"` (usable, suboptimal) or `"failed"` (not usable: follow
+    /// the fallback).
+    #[getter]
+    fn status(&self) -> &'static str {
+        match self.inner.status {
+            core::HorizonStatus::Converged => "converged",
+            core::HorizonStatus::Feasible => "feasible",
+            core::HorizonStatus::Failed => "failed",
+        }
+    }
+
+    /// Whether the plan may be executed (status is not `"failed"`).
+    #[getter]
+    fn usable(&self) -> bool {
+        self.inner.status.usable()
+    }
+
+    /// The SQP's own status (debug form, e.g. `"Converged"`, `"MaxIterations"`).
+    #[getter]
+    fn sqp_status(&self) -> String {
+        format!("{:?}", self.inner.sqp_status)
+    }
+
+    /// Start time of the horizon (s).
+    #[getter]
+    fn t0(&self) -> f64 {
+        self.inner.t
+    }
+
+    /// Times of the states `t0 + k Tc`, shape (N+1,) (s).
+    #[getter]
+    fn t<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        let t: Vec<f64> = (0..self.inner.states.len()).map(|k| self.inner.t + k as f64 * self.tc).collect();
+        array1(py, &t)
+    }
+
+    /// Planned object poses, shape (N+1, 3).
+    #[getter]
+    fn poses<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        Ok(trajectory(py, &self.inner.states, self.n)?.0)
+    }
+
+    /// Planned robot states, shape (N+1, n, 6), rows `[x, y, phi, q1, q2, q3]`.
+    #[getter]
+    fn states<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        Ok(trajectory(py, &self.inner.states, self.n)?.1)
+    }
+
+    /// Planned inputs, shape (N, n, 6), rows `[vx, vy, omega, q1dot, q2dot, q3dot]`
+    /// (world-frame base velocities, m/s and rad/s), constant on `[t_k, t_k + Tc)`.
+    #[getter]
+    fn controls<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let values: Vec<f64> = self.inner.controls.iter().flatten().copied().collect();
+        array_nd(py, &[self.inner.controls.len(), self.n, FormationLayout::INPUT_DIM], values)
+    }
+
+    /// Path-region index (into `GlobalPlan.path_regions`) constraining each step 1..N.
+    #[getter]
+    fn regions(&self) -> Vec<usize> {
+        self.inner.regions.clone()
+    }
+
+    /// SQP iterations.
+    #[getter]
+    fn iterations(&self) -> usize {
+        self.inner.sqp_iterations
+    }
+
+    /// Wall time of the SQP solve (s).
+    #[getter]
+    fn solve_s(&self) -> f64 {
+        self.inner.solve_s
+    }
+
+    /// Final constraint violation (max-norm).
+    #[getter]
+    fn infeasibility(&self) -> f64 {
+        self.inner.infeasibility
+    }
+
+    /// Final objective value.
+    #[getter]
+    fn objective(&self) -> f64 {
+        self.inner.objective
+    }
+
+    fn __len__(&self) -> usize {
+        self.inner.controls.len()
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Horizon(t0={}, status={:?}, {} steps, {} iterations, {:.1} ms)", self.inner.t, self.status(), self.inner.controls.len(), self.inner.sqp_iterations, 1e3 * self.inner.solve_s)
+    }
+}

@@ -1,0 +1,77 @@
+"""mmr.run / simulate / Simulation: a full case 1 run from Python equals the CLI's
+run.json on the same scenario (the closed loop is deterministic: wall-clock solve times
+are recorded, never used)."""
+
+import json
+import subprocess
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+import mmr
+
+from conftest import REPO, SCENARIOS, cli_command
+
+
+@pytest.fixture(scope="session")
+def case1_run(case1: mmr.Scenario) -> tuple[mmr.Simulation, float]:
+    started = time.perf_counter()
+    result = mmr.run(case1)
+    return result, time.perf_counter() - started
+
+
+@pytest.fixture(scope="session")
+def cli_run_json(tmp_path_factory: pytest.TempPathFactory, case1_path: Path) -> dict[str, Any]:
+    out = tmp_path_factory.mktemp("cli-run")
+    result = subprocess.run([*cli_command(), "run", str(case1_path), "--out", str(out)], cwd=REPO, capture_output=True, text=True, check=False)
+    assert result.returncode == 0, result.stderr
+    data: dict[str, Any] = json.loads((out / "run.json").read_text())
+    return data
+
+
+def test_case1_log_shapes(case1_run: tuple[mmr.Simulation, float], case1: mmr.Scenario) -> None:
+    sim, seconds = case1_run
+    print(f"case1 from Python: {seconds:.1f} s, {len(sim)} steps")
+    n, m, T = case1.n_robots, len(case1.dynamic_obstacles), len(sim)
+    assert sim.outcome == "reached_goal" and sim.n_robots == n
+    assert sim.t.shape == (T,) and sim.poses.shape == (T, 3) and sim.states.shape == (T, n, 6)
+    assert sim.controls.shape == (T, n, 6) and sim.dynamic_obstacles.shape == (T, m, 3)
+    assert sim.static_margins.shape == sim.dynamic_margins.shape == sim.grasp_residuals.shape == (T,)
+    assert np.all(np.diff(sim.t) > 0) and np.all(sim.controls[-1] == 0.0)
+    assert np.all(sim.static_margins > 0) and np.all(sim.dynamic_margins > 0)
+    assert np.max(sim.grasp_residuals) < 1e-6
+    assert np.linalg.norm(sim.poses[-1, :2] - case1.goal[:2]) <= case1.goal_tolerance_m
+    summary = sim.summary
+    assert summary["outcome"] == "reached_goal" and summary["horizons"] == len(sim.horizons)
+    assert sum(summary["status_counts"]) == len(sim.horizons)
+    assert {h["executed"] for h in sim.horizons} <= {"plan", "tail", "stop"}
+    assert {h["status"] for h in sim.horizons} <= {"converged", "feasible", "failed"}
+    assert len(sim.to_dict()["steps"]) == T
+
+
+def test_case1_equals_the_cli_run_json(case1_run: tuple[mmr.Simulation, float], cli_run_json: dict[str, Any]) -> None:
+    sim, _ = case1_run
+    steps = cli_run_json["steps"]
+    assert sim.outcome == cli_run_json["outcome"]
+    assert len(sim) == len(steps) and len(sim.horizons) == len(cli_run_json["horizons"])
+    np.testing.assert_allclose(sim.poses[-1], steps[-1]["object"], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(sim.states[-1], steps[-1]["robots"], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(sim.poses, [s["object"] for s in steps], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(sim.t, [s["t"] for s in steps], rtol=0, atol=1e-12)
+    assert [h["status"] for h in sim.horizons] == [h["status"] for h in cli_run_json["horizons"]]
+    assert [h["sqp_iterations"] for h in sim.horizons] == [h["sqp_iterations"] for h in cli_run_json["horizons"]]
+
+
+def test_simulate_from_stages() -> None:
+    scenario = mmr.Scenario.from_file(SCENARIOS / "hardware_2mmr.yaml")
+    regions = mmr.decompose(scenario)
+    plan = mmr.plan(scenario, regions)
+    a = mmr.simulate(scenario, regions, plan)
+    b = mmr.Simulation.compute(scenario, regions, plan)
+    assert a.outcome == b.outcome == "reached_goal"
+    np.testing.assert_array_equal(a.states, b.states)
+    assert a.dynamic_obstacles.shape == (len(a), 1, 3)
+    np.testing.assert_allclose(a.dynamic_obstacles[0, 0, :2], scenario.dynamic_obstacles[0].position)
