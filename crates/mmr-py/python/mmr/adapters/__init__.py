@@ -1,0 +1,44 @@
+"""Hardware adapters and the receding-horizon runner.
+
+* :class:`Adapter`: the interface of a team (measured formation and obstacle estimates
+  in; body-frame base twists, RPR arm commands and stop out), see :mod:`.base` for the
+  conventions.
+* :class:`Runner`: the online loop (plan every ``Te``, stream at the control period,
+  fallback, stale-measurement / lost-robot / watchdog stops).
+* :class:`SimulatedAdapter`: an in-process plant for tests and dry runs.
+* :mod:`mmr.adapters.ros2` (optional extra ``mmr[ros2]``): the ROS 2 adapter; import it
+  explicitly, it needs ``rclpy``.
+"""
+
+from .base import (
+    Adapter,
+    Clock,
+    FakeClock,
+    FormationMeasurement,
+    MonotonicClock,
+    ObstacleEstimate,
+    integrate_twist,
+    object_pose_from_robots,
+    world_to_body,
+    wrap_pi,
+)
+from .runner import PlannerLike, RunLog, Runner, RunnerConfig
+from .simulated import SimulatedAdapter
+
+__all__ = [
+    "Adapter",
+    "Clock",
+    "FakeClock",
+    "FormationMeasurement",
+    "MonotonicClock",
+    "ObstacleEstimate",
+    "PlannerLike",
+    "RunLog",
+    "Runner",
+    "RunnerConfig",
+    "SimulatedAdapter",
+    "integrate_twist",
+    "object_pose_from_robots",
+    "world_to_body",
+    "wrap_pi",
+]
