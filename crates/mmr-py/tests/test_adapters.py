@@ -1,0 +1,225 @@
+"""mmr.adapters: the frame helpers, the simulated plant and the receding-horizon runner
+on hardware_2mmr (goal with the grasp kept, fallback, stale measurement, lost robot,
+watchdog)."""
+
+import time
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+import pytest
+
+import mmr
+from mmr.adapters import (
+    FakeClock,
+    FormationMeasurement,
+    RunLog,
+    Runner,
+    RunnerConfig,
+    SimulatedAdapter,
+    integrate_twist,
+    object_pose_from_robots,
+    world_to_body,
+)
+
+from conftest import SCENARIOS
+
+Setup = tuple[mmr.Scenario, mmr.FreeRegions, mmr.GlobalPlan]
+
+
+@pytest.fixture(scope="module")
+def hw() -> Setup:
+    scenario = mmr.Scenario.from_file(SCENARIOS / "hardware_2mmr.yaml")
+    regions = mmr.decompose(scenario)
+    return scenario, regions, mmr.plan(scenario, regions)
+
+
+def drive(setup: Setup, planner: Any = None, config: RunnerConfig | None = None, **adapter_options: Any) -> tuple[RunLog, SimulatedAdapter, FakeClock]:
+    scenario, regions, plan = setup
+    clock = FakeClock()
+    adapter = SimulatedAdapter(clock, plan.nodes[0].states, scenario.dynamic_obstacles, **adapter_options)
+    nmpc = planner if planner is not None else mmr.Nmpc(scenario, regions, plan)
+    runner = Runner(scenario, nmpc, adapter, clock, config, reference_duration_s=plan.reference.duration_s)
+    return runner.run(plan.nodes[0].states), adapter, clock
+
+
+def test_twist_conversion_is_exact() -> None:
+    rng = np.random.default_rng(1)
+    u = rng.normal(size=(4, 3))
+    phi = rng.uniform(-3, 3, size=4)
+    dt = 0.25
+    moved = integrate_twist(np.column_stack([np.zeros((4, 2)), phi]), world_to_body(u, phi, dt), dt)
+    np.testing.assert_allclose(moved[:, :2], u[:, :2] * dt, atol=1e-14)
+    np.testing.assert_allclose(moved[:, 2], phi + u[:, 2] * dt, atol=1e-14)
+    # no rotation: a plain rotation into the body frame
+    np.testing.assert_allclose(world_to_body([[1.0, 0.0, 0.0]], [np.pi / 2], dt), [[0.0, -1.0, 0.0]], atol=1e-15)
+
+
+def test_object_pose_from_robots(hw: Setup) -> None:
+    scenario, _, plan = hw
+    grasps = scenario.to_dict()["team"]["object"]["grasps"]
+    model = mmr.FormationModel(scenario)
+    for node in plan.nodes:
+        pose = object_pose_from_robots(grasps, node.states, float(node.pose[2]))
+        # exact up to the nodes' own grasp residual
+        np.testing.assert_allclose(pose, node.pose, atol=1e-8)
+        assert model.grasp_residual(pose, node.states) < 1e-8
+    with pytest.raises(ValueError):
+        object_pose_from_robots(grasps, plan.nodes[0].states[:1])
+
+
+def test_runner_reaches_the_goal_with_the_grasp_kept(hw: Setup) -> None:
+    scenario, regions, plan = hw
+    started = time.perf_counter()
+    log, adapter, clock = drive(hw)
+    elapsed = time.perf_counter() - started
+    print(f"hardware_2mmr via the runner: {elapsed:.2f} s wall, {log.t[-1]:.2f} s run, {len(log.horizons)} horizons")
+    assert log.outcome == "reached_goal", log.reason
+    assert np.linalg.norm(log.poses[-1, :2] - scenario.goal[:2]) <= scenario.goal_tolerance_m
+    assert np.max(log.grasp_residuals) < 1e-3
+    assert {h["executed"] for h in log.horizons} == {"plan"}
+    n = scenario.n_robots
+    assert log.states.shape == (len(log.t), n, 6) and log.twists.shape == (len(log.t), n, 3)
+    # without noise or delay the runner reproduces the core's closed loop; not bit for
+    # bit: the core's plant carries the planned object pose, the runner derives it from
+    # the robots (differences of the grasp residual's size, ~1e-9, which the SQP's
+    # tolerances turn into ~1e-7)
+    sim = mmr.simulate(scenario, regions, plan)
+    assert len(log.t) == len(sim)
+    np.testing.assert_allclose(log.states, sim.states, atol=1e-5)
+    assert adapter.stops >= 1 and not np.any(adapter.true_states - log.states[-1] > 1e-9)
+
+
+def test_runner_with_noise_delay_and_a_faster_control_rate(hw: Setup) -> None:
+    scenario, _, _ = hw
+    config = RunnerConfig(control_period_s=0.125)
+    log, adapter, _ = drive(hw, config=config, noise_std=[2e-4, 2e-4, 1e-3, 1e-3, 2e-4, 0.0], delay_s=0.05, seed=3)
+    assert log.outcome == "reached_goal", log.reason
+    assert np.median(np.diff(log.t)) == pytest.approx(0.125)
+    # the noise enters the measured grasp residual; the true team stays in formation
+    assert np.max(log.grasp_residuals) < 5e-3
+
+
+def test_stale_measurement_stops(hw: Setup) -> None:
+    scenario, regions, plan = hw
+    clock = FakeClock()
+    adapter = SimulatedAdapter(clock, plan.nodes[0].states, scenario.dynamic_obstacles)
+    nmpc = mmr.Nmpc(scenario, regions, plan)
+
+    original = adapter.read_state
+
+    def read_state() -> FormationMeasurement:
+        if clock.now() >= 3.0:
+            adapter.freeze_measurements()
+        return original()
+
+    adapter.read_state = read_state  # type: ignore[method-assign]
+    log = Runner(scenario, nmpc, adapter, clock, RunnerConfig(stale_after_s=0.4)).run()
+    assert log.outcome == "stale_measurement", log.reason
+    assert 3.0 < log.t[-1] + 0.25 <= 3.75
+    # stopped: the bases do not move any more
+    x = adapter.true_states
+    clock.advance(5.0)
+    np.testing.assert_array_equal(adapter.true_states, x)
+
+
+def test_lost_robot_stops(hw: Setup) -> None:
+    scenario, regions, plan = hw
+    clock = FakeClock()
+    adapter = SimulatedAdapter(clock, plan.nodes[0].states, scenario.dynamic_obstacles)
+    nmpc = mmr.Nmpc(scenario, regions, plan)
+    original = adapter.read_state
+
+    def read_state() -> FormationMeasurement:
+        if clock.now() >= 2.5 and 1 not in adapter._lost:
+            adapter.lose_robot(1)
+        return original()
+
+    adapter.read_state = read_state  # type: ignore[method-assign]
+    log = Runner(scenario, nmpc, adapter, clock, RunnerConfig(stale_after_s=0.3)).run()
+    assert log.outcome == "robot_lost" and "[1]" in log.reason
+    assert adapter.stops >= 1
+
+
+class FailedHorizon:
+    """A non-usable horizon, as the planner reports one."""
+
+    status = "failed"
+    usable = False
+    iterations = 15
+    solve_s = 0.0
+
+    def __init__(self, states: npt.NDArray[np.float64]) -> None:
+        self.states = states
+
+
+class FailingAt:
+    """An Nmpc whose horizons at the given times fail (the rest is the real planner)."""
+
+    def __init__(self, nmpc: mmr.Nmpc, times: set[float]) -> None:
+        self.nmpc, self.times = nmpc, times
+        self.tc, self.execution_steps = nmpc.tc, nmpc.execution_steps
+
+    @property
+    def previous(self) -> mmr.Horizon | None:
+        return self.nmpc.previous
+
+    def step(self, pose: Any, states: Any, obstacles: Any = None, t: float = 0.0) -> Any:
+        if round(t, 6) in self.times:
+            return FailedHorizon(np.full((self.nmpc.horizon_steps + 1, self.nmpc.n_robots, 6), np.nan))
+        return self.nmpc.step(pose, states, obstacles, t)
+
+    def fallback_tail(self, *args: Any, **kwargs: Any) -> Any:
+        return self.nmpc.fallback_tail(*args, **kwargs)
+
+    def grasp_residual(self, pose: Any, states: Any) -> float:
+        return self.nmpc.grasp_residual(pose, states)
+
+
+def test_failed_horizons_follow_the_fallback(hw: Setup) -> None:
+    scenario, regions, plan = hw
+    planner = FailingAt(mmr.Nmpc(scenario, regions, plan), {2.0, 4.0, 6.0})
+    log, _, _ = drive(hw, planner=planner)
+    executed = [(h["t"], h["status"], h["executed"]) for h in log.horizons[:5]]
+    # the first horizon (t = 0, 24 steps) still covers 2..4 s and 4..6 s, not 6..8 s
+    assert executed == [(0.0, "converged", "plan"), (2.0, "failed", "tail"), (4.0, "failed", "tail"), (6.0, "failed", "stop"), (8.0, "converged", "plan")]
+    # the stop held the team still for Te; the tails moved it along the first plan
+    k6, k8 = int(6.0 / 0.25), int(8.0 / 0.25)
+    np.testing.assert_allclose(log.states[k6:k8 + 1], np.broadcast_to(log.states[k6], log.states[k6:k8 + 1].shape), atol=1e-12)
+    assert np.all(log.twists[k6:k8] == 0.0) and np.any(log.twists[:k6] != 0.0)
+    assert log.outcome == "reached_goal", log.reason
+    assert np.max(log.grasp_residuals) < 1e-3
+
+
+def test_too_many_failed_horizons_stop(hw: Setup) -> None:
+    scenario, regions, plan = hw
+    planner = FailingAt(mmr.Nmpc(scenario, regions, plan), {2.0 * i for i in range(1, 10)})
+    log, adapter, _ = drive(hw, planner=planner, config=RunnerConfig(max_failed_horizons=3))
+    assert log.outcome == "stopped" and [h["executed"] for h in log.horizons] == ["plan", "tail", "tail", "stop"]
+    assert adapter.stops >= 1
+
+
+def test_watchdog_stops_a_stalled_loop(hw: Setup) -> None:
+    scenario, regions, plan = hw
+    clock = FakeClock()
+    adapter = SimulatedAdapter(clock, plan.nodes[0].states, scenario.dynamic_obstacles, command_timeout_s=0.5)
+    original = adapter.read_obstacles
+    stalled: list[float] = []
+
+    def read_obstacles() -> Any:
+        if clock.now() >= 4.0 and not stalled:
+            stalled.append(clock.now())
+            clock.advance(1.5)  # the obstacle tracker blocks for 1.5 s
+        return original()
+
+    adapter.read_obstacles = read_obstacles  # type: ignore[method-assign]
+    log = Runner(scenario, mmr.Nmpc(scenario, regions, plan), adapter, clock, RunnerConfig(watchdog_s=1.0, stale_after_s=2.0)).run()
+    assert log.outcome == "watchdog" and log.t[-1] == pytest.approx(4.0)
+    # the robot-side timeout stopped the bases during the stall already
+    assert adapter.stops >= 1
+
+
+def test_bad_control_period(hw: Setup) -> None:
+    scenario, regions, plan = hw
+    with pytest.raises(ValueError, match="divide"):
+        Runner(scenario, mmr.Nmpc(scenario, regions, plan), SimulatedAdapter(FakeClock(), plan.nodes[0].states), FakeClock(), RunnerConfig(control_period_s=0.1))
