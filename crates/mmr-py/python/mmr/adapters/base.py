@@ -198,3 +198,23 @@ def object_pose_from_robots(grasps: list[dict[str, Any]], states: npt.ArrayLike,
     offsets = np.stack([c * r[:, 0] - s * r[:, 1], s * r[:, 0] + c * r[:, 1]], axis=1)
     centre = np.mean(ee - offsets, axis=0)
     return np.array([centre[0], centre[1], psi])
+
+
+class ScaledClock(Clock):
+    """Wall time running ``factor`` times faster (for real-time tests and dry runs that
+    share one clock between the runner and a mock team)."""
+
+    def __init__(self, factor: float = 1.0) -> None:
+        """A clock starting at 0 that runs ``factor`` times faster than wall time."""
+        self.factor = float(factor)
+        self._origin = time.monotonic()
+
+    def now(self) -> float:
+        """Scaled seconds since construction."""
+        return (time.monotonic() - self._origin) * self.factor
+
+    def sleep_until(self, deadline: float) -> None:
+        """Sleeps (in wall time) until the scaled ``deadline``."""
+        delay = (deadline - self.now()) / self.factor
+        if delay > 0:
+            time.sleep(delay)
