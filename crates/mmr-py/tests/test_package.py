@@ -1,5 +1,6 @@
 """The package surface: exports, docstrings, and the stubs checked by mypy.stubtest."""
 
+import importlib.util
 import inspect
 import os
 import subprocess
@@ -47,7 +48,13 @@ def run_mypy_tool(args: list[str], cwd: Path, cache: Path) -> None:
 def test_stubs_match_the_native_module(tmp_path: Path) -> None:
     # From a scratch directory, so that the installed package (not a source tree) is
     # checked against its stubs.
-    run_mypy_tool(["mypy.stubtest", "mmr", "--mypy-config-file", os.devnull], tmp_path, tmp_path / "cache")
+    args = ["mypy.stubtest", "mmr", "--mypy-config-file", os.devnull]
+    if importlib.util.find_spec("rclpy") is None:
+        # mmr.adapters.ros2 cannot be imported without the optional ROS 2 wheels
+        allowlist = tmp_path / "allowlist.txt"
+        allowlist.write_text("mmr.adapters.ros2\nmmr.adapters.ros2.*\n")
+        args += ["--allowlist", str(allowlist), "--ignore-unused-allowlist"]
+    run_mypy_tool(args, tmp_path, tmp_path / "cache")
 
 
 def test_tests_type_check_against_the_stubs(tmp_path: Path) -> None:

@@ -29,6 +29,7 @@ spins its own node on a background thread; ``read_state`` returns the latest dat
 
 from __future__ import annotations
 
+import importlib.util
 import math
 import threading
 from collections.abc import Sequence
@@ -38,16 +39,16 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-try:
-    import rclpy
-    from geometry_msgs.msg import PoseStamped, Twist
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.node import Node
-    from sensor_msgs.msg import JointState
-    from std_msgs.msg import Float64MultiArray, MultiArrayDimension
-    from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
-except ImportError as error:  # pragma: no cover - exercised where rclpy is missing
-    raise ImportError("mmr.adapters.ros2 needs rclpy and the ROS message packages: pip install 'mmr[ros2]'") from error
+if importlib.util.find_spec("rclpy") is None:  # pragma: no cover - where rclpy is missing
+    raise ImportError("mmr.adapters.ros2 needs rclpy and the ROS message packages: pip install 'mmr[ros2]'")
+
+import rclpy  # type: ignore[import-untyped, import-not-found, unused-ignore]
+from geometry_msgs.msg import PoseStamped, Twist  # type: ignore[import-untyped, import-not-found, unused-ignore]
+from rclpy.executors import SingleThreadedExecutor  # type: ignore[import-untyped, import-not-found, unused-ignore]
+from rclpy.node import Node  # type: ignore[import-untyped, import-not-found, unused-ignore]
+from sensor_msgs.msg import JointState  # type: ignore[import-untyped, import-not-found, unused-ignore]
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension  # type: ignore[import-untyped, import-not-found, unused-ignore]
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint  # type: ignore[import-untyped, import-not-found, unused-ignore]
 
 from .. import DEFAULT_EE_HEIGHT_M, ArmModel, DynamicObstacle
 from .base import Adapter, Clock, FloatArray, FormationMeasurement, MonotonicClock, ObstacleEstimate, integrate_twist
