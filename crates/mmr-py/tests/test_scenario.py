@@ -31,11 +31,13 @@ def test_case1_fields(case1: mmr.Scenario) -> None:
 def test_dynamic_obstacles(case1: mmr.Scenario) -> None:
     (d,) = case1.dynamic_obstacles
     assert isinstance(d, mmr.DynamicObstacle)
-    np.testing.assert_array_equal(d.position, [3.0, 5.0])
+    np.testing.assert_array_equal(d.position, [2.4, 1.0])
     np.testing.assert_array_equal(d.velocity, [0.045, 0.090])
     assert d.position.shape == (2,) and d.velocity.shape == (2,)
     assert d.radius == 0.25
     assert d == case1.dynamic_obstacles[0]
+    np.testing.assert_allclose(d.position_at(2.0), d.position + 2.0 * d.velocity)
+    np.testing.assert_array_equal(d.velocity_at(2.0), d.velocity)
 
 
 def test_to_dict_is_the_resolved_scenario(case1: mmr.Scenario) -> None:
@@ -46,7 +48,7 @@ def test_to_dict_is_the_resolved_scenario(case1: mmr.Scenario) -> None:
     assert len(d["team"]["object"]["grasps"]) == case1.n_robots
     assert d["team"] == case1.team
     assert d["regions"] == case1.region_settings
-    assert set(d) == {"name", "world", "task", "dynamic_obstacles", "team", "regions", "planner", "random_seed"}
+    assert set(d) == {"name", "world", "task", "dynamic_obstacles", "team", "regions", "planner", "nmpc", "random_seed"}
 
 
 def test_yaml_round_trip(case1: mmr.Scenario) -> None:

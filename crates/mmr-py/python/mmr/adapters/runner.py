@@ -18,6 +18,10 @@ Safety rules, each ending the run with all robots stopped:
 * ``time_limit_s`` ends it as ``timeout``; the object centre within the goal tolerance
   as ``reached_goal``.
 
+A tick sent late (by more than a tenth of the period, e.g. after a long solve) re-anchors
+the schedule: the following ticks keep the full period, so the planner's time falls
+behind the clock by the accumulated latency rather than the plan being compressed.
+
 Measured angles (``phi``, ``q1``, ``q3``) are unwrapped next to the previous measurement,
 since the planner's grasp constraints are not wrapped.
 """
@@ -249,6 +253,12 @@ class Runner:
                 if last_command is not None and now - last_command > self.config.watchdog_s:
                     outcome, reason = "watchdog", f"{now - last_command:.3f} s without a command at t = {t:.2f} s (limit {self.config.watchdog_s} s)"
                     break
+                late = now - (start + k * self._dc)
+                if late > 0.1 * self._dc:
+                    # A late tick (a long solve, a slow link): re-anchor the schedule here
+                    # instead of catching up with compressed periods, which would make
+                    # position-controlled arms outrun velocity-controlled bases.
+                    start += late
                 j, sub = divmod(k % per_horizon, self._per_tc)
                 u = (seq[j + 1] - seq[j]) / tc
                 twist = world_to_body(u[:, :3], states[:, 2], self._dc)
