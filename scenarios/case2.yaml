@@ -19,7 +19,7 @@ task:
   start: [1.2, 1.2, 0.0]
   goal: [6.8, 6.8, 0.0]
 dynamic_obstacles:
-  - position: [0.4, 4.9]
+  - position: [0.6, 4.6]
     velocity: [0.12, 0.0]
     radius: 0.25
     motion: {type: circular, angular_rate_radps: -0.02}
