@@ -1,8 +1,8 @@
 """The HTML viewer (viewer.html of `mmr render`) in a real headless browser.
 
 Debian's `chromium` driven by Playwright (the system browser via `executable_path`; no
-`playwright install`). The page is a rendered case-1 file: `mmr plan` then `mmr render`
-of its plan.json (the viewer of a reference replay runs the same code as a run's). Skips,
+`playwright install`). The page is the viewer of a closed-loop run of case 1 (`mmr run`, which renders
+its run.json). Skips,
 with the reason, when Playwright, the `mmr` binary or Chromium is missing.
 """
 
@@ -40,8 +40,8 @@ def _mmr() -> str:
 def viewer(tmp_path_factory: pytest.TempPathFactory) -> Path:
     cli = _mmr()
     out = tmp_path_factory.mktemp("viewer")
-    subprocess.run([cli, "plan", str(REPO / "scenarios" / "case1.yaml"), "--out", str(out)], check=True, capture_output=True)
-    subprocess.run([cli, "render", str(out / "plan.json"), "--out", str(out)], check=True, capture_output=True)
+    # A closed-loop run of case 1 (about 20-30 s); `mmr run` renders its viewer.html.
+    subprocess.run([cli, "run", str(REPO / "scenarios" / "case1.yaml"), "--out", str(out)], check=True, capture_output=True)
     return out / "viewer.html"
 
 
@@ -88,7 +88,7 @@ def _state(page) -> dict:
 
 def test_loads_without_errors_and_shows_frame_0(page) -> None:
     data = _data(page)
-    assert data["kind"] == "plan-replay" and len(data["frames"]) > 100
+    assert data["kind"] == "run" and len(data["frames"]) > 100
     s = _state(page)
     assert s["frame"] == 0 and s["object"] and s["base"]
     assert page.get_attribute("#slider", "max") == str(len(data["frames"]) - 1)
