@@ -48,54 +48,39 @@ fn check_success(s: &Scenario, r: &SimulationResult) {
     }
 }
 
-#[test]
-fn case1_reaches_goal_and_avoidance_bites() {
-    let s = scenario("case1.yaml");
-    let r = run(&s);
-    check_success(&s, &r);
+/// The scenario reaches its goal safely, and with dynamic avoidance switched off the same
+/// run collides: the obstacle really crosses the formation's way, so the test bites.
+fn reaches_goal_and_avoidance_bites(file: &str) {
+    let s = scenario(file);
+    check_success(&s, &run(&s));
     let mut off = s.clone();
     off.nmpc.dynamic_avoidance = false;
     let r = run(&off);
-    assert_eq!(r.outcome, Outcome::Collision, "{:#?}", r.summary);
+    assert_eq!(r.outcome, Outcome::Collision, "{file} without avoidance: {:#?}", r.summary);
+}
+
+#[test]
+fn case1_reaches_goal_and_avoidance_bites() {
+    reaches_goal_and_avoidance_bites("case1.yaml");
 }
 
 #[test]
 fn case2_curvilinear_obstacle_reaches_goal_and_avoidance_bites() {
-    let s = scenario("case2.yaml");
-    check_success(&s, &run(&s));
-    let mut off = s.clone();
-    off.nmpc.dynamic_avoidance = false;
-    let r = run(&off);
-    assert_eq!(r.outcome, Outcome::Collision, "{:#?}", r.summary);
+    reaches_goal_and_avoidance_bites("case2.yaml");
 }
 
 #[test]
 fn hardware_2mmr_reaches_goal_and_avoidance_bites() {
-    let s = scenario("hardware_2mmr.yaml");
-    check_success(&s, &run(&s));
-    let mut off = s.clone();
-    off.nmpc.dynamic_avoidance = false;
-    let r = run(&off);
-    assert_eq!(r.outcome, Outcome::Collision, "{:#?}", r.summary);
+    reaches_goal_and_avoidance_bites("hardware_2mmr.yaml");
 }
 
 #[test]
 fn comparison_reaches_goal_and_avoidance_bites() {
-    let s = scenario("comparison.yaml");
-    check_success(&s, &run(&s));
-    let mut off = s.clone();
-    off.nmpc.dynamic_avoidance = false;
-    let r = run(&off);
-    assert_eq!(r.outcome, Outcome::Collision, "{:#?}", r.summary);
+    reaches_goal_and_avoidance_bites("comparison.yaml");
 }
 
 /// The slowest case (about 40 s in release on 2 cores: a few slow horizons).
 #[test]
 fn case3_two_obstacles_reaches_goal_and_avoidance_bites() {
-    let s = scenario("case3.yaml");
-    check_success(&s, &run(&s));
-    let mut off = s.clone();
-    off.nmpc.dynamic_avoidance = false;
-    let r = run(&off);
-    assert_eq!(r.outcome, Outcome::Collision, "{:#?}", r.summary);
+    reaches_goal_and_avoidance_bites("case3.yaml");
 }
