@@ -307,19 +307,49 @@ impl NlpProblem for HorizonProblem {
     }
 
     fn objective(&self, z: &[f64]) -> f64 {
-        let mut r = vec![0.0; self.num_residuals()];
-        self.residuals(z, &mut r);
-        0.5 * r.iter().map(|v| v * v).sum::<f64>()
+        // 0.5 |r|^2 of the residuals below, summed in place (no allocation: this runs at
+        // every trial point of every line search).
+        let (cu, ce, cn) = self.residual_scale();
+        let n6 = 6 * self.n;
+        let mut f = 0.0;
+        for k in 0..self.nh {
+            let (a, b) = (self.state(z, k), self.state(z, k + 1));
+            for j in 0..n6 {
+                f += 0.5 * (cu[j % 6] * (b[3 + j] - a[3 + j])).powi(2);
+            }
+        }
+        for k in 1..=self.nh {
+            let x = self.state(z, k);
+            for c in 0..2 {
+                let w = if k == self.nh { cn } else { ce[c] };
+                f += 0.5 * (w * (x[c] - self.reference[k - 1][c])).powi(2);
+            }
+        }
+        f
     }
 
     fn gradient(&self, z: &[f64], grad: &mut [f64]) {
-        let mut r = vec![0.0; self.num_residuals()];
-        self.residuals(z, &mut r);
-        let mut jv = vec![0.0; self.residual_jacobian_pattern_len()];
-        self.residual_jacobian_values(z, &mut jv);
+        // J_r^T r, written out per residual (the same terms as `residuals` and
+        // `residual_jacobian_values`), without temporary vectors.
+        let (cu, ce, cn) = self.residual_scale();
+        let n6 = 6 * self.n;
         grad.fill(0.0);
-        for (&(row, col), v) in self.residual_pattern_iter().iter().zip(&jv) {
-            grad[col] += v * r[row];
+        for k in 0..self.nh {
+            let (a, b) = (self.state(z, k), self.state(z, k + 1));
+            for j in 0..n6 {
+                let g = cu[j % 6] * cu[j % 6] * (b[3 + j] - a[3 + j]);
+                grad[self.var(k + 1, 3 + j)] += g;
+                if k >= 1 {
+                    grad[self.var(k, 3 + j)] -= g;
+                }
+            }
+        }
+        for k in 1..=self.nh {
+            let x = self.state(z, k);
+            for c in 0..2 {
+                let w = if k == self.nh { cn } else { ce[c] };
+                grad[self.var(k, c)] += w * w * (x[c] - self.reference[k - 1][c]);
+            }
         }
     }
 
