@@ -17,7 +17,7 @@ pytest.importorskip("rclpy", reason="rclpy is not installed: pip install 'mmr[ro
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ["ROS_DOMAIN_ID"] = str(100 + os.getpid() % 100)
 
-import rclpy  # noqa: E402
+import rclpy  # type: ignore[import-not-found,unused-ignore]  # noqa: E402
 
 import mmr  # noqa: E402
 from mmr.adapters import Runner, RunnerConfig, ScaledClock  # noqa: E402
