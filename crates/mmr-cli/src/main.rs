@@ -7,6 +7,7 @@ use mmr_core::global_plan::{self, GlobalPlan, PlanError};
 use mmr_core::reference::{self, ReferenceTrajectory};
 use mmr_core::regions::{self, RegionError};
 use mmr_core::scenario::{Scenario, ScenarioError};
+use mmr_core::nmpc::export;
 use mmr_core::simulation;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -50,6 +51,10 @@ enum Command {
         /// Output directory (created if missing).
         #[arg(long, default_value = "out")]
         out: PathBuf,
+        /// Also write DIR/horizons.json: every horizon problem as solved (data, warm
+        /// start, mmr's solution), for `benches/casadi_compare.py`.
+        #[arg(long)]
+        export_horizons: bool,
     },
     /// Figures of a run.json (snapshots, margins, base pose, joints, EE tracking, grasp
     /// error as SVG + PNG, run.gif, viewer.html) or of a plan.json (plan_snapshot.svg/png
@@ -274,11 +279,22 @@ fn robot_csv(result: &simulation::SimulationResult, i: usize) -> String {
     s
 }
 
-fn run_run(scenario_path: &Path, out: &Path) -> Result<u8, Failure> {
+fn run_run(scenario_path: &Path, out: &Path, export_horizons: bool) -> Result<u8, Failure> {
     let scenario = Scenario::from_file(scenario_path)?;
     let (free, plan, reference, _) = offline(&scenario)?;
-    let result = simulation::simulate(&scenario, &free, &plan, &reference)?;
+    let mut exported = Vec::new();
+    let mut team = None;
+    let result = simulation::simulate_observed(&scenario, &free, &plan, &reference, &mut |planner, solution| {
+        if export_horizons {
+            team.get_or_insert_with(|| export::TeamExport::of(planner.problem()));
+            exported.push(planner.export(solution));
+        }
+    })?;
     std::fs::create_dir_all(out).map_err(|e| io_failure(out, e))?;
+    if let Some(team) = team {
+        let file = export::HorizonExportFile { format: export::FORMAT.to_string(), team, horizons: exported };
+        write_json(&out.join("horizons.json"), &file)?;
+    }
     let file = RunFile {
         scenario: &scenario,
         regions: &free.regions,
@@ -328,7 +344,7 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Regions { scenario, out } => run_regions(scenario, out).map(|()| 0),
         Command::Plan { scenario, out } => run_plan(scenario, out).map(|()| 0),
-        Command::Run { scenario, out } => run_run(scenario, out),
+        Command::Run { scenario, out, export_horizons } => run_run(scenario, out, *export_horizons),
         Command::Render { input, out, times, no_gif, replay, gif_size, gif_frames } => {
             run_render(input, out, times, *no_gif, *replay, *gif_size, *gif_frames).map(|()| 0)
         }

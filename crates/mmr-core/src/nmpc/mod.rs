@@ -14,6 +14,7 @@
 //! solution shifted by the time elapsed since it was computed, with its multipliers
 //! shifted alike. Non-convergence is a [`HorizonStatus`], never an error.
 
+pub mod export;
 pub mod fallback;
 pub mod obstacles;
 pub mod polygons;
@@ -89,6 +90,10 @@ pub struct HorizonSolution {
     pub regions: Vec<usize>,
     /// SQP iterations.
     pub sqp_iterations: usize,
+    /// QP subproblems solved (main, elastic and second-order-correction QPs).
+    pub qp_solves: usize,
+    /// Clarabel interior-point iterations over all QPs of the horizon.
+    pub qp_iterations: usize,
     /// Wall time of the SQP solve (s).
     pub solve_s: f64,
     /// Final constraint violation (max-norm).
@@ -111,6 +116,7 @@ pub struct NmpcPlanner {
     previous: Option<HorizonSolution>,
     previous_multipliers: Option<Multipliers>,
     last_assigned: Vec<usize>,
+    last_guess: Vec<Vec<f64>>,
 }
 
 impl NmpcPlanner {
@@ -155,6 +161,7 @@ impl NmpcPlanner {
             previous: None,
             previous_multipliers: None,
             last_assigned: Vec::new(),
+            last_guess: Vec::new(),
         })
     }
 
@@ -173,6 +180,14 @@ impl NmpcPlanner {
     /// Steps executed per horizon (`Te / Tc`).
     pub fn execution_steps(&self) -> usize {
         self.execution_steps
+    }
+    /// The warm start `X^1..X^Nh` of the last prepared horizon.
+    pub fn last_guess(&self) -> &[Vec<f64>] {
+        &self.last_guess
+    }
+    /// The last horizon's data and `solution` as an [`export::HorizonExport`].
+    pub fn export(&self, solution: &HorizonSolution) -> export::HorizonExport {
+        export::HorizonExport::of(&self.problem, &self.last_guess, solution)
     }
     /// Current progress index along the plan's path regions.
     pub fn progress(&self) -> usize {
@@ -218,7 +233,9 @@ impl NmpcPlanner {
             }
         }
         self.last_assigned = assigned;
-        Ok((guess.concat(), shift))
+        let z0 = guess.concat();
+        self.last_guess = guess;
+        Ok((z0, shift))
     }
 
     /// Plans one horizon at time `t` from the measured state `x0` (Eqn. lo). A usable
@@ -248,6 +265,8 @@ impl NmpcPlanner {
             controls: self.problem.controls(&result.x),
             regions: self.last_assigned.clone(),
             sqp_iterations: result.iterations,
+            qp_solves: result.qp_solves,
+            qp_iterations: result.qp_iterations,
             solve_s,
             infeasibility,
             objective: result.objective,

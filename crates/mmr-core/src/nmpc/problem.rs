@@ -169,6 +169,37 @@ impl HorizonProblem {
         &self.x0
     }
 
+    /// Cost weights.
+    pub fn weights(&self) -> Weights {
+        self.weights
+    }
+    /// Static clearance `d_safe` (m).
+    pub fn d_safe(&self) -> f64 {
+        self.d_safe
+    }
+    /// Dynamic clearance `d_safe,dyn` (m).
+    pub fn d_safe_dyn(&self) -> f64 {
+        self.d_safe_dyn
+    }
+    /// Reference object centres `p_r^1..p_r^Nh` (m).
+    pub fn reference(&self) -> &[[f64; 2]] {
+        &self.reference
+    }
+    /// The faces of step `k`'s polygon (`1..=Nh`; empty outside).
+    pub fn polygon(&self, k: usize) -> Vec<Face> {
+        if k == 0 || k > self.nh {
+            return Vec::new();
+        }
+        self.faces[(k - 1) * self.fmax..k * self.fmax].iter().flatten().copied().collect()
+    }
+    /// Obstacle slot `d`'s predicted circles for steps `1..=Nh`, `None` when not sensed.
+    pub fn dynamic(&self, d: usize) -> Option<Vec<PredictedCircle>> {
+        if d >= self.ndyn {
+            return None;
+        }
+        self.dynamic[d * self.nh..(d + 1) * self.nh].iter().copied().collect()
+    }
+
     /// Index of entry `j` of `X^k` (`k = 1..=Nh`) in `z`.
     pub fn var(&self, k: usize, j: usize) -> usize {
         (k - 1) * self.dim + j

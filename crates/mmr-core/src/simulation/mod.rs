@@ -28,7 +28,7 @@ pub use collision::{CollisionChecker, Margins};
 
 use crate::formation::{FormationError, FormationModel};
 use crate::global_plan::GlobalPlan;
-use crate::nmpc::{fallback, HorizonStatus, NmpcError, NmpcPlanner, ObstacleEstimate};
+use crate::nmpc::{fallback, HorizonSolution, HorizonStatus, NmpcError, NmpcPlanner, ObstacleEstimate};
 use crate::reference::ReferenceTrajectory;
 use crate::regions::FreeRegions;
 use crate::scenario::Scenario;
@@ -162,6 +162,18 @@ fn to6(v: &[f64]) -> [f64; 6] {
 
 /// Runs the receding-horizon loop of `scenario` from the plan's start formation.
 pub fn simulate(scenario: &Scenario, free: &FreeRegions, plan: &GlobalPlan, reference: &ReferenceTrajectory) -> Result<SimulationResult, SimulationError> {
+    simulate_observed(scenario, free, plan, reference, &mut |_, _| {})
+}
+
+/// [`simulate`], calling `observer` after every horizon solve with the planner (holding
+/// that horizon's data) and the solution, e.g. to [export](NmpcPlanner::export) it.
+pub fn simulate_observed(
+    scenario: &Scenario,
+    free: &FreeRegions,
+    plan: &GlobalPlan,
+    reference: &ReferenceTrajectory,
+    observer: &mut dyn FnMut(&NmpcPlanner, &HorizonSolution),
+) -> Result<SimulationResult, SimulationError> {
     let model = FormationModel::new(&scenario.team)?;
     let start = plan.nodes.first().ok_or_else(|| NmpcError::Plan("the plan has no start node".into()))?.configuration();
     let mut planner = NmpcPlanner::new(scenario, free, plan, reference.clone(), &start)?;
@@ -209,6 +221,7 @@ pub fn simulate(scenario: &Scenario, free: &FreeRegions, plan: &GlobalPlan, refe
             .collect();
         let previous = planner.previous().cloned();
         let sol = planner.plan(t, &x, &estimates)?;
+        observer(&planner, &sol);
         let (seq, executed) = if sol.status.usable() {
             failed = 0;
             (sol.states[..=ne.min(sol.states.len() - 1)].to_vec(), "plan")
