@@ -1,5 +1,7 @@
-//! The NMPC horizon problem's derivative callbacks (cost residuals, grasp equalities,
-//! rate/static/dynamic inequalities, Lagrangian Hessian) agree with finite differences.
+//! The NMPC horizon problem (grasp-reduced coordinates) against finite differences and
+//! against the formation model: cost residuals, gradient and rate/static/dynamic
+//! inequality Jacobians agree with finite differences; the expanded states satisfy the
+//! grasp constraints exactly; the eliminated inputs are the first-order model.
 
 use mmr_core::formation::{FormationModel, TeamConfig};
 use mmr_core::nmpc::{HorizonProblem, PredictedCircle, Weights};
@@ -21,14 +23,15 @@ fn problem(team: &TeamConfig) -> (HorizonProblem, Vec<f64>) {
     let circles: Vec<PredictedCircle> = (1..=nh).map(|k| PredictedCircle { centre: [1.6 + 0.05 * k as f64, 2.3], radius: 0.25 }).collect();
     p.set_dynamic(0, Some(&circles)).unwrap();
     p.set_dynamic(1, None).unwrap();
-    // a point off the grasp manifold and off the start, so every term is non-trivial
+    // a point off the start, with varied joints, so every term is non-trivial
     let mut z = Vec::new();
     for k in 1..=nh {
-        let mut x = model.formation_from_object_pose([1.0 + 0.05 * k as f64, 2.0 + 0.02 * k as f64, 0.3 + 0.04 * k as f64], &vec![[0.15, 0.21, 0.1]; n]).unwrap();
-        for (j, v) in x.iter_mut().enumerate() {
+        let x = model.formation_from_object_pose([1.0 + 0.05 * k as f64, 2.0 + 0.02 * k as f64, 0.3 + 0.04 * k as f64], &vec![[0.15, 0.21, 0.1]; n]).unwrap();
+        let mut zk = p.reduce(&x).unwrap();
+        for (j, v) in zk.iter_mut().enumerate() {
             *v += 1e-3 * ((j * 7 + k * 3) % 11) as f64;
         }
-        z.extend(x);
+        z.extend(zk);
     }
     (p, z)
 }
@@ -37,13 +40,31 @@ fn problem(team: &TeamConfig) -> (HorizonProblem, Vec<f64>) {
 fn nmpc_derivatives_match_finite_differences() {
     for team in [TeamConfig::default(), TeamConfig::hardware()] {
         let (p, z) = problem(&team);
-        let m = p.num_inequalities();
-        let mu: Vec<f64> = (0..m).map(|i| 0.5 + (i % 5) as f64 * 0.3).collect();
-        let lambda: Vec<f64> = (0..p.num_equalities()).map(|i| -1.0 + (i % 7) as f64 * 0.4).collect();
-        let settings = DerivativeCheckSettings { mu: Some(mu), lambda: Some(lambda), tolerance: 1e-5, ..Default::default() };
+        let settings = DerivativeCheckSettings { tolerance: 1e-5, check_hessian: false, ..Default::default() };
         let report = check_derivatives(&p, &z, &settings).unwrap();
         assert!(report.passed(), "{report:#?}");
-        assert!(report.hessian.checked && report.inequality_jacobian.checked && report.residual_jacobian.checked);
+        assert!(report.gradient.checked && report.inequality_jacobian.checked && report.residual_jacobian.checked);
+        // the obstacle rows are active and really depend on the arm joints
+        let mut h = vec![0.0; p.num_inequalities()];
+        p.inequalities(&z, &mut h);
+        assert!(h.iter().any(|v| *v > 0.0), "the test point should violate some obstacle row");
+    }
+}
+
+#[test]
+fn expanded_states_hold_the_grasp_exactly() {
+    for team in [TeamConfig::default(), TeamConfig::hardware()] {
+        let (p, z) = problem(&team);
+        let model = p.model();
+        for (k, x) in p.states(&z).iter().enumerate() {
+            assert!(model.grasp_residual(x).unwrap() < 1e-12, "step {k}");
+        }
+        // reduce . expand is the identity
+        let x1 = &p.states(&z)[1];
+        let back = p.expand(&p.reduce(x1).unwrap()).unwrap();
+        for (a, b) in back.iter().zip(x1) {
+            assert!((a - b).abs() < 1e-12);
+        }
     }
 }
 
@@ -58,4 +79,24 @@ fn eliminated_inputs_are_the_first_order_model() {
             assert!((next - states[k + 1][3 + j]).abs() < 1e-12);
         }
     }
+}
+
+#[test]
+fn objective_is_the_paper_cost() {
+    // f = sum u' W_u u + sum_{k<Nh} e' W_e e + W_Nh |e^Nh|^2, from the expanded states
+    let (p, z) = problem(&TeamConfig::hardware());
+    let w = p.weights();
+    let states = p.states(&z);
+    let u = p.controls(&z);
+    let mut f = 0.0;
+    for uk in &u {
+        for (j, v) in uk.iter().enumerate() {
+            f += w.input[j % 6] * v * v;
+        }
+    }
+    for k in 1..=p.steps() {
+        let e = [states[k][0] - p.reference()[k - 1][0], states[k][1] - p.reference()[k - 1][1]];
+        f += if k == p.steps() { w.terminal * (e[0] * e[0] + e[1] * e[1]) } else { w.tracking[0] * e[0] * e[0] + w.tracking[1] * e[1] * e[1] };
+    }
+    assert!((p.objective(&z) - f).abs() <= 1e-10 * f.abs().max(1.0), "{} vs {f}", p.objective(&z));
 }

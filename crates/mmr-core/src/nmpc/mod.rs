@@ -30,7 +30,7 @@ use crate::global_plan::GlobalPlan;
 use crate::reference::ReferenceTrajectory;
 use crate::regions::FreeRegions;
 use crate::scenario::Scenario;
-use crate::sqp::{HessianMode, Multipliers, SqpError, SqpSettings, SqpSolver, SqpStatus};
+use crate::sqp::{HessianMode, Multipliers, QpSettings, SqpError, SqpSettings, SqpSolver, SqpStatus};
 use serde::Serialize;
 use std::time::Instant;
 
@@ -60,7 +60,9 @@ pub enum HorizonStatus {
     /// The SQP met every KKT tolerance.
     Converged,
     /// The SQP stopped early but the iterate satisfies every constraint within
-    /// [`FEASIBLE_TOLERANCE`]: usable, suboptimal.
+    /// [`FEASIBLE_TOLERANCE`] (`rti` mode: `nmpc.rti_feasibility_tolerance`): usable,
+    /// suboptimal. Every `rti` horizon after the first ends so unless it happens to meet
+    /// the KKT tolerance.
     Feasible,
     /// No usable plan (infeasible iterate); the simulation falls back.
     Failed,
@@ -96,7 +98,7 @@ pub struct HorizonSolution {
     pub qp_iterations: usize,
     /// Wall time of the SQP solve (s).
     pub solve_s: f64,
-    /// Final constraint violation (max-norm).
+    /// Final constraint violation (max-norm); in `rti` mode that of the executed step.
     pub infeasibility: f64,
     /// Final objective.
     pub objective: f64,
@@ -113,10 +115,12 @@ pub struct NmpcPlanner {
     d_safe: f64,
     tc: f64,
     execution_steps: usize,
+    lookahead_steps: usize,
     previous: Option<HorizonSolution>,
     previous_multipliers: Option<Multipliers>,
     last_assigned: Vec<usize>,
     last_guess: Vec<Vec<f64>>,
+    last_usable: bool,
 }
 
 impl NmpcPlanner {
@@ -140,10 +144,15 @@ impl NmpcPlanner {
         let problem = HorizonProblem::new(model, nh, tc, fmax, scenario.dynamic_obstacles.len(), scenario.planner.d_safe_m, scenario.planner.d_safe_dyn_m, weights, x0)?;
         let settings = SqpSettings {
             max_iterations: s.max_sqp_iterations,
-            tol_stationarity: 1e-6,
+            tol_stationarity: s.tol_kkt,
             tol_feasibility: 1e-8,
-            tol_complementarity: 1e-6,
-            hessian: HessianMode::GaussNewton { constraint_curvature: s.constraint_curvature },
+            tol_complementarity: s.tol_kkt,
+            hessian: HessianMode::GaussNewton { constraint_curvature: false },
+            augmented_convexification: false,
+            trust_gauss_newton: true,
+            // iterative refinement costs a third of the QP time and does not change the
+            // SQP iterates at the QP tolerances used (measured on case 1)
+            qp: QpSettings { iterative_refinement_enable: false, ..QpSettings::default() },
             ..SqpSettings::default()
         };
         let solver = SqpSolver::new(&problem, settings)?;
@@ -155,6 +164,7 @@ impl NmpcPlanner {
             progress,
             reference,
             execution_steps: s.execution_steps(tc),
+            lookahead_steps: s.lookahead_steps(tc),
             settings: s,
             d_safe: scenario.planner.d_safe_m,
             tc,
@@ -162,6 +172,7 @@ impl NmpcPlanner {
             previous_multipliers: None,
             last_assigned: Vec::new(),
             last_guess: Vec::new(),
+            last_usable: false,
         })
     }
 
@@ -177,7 +188,7 @@ impl NmpcPlanner {
     pub fn previous(&self) -> Option<&HorizonSolution> {
         self.previous.as_ref()
     }
-    /// Steps executed per horizon (`Te / Tc`).
+    /// Steps executed per horizon (`Te / Tc`; `1` in `rti` mode).
     pub fn execution_steps(&self) -> usize {
         self.execution_steps
     }
@@ -217,7 +228,7 @@ impl NmpcPlanner {
         let nh = self.problem.steps();
         let (guess, shift) = self.guess(t, x0);
         self.progress = polygons::progress(self.problem.model(), x0, &self.regions, self.progress, self.d_safe);
-        let assigned = polygons::assign(self.problem.model(), &guess, &self.regions, self.progress, self.execution_steps, self.d_safe);
+        let assigned = polygons::assign(self.problem.model(), &guess, &self.regions, self.progress, self.lookahead_steps, self.d_safe);
         for (k, &j) in assigned.iter().enumerate() {
             self.problem.set_polygon(k + 1, &self.regions[j])?;
         }
@@ -233,7 +244,7 @@ impl NmpcPlanner {
             }
         }
         self.last_assigned = assigned;
-        let z0 = guess.concat();
+        let z0 = self.problem.decision_vector(&guess)?;
         self.last_guess = guess;
         Ok((z0, shift))
     }
@@ -242,6 +253,11 @@ impl NmpcPlanner {
     /// solution becomes the warm start of the next horizon.
     pub fn plan(&mut self, t: f64, x0: &[f64], obstacles: &[ObstacleEstimate]) -> Result<HorizonSolution, NmpcError> {
         let (z0, shift) = self.prepare(t, x0, obstacles)?;
+        // RTI steps need a usable previous plan; after a failure the next horizon is solved
+        // to convergence to recover
+        let rti = self.settings.mode == NmpcMode::Rti && self.previous.is_some() && self.last_usable;
+        self.solver.settings_mut().max_iterations = if rti { 1 } else { self.settings.max_sqp_iterations };
+        let feasible_tolerance = if rti { self.settings.rti_feasibility_tolerance } else { FEASIBLE_TOLERANCE };
         let started = Instant::now();
         let result = match &self.previous_multipliers {
             Some(m) if self.previous.is_some() => {
@@ -251,10 +267,12 @@ impl NmpcPlanner {
             _ => self.solver.solve(&self.problem, &z0)?,
         };
         let solve_s = started.elapsed().as_secs_f64();
-        let infeasibility = result.residuals.feasibility;
+        // RTI: the next replanning comes after one step, so only the executed step must
+        // be feasible now; the rest of the plan converges over the next iterations
+        let infeasibility = if rti { self.problem.violation_up_to(&result.x, self.execution_steps) } else { result.residuals.feasibility };
         let status = match result.status {
             SqpStatus::Converged => HorizonStatus::Converged,
-            _ if infeasibility <= FEASIBLE_TOLERANCE && result.x.iter().all(|v| v.is_finite()) => HorizonStatus::Feasible,
+            _ if infeasibility <= feasible_tolerance && result.x.iter().all(|v| v.is_finite()) => HorizonStatus::Feasible,
             _ => HorizonStatus::Failed,
         };
         let solution = HorizonSolution {
@@ -271,6 +289,7 @@ impl NmpcPlanner {
             infeasibility,
             objective: result.objective,
         };
+        self.last_usable = status.usable();
         if status.usable() {
             self.previous = Some(solution.clone());
             self.previous_multipliers = Some(result.multipliers);
@@ -289,8 +308,6 @@ impl NmpcPlanner {
                 out.extend_from_slice(v.get(src..src + block).unwrap_or(&vec![0.0; block]));
             }
         };
-        let mut eq = Vec::with_capacity(m.eq.len());
-        shift(&m.eq, 0, 3 * n, nh, &mut eq);
         let (ra, rb, _) = p.inequality_blocks();
         let mut ineq = Vec::with_capacity(m.ineq.len());
         shift(&m.ineq, 0, 12 * n, nh, &mut ineq);
@@ -298,12 +315,12 @@ impl NmpcPlanner {
         for d in 0..p.dynamic_slots() {
             shift(&m.ineq, ra + rb + d * nh * (2 * n + 1), 2 * n + 1, nh, &mut ineq);
         }
-        let dim = p.state_dim();
+        let dim = p.reduced_dim();
         let mut lower = Vec::with_capacity(m.lower.len());
         shift(&m.lower, 0, dim, nh, &mut lower);
         let mut upper = Vec::with_capacity(m.upper.len());
         shift(&m.upper, 0, dim, nh, &mut upper);
         // Polygon rows may now belong to another region: their duals are only a guess.
-        Multipliers { eq, ineq, lower, upper }
+        Multipliers { eq: Vec::new(), ineq, lower, upper }
     }
 }

@@ -1,37 +1,58 @@
-//! One NMPC horizon (Eqn. lo) as an [`NlpProblem`].
+//! One NMPC horizon (Eqn. lo) as an [`NlpProblem`], in **grasp-reduced coordinates**.
 //!
 //! # Decision variables
-//! `z = [X^1, ..., X^Nh]`, each `X^k = [p_x, p_y, psi, q_1, ..., q_n]` (the formation
-//! layout, `D = 3 + 6 n` entries); `X^0` is the measured state (Eqn. lo8), a parameter.
+//! The grasp constraints (Eqn. gpco) fix every base pose once the object pose and the
+//! robot's arm joints are known:
+//!
+//! ```text
+//! theta_i = psi + gamma_i + pi - q_i3                 (EE-link direction, = phi_i + q_i1)
+//! phi_i   = theta_i - q_i1
+//! [x_i, y_i] = p + R(psi) r_i - q_i2 [cos theta_i, sin theta_i]
+//! ```
+//!
+//! so the horizon is planned in `z = [Z^1, ..., Z^Nh]`, `Z^k = [p_x, p_y, psi, q_11, q_12,
+//! q_13, ..., q_n3]` (`3 + 3 n` entries per step instead of `3 + 6 n`), and the formation
+//! state `X^k` is the map above applied to `Z^k` ([`HorizonProblem::expand`]). The grasp
+//! constraints then hold exactly at every step and need no rows, and the QP of each SQP
+//! iteration is less than half as wide: its KKT factor, the bulk of the solve time, shrinks
+//! accordingly. `X^0` is the measured state (Eqn. lo8), a parameter, used as measured.
+//!
 //! The first-order model `q^{k+1} = q^k + Tc u^k` (Eqn. lo2 / stf; RK4 of `q_dot = u` with
-//! constant `u` is exactly this) is used to **eliminate the inputs**:
-//! `u^k = (q^{k+1} - q^k) / Tc`, so there are no input variables and no dynamics rows.
+//! constant `u` is exactly this) **eliminates the inputs**: `u^k = (X^{k+1} - X^k) / Tc` on
+//! the robot entries, so there are no input variables and no dynamics rows.
 //!
 //! # Cost (Eqns. tcf, tlcf)
 //! `f = sum_{k=0}^{Nh-1} u^k' W_u u^k + sum_{k=1}^{Nh-1} e^k' W_e e^k + e^Nh' W_Nh e^Nh`,
-//! `e^k = p^k - p_r^k` (object centre minus reference), written as `0.5 ||r(z)||^2` with
-//! linear residuals `r`, so the Gauss-Newton Hessian `J_r' J_r` is the exact cost Hessian.
+//! `e^k = p^k - p_r^k` (object centre minus reference), written as `0.5 ||r(z)||^2`; the
+//! base-velocity residuals are nonlinear in `z`, and the SQP uses the Gauss-Newton
+//! Hessian `J_r' J_r` (positive semidefinite, so no convexification is needed).
 //!
-//! # Constraints
-//! * equalities: the grasp constraints `g(X^k) = 0` (Eqn. lo7 / gpco), `3 n` per step;
+//! # Constraints (all `h(z) <= 0`)
 //! * variable bounds: the admissible joint boxes `q_a^k in Q_i` (Eqn. lo5, cone-modified);
-//! * inequality block A, control limits `u^k in U_i` (Eqn. lo5) as
-//!   `Delta q - Tc u_max <= 0`, `Tc u_min - Delta q <= 0`;
+//! * block A, control limits `u^k in U_i` (Eqn. lo5): `Delta s - Tc u_max <= 0`,
+//!   `Tc u_min - Delta s <= 0` for the six robot entries `s = [x, y, phi, q1, q2, q3]`
+//!   (linear for the arm joints, nonlinear for the base through the map above);
 //! * block B, static obstacles (Eqns. lo3 / StaticObstacleConstr): every base circle and
 //!   the object circle inside the step's free polygon `{a . c <= b}`:
-//!   `a . c - (b - r - d_safe) <= 0`, linear in the circle centres. Each step has
-//!   [`HorizonProblem::faces_per_step`] rows per circle; unused rows are inactive (`-1`);
+//!   `a . c - (b - r - d_safe) <= 0`. Each step has [`HorizonProblem::faces_per_step`] rows
+//!   per circle; unused rows are inactive (`-1`);
 //! * block C, dynamic obstacles (Eqns. lo4 / doa) in squared form
 //!   `(r_dyn + r_m + d_safe,dyn)^2 - ||p_dyn^k - p_m^k||^2 <= 0` for every base circle, the
-//!   object circle and every arm circle, with exact first and second derivatives; rows of
-//!   obstacles not sensed this horizon are inactive (`-1`).
+//!   object circle and every arm circle; rows of obstacles not sensed this horizon are
+//!   inactive (`-1`).
+//!
+//! Every point the constraints use (base centre, arm-circle centre) is a point at fraction
+//! `f` of robot `i`'s arm, `P_i(f) = p + R(psi) r_i - (1 - f) q_i2 [cos theta_i, sin
+//! theta_i]` (`f = 0` the base, `f = 1` the grasp point), whose Jacobian has five columns
+//! `[p_x, p_y, psi, q_i2, q_i3]` of its step.
 //!
 //! The sparsity patterns depend only on `(n, Nh, faces_per_step, n_dyn)`, so one
 //! [`SqpSolver`](crate::sqp::SqpSolver) is reused for every horizon; the data (initial
 //! state, reference, polygons, predicted obstacles) are replaced through the setters.
 
-use crate::formation::{FormationError, FormationModel, FormationLayout};
+use crate::formation::{FormationError, FormationLayout, FormationModel};
 use crate::sqp::{NlpProblem, PatternEntry};
+use std::f64::consts::PI;
 
 /// A face `a . c <= b` of a free polygon (unit outward normal `a`, metres).
 pub type Face = ([f64; 2], f64);
@@ -56,12 +77,27 @@ pub struct Weights {
     pub terminal: f64,
 }
 
+/// Entries of a robot state `[x, y, phi, q1, q2, q3]` per step that depend on `Z^k`:
+/// the number of reduced columns of each (see [`HorizonProblem::entry_columns`]).
+const ENTRY_LEN: [usize; 6] = [4, 4, 3, 1, 1, 1];
+
+/// Kinematics of one robot at one step: base pose and arm-circle centre with their
+/// Jacobians over the step's columns `[p_x, p_y, psi, q_i2, q_i3]`.
+#[derive(Debug, Clone, Copy, Default)]
+struct RobotKinematics {
+    base: [f64; 3],
+    arm: [f64; 2],
+    base_jacobian: [[f64; 2]; 5],
+    arm_jacobian: [[f64; 2]; 5],
+}
+
 /// The NLP of one horizon (see the module docs).
 #[derive(Debug, Clone)]
 pub struct HorizonProblem {
     model: FormationModel,
     n: usize,
     dim: usize,
+    rdim: usize,
     nh: usize,
     tc: f64,
     fmax: usize,
@@ -71,12 +107,20 @@ pub struct HorizonProblem {
     weights: Weights,
     u_lo: [f64; 6],
     u_hi: [f64; 6],
+    grasps: Vec<([f64; 2], f64)>,
+    r_base: f64,
+    r_obj: f64,
+    r_arm: f64,
+    arm_shift: f64,
     x0: Vec<f64>,
     reference: Vec<[f64; 2]>,
     faces: Vec<Option<Face>>,
     dynamic: Vec<Option<PredictedCircle>>,
     lower: Vec<f64>,
     upper: Vec<f64>,
+    /// Residual Jacobian pattern as CSR: row pointers and columns.
+    residual_rows: Vec<usize>,
+    residual_cols: Vec<usize>,
 }
 
 impl HorizonProblem {
@@ -99,29 +143,33 @@ impl HorizonProblem {
         if model.layout().offset != 0 {
             return Err(FormationError::DimensionMismatch { what: "NMPC model layout offset", expected: 0, got: model.layout().offset });
         }
+        if nh == 0 {
+            return Err(FormationError::DimensionMismatch { what: "NMPC horizon steps", expected: 1, got: 0 });
+        }
         let n = model.n_robots();
         let dim = FormationLayout::new(n).len();
         if x0.len() != dim {
             return Err(FormationError::DimensionMismatch { what: "initial formation state X^0", expected: dim, got: x0.len() });
         }
+        let rdim = 3 + 3 * n;
         let (u_lo, u_hi) = model.config().robot.input_bounds();
-        let mut lower = vec![f64::NEG_INFINITY; nh * dim];
-        let mut upper = vec![f64::INFINITY; nh * dim];
-        let l = model.layout();
+        let mut lower = vec![f64::NEG_INFINITY; nh * rdim];
+        let mut upper = vec![f64::INFINITY; nh * rdim];
         for k in 0..nh {
             for (i, b) in model.admissible_boxes().iter().enumerate() {
                 let (lo, hi) = b.bounds();
-                for (s, col) in [l.q1(i), l.q2(i), l.q3(i)].into_iter().enumerate() {
-                    lower[k * dim + col] = lo[s];
-                    upper[k * dim + col] = hi[s];
+                for s in 0..3 {
+                    lower[k * rdim + 3 + 3 * i + s] = lo[s];
+                    upper[k * rdim + 3 + 3 * i + s] = hi[s];
                 }
             }
         }
+        let grasps = model.config().object.grasps.iter().map(|g| (g.point, g.angle)).collect();
         let c = [x0[0], x0[1]];
-        Ok(HorizonProblem {
-            model,
+        let mut p = HorizonProblem {
             n,
             dim,
+            rdim,
             nh,
             tc,
             fmax: faces_per_step,
@@ -131,13 +179,25 @@ impl HorizonProblem {
             weights,
             u_lo,
             u_hi,
+            grasps,
+            r_base: model.r_base(),
+            r_obj: model.r_obj(),
+            r_arm: model.r_arm(),
+            arm_shift: model.arm_shift(),
+            model,
             x0: x0.to_vec(),
             reference: vec![c; nh],
             faces: vec![None; nh * faces_per_step],
             dynamic: vec![None; n_dynamic * nh],
             lower,
             upper,
-        })
+            residual_rows: Vec::new(),
+            residual_cols: Vec::new(),
+        };
+        let (rows, cols) = p.residual_csr();
+        p.residual_rows = rows;
+        p.residual_cols = cols;
+        Ok(p)
     }
 
     /// The formation model.
@@ -152,9 +212,13 @@ impl HorizonProblem {
     pub fn step_s(&self) -> f64 {
         self.tc
     }
-    /// Length `D = 3 + 6 n` of one formation state.
+    /// Length `D = 3 + 6 n` of one formation state `X^k`.
     pub fn state_dim(&self) -> usize {
         self.dim
+    }
+    /// Length `3 + 3 n` of one reduced step `Z^k` (object pose and arm joints).
+    pub fn reduced_dim(&self) -> usize {
+        self.rdim
     }
     /// Polygon face rows per circle and step.
     pub fn faces_per_step(&self) -> usize {
@@ -168,7 +232,6 @@ impl HorizonProblem {
     pub fn initial_state(&self) -> &[f64] {
         &self.x0
     }
-
     /// Cost weights.
     pub fn weights(&self) -> Weights {
         self.weights
@@ -200,9 +263,9 @@ impl HorizonProblem {
         self.dynamic[d * self.nh..(d + 1) * self.nh].iter().copied().collect()
     }
 
-    /// Index of entry `j` of `X^k` (`k = 1..=Nh`) in `z`.
+    /// Index of entry `j` of `Z^k` (`k = 1..=Nh`, `j < 3 + 3 n`) in `z`.
     pub fn var(&self, k: usize, j: usize) -> usize {
-        (k - 1) * self.dim + j
+        (k - 1) * self.rdim + j
     }
 
     /// Sets `X^0` (Eqn. lo8). Errors on a wrong length.
@@ -225,7 +288,10 @@ impl HorizonProblem {
 
     /// Sets the free polygon of step `k` (`1..=Nh`); at most `faces_per_step` faces.
     pub fn set_polygon(&mut self, k: usize, faces: &[Face]) -> Result<(), FormationError> {
-        if k == 0 || k > self.nh || faces.len() > self.fmax {
+        if k == 0 || k > self.nh {
+            return Err(FormationError::DimensionMismatch { what: "polygon step (1..=Nh)", expected: self.nh, got: k });
+        }
+        if faces.len() > self.fmax {
             return Err(FormationError::DimensionMismatch { what: "polygon faces of a step", expected: self.fmax, got: faces.len() });
         }
         let base = (k - 1) * self.fmax;
@@ -240,36 +306,189 @@ impl HorizonProblem {
         if d >= self.ndyn {
             return Err(FormationError::DimensionMismatch { what: "dynamic obstacle slot", expected: self.ndyn, got: d });
         }
+        if let Some(c) = circles {
+            if c.len() < self.nh {
+                return Err(FormationError::DimensionMismatch { what: "predicted obstacle circles", expected: self.nh, got: c.len() });
+            }
+        }
         for k in 0..self.nh {
-            self.dynamic[d * self.nh + k] = match circles {
-                Some(c) => Some(*c.get(k).ok_or(FormationError::DimensionMismatch { what: "predicted obstacle circles", expected: self.nh, got: c.len() })?),
-                None => None,
-            };
+            self.dynamic[d * self.nh + k] = circles.map(|c| c[k]);
         }
         Ok(())
     }
 
-    fn state<'a>(&'a self, z: &'a [f64], k: usize) -> &'a [f64] {
-        if k == 0 {
-            &self.x0
-        } else {
-            &z[(k - 1) * self.dim..k * self.dim]
+    /// The reduced step `Z = [p_x, p_y, psi, q_11, q_12, q_13, ...]` of a formation state.
+    pub fn reduce(&self, x: &[f64]) -> Result<Vec<f64>, FormationError> {
+        if x.len() != self.dim {
+            return Err(FormationError::DimensionMismatch { what: "formation state X", expected: self.dim, got: x.len() });
         }
+        let l = self.model.layout();
+        let mut z = Vec::with_capacity(self.rdim);
+        z.extend_from_slice(&x[..3]);
+        for i in 0..self.n {
+            z.extend([x[l.q1(i)], x[l.q2(i)], x[l.q3(i)]]);
+        }
+        Ok(z)
+    }
+
+    /// The formation state `X` of a reduced step `Z` (the map in the module docs): the
+    /// grasp constraints hold exactly.
+    pub fn expand(&self, z: &[f64]) -> Result<Vec<f64>, FormationError> {
+        if z.len() != self.rdim {
+            return Err(FormationError::DimensionMismatch { what: "reduced step Z", expected: self.rdim, got: z.len() });
+        }
+        Ok(self.expand_unchecked(z))
+    }
+
+    fn expand_unchecked(&self, zk: &[f64]) -> Vec<f64> {
+        let l = self.model.layout();
+        let mut x = vec![0.0; self.dim];
+        x[..3].copy_from_slice(&zk[..3]);
+        for i in 0..self.n {
+            let kin = self.robot_kinematics(zk, i);
+            x[l.x(i)] = kin.base[0];
+            x[l.y(i)] = kin.base[1];
+            x[l.phi(i)] = kin.base[2];
+            x[l.q1(i)] = zk[3 + 3 * i];
+            x[l.q2(i)] = zk[4 + 3 * i];
+            x[l.q3(i)] = zk[5 + 3 * i];
+        }
+        x
+    }
+
+    /// Point at fraction `f` of robot `i`'s arm for the reduced step `zk`, with its
+    /// Jacobian over `[p_x, p_y, psi, q_i2, q_i3]`.
+    fn arm_point(&self, zk: &[f64], i: usize, f: f64) -> ([f64; 2], [[f64; 2]; 5]) {
+        let (r, gamma) = self.grasps[i];
+        let (sp, cp) = zk[2].sin_cos();
+        let q2 = zk[4 + 3 * i];
+        let theta = zk[2] + gamma + PI - zk[5 + 3 * i];
+        let (st, ct) = theta.sin_cos();
+        let a = (1.0 - f) * q2;
+        let g = [zk[0] + cp * r[0] - sp * r[1], zk[1] + sp * r[0] + cp * r[1]];
+        let dg = [-sp * r[0] - cp * r[1], cp * r[0] - sp * r[1]];
+        let p = [g[0] - a * ct, g[1] - a * st];
+        let j = [[1.0, 0.0], [0.0, 1.0], [dg[0] + a * st, dg[1] - a * ct], [-(1.0 - f) * ct, -(1.0 - f) * st], [-a * st, a * ct]];
+        (p, j)
+    }
+
+    fn robot_kinematics(&self, zk: &[f64], i: usize) -> RobotKinematics {
+        let (b, jb) = self.arm_point(zk, i, 0.0);
+        let (a, ja) = self.arm_point(zk, i, self.arm_shift);
+        let theta = zk[2] + self.grasps[i].1 + PI - zk[5 + 3 * i];
+        RobotKinematics { base: [b[0], b[1], theta - zk[3 + 3 * i]], arm: a, base_jacobian: jb, arm_jacobian: ja }
+    }
+
+    /// Kinematics of every robot at every step `1..=Nh`, index `(k - 1) n + i`.
+    fn kinematics(&self, z: &[f64]) -> Vec<RobotKinematics> {
+        let mut out = Vec::with_capacity(self.nh * self.n);
+        for k in 1..=self.nh {
+            let zk = &z[(k - 1) * self.rdim..k * self.rdim];
+            for i in 0..self.n {
+                out.push(self.robot_kinematics(zk, i));
+            }
+        }
+        out
+    }
+
+    /// Robot `i`'s state `[x, y, phi, q1, q2, q3]` at step `k` (`0` = measured).
+    fn robot_state(&self, z: &[f64], kin: &[RobotKinematics], k: usize, i: usize) -> [f64; 6] {
+        if k == 0 {
+            let l = self.model.layout();
+            let s = &self.x0[l.robot(i)..l.robot(i) + 6];
+            return [s[0], s[1], s[2], s[3], s[4], s[5]];
+        }
+        let b = kin[(k - 1) * self.n + i].base;
+        let q = &z[self.var(k, 3 + 3 * i)..self.var(k, 6 + 3 * i)];
+        [b[0], b[1], b[2], q[0], q[1], q[2]]
+    }
+
+    /// Columns of `z` that entry `j` of robot `i`'s state at step `k >= 1` depends on
+    /// (lengths [`ENTRY_LEN`]).
+    fn entry_columns(&self, k: usize, i: usize, j: usize) -> Vec<usize> {
+        let q = |s: usize| self.var(k, 3 + 3 * i + s);
+        match j {
+            0 => vec![self.var(k, 0), self.var(k, 2), q(1), q(2)],
+            1 => vec![self.var(k, 1), self.var(k, 2), q(1), q(2)],
+            2 => vec![self.var(k, 2), q(0), q(2)],
+            _ => vec![q(j - 3)],
+        }
+    }
+
+    /// Derivatives of entry `j` in the order of [`Self::entry_columns`], times `scale`.
+    fn entry_derivatives(kin: &RobotKinematics, j: usize, scale: f64, out: &mut [f64]) {
+        let jb = &kin.base_jacobian;
+        match j {
+            0 | 1 => {
+                out[0] = scale * jb[j][j];
+                out[1] = scale * jb[2][j];
+                out[2] = scale * jb[3][j];
+                out[3] = scale * jb[4][j];
+            }
+            2 => {
+                out[0] = scale;
+                out[1] = -scale;
+                out[2] = -scale;
+            }
+            _ => out[0] = scale,
+        }
+    }
+
+    /// Columns of a difference `s^k_j - s^{k-1}_j` (step `k` first, then `k - 1` if it is a
+    /// variable step).
+    fn difference_columns(&self, k: usize, i: usize, j: usize) -> Vec<usize> {
+        let mut c = self.entry_columns(k, i, j);
+        if k >= 2 {
+            c.extend(self.entry_columns(k - 1, i, j));
+        }
+        c
+    }
+
+    /// Writes `scale * d(s^k_j - s^{k-1}_j)/dz` in the order of `difference_columns`;
+    /// returns the number written.
+    fn difference_derivatives(&self, kin: &[RobotKinematics], k: usize, i: usize, j: usize, scale: f64, out: &mut [f64]) -> usize {
+        let len = ENTRY_LEN[j];
+        Self::entry_derivatives(&kin[(k - 1) * self.n + i], j, scale, &mut out[..len]);
+        if k >= 2 {
+            Self::entry_derivatives(&kin[(k - 2) * self.n + i], j, -scale, &mut out[len..2 * len]);
+            2 * len
+        } else {
+            len
+        }
+    }
+
+    /// Five columns `[p_x, p_y, psi, q_i2, q_i3]` of step `k`.
+    fn point_columns(&self, k: usize, i: usize) -> [usize; 5] {
+        [self.var(k, 0), self.var(k, 1), self.var(k, 2), self.var(k, 4 + 3 * i), self.var(k, 5 + 3 * i)]
     }
 
     /// The formation states `[X^0, X^1, ..., X^Nh]` of a decision vector.
     pub fn states(&self, z: &[f64]) -> Vec<Vec<f64>> {
-        (0..=self.nh).map(|k| self.state(z, k).to_vec()).collect()
+        let mut out = Vec::with_capacity(self.nh + 1);
+        out.push(self.x0.clone());
+        for k in 1..=self.nh {
+            out.push(self.expand_unchecked(&z[(k - 1) * self.rdim..k * self.rdim]));
+        }
+        out
     }
 
-    /// The inputs `u^k = (q^{k+1} - q^k) / Tc`, `k = 0..Nh-1`, each `6 n` long.
+    /// The decision vector of formation states `X^1..X^Nh` (e.g. a warm start).
+    pub fn decision_vector(&self, states: &[Vec<f64>]) -> Result<Vec<f64>, FormationError> {
+        if states.len() != self.nh {
+            return Err(FormationError::DimensionMismatch { what: "horizon states X^1..X^Nh", expected: self.nh, got: states.len() });
+        }
+        let mut z = Vec::with_capacity(self.nh * self.rdim);
+        for x in states {
+            z.extend(self.reduce(x)?);
+        }
+        Ok(z)
+    }
+
+    /// The inputs `u^k = (X^{k+1} - X^k) / Tc` on the robot entries, `k = 0..Nh-1`, each
+    /// `6 n` long.
     pub fn controls(&self, z: &[f64]) -> Vec<Vec<f64>> {
-        (0..self.nh)
-            .map(|k| {
-                let (a, b) = (self.state(z, k), self.state(z, k + 1));
-                (0..6 * self.n).map(|j| (b[3 + j] - a[3 + j]) / self.tc).collect()
-            })
-            .collect()
+        let x = self.states(z);
+        (0..self.nh).map(|k| (0..6 * self.n).map(|j| (x[k + 1][3 + j] - x[k][3 + j]) / self.tc).collect()).collect()
     }
 
     fn rows_rate(&self) -> usize {
@@ -286,16 +505,6 @@ impl HorizonProblem {
         (self.rows_rate(), self.rows_static(), self.ndyn * self.nh * self.rows_dyn_per())
     }
 
-    /// Static circle `m` (`0..n` bases, `n` object): centre columns inside `X` and radius.
-    fn static_circle(&self, m: usize) -> (usize, usize, f64) {
-        let l = self.model.layout();
-        if m < self.n {
-            (l.x(m), l.y(m), self.model.r_base())
-        } else {
-            (l.px(), l.py(), self.model.r_obj())
-        }
-    }
-
     fn residual_scale(&self) -> ([f64; 6], [f64; 2], f64) {
         let w = &self.weights;
         let cu = w.input.map(|v| (2.0 * v).sqrt() / self.tc);
@@ -303,30 +512,71 @@ impl HorizonProblem {
         (cu, ce, (2.0 * w.terminal).sqrt())
     }
 
-    /// Dynamic circle `m` (`0..n` base, `n` object, `n+1+i` arm of robot `i`) of state `x`:
-    /// centre, radius and the Jacobian `(col in X, [dcx, dcy])`.
-    fn dyn_circle(&self, x: &[f64], m: usize) -> Result<([f64; 2], f64, Vec<(usize, [f64; 2])>), FormationError> {
-        let n = self.n;
-        if m < n {
-            let c = self.model.base_circle(x, m)?;
-            Ok((c.centre, c.radius, self.model.base_centre_jacobian(m)))
-        } else if m == n {
-            let c = self.model.object_circle(x)?;
-            Ok((c.centre, c.radius, self.model.object_centre_jacobian()))
-        } else {
-            let i = m - n - 1;
-            let c = self.model.arm_circle(x, i)?;
-            Ok((c.centre, c.radius, self.model.arm_centre_jacobian(x, i)?))
+    /// Residual rows: `u` rows `(k, i, j)` for `k = 1..=Nh` (the input `u^{k-1}`), then the
+    /// tracking rows `(k, c)`.
+    fn residual_csr(&self) -> (Vec<usize>, Vec<usize>) {
+        let mut rows = vec![0];
+        let mut cols = Vec::new();
+        for k in 1..=self.nh {
+            for i in 0..self.n {
+                for j in 0..6 {
+                    cols.extend(self.difference_columns(k, i, j));
+                    rows.push(cols.len());
+                }
+            }
+        }
+        for k in 1..=self.nh {
+            for c in 0..2 {
+                cols.push(self.var(k, c));
+                rows.push(cols.len());
+            }
+        }
+        (rows, cols)
+    }
+
+    fn residual_values(&self, z: &[f64], kin: &[RobotKinematics], r: &mut [f64]) {
+        let (cu, ce, cn) = self.residual_scale();
+        let mut row = 0;
+        for k in 1..=self.nh {
+            for i in 0..self.n {
+                let (a, b) = (self.robot_state(z, kin, k - 1, i), self.robot_state(z, kin, k, i));
+                for j in 0..6 {
+                    r[row] = cu[j] * (b[j] - a[j]);
+                    row += 1;
+                }
+            }
+        }
+        for k in 1..=self.nh {
+            for c in 0..2 {
+                let w = if k == self.nh { cn } else { ce[c] };
+                r[row] = w * (z[self.var(k, c)] - self.reference[k - 1][c]);
+                row += 1;
+            }
+        }
+    }
+
+    fn residual_jacobian_into(&self, kin: &[RobotKinematics], v: &mut [f64]) {
+        let (cu, ce, cn) = self.residual_scale();
+        let mut p = 0;
+        for k in 1..=self.nh {
+            for i in 0..self.n {
+                for j in 0..6 {
+                    p += self.difference_derivatives(kin, k, i, j, cu[j], &mut v[p..]);
+                }
+            }
+        }
+        for k in 1..=self.nh {
+            for c in 0..2 {
+                v[p] = if k == self.nh { cn } else { ce[c] };
+                p += 1;
+            }
         }
     }
 }
 
 impl NlpProblem for HorizonProblem {
     fn num_variables(&self) -> usize {
-        self.nh * self.dim
-    }
-    fn num_equalities(&self) -> usize {
-        self.nh * 3 * self.n
+        self.nh * self.rdim
     }
     fn num_inequalities(&self) -> usize {
         let (a, b, c) = self.inequality_blocks();
@@ -338,48 +588,23 @@ impl NlpProblem for HorizonProblem {
     }
 
     fn objective(&self, z: &[f64]) -> f64 {
-        // 0.5 |r|^2 of the residuals below, summed in place (no allocation: this runs at
-        // every trial point of every line search).
-        let (cu, ce, cn) = self.residual_scale();
-        let n6 = 6 * self.n;
-        let mut f = 0.0;
-        for k in 0..self.nh {
-            let (a, b) = (self.state(z, k), self.state(z, k + 1));
-            for j in 0..n6 {
-                f += 0.5 * (cu[j % 6] * (b[3 + j] - a[3 + j])).powi(2);
-            }
-        }
-        for k in 1..=self.nh {
-            let x = self.state(z, k);
-            for c in 0..2 {
-                let w = if k == self.nh { cn } else { ce[c] };
-                f += 0.5 * (w * (x[c] - self.reference[k - 1][c])).powi(2);
-            }
-        }
-        f
+        let kin = self.kinematics(z);
+        let mut r = vec![0.0; self.num_residuals()];
+        self.residual_values(z, &kin, &mut r);
+        0.5 * r.iter().map(|v| v * v).sum::<f64>()
     }
 
     fn gradient(&self, z: &[f64], grad: &mut [f64]) {
-        // J_r^T r, written out per residual (the same terms as `residuals` and
-        // `residual_jacobian_values`), without temporary vectors.
-        let (cu, ce, cn) = self.residual_scale();
-        let n6 = 6 * self.n;
+        // J_r^T r
+        let kin = self.kinematics(z);
+        let mut r = vec![0.0; self.num_residuals()];
+        self.residual_values(z, &kin, &mut r);
+        let mut v = vec![0.0; self.residual_cols.len()];
+        self.residual_jacobian_into(&kin, &mut v);
         grad.fill(0.0);
-        for k in 0..self.nh {
-            let (a, b) = (self.state(z, k), self.state(z, k + 1));
-            for j in 0..n6 {
-                let g = cu[j % 6] * cu[j % 6] * (b[3 + j] - a[3 + j]);
-                grad[self.var(k + 1, 3 + j)] += g;
-                if k >= 1 {
-                    grad[self.var(k, 3 + j)] -= g;
-                }
-            }
-        }
-        for k in 1..=self.nh {
-            let x = self.state(z, k);
-            for c in 0..2 {
-                let w = if k == self.nh { cn } else { ce[c] };
-                grad[self.var(k, c)] += w * w * (x[c] - self.reference[k - 1][c]);
+        for (row, rv) in r.iter().enumerate() {
+            for p in self.residual_rows[row]..self.residual_rows[row + 1] {
+                grad[self.residual_cols[p]] += rv * v[p];
             }
         }
     }
@@ -389,97 +614,51 @@ impl NlpProblem for HorizonProblem {
     }
 
     fn residuals(&self, z: &[f64], r: &mut [f64]) {
-        let (cu, ce, cn) = self.residual_scale();
-        let n6 = 6 * self.n;
-        for k in 0..self.nh {
-            let (a, b) = (self.state(z, k), self.state(z, k + 1));
-            for j in 0..n6 {
-                r[k * n6 + j] = cu[j % 6] * (b[3 + j] - a[3 + j]);
-            }
-        }
-        let base = self.nh * n6;
-        for k in 1..=self.nh {
-            let x = self.state(z, k);
-            for c in 0..2 {
-                let w = if k == self.nh { cn } else { ce[c] };
-                r[base + 2 * (k - 1) + c] = w * (x[c] - self.reference[k - 1][c]);
-            }
-        }
+        let kin = self.kinematics(z);
+        self.residual_values(z, &kin, r);
     }
 
     fn residual_jacobian_pattern(&self) -> Vec<PatternEntry> {
-        self.residual_pattern_iter()
-    }
-
-    fn residual_jacobian_values(&self, _z: &[f64], v: &mut [f64]) {
-        let (cu, ce, cn) = self.residual_scale();
-        let mut p = 0;
-        for k in 0..self.nh {
-            for j in 0..6 * self.n {
-                v[p] = cu[j % 6];
-                p += 1;
-                if k >= 1 {
-                    v[p] = -cu[j % 6];
-                    p += 1;
-                }
-            }
-        }
-        for k in 1..=self.nh {
-            for c in 0..2 {
-                v[p] = if k == self.nh { cn } else { ce[c] };
-                p += 1;
-            }
-        }
-    }
-
-    fn equalities(&self, z: &[f64], g: &mut [f64]) {
-        let m = 3 * self.n;
-        let gc = self.model.grasp_constraints();
-        for k in 1..=self.nh {
-            // Lengths match by construction; a failure leaves zeros (cannot happen).
-            let _ = gc.values_into(self.state(z, k), &mut g[(k - 1) * m..k * m]);
-        }
-    }
-
-    fn equality_jacobian_pattern(&self) -> Vec<PatternEntry> {
-        let m = 3 * self.n;
-        let pat = self.model.grasp_constraints().jacobian_pattern();
-        let mut out = Vec::with_capacity(self.nh * pat.len());
-        for k in 1..=self.nh {
-            out.extend(pat.iter().map(|&(r, c)| ((k - 1) * m + r, self.var(k, c))));
+        let mut out = Vec::with_capacity(self.residual_cols.len());
+        for row in 0..self.residual_rows.len() - 1 {
+            out.extend(self.residual_cols[self.residual_rows[row]..self.residual_rows[row + 1]].iter().map(|&c| (row, c)));
         }
         out
     }
 
-    fn equality_jacobian_values(&self, z: &[f64], v: &mut [f64]) {
-        let gc = self.model.grasp_constraints();
-        let per = 16 * self.n;
-        for k in 1..=self.nh {
-            let _ = gc.jacobian_values_into(self.state(z, k), &mut v[(k - 1) * per..k * per]);
-        }
+    fn residual_jacobian_values(&self, z: &[f64], v: &mut [f64]) {
+        let kin = self.kinematics(z);
+        self.residual_jacobian_into(&kin, v);
     }
 
     fn inequalities(&self, z: &[f64], h: &mut [f64]) {
         let n = self.n;
-        // A: rates
+        let kin = self.kinematics(z);
         let mut row = 0;
-        for k in 0..self.nh {
-            let (a, b) = (self.state(z, k), self.state(z, k + 1));
-            for j in 0..6 * n {
-                let d = b[3 + j] - a[3 + j];
-                h[row] = d - self.tc * self.u_hi[j % 6];
-                h[row + 1] = self.tc * self.u_lo[j % 6] - d;
-                row += 2;
+        // A: rates
+        for k in 1..=self.nh {
+            for i in 0..n {
+                let (a, b) = (self.robot_state(z, &kin, k - 1, i), self.robot_state(z, &kin, k, i));
+                for j in 0..6 {
+                    let d = b[j] - a[j];
+                    h[row] = d - self.tc * self.u_hi[j];
+                    h[row + 1] = self.tc * self.u_lo[j] - d;
+                    row += 2;
+                }
             }
         }
         // B: static polygon faces
         for k in 1..=self.nh {
-            let x = self.state(z, k);
             for m in 0..=n {
-                let (cx, cy, r) = self.static_circle(m);
+                let (c, r) = if m < n {
+                    let b = kin[(k - 1) * n + m].base;
+                    ([b[0], b[1]], self.r_base)
+                } else {
+                    ([z[self.var(k, 0)], z[self.var(k, 1)]], self.r_obj)
+                };
                 for f in 0..self.fmax {
                     h[row] = match self.faces[(k - 1) * self.fmax + f] {
-                        Some((a, b)) => a[0] * x[cx] + a[1] * x[cy] - (b - r - self.d_safe),
+                        Some((a, b)) => a[0] * c[0] + a[1] * c[1] - (b - r - self.d_safe),
                         None => -1.0,
                     };
                     row += 1;
@@ -489,15 +668,15 @@ impl NlpProblem for HorizonProblem {
         // C: dynamic obstacles
         for d in 0..self.ndyn {
             for k in 1..=self.nh {
-                let x = self.state(z, k);
                 let pred = self.dynamic[d * self.nh + k - 1];
                 for m in 0..self.rows_dyn_per() {
-                    h[row] = match (pred, self.dyn_circle(x, m)) {
-                        (Some(p), Ok((c, r, _))) => {
+                    h[row] = match pred {
+                        Some(p) => {
+                            let (c, r) = self.dynamic_circle(z, &kin, k, m);
                             let rs = p.radius + r + self.d_safe_dyn;
                             rs * rs - ((c[0] - p.centre[0]).powi(2) + (c[1] - p.centre[1]).powi(2))
                         }
-                        _ => -1.0,
+                        None => -1.0,
                     };
                     row += 1;
                 }
@@ -509,40 +688,37 @@ impl NlpProblem for HorizonProblem {
         let n = self.n;
         let mut out = Vec::new();
         let mut row = 0;
-        for k in 0..self.nh {
-            for j in 0..6 * n {
-                for _ in 0..2 {
-                    out.push((row, self.var(k + 1, 3 + j)));
-                    if k >= 1 {
-                        out.push((row, self.var(k, 3 + j)));
+        for k in 1..=self.nh {
+            for i in 0..n {
+                for j in 0..6 {
+                    let cols = self.difference_columns(k, i, j);
+                    for _ in 0..2 {
+                        out.extend(cols.iter().map(|&c| (row, c)));
+                        row += 1;
                     }
-                    row += 1;
                 }
             }
         }
         for k in 1..=self.nh {
             for m in 0..=n {
-                let (cx, cy, _) = self.static_circle(m);
                 for _ in 0..self.fmax {
-                    out.push((row, self.var(k, cx)));
-                    out.push((row, self.var(k, cy)));
+                    if m < n {
+                        out.extend(self.point_columns(k, m).iter().map(|&c| (row, c)));
+                    } else {
+                        out.extend([(row, self.var(k, 0)), (row, self.var(k, 1))]);
+                    }
                     row += 1;
                 }
             }
         }
-        let l = self.model.layout();
         for _ in 0..self.ndyn {
             for k in 1..=self.nh {
                 for m in 0..self.rows_dyn_per() {
-                    if m < n {
-                        out.extend([(row, self.var(k, l.x(m))), (row, self.var(k, l.y(m)))]);
-                    } else if m == n {
-                        out.extend([(row, self.var(k, l.px())), (row, self.var(k, l.py()))]);
+                    if m == n {
+                        out.extend([(row, self.var(k, 0)), (row, self.var(k, 1))]);
                     } else {
-                        let i = m - n - 1;
-                        for c in [l.x(i), l.y(i), l.phi(i), l.q1(i), l.q2(i)] {
-                            out.push((row, self.var(k, c)));
-                        }
+                        let i = if m < n { m } else { m - n - 1 };
+                        out.extend(self.point_columns(k, i).iter().map(|&c| (row, c)));
                     }
                     row += 1;
                 }
@@ -553,168 +729,60 @@ impl NlpProblem for HorizonProblem {
 
     fn inequality_jacobian_values(&self, z: &[f64], v: &mut [f64]) {
         let n = self.n;
+        let kin = self.kinematics(z);
         let mut p = 0;
-        for k in 0..self.nh {
-            for _ in 0..6 * n {
-                for sign in [1.0, -1.0] {
-                    v[p] = sign;
-                    p += 1;
-                    if k >= 1 {
-                        v[p] = -sign;
-                        p += 1;
+        for k in 1..=self.nh {
+            for i in 0..n {
+                for j in 0..6 {
+                    let len = self.difference_derivatives(&kin, k, i, j, 1.0, &mut v[p..]);
+                    for t in 0..len {
+                        v[p + len + t] = -v[p + t];
                     }
+                    p += 2 * len;
                 }
             }
         }
         for k in 1..=self.nh {
-            for _ in 0..=n {
+            for m in 0..=n {
                 for f in 0..self.fmax {
                     let a = self.faces[(k - 1) * self.fmax + f].map(|(a, _)| a).unwrap_or([0.0, 0.0]);
-                    v[p] = a[0];
-                    v[p + 1] = a[1];
-                    p += 2;
-                }
-            }
-        }
-        for d in 0..self.ndyn {
-            for k in 1..=self.nh {
-                let x = self.state(z, k);
-                let pred = self.dynamic[d * self.nh + k - 1];
-                for m in 0..self.rows_dyn_per() {
-                    let len = if m <= n { 2 } else { 5 };
-                    match (pred, self.dyn_circle(x, m)) {
-                        (Some(q), Ok((c, _, jac))) => {
-                            let e = [c[0] - q.centre[0], c[1] - q.centre[1]];
-                            for (t, (_, dc)) in jac.iter().enumerate().take(len) {
-                                v[p + t] = -2.0 * (e[0] * dc[0] + e[1] * dc[1]);
-                            }
-                        }
-                        _ => v[p..p + len].fill(0.0),
-                    }
-                    p += len;
-                }
-            }
-        }
-    }
-
-    fn hessian_pattern(&self) -> Vec<PatternEntry> {
-        let n = self.n;
-        let mut out = Vec::new();
-        // cost (Gauss-Newton = exact: linear residuals)
-        for k in 0..self.nh {
-            for j in 0..6 * n {
-                let c1 = self.var(k + 1, 3 + j);
-                out.push((c1, c1));
-                if k >= 1 {
-                    let c0 = self.var(k, 3 + j);
-                    out.push((c0, c0));
-                    out.push((c1, c0));
-                }
-            }
-        }
-        for k in 1..=self.nh {
-            for c in 0..2 {
-                out.push((self.var(k, c), self.var(k, c)));
-            }
-        }
-        // grasp
-        let gp = self.model.grasp_constraints().hessian_pattern();
-        for k in 1..=self.nh {
-            out.extend(gp.iter().map(|&(r, c)| (self.var(k, r), self.var(k, c))));
-        }
-        // dynamic
-        let l = self.model.layout();
-        for _ in 0..self.ndyn {
-            for k in 1..=self.nh {
-                for m in 0..self.rows_dyn_per() {
                     if m < n {
-                        out.extend([(self.var(k, l.x(m)), self.var(k, l.x(m))), (self.var(k, l.y(m)), self.var(k, l.y(m)))]);
-                    } else if m == n {
-                        out.extend([(self.var(k, l.px()), self.var(k, l.px())), (self.var(k, l.py()), self.var(k, l.py()))]);
+                        let jb = &kin[(k - 1) * n + m].base_jacobian;
+                        for (t, d) in jb.iter().enumerate() {
+                            v[p + t] = a[0] * d[0] + a[1] * d[1];
+                        }
+                        p += 5;
                     } else {
-                        let i = m - n - 1;
-                        let cols = [l.x(i), l.y(i), l.phi(i), l.q1(i), l.q2(i)];
-                        for a in 0..5 {
-                            for b in 0..=a {
-                                out.push((self.var(k, cols[a]), self.var(k, cols[b])));
-                            }
-                        }
-                        for (r, c) in [(l.phi(i), l.phi(i)), (l.q1(i), l.phi(i)), (l.q1(i), l.q1(i)), (l.q2(i), l.phi(i)), (l.q2(i), l.q1(i))] {
-                            out.push((self.var(k, r), self.var(k, c)));
-                        }
+                        v[p] = a[0];
+                        v[p + 1] = a[1];
+                        p += 2;
                     }
                 }
             }
         }
-        out
-    }
-
-    fn hessian_values(&self, z: &[f64], sigma: f64, lambda: &[f64], mu: &[f64], v: &mut [f64]) {
-        let n = self.n;
-        let (cu, ce, cn) = self.residual_scale();
-        let mut p = 0;
-        for k in 0..self.nh {
-            for j in 0..6 * n {
-                let a2 = sigma * cu[j % 6] * cu[j % 6];
-                v[p] = a2;
-                p += 1;
-                if k >= 1 {
-                    v[p] = a2;
-                    v[p + 1] = -a2;
-                    p += 2;
-                }
-            }
-        }
-        for k in 1..=self.nh {
-            for c in 0..2 {
-                let w = if k == self.nh { cn } else { ce[c] };
-                v[p] = sigma * w * w;
-                p += 1;
-            }
-        }
-        let gc = self.model.grasp_constraints();
-        let per = 1 + 5 * n;
-        let m3 = 3 * n;
-        for k in 1..=self.nh {
-            let _ = gc.hessian_values_into(self.state(z, k), &lambda[(k - 1) * m3..k * m3], &mut v[p..p + per]);
-            p += per;
-        }
-        let (ra, rb, _) = self.inequality_blocks();
-        let mut row = ra + rb;
         for d in 0..self.ndyn {
             for k in 1..=self.nh {
-                let x = self.state(z, k);
                 let pred = self.dynamic[d * self.nh + k - 1];
                 for m in 0..self.rows_dyn_per() {
-                    let len = if m <= n { 2 } else { 20 };
-                    let w = mu[row];
-                    match (pred, self.dyn_circle(x, m)) {
-                        (Some(q), Ok((c, _, jac))) if w != 0.0 => {
-                            if m <= n {
-                                v[p] = -2.0 * w;
-                                v[p + 1] = -2.0 * w;
+                    let len = if m == n { 2 } else { 5 };
+                    match pred {
+                        Some(q) => {
+                            let (c, _) = self.dynamic_circle(z, &kin, k, m);
+                            let e = [c[0] - q.centre[0], c[1] - q.centre[1]];
+                            if m == n {
+                                v[p] = -2.0 * e[0];
+                                v[p + 1] = -2.0 * e[1];
                             } else {
-                                let i = m - n - 1;
-                                let mut t = 0;
-                                for a in 0..5 {
-                                    for b in 0..=a {
-                                        let (ja, jb) = (jac[a].1, jac[b].1);
-                                        v[p + t] = -2.0 * w * (ja[0] * jb[0] + ja[1] * jb[1]);
-                                        t += 1;
-                                    }
-                                }
-                                let e = [c[0] - q.centre[0], c[1] - q.centre[1]];
-                                if let Ok(hh) = self.model.arm_centre_hessian(x, i, [-2.0 * w * e[0], -2.0 * w * e[1]]) {
-                                    for (s, (_, _, val)) in hh.iter().enumerate() {
-                                        v[p + 15 + s] = *val;
-                                    }
+                                let r = &kin[(k - 1) * n + if m < n { m } else { m - n - 1 }];
+                                let jac = if m < n { &r.base_jacobian } else { &r.arm_jacobian };
+                                for (t, dc) in jac.iter().enumerate() {
+                                    v[p + t] = -2.0 * (e[0] * dc[0] + e[1] * dc[1]);
                                 }
                             }
                         }
-                        _ => v[p..p + len].fill(0.0),
+                        None => v[p..p + len].fill(0.0),
                     }
                     p += len;
-                    row += 1;
                 }
             }
         }
@@ -722,28 +790,45 @@ impl NlpProblem for HorizonProblem {
 }
 
 impl HorizonProblem {
-    fn residual_pattern_iter(&self) -> Vec<PatternEntry> {
-        let mut out = Vec::with_capacity(self.residual_jacobian_pattern_len());
-        let n6 = 6 * self.n;
-        for k in 0..self.nh {
-            for j in 0..n6 {
-                out.push((k * n6 + j, self.var(k + 1, 3 + j)));
-                if k >= 1 {
-                    out.push((k * n6 + j, self.var(k, 3 + j)));
-                }
+    /// Largest violation `max(h_i, 0)` over the inequality rows of steps `1..=k_max` (the
+    /// rate limits into those steps, their polygons and obstacle distances), e.g. of the
+    /// part of a plan that will be executed. Bounds are not counted (the SQP keeps its
+    /// iterates inside them).
+    pub fn violation_up_to(&self, z: &[f64], k_max: usize) -> f64 {
+        let mut h = vec![0.0; self.num_inequalities()];
+        self.inequalities(z, &mut h);
+        let k_max = k_max.min(self.nh);
+        let (ra, rb, _) = self.inequality_blocks();
+        let per_static = (self.n + 1) * self.fmax;
+        let per_dyn = self.rows_dyn_per();
+        let mut worst = 0.0f64;
+        let mut take = |rows: std::ops::Range<usize>| {
+            for v in &h[rows] {
+                worst = worst.max(*v);
             }
+        };
+        take(0..k_max * 12 * self.n);
+        take(ra..ra + k_max * per_static);
+        for d in 0..self.ndyn {
+            let start = ra + rb + d * self.nh * per_dyn;
+            take(start..start + k_max * per_dyn);
         }
-        let base = self.nh * n6;
-        for k in 1..=self.nh {
-            for c in 0..2 {
-                out.push((base + 2 * (k - 1) + c, self.var(k, c)));
-            }
-        }
-        out
+        worst
     }
+}
 
-    fn residual_jacobian_pattern_len(&self) -> usize {
-        let n6 = 6 * self.n;
-        n6 + (self.nh - 1) * 2 * n6 + 2 * self.nh
+impl HorizonProblem {
+    /// Dynamic-obstacle circle `m` (`0..n` base, `n` object, `n+1+i` arm of robot `i`) at
+    /// step `k`: centre and radius (m).
+    fn dynamic_circle(&self, z: &[f64], kin: &[RobotKinematics], k: usize, m: usize) -> ([f64; 2], f64) {
+        let n = self.n;
+        if m < n {
+            let b = kin[(k - 1) * n + m].base;
+            ([b[0], b[1]], self.r_base)
+        } else if m == n {
+            ([z[self.var(k, 0)], z[self.var(k, 1)]], self.r_obj)
+        } else {
+            (kin[(k - 1) * n + m - n - 1].arm, self.r_arm)
+        }
     }
 }

@@ -11,9 +11,16 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum NmpcMode {
-    /// Full SQP solve (Gauss-Newton) of Eqn. lo every `Te`, up to `max_sqp_iterations`.
+    /// `converged`: the SQP (Gauss-Newton) solves Eqn. lo to the KKT tolerance `tol_kkt`
+    /// (at most `max_sqp_iterations`) every `Te`, as the paper does.
     #[default]
-    Sqp,
+    Converged,
+    /// `rti`, real-time iteration: one SQP iteration (one QP and its line search) per
+    /// replanning, replanning every `Tc` from the previous plan shifted by one step, so
+    /// the iterates converge over time while the plan is always fresh. The first horizon
+    /// is solved as in `converged`. A plan is executed when its constraint violation is
+    /// below `rti_feasibility_tolerance`.
+    Rti,
 }
 
 /// NMPC (Eqn. lo) and simulation settings.
@@ -40,8 +47,15 @@ pub struct NmpcSettings {
     pub dynamic_avoidance: bool,
     /// SQP iteration cap per horizon.
     pub max_sqp_iterations: usize,
-    /// Add the constraints' curvature to the Gauss-Newton Hessian. Default `false`.
-    pub constraint_curvature: bool,
+    /// In `rti` mode, the largest constraint violation (max-norm over the rows of Eqn. lo:
+    /// m for the polygon and rate rows, m^2 for the squared-distance rows) of an executed
+    /// plan. Default `1e-3`.
+    pub rti_feasibility_tolerance: f64,
+    /// KKT tolerance of a `converged` horizon: the SQP's scaled stationarity and
+    /// complementarity (see [`SqpSettings`](crate::sqp::SqpSettings)); the constraint
+    /// violation must be below `1e-8`. Default `1e-3`, at which the objective agrees with
+    /// a tight (`1e-8`) solve to about `1e-8` relative on case 1.
+    pub tol_kkt: f64,
     /// Simulation time limit (s); `null` means `2 x` the reference duration plus 60 s.
     pub time_limit_s: Option<f64>,
     /// Collision-check sub-steps per `Tc` in the simulation.
@@ -59,11 +73,12 @@ impl Default for NmpcSettings {
             weight_input: [0.05, 0.05, 0.25, 2.5, 2.5, 2.5],
             weight_tracking: [0.01, 0.01],
             weight_terminal: 1e3,
-            mode: NmpcMode::Sqp,
+            mode: NmpcMode::Converged,
             sensing_range_m: 1e3,
             dynamic_avoidance: true,
             max_sqp_iterations: 15,
-            constraint_curvature: false,
+            tol_kkt: 1e-3,
+            rti_feasibility_tolerance: 1e-3,
             time_limit_s: None,
             collision_substeps: 5,
             max_failed_horizons: 5,
@@ -81,8 +96,18 @@ impl NmpcSettings {
         (self.horizon_s / step_s).round().max(1.0) as usize
     }
 
-    /// Steps executed per horizon, `round(Te / Tc)`.
+    /// Steps executed between replannings: `1` in `rti` mode, else
+    /// [`Self::lookahead_steps`].
     pub fn execution_steps(&self, step_s: f64) -> usize {
+        match self.mode {
+            NmpcMode::Rti => 1,
+            NmpcMode::Converged => self.lookahead_steps(step_s),
+        }
+    }
+
+    /// `round(Te / Tc)`: the steps executed per horizon in `converged` mode, and in both
+    /// modes the first step at which the polygon rule may ask for the next region.
+    pub fn lookahead_steps(&self, step_s: f64) -> usize {
         (self.execution_s / step_s).round().max(1.0) as usize
     }
 
@@ -109,6 +134,8 @@ impl NmpcSettings {
         }
         nonneg("weight_terminal", self.weight_terminal)?;
         pos("sensing_range_m", self.sensing_range_m)?;
+        pos("tol_kkt", self.tol_kkt)?;
+        pos("rti_feasibility_tolerance", self.rti_feasibility_tolerance)?;
         if self.max_sqp_iterations == 0 {
             return Err(invalid("max_sqp_iterations", "must be at least 1, got 0".into()));
         }

@@ -265,6 +265,14 @@ impl HessianWorkspace {
         if self.n == 0 {
             return Some(Convexification { sigma: 0.0, delta: 0.0 });
         }
+        if settings.trust_gauss_newton && self.mode == (HessianMode::GaussNewton { constraint_curvature: false }) {
+            // J_rᵀ J_r is positive semidefinite by construction: no factorisation needed
+            self.values.copy_from_slice(&self.base);
+            if self.values.iter().all(|v| v.is_finite()) {
+                self.last_delta = 0.0;
+                return Some(Convexification { sigma: 0.0, delta: 0.0 });
+            }
+        }
         if self.try_pd(0.0, 0.0) {
             self.last_delta = 0.0;
             return Some(Convexification { sigma: 0.0, delta: 0.0 });

@@ -102,6 +102,11 @@ pub struct SqpSettings {
     /// case at a strict local minimum), so fast local convergence survives. It adds the
     /// pattern of `Jᵀ J` to the QP Hessian. Default `true`.
     pub augmented_convexification: bool,
+    /// In [`HessianMode::GaussNewton`] without constraint curvature, pass `J_rᵀ J_r` to the
+    /// QP as it is: it is positive semidefinite by construction, which Clarabel accepts,
+    /// so the positive-definiteness test (one sparse factorisation per iteration) is
+    /// skipped. A QP that turns out unbounded still gets a diagonal shift. Default `false`.
+    pub trust_gauss_newton: bool,
     /// Largest `σ` tried for the augmented convexification, relative to the scale
     /// `max|H_ii| / max‖J_row‖²`. Default `1e4`.
     pub augmented_max_factor: f64,
@@ -166,6 +171,7 @@ impl Default for SqpSettings {
             tol_complementarity: 1e-8,
             hessian: HessianMode::Exact,
             augmented_convexification: true,
+            trust_gauss_newton: false,
             augmented_max_factor: 1e4,
             reg_first: 1e-4,
             reg_min: 1e-20,
