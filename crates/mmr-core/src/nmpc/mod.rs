@@ -118,9 +118,11 @@ pub struct NmpcPlanner {
     lookahead_steps: usize,
     previous: Option<HorizonSolution>,
     previous_multipliers: Option<Multipliers>,
+    /// Warm start of the next horizon: the last usable plan, or in `rti` mode the last
+    /// finite iterate (one more iteration from it is what lets RTI recover).
+    warm: Option<HorizonSolution>,
     last_assigned: Vec<usize>,
     last_guess: Vec<Vec<f64>>,
-    last_usable: bool,
 }
 
 impl NmpcPlanner {
@@ -170,9 +172,9 @@ impl NmpcPlanner {
             tc,
             previous: None,
             previous_multipliers: None,
+            warm: None,
             last_assigned: Vec::new(),
             last_guess: Vec::new(),
-            last_usable: false,
         })
     }
 
@@ -209,7 +211,7 @@ impl NmpcPlanner {
     /// shifted by `(t - t_prev) / Tc` steps (last state held), or `X^0` held.
     fn guess(&self, t: f64, x0: &[f64]) -> (Vec<Vec<f64>>, usize) {
         let nh = self.problem.steps();
-        if let Some(p) = &self.previous {
+        if let Some(p) = &self.warm {
             let r = ((t - p.t) / self.tc).round();
             if r >= 0.0 && (r as usize) < nh {
                 let s = r as usize;
@@ -255,12 +257,12 @@ impl NmpcPlanner {
         let (z0, shift) = self.prepare(t, x0, obstacles)?;
         // RTI steps need a usable previous plan; after a failure the next horizon is solved
         // to convergence to recover
-        let rti = self.settings.mode == NmpcMode::Rti && self.previous.is_some() && self.last_usable;
+        let rti = self.settings.mode == NmpcMode::Rti && self.warm.is_some();
         self.solver.settings_mut().max_iterations = if rti { 1 } else { self.settings.max_sqp_iterations };
         let feasible_tolerance = if rti { self.settings.rti_feasibility_tolerance } else { FEASIBLE_TOLERANCE };
         let started = Instant::now();
         let result = match &self.previous_multipliers {
-            Some(m) if self.previous.is_some() => {
+            Some(m) if self.warm.is_some() => {
                 let duals = self.shift_multipliers(m, shift);
                 self.solver.solve_warm(&self.problem, &z0, &duals)?
             }
@@ -289,10 +291,13 @@ impl NmpcPlanner {
             infeasibility,
             objective: result.objective,
         };
-        self.last_usable = status.usable();
+        let finite = result.x.iter().all(|v| v.is_finite()) && result.multipliers.ineq.iter().all(|v| v.is_finite());
+        if status.usable() || (rti && finite) {
+            self.warm = Some(solution.clone());
+            self.previous_multipliers = Some(result.multipliers);
+        }
         if status.usable() {
             self.previous = Some(solution.clone());
-            self.previous_multipliers = Some(result.multipliers);
         }
         Ok(solution)
     }
