@@ -534,7 +534,7 @@ class HorizonNlp:
         ubg[self._rate_idx] = tc * self._uhi[self._rate_j]
         return lbg, ubg
 
-    def solve(self, h: dict[str, Any], guess: Sequence[Sequence[float]] | None = None) -> IpoptResult:
+    def solve(self, h: dict[str, Any], guess: Sequence[Sequence[float]] | np.ndarray | None = None) -> IpoptResult:
         """Solve horizon ``h`` from ``guess`` (``X^1..X^Nh``; default the exported warm start)."""
         p = self.parameters(h)
         lbg, ubg = self.bounds_g(float(h["tc"]))
