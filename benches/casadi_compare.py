@@ -42,12 +42,14 @@ numeric bounds ``lbg/ubg`` of linear rows. IPOPT runs with the exact Hessian of 
 Lagrangian (CasADi's AD), MUMPS, default tolerances (``tol = 1e-8``), primal warm start
 from the exported ``initial_guess``.
 
-The expressions are built with ``SX`` (scalar graph): measured against ``MX`` with
-``expand: true`` (the same SX functions after expansion, so within noise) and ``MX``
-without expansion (about 2-3x slower per solve, the Hessian evaluated through the MX
-virtual machine), plain SX is the fastest and the simplest (``--symbolic mx`` /
-``--symbolic mx-expand`` select the others). The Opti stack builds the same ``nlpsol``
-underneath and only adds Python overhead per call, so it is not used.
+The expressions are built with ``SX`` (scalar graph), the fastest choice measured:
+``MX`` with ``expand: true`` gives the same SX functions after expansion (same solve
+time within noise, slower build); ``MX`` without expansion is about 25 % slower per
+solve on the n = 5 file (CasADi's function evaluations take ~28 % of the solve instead
+of ~2.5 %). ``--symbolic mx`` / ``--symbolic mx-expand`` select the others. The Opti
+stack builds the same ``nlpsol`` underneath and only adds Python overhead per call, so it
+is not used. With SX the solve time is almost entirely IPOPT's own linear algebra
+(MUMPS factorisations and back solves of the KKT system, with OpenBLAS).
 
 Each solve is timed by the wall clock around the solver call only (setting up the
 parameter vectors and the one-time build are excluded; the build time is reported
@@ -59,11 +61,20 @@ Independent checks
 formulas above and independent of the CasADi graph. It is applied to mmr's exported
 ``mmr.states`` (its cost must equal the exported ``objective`` to ~1e-9 relative; its
 violation is the max-norm over all constraints, the dynamic rows in the squared form mmr
-uses) and to IPOPT's solution.
+uses) and to IPOPT's solution (IPOPT's default ``bound_relax_factor = 1e-8`` lets its
+solutions sit up to ~1e-8 outside the inequalities).
 
 The cost gap is ``(f_mmr - f_ipopt) / max(1, |f_ipopt|)``: positive when IPOPT found a
-lower cost. Exit codes: 0 done, 2 bad input (not an ``mmr-horizons/1`` file, or missing
-or malformed fields).
+lower cost. The problem is nonconvex (grasp equalities, obstacle circles), so two
+correct solvers may end in different local minima from the same warm start. When
+``|gap| > 1e-6`` the horizon is solved once more, untimed, by IPOPT started from mmr's
+solution without the push into the interior (``DIAG_OPTIONS``): if IPOPT converges there
+at mmr's cost, mmr's answer is a local minimum and the verdict is
+``ipopt-better-local-min`` / ``mmr-better-local-min``; if it finds a lower cost nearby,
+mmr stopped early (``mmr-not-stationary``). See :func:`classify`.
+
+Exit codes: 0 done, 2 bad input (not an ``mmr-horizons/1`` file, or missing or malformed
+fields), 1 casadi missing.
 """
 
 from __future__ import annotations
@@ -563,6 +574,16 @@ class HorizonNlp:
 
 # Cost gaps beyond this trigger the diagnostic re-solve from mmr's solution.
 DIAG_GAP = 1e-6
+# IPOPT options of that re-solve: a start on the central path's end (tiny barrier
+# parameter, no push into the interior), so that IPOPT stays at a local minimum it is
+# started from instead of following the central path from mu = 0.1 to another one.
+DIAG_OPTIONS: dict[str, Any] = {
+    "mu_init": 1e-6,
+    "bound_push": 1e-9,
+    "bound_frac": 1e-9,
+    "slack_bound_push": 1e-9,
+    "slack_bound_frac": 1e-9,
+}
 # Cost gaps within this count as the same optimum (the cross-check's tolerance).
 AGREE_GAP = 1e-4
 
@@ -593,7 +614,8 @@ class HorizonRecord:
     comparable: bool  # mmr converged and IPOPT solved
     verdict: str  # see classify()
     ipopt_violation_by_group: dict[str, float] = field(default_factory=dict)
-    # Diagnostic (only when |cost_gap| > DIAG_GAP): IPOPT started from mmr's solution.
+    # Diagnostic (only when |cost_gap| > DIAG_GAP): IPOPT (DIAG_OPTIONS) started from
+    # mmr's solution.
     from_mmr_objective: float | None = None
     from_mmr_status: str | None = None
     from_mmr_step: float | None = None  # max |X_ipopt - X_mmr| of that solve
@@ -608,9 +630,10 @@ def classify(r: HorizonRecord) -> str:
 
     ``agree``: ``|gap| <= AGREE_GAP``; ``ipopt-failed``; ``mmr-failed`` (mmr's status
     ``failed`` and IPOPT solved); ``ipopt-better-local-min`` / ``mmr-better-local-min``:
-    both points are local minima (IPOPT started from mmr's solution stays there), the
-    solvers went to different ones; ``mmr-not-stationary``: IPOPT started from mmr's
-    solution lowers the cost by more than ``AGREE_GAP`` (mmr stopped early).
+    the solvers went to different local minima (IPOPT started from mmr's solution with
+    ``DIAG_OPTIONS`` converges there, within ``AGREE_GAP`` of mmr's cost);
+    ``mmr-not-stationary``: IPOPT started from mmr's solution lowers the cost by more than
+    ``AGREE_GAP`` (mmr stopped before a local minimum).
     """
     if not r.ipopt_success:
         return "ipopt-failed"
@@ -646,14 +669,15 @@ def compare(
     """Solve the horizons of ``data`` (the first ``limit``) with IPOPT and compare.
 
     With ``diagnose``, a horizon whose cost gap exceeds ``DIAG_GAP`` is solved a second
-    time from mmr's solution (untimed, not in the statistics) to tell a different local
-    minimum from a non-stationary mmr answer. ``progress(record)`` is called after each
+    time, from mmr's solution with ``DIAG_OPTIONS`` (not in the statistics), to tell a
+    different local minimum from a non-stationary mmr answer. ``progress(record)`` is called after each
     horizon. Returns the records and a summary.
     """
     team = data["team"]
     horizons = data["horizons"][: limit if limit is not None else None]
     fmax, ndyn = structure(data)
     nlps: dict[int, HorizonNlp] = {}
+    diag: dict[int, HorizonNlp] = {}
     records: list[HorizonRecord] = []
     for idx, h in enumerate(horizons):
         nh = int(h["steps"])
@@ -690,8 +714,10 @@ def compare(
             ipopt_violation_by_group={k: v for k, v in asdict(ev_i).items() if k != "cost"},
         )
         if diagnose and res.success and abs(rec.cost_gap) > DIAG_GAP:
+            if nh not in diag:
+                diag[nh] = HorizonNlp(team, nh, fmax, ndyn, symbolic=symbolic, tol=tol, max_iter=max_iter, ipopt_options=DIAG_OPTIONS)
             xm = np.asarray(m["states"], dtype=float)[1:]
-            again = nlp.solve(h, xm)
+            again = diag[nh].solve(h, xm)
             rec.from_mmr_objective = again.objective
             rec.from_mmr_status = again.status
             rec.from_mmr_step = float(np.abs(again.states - xm).max())
