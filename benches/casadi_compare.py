@@ -53,7 +53,9 @@ is not used. With SX the solve time is almost entirely IPOPT's own linear algebr
 
 Each solve is timed by the wall clock around the solver call only (setting up the
 parameter vectors and the one-time build are excluded; the build time is reported
-separately).
+separately). mmr solves on one thread, so the script runs IPOPT on one too: it sets
+``OPENBLAS_NUM_THREADS=1`` (CasADi's bundled OpenBLAS, used by MUMPS) unless the variable
+is already set; on a busy machine OpenBLAS's worker threads otherwise cost ~15 %.
 
 Independent checks
 ------------------
@@ -82,15 +84,19 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import statistics
 import sys
 import time
+
+# Before numpy and casadi load their OpenBLAS (see the module docs).
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 from collections import Counter
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Sequence
 
-import numpy as np
+import numpy as np  # noqa: E402 (after the thread setting)
 
 FORMAT = "mmr-horizons/1"
 # Padding of unused face rows: 0 * c <= 1e3 (inactive).
