@@ -149,7 +149,11 @@ def _matrix(v: Any, rows: int | None, cols: int, where: str) -> np.ndarray:
 
 
 def _vector(v: Any, length: int, where: str) -> np.ndarray:
-    return _matrix([v] if isinstance(v, list) else v, 1, length, where)[0]
+    if not isinstance(v, list) or len(v) != length:
+        raise ExportFormatError(f"{where}: expected a list of {length} numbers")
+    for c, x in enumerate(v):
+        _number(x, f"{where}[{c}]")
+    return np.asarray(v, dtype=float)
 
 
 def validate(data: Any) -> None:
