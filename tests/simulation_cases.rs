@@ -31,6 +31,12 @@ fn run(s: &Scenario) -> SimulationResult {
 }
 
 fn check_success(s: &Scenario, r: &SimulationResult) {
+    // rti executes plans whose constraint rows hold within rti_feasibility_tolerance (a
+    // displacement over one Tc for the rate rows)
+    let input_tolerance = match s.nmpc.mode {
+        mmr_core::nmpc::NmpcMode::Rti => s.nmpc.rti_feasibility_tolerance / s.planner.step_s,
+        mmr_core::nmpc::NmpcMode::Converged => 1e-6,
+    };
     assert_eq!(r.outcome, Outcome::ReachedGoal, "{:#?}", r.summary);
     let model = FormationModel::new(&s.team).unwrap();
     for st in &r.steps {
@@ -44,7 +50,7 @@ fn check_success(s: &Scenario, r: &SimulationResult) {
             u.extend_from_slice(c);
         }
         model.check_joint_limits(&x, 1e-6).unwrap();
-        model.check_inputs(&u, 1e-6).unwrap();
+        model.check_inputs(&u, input_tolerance).unwrap();
     }
 }
 
@@ -83,4 +89,30 @@ fn comparison_reaches_goal_and_avoidance_bites() {
 #[test]
 fn case3_two_obstacles_reaches_goal_and_avoidance_bites() {
     reaches_goal_and_avoidance_bites("case3.yaml");
+}
+
+/// `rti` mode (one QP per replanning, every Tc) on the scenarios where it reaches the goal:
+/// the same safety checks as `converged`, a replanning every step, and the avoidance
+/// still bites. (On case 1, 2 and 3 it stops at the region switch behind a door: see
+/// scenarios/README.md.)
+fn rti_reaches_goal_and_avoidance_bites(file: &str) {
+    let mut s = scenario(file);
+    s.nmpc.mode = mmr_core::nmpc::NmpcMode::Rti;
+    let r = run(&s);
+    check_success(&s, &r);
+    assert_eq!(r.horizons.len(), r.steps.len() - 1, "rti replans every Tc");
+    assert!(r.horizons.iter().skip(1).all(|h| h.sqp_iterations <= 1), "rti runs one SQP iteration per horizon");
+    let mut off = s.clone();
+    off.nmpc.dynamic_avoidance = false;
+    assert_eq!(run(&off).outcome, Outcome::Collision, "{file} (rti) without avoidance");
+}
+
+#[test]
+fn rti_hardware_2mmr_reaches_goal_and_avoidance_bites() {
+    rti_reaches_goal_and_avoidance_bites("hardware_2mmr.yaml");
+}
+
+#[test]
+fn rti_comparison_reaches_goal_and_avoidance_bites() {
+    rti_reaches_goal_and_avoidance_bites("comparison.yaml");
 }
