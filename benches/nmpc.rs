@@ -1,6 +1,7 @@
 //! One NMPC horizon (n = 5, N_h = 24) on case 1: the first horizon from the start formation
 //! (cold) and the second one after executing `Te` of the first (warm start, the receding
 //! horizon's steady state); and the warm horizon for team sizes 2 to 5 on the case-1 map.
+//! And one `rti` horizon (one QP) on case 1 (n = 5) and on the hardware setup (n = 2).
 //! Run: `cargo bench -p mmr-core --bench nmpc`.
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
@@ -19,13 +20,22 @@ struct Offline {
 }
 
 fn offline(team: Option<TeamConfig>) -> Offline {
-    let mut scenario = match Scenario::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/case1.yaml")) {
+    let mut o = offline_file("case1.yaml");
+    if let Some(t) = team {
+        o.scenario.team = t;
+        o.free = regions::decompose(&o.scenario).unwrap_or_else(|e| panic!("{e}"));
+        o.plan = global_plan::plan(&o.scenario, &o.free).unwrap_or_else(|e| panic!("{e}"));
+        o.reference = reference::for_plan(&o.scenario, &o.free, &o.plan);
+    }
+    o
+}
+
+fn offline_file(file: &str) -> Offline {
+    let path = format!("{}/../../scenarios/{file}", env!("CARGO_MANIFEST_DIR"));
+    let scenario = match Scenario::from_file(&path) {
         Ok(s) => s,
         Err(e) => panic!("{e}"),
     };
-    if let Some(t) = team {
-        scenario.team = t;
-    }
     let free = regions::decompose(&scenario).unwrap_or_else(|e| panic!("{e}"));
     let plan = global_plan::plan(&scenario, &free).unwrap_or_else(|e| panic!("{e}"));
     let reference = reference::for_plan(&scenario, &free, &plan);
@@ -70,6 +80,18 @@ fn bench(c: &mut Criterion) {
         let team = TeamConfig { object, ..TeamConfig::default() };
         let o = offline(Some(team));
         g.bench_function(format!("n{n}"), |b| {
+            b.iter_batched(|| after_first_horizon(&o), |(mut p, x, t)| p.plan(t, &x, &estimates(&o, t)).map(|s| s.sqp_iterations), BatchSize::PerIteration)
+        });
+    }
+    g.finish();
+
+    // rti: one QP per replanning; the horizon one Tc after a converged first horizon
+    let mut g = c.benchmark_group("nmpc_rti_horizon");
+    g.sample_size(20);
+    for (name, o) in [("case1_n5", offline(None)), ("hardware_n2", offline_file("hardware_2mmr.yaml"))] {
+        let mut o = o;
+        o.scenario.nmpc.mode = mmr_core::nmpc::NmpcMode::Rti;
+        g.bench_function(name, |b| {
             b.iter_batched(|| after_first_horizon(&o), |(mut p, x, t)| p.plan(t, &x, &estimates(&o, t)).map(|s| s.sqp_iterations), BatchSize::PerIteration)
         });
     }
