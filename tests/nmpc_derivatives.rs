@@ -1,6 +1,6 @@
 //! The NMPC horizon problem (grasp-reduced coordinates) against finite differences and
-//! against the formation model: cost residuals, gradient and rate/static/dynamic
-//! inequality Jacobians agree with finite differences; the expanded states satisfy the
+//! against the formation model: cost residuals, gradient, rate/static/dynamic inequality
+//! Jacobians and the Lagrangian Hessian agree with finite differences; the expanded states satisfy the
 //! grasp constraints exactly; the eliminated inputs are the first-order model.
 
 use mmr_core::formation::{FormationModel, TeamConfig};
@@ -40,10 +40,12 @@ fn problem(team: &TeamConfig) -> (HorizonProblem, Vec<f64>) {
 fn nmpc_derivatives_match_finite_differences() {
     for team in [TeamConfig::default(), TeamConfig::hardware()] {
         let (p, z) = problem(&team);
-        let settings = DerivativeCheckSettings { tolerance: 1e-5, check_hessian: false, ..Default::default() };
+        let m = p.num_inequalities();
+        let mu: Vec<f64> = (0..m).map(|i| 0.5 + (i % 5) as f64 * 0.3).collect();
+        let settings = DerivativeCheckSettings { mu: Some(mu), tolerance: 1e-5, ..Default::default() };
         let report = check_derivatives(&p, &z, &settings).unwrap();
         assert!(report.passed(), "{report:#?}");
-        assert!(report.gradient.checked && report.inequality_jacobian.checked && report.residual_jacobian.checked);
+        assert!(report.gradient.checked && report.inequality_jacobian.checked && report.residual_jacobian.checked && report.hessian.checked);
         // the obstacle rows are active and really depend on the arm joints
         let mut h = vec![0.0; p.num_inequalities()];
         p.inequalities(&z, &mut h);

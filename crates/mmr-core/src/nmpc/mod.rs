@@ -30,7 +30,7 @@ use crate::global_plan::GlobalPlan;
 use crate::reference::ReferenceTrajectory;
 use crate::regions::FreeRegions;
 use crate::scenario::Scenario;
-use crate::sqp::{HessianMode, Multipliers, QpSettings, SqpError, SqpSettings, SqpSolver, SqpStatus};
+use crate::sqp::{HessianMode, Multipliers, NlpProblem, QpSettings, SqpError, SqpSettings, SqpSolver, SqpStatus};
 use serde::Serialize;
 use std::time::Instant;
 
@@ -118,8 +118,8 @@ pub struct NmpcPlanner {
     lookahead_steps: usize,
     previous: Option<HorizonSolution>,
     previous_multipliers: Option<Multipliers>,
-    /// Warm start of the next horizon: the last usable plan, or in `rti` mode the last
-    /// finite iterate (one more iteration from it is what lets RTI recover).
+    /// Warm start of the next horizon: the last usable plan (what the fallback executes
+    /// after a failed horizon, so the next warm start matches the measured motion).
     warm: Option<HorizonSolution>,
     last_assigned: Vec<usize>,
     last_guess: Vec<Vec<f64>>,
@@ -152,6 +152,10 @@ impl NmpcPlanner {
             hessian: HessianMode::GaussNewton { constraint_curvature: false },
             augmented_convexification: false,
             trust_gauss_newton: true,
+            // an infeasible horizon should fail fast (the fallback takes over): fewer
+            // elastic QPs per step than the general default of 10x
+            elastic_penalty_increase: 100.0,
+            penalty_max: 1e6,
             // iterative refinement costs a third of the QP time and does not change the
             // SQP iterates at the QP tolerances used (measured on case 1)
             qp: QpSettings { iterative_refinement_enable: false, ..QpSettings::default() },
@@ -258,20 +262,39 @@ impl NmpcPlanner {
         // RTI steps need a usable previous plan; after a failure the next horizon is solved
         // to convergence to recover
         let rti = self.settings.mode == NmpcMode::Rti && self.warm.is_some();
-        self.solver.settings_mut().max_iterations = if rti { 1 } else { self.settings.max_sqp_iterations };
+        let iterations = if rti { 1 } else { self.settings.max_sqp_iterations };
+        self.solver.settings_mut().max_iterations = iterations;
+        self.solver.settings_mut().max_qp_solves = self.settings.qp_solves_per_iteration.saturating_mul(iterations);
         let feasible_tolerance = if rti { self.settings.rti_feasibility_tolerance } else { FEASIBLE_TOLERANCE };
         let started = Instant::now();
-        let result = match &self.previous_multipliers {
+        let mut result = match &self.previous_multipliers {
             Some(m) if self.warm.is_some() => {
                 let duals = self.shift_multipliers(m, shift);
                 self.solver.solve_warm(&self.problem, &z0, &duals)?
             }
             _ => self.solver.solve(&self.problem, &z0)?,
         };
+        // RTI: the next replanning comes after one step, so only the part of the plan that
+        // may be executed before a usable plan replaces it must be feasible now (the
+        // executed step, and the fallback tail of up to `max_failed_horizons` steps); the
+        // rest converges over the next iterations. A long QP step (a new polygon, a new
+        // obstacle) can leave that part infeasible through the linearisation error; the
+        // step is then shortened towards the warm start.
+        let checked_steps = self.execution_steps * self.settings.max_failed_horizons;
+        let mut infeasibility = if rti { self.problem.violation_up_to(&result.x, checked_steps) } else { result.residuals.feasibility };
+        if rti && !(infeasibility <= feasible_tolerance) {
+            for alpha in [0.5, 0.25, 0.125, 0.0625] {
+                let z: Vec<f64> = z0.iter().zip(&result.x).map(|(a, b)| a + alpha * (b - a)).collect();
+                let v = self.problem.violation_up_to(&z, checked_steps);
+                if v <= feasible_tolerance {
+                    result.objective = self.problem.objective(&z);
+                    result.x = z;
+                    infeasibility = v;
+                    break;
+                }
+            }
+        }
         let solve_s = started.elapsed().as_secs_f64();
-        // RTI: the next replanning comes after one step, so only the executed step must
-        // be feasible now; the rest of the plan converges over the next iterations
-        let infeasibility = if rti { self.problem.violation_up_to(&result.x, self.execution_steps) } else { result.residuals.feasibility };
         let status = match result.status {
             SqpStatus::Converged => HorizonStatus::Converged,
             _ if infeasibility <= feasible_tolerance && result.x.iter().all(|v| v.is_finite()) => HorizonStatus::Feasible,
@@ -291,8 +314,7 @@ impl NmpcPlanner {
             infeasibility,
             objective: result.objective,
         };
-        let finite = result.x.iter().all(|v| v.is_finite()) && result.multipliers.ineq.iter().all(|v| v.is_finite());
-        if status.usable() || (rti && finite) {
+        if status.usable() {
             self.warm = Some(solution.clone());
             self.previous_multipliers = Some(result.multipliers);
         }

@@ -575,6 +575,85 @@ impl HorizonProblem {
 }
 
 impl NlpProblem for HorizonProblem {
+    fn hessian_pattern(&self) -> Vec<PatternEntry> {
+        // sigma J_r' J_r, row by row (repeated entries are summed), then per step and robot
+        // the lower triangle over [p_x, p_y, psi, q_i2, q_i3] for the curvature of the
+        // point maps and the Gram terms of the squared distances
+        let mut out = Vec::new();
+        for row in 0..self.residual_rows.len() - 1 {
+            let c = &self.residual_cols[self.residual_rows[row]..self.residual_rows[row + 1]];
+            for a in 0..c.len() {
+                for b in 0..=a {
+                    out.push((c[a], c[b]));
+                }
+            }
+        }
+        for k in 1..=self.nh {
+            for i in 0..self.n {
+                let pc = self.point_columns(k, i);
+                for a in 0..5 {
+                    for b in 0..=a {
+                        out.push((pc[a], pc[b]));
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// The exact Hessian of `sigma f + mu' h`: `sigma (J_r' J_r + sum r_i grad^2 r_i)` plus
+    /// the constraint curvature. The point maps are the only nonlinearity (`phi` and the
+    /// object circle are linear in `z`), so every curvature term lives in the per-step,
+    /// per-robot block over `[p_x, p_y, psi, q_i2, q_i3]`.
+    fn hessian_values(&self, z: &[f64], sigma: f64, _lambda: &[f64], mu: &[f64], v: &mut [f64]) {
+        let kin = self.kinematics(z);
+        let mut p = 0;
+        let mut jv = vec![0.0; self.residual_cols.len()];
+        if sigma != 0.0 {
+            self.residual_jacobian_into(&kin, &mut jv);
+        }
+        for row in 0..self.residual_rows.len() - 1 {
+            let (lo, hi) = (self.residual_rows[row], self.residual_rows[row + 1]);
+            for a in lo..hi {
+                for b in lo..=a {
+                    v[p] = sigma * jv[a] * jv[b];
+                    p += 1;
+                }
+            }
+        }
+        let (wb, wa, gb, ga, go) = self.curvature_weights(z, &kin, sigma, mu);
+        for k in 1..=self.nh {
+            let zk = &z[(k - 1) * self.rdim..k * self.rdim];
+            for i in 0..self.n {
+                let t = (k - 1) * self.n + i;
+                let mut h = [[0.0; 5]; 5];
+                let hb = self.point_hessian(zk, i, 0.0, wb[t]);
+                let ha = self.point_hessian(zk, i, self.arm_shift, wa[t]);
+                for a in 0..3 {
+                    for b in 0..3 {
+                        h[2 + a][2 + b] += hb[a][b] + ha[a][b];
+                    }
+                }
+                let (jb, ja) = (&kin[t].base_jacobian, &kin[t].arm_jacobian);
+                for a in 0..5 {
+                    for b in 0..5 {
+                        h[a][b] += gb[t] * (jb[a][0] * jb[b][0] + jb[a][1] * jb[b][1]) + ga[t] * (ja[a][0] * ja[b][0] + ja[a][1] * ja[b][1]);
+                    }
+                }
+                if i == 0 {
+                    h[0][0] += go[k - 1];
+                    h[1][1] += go[k - 1];
+                }
+                for (a, ha) in h.iter().enumerate() {
+                    for hb in ha.iter().take(a + 1) {
+                        v[p] = *hb;
+                        p += 1;
+                    }
+                }
+            }
+        }
+    }
+
     fn num_variables(&self) -> usize {
         self.nh * self.rdim
     }
@@ -786,6 +865,100 @@ impl NlpProblem for HorizonProblem {
                 }
             }
         }
+    }
+}
+
+impl HorizonProblem {
+    /// Hessian over `[psi, q_i2, q_i3]` of `w . P_i(f)` at the reduced step `zk` (the
+    /// point map of the module docs; `p_x`, `p_y` enter linearly).
+    fn point_hessian(&self, zk: &[f64], i: usize, f: f64, w: [f64; 2]) -> [[f64; 3]; 3] {
+        let (r, gamma) = self.grasps[i];
+        let (sp, cp) = zk[2].sin_cos();
+        let q2 = zk[4 + 3 * i];
+        let (st, ct) = (zk[2] + gamma + PI - zk[5 + 3 * i]).sin_cos();
+        let a = (1.0 - f) * q2;
+        let b = 1.0 - f;
+        let rr = [cp * r[0] - sp * r[1], sp * r[0] + cp * r[1]];
+        let dot = |u: [f64; 2]| w[0] * u[0] + w[1] * u[1];
+        let pp = dot([-rr[0] + a * ct, -rr[1] + a * st]);
+        let p2 = dot([b * st, -b * ct]);
+        let p3 = dot([-a * ct, -a * st]);
+        let q23 = dot([-b * st, b * ct]);
+        let q33 = dot([a * ct, a * st]);
+        [[pp, p2, p3], [p2, 0.0, q23], [p3, q23, q33]]
+    }
+
+    /// Curvature weights of the base and arm points of every robot and step (see
+    /// `hessian_values`): `(w_base, w_arm, g_base, g_arm, g_object)`, where `w` multiplies
+    /// a point's Hessian and `g` the Gram matrix `J' J` of a circle centre.
+    #[allow(clippy::type_complexity)]
+    fn curvature_weights(&self, z: &[f64], kin: &[RobotKinematics], sigma: f64, mu: &[f64]) -> (Vec<[f64; 2]>, Vec<[f64; 2]>, Vec<f64>, Vec<f64>, Vec<f64>) {
+        let (n, nh) = (self.n, self.nh);
+        let mut wb = vec![[0.0; 2]; nh * n];
+        let mut wa = vec![[0.0; 2]; nh * n];
+        let mut gb = vec![0.0; nh * n];
+        let mut ga = vec![0.0; nh * n];
+        let mut go = vec![0.0; nh];
+        let (cu, _, _) = self.residual_scale();
+        let mut r = vec![0.0; self.num_residuals()];
+        if sigma != 0.0 {
+            self.residual_values(z, kin, &mut r);
+        }
+        let rate = |k: usize, i: usize, j: usize| {
+            let row = ((k - 1) * n + i) * 12 + 2 * j;
+            mu.get(row).copied().unwrap_or(0.0) - mu.get(row + 1).copied().unwrap_or(0.0)
+        };
+        for k in 1..=nh {
+            for i in 0..n {
+                for j in 0..2 {
+                    let mut w = sigma * cu[j] * r[((k - 1) * n + i) * 6 + j] + rate(k, i, j);
+                    if k < nh {
+                        w -= sigma * cu[j] * r[(k * n + i) * 6 + j] + rate(k + 1, i, j);
+                    }
+                    wb[(k - 1) * n + i][j] += w;
+                }
+            }
+        }
+        let (ra, rb, _) = self.inequality_blocks();
+        for k in 1..=nh {
+            for i in 0..n {
+                for f in 0..self.fmax {
+                    if let Some((a, _)) = self.faces[(k - 1) * self.fmax + f] {
+                        let m = mu.get(ra + ((k - 1) * (n + 1) + i) * self.fmax + f).copied().unwrap_or(0.0);
+                        wb[(k - 1) * n + i][0] += m * a[0];
+                        wb[(k - 1) * n + i][1] += m * a[1];
+                    }
+                }
+            }
+        }
+        let per = self.rows_dyn_per();
+        for d in 0..self.ndyn {
+            for k in 1..=nh {
+                let Some(q) = self.dynamic[d * nh + k - 1] else { continue };
+                for m in 0..per {
+                    let w = mu.get(ra + rb + (d * nh + k - 1) * per + m).copied().unwrap_or(0.0);
+                    if w == 0.0 {
+                        continue;
+                    }
+                    let (c, _) = self.dynamic_circle(z, kin, k, m);
+                    let e = [c[0] - q.centre[0], c[1] - q.centre[1]];
+                    if m < n {
+                        let t = (k - 1) * n + m;
+                        wb[t][0] -= 2.0 * w * e[0];
+                        wb[t][1] -= 2.0 * w * e[1];
+                        gb[t] -= 2.0 * w;
+                    } else if m == n {
+                        go[k - 1] -= 2.0 * w;
+                    } else {
+                        let t = (k - 1) * n + m - n - 1;
+                        wa[t][0] -= 2.0 * w * e[0];
+                        wa[t][1] -= 2.0 * w * e[1];
+                        ga[t] -= 2.0 * w;
+                    }
+                }
+            }
+        }
+        (wb, wa, gb, ga, go)
     }
 }
 

@@ -47,6 +47,11 @@ pub struct NmpcSettings {
     pub dynamic_avoidance: bool,
     /// SQP iteration cap per horizon.
     pub max_sqp_iterations: usize,
+    /// QP budget per SQP iteration: a horizon may solve at most this many QPs per allowed
+    /// SQP iteration (`max_sqp_iterations`, or 1 in `rti` mode). Elastic steps on
+    /// infeasible horizons need several QPs each; the budget bounds the time a failing
+    /// horizon takes before the fallback. Default `2`.
+    pub qp_solves_per_iteration: usize,
     /// In `rti` mode, the largest constraint violation (max-norm over the rows of Eqn. lo:
     /// m for the polygon and rate rows, m^2 for the squared-distance rows) of an executed
     /// plan. Default `1e-3`.
@@ -79,6 +84,7 @@ impl Default for NmpcSettings {
             max_sqp_iterations: 15,
             tol_kkt: 1e-3,
             rti_feasibility_tolerance: 1e-3,
+            qp_solves_per_iteration: 2,
             time_limit_s: None,
             collision_substeps: 5,
             max_failed_horizons: 5,
@@ -136,6 +142,9 @@ impl NmpcSettings {
         pos("sensing_range_m", self.sensing_range_m)?;
         pos("tol_kkt", self.tol_kkt)?;
         pos("rti_feasibility_tolerance", self.rti_feasibility_tolerance)?;
+        if self.qp_solves_per_iteration == 0 {
+            return Err(invalid("qp_solves_per_iteration", "must be at least 1, got 0".into()));
+        }
         if self.max_sqp_iterations == 0 {
             return Err(invalid("max_sqp_iterations", "must be at least 1, got 0".into()));
         }

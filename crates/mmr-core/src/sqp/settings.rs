@@ -85,6 +85,12 @@ impl Default for QpSettings {
 pub struct SqpSettings {
     /// Maximum number of SQP iterations (accepted steps). Default `100`.
     pub max_iterations: usize,
+    /// Budget of QP subproblems per solve (main, elastic and second-order-correction QPs).
+    /// When it is used up the solve ends with [`SqpStatus::MaxIterations`](super::SqpStatus::MaxIterations)
+    /// (an elastic penalty loop in progress takes its last step). Bounds the work on
+    /// infeasible problems, whose elastic mode may need several QPs per iteration.
+    /// Default `usize::MAX` (no budget).
+    pub max_qp_solves: usize,
     /// Tolerance on the scaled stationarity residual `‖∇L‖∞ / s_d` (see module docs).
     /// Default `1e-8`.
     pub tol_stationarity: f64,
@@ -166,6 +172,7 @@ impl Default for SqpSettings {
     fn default() -> Self {
         Self {
             max_iterations: 100,
+            max_qp_solves: usize::MAX,
             tol_stationarity: 1e-8,
             tol_feasibility: 1e-8,
             tol_complementarity: 1e-8,

@@ -301,7 +301,7 @@ impl SqpSolver {
             SqpStatus::Converged
         } else {
             loop {
-                if iter >= s.max_iterations {
+                if iter >= s.max_iterations || qp_solves >= s.max_qp_solves {
                     break SqpStatus::MaxIterations;
                 }
                 // ---- QP Hessian
@@ -605,9 +605,11 @@ impl SqpSolver {
             let lin_viol = eqp.slack_sum();
             let reduction = viol0 - lin_viol;
             let enough = lin_viol <= s.tol_feasibility || reduction >= 0.1 * viol0;
-            if enough || rho_e >= s.penalty_max {
+            // out of QP budget: take the most feasible step found so far
+            let out_of_budget = *qp_solves >= s.max_qp_solves;
+            if enough || rho_e >= s.penalty_max || out_of_budget {
                 let no_progress = reduction <= 1e-6 * viol0.max(1.0) || infeasible_stationary;
-                if !enough && no_progress && viol0 > s.tol_feasibility {
+                if !enough && no_progress && viol0 > s.tol_feasibility && !out_of_budget {
                     return Ok(StepOutcome::Stop(SqpStatus::LocallyInfeasible));
                 }
                 eqp.extract(&mut self.d, &mut self.lam_qp, &mut self.mu_qp, &mut self.slack_qp, &mut self.zl_qp, &mut self.zu_qp);
