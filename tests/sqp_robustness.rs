@@ -348,3 +348,20 @@ fn nmpc_receding_horizon_reuses_the_qp_solver() {
     assert_eq!(res2.qp_rebuilds, 0, "the Clarabel solver must be reused");
     assert!(res2.iterations <= res.iterations);
 }
+
+/// The QP budget bounds the work on an infeasible problem: the solve stops with
+/// `MaxIterations` after at most the budgeted QPs (plus the second-order correction of the
+/// last step), where the unbudgeted solve needs more to prove local infeasibility.
+#[test]
+fn qp_budget_bounds_infeasible_solves() {
+    let p = infeasible_disk();
+    let mut free = SqpSolver::new(&p, SqpSettings::default()).unwrap();
+    let unbudgeted = free.solve(&p, &p.x0).unwrap();
+    assert_eq!(unbudgeted.status, SqpStatus::LocallyInfeasible);
+    assert!(unbudgeted.qp_solves > 2, "the test needs a solve of more than 2 QPs, got {}", unbudgeted.qp_solves);
+    let mut solver = SqpSolver::new(&p, SqpSettings { max_qp_solves: 2, ..Default::default() }).unwrap();
+    let res = solver.solve(&p, &p.x0).unwrap();
+    assert_eq!(res.status, SqpStatus::MaxIterations, "{res:?}");
+    assert!(res.qp_solves <= 3, "{} QPs", res.qp_solves);
+    assert!(res.x.iter().all(|v| v.is_finite()));
+}
