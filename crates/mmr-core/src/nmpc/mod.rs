@@ -231,6 +231,9 @@ impl NmpcPlanner {
     /// warm-start vector and the shift used. Public for tests and benches.
     pub fn prepare(&mut self, t: f64, x0: &[f64], obstacles: &[ObstacleEstimate]) -> Result<(Vec<f64>, usize), NmpcError> {
         self.problem.set_initial_state(x0)?;
+        if let Some(index) = x0.iter().position(|v| !v.is_finite()) {
+            return Err(SqpError::NonFiniteInput { what: "measured formation state X^0", index }.into());
+        }
         let nh = self.problem.steps();
         let (guess, shift) = self.guess(t, x0);
         self.progress = polygons::progress(self.problem.model(), x0, &self.regions, self.progress, self.d_safe);
