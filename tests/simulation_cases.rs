@@ -93,7 +93,7 @@ fn case3_two_obstacles_reaches_goal_and_avoidance_bites() {
 
 /// `rti` mode (one QP per replanning, every Tc) on the scenarios where it reaches the goal:
 /// the same safety checks as `converged`, a replanning every step, and the avoidance
-/// still bites. (On case 1, 2 and 3 it stops at the region switch behind a door: see
+/// still bites. (On case 1, 2 and 3 it stops in or just behind door A: see
 /// scenarios/README.md.)
 fn rti_reaches_goal_and_avoidance_bites(file: &str) {
     let mut s = scenario(file);
