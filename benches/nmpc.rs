@@ -1,6 +1,7 @@
 //! One NMPC horizon (n = 5, N_h = 24) on case 1: the first horizon from the start formation
 //! (cold) and the second one after executing `Te` of the first (warm start, the receding
-//! horizon's steady state); and the warm horizon for team sizes 2 to 5 on the case-1 map.
+//! horizon's steady state); the warm horizon for team sizes 2 to 5 on the case-1 map and
+//! for 6, 8 and 10 on the scaling scenarios.
 //! And one `rti` horizon (one QP) on case 1 (n = 5) and on the hardware setup (n = 2).
 //! Run: `cargo bench -p mmr-core --bench nmpc`.
 
@@ -79,6 +80,13 @@ fn bench(c: &mut Criterion) {
         let object = if n == 2 { ObjectConfig::plate(0.5, 0.3, 0.5) } else { ObjectConfig::regular_polygon(n, 0.35) };
         let team = TeamConfig { object, ..TeamConfig::default() };
         let o = offline(Some(team));
+        g.bench_function(format!("n{n}"), |b| {
+            b.iter_batched(|| after_first_horizon(&o), |(mut p, x, t)| p.plan(t, &x, &estimates(&o, t)).map(|s| s.sqp_iterations), BatchSize::PerIteration)
+        });
+    }
+    // larger teams: the scaling scenarios (case-1 map, doors widened for n >= 8)
+    for n in [6usize, 8, 10] {
+        let o = offline_file(&format!("scaling/n{n}.yaml"));
         g.bench_function(format!("n{n}"), |b| {
             b.iter_batched(|| after_first_horizon(&o), |(mut p, x, t)| p.plan(t, &x, &estimates(&o, t)).map(|s| s.sqp_iterations), BatchSize::PerIteration)
         });
