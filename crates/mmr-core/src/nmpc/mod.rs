@@ -285,7 +285,7 @@ impl NmpcPlanner {
         // step is then shortened towards the warm start.
         let checked_steps = self.execution_steps * self.settings.max_failed_horizons;
         let mut infeasibility = if rti { self.problem.violation_up_to(&result.x, checked_steps) } else { result.residuals.feasibility };
-        if rti && !(infeasibility <= feasible_tolerance) {
+        if rti && (infeasibility.is_nan() || infeasibility > feasible_tolerance) {
             for alpha in [0.5, 0.25, 0.125, 0.0625] {
                 let z: Vec<f64> = z0.iter().zip(&result.x).map(|(a, b)| a + alpha * (b - a)).collect();
                 let v = self.problem.violation_up_to(&z, checked_steps);
