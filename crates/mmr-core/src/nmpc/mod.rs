@@ -98,7 +98,8 @@ pub struct HorizonSolution {
     pub qp_iterations: usize,
     /// Wall time of the SQP solve (s).
     pub solve_s: f64,
-    /// Final constraint violation (max-norm); in `rti` mode that of the executed step.
+    /// Final constraint violation (max-norm); in `rti` mode that of the first
+    /// `max_failed_horizons` steps (the part a fallback may execute).
     pub infeasibility: f64,
     /// Final objective.
     pub objective: f64,
@@ -118,9 +119,6 @@ pub struct NmpcPlanner {
     lookahead_steps: usize,
     previous: Option<HorizonSolution>,
     previous_multipliers: Option<Multipliers>,
-    /// Warm start of the next horizon: the last usable plan (what the fallback executes
-    /// after a failed horizon, so the next warm start matches the measured motion).
-    warm: Option<HorizonSolution>,
     last_assigned: Vec<usize>,
     last_guess: Vec<Vec<f64>>,
 }
@@ -176,7 +174,6 @@ impl NmpcPlanner {
             tc,
             previous: None,
             previous_multipliers: None,
-            warm: None,
             last_assigned: Vec::new(),
             last_guess: Vec::new(),
         })
@@ -215,7 +212,7 @@ impl NmpcPlanner {
     /// shifted by `(t - t_prev) / Tc` steps (last state held), or `X^0` held.
     fn guess(&self, t: f64, x0: &[f64]) -> (Vec<Vec<f64>>, usize) {
         let nh = self.problem.steps();
-        if let Some(p) = &self.warm {
+        if let Some(p) = &self.previous {
             let r = ((t - p.t) / self.tc).round();
             if r >= 0.0 && (r as usize) < nh {
                 let s = r as usize;
@@ -262,16 +259,16 @@ impl NmpcPlanner {
     /// solution becomes the warm start of the next horizon.
     pub fn plan(&mut self, t: f64, x0: &[f64], obstacles: &[ObstacleEstimate]) -> Result<HorizonSolution, NmpcError> {
         let (z0, shift) = self.prepare(t, x0, obstacles)?;
-        // RTI steps need a usable previous plan; after a failure the next horizon is solved
-        // to convergence to recover
-        let rti = self.settings.mode == NmpcMode::Rti && self.warm.is_some();
+        // RTI iterates from the last usable plan (the one a fallback executes, so the warm
+        // start matches the measured motion); the first horizon is solved to convergence
+        let rti = self.settings.mode == NmpcMode::Rti && self.previous.is_some();
         let iterations = if rti { 1 } else { self.settings.max_sqp_iterations };
         self.solver.settings_mut().max_iterations = iterations;
         self.solver.settings_mut().max_qp_solves = self.settings.qp_solves_per_iteration.saturating_mul(iterations);
         let feasible_tolerance = if rti { self.settings.rti_feasibility_tolerance } else { FEASIBLE_TOLERANCE };
         let started = Instant::now();
         let mut result = match &self.previous_multipliers {
-            Some(m) if self.warm.is_some() => {
+            Some(m) if self.previous.is_some() => {
                 let duals = self.shift_multipliers(m, shift);
                 self.solver.solve_warm(&self.problem, &z0, &duals)?
             }
@@ -318,11 +315,8 @@ impl NmpcPlanner {
             objective: result.objective,
         };
         if status.usable() {
-            self.warm = Some(solution.clone());
-            self.previous_multipliers = Some(result.multipliers);
-        }
-        if status.usable() {
             self.previous = Some(solution.clone());
+            self.previous_multipliers = Some(result.multipliers);
         }
         Ok(solution)
     }

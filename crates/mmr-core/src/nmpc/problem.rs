@@ -81,12 +81,11 @@ pub struct Weights {
 /// the number of reduced columns of each (see [`HorizonProblem::entry_columns`]).
 const ENTRY_LEN: [usize; 6] = [4, 4, 3, 1, 1, 1];
 
-/// Kinematics of one robot at one step: base pose and arm-circle centre with their
-/// Jacobians over the step's columns `[p_x, p_y, psi, q_i2, q_i3]`.
+/// Jacobians of one robot's base centre and arm-circle centre at one step, over the step's
+/// columns `[p_x, p_y, psi, q_i2, q_i3]` (the derivative callbacks; the value callbacks
+/// compute the points on demand).
 #[derive(Debug, Clone, Copy, Default)]
 struct RobotKinematics {
-    base: [f64; 3],
-    arm: [f64; 2],
     base_jacobian: [[f64; 2]; 5],
     arm_jacobian: [[f64; 2]; 5],
 }
@@ -345,13 +344,7 @@ impl HorizonProblem {
         let mut x = vec![0.0; self.dim];
         x[..3].copy_from_slice(&zk[..3]);
         for i in 0..self.n {
-            let kin = self.robot_kinematics(zk, i);
-            x[l.x(i)] = kin.base[0];
-            x[l.y(i)] = kin.base[1];
-            x[l.phi(i)] = kin.base[2];
-            x[l.q1(i)] = zk[3 + 3 * i];
-            x[l.q2(i)] = zk[4 + 3 * i];
-            x[l.q3(i)] = zk[5 + 3 * i];
+            x[l.robot(i)..l.robot(i) + 6].copy_from_slice(&self.robot_state_of(zk, i));
         }
         x
     }
@@ -373,10 +366,7 @@ impl HorizonProblem {
     }
 
     fn robot_kinematics(&self, zk: &[f64], i: usize) -> RobotKinematics {
-        let (b, jb) = self.arm_point(zk, i, 0.0);
-        let (a, ja) = self.arm_point(zk, i, self.arm_shift);
-        let theta = zk[2] + self.grasps[i].1 + PI - zk[5 + 3 * i];
-        RobotKinematics { base: [b[0], b[1], theta - zk[3 + 3 * i]], arm: a, base_jacobian: jb, arm_jacobian: ja }
+        RobotKinematics { base_jacobian: self.arm_point(zk, i, 0.0).1, arm_jacobian: self.arm_point(zk, i, self.arm_shift).1 }
     }
 
     /// Kinematics of every robot at every step `1..=Nh`, index `(k - 1) n + i`.
@@ -391,16 +381,75 @@ impl HorizonProblem {
         out
     }
 
+    /// The reduced step `Z^k` (`k >= 1`) of `z`.
+    fn step<'z>(&self, z: &'z [f64], k: usize) -> &'z [f64] {
+        &z[(k - 1) * self.rdim..k * self.rdim]
+    }
+
+    /// Point at fraction `f` of robot `i`'s arm (see [`Self::arm_point`]) without its
+    /// Jacobian: the value callbacks, which run at every line-search trial point, need no
+    /// allocation and no derivatives.
+    fn point(&self, zk: &[f64], i: usize, f: f64) -> [f64; 2] {
+        let (r, gamma) = self.grasps[i];
+        let (sp, cp) = zk[2].sin_cos();
+        let (st, ct) = (zk[2] + gamma + PI - zk[5 + 3 * i]).sin_cos();
+        let a = (1.0 - f) * zk[4 + 3 * i];
+        [zk[0] + cp * r[0] - sp * r[1] - a * ct, zk[1] + sp * r[0] + cp * r[1] - a * st]
+    }
+
     /// Robot `i`'s state `[x, y, phi, q1, q2, q3]` at step `k` (`0` = measured).
-    fn robot_state(&self, z: &[f64], kin: &[RobotKinematics], k: usize, i: usize) -> [f64; 6] {
+    fn robot_state(&self, z: &[f64], k: usize, i: usize) -> [f64; 6] {
         if k == 0 {
             let l = self.model.layout();
             let s = &self.x0[l.robot(i)..l.robot(i) + 6];
             return [s[0], s[1], s[2], s[3], s[4], s[5]];
         }
-        let b = kin[(k - 1) * self.n + i].base;
-        let q = &z[self.var(k, 3 + 3 * i)..self.var(k, 6 + 3 * i)];
-        [b[0], b[1], b[2], q[0], q[1], q[2]]
+        self.robot_state_of(self.step(z, k), i)
+    }
+
+    /// Robot `i`'s state `[x, y, phi, q1, q2, q3]` of the reduced step `zk` (the map of
+    /// the module docs).
+    fn robot_state_of(&self, zk: &[f64], i: usize) -> [f64; 6] {
+        let b = self.point(zk, i, 0.0);
+        let q = &zk[3 + 3 * i..6 + 3 * i];
+        let phi = zk[2] + self.grasps[i].1 + PI - q[2] - q[0];
+        [b[0], b[1], phi, q[0], q[1], q[2]]
+    }
+
+    /// Obstacle-row circle `m` (`0..n` base, `n` object, `n+1+i` arm of robot `i`) at step
+    /// `k`: centre and radius (m).
+    fn dynamic_circle(&self, z: &[f64], k: usize, m: usize) -> ([f64; 2], f64) {
+        let (n, zk) = (self.n, self.step(z, k));
+        if m < n {
+            (self.point(zk, m, 0.0), self.r_base)
+        } else if m == n {
+            ([zk[0], zk[1]], self.r_obj)
+        } else {
+            (self.point(zk, m - n - 1, self.arm_shift), self.r_arm)
+        }
+    }
+
+    /// Calls `visit(row, value)` for every residual in row order (the rows of
+    /// `residual_csr`), without allocating.
+    fn for_each_residual(&self, z: &[f64], mut visit: impl FnMut(usize, f64)) {
+        let (cu, ce, cn) = self.residual_scale();
+        let mut row = 0;
+        for k in 1..=self.nh {
+            for i in 0..self.n {
+                let (a, b) = (self.robot_state(z, k - 1, i), self.robot_state(z, k, i));
+                for j in 0..6 {
+                    visit(row, cu[j] * (b[j] - a[j]));
+                    row += 1;
+                }
+            }
+        }
+        for k in 1..=self.nh {
+            for (c, &we) in ce.iter().enumerate() {
+                let w = if k == self.nh { cn } else { we };
+                visit(row, w * (z[self.var(k, c)] - self.reference[k - 1][c]));
+                row += 1;
+            }
+        }
     }
 
     /// Columns of `z` that entry `j` of robot `i`'s state at step `k >= 1` depends on
@@ -534,25 +583,8 @@ impl HorizonProblem {
         (rows, cols)
     }
 
-    fn residual_values(&self, z: &[f64], kin: &[RobotKinematics], r: &mut [f64]) {
-        let (cu, ce, cn) = self.residual_scale();
-        let mut row = 0;
-        for k in 1..=self.nh {
-            for i in 0..self.n {
-                let (a, b) = (self.robot_state(z, kin, k - 1, i), self.robot_state(z, kin, k, i));
-                for j in 0..6 {
-                    r[row] = cu[j] * (b[j] - a[j]);
-                    row += 1;
-                }
-            }
-        }
-        for k in 1..=self.nh {
-            for c in 0..2 {
-                let w = if k == self.nh { cn } else { ce[c] };
-                r[row] = w * (z[self.var(k, c)] - self.reference[k - 1][c]);
-                row += 1;
-            }
-        }
+    fn residual_values(&self, z: &[f64], r: &mut [f64]) {
+        self.for_each_residual(z, |row, v| r[row] = v);
     }
 
     fn residual_jacobian_into(&self, kin: &[RobotKinematics], v: &mut [f64]) {
@@ -621,7 +653,7 @@ impl NlpProblem for HorizonProblem {
                 }
             }
         }
-        let (wb, wa, gb, ga, go) = self.curvature_weights(z, &kin, sigma, mu);
+        let (wb, wa, gb, ga, go) = self.curvature_weights(z, sigma, mu);
         for k in 1..=self.nh {
             let zk = &z[(k - 1) * self.rdim..k * self.rdim];
             for i in 0..self.n {
@@ -667,17 +699,16 @@ impl NlpProblem for HorizonProblem {
     }
 
     fn objective(&self, z: &[f64]) -> f64 {
-        let kin = self.kinematics(z);
-        let mut r = vec![0.0; self.num_residuals()];
-        self.residual_values(z, &kin, &mut r);
-        0.5 * r.iter().map(|v| v * v).sum::<f64>()
+        let mut f = 0.0;
+        self.for_each_residual(z, |_, v| f += 0.5 * v * v);
+        f
     }
 
     fn gradient(&self, z: &[f64], grad: &mut [f64]) {
         // J_r^T r
         let kin = self.kinematics(z);
         let mut r = vec![0.0; self.num_residuals()];
-        self.residual_values(z, &kin, &mut r);
+        self.residual_values(z, &mut r);
         let mut v = vec![0.0; self.residual_cols.len()];
         self.residual_jacobian_into(&kin, &mut v);
         grad.fill(0.0);
@@ -693,8 +724,7 @@ impl NlpProblem for HorizonProblem {
     }
 
     fn residuals(&self, z: &[f64], r: &mut [f64]) {
-        let kin = self.kinematics(z);
-        self.residual_values(z, &kin, r);
+        self.residual_values(z, r);
     }
 
     fn residual_jacobian_pattern(&self) -> Vec<PatternEntry> {
@@ -712,12 +742,11 @@ impl NlpProblem for HorizonProblem {
 
     fn inequalities(&self, z: &[f64], h: &mut [f64]) {
         let n = self.n;
-        let kin = self.kinematics(z);
         let mut row = 0;
         // A: rates
         for k in 1..=self.nh {
             for i in 0..n {
-                let (a, b) = (self.robot_state(z, &kin, k - 1, i), self.robot_state(z, &kin, k, i));
+                let (a, b) = (self.robot_state(z, k - 1, i), self.robot_state(z, k, i));
                 for j in 0..6 {
                     let d = b[j] - a[j];
                     h[row] = d - self.tc * self.u_hi[j];
@@ -729,12 +758,8 @@ impl NlpProblem for HorizonProblem {
         // B: static polygon faces
         for k in 1..=self.nh {
             for m in 0..=n {
-                let (c, r) = if m < n {
-                    let b = kin[(k - 1) * n + m].base;
-                    ([b[0], b[1]], self.r_base)
-                } else {
-                    ([z[self.var(k, 0)], z[self.var(k, 1)]], self.r_obj)
-                };
+                // the static circles are the first n + 1 obstacle-row circles
+                let (c, r) = self.dynamic_circle(z, k, m);
                 for f in 0..self.fmax {
                     h[row] = match self.faces[(k - 1) * self.fmax + f] {
                         Some((a, b)) => a[0] * c[0] + a[1] * c[1] - (b - r - self.d_safe),
@@ -751,7 +776,7 @@ impl NlpProblem for HorizonProblem {
                 for m in 0..self.rows_dyn_per() {
                     h[row] = match pred {
                         Some(p) => {
-                            let (c, r) = self.dynamic_circle(z, &kin, k, m);
+                            let (c, r) = self.dynamic_circle(z, k, m);
                             let rs = p.radius + r + self.d_safe_dyn;
                             rs * rs - ((c[0] - p.centre[0]).powi(2) + (c[1] - p.centre[1]).powi(2))
                         }
@@ -846,7 +871,7 @@ impl NlpProblem for HorizonProblem {
                     let len = if m == n { 2 } else { 5 };
                     match pred {
                         Some(q) => {
-                            let (c, _) = self.dynamic_circle(z, &kin, k, m);
+                            let (c, _) = self.dynamic_circle(z, k, m);
                             let e = [c[0] - q.centre[0], c[1] - q.centre[1]];
                             if m == n {
                                 v[p] = -2.0 * e[0];
@@ -892,7 +917,7 @@ impl HorizonProblem {
     /// `hessian_values`): `(w_base, w_arm, g_base, g_arm, g_object)`, where `w` multiplies
     /// a point's Hessian and `g` the Gram matrix `J' J` of a circle centre.
     #[allow(clippy::type_complexity)]
-    fn curvature_weights(&self, z: &[f64], kin: &[RobotKinematics], sigma: f64, mu: &[f64]) -> (Vec<[f64; 2]>, Vec<[f64; 2]>, Vec<f64>, Vec<f64>, Vec<f64>) {
+    fn curvature_weights(&self, z: &[f64], sigma: f64, mu: &[f64]) -> (Vec<[f64; 2]>, Vec<[f64; 2]>, Vec<f64>, Vec<f64>, Vec<f64>) {
         let (n, nh) = (self.n, self.nh);
         let mut wb = vec![[0.0; 2]; nh * n];
         let mut wa = vec![[0.0; 2]; nh * n];
@@ -902,7 +927,7 @@ impl HorizonProblem {
         let (cu, _, _) = self.residual_scale();
         let mut r = vec![0.0; self.num_residuals()];
         if sigma != 0.0 {
-            self.residual_values(z, kin, &mut r);
+            self.residual_values(z, &mut r);
         }
         let rate = |k: usize, i: usize, j: usize| {
             let row = ((k - 1) * n + i) * 12 + 2 * j;
@@ -940,7 +965,7 @@ impl HorizonProblem {
                     if w == 0.0 {
                         continue;
                     }
-                    let (c, _) = self.dynamic_circle(z, kin, k, m);
+                    let (c, _) = self.dynamic_circle(z, k, m);
                     let e = [c[0] - q.centre[0], c[1] - q.centre[1]];
                     if m < n {
                         let t = (k - 1) * n + m;
@@ -987,21 +1012,5 @@ impl HorizonProblem {
             take(start..start + k_max * per_dyn);
         }
         worst
-    }
-}
-
-impl HorizonProblem {
-    /// Dynamic-obstacle circle `m` (`0..n` base, `n` object, `n+1+i` arm of robot `i`) at
-    /// step `k`: centre and radius (m).
-    fn dynamic_circle(&self, z: &[f64], kin: &[RobotKinematics], k: usize, m: usize) -> ([f64; 2], f64) {
-        let n = self.n;
-        if m < n {
-            let b = kin[(k - 1) * n + m].base;
-            ([b[0], b[1]], self.r_base)
-        } else if m == n {
-            ([z[self.var(k, 0)], z[self.var(k, 1)]], self.r_obj)
-        } else {
-            (kin[(k - 1) * n + m - n - 1].arm, self.r_arm)
-        }
     }
 }

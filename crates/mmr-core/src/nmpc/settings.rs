@@ -18,8 +18,9 @@ pub enum NmpcMode {
     /// `rti`, real-time iteration: one SQP iteration (one QP and its line search) per
     /// replanning, replanning every `Tc` from the previous plan shifted by one step, so
     /// the iterates converge over time while the plan is always fresh. The first horizon
-    /// is solved as in `converged`. A plan is executed when its constraint violation is
-    /// below `rti_feasibility_tolerance`.
+    /// is solved as in `converged`. A plan is executed when its first
+    /// `max_failed_horizons` steps (what a fallback may execute) violate no constraint by
+    /// more than `rti_feasibility_tolerance`.
     Rti,
 }
 
@@ -53,13 +54,14 @@ pub struct NmpcSettings {
     /// horizon takes before the fallback. Default `2`.
     pub qp_solves_per_iteration: usize,
     /// In `rti` mode, the largest constraint violation (max-norm over the rows of Eqn. lo:
-    /// m for the polygon and rate rows, m^2 for the squared-distance rows) of an executed
-    /// plan. Default `1e-3`.
+    /// m for the polygon and rate rows, m^2 for the squared-distance rows) over the first
+    /// `max_failed_horizons` steps of an executed plan. Default `1e-3`.
     pub rti_feasibility_tolerance: f64,
     /// KKT tolerance of a `converged` horizon: the SQP's scaled stationarity and
     /// complementarity (see [`SqpSettings`](crate::sqp::SqpSettings)); the constraint
     /// violation must be below `1e-8`. Default `1e-3`, at which the objective agrees with
-    /// a tight (`1e-8`) solve to about `1e-8` relative on case 1.
+    /// IPOPT at `tol = 1e-8` to a median `4e-8` relative on case 1
+    /// (`benches/casadi_compare.py`).
     pub tol_kkt: f64,
     /// Simulation time limit (s); `null` means `2 x` the reference duration plus 60 s.
     pub time_limit_s: Option<f64>,
