@@ -313,7 +313,8 @@ impl Horizon {
         self.inner.solve_s
     }
 
-    /// Final constraint violation (max-norm).
+    /// Final constraint violation (max-norm); in `rti` mode over the first
+    /// `max_failed_horizons` steps (what a fallback may execute).
     #[getter]
     fn infeasibility(&self) -> f64 {
         self.inner.infeasibility

@@ -195,10 +195,6 @@ impl NmpcPlanner {
     pub fn execution_steps(&self) -> usize {
         self.execution_steps
     }
-    /// The warm start `X^1..X^Nh` of the last prepared horizon.
-    pub fn last_guess(&self) -> &[Vec<f64>] {
-        &self.last_guess
-    }
     /// The last horizon's data and `solution` as an [`export::HorizonExport`].
     pub fn export(&self, solution: &HorizonSolution) -> export::HorizonExport {
         export::HorizonExport::of(&self.problem, &self.last_guess, solution)

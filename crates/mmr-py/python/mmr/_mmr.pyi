@@ -806,7 +806,8 @@ class Horizon:
 
     @property
     def infeasibility(self) -> float:
-        """Final constraint violation (max-norm)."""
+        """Final constraint violation (max-norm); in ``rti`` mode over the first
+        ``max_failed_horizons`` steps (what a fallback may execute)."""
 
     @property
     def objective(self) -> float:
