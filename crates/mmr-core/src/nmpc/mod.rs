@@ -30,7 +30,7 @@ use crate::global_plan::GlobalPlan;
 use crate::reference::ReferenceTrajectory;
 use crate::regions::FreeRegions;
 use crate::scenario::Scenario;
-use crate::sqp::{HessianMode, Multipliers, NlpProblem, QpSettings, SqpError, SqpSettings, SqpSolver, SqpStatus};
+use crate::sqp::{HessianMode, Multipliers, NlpProblem, QpSettings, QpSolver, SqpError, SqpSettings, SqpSolver, SqpStatus};
 use serde::Serialize;
 use std::time::Instant;
 
@@ -156,7 +156,7 @@ impl NmpcPlanner {
             penalty_max: 1e6,
             // iterative refinement costs a third of the QP time and does not change the
             // SQP iterates at the QP tolerances used (measured on case 1)
-            qp: QpSettings { iterative_refinement_enable: false, ..QpSettings::default() },
+            qp: QpSettings { iterative_refinement_enable: false, solver: QpSolver::Banded, ..QpSettings::default() },
             ..SqpSettings::default()
         };
         let solver = SqpSolver::new(&problem, settings)?;

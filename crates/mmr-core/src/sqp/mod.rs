@@ -100,6 +100,7 @@
 //! assert!((res.x[0] - 0.0).abs() < 1e-6 && (res.x[1] - 1.0).abs() < 1e-6);
 //! ```
 
+mod banded;
 mod derivative_check;
 mod hessian;
 mod merit;
@@ -112,7 +113,7 @@ mod status;
 
 pub use derivative_check::{check_derivatives, DerivativeCheckSettings, DerivativeReport, MatrixCheck};
 pub use problem::{NlpProblem, PatternEntry};
-pub use settings::{HessianMode, QpSettings, SqpSettings};
+pub use settings::{HessianMode, QpSettings, QpSolver, SqpSettings};
 pub use solver::SqpSolver;
 pub use status::{IterationRecord, KktResiduals, Multipliers, SqpError, SqpResult, SqpStatus};
 

@@ -21,8 +21,9 @@ use clarabel::solver::{
     DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
 
+use super::banded::{bandwidth, BandedQp};
 use super::problem::PatternEntry;
-use super::settings::QpSettings;
+use super::settings::{QpSettings, QpSolver};
 use super::sparse::CscPattern;
 use super::status::SqpError;
 
@@ -79,7 +80,7 @@ pub(crate) struct QpOutcome {
     pub rebuilds: usize,
 }
 
-pub(crate) struct QpSubproblem {
+pub(crate) struct ClarabelQp {
     n: usize,
     meq: usize,
     mineq: usize,
@@ -117,7 +118,7 @@ fn clarabel_settings(s: &QpSettings, tol: f64) -> DefaultSettings<f64> {
     c
 }
 
-impl QpSubproblem {
+impl ClarabelQp {
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         n: usize,
@@ -385,6 +386,115 @@ impl QpSubproblem {
         }
         for (k, &j) in self.layout.lower.iter().enumerate() {
             zl[j] += z[self.r_lo + k].max(0.0);
+        }
+    }
+}
+
+/// The step QP, solved by Clarabel or by the banded interior-point method
+/// ([`QpSolver`](super::QpSolver)).
+pub(crate) enum QpSubproblem {
+    Clarabel(ClarabelQp),
+    Banded(Box<BandedQp>),
+}
+
+impl QpSubproblem {
+    /// Builds the QP for the chosen solver. The banded solver needs a problem without
+    /// equality constraints.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        solver: QpSolver,
+        n: usize,
+        meq: usize,
+        mineq: usize,
+        layout: &BoundLayout,
+        jg_pattern: &[PatternEntry],
+        jh_pattern: &[PatternEntry],
+        hess_pattern: &CscPattern,
+        elastic: bool,
+    ) -> Result<Self, SqpError> {
+        match solver {
+            QpSolver::Clarabel => Ok(Self::Clarabel(ClarabelQp::new(
+                n, meq, mineq, layout, jg_pattern, jh_pattern, hess_pattern, elastic,
+            ))),
+            QpSolver::Banded => {
+                if meq > 0 {
+                    return Err(SqpError::InvalidSettings {
+                        name: "qp.solver",
+                        reason: "the banded QP solver handles inequality constraints only; use QpSolver::Clarabel",
+                    });
+                }
+                let bw = bandwidth(jh_pattern, mineq, hess_pattern).min(n.saturating_sub(1));
+                Ok(Self::Banded(Box::new(BandedQp::new(n, mineq, layout, jh_pattern, hess_pattern, bw, elastic))))
+            }
+        }
+    }
+
+    pub fn set_hessian(&mut self, values: &[f64]) {
+        match self {
+            Self::Clarabel(q) => q.set_hessian(values),
+            Self::Banded(q) => q.set_hessian(values),
+        }
+    }
+
+    pub fn set_jacobians(&mut self, jg_vals: &[f64], jh_vals: &[f64]) {
+        match self {
+            Self::Clarabel(q) => q.set_jacobians(jg_vals, jh_vals),
+            Self::Banded(q) => q.set_jacobian(jh_vals),
+        }
+    }
+
+    pub fn set_q(&mut self, grad: &[f64], rho: f64) {
+        match self {
+            Self::Clarabel(q) => q.set_q(grad, rho),
+            Self::Banded(q) => q.set_q(grad, rho),
+        }
+    }
+
+    pub fn set_b(&mut self, g: &[f64], h: &[f64], x: &[f64], lower: &[f64], upper: &[f64]) {
+        match self {
+            Self::Clarabel(q) => q.set_b(g, h, x, lower, upper),
+            Self::Banded(q) => q.set_b(h, x, lower, upper),
+        }
+    }
+
+    pub fn solve(&mut self, settings: &QpSettings, changed: Changed, tol: f64) -> Result<QpOutcome, SqpError> {
+        match self {
+            Self::Clarabel(q) => q.solve(settings, changed, tol),
+            Self::Banded(q) => Ok(q.solve(settings, tol)),
+        }
+    }
+
+    /// The step `d` of the last solution (length `n`).
+    pub fn step(&self) -> &[f64] {
+        match self {
+            Self::Clarabel(q) => {
+                let y = q.y();
+                &y[..q.n.min(y.len())]
+            }
+            Self::Banded(q) => q.step(),
+        }
+    }
+
+    pub fn slack_sum(&self) -> f64 {
+        match self {
+            Self::Clarabel(q) => q.slack_sum(),
+            Self::Banded(q) => q.slack_sum(),
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    pub fn extract(
+        &self,
+        d: &mut [f64],
+        lam: &mut [f64],
+        mu: &mut [f64],
+        slack: &mut [f64],
+        zl: &mut [f64],
+        zu: &mut [f64],
+    ) {
+        match self {
+            Self::Clarabel(q) => q.extract(d, lam, mu, slack, zl, zu),
+            Self::Banded(q) => q.extract(d, mu, slack, zl, zu),
         }
     }
 }

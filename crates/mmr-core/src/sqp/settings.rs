@@ -18,7 +18,22 @@ pub enum HessianMode {
     DampedBfgs,
 }
 
-/// Settings of the Clarabel QP subproblem solver.
+/// Which solver runs the QP subproblems.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum QpSolver {
+    /// Clarabel (general sparse interior point on the full KKT system). Handles every
+    /// problem.
+    #[default]
+    Clarabel,
+    /// The banded primal-dual interior-point method of this crate: normal equations
+    /// `H + Aᵀ D A` factorised by a band Cholesky. For problems without equality
+    /// constraints whose variables are ordered so that every Jacobian row and Hessian
+    /// entry spans few neighbouring columns (receding-horizon problems ordered stage by
+    /// stage). Cost per iteration `O(n b²)` for half-bandwidth `b`.
+    Banded,
+}
+
+/// Settings of the QP subproblem solver.
 ///
 /// QP accuracy is adaptive: far from a solution the QPs are solved only to the loose
 /// tolerances below (looser than the SQP tolerances, which saves interior-point
@@ -27,6 +42,10 @@ pub enum HessianMode {
 /// that QP inaccuracy never limits the attainable SQP accuracy.
 #[derive(Clone, Debug, PartialEq)]
 pub struct QpSettings {
+    /// Which QP solver. Default [`QpSolver::Clarabel`]. The Clarabel-specific fields below
+    /// (`iterative_refinement_*`, `equilibrate_enable`, `direct_solve_method`, `verbose`)
+    /// do not apply to [`QpSolver::Banded`].
+    pub solver: QpSolver,
     /// Loosest Clarabel `tol_feas` (relative primal/dual residual). Default `1e-6`.
     pub tol_feas: f64,
     /// Loosest Clarabel `tol_gap_abs`. Default `1e-6`.
@@ -53,7 +72,8 @@ pub struct QpSettings {
     pub equilibrate_enable: bool,
     /// Clarabel `direct_solve_method` (`"qdldl"` or `"auto"`). Default `"qdldl"`.
     pub direct_solve_method: String,
-    /// Clarabel `verbose`. Default `false`.
+    /// Print the QP solver's progress (Clarabel's `verbose`; one line per iteration of the
+    /// banded solver). Default `false`.
     pub verbose: bool,
     /// Accept Clarabel's `AlmostSolved` (reduced accuracy) as a usable QP solution. Default `true`.
     pub accept_almost_solved: bool,
@@ -62,6 +82,7 @@ pub struct QpSettings {
 impl Default for QpSettings {
     fn default() -> Self {
         Self {
+            solver: QpSolver::Clarabel,
             tol_feas: 1e-6,
             tol_gap_abs: 1e-6,
             tol_gap_rel: 1e-6,

@@ -8,7 +8,7 @@ use super::hessian::HessianWorkspace;
 use super::merit::{l1_violation, max_violation, MeritHistory};
 use super::problem::{NlpProblem, PatternEntry};
 use super::qp::{BoundLayout, Changed, QpSubproblem, INF_BOUND};
-use super::settings::{HessianMode, SqpSettings};
+use super::settings::{HessianMode, QpSolver, SqpSettings};
 use super::sparse::{first_non_finite, mat_t_vec, mat_vec, norm_inf, validate_pattern};
 use super::status::{IterationRecord, KktResiduals, Multipliers, SqpError, SqpResult, SqpStatus};
 
@@ -257,9 +257,9 @@ impl SqpSolver {
         let layout = BoundLayout::classify(&self.lower, &self.upper);
         if self.layout.as_ref() != Some(&layout) || self.built_qp_settings != s.qp {
             self.qp = Some(QpSubproblem::new(
-                self.n, self.meq, self.mineq, &layout, &self.jg_pat, &self.jh_pat,
+                s.qp.solver, self.n, self.meq, self.mineq, &layout, &self.jg_pat, &self.jh_pat,
                 &self.hess.pattern, false,
-            ));
+            )?);
             self.eqp = None;
             self.layout = Some(layout);
             self.built_qp_settings = s.qp.clone();
@@ -551,6 +551,11 @@ impl SqpSolver {
             SolverStatus::DualInfeasible | SolverStatus::AlmostDualInfeasible => {
                 return Ok(StepOutcome::Unbounded);
             }
+            // the banded solver has no infeasibility certificate for every infeasible QP:
+            // one that does not converge gets the elastic QP, which is always feasible
+            SolverStatus::MaxIterations if s.qp.solver == QpSolver::Banded => {
+                return self.elastic_step(s, rho, viol0, rebuilds, qp_solves, qp_iters);
+            }
             st => return Ok(StepOutcome::Stop(SqpStatus::QpFailed(st))),
         }
         qp.extract(&mut self.d, &mut self.lam_qp, &mut self.mu_qp, &mut self.slack_qp, &mut self.zl_qp, &mut self.zu_qp);
@@ -570,9 +575,9 @@ impl SqpSolver {
         if self.eqp.is_none() {
             if let Some(layout) = self.layout.as_ref() {
                 self.eqp = Some(QpSubproblem::new(
-                    self.n, self.meq, self.mineq, layout, &self.jg_pat, &self.jh_pat,
+                    s.qp.solver, self.n, self.meq, self.mineq, layout, &self.jg_pat, &self.jh_pat,
                     &self.hess.pattern, true,
-                ));
+                )?);
             }
         }
         let Some(eqp) = self.eqp.as_mut() else {
@@ -670,8 +675,7 @@ impl SqpSolver {
         if !ok {
             return Ok(None);
         }
-        let y = qp.y();
-        self.dsoc.copy_from_slice(&y[..self.n]);
+        self.dsoc.copy_from_slice(qp.step());
         for j in 0..self.n {
             self.xt[j] = (self.x[j] + self.dsoc[j]).clamp(self.lower[j], self.upper[j]);
         }

@@ -1,0 +1,956 @@
+//! A primal-dual interior-point QP solver for banded problems (the NMPC's structure).
+//!
+//! The SQP step QP of a receding-horizon problem has a special shape: with the variables
+//! ordered stage by stage, every constraint row and every Hessian entry couples at most
+//! two neighbouring stages, so `H + Aᵀ W A` is a band matrix of half-bandwidth
+//! `2 · stage size - 1` for every diagonal `W`. This module solves
+//!
+//! ```text
+//!   min ½ dᵀH d + cᵀd (+ ρ 1ᵀt)   s.t.  A d (- t) <= b,  (t >= 0,)  lb <= d <= ub
+//! ```
+//!
+//! (the elastic slacks `t` only in elastic mode) with Mehrotra's predictor-corrector
+//! method on the *normal equations*: each iteration eliminates the slacks, the row
+//! multipliers and the elastic variables (all diagonal), assembles
+//! `M = H + Aᵀ D⁻¹ A + bound terms` in band storage and factorises it with a banded
+//! Cholesky (`O(n b²)` flops instead of a general sparse `LDLᵀ` of the full KKT matrix of
+//! size `n + rows`). This is the same elimination a Riccati recursion performs on the
+//! stage-wise KKT system; the band form needs no knowledge of the stages beyond the
+//! variable order.
+//!
+//! A static regularisation `δ I` (with `δ` relative to the diagonal of `M`) keeps the
+//! factorisation defined when `H` is only semidefinite; one step of iterative refinement
+//! against the unregularised matrix removes its effect on the direction. Primal
+//! infeasibility is detected by a Farkas certificate read off the diverging row
+//! multipliers; it is what makes the SQP switch to its elastic QP.
+
+use clarabel::solver::SolverStatus;
+
+use super::problem::PatternEntry;
+use super::qp::{BoundLayout, QpOutcome};
+use super::settings::QpSettings;
+use super::sparse::CscPattern;
+
+/// Banded Cholesky factorisation `M = L Lᵀ` in row-wise band storage.
+#[derive(Clone, Debug)]
+pub(crate) struct BandCholesky {
+    n: usize,
+    bw: usize,
+    /// Row `i` holds the columns `i - bw ..= i` at `i * (bw + 1) ..`.
+    l: Vec<f64>,
+    inv_diag: Vec<f64>,
+    first: Vec<usize>,
+}
+
+impl BandCholesky {
+    /// `first[i]` is the first column of row `i` inside the envelope of the matrix (the
+    /// envelope of `L` equals that of `M`, so the products skip the zeros before it).
+    pub fn new(n: usize, bw: usize, first: Vec<usize>) -> Self {
+        Self { n, bw, l: vec![0.0; n * (bw + 1)], inv_diag: vec![0.0; n], first }
+    }
+
+    /// Factorises `m` (same band storage, lower triangle) plus `shift` on the diagonal.
+    /// Returns the index of the first non-positive pivot on failure.
+    pub fn factor(&mut self, m: &[f64], shift: f64) -> Result<(), usize> {
+        let (n, bw) = (self.n, self.bw);
+        let w = bw + 1;
+        self.l.copy_from_slice(m);
+        // column by column: the entries of one column below the diagonal are independent
+        // dot products (instruction-level parallelism), unlike a row's serial chain
+        for j in 0..n {
+            let js = self.first[j];
+            let rj = j * w + (js + bw - j);
+            let djj = self.l[j * w + bw] + shift - dot(&self.l[rj..j * w + bw], &self.l[rj..j * w + bw]);
+            if !(djj > 0.0) || !djj.is_finite() {
+                return Err(j);
+            }
+            let ljj = djj.sqrt();
+            self.l[j * w + bw] = ljj;
+            self.inv_diag[j] = 1.0 / ljj;
+            let inv = self.inv_diag[j];
+            let iend = (j + bw).min(n - 1);
+            for i in j + 1..=iend {
+                // columns max(first_i, first_j) .. j of rows i and j
+                if self.first[i] > j {
+                    continue;
+                }
+                let ks = self.first[i].max(js);
+                let len = j - ks;
+                let ri = i * w + (ks + bw - i);
+                let rj2 = j * w + (ks + bw - j);
+                let (head, tail) = self.l.split_at_mut(ri);
+                let s = dot(&tail[..len], &head[rj2..rj2 + len]);
+                tail[len] = (tail[len] - s) * inv;
+            }
+        }
+        Ok(())
+    }
+
+    /// Solves `L Lᵀ x = r` in place.
+    pub fn solve(&self, r: &mut [f64]) {
+        let (n, bw) = (self.n, self.bw);
+        let w = bw + 1;
+        for i in 0..n {
+            let js = self.first[i];
+            let row = &self.l[i * w + (js + bw - i)..i * w + bw];
+            let acc = dot(row, &r[js..i]);
+            r[i] = (r[i] - acc) * self.inv_diag[i];
+        }
+        for i in (0..n).rev() {
+            r[i] *= self.inv_diag[i];
+            let xi = r[i];
+            let js = self.first[i];
+            let row = &self.l[i * w + (js + bw - i)..i * w + bw];
+            for (rk, &v) in r[js..i].iter_mut().zip(row) {
+                *rk -= v * xi;
+            }
+        }
+    }
+}
+
+/// `y += M x` for a symmetric band matrix stored as its lower triangle.
+fn band_sym_mul(n: usize, bw: usize, m: &[f64], x: &[f64], y: &mut [f64]) {
+    let w = bw + 1;
+    for i in 0..n {
+        let js = i.saturating_sub(bw);
+        let mut acc = m[i * w + bw] * x[i];
+        for j in js..i {
+            let v = m[i * w + (j + bw - i)];
+            acc += v * x[j];
+            y[j] += v * x[i];
+        }
+        y[i] += acc;
+    }
+}
+
+/// Half-bandwidth of the normal matrix `H + AᵀA` for the given patterns (the largest
+/// column distance within one row of `A` or one entry of `H`).
+pub(crate) fn bandwidth(jh_pattern: &[PatternEntry], mineq: usize, hess: &CscPattern) -> usize {
+    let mut lo = vec![usize::MAX; mineq];
+    let mut hi = vec![0usize; mineq];
+    for &(r, c) in jh_pattern {
+        lo[r] = lo[r].min(c);
+        hi[r] = hi[r].max(c);
+    }
+    let mut bw = 0;
+    for r in 0..mineq {
+        if lo[r] <= hi[r] {
+            bw = bw.max(hi[r] - lo[r]);
+        }
+    }
+    for c in 0..hess.ncols {
+        for &r in &hess.rowval[hess.colptr[c]..hess.colptr[c + 1]] {
+            bw = bw.max(r.abs_diff(c));
+        }
+    }
+    bw
+}
+
+/// Step-to-boundary ratio `max α in (0, 1]` with `v + α dv >= 0`.
+fn max_step(v: &[f64], dv: &[f64], mut alpha: f64) -> f64 {
+    for (&a, &b) in v.iter().zip(dv) {
+        if a + alpha * b < 0.0 {
+            alpha = -a / b;
+        }
+    }
+    alpha
+}
+
+/// Dot product with four independent accumulators (lets the compiler vectorise).
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [0.0f64; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        acc[0] += x[0] * y[0];
+        acc[1] += x[1] * y[1];
+        acc[2] += x[2] * y[2];
+        acc[3] += x[3] * y[3];
+    }
+    let mut tail = 0.0;
+    for (x, y) in ra.iter().zip(rb) {
+        tail += x * y;
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+}
+
+fn inf_norm(a: &[f64]) -> f64 {
+    a.iter().fold(0.0, |m, v| m.max(v.abs()))
+}
+
+/// The banded QP subproblem of the SQP (same data interface as the Clarabel one).
+pub(crate) struct BandedQp {
+    n: usize,
+    m: usize,
+    bw: usize,
+    elastic: bool,
+    layout: BoundLayout,
+    free: Vec<bool>,
+    // A in CSR, columns sorted within a row
+    row_ptr: Vec<usize>,
+    cols: Vec<usize>,
+    vals: Vec<f64>,
+    jh_slot: Vec<usize>,
+    // H (upper CSC pattern order) -> band index of its lower mirror
+    h_band: Vec<usize>,
+    h_ij: Vec<(usize, usize)>,
+    h_vals: Vec<f64>,
+    // problem vectors
+    c: Vec<f64>,
+    rho: f64,
+    b: Vec<f64>,
+    ub: Vec<f64>,
+    lb: Vec<f64>,
+    // iterate
+    d: Vec<f64>,
+    s: Vec<f64>,
+    z: Vec<f64>,
+    t: Vec<f64>,
+    w: Vec<f64>,
+    su: Vec<f64>,
+    zu: Vec<f64>,
+    sl: Vec<f64>,
+    zl: Vec<f64>,
+    // directions (affine and combined)
+    dd: Vec<f64>,
+    ds: Vec<f64>,
+    dz: Vec<f64>,
+    dt: Vec<f64>,
+    dw: Vec<f64>,
+    dsu: Vec<f64>,
+    dzu: Vec<f64>,
+    dsl: Vec<f64>,
+    dzl: Vec<f64>,
+    // residuals and work
+    rd: Vec<f64>,
+    rp: Vec<f64>,
+    rt: Vec<f64>,
+    ru: Vec<f64>,
+    rl: Vec<f64>,
+    rs: Vec<f64>,
+    rtw: Vec<f64>,
+    rsu: Vec<f64>,
+    rsl: Vec<f64>,
+    dr: Vec<f64>,
+    winv: Vec<f64>,
+    iz: Vec<f64>,
+    iw: Vec<f64>,
+    isu: Vec<f64>,
+    isl: Vec<f64>,
+    er: Vec<f64>,
+    rhs: Vec<f64>,
+    work: Vec<f64>,
+    band: Vec<f64>,
+    chol: BandCholesky,
+    hdiag_max: f64,
+    shift: f64,
+    base_shift: f64,
+    solved: bool,
+}
+
+impl BandedQp {
+    /// Builds the solver for fixed patterns. `bw` is the half-bandwidth from [`bandwidth`].
+    pub fn new(
+        n: usize,
+        mineq: usize,
+        layout: &BoundLayout,
+        jh_pattern: &[PatternEntry],
+        hess_pattern: &CscPattern,
+        bw: usize,
+        elastic: bool,
+    ) -> Self {
+        // CSR of A with duplicates merged
+        let mut entries: Vec<(usize, usize)> = jh_pattern.to_vec();
+        entries.sort_unstable();
+        entries.dedup();
+        let mut row_ptr = vec![0usize; mineq + 1];
+        for &(r, _) in &entries {
+            row_ptr[r + 1] += 1;
+        }
+        for r in 0..mineq {
+            row_ptr[r + 1] += row_ptr[r];
+        }
+        let cols: Vec<usize> = entries.iter().map(|&(_, c)| c).collect();
+        let jh_slot = jh_pattern
+            .iter()
+            .map(|e| entries.binary_search(e).unwrap_or(0))
+            .collect();
+        let w = bw + 1;
+        let mut h_band = Vec::with_capacity(hess_pattern.rowval.len());
+        let mut h_ij = Vec::with_capacity(hess_pattern.rowval.len());
+        for c in 0..hess_pattern.ncols {
+            for &r in &hess_pattern.rowval[hess_pattern.colptr[c]..hess_pattern.colptr[c + 1]] {
+                let (i, j) = (r.max(c), r.min(c));
+                h_band.push(i * w + (j + bw - i));
+                h_ij.push((i, j));
+            }
+        }
+        // envelope: first column of each row of H + AᵀA (and the diagonal)
+        let mut first: Vec<usize> = (0..n).collect();
+        for c in 0..hess_pattern.ncols {
+            for &r in &hess_pattern.rowval[hess_pattern.colptr[c]..hess_pattern.colptr[c + 1]] {
+                let (i, j) = (r.max(c), r.min(c));
+                first[i] = first[i].min(j);
+            }
+        }
+        for r in 0..mineq {
+            let row = &cols[row_ptr[r]..row_ptr[r + 1]];
+            if let Some(&cmin) = row.first() {
+                for &c in row {
+                    first[c] = first[c].min(cmin);
+                }
+            }
+        }
+        let mut free = vec![true; n];
+        for &j in &layout.fixed {
+            free[j] = false;
+        }
+        let (nu, nl) = (layout.upper.len(), layout.lower.len());
+        let me = if elastic { mineq } else { 0 };
+        let z = |k: usize| vec![0.0; k];
+        Self {
+            n,
+            m: mineq,
+            bw,
+            elastic,
+            layout: layout.clone(),
+            free,
+            vals: z(cols.len()),
+            row_ptr,
+            cols,
+            jh_slot,
+            h_vals: z(h_band.len()),
+            h_band,
+            h_ij,
+            c: z(n),
+            rho: 0.0,
+            b: z(mineq),
+            ub: z(nu),
+            lb: z(nl),
+            d: z(n),
+            s: z(mineq),
+            z: z(mineq),
+            t: z(me),
+            w: z(me),
+            su: z(nu),
+            zu: z(nu),
+            sl: z(nl),
+            zl: z(nl),
+            dd: z(n),
+            ds: z(mineq),
+            dz: z(mineq),
+            dt: z(me),
+            dw: z(me),
+            dsu: z(nu),
+            dzu: z(nu),
+            dsl: z(nl),
+            dzl: z(nl),
+            rd: z(n),
+            rp: z(mineq),
+            rt: z(me),
+            ru: z(nu),
+            rl: z(nl),
+            rs: z(mineq),
+            rtw: z(me),
+            rsu: z(nu),
+            rsl: z(nl),
+            dr: z(mineq),
+            winv: z(mineq),
+            iz: z(mineq),
+            iw: z(me),
+            isu: z(nu),
+            isl: z(nl),
+            er: z(mineq),
+            rhs: z(n),
+            work: z(n),
+            band: z(n * w),
+            chol: BandCholesky::new(n, bw, first),
+            hdiag_max: 0.0,
+            shift: 0.0,
+            base_shift: 0.0,
+            solved: false,
+        }
+    }
+
+    pub fn set_hessian(&mut self, values: &[f64]) {
+        self.h_vals.copy_from_slice(values);
+    }
+
+    pub fn set_jacobian(&mut self, jh_vals: &[f64]) {
+        self.vals.fill(0.0);
+        for (&p, &v) in self.jh_slot.iter().zip(jh_vals) {
+            self.vals[p] += v;
+        }
+    }
+
+    pub fn set_q(&mut self, grad: &[f64], rho: f64) {
+        self.c.copy_from_slice(grad);
+        self.rho = rho;
+    }
+
+    /// Row constants `b = -h` and the bound box of the step, `lower - x <= d <= upper - x`.
+    pub fn set_b(&mut self, h: &[f64], x: &[f64], lower: &[f64], upper: &[f64]) {
+        for (bi, &hi) in self.b.iter_mut().zip(h) {
+            *bi = -hi;
+        }
+        for (k, &j) in self.layout.upper.iter().enumerate() {
+            self.ub[k] = (upper[j] - x[j]).max(0.0);
+        }
+        for (k, &j) in self.layout.lower.iter().enumerate() {
+            self.lb[k] = (lower[j] - x[j]).min(0.0);
+        }
+    }
+
+    /// `out = A v` (rows).
+    fn a_mul(&self, v: &[f64], out: &mut [f64]) {
+        for (r, o) in out.iter_mut().enumerate().take(self.m) {
+            let (p0, p1) = (self.row_ptr[r], self.row_ptr[r + 1]);
+            let mut acc = 0.0;
+            for (&c, &a) in self.cols[p0..p1].iter().zip(&self.vals[p0..p1]) {
+                acc += a * v[c];
+            }
+            *o = acc;
+        }
+    }
+
+    /// `out += Aᵀ v`.
+    fn at_mul_add(&self, v: &[f64], out: &mut [f64]) {
+        for r in 0..self.m {
+            let vr = v[r];
+            if vr == 0.0 {
+                continue;
+            }
+            let (p0, p1) = (self.row_ptr[r], self.row_ptr[r + 1]);
+            for (&c, &a) in self.cols[p0..p1].iter().zip(&self.vals[p0..p1]) {
+                out[c] += a * vr;
+            }
+        }
+    }
+
+    /// `out += H v` (H symmetric, given by its upper triangle).
+    fn h_mul_add(&self, v: &[f64], out: &mut [f64]) {
+        for (&(i, j), &hv) in self.h_ij.iter().zip(&self.h_vals) {
+            out[i] += hv * v[j];
+            if i != j {
+                out[j] += hv * v[i];
+            }
+        }
+    }
+
+    /// Assembles `M = H + Aᵀ diag(wr) A + bound weights` into `self.band`.
+    fn assemble(&mut self, wr: &[f64]) {
+        let bw = self.bw;
+        let w = bw + 1;
+        self.band.fill(0.0);
+        for (&bi, &hv) in self.h_band.iter().zip(&self.h_vals) {
+            self.band[bi] += hv;
+        }
+        self.hdiag_max = (0..self.n).fold(0.0f64, |m, i| m.max(self.band[i * w + bw].abs()));
+        for r in 0..self.m {
+            let wv = wr[r];
+            let (p0, p1) = (self.row_ptr[r], self.row_ptr[r + 1]);
+            let (cols, vals) = (&self.cols[p0..p1], &self.vals[p0..p1]);
+            for (a, (&ca, &va)) in cols.iter().zip(vals).enumerate() {
+                let va = wv * va;
+                let row = &mut self.band[ca * w + bw - ca..ca * w + bw + 1];
+                for (&cb, &vb) in cols[..=a].iter().zip(&vals[..=a]) {
+                    row[cb] += va * vb;
+                }
+            }
+        }
+        for (k, &j) in self.layout.upper.iter().enumerate() {
+            self.band[j * w + bw] += self.zu[k] * self.isu[k];
+        }
+        for (k, &j) in self.layout.lower.iter().enumerate() {
+            self.band[j * w + bw] += self.zl[k] * self.isl[k];
+        }
+        // fixed variables: identity row and column (their step is zero)
+        for j in 0..self.n {
+            if !self.free[j] {
+                let js = j.saturating_sub(bw);
+                for i in j..(j + w).min(self.n) {
+                    self.band[i * w + (j + bw - i)] = 0.0;
+                }
+                for jj in js..j {
+                    self.band[j * w + (jj + bw - j)] = 0.0;
+                }
+                self.band[j * w + bw] = 1.0;
+            }
+        }
+    }
+
+    /// Factorises `self.band` plus `δ I`, with `δ` relative to the diagonal of `H` (not of
+    /// `M`, whose active rows carry weights up to `1/μ`), grown while a pivot fails.
+    fn factor(&mut self) -> Option<f64> {
+        let mut delta = 1e-11 * (1.0 + self.hdiag_max);
+        self.base_shift = delta;
+        for _ in 0..10 {
+            if self.chol.factor(&self.band, delta).is_ok() {
+                self.shift = delta;
+                return Some(delta);
+            }
+            delta *= 100.0;
+        }
+        None
+    }
+
+    /// Solves `M x = rhs` (in place in `self.rhs`), refining against the unregularised
+    /// `M` while the residual shrinks (at most three steps).
+    fn solve_normal(&mut self) {
+        self.work.copy_from_slice(&self.rhs);
+        let rnorm0 = inf_norm(&self.work);
+        self.chol.solve(&mut self.rhs);
+        let mut last = f64::INFINITY;
+        // with the base regularisation the factor is exact up to round-off; a larger shift
+        // (a nearly singular M) is corrected by refinement against the unshifted M
+        let nref = if self.shift > self.base_shift { 3 } else { 0 };
+        for _ in 0..nref {
+            // residual r = rhs0 - M x
+            let mut r = std::mem::take(&mut self.dd);
+            r.fill(0.0);
+            band_sym_mul(self.n, self.bw, &self.band, &self.rhs, &mut r);
+            for i in 0..self.n {
+                r[i] = if self.free[i] { self.work[i] - r[i] } else { 0.0 };
+            }
+            let rn = inf_norm(&r);
+            if rn <= 1e-14 * rnorm0 || rn >= 0.5 * last {
+                self.dd = r;
+                break;
+            }
+            last = rn;
+            self.chol.solve(&mut r);
+            for i in 0..self.n {
+                self.rhs[i] += r[i];
+            }
+            self.dd = r;
+        }
+        for i in 0..self.n {
+            if !self.free[i] {
+                self.rhs[i] = 0.0;
+            }
+        }
+    }
+
+    fn residuals(&mut self) {
+        // rd = H d + c + Aᵀ z + zu - zl
+        self.rd.copy_from_slice(&self.c);
+        let d = std::mem::take(&mut self.d);
+        let mut rd = std::mem::take(&mut self.rd);
+        self.h_mul_add(&d, &mut rd);
+        self.at_mul_add(&self.z, &mut rd);
+        for (k, &j) in self.layout.upper.iter().enumerate() {
+            rd[j] += self.zu[k];
+        }
+        for (k, &j) in self.layout.lower.iter().enumerate() {
+            rd[j] -= self.zl[k];
+        }
+        for j in 0..self.n {
+            if !self.free[j] {
+                rd[j] = 0.0;
+            }
+        }
+        self.rd = rd;
+        // rp = A d - t + s - b
+        let mut rp = std::mem::take(&mut self.rp);
+        self.a_mul(&d, &mut rp);
+        for r in 0..self.m {
+            rp[r] += self.s[r] - self.b[r];
+            if self.elastic {
+                rp[r] -= self.t[r];
+            }
+        }
+        self.rp = rp;
+        if self.elastic {
+            for r in 0..self.m {
+                self.rt[r] = self.rho - self.z[r] - self.w[r];
+            }
+        }
+        for (k, &j) in self.layout.upper.iter().enumerate() {
+            self.ru[k] = d[j] + self.su[k] - self.ub[k];
+        }
+        for (k, &j) in self.layout.lower.iter().enumerate() {
+            self.rl[k] = -d[j] + self.sl[k] + self.lb[k];
+        }
+        self.d = d;
+    }
+
+    /// Computes the direction for the complementarity residuals in `rs, rtw, rsu, rsl`
+    /// (the matrix must be factorised for the current iterate; `dr = D_r` row weights).
+    fn direction(&mut self) {
+        // e_r = rp - rs / z + (rtw + t rt) / w
+        for r in 0..self.m {
+            let mut e = self.rp[r] - self.rs[r] * self.iz[r];
+            if self.elastic {
+                e += (self.rtw[r] + self.t[r] * self.rt[r]) * self.iw[r];
+            }
+            self.er[r] = e * self.winv[r];
+        }
+        // rhs = -rd - Aᵀ (e_r / D_r) - (zu ru - rsu) / su + (zl rl - rsl) / sl
+        for j in 0..self.n {
+            self.rhs[j] = -self.rd[j];
+        }
+        let er = std::mem::take(&mut self.er);
+        let mut rhs = std::mem::take(&mut self.rhs);
+        for (r, &e) in er.iter().enumerate() {
+            let (p0, p1) = (self.row_ptr[r], self.row_ptr[r + 1]);
+            for (&c, &a) in self.cols[p0..p1].iter().zip(&self.vals[p0..p1]) {
+                rhs[c] -= a * e;
+            }
+        }
+        for (k, &j) in self.layout.upper.iter().enumerate() {
+            rhs[j] -= (self.zu[k] * self.ru[k] - self.rsu[k]) * self.isu[k];
+        }
+        for (k, &j) in self.layout.lower.iter().enumerate() {
+            rhs[j] += (self.zl[k] * self.rl[k] - self.rsl[k]) * self.isl[k];
+        }
+        self.rhs = rhs;
+        self.er = er;
+        self.solve_normal();
+        self.dd.copy_from_slice(&self.rhs);
+        // Δz = (A Δd)/D_r + e_r/D_r ; Δs = (-rs - s Δz)/z
+        let mut adz = std::mem::take(&mut self.dz);
+        self.a_mul(&self.dd, &mut adz);
+        for r in 0..self.m {
+            adz[r] = adz[r] * self.winv[r] + self.er[r];
+            self.ds[r] = (-self.rs[r] - self.s[r] * adz[r]) * self.iz[r];
+            if self.elastic {
+                self.dw[r] = self.rt[r] - adz[r];
+                self.dt[r] = (-self.rtw[r] - self.t[r] * self.dw[r]) * self.iw[r];
+            }
+        }
+        self.dz = adz;
+        for (k, &j) in self.layout.upper.iter().enumerate() {
+            self.dsu[k] = -self.ru[k] - self.dd[j];
+            self.dzu[k] = (-self.rsu[k] - self.zu[k] * self.dsu[k]) * self.isu[k];
+        }
+        for (k, &j) in self.layout.lower.iter().enumerate() {
+            self.dsl[k] = -self.rl[k] + self.dd[j];
+            self.dzl[k] = (-self.rsl[k] - self.zl[k] * self.dsl[k]) * self.isl[k];
+        }
+    }
+
+    fn step_length(&self) -> f64 {
+        let mut a = 1.0;
+        a = max_step(&self.s, &self.ds, a);
+        a = max_step(&self.z, &self.dz, a);
+        a = max_step(&self.t, &self.dt, a);
+        a = max_step(&self.w, &self.dw, a);
+        a = max_step(&self.su, &self.dsu, a);
+        a = max_step(&self.zu, &self.dzu, a);
+        a = max_step(&self.sl, &self.dsl, a);
+        max_step(&self.zl, &self.dzl, a)
+    }
+
+    fn complementarity(&self) -> (f64, usize) {
+        let gap = dot(&self.s, &self.z) + dot(&self.t, &self.w) + dot(&self.su, &self.zu) + dot(&self.sl, &self.zl);
+        let count = self.m + self.t.len() + self.su.len() + self.sl.len();
+        (gap, count)
+    }
+
+    /// Starting point: the least-squares point of `min ½dᵀHd + cᵀd + ½‖s‖²` over
+    /// `A d + s = b` (rows and bounds), then slacks and multipliers shifted positive.
+    fn initialise(&mut self) -> bool {
+        self.winv.fill(1.0);
+        self.isu.fill(1.0);
+        self.isl.fill(1.0);
+        for v in self.zu.iter_mut().chain(self.zl.iter_mut()).chain(self.su.iter_mut()).chain(self.sl.iter_mut()) {
+            *v = 1.0;
+        }
+        let winv = std::mem::take(&mut self.winv);
+        self.assemble(&winv);
+        self.winv = winv;
+        if self.factor().is_none() {
+            return false;
+        }
+        // rhs = -c + Aᵀ b + ub - lb... (bounds as rows e_j d <= ub, -e_j d <= -lb)
+        for j in 0..self.n {
+            self.rhs[j] = -self.c[j];
+        }
+        let b = std::mem::take(&mut self.b);
+        let mut rhs = std::mem::take(&mut self.rhs);
+        self.at_mul_add(&b, &mut rhs);
+        self.b = b;
+        for (k, &j) in self.layout.upper.iter().enumerate() {
+            rhs[j] += self.ub[k];
+        }
+        for (k, &j) in self.layout.lower.iter().enumerate() {
+            rhs[j] += self.lb[k];
+        }
+        self.rhs = rhs;
+        self.solve_normal();
+        self.d.copy_from_slice(&self.rhs);
+        // s = b - A d (+ t), z = -s, then shift each block to be positive
+        let d = std::mem::take(&mut self.d);
+        let mut ad = std::mem::take(&mut self.s);
+        self.a_mul(&d, &mut ad);
+        for r in 0..self.m {
+            ad[r] = self.b[r] - ad[r];
+        }
+        self.s = ad;
+        for (k, &j) in self.layout.upper.iter().enumerate() {
+            self.su[k] = self.ub[k] - d[j];
+        }
+        for (k, &j) in self.layout.lower.iter().enumerate() {
+            self.sl[k] = d[j] - self.lb[k];
+        }
+        self.d = d;
+        // Mehrotra's heuristic: z = -s, both shifted by 1.5 x the largest violation, then
+        // balanced so that no pair starts far from the central path
+        let (mut smin, mut smax) = (f64::INFINITY, 0.0f64);
+        for &v in self.s.iter().chain(&self.su).chain(&self.sl) {
+            smin = smin.min(v);
+            smax = smax.max(v);
+        }
+        let ds = (-1.5 * smin).max(0.0);
+        let dz = 1.5 * smax;
+        for (sv, zv) in self.s.iter_mut().zip(self.z.iter_mut())
+            .chain(self.su.iter_mut().zip(self.zu.iter_mut()))
+            .chain(self.sl.iter_mut().zip(self.zl.iter_mut()))
+        {
+            let v = *sv;
+            *sv = v + ds;
+            *zv = -v + dz;
+        }
+        let sz = dot(&self.s, &self.z) + dot(&self.su, &self.zu) + dot(&self.sl, &self.zl);
+        let ssum: f64 = self.s.iter().chain(&self.su).chain(&self.sl).sum();
+        let zsum: f64 = self.z.iter().chain(&self.zu).chain(&self.zl).sum();
+        let (es, ez) = (0.5 * sz / zsum.max(f64::MIN_POSITIVE), 0.5 * sz / ssum.max(f64::MIN_POSITIVE));
+        for v in self.s.iter_mut().chain(self.su.iter_mut()).chain(self.sl.iter_mut()) {
+            *v += es + 1e-8;
+        }
+        for v in self.z.iter_mut().chain(self.zu.iter_mut()).chain(self.zl.iter_mut()) {
+            *v += ez + 1e-8;
+        }
+        if self.elastic {
+            for r in 0..self.m {
+                self.t[r] = 1.0;
+                self.z[r] = self.z[r].min(0.5 * self.rho);
+                self.w[r] = (self.rho - self.z[r]).max(0.5 * self.rho);
+            }
+        }
+        true
+    }
+
+    /// Runs the interior-point method to the relative tolerance `tol`.
+    pub fn solve(&mut self, settings: &QpSettings, tol: f64) -> QpOutcome {
+        self.solved = false;
+        let status = self.run(settings, tol);
+        QpOutcome { status: status.0, iterations: status.1, rebuilds: 0 }
+    }
+
+    fn run(&mut self, settings: &QpSettings, tol: f64) -> (SolverStatus, u32) {
+        let tol_feas = tol.min(settings.tol_feas);
+        let tol_gap = tol.min(settings.tol_gap_abs.max(settings.tol_gap_rel));
+        if !self.initialise() {
+            return (SolverStatus::NumericalError, 0);
+        }
+        let bnorm = inf_norm(&self.b).max(inf_norm(&self.ub)).max(inf_norm(&self.lb));
+        let cnorm = inf_norm(&self.c).max(if self.elastic { self.rho } else { 0.0 });
+        let mut best_status = SolverStatus::MaxIterations;
+        for iter in 0..settings.max_iter {
+            self.residuals();
+            let (gap, count) = self.complementarity();
+            let mu = gap / count.max(1) as f64;
+            let pres = inf_norm(&self.rp).max(inf_norm(&self.ru)).max(inf_norm(&self.rl));
+            let dres = inf_norm(&self.rd).max(inf_norm(&self.rt));
+            let obj = 0.5 * self.quad_d() + dot(&self.c, &self.d) + self.rho * self.t.iter().sum::<f64>();
+            if !(pres.is_finite() && dres.is_finite() && gap.is_finite()) {
+                return (SolverStatus::NumericalError, iter);
+            }
+            let dnorm = inf_norm(&self.d);
+            let pscale = 1.0 + bnorm.max(dnorm);
+            let dscale = 1.0 + cnorm;
+            if settings.verbose {
+                eprintln!("ipm {iter:3} pres {:.2e} dres {:.2e} gap {gap:.2e} obj {obj:.6e} |d| {dnorm:.2e} tol {tol_feas:.0e}", pres / pscale, dres / dscale);
+            }
+            if pres <= tol_feas * pscale && dres <= tol_feas * dscale && (gap <= tol_gap || gap <= tol_gap * obj.abs()) {
+                self.solved = true;
+                return (SolverStatus::Solved, iter);
+            }
+            if pres <= 1e-6 * pscale && dres <= 1e-6 * dscale && (gap <= 1e-6 || gap <= 1e-6 * obj.abs()) {
+                best_status = SolverStatus::AlmostSolved;
+            }
+            if !self.elastic && self.infeasibility_certificate(tol_feas.max(1e-9)) {
+                return (SolverStatus::PrimalInfeasible, iter);
+            }
+            if dnorm > 1e12 {
+                return (SolverStatus::DualInfeasible, iter);
+            }
+            // normal matrix
+            for r in 0..self.m {
+                self.iz[r] = 1.0 / self.z[r];
+                let mut v = self.s[r] * self.iz[r];
+                if self.elastic {
+                    self.iw[r] = 1.0 / self.w[r];
+                    v += self.t[r] * self.iw[r];
+                }
+                self.dr[r] = v;
+                self.winv[r] = 1.0 / v;
+            }
+            for k in 0..self.su.len() {
+                self.isu[k] = 1.0 / self.su[k];
+            }
+            for k in 0..self.sl.len() {
+                self.isl[k] = 1.0 / self.sl[k];
+            }
+            let winv = std::mem::take(&mut self.winv);
+            self.assemble(&winv);
+            self.winv = winv;
+            if self.factor().is_none() {
+                return (SolverStatus::NumericalError, iter);
+            }
+            // predictor
+            for r in 0..self.m {
+                self.rs[r] = self.s[r] * self.z[r];
+            }
+            for r in 0..self.t.len() {
+                self.rtw[r] = self.t[r] * self.w[r];
+            }
+            for k in 0..self.su.len() {
+                self.rsu[k] = self.su[k] * self.zu[k];
+            }
+            for k in 0..self.sl.len() {
+                self.rsl[k] = self.sl[k] * self.zl[k];
+            }
+            self.direction();
+            let aa = self.step_length();
+            let mut gap_aff = 0.0;
+            for r in 0..self.m {
+                gap_aff += (self.s[r] + aa * self.ds[r]) * (self.z[r] + aa * self.dz[r]);
+            }
+            for r in 0..self.t.len() {
+                gap_aff += (self.t[r] + aa * self.dt[r]) * (self.w[r] + aa * self.dw[r]);
+            }
+            for k in 0..self.su.len() {
+                gap_aff += (self.su[k] + aa * self.dsu[k]) * (self.zu[k] + aa * self.dzu[k]);
+            }
+            for k in 0..self.sl.len() {
+                gap_aff += (self.sl[k] + aa * self.dsl[k]) * (self.zl[k] + aa * self.dzl[k]);
+            }
+            let sigma = (gap_aff / gap).clamp(0.0, 1.0).powi(3);
+            let target = sigma * mu;
+            // corrector
+            for r in 0..self.m {
+                self.rs[r] = self.s[r] * self.z[r] + self.ds[r] * self.dz[r] - target;
+            }
+            for r in 0..self.t.len() {
+                self.rtw[r] = self.t[r] * self.w[r] + self.dt[r] * self.dw[r] - target;
+            }
+            for k in 0..self.su.len() {
+                self.rsu[k] = self.su[k] * self.zu[k] + self.dsu[k] * self.dzu[k] - target;
+            }
+            for k in 0..self.sl.len() {
+                self.rsl[k] = self.sl[k] * self.zl[k] + self.dsl[k] * self.dzl[k] - target;
+            }
+            self.direction();
+            let alpha = (0.99 * self.step_length()).min(1.0);
+            if settings.verbose {
+                eprintln!("     alpha_aff {aa:.3} sigma {sigma:.2e} alpha {alpha:.3}");
+            }
+            axpy(alpha, &self.dd, &mut self.d);
+            axpy(alpha, &self.ds, &mut self.s);
+            axpy(alpha, &self.dz, &mut self.z);
+            axpy(alpha, &self.dt, &mut self.t);
+            axpy(alpha, &self.dw, &mut self.w);
+            axpy(alpha, &self.dsu, &mut self.su);
+            axpy(alpha, &self.dzu, &mut self.zu);
+            axpy(alpha, &self.dsl, &mut self.sl);
+            axpy(alpha, &self.dzl, &mut self.zl);
+            for j in 0..self.n {
+                if !self.free[j] {
+                    self.d[j] = 0.0;
+                }
+            }
+        }
+        if best_status == SolverStatus::AlmostSolved {
+            self.solved = true;
+        }
+        (best_status, settings.max_iter)
+    }
+
+    fn quad_d(&mut self) -> f64 {
+        let mut hv = std::mem::take(&mut self.work);
+        hv.fill(0.0);
+        self.h_mul_add(&self.d, &mut hv);
+        let q = dot(&self.d, &hv);
+        self.work = hv;
+        q
+    }
+
+    /// Farkas test: `y = (z, zu, zl) >= 0` with `Aᵀz + zu - zl ≈ 0` (free columns) and
+    /// `bᵀz + ubᵀzu - lbᵀzl < 0` proves `A d <= b, lb <= d <= ub` empty.
+    fn infeasibility_certificate(&mut self, tol: f64) -> bool {
+        let tau = -(dot(&self.b, &self.z) + dot(&self.ub, &self.zu) - dot(&self.lb, &self.zl));
+        if !(tau > 0.0) {
+            return false;
+        }
+        let mut r = std::mem::take(&mut self.work);
+        r.fill(0.0);
+        self.at_mul_add(&self.z, &mut r);
+        for (k, &j) in self.layout.upper.iter().enumerate() {
+            r[j] += self.zu[k];
+        }
+        for (k, &j) in self.layout.lower.iter().enumerate() {
+            r[j] -= self.zl[k];
+        }
+        let mut res: f64 = 0.0;
+        for j in 0..self.n {
+            if self.free[j] {
+                res = res.max(r[j].abs());
+            }
+        }
+        self.work = r;
+        res <= tol * tau
+    }
+
+    /// The step `d`.
+    pub fn step(&self) -> &[f64] {
+        &self.d
+    }
+
+    /// Sum of the elastic slacks.
+    pub fn slack_sum(&self) -> f64 {
+        self.t.iter().map(|v| v.max(0.0)).sum()
+    }
+
+    /// Copies the step and the multipliers (same conventions as the Clarabel QP).
+    pub fn extract(&self, d: &mut [f64], mu: &mut [f64], slack: &mut [f64], zl: &mut [f64], zu: &mut [f64]) {
+        d.copy_from_slice(&self.d);
+        for (m, &z) in mu.iter_mut().zip(&self.z) {
+            *m = z.max(0.0);
+        }
+        slack.copy_from_slice(&self.s);
+        zl.fill(0.0);
+        zu.fill(0.0);
+        for (k, &j) in self.layout.upper.iter().enumerate() {
+            zu[j] += self.zu[k].max(0.0);
+        }
+        for (k, &j) in self.layout.lower.iter().enumerate() {
+            zl[j] += self.zl[k].max(0.0);
+        }
+        // fixed variables: the multiplier that closes stationarity
+        if self.layout.fixed.is_empty() {
+            return;
+        }
+        let mut r = self.c.clone();
+        self.h_mul_add(&self.d, &mut r);
+        self.at_mul_add(&self.z, &mut r);
+        for &j in &self.layout.fixed {
+            let v = -r[j];
+            if v >= 0.0 {
+                zu[j] = v;
+            } else {
+                zl[j] = -v;
+            }
+        }
+    }
+}
+
+fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
+    for (yi, xi) in y.iter_mut().zip(x) {
+        *yi += a * xi;
+    }
+}
