@@ -116,3 +116,21 @@ fn rti_hardware_2mmr_reaches_goal_and_avoidance_bites() {
 fn rti_comparison_reaches_goal_and_avoidance_bites() {
     rti_reaches_goal_and_avoidance_bites("comparison.yaml");
 }
+
+/// The banded QP solver (the NMPC default) and Clarabel drive the same closed loop: both
+/// reach the goal and the object paths agree to well below the safety distances.
+#[test]
+fn banded_and_clarabel_qp_solvers_give_the_same_closed_loop() {
+    let banded = scenario("hardware_2mmr.yaml");
+    assert_eq!(banded.nmpc.qp_solver, mmr_core::nmpc::NmpcQpSolver::Banded);
+    let mut clarabel = banded.clone();
+    clarabel.nmpc.qp_solver = mmr_core::nmpc::NmpcQpSolver::Clarabel;
+    let (a, b) = (run(&banded), run(&clarabel));
+    check_success(&banded, &a);
+    check_success(&clarabel, &b);
+    assert_eq!(a.steps.len(), b.steps.len(), "different times to goal");
+    let dev = a.steps.iter().zip(&b.steps).fold(0.0f64, |m, (p, q)| {
+        m.max((p.object[0] - q.object[0]).hypot(p.object[1] - q.object[1]))
+    });
+    assert!(dev <= 1e-3, "object paths differ by {dev} m");
+}

@@ -23,7 +23,7 @@ pub mod settings;
 
 pub use obstacles::ObstacleEstimate;
 pub use problem::{Face, HorizonProblem, PredictedCircle, Weights};
-pub use settings::{NmpcMode, NmpcSettings};
+pub use settings::{NmpcMode, NmpcQpSolver, NmpcSettings};
 
 use crate::formation::{FormationError, FormationModel};
 use crate::global_plan::GlobalPlan;
@@ -154,9 +154,16 @@ impl NmpcPlanner {
             // elastic QPs per step than the general default of 10x
             elastic_penalty_increase: 100.0,
             penalty_max: 1e6,
-            // iterative refinement costs a third of the QP time and does not change the
-            // SQP iterates at the QP tolerances used (measured on case 1)
-            qp: QpSettings { iterative_refinement_enable: false, solver: QpSolver::Banded, ..QpSettings::default() },
+            // (Clarabel) iterative refinement costs a third of the QP time and does not
+            // change the SQP iterates at the QP tolerances used (measured on case 1)
+            qp: QpSettings {
+                iterative_refinement_enable: false,
+                solver: match s.qp_solver {
+                    NmpcQpSolver::Banded => QpSolver::Banded,
+                    NmpcQpSolver::Clarabel => QpSolver::Clarabel,
+                },
+                ..QpSettings::default()
+            },
             ..SqpSettings::default()
         };
         let solver = SqpSolver::new(&problem, settings)?;

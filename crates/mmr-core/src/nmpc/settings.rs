@@ -24,6 +24,18 @@ pub enum NmpcMode {
     Rti,
 }
 
+/// Which solver runs the SQP's QP subproblems of a horizon.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NmpcQpSolver {
+    /// `banded`: the banded interior-point method ([`QpSolver::Banded`](crate::sqp::QpSolver::Banded)),
+    /// which exploits the stage-wise structure of the horizon.
+    #[default]
+    Banded,
+    /// `clarabel`: Clarabel on the full sparse KKT system ([`QpSolver::Clarabel`](crate::sqp::QpSolver::Clarabel)).
+    Clarabel,
+}
+
 /// NMPC (Eqn. lo) and simulation settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -40,6 +52,9 @@ pub struct NmpcSettings {
     pub weight_terminal: f64,
     /// Solution mode.
     pub mode: NmpcMode,
+    /// QP solver of the SQP. Default `banded`; both give the same iterates up to the QP
+    /// tolerance.
+    pub qp_solver: NmpcQpSolver,
     /// Dynamic obstacles farther than this from the object centre at the start of a
     /// horizon are ignored by that horizon (m). Default `1e3` (all sensed).
     pub sensing_range_m: f64,
@@ -81,6 +96,7 @@ impl Default for NmpcSettings {
             weight_tracking: [0.01, 0.01],
             weight_terminal: 1e3,
             mode: NmpcMode::Converged,
+            qp_solver: NmpcQpSolver::Banded,
             sensing_range_m: 1e3,
             dynamic_avoidance: true,
             max_sqp_iterations: 15,

@@ -248,7 +248,6 @@ pub(crate) struct BandedQp {
     hdiag_max: f64,
     shift: f64,
     base_shift: f64,
-    solved: bool,
 }
 
 impl BandedQp {
@@ -371,7 +370,6 @@ impl BandedQp {
             hdiag_max: 0.0,
             shift: 0.0,
             base_shift: 0.0,
-            solved: false,
         }
     }
 
@@ -736,7 +734,6 @@ impl BandedQp {
 
     /// Runs the interior-point method to the relative tolerance `tol`.
     pub fn solve(&mut self, settings: &QpSettings, tol: f64) -> QpOutcome {
-        self.solved = false;
         let status = self.run(settings, tol);
         QpOutcome { status: status.0, iterations: status.1, rebuilds: 0 }
     }
@@ -749,7 +746,10 @@ impl BandedQp {
         }
         let bnorm = inf_norm(&self.b).max(inf_norm(&self.ub)).max(inf_norm(&self.lb));
         let cnorm = inf_norm(&self.c).max(if self.elastic { self.rho } else { 0.0 });
-        let mut best_status = SolverStatus::MaxIterations;
+        // reduced accuracy (Clarabel's AlmostSolved), accepted when the iteration stalls
+        let mut almost = false;
+        let mut prev_res = f64::INFINITY;
+        let mut stalled = 0;
         for iter in 0..settings.max_iter {
             self.residuals();
             let (gap, count) = self.complementarity();
@@ -767,11 +767,17 @@ impl BandedQp {
                 eprintln!("ipm {iter:3} pres {:.2e} dres {:.2e} gap {gap:.2e} obj {obj:.6e} |d| {dnorm:.2e} tol {tol_feas:.0e}", pres / pscale, dres / dscale);
             }
             if pres <= tol_feas * pscale && dres <= tol_feas * dscale && (gap <= tol_gap || gap <= tol_gap * obj.abs()) {
-                self.solved = true;
                 return (SolverStatus::Solved, iter);
             }
-            if pres <= 1e-6 * pscale && dres <= 1e-6 * dscale && (gap <= 1e-6 || gap <= 1e-6 * obj.abs()) {
-                best_status = SolverStatus::AlmostSolved;
+            almost = pres <= 1e-6 * pscale && dres <= 1e-6 * dscale && (gap <= 1e-6 || gap <= 1e-6 * obj.abs());
+            // normal-equation round-off can leave the residuals above a very tight tolerance
+            // while the gap keeps shrinking: stop once they no longer improve
+            let res = (pres / pscale).max(dres / dscale);
+            let gap_met = gap <= tol_gap || gap <= tol_gap * obj.abs();
+            stalled = if gap_met && res > 0.5 * prev_res { stalled + 1 } else { 0 };
+            prev_res = prev_res.min(res);
+            if almost && stalled >= 2 {
+                return (SolverStatus::AlmostSolved, iter);
             }
             if !self.elastic && self.infeasibility_certificate(tol_feas.max(1e-9)) {
                 return (SolverStatus::PrimalInfeasible, iter);
@@ -800,7 +806,8 @@ impl BandedQp {
             self.assemble(&winv);
             self.winv = winv;
             if self.factor().is_none() {
-                return (SolverStatus::NumericalError, iter);
+                let status = if almost { SolverStatus::AlmostSolved } else { SolverStatus::NumericalError };
+                return (status, iter);
             }
             // predictor
             for r in 0..self.m {
@@ -865,10 +872,8 @@ impl BandedQp {
                 }
             }
         }
-        if best_status == SolverStatus::AlmostSolved {
-            self.solved = true;
-        }
-        (best_status, settings.max_iter)
+        let status = if almost { SolverStatus::AlmostSolved } else { SolverStatus::MaxIterations };
+        (status, settings.max_iter)
     }
 
     fn quad_d(&mut self) -> f64 {
@@ -952,5 +957,69 @@ impl BandedQp {
 fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
     for (yi, xi) in y.iter_mut().zip(x) {
         *yi += a * xi;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Random symmetric positive definite band matrix (diagonally dominant) with an
+    /// envelope narrower than the band on some rows.
+    fn band_matrix(n: usize, bw: usize, seed: u64) -> (Vec<f64>, Vec<usize>, Vec<f64>) {
+        let mut state = seed;
+        let mut rnd = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        let w = bw + 1;
+        let first: Vec<usize> = (0..n).map(|i| i.saturating_sub(if i % 3 == 0 { bw / 2 } else { bw })).collect();
+        let mut dense = vec![0.0; n * n];
+        for i in 0..n {
+            for j in first[i]..i {
+                let v = rnd();
+                dense[i * n + j] = v;
+                dense[j * n + i] = v;
+            }
+        }
+        for i in 0..n {
+            let off: f64 = (0..n).filter(|&j| j != i).map(|j| dense[i * n + j].abs()).sum();
+            dense[i * n + i] = off + 0.5 + rnd().abs();
+        }
+        let mut band = vec![0.0; n * w];
+        for i in 0..n {
+            for j in first[i]..=i {
+                band[i * w + (j + bw - i)] = dense[i * n + j];
+            }
+        }
+        (band, first, dense)
+    }
+
+    #[test]
+    fn band_cholesky_solves_to_round_off() {
+        for (n, bw) in [(1, 0), (7, 2), (40, 9), (60, 35)] {
+            let bw = bw.min(n - 1);
+            let (band, first, dense) = band_matrix(n, bw, 7 + n as u64);
+            let mut chol = BandCholesky::new(n, bw, first);
+            chol.factor(&band, 0.0).expect("positive definite");
+            let rhs: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
+            let mut x = rhs.clone();
+            chol.solve(&mut x);
+            let mut mx = vec![0.0; n];
+            band_sym_mul(n, bw, &band, &x, &mut mx);
+            for i in 0..n {
+                let direct: f64 = (0..n).map(|j| dense[i * n + j] * x[j]).sum();
+                assert!((mx[i] - rhs[i]).abs() < 1e-12, "n {n} bw {bw}: residual {}", mx[i] - rhs[i]);
+                assert!((direct - rhs[i]).abs() < 1e-12, "n {n} bw {bw}: band storage disagrees with the matrix");
+            }
+        }
+    }
+
+    #[test]
+    fn band_cholesky_reports_an_indefinite_matrix() {
+        let (mut band, first, _) = band_matrix(20, 4, 3);
+        band[10 * 5 + 4] = -1.0; // a negative diagonal entry
+        let mut chol = BandCholesky::new(20, 4, first);
+        assert_eq!(chol.factor(&band, 0.0), Err(10));
     }
 }

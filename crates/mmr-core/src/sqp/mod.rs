@@ -1,5 +1,8 @@
 //! Sparse SQP (sequential quadratic programming) solver for smooth nonlinear programs,
-//! with convex QP subproblems solved by [Clarabel](clarabel).
+//! with convex QP subproblems solved by [Clarabel](clarabel) or, for problems without
+//! equality constraints whose rows couple only nearby variables (receding-horizon
+//! problems ordered stage by stage), by the banded interior-point method of this module
+//! ([`QpSolver`]).
 //!
 //! # Problem
 //! ```text
@@ -64,6 +67,18 @@
 //! iterate has a vanishing projected gradient of the l1 infeasibility
 //! (below [`SqpSettings::tol_infeasibility_stationarity`]), the solve stops with
 //! [`SqpStatus::LocallyInfeasible`].
+//!
+//! ## QP solvers
+//! [`QpSettings::solver`] chooses the QP solver. [`QpSolver::Clarabel`] (default) solves
+//! every QP above. [`QpSolver::Banded`] is a Mehrotra predictor-corrector interior-point
+//! method on the normal equations `H + Jᵀ D J` (slacks, multipliers and elastic
+//! variables eliminated row by row), factorised by a band Cholesky restricted to the
+//! matrix envelope: `O(n b²)` per iteration for half-bandwidth `b`, the cost of a Riccati
+//! recursion on a stage-wise problem. It detects an infeasible QP by a Farkas certificate
+//! (and treats a QP it cannot solve within `max_iter` the same way: the SQP then solves
+//! the always-feasible elastic QP), and reports `AlmostSolved` when round-off in the
+//! normal equations stops it short of a very tight tolerance. It rejects equality
+//! constraints with [`SqpError::InvalidSettings`] naming `qp.solver`.
 //!
 //! ## Termination (IPOPT-like scaling)
 //! With `s_max = 100`, `s_d = max(s_max, (‖λ‖₁+‖μ‖₁+‖z_l‖₁+‖z_u‖₁)/(m_eq+m_in+2n))/s_max` and

@@ -1,0 +1,338 @@
+//! The banded interior-point QP solver (`QpSolver::Banded`) against Clarabel: the same
+//! SQP solutions on stage-structured problems, infeasibility handling, clear errors.
+mod common;
+
+use mmr_core::sqp::{
+    check_derivatives, DerivativeCheckSettings, NlpProblem, PatternEntry, QpSettings, QpSolver, SqpError, SqpResult,
+    SqpSettings, SqpSolver, SqpStatus,
+};
+
+/// Deterministic pseudo-random numbers in [-1, 1) (64-bit LCG).
+struct Lcg(u64);
+
+impl Lcg {
+    fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    }
+}
+
+/// A stage-structured problem like an NMPC horizon: `N` stages of `b` variables,
+///
+/// ```text
+///   min Σ_k ½‖x_k - r_k‖² + ½ w ‖x_{k+1} - x_k‖²  (+ Σ c_j x_j⁴ in the nonlinear variant)
+///   s.t. a_kᵀ x_k <= c_k             (one stage row per stage and row seed)
+///        |x_{k+1,j} - x_{k,j}| <= δ  (rate rows, two per component)
+///        x_k,0² + x_k,1² <= R²        (nonlinear variant only)
+///        lower <= x <= upper, the first variable fixed
+/// ```
+///
+/// The optimum leans on many rows, because the reference `r_k` runs far outside them.
+struct Stages {
+    stages: usize,
+    b: usize,
+    w: f64,
+    delta: f64,
+    radius: Option<f64>,
+    quartic: f64,
+    reference: Vec<f64>,
+    rows: Vec<(usize, Vec<f64>, f64)>,
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+}
+
+impl Stages {
+    fn new(seed: u64, stages: usize, b: usize, nonlinear: bool) -> Self {
+        let mut rng = Lcg(seed);
+        let n = stages * b;
+        let reference = (0..n).map(|i| 3.0 * rng.next() + 0.1 * i as f64).collect();
+        let mut rows = Vec::new();
+        for k in 0..stages {
+            for _ in 0..3 {
+                let a: Vec<f64> = (0..b).map(|_| rng.next()).collect();
+                rows.push((k, a, 0.5 + rng.next().abs()));
+            }
+        }
+        let mut lower = vec![-2.0; n];
+        let mut upper = vec![f64::INFINITY; n];
+        for j in (0..n).step_by(3) {
+            upper[j] = 1.5;
+        }
+        lower[0] = 0.25;
+        upper[0] = 0.25;
+        Self {
+            stages,
+            b,
+            w: 2.0,
+            delta: 0.4,
+            radius: nonlinear.then_some(1.2),
+            quartic: if nonlinear { 0.05 } else { 0.0 },
+            reference,
+            rows,
+            lower,
+            upper,
+        }
+    }
+
+    fn n(&self) -> usize {
+        self.stages * self.b
+    }
+
+    fn rate_rows(&self) -> usize {
+        2 * (self.stages - 1) * self.b
+    }
+}
+
+impl NlpProblem for Stages {
+    fn num_variables(&self) -> usize {
+        self.n()
+    }
+    fn num_inequalities(&self) -> usize {
+        self.rows.len() + self.rate_rows() + if self.radius.is_some() { self.stages } else { 0 }
+    }
+    fn variable_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
+        lower.copy_from_slice(&self.lower);
+        upper.copy_from_slice(&self.upper);
+    }
+    fn objective(&self, x: &[f64]) -> f64 {
+        let b = self.b;
+        let mut f = 0.0;
+        for (i, (&xi, &ri)) in x.iter().zip(&self.reference).enumerate() {
+            f += 0.5 * (xi - ri).powi(2) + self.quartic * xi.powi(4);
+            if i + b < x.len() {
+                f += 0.5 * self.w * (x[i + b] - xi).powi(2);
+            }
+        }
+        f
+    }
+    fn gradient(&self, x: &[f64], g: &mut [f64]) {
+        let b = self.b;
+        for i in 0..x.len() {
+            g[i] = x[i] - self.reference[i] + 4.0 * self.quartic * x[i].powi(3);
+            if i + b < x.len() {
+                g[i] -= self.w * (x[i + b] - x[i]);
+            }
+            if i >= b {
+                g[i] += self.w * (x[i] - x[i - b]);
+            }
+        }
+    }
+    fn inequalities(&self, x: &[f64], h: &mut [f64]) {
+        let b = self.b;
+        let mut r = 0;
+        for (k, a, c) in &self.rows {
+            h[r] = a.iter().zip(&x[k * b..(k + 1) * b]).map(|(a, x)| a * x).sum::<f64>() - c;
+            r += 1;
+        }
+        for i in 0..x.len() - b {
+            h[r] = x[i + b] - x[i] - self.delta;
+            h[r + 1] = x[i] - x[i + b] - self.delta;
+            r += 2;
+        }
+        if let Some(rad) = self.radius {
+            for k in 0..self.stages {
+                h[r] = x[k * b].powi(2) + x[k * b + 1].powi(2) - rad * rad;
+                r += 1;
+            }
+        }
+    }
+    fn inequality_jacobian_pattern(&self) -> Vec<PatternEntry> {
+        let b = self.b;
+        let mut p = Vec::new();
+        let mut r = 0;
+        for (k, _, _) in &self.rows {
+            p.extend((0..b).map(|j| (r, k * b + j)));
+            r += 1;
+        }
+        for i in 0..self.n() - b {
+            p.extend([(r, i), (r, i + b), (r + 1, i), (r + 1, i + b)]);
+            r += 2;
+        }
+        if self.radius.is_some() {
+            for k in 0..self.stages {
+                p.extend([(r, k * b), (r, k * b + 1)]);
+                r += 1;
+            }
+        }
+        p
+    }
+    fn inequality_jacobian_values(&self, x: &[f64], v: &mut [f64]) {
+        let b = self.b;
+        let mut q = 0;
+        for (_, a, _) in &self.rows {
+            v[q..q + b].copy_from_slice(a);
+            q += b;
+        }
+        for _ in 0..self.n() - b {
+            v[q..q + 4].copy_from_slice(&[-1.0, 1.0, 1.0, -1.0]);
+            q += 4;
+        }
+        if self.radius.is_some() {
+            for k in 0..self.stages {
+                v[q] = 2.0 * x[k * b];
+                v[q + 1] = 2.0 * x[k * b + 1];
+                q += 2;
+            }
+        }
+    }
+    fn hessian_pattern(&self) -> Vec<PatternEntry> {
+        let b = self.b;
+        let mut p: Vec<PatternEntry> = (0..self.n()).map(|i| (i, i)).collect();
+        p.extend((0..self.n() - b).map(|i| (i + b, i)));
+        p
+    }
+    fn hessian_values(&self, x: &[f64], s: f64, _l: &[f64], mu: &[f64], v: &mut [f64]) {
+        let (b, n) = (self.b, self.n());
+        for i in 0..n {
+            let k = i / b;
+            let mut links = 0.0;
+            if i + b < n {
+                links += 1.0;
+            }
+            if i >= b {
+                links += 1.0;
+            }
+            v[i] = s * (1.0 + self.w * links + 12.0 * self.quartic * x[i].powi(2));
+            if self.radius.is_some() && i % b < 2 {
+                v[i] += 2.0 * mu[self.rows.len() + self.rate_rows() + k];
+            }
+        }
+        for i in 0..n - b {
+            v[n + i] = -s * self.w;
+        }
+    }
+}
+
+fn settings(solver: QpSolver) -> SqpSettings {
+    let verbose = std::env::var("SQP_VERBOSE").is_ok();
+    SqpSettings { qp: QpSettings { solver, verbose, ..QpSettings::default() }, verbose, ..SqpSettings::default() }
+}
+
+fn solve<P: NlpProblem>(p: &P, x0: &[f64], s: SqpSettings) -> SqpResult {
+    let mut solver = SqpSolver::new(p, s).expect("solver");
+    solver.solve(p, x0).expect("solve")
+}
+
+fn max_violation<P: NlpProblem>(p: &P, x: &[f64]) -> f64 {
+    let mut h = vec![0.0; p.num_inequalities()];
+    p.inequalities(x, &mut h);
+    let (mut lo, mut up) = (vec![0.0; x.len()], vec![0.0; x.len()]);
+    p.variable_bounds(&mut lo, &mut up);
+    let rows = h.iter().fold(0.0f64, |m, v| m.max(*v));
+    let bounds = x.iter().zip(lo.iter().zip(&up)).fold(0.0f64, |m, (x, (l, u))| m.max(l - x).max(x - u));
+    rows.max(bounds)
+}
+
+fn compare(p: &Stages, label: &str) {
+    let x0 = vec![0.25; p.n()];
+    let probe: Vec<f64> = (0..p.n()).map(|i| 0.3 * ((i * 7 % 11) as f64 / 11.0 - 0.5)).collect();
+    let rep = check_derivatives(p, &probe, &DerivativeCheckSettings::default()).expect("derivative check");
+    assert!(rep.passed(), "{label}: the test problem's derivatives are wrong: {rep:#?}");
+    let a = solve(p, &x0, settings(QpSolver::Clarabel));
+    let b = solve(p, &x0, settings(QpSolver::Banded));
+    assert_eq!(a.status, SqpStatus::Converged, "{label}: Clarabel {:?}", a.status);
+    assert_eq!(b.status, SqpStatus::Converged, "{label}: banded {:?}", b.status);
+    let active = {
+        let mut h = vec![0.0; p.num_inequalities()];
+        p.inequalities(&b.x, &mut h);
+        h.iter().filter(|v| **v > -1e-6).count()
+    };
+    assert!(active >= 5, "{label}: the test problem should have active rows, has {active}");
+    assert!(max_violation(p, &b.x) <= 1e-8, "{label}: banded solution violates by {}", max_violation(p, &b.x));
+    assert!(b.x[0] == 0.25, "{label}: the fixed variable moved to {}", b.x[0]);
+    let dx = a.x.iter().zip(&b.x).fold(0.0f64, |m, (u, v)| m.max((u - v).abs()));
+    assert!(dx <= 1e-5, "{label}: solutions differ by {dx:e}");
+    let df = (a.objective - b.objective).abs() / a.objective.abs().max(1.0);
+    assert!(df <= 1e-8, "{label}: objectives {} vs {}", a.objective, b.objective);
+    // (the multipliers themselves need not agree: the active rows of these random
+    // problems can be degenerate; `Converged` already checks each solver's KKT conditions)
+    let dm = a.multipliers.ineq.iter().zip(&b.multipliers.ineq).fold(0.0f64, |m, (u, v)| m.max((u - v).abs()));
+    eprintln!("{label}: {active} active rows, |dx| {dx:.1e}, |df| {df:.1e}, |dmu| {dm:.1e}, banded {} QPs", b.qp_solves);
+}
+
+#[test]
+fn stage_qps_match_clarabel() {
+    for seed in 1..=6 {
+        compare(&Stages::new(seed, 20, 4, false), &format!("QP seed {seed}"));
+    }
+}
+
+#[test]
+fn stage_nlps_match_clarabel() {
+    for seed in 11..=14 {
+        compare(&Stages::new(seed, 16, 5, true), &format!("NLP seed {seed}"));
+    }
+}
+
+#[test]
+fn hock_schittkowski_inequality_problems_with_the_banded_solver() {
+    for p in common::hs_set().into_iter().filter(|p| p.meq == 0) {
+        let res = solve(&p, &p.x0, settings(QpSolver::Banded));
+        assert_eq!(res.status, SqpStatus::Converged, "{}", p.name);
+        let err = (res.objective - p.fstar).abs() / p.fstar.abs().max(1.0);
+        assert!(err <= 1e-6, "{}: f = {} vs f* = {}", p.name, res.objective, p.fstar);
+    }
+}
+
+/// `x0 + x1 <= -1` and `x0 + x1 >= 1` through a nonlinear row: no feasible point. The
+/// banded QP must report its linearisation infeasible so that the SQP goes elastic and
+/// ends with `LocallyInfeasible`, as with Clarabel.
+struct Contradiction;
+
+impl NlpProblem for Contradiction {
+    fn num_variables(&self) -> usize {
+        2
+    }
+    fn num_inequalities(&self) -> usize {
+        2
+    }
+    fn objective(&self, x: &[f64]) -> f64 {
+        0.5 * (x[0] * x[0] + x[1] * x[1])
+    }
+    fn gradient(&self, x: &[f64], g: &mut [f64]) {
+        g.copy_from_slice(x);
+    }
+    fn inequalities(&self, x: &[f64], h: &mut [f64]) {
+        h[0] = x[0] + x[1] + 1.0;
+        h[1] = 1.0 - x[0] - x[1] + 0.1 * x[0] * x[0];
+    }
+    fn inequality_jacobian_pattern(&self) -> Vec<PatternEntry> {
+        vec![(0, 0), (0, 1), (1, 0), (1, 1)]
+    }
+    fn inequality_jacobian_values(&self, x: &[f64], v: &mut [f64]) {
+        v.copy_from_slice(&[1.0, 1.0, -1.0 + 0.2 * x[0], -1.0]);
+    }
+    fn hessian_pattern(&self) -> Vec<PatternEntry> {
+        vec![(0, 0), (1, 1)]
+    }
+    fn hessian_values(&self, _x: &[f64], s: f64, _l: &[f64], mu: &[f64], v: &mut [f64]) {
+        v[0] = s + 0.2 * mu[1];
+        v[1] = s;
+    }
+}
+
+#[test]
+fn infeasible_problem_is_reported_like_clarabel() {
+    let x0 = [0.3, -0.2];
+    let a = solve(&Contradiction, &x0, settings(QpSolver::Clarabel));
+    let b = solve(&Contradiction, &x0, settings(QpSolver::Banded));
+    assert_eq!(a.status, SqpStatus::LocallyInfeasible, "Clarabel: {:?}", a.status);
+    assert_eq!(b.status, SqpStatus::LocallyInfeasible, "banded: {:?}", b.status);
+    // both end at a least-infeasible point: the two rows' violations sum to their minimum
+    let viol = |x: &[f64]| {
+        let mut h = [0.0; 2];
+        Contradiction.inequalities(x, &mut h);
+        h[0].max(0.0) + h[1].max(0.0)
+    };
+    assert!((viol(&a.x) - viol(&b.x)).abs() <= 1e-4, "violations {} vs {}", viol(&a.x), viol(&b.x));
+}
+
+#[test]
+fn equality_constraints_are_rejected_with_a_named_setting() {
+    let p = common::hs7();
+    let err = SqpSolver::new(&p, settings(QpSolver::Banded)).and_then(|mut s| s.solve(&p, &p.x0).map(|_| ()));
+    match err {
+        Err(SqpError::InvalidSettings { name, .. }) => assert_eq!(name, "qp.solver"),
+        other => panic!("expected InvalidSettings for qp.solver, got {other:?}"),
+    }
+}
