@@ -3,6 +3,8 @@
 //! horizon's steady state); the warm horizon for team sizes 2 to 5 on the case-1 map and
 //! for 6, 8 and 10 on the scaling scenarios.
 //! And one `rti` horizon (one QP) on case 1 (n = 5) and on the hardware setup (n = 2).
+//! The warm case-1 horizon also runs with Clarabel as the QP solver, for the ratio to the
+//! default banded QP solver.
 //! Run: `cargo bench -p mmr-core --bench nmpc`.
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
@@ -71,6 +73,16 @@ fn bench(c: &mut Criterion) {
     });
     g.bench_function("second_horizon_warm", |b| {
         b.iter_batched(|| after_first_horizon(&case1), |(mut p, x, t)| p.plan(t, &x, &estimates(&case1, t)).map(|s| s.sqp_iterations), BatchSize::PerIteration)
+    });
+    // the same horizon with Clarabel as the QP solver (nmpc.qp_solver: clarabel)
+    let mut case1_clarabel = offline(None);
+    case1_clarabel.scenario.nmpc.qp_solver = mmr_core::nmpc::NmpcQpSolver::Clarabel;
+    g.bench_function("second_horizon_warm_clarabel", |b| {
+        b.iter_batched(
+            || after_first_horizon(&case1_clarabel),
+            |(mut p, x, t)| p.plan(t, &x, &estimates(&case1_clarabel, t)).map(|s| s.sqp_iterations),
+            BatchSize::PerIteration,
+        )
     });
     g.finish();
 

@@ -31,6 +31,10 @@ use super::qp::{BoundLayout, QpOutcome};
 use super::settings::QpSettings;
 use super::sparse::CscPattern;
 
+/// Smallest slack and multiplier of a warm start (measured on the case-1 NMPC: 1e-2
+/// saves a quarter of the interior-point iterations; 1e-1 and 1e-3 to 1e-4 save less).
+const WARM_START_MARGIN: f64 = 1e-2;
+
 /// Banded Cholesky factorisation `M = L Lᵀ` in row-wise band storage.
 #[derive(Clone, Debug)]
 pub(crate) struct BandCholesky {
@@ -245,6 +249,10 @@ pub(crate) struct BandedQp {
     work: Vec<f64>,
     band: Vec<f64>,
     chol: BandCholesky,
+    hint_z: Vec<f64>,
+    hint_zu: Vec<f64>,
+    hint_zl: Vec<f64>,
+    use_hint: bool,
     hdiag_max: f64,
     shift: f64,
     base_shift: f64,
@@ -367,6 +375,10 @@ impl BandedQp {
             work: z(n),
             band: z(n * w),
             chol: BandCholesky::new(n, bw, first),
+            hint_z: z(mineq),
+            hint_zu: z(nu),
+            hint_zl: z(nl),
+            use_hint: false,
             hdiag_max: 0.0,
             shift: 0.0,
             base_shift: 0.0,
@@ -387,6 +399,54 @@ impl BandedQp {
     pub fn set_q(&mut self, grad: &[f64], rho: f64) {
         self.c.copy_from_slice(grad);
         self.rho = rho;
+    }
+
+    /// Multiplier guess for the next solves (the SQP's current multipliers, `None` when it
+    /// has none): the interior point then starts at `d = 0` with the slacks of the current
+    /// point and these multipliers, both kept at least [`WARM_START_MARGIN`] from zero,
+    /// instead of Mehrotra's cold start. Successive SQP subproblems share most of their
+    /// active set, so this saves iterations.
+    pub fn set_dual_hint(&mut self, hint: Option<(&[f64], &[f64], &[f64])>) {
+        let Some((mu, zl, zu)) = hint else {
+            self.use_hint = false;
+            return;
+        };
+        self.hint_z.copy_from_slice(mu);
+        for (k, &j) in self.layout.upper.iter().enumerate() {
+            self.hint_zu[k] = zu[j];
+        }
+        for (k, &j) in self.layout.lower.iter().enumerate() {
+            self.hint_zl[k] = zl[j];
+        }
+        self.use_hint = true;
+    }
+
+    /// Warm start from the multiplier hint: `d = 0`, the slacks of the current point and
+    /// the hinted multipliers, each at least [`WARM_START_MARGIN`] (elastic slacks absorb
+    /// violated rows).
+    fn initialise_from_hint(&mut self) {
+        let th = WARM_START_MARGIN;
+        self.d.fill(0.0);
+        for r in 0..self.m {
+            let b = self.b[r];
+            if self.elastic {
+                self.t[r] = (-b).max(0.0) + th;
+                self.s[r] = b + self.t[r];
+                self.z[r] = self.hint_z[r].clamp(th, 0.5 * self.rho);
+                self.w[r] = (self.rho - self.z[r]).max(th);
+            } else {
+                self.s[r] = b.max(th);
+                self.z[r] = self.hint_z[r].max(th);
+            }
+        }
+        for k in 0..self.su.len() {
+            self.su[k] = self.ub[k].max(th);
+            self.zu[k] = self.hint_zu[k].max(th);
+        }
+        for k in 0..self.sl.len() {
+            self.sl[k] = (-self.lb[k]).max(th);
+            self.zl[k] = self.hint_zl[k].max(th);
+        }
     }
 
     /// Row constants `b = -h` and the bound box of the step, `lower - x <= d <= upper - x`.
@@ -741,7 +801,9 @@ impl BandedQp {
     fn run(&mut self, settings: &QpSettings, tol: f64) -> (SolverStatus, u32) {
         let tol_feas = tol.min(settings.tol_feas);
         let tol_gap = tol.min(settings.tol_gap_abs.max(settings.tol_gap_rel));
-        if !self.initialise() {
+        if self.use_hint {
+            self.initialise_from_hint();
+        } else if !self.initialise() {
             return (SolverStatus::NumericalError, 0);
         }
         let bnorm = inf_norm(&self.b).max(inf_norm(&self.ub)).max(inf_norm(&self.lb));

@@ -475,6 +475,14 @@ impl QpSubproblem {
         }
     }
 
+    /// Multiplier guess `(μ, z_lower, z_upper)` for the next solves, used by the banded
+    /// solver's start point (Clarabel, a homogeneous embedding, takes no warm start).
+    pub fn set_dual_hint(&mut self, hint: Option<(&[f64], &[f64], &[f64])>) {
+        if let Self::Banded(q) = self {
+            q.set_dual_hint(hint);
+        }
+    }
+
     pub fn slack_sum(&self) -> f64 {
         match self {
             Self::Clarabel(q) => q.slack_sum(),

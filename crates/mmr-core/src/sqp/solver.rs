@@ -65,6 +65,9 @@ pub struct SqpSolver {
     hist: MeritHistory,
     qp_tol: f64,
     slack_qp: Vec<f64>,
+    /// The multipliers are a guess worth warm-starting the QP from (a dual guess was
+    /// given, or a QP has been solved in this solve).
+    duals_known: bool,
 }
 
 /// Which QP produced the step.
@@ -151,6 +154,7 @@ impl SqpSolver {
             hsoc: z(mineq),
             qp_tol: f64::INFINITY,
             slack_qp: z(mineq),
+            duals_known: false,
         })
     }
 
@@ -315,7 +319,8 @@ impl SqpSolver {
                     break SqpStatus::HessianRegularizationFailed;
                 };
                 let viol0 = l1_violation(&self.g, &self.h);
-                self.qp_tol = qp_tolerance(&kkt, &s, have_duals || iter > 0);
+                self.duals_known = have_duals || iter > 0;
+                self.qp_tol = qp_tolerance(&kkt, &s, self.duals_known);
 
                 // ---- step (more regularisation while the QP is unbounded)
                 let mut bumps = 0;
@@ -538,6 +543,7 @@ impl SqpSolver {
         qp.set_jacobians(&self.jg_vals, &self.jh_vals);
         qp.set_q(&self.grad, 0.0);
         qp.set_b(&self.g, &self.h, &self.x, &self.lower, &self.upper);
+        qp.set_dual_hint(self.duals_known.then_some((&self.mu[..], &self.zl[..], &self.zu[..])));
         let out = qp.solve(&s.qp, Changed::ALL, self.qp_tol)?;
         *rebuilds += out.rebuilds;
         *qp_solves += 1;
@@ -586,6 +592,7 @@ impl SqpSolver {
         eqp.set_hessian(&self.hess.values);
         eqp.set_jacobians(&self.jg_vals, &self.jh_vals);
         eqp.set_b(&self.g, &self.h, &self.x, &self.lower, &self.upper);
+        eqp.set_dual_hint(self.duals_known.then_some((&self.mu[..], &self.zl[..], &self.zu[..])));
         let infeasible_stationary = self.infeasibility_stationary(s);
         let Some(eqp) = self.eqp.as_mut() else {
             return Ok(StepOutcome::Stop(SqpStatus::QpFailed(SolverStatus::Unsolved)));
