@@ -85,7 +85,16 @@ fn comparison_reaches_goal_and_avoidance_bites() {
     reaches_goal_and_avoidance_bites("comparison.yaml");
 }
 
-/// The slowest case (about 40 s in release on 2 cores: a few slow horizons).
+/// Six robots through the 1.5 m door A: the horizon that first asks for the door region
+/// needs the transition warm start (the plan node's formation shape); started from the
+/// old shape the SQP ends locally infeasible and the team stops at 24 s.
+#[test]
+fn scaling_n6_passes_door_a() {
+    let s = scenario("scaling/n6.yaml");
+    check_success(&s, &run(&s));
+}
+
+/// The slowest case (a few slow horizons).
 #[test]
 fn case3_two_obstacles_reaches_goal_and_avoidance_bites() {
     reaches_goal_and_avoidance_bites("case3.yaml");

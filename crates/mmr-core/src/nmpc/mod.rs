@@ -10,9 +10,12 @@
 //! * [`settings`]: the scenario's `nmpc:` section.
 //!
 //! [`NmpcPlanner`] owns one [`HorizonProblem`] and one [`SqpSolver`] (sparsity patterns and
-//! the Clarabel workspace are built once) and warm-starts every horizon from the previous
+//! the QP workspace are built once) and warm-starts every horizon from the previous
 //! solution shifted by the time elapsed since it was computed, with its multipliers
-//! shifted alike. Non-convergence is a [`HorizonStatus`], never an error.
+//! shifted alike. In `converged` mode, when a horizon first asks for the next free
+//! polygon, the warm start's formation shape (object orientation and arm joints) is
+//! blended towards that of the global plan's node between the two polygons (see
+//! `NmpcPlanner::plan`). Non-convergence is a [`HorizonStatus`], never an error.
 
 pub mod export;
 pub mod fallback;
@@ -121,6 +124,10 @@ pub struct NmpcPlanner {
     previous_multipliers: Option<Multipliers>,
     last_assigned: Vec<usize>,
     last_guess: Vec<Vec<f64>>,
+    /// Per path region `j >= 1`: `[psi, q_11, ..., q_n3]` of the plan's node between
+    /// regions `j - 1` and `j` (a formation that fits both), the shape the warm start takes
+    /// on when the horizon first asks for region `j`.
+    transition_shapes: Vec<Option<Vec<f64>>>,
 }
 
 impl NmpcPlanner {
@@ -138,6 +145,18 @@ impl NmpcPlanner {
         for &r in &plan.path_regions {
             let region = free.regions.get(r).ok_or_else(|| NmpcError::Plan(format!("path region {r} does not exist")))?;
             regions.push(region.normals.iter().copied().zip(region.offsets.iter().copied()).collect::<Vec<Face>>());
+        }
+        let mut transition_shapes = vec![None; regions.len()];
+        for (j, shape) in transition_shapes.iter_mut().enumerate().skip(1) {
+            if let Some(node) = plan.path.get(j).and_then(|&k| plan.nodes.get(k)) {
+                let x = node.configuration();
+                let l = model.layout();
+                let mut v = vec![x[l.psi()]];
+                for i in 0..model.n_robots() {
+                    v.extend([x[l.q1(i)], x[l.q2(i)], x[l.q3(i)]]);
+                }
+                *shape = Some(v);
+            }
         }
         let fmax = regions.iter().map(Vec::len).max().unwrap_or(0);
         let weights = Weights { input: s.weight_input, tracking: s.weight_tracking, terminal: s.weight_terminal };
@@ -183,6 +202,7 @@ impl NmpcPlanner {
             previous_multipliers: None,
             last_assigned: Vec::new(),
             last_guess: Vec::new(),
+            transition_shapes,
         })
     }
 
@@ -238,6 +258,9 @@ impl NmpcPlanner {
         let (guess, shift) = self.guess(t, x0);
         self.progress = polygons::progress(self.problem.model(), x0, &self.regions, self.progress, self.d_safe);
         let assigned = polygons::assign(self.problem.model(), &guess, &self.regions, self.progress, self.lookahead_steps, self.d_safe);
+        // converged mode: a new region gets the plan's transition shape in the warm start
+        // (rti keeps iterating on the previous plan, which a reshaped start would break)
+        let guess = if self.settings.mode == NmpcMode::Converged { self.shape_guess(guess, &assigned, shift)? } else { guess };
         for (k, &j) in assigned.iter().enumerate() {
             self.problem.set_polygon(k + 1, &self.regions[j])?;
         }
@@ -256,6 +279,41 @@ impl NmpcPlanner {
         let z0 = self.problem.decision_vector(&guess)?;
         self.last_guess = guess;
         Ok((z0, shift))
+    }
+
+    /// Transition warm start (converged mode). Where the horizon asks for a region for the
+    /// first time (the first step whose region is beyond the previous plan's for the same
+    /// instant) and the warm start does not fit it, the warm start takes on the shape
+    /// (`psi` and the arm joints) of the plan's node between that region and the one
+    /// before, which fits both: fully from that step on, blended linearly over the steps
+    /// before it; the object positions stay. Without it the SQP, started from the old
+    /// shape, can end in a locally infeasible point (scaling/n6 at door A: one base kept
+    /// 3 cm outside the door region).
+    fn shape_guess(&self, mut guess: Vec<Vec<f64>>, assigned: &[usize], shift: usize) -> Result<Vec<Vec<f64>>, NmpcError> {
+        let nh = guess.len();
+        let before: Vec<usize> = match &self.previous {
+            Some(p) if !p.regions.is_empty() => (0..nh).map(|k| p.regions[(k + shift).min(p.regions.len() - 1)]).collect(),
+            _ => vec![self.progress; nh],
+        };
+        let Some(k_switch) = (0..nh).find(|&k| assigned[k] > before[k]) else {
+            return Ok(guess);
+        };
+        let j = assigned[k_switch];
+        let Some(Some(shape)) = self.transition_shapes.get(j) else {
+            return Ok(guess);
+        };
+        if polygons::fits(self.problem.model(), &guess[k_switch], &self.regions[j], self.d_safe, false) {
+            return Ok(guess);
+        }
+        for (k, g) in guess.iter_mut().enumerate() {
+            let alpha = if k >= k_switch { 1.0 } else { (k + 1) as f64 / (k_switch + 1) as f64 };
+            let mut z = self.problem.reduce(g)?;
+            for (v, &target) in z[2..].iter_mut().zip(shape.iter()) {
+                *v += alpha * (target - *v);
+            }
+            *g = self.problem.expand(&z)?;
+        }
+        Ok(guess)
     }
 
     /// Plans one horizon at time `t` from the measured state `x0` (Eqn. lo). A usable
