@@ -37,7 +37,7 @@ fn nmpc(c: &mut Criterion) {
     let mut solver = SqpSolver::new(&p, SqpSettings { verbose, ..Default::default() }).unwrap();
     let res = solver.solve(&p, &x0).unwrap();
     eprintln!(
-        "nmpc cold: {:?}, {} iterations, {} QPs ({} Clarabel iterations), f = {:.6}, {:?}",
+        "nmpc cold: {:?}, {} iterations, {} QPs ({} QP iterations), f = {:.6}, {:?}",
         res.status, res.iterations, res.qp_solves, res.qp_iterations, res.objective, res.solve_time
     );
     assert_eq!(res.status, SqpStatus::Converged);
@@ -56,7 +56,7 @@ fn nmpc(c: &mut Criterion) {
     p2.ref_shift += p2.speed * p2.dt;
     let res2 = solver.solve_warm(&p2, &xs, &ms).unwrap();
     eprintln!(
-        "nmpc warm (shifted): {:?}, {} iterations, {} QPs ({} Clarabel iterations), rebuilds {}, {:?}",
+        "nmpc warm (shifted): {:?}, {} iterations, {} QPs ({} QP iterations), rebuilds {}, {:?}",
         res2.status, res2.iterations, res2.qp_solves, res2.qp_iterations, res2.qp_rebuilds, res2.solve_time
     );
     group.bench_function("warm_shifted", |b| b.iter(|| black_box(solver.solve_warm(&p2, &xs, &ms).unwrap().iterations)));

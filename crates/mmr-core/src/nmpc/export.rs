@@ -73,7 +73,7 @@ pub struct SolutionExport {
     pub status: String,
     /// SQP iterations.
     pub sqp_iterations: usize,
-    /// Clarabel interior-point iterations over all QPs.
+    /// QP interior-point iterations over all QPs (banded or Clarabel, `nmpc.qp_solver`).
     pub qp_iterations: usize,
     /// Max-norm constraint violation of the solution.
     pub infeasibility: f64,

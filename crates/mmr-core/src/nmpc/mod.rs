@@ -97,7 +97,8 @@ pub struct HorizonSolution {
     pub sqp_iterations: usize,
     /// QP subproblems solved (main, elastic and second-order-correction QPs).
     pub qp_solves: usize,
-    /// Clarabel interior-point iterations over all QPs of the horizon.
+    /// QP interior-point iterations over all QPs of the horizon (banded or Clarabel,
+    /// `nmpc.qp_solver`).
     pub qp_iterations: usize,
     /// Wall time of the SQP solve (s).
     pub solve_s: f64,

@@ -18,11 +18,20 @@
 //! stage-wise KKT system; the band form needs no knowledge of the stages beyond the
 //! variable order.
 //!
-//! A static regularisation `δ I` (with `δ` relative to the diagonal of `M`) keeps the
-//! factorisation defined when `H` is only semidefinite; one step of iterative refinement
-//! against the unregularised matrix removes its effect on the direction. Primal
-//! infeasibility is detected by a Farkas certificate read off the diverging row
-//! multipliers; it is what makes the SQP switch to its elastic QP.
+//! A static regularisation `δ I` (`δ = 1e-11 (1 + max H_ii)`, grown by 100 while a pivot
+//! fails) keeps the factorisation defined when `H` is only semidefinite; when it had to
+//! grow, iterative refinement against the unshifted matrix removes its effect on the
+//! direction. The elimination runs only over the matrix envelope (the first structural
+//! column of every row), so the zeros at the start of each band row cost nothing.
+//!
+//! The first QP of an SQP solve starts from Mehrotra's least-squares point; later ones
+//! (and every QP of a solve given a dual guess) start from `d = 0` with the current
+//! slacks and the SQP's multipliers ([`BandedQp::set_dual_hint`]), which saves a quarter
+//! of the iterations on the NMPC. Primal infeasibility is detected by a Farkas
+//! certificate read off the diverging row multipliers; it is what makes the SQP switch to
+//! its elastic QP. Round-off in the normal equations can stop the residuals short of a
+//! very tight tolerance: the solve then ends `AlmostSolved` (1e-6 relative) instead of
+//! running to the iteration limit.
 
 use clarabel::solver::SolverStatus;
 
@@ -723,7 +732,7 @@ impl BandedQp {
         if self.factor().is_none() {
             return false;
         }
-        // rhs = -c + Aᵀ b + ub - lb... (bounds as rows e_j d <= ub, -e_j d <= -lb)
+        // rhs = -c + Aᵀ b + ub + lb (the bounds as rows e_j d <= ub and -e_j d <= -lb)
         for j in 0..self.n {
             self.rhs[j] = -self.c[j];
         }

@@ -1,4 +1,5 @@
-//! Clarabel wrapper for the QP subproblems.
+//! The QP subproblems: the Clarabel wrapper, and the dispatch to it or to the banded
+//! solver ([`super::banded`]).
 //!
 //! Clarabel solves `min ½ yᵀPy + qᵀy  s.t.  A y + s = b, s ∈ K`. The SQP step QP in the
 //! variable `d` has the rows (top to bottom)

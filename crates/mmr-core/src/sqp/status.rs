@@ -98,7 +98,7 @@ pub struct SqpResult {
     pub iterations: usize,
     /// Number of QP subproblems solved by Clarabel (main, elastic and SOC QPs).
     pub qp_solves: usize,
-    /// Total Clarabel interior-point iterations.
+    /// Total interior-point iterations of the QP solver (Clarabel or banded).
     pub qp_iterations: usize,
     /// Number of Clarabel solver constructions during this solve (0 when the solver kept
     /// from an earlier solve could be reused).
