@@ -336,3 +336,52 @@ fn equality_constraints_are_rejected_with_a_named_setting() {
         other => panic!("expected InvalidSettings for qp.solver, got {other:?}"),
     }
 }
+
+/// 8000 variables and one row coupling the first and the last: the band would be dense.
+struct WideRow;
+
+impl NlpProblem for WideRow {
+    fn num_variables(&self) -> usize {
+        8000
+    }
+    fn num_inequalities(&self) -> usize {
+        1
+    }
+    fn objective(&self, x: &[f64]) -> f64 {
+        0.5 * x.iter().map(|v| v * v).sum::<f64>()
+    }
+    fn gradient(&self, x: &[f64], g: &mut [f64]) {
+        g.copy_from_slice(x);
+    }
+    fn inequalities(&self, x: &[f64], h: &mut [f64]) {
+        h[0] = 1.0 - x[0] - x[7999];
+    }
+    fn inequality_jacobian_pattern(&self) -> Vec<PatternEntry> {
+        vec![(0, 0), (0, 7999)]
+    }
+    fn inequality_jacobian_values(&self, _x: &[f64], v: &mut [f64]) {
+        v.copy_from_slice(&[-1.0, -1.0]);
+    }
+    fn hessian_pattern(&self) -> Vec<PatternEntry> {
+        (0..8000).map(|i| (i, i)).collect()
+    }
+    fn hessian_values(&self, _x: &[f64], s: f64, _l: &[f64], _m: &[f64], v: &mut [f64]) {
+        v.fill(s);
+    }
+}
+
+#[test]
+fn a_too_wide_band_is_rejected_and_clarabel_solves_it() {
+    let x0 = vec![0.0; 8000];
+    let mut solver = SqpSolver::new(&WideRow, settings(QpSolver::Banded)).expect("solver");
+    match solver.solve(&WideRow, &x0) {
+        Err(SqpError::InvalidSettings { name, reason }) => {
+            assert_eq!(name, "qp.solver");
+            assert!(reason.contains("5e7"), "{reason}");
+        }
+        other => panic!("expected InvalidSettings for qp.solver, got {other:?}"),
+    }
+    let res = solve(&WideRow, &x0, settings(QpSolver::Clarabel));
+    assert_eq!(res.status, SqpStatus::Converged);
+    assert!((res.x[0] - 0.5).abs() < 1e-6 && (res.x[7999] - 0.5).abs() < 1e-6);
+}

@@ -28,6 +28,9 @@ use super::settings::{QpSettings, QpSolver};
 use super::sparse::CscPattern;
 use super::status::SqpError;
 
+/// Largest band matrix (`n x (bandwidth + 1)` entries, 400 MB) the banded QP solver builds.
+const MAX_BAND_ENTRIES: usize = 50_000_000;
+
 /// Magnitude from which a bound counts as infinite.
 pub(crate) const INF_BOUND: f64 = 1e20;
 
@@ -425,6 +428,12 @@ impl QpSubproblem {
                     });
                 }
                 let bw = bandwidth(jh_pattern, mineq, hess_pattern).min(n.saturating_sub(1));
+                if n.saturating_mul(bw + 1) > MAX_BAND_ENTRIES {
+                    return Err(SqpError::InvalidSettings {
+                        name: "qp.solver",
+                        reason: "the banded QP solver's band matrix (variables x bandwidth) would exceed 5e7 entries: order the variables stage by stage or use QpSolver::Clarabel",
+                    });
+                }
                 Ok(Self::Banded(Box::new(BandedQp::new(n, mineq, layout, jh_pattern, hess_pattern, bw, elastic))))
             }
         }
