@@ -120,7 +120,7 @@ pub struct NmpcPlanner {
     d_safe: f64,
     tc: f64,
     execution_steps: usize,
-    lookahead_steps: usize,
+    switch_step: usize,
     previous: Option<HorizonSolution>,
     previous_multipliers: Option<Multipliers>,
     last_assigned: Vec<usize>,
@@ -195,7 +195,7 @@ impl NmpcPlanner {
             progress,
             reference,
             execution_steps: s.execution_steps(tc),
-            lookahead_steps: s.lookahead_steps(tc),
+            switch_step: s.switch_step(tc),
             settings: s,
             d_safe: scenario.planner.d_safe_m,
             tc,
@@ -258,7 +258,7 @@ impl NmpcPlanner {
         let nh = self.problem.steps();
         let (guess, shift) = self.guess(t, x0);
         self.progress = polygons::progress(self.problem.model(), x0, &self.regions, self.progress, self.d_safe);
-        let assigned = polygons::assign(self.problem.model(), &guess, &self.regions, self.progress, self.lookahead_steps, self.d_safe);
+        let assigned = polygons::assign(self.problem.model(), &guess, &self.regions, self.progress, self.switch_step, self.d_safe);
         // converged mode: a new region gets the plan's transition shape in the warm start
         // (rti keeps iterating on the previous plan, which a reshaped start would break)
         let guess = if self.settings.mode == NmpcMode::Converged { self.shape_guess(guess, &assigned, shift)? } else { guess };

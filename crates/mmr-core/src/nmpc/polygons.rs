@@ -10,14 +10,18 @@
 //! 2. **Per step** `k = 1..=Nh`, from the warm-start prediction `X^k` (the previous
 //!    solution shifted by `Te`, or `X^0` held on the first horizon): `j_k = j_{k-1} + 1`
 //!    if the predicted formation lies wholly in `R_{j_{k-1}+1}`, or if `k >= k_switch`
-//!    (= the steps executed per horizon, `Te / Tc`) and the predicted *object circle* lies
-//!    in `R_{j_{k-1}+1}` with `d_safe`; otherwise `j_k = j_{k-1}`.
+//!    and the predicted *object circle* lies in `R_{j_{k-1}+1}` with `d_safe`; otherwise
+//!    `j_k = j_{k-1}`. `k_switch` is `Te / Tc` (the steps executed per horizon) in
+//!    `converged` mode and `N_h` (the last step) in `rti` mode
+//!    ([`NmpcSettings::switch_step`](super::NmpcSettings::switch_step)).
 //!
 //! The first condition keeps the warm start feasible whenever the formation already fits;
 //! the second lets the planner ask for the next region only beyond the part that will be
 //! executed, so the solver has at least `Th - Te` seconds to reshape the formation (turn
 //! the arms to pass a door) and a failed solve never leaves an unreachable constraint in
-//! the executed part. Indices never decrease along the horizon or between horizons, so a
+//! the executed part. In `rti` mode, where one iteration per `Tc` must keep the first
+//! steps feasible, the next region's rows enter only at the last step and come closer
+//! only through the first condition. Indices never decrease along the horizon or between horizons, so a
 //! formation that lags the reference keeps its current polygon, and one that leads gets
 //! the next polygon as soon as it fits.
 

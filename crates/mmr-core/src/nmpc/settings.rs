@@ -129,10 +129,25 @@ impl NmpcSettings {
         }
     }
 
-    /// `round(Te / Tc)`: the steps executed per horizon in `converged` mode, and in both
-    /// modes the first step at which the polygon rule may ask for the next region.
+    /// `round(Te / Tc)`: the steps executed per horizon in `converged` mode.
     pub fn lookahead_steps(&self, step_s: f64) -> usize {
         (self.execution_s / step_s).round().max(1.0) as usize
+    }
+
+    /// `k_switch` of the polygon rule ([`polygons`](super::polygons)): the first step at
+    /// which a horizon may ask for the next region because the predicted *object circle*
+    /// fits it. `converged`: [`Self::lookahead_steps`], just beyond the executed part.
+    /// `rti`: `N_h`, the last step only; the switch then comes closer only where the
+    /// predicted formation fits the next region wholly, so the rows of the steps a single
+    /// iteration must keep feasible change only in ways the warm start already satisfies.
+    /// (With `k_switch = Te / Tc` the next region's rows enter 2 s ahead with a violation
+    /// of about 0.25 m on case 1 that single iterations never remove, and the team
+    /// stopped at door A.)
+    pub fn switch_step(&self, step_s: f64) -> usize {
+        match self.mode {
+            NmpcMode::Rti => self.steps(step_s),
+            NmpcMode::Converged => self.lookahead_steps(step_s),
+        }
     }
 
     /// Checks ranges; `step_s` is `Tc`.
