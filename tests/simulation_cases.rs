@@ -100,10 +100,8 @@ fn case3_two_obstacles_reaches_goal_and_avoidance_bites() {
     reaches_goal_and_avoidance_bites("case3.yaml");
 }
 
-/// `rti` mode (one QP per replanning, every Tc) on the scenarios where it reaches the goal:
-/// the same safety checks as `converged`, a replanning every step, and the avoidance
-/// still bites. (On case 1, 2 and 3 it stops in or just behind door A: see
-/// scenarios/README.md.)
+/// `rti` mode (one QP per replanning, every Tc): the same safety checks as `converged`, a
+/// replanning every step, and the avoidance still bites.
 fn rti_reaches_goal_and_avoidance_bites(file: &str) {
     let mut s = scenario(file);
     s.nmpc.mode = mmr_core::nmpc::NmpcMode::Rti;
@@ -124,6 +122,24 @@ fn rti_hardware_2mmr_reaches_goal_and_avoidance_bites() {
 #[test]
 fn rti_comparison_reaches_goal_and_avoidance_bites() {
     rti_reaches_goal_and_avoidance_bites("comparison.yaml");
+}
+
+/// Through the 1.5 m door A and the 1.85 m door B with one QP per replanning: this needs
+/// the rti polygon rule (the next polygon enters at the horizon's last step); with the
+/// converged mode's switch step the team stopped at door A after 27 s.
+#[test]
+fn rti_case1_reaches_goal_and_avoidance_bites() {
+    rti_reaches_goal_and_avoidance_bites("case1.yaml");
+}
+
+#[test]
+fn rti_case2_reaches_goal_and_avoidance_bites() {
+    rti_reaches_goal_and_avoidance_bites("case2.yaml");
+}
+
+#[test]
+fn rti_case3_reaches_goal_and_avoidance_bites() {
+    rti_reaches_goal_and_avoidance_bites("case3.yaml");
 }
 
 /// The banded QP solver (the NMPC default) and Clarabel drive the same closed loop: both
