@@ -12,7 +12,9 @@ use serde::{Deserialize, Serialize};
 #[serde(rename_all = "snake_case")]
 pub enum NmpcMode {
     /// `converged`: the SQP (Gauss-Newton) solves Eqn. lo to the KKT tolerance `tol_kkt`
-    /// (at most `max_sqp_iterations`) every `Te`, as the paper does.
+    /// (at most `max_sqp_iterations`) every `Te`, as the paper does. Where a horizon first
+    /// asks for the next free polygon, its warm start takes on the formation shape of the
+    /// plan's node between the two polygons.
     #[default]
     Converged,
     /// `rti`, real-time iteration: one SQP iteration (one QP and its line search) per
@@ -20,7 +22,8 @@ pub enum NmpcMode {
     /// the iterates converge over time while the plan is always fresh. The first horizon
     /// is solved as in `converged`. A plan is executed when its first
     /// `max_failed_horizons` steps (what a fallback may execute) violate no constraint by
-    /// more than `rti_feasibility_tolerance`.
+    /// more than `rti_feasibility_tolerance`. The next free polygon enters a horizon at its
+    /// last step ([`NmpcSettings::switch_step`]).
     Rti,
 }
 
