@@ -147,21 +147,16 @@ impl NmpcPlanner {
             let region = free.regions.get(r).ok_or_else(|| NmpcError::Plan(format!("path region {r} does not exist")))?;
             regions.push(region.normals.iter().copied().zip(region.offsets.iter().copied()).collect::<Vec<Face>>());
         }
-        let mut transition_shapes = vec![None; regions.len()];
-        for (j, shape) in transition_shapes.iter_mut().enumerate().skip(1) {
-            if let Some(node) = plan.path.get(j).and_then(|&k| plan.nodes.get(k)) {
-                let x = node.configuration();
-                let l = model.layout();
-                let mut v = vec![x[l.psi()]];
-                for i in 0..model.n_robots() {
-                    v.extend([x[l.q1(i)], x[l.q2(i)], x[l.q3(i)]]);
-                }
-                *shape = Some(v);
-            }
-        }
         let fmax = regions.iter().map(Vec::len).max().unwrap_or(0);
         let weights = Weights { input: s.weight_input, tracking: s.weight_tracking, terminal: s.weight_terminal };
         let problem = HorizonProblem::new(model, nh, tc, fmax, scenario.dynamic_obstacles.len(), scenario.planner.d_safe_m, scenario.planner.d_safe_dyn_m, weights, x0)?;
+        let mut transition_shapes = vec![None; regions.len()];
+        for (j, shape) in transition_shapes.iter_mut().enumerate().skip(1) {
+            if let Some(node) = plan.path.get(j).and_then(|&k| plan.nodes.get(k)) {
+                // [psi, q_11, ..., q_n3]: the reduced step without the object position
+                *shape = Some(problem.reduce(&node.configuration())?.split_off(2));
+            }
+        }
         let settings = SqpSettings {
             max_iterations: s.max_sqp_iterations,
             tol_stationarity: s.tol_kkt,
@@ -291,23 +286,23 @@ impl NmpcPlanner {
     /// shape, can end in a locally infeasible point (scaling/n6 at door A: one base kept
     /// 3 cm outside the door region).
     fn shape_guess(&self, mut guess: Vec<Vec<f64>>, assigned: &[usize], shift: usize) -> Result<Vec<Vec<f64>>, NmpcError> {
-        let nh = guess.len();
-        let before: Vec<usize> = match &self.previous {
-            Some(p) if !p.regions.is_empty() => (0..nh).map(|k| p.regions[(k + shift).min(p.regions.len() - 1)]).collect(),
-            _ => vec![self.progress; nh],
+        // the region the previous plan had for the instant of step k
+        let before = |k: usize| match &self.previous {
+            Some(p) if !p.regions.is_empty() => p.regions[(k + shift).min(p.regions.len() - 1)],
+            _ => self.progress,
         };
-        let Some(k_switch) = (0..nh).find(|&k| assigned[k] > before[k]) else {
+        let Some(k_new) = (0..guess.len()).find(|&k| assigned[k] > before(k)) else {
             return Ok(guess);
         };
-        let j = assigned[k_switch];
+        let j = assigned[k_new];
         let Some(Some(shape)) = self.transition_shapes.get(j) else {
             return Ok(guess);
         };
-        if polygons::fits(self.problem.model(), &guess[k_switch], &self.regions[j], self.d_safe, false) {
+        if polygons::fits(self.problem.model(), &guess[k_new], &self.regions[j], self.d_safe, false) {
             return Ok(guess);
         }
         for (k, g) in guess.iter_mut().enumerate() {
-            let alpha = if k >= k_switch { 1.0 } else { (k + 1) as f64 / (k_switch + 1) as f64 };
+            let alpha = if k >= k_new { 1.0 } else { (k + 1) as f64 / (k_new + 1) as f64 };
             let mut z = self.problem.reduce(g)?;
             for (v, &target) in z[2..].iter_mut().zip(shape.iter()) {
                 *v += alpha * (target - *v);

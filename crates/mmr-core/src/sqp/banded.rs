@@ -207,8 +207,7 @@ pub(crate) struct BandedQp {
     cols: Vec<usize>,
     vals: Vec<f64>,
     jh_slot: Vec<usize>,
-    // H (upper CSC pattern order) -> band index of its lower mirror
-    h_band: Vec<usize>,
+    // H entries (upper CSC pattern order) as their lower-triangle `(row, col)`
     h_ij: Vec<(usize, usize)>,
     h_vals: Vec<f64>,
     // problem vectors
@@ -278,37 +277,20 @@ impl BandedQp {
         bw: usize,
         elastic: bool,
     ) -> Self {
-        // CSR of A with duplicates merged
-        let mut entries: Vec<(usize, usize)> = jh_pattern.to_vec();
-        entries.sort_unstable();
-        entries.dedup();
-        let mut row_ptr = vec![0usize; mineq + 1];
-        for &(r, _) in &entries {
-            row_ptr[r + 1] += 1;
-        }
-        for r in 0..mineq {
-            row_ptr[r + 1] += row_ptr[r];
-        }
-        let cols: Vec<usize> = entries.iter().map(|&(_, c)| c).collect();
-        let jh_slot = jh_pattern
-            .iter()
-            .map(|e| entries.binary_search(e).unwrap_or(0))
-            .collect();
+        // CSR of A (duplicates merged) = CSC of Aᵀ
+        let transposed: Vec<PatternEntry> = jh_pattern.iter().map(|&(r, c)| (c, r)).collect();
+        let csr = CscPattern::from_entries(n, mineq, &transposed);
+        let jh_slot = csr.positions(&transposed);
+        let (row_ptr, cols) = (csr.colptr, csr.rowval);
         let w = bw + 1;
-        let mut h_band = Vec::with_capacity(hess_pattern.rowval.len());
+        // H entries in band storage, and the envelope: the first column of each row of
+        // H + AᵀA (and the diagonal)
         let mut h_ij = Vec::with_capacity(hess_pattern.rowval.len());
-        for c in 0..hess_pattern.ncols {
-            for &r in &hess_pattern.rowval[hess_pattern.colptr[c]..hess_pattern.colptr[c + 1]] {
-                let (i, j) = (r.max(c), r.min(c));
-                h_band.push(i * w + (j + bw - i));
-                h_ij.push((i, j));
-            }
-        }
-        // envelope: first column of each row of H + AᵀA (and the diagonal)
         let mut first: Vec<usize> = (0..n).collect();
         for c in 0..hess_pattern.ncols {
             for &r in &hess_pattern.rowval[hess_pattern.colptr[c]..hess_pattern.colptr[c + 1]] {
                 let (i, j) = (r.max(c), r.min(c));
+                h_ij.push((i, j));
                 first[i] = first[i].min(j);
             }
         }
@@ -338,8 +320,7 @@ impl BandedQp {
             row_ptr,
             cols,
             jh_slot,
-            h_vals: z(h_band.len()),
-            h_band,
+            h_vals: z(h_ij.len()),
             h_ij,
             c: z(n),
             rho: 0.0,
@@ -512,8 +493,8 @@ impl BandedQp {
         let bw = self.bw;
         let w = bw + 1;
         self.band.fill(0.0);
-        for (&bi, &hv) in self.h_band.iter().zip(&self.h_vals) {
-            self.band[bi] += hv;
+        for (&(i, j), &hv) in self.h_ij.iter().zip(&self.h_vals) {
+            self.band[i * w + (j + bw - i)] += hv;
         }
         self.hdiag_max = (0..self.n).fold(0.0f64, |m, i| m.max(self.band[i * w + bw].abs()));
         for r in 0..self.m {

@@ -53,7 +53,8 @@
 //! non-finite value are treated as having infinite merit.
 //!
 //! ## Elastic mode and local infeasibility
-//! If Clarabel reports the QP primal infeasible (inconsistent linearisation), the elastic
+//! If the QP solver reports the QP primal infeasible (inconsistent linearisation), or ends
+//! at its iteration limit (an infeasible QP need not produce a certificate), the elastic
 //! QP is solved instead:
 //! ```text
 //!   min ½ dᵀB d + ∇fᵀd + ρₑ(1ᵀp + 1ᵀn + 1ᵀt)
@@ -75,8 +76,7 @@
 //! variables eliminated row by row), factorised by a band Cholesky restricted to the
 //! matrix envelope: `O(n b²)` per iteration for half-bandwidth `b`, the cost of a Riccati
 //! recursion on a stage-wise problem. It detects an infeasible QP by a Farkas certificate
-//! (and treats a QP it cannot solve within `max_iter` the same way: the SQP then solves
-//! the always-feasible elastic QP), and reports `AlmostSolved` when round-off in the
+//! and reports `AlmostSolved` when round-off in the
 //! normal equations stops it short of a very tight tolerance. It rejects equality
 //! constraints with [`SqpError::InvalidSettings`] naming `qp.solver`.
 //!

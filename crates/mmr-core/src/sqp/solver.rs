@@ -8,7 +8,7 @@ use super::hessian::HessianWorkspace;
 use super::merit::{l1_violation, max_violation, MeritHistory};
 use super::problem::{NlpProblem, PatternEntry};
 use super::qp::{BoundLayout, Changed, QpSubproblem, INF_BOUND};
-use super::settings::{HessianMode, QpSolver, SqpSettings};
+use super::settings::{HessianMode, SqpSettings};
 use super::sparse::{first_non_finite, mat_t_vec, mat_vec, norm_inf, validate_pattern};
 use super::status::{IterationRecord, KktResiduals, Multipliers, SqpError, SqpResult, SqpStatus};
 
@@ -557,9 +557,10 @@ impl SqpSolver {
             SolverStatus::DualInfeasible | SolverStatus::AlmostDualInfeasible => {
                 return Ok(StepOutcome::Unbounded);
             }
-            // the banded solver has no infeasibility certificate for every infeasible QP:
-            // one that does not converge gets the elastic QP, which is always feasible
-            SolverStatus::MaxIterations if s.qp.solver == QpSolver::Banded => {
+            // an infeasible QP need not end with a certificate (the banded solver's Farkas
+            // test may not fire before max_iter): a QP that does not converge gets the
+            // elastic QP, which is always feasible
+            SolverStatus::MaxIterations => {
                 return self.elastic_step(s, rho, viol0, rebuilds, qp_solves, qp_iters);
             }
             st => return Ok(StepOutcome::Stop(SqpStatus::QpFailed(st))),
