@@ -39,6 +39,8 @@ struct Stages {
     rows: Vec<(usize, Vec<f64>, f64)>,
     lower: Vec<f64>,
     upper: Vec<f64>,
+    /// Elimination order handed to the banded solver (`None`: the variables' own).
+    order: Option<Vec<usize>>,
 }
 
 impl Stages {
@@ -71,7 +73,15 @@ impl Stages {
             rows,
             lower,
             upper,
+            order: None,
         }
+    }
+
+    /// The same problem with each stage's variables eliminated in reverse order.
+    fn reversed_within_stages(mut self) -> Self {
+        let b = self.b;
+        self.order = Some((0..self.stages).flat_map(|k| (0..b).rev().map(move |j| k * b + j)).collect());
+        self
     }
 
     fn n(&self) -> usize {
@@ -84,6 +94,9 @@ impl Stages {
 }
 
 impl NlpProblem for Stages {
+    fn elimination_order(&self) -> Option<Vec<usize>> {
+        self.order.clone()
+    }
     fn num_variables(&self) -> usize {
         self.n()
     }
@@ -265,6 +278,41 @@ fn stage_nlps_match_clarabel() {
 }
 
 #[test]
+fn an_elimination_order_changes_nothing_but_the_factorisation() {
+    for seed in [2, 5] {
+        compare(&Stages::new(seed, 20, 4, false).reversed_within_stages(), &format!("reordered QP seed {seed}"));
+    }
+    compare(&Stages::new(12, 16, 5, true).reversed_within_stages(), "reordered NLP seed 12");
+    // and the same iterates as without it, up to round-off
+    let (plain, reordered) = (Stages::new(13, 16, 5, true), Stages::new(13, 16, 5, true).reversed_within_stages());
+    let x0 = vec![0.25; plain.n()];
+    let a = solve(&plain, &x0, settings(QpSolver::Banded));
+    let b = solve(&reordered, &x0, settings(QpSolver::Banded));
+    assert_eq!(a.iterations, b.iterations, "the order changed the SQP's path");
+    let dx = a.x.iter().zip(&b.x).fold(0.0f64, |m, (u, v)| m.max((u - v).abs()));
+    assert!(dx <= 1e-8, "the order moved the solution by {dx:e}");
+}
+
+#[test]
+fn an_invalid_elimination_order_is_rejected() {
+    let cases: [(Vec<usize>, &str); 3] = [
+        ((0..79).collect(), "79 entries"),
+        ((0..80).map(|i| if i == 7 { 3 } else { i }).collect(), "variable 3 appears twice"),
+        ((0..80).map(|i| if i == 0 { 80 } else { i }).collect(), "entry 0 is variable 80"),
+    ];
+    for (order, expected) in cases {
+        let mut p = Stages::new(1, 20, 4, false);
+        p.order = Some(order);
+        match SqpSolver::new(&p, settings(QpSolver::Banded)) {
+            Err(e @ SqpError::InvalidEliminationOrder { n: 80, .. }) => {
+                assert!(e.to_string().contains(expected), "{e} should say {expected}")
+            }
+            other => panic!("expected InvalidEliminationOrder, got {:?}", other.err()),
+        }
+    }
+}
+
+#[test]
 fn hock_schittkowski_inequality_problems_with_the_banded_solver() {
     for p in common::hs_set().into_iter().filter(|p| p.meq == 0) {
         let res = solve(&p, &p.x0, settings(QpSolver::Banded));
@@ -337,10 +385,16 @@ fn equality_constraints_are_rejected_with_a_named_setting() {
     }
 }
 
-/// 8000 variables and one row coupling the first and the last: the band would be dense.
-struct WideRow;
+/// 8000 variables and one row coupling the first and the last: the band would be dense,
+/// unless the elimination order puts the two side by side.
+struct WideRow {
+    order: Option<Vec<usize>>,
+}
 
 impl NlpProblem for WideRow {
+    fn elimination_order(&self) -> Option<Vec<usize>> {
+        self.order.clone()
+    }
     fn num_variables(&self) -> usize {
         8000
     }
@@ -373,15 +427,22 @@ impl NlpProblem for WideRow {
 #[test]
 fn a_too_wide_band_is_rejected_and_clarabel_solves_it() {
     let x0 = vec![0.0; 8000];
-    let mut solver = SqpSolver::new(&WideRow, settings(QpSolver::Banded)).expect("solver");
-    match solver.solve(&WideRow, &x0) {
+    let wide = WideRow { order: None };
+    let mut solver = SqpSolver::new(&wide, settings(QpSolver::Banded)).expect("solver");
+    match solver.solve(&wide, &x0) {
         Err(SqpError::InvalidSettings { name, reason }) => {
             assert_eq!(name, "qp.solver");
             assert!(reason.contains("5e7"), "{reason}");
         }
         other => panic!("expected InvalidSettings for qp.solver, got {other:?}"),
     }
-    let res = solve(&WideRow, &x0, settings(QpSolver::Clarabel));
+    let res = solve(&wide, &x0, settings(QpSolver::Clarabel));
     assert_eq!(res.status, SqpStatus::Converged);
     assert!((res.x[0] - 0.5).abs() < 1e-6 && (res.x[7999] - 0.5).abs() < 1e-6);
+    // eliminating variable 7999 right after variable 0 makes the band one wide
+    let ordered = WideRow { order: Some([0, 7999].into_iter().chain(1..7999).collect()) };
+    let res = solve(&ordered, &x0, settings(QpSolver::Banded));
+    assert_eq!(res.status, SqpStatus::Converged);
+    assert!((res.x[0] - 0.5).abs() < 1e-6 && (res.x[7999] - 0.5).abs() < 1e-6, "x0 {} x7999 {}", res.x[0], res.x[7999]);
+    assert!(res.x[1..7999].iter().all(|v| v.abs() < 1e-9));
 }

@@ -213,6 +213,7 @@ pub fn sqp_error(py: Python<'_>, e: &CoreSqpError) -> PyErr {
         S::NonFiniteEvaluation { .. } => "non_finite_evaluation",
         S::InvalidSettings { .. } => "invalid_settings",
         S::UnsupportedMode { .. } => "unsupported_mode",
+        S::InvalidEliminationOrder { .. } => "invalid_elimination_order",
         S::QpSetup(_) => "qp_setup",
     };
     raise::<SolverError>(py, format!("SQP: {e}"), vec![("kind", some(py, Some(kind))), ("reason", some(py, Some(e.to_string())))])

@@ -689,6 +689,21 @@ impl NlpProblem for HorizonProblem {
     fn num_variables(&self) -> usize {
         self.nh * self.rdim
     }
+
+    /// Step by step, each step's arm joints first and its object pose last. The robots of
+    /// a step couple to each other only through the pose, and each robot's next-step
+    /// joints couple to this step's pose (base velocities): with the pose eliminated last,
+    /// a row of the next step reaches back over about one step of the band instead of
+    /// two, which roughly halves the factorisation work for large teams.
+    fn elimination_order(&self) -> Option<Vec<usize>> {
+        let mut order = Vec::with_capacity(self.nh * self.rdim);
+        for k in 0..self.nh {
+            let s = k * self.rdim;
+            order.extend(s + 3..s + self.rdim);
+            order.extend(s..s + 3);
+        }
+        Some(order)
+    }
     fn num_inequalities(&self) -> usize {
         let (a, b, c) = self.inequality_blocks();
         a + b + c

@@ -16,7 +16,9 @@
 //! Cholesky (`O(n b²)` flops instead of a general sparse `LDLᵀ` of the full KKT matrix of
 //! size `n + rows`). This is the same elimination a Riccati recursion performs on the
 //! stage-wise KKT system; the band form needs no knowledge of the stages beyond the
-//! variable order.
+//! variable order. That order is the problem's
+//! [`elimination_order`](super::NlpProblem::elimination_order) when it gives one: only
+//! the band matrix is permuted, every vector stays in the problem's variable order.
 //!
 //! A static regularisation `δ I` (`δ = 1e-11 (1 + max H_ii)`, grown by 100 while a pivot
 //! fails) keeps the factorisation defined when `H` is only semidefinite; when it had to
@@ -136,14 +138,15 @@ fn band_sym_mul(n: usize, bw: usize, m: &[f64], x: &[f64], y: &mut [f64]) {
     }
 }
 
-/// Half-bandwidth of the normal matrix `H + AᵀA` for the given patterns (the largest
-/// column distance within one row of `A` or one entry of `H`).
-pub(crate) fn bandwidth(jh_pattern: &[PatternEntry], mineq: usize, hess: &CscPattern) -> usize {
+/// Half-bandwidth of the normal matrix `H + AᵀA` for the given patterns with variable `j`
+/// in band row `pos[j]` (the largest band distance within one row of `A` or one entry of
+/// `H`).
+pub(crate) fn bandwidth(jh_pattern: &[PatternEntry], mineq: usize, hess: &CscPattern, pos: &[usize]) -> usize {
     let mut lo = vec![usize::MAX; mineq];
     let mut hi = vec![0usize; mineq];
     for &(r, c) in jh_pattern {
-        lo[r] = lo[r].min(c);
-        hi[r] = hi[r].max(c);
+        lo[r] = lo[r].min(pos[c]);
+        hi[r] = hi[r].max(pos[c]);
     }
     let mut bw = 0;
     for r in 0..mineq {
@@ -153,7 +156,7 @@ pub(crate) fn bandwidth(jh_pattern: &[PatternEntry], mineq: usize, hess: &CscPat
     }
     for c in 0..hess.ncols {
         for &r in &hess.rowval[hess.colptr[c]..hess.colptr[c + 1]] {
-            bw = bw.max(r.abs_diff(c));
+            bw = bw.max(pos[r].abs_diff(pos[c]));
         }
     }
     bw
@@ -207,7 +210,18 @@ pub(crate) struct BandedQp {
     cols: Vec<usize>,
     vals: Vec<f64>,
     jh_slot: Vec<usize>,
-    // H entries (upper CSC pattern order) as their lower-triangle `(row, col)`
+    // the rows of A in band coordinates: band rows of the columns, ascending within a row,
+    // and the matching values (copied from `vals` by `set_jacobian`)
+    band_cols: Vec<usize>,
+    band_slot: Vec<usize>,
+    band_vals: Vec<f64>,
+    // band row of every variable (the problem's elimination order), fixed variables in
+    // band order, and a band-order work vector
+    pos: Vec<usize>,
+    free_band: Vec<bool>,
+    band_rhs: Vec<f64>,
+    band_work: Vec<f64>,
+    // H entries (upper CSC pattern order) as `(row, col)` with `row >= col`
     h_ij: Vec<(usize, usize)>,
     h_vals: Vec<f64>,
     // problem vectors
@@ -274,6 +288,7 @@ impl BandedQp {
         layout: &BoundLayout,
         jh_pattern: &[PatternEntry],
         hess_pattern: &CscPattern,
+        pos: &[usize],
         bw: usize,
         elastic: bool,
     ) -> Self {
@@ -283,19 +298,28 @@ impl BandedQp {
         let jh_slot = csr.positions(&transposed);
         let (row_ptr, cols) = (csr.colptr, csr.rowval);
         let w = bw + 1;
-        // H entries in band storage, and the envelope: the first column of each row of
+        // the rows of A in band coordinates
+        let mut band_cols = Vec::with_capacity(cols.len());
+        let mut band_slot = Vec::with_capacity(cols.len());
+        for r in 0..mineq {
+            let mut row: Vec<(usize, usize)> = (row_ptr[r]..row_ptr[r + 1]).map(|q| (pos[cols[q]], q)).collect();
+            row.sort_unstable();
+            band_cols.extend(row.iter().map(|&(b, _)| b));
+            band_slot.extend(row.iter().map(|&(_, q)| q));
+        }
+        // H entries, and the envelope: the first band column of each band row of
         // H + AᵀA (and the diagonal)
         let mut h_ij = Vec::with_capacity(hess_pattern.rowval.len());
         let mut first: Vec<usize> = (0..n).collect();
         for c in 0..hess_pattern.ncols {
             for &r in &hess_pattern.rowval[hess_pattern.colptr[c]..hess_pattern.colptr[c + 1]] {
-                let (i, j) = (r.max(c), r.min(c));
-                h_ij.push((i, j));
+                h_ij.push((r.max(c), r.min(c)));
+                let (i, j) = (pos[r].max(pos[c]), pos[r].min(pos[c]));
                 first[i] = first[i].min(j);
             }
         }
         for r in 0..mineq {
-            let row = &cols[row_ptr[r]..row_ptr[r + 1]];
+            let row = &band_cols[row_ptr[r]..row_ptr[r + 1]];
             if let Some(&cmin) = row.first() {
                 for &c in row {
                     first[c] = first[c].min(cmin);
@@ -303,8 +327,10 @@ impl BandedQp {
             }
         }
         let mut free = vec![true; n];
+        let mut free_band = vec![true; n];
         for &j in &layout.fixed {
             free[j] = false;
+            free_band[pos[j]] = false;
         }
         let (nu, nl) = (layout.upper.len(), layout.lower.len());
         let me = if elastic { mineq } else { 0 };
@@ -317,6 +343,13 @@ impl BandedQp {
             layout: layout.clone(),
             free,
             vals: z(cols.len()),
+            band_vals: z(cols.len()),
+            band_cols,
+            band_slot,
+            pos: pos.to_vec(),
+            free_band,
+            band_rhs: z(n),
+            band_work: z(n),
             row_ptr,
             cols,
             jh_slot,
@@ -383,6 +416,9 @@ impl BandedQp {
         self.vals.fill(0.0);
         for (&p, &v) in self.jh_slot.iter().zip(jh_vals) {
             self.vals[p] += v;
+        }
+        for (bv, &q) in self.band_vals.iter_mut().zip(&self.band_slot) {
+            *bv = self.vals[q];
         }
     }
 
@@ -493,14 +529,15 @@ impl BandedQp {
         let bw = self.bw;
         let w = bw + 1;
         self.band.fill(0.0);
-        for (&(i, j), &hv) in self.h_ij.iter().zip(&self.h_vals) {
+        for (&(r, c), &hv) in self.h_ij.iter().zip(&self.h_vals) {
+            let (i, j) = (self.pos[r].max(self.pos[c]), self.pos[r].min(self.pos[c]));
             self.band[i * w + (j + bw - i)] += hv;
         }
         self.hdiag_max = (0..self.n).fold(0.0f64, |m, i| m.max(self.band[i * w + bw].abs()));
         for r in 0..self.m {
             let wv = wr[r];
             let (p0, p1) = (self.row_ptr[r], self.row_ptr[r + 1]);
-            let (cols, vals) = (&self.cols[p0..p1], &self.vals[p0..p1]);
+            let (cols, vals) = (&self.band_cols[p0..p1], &self.band_vals[p0..p1]);
             for (a, (&ca, &va)) in cols.iter().zip(vals).enumerate() {
                 let va = wv * va;
                 let row = &mut self.band[ca * w + bw - ca..ca * w + bw + 1];
@@ -510,14 +547,16 @@ impl BandedQp {
             }
         }
         for (k, &j) in self.layout.upper.iter().enumerate() {
-            self.band[j * w + bw] += self.zu[k] * self.isu[k];
+            let b = self.pos[j];
+            self.band[b * w + bw] += self.zu[k] * self.isu[k];
         }
         for (k, &j) in self.layout.lower.iter().enumerate() {
-            self.band[j * w + bw] += self.zl[k] * self.isl[k];
+            let b = self.pos[j];
+            self.band[b * w + bw] += self.zl[k] * self.isl[k];
         }
         // fixed variables: identity row and column (their step is zero)
         for j in 0..self.n {
-            if !self.free[j] {
+            if !self.free_band[j] {
                 let js = j.saturating_sub(bw);
                 for i in j..(j + w).min(self.n) {
                     self.band[i * w + (j + bw - i)] = 0.0;
@@ -548,9 +587,14 @@ impl BandedQp {
     /// Solves `M x = rhs` (in place in `self.rhs`), refining against the unregularised
     /// `M` while the residual shrinks (at most three steps).
     fn solve_normal(&mut self) {
-        self.work.copy_from_slice(&self.rhs);
-        let rnorm0 = inf_norm(&self.work);
-        self.chol.solve(&mut self.rhs);
+        // into band order
+        let x = &mut self.band_rhs;
+        for (j, &b) in self.pos.iter().enumerate() {
+            x[b] = self.rhs[j];
+        }
+        self.band_work.copy_from_slice(x);
+        let rnorm0 = inf_norm(&self.band_work);
+        self.chol.solve(x);
         let mut last = f64::INFINITY;
         // with the base regularisation the factor is exact up to round-off; a larger shift
         // (a nearly singular M) is corrected by refinement against the unshifted M
@@ -559,9 +603,9 @@ impl BandedQp {
             // residual r = rhs0 - M x
             let mut r = std::mem::take(&mut self.dd);
             r.fill(0.0);
-            band_sym_mul(self.n, self.bw, &self.band, &self.rhs, &mut r);
+            band_sym_mul(self.n, self.bw, &self.band, x, &mut r);
             for i in 0..self.n {
-                r[i] = if self.free[i] { self.work[i] - r[i] } else { 0.0 };
+                r[i] = if self.free_band[i] { self.band_work[i] - r[i] } else { 0.0 };
             }
             let rn = inf_norm(&r);
             if rn <= 1e-14 * rnorm0 || rn >= 0.5 * last {
@@ -571,14 +615,13 @@ impl BandedQp {
             last = rn;
             self.chol.solve(&mut r);
             for i in 0..self.n {
-                self.rhs[i] += r[i];
+                x[i] += r[i];
             }
             self.dd = r;
         }
-        for i in 0..self.n {
-            if !self.free[i] {
-                self.rhs[i] = 0.0;
-            }
+        // back to variable order
+        for (j, &b) in self.pos.iter().enumerate() {
+            self.rhs[j] = if self.free[j] { x[b] } else { 0.0 };
         }
     }
 

@@ -127,4 +127,14 @@ pub trait NlpProblem {
 
     /// Values of the residual Jacobian in the order of [`Self::residual_jacobian_pattern`].
     fn residual_jacobian_values(&self, _x: &[f64], _values: &mut [f64]) {}
+
+    /// Preferred elimination order of the variables for the banded QP solver
+    /// ([`QpSolver::Banded`](super::QpSolver::Banded)): entry `i` is the variable placed in
+    /// row `i` of its band matrix. The order changes only the cost of the factorisation
+    /// (the envelope of the band), never the solution. `None`, the default, keeps the
+    /// variables' own order; a stage-wise problem does best with each stage's
+    /// variables kept together, those shared with the next stage last.
+    fn elimination_order(&self) -> Option<Vec<usize>> {
+        None
+    }
 }

@@ -414,6 +414,7 @@ impl QpSubproblem {
         jg_pattern: &[PatternEntry],
         jh_pattern: &[PatternEntry],
         hess_pattern: &CscPattern,
+        band_pos: &[usize],
         elastic: bool,
     ) -> Result<Self, SqpError> {
         match solver {
@@ -427,14 +428,14 @@ impl QpSubproblem {
                         reason: "the banded QP solver handles inequality constraints only; use QpSolver::Clarabel",
                     });
                 }
-                let bw = bandwidth(jh_pattern, mineq, hess_pattern).min(n.saturating_sub(1));
+                let bw = bandwidth(jh_pattern, mineq, hess_pattern, band_pos).min(n.saturating_sub(1));
                 if n.saturating_mul(bw + 1) > MAX_BAND_ENTRIES {
                     return Err(SqpError::InvalidSettings {
                         name: "qp.solver",
-                        reason: "the banded QP solver's band matrix (variables x bandwidth) would exceed 5e7 entries: order the variables stage by stage or use QpSolver::Clarabel",
+                        reason: "the banded QP solver's band matrix (variables x bandwidth) would exceed 5e7 entries: order the variables stage by stage (NlpProblem::elimination_order) or use QpSolver::Clarabel",
                     });
                 }
-                Ok(Self::Banded(Box::new(BandedQp::new(n, mineq, layout, jh_pattern, hess_pattern, bw, elastic))))
+                Ok(Self::Banded(Box::new(BandedQp::new(n, mineq, layout, jh_pattern, hess_pattern, band_pos, bw, elastic))))
             }
         }
     }

@@ -9,7 +9,7 @@ use super::merit::{l1_violation, max_violation, MeritHistory};
 use super::problem::{NlpProblem, PatternEntry};
 use super::qp::{BoundLayout, Changed, QpSubproblem, INF_BOUND};
 use super::settings::{HessianMode, SqpSettings};
-use super::sparse::{first_non_finite, mat_t_vec, mat_vec, norm_inf, validate_pattern};
+use super::sparse::{band_positions, first_non_finite, mat_t_vec, mat_vec, norm_inf, validate_pattern};
 use super::status::{IterationRecord, KktResiduals, Multipliers, SqpError, SqpResult, SqpStatus};
 
 /// IPOPT's `s_max` for the multiplier-based scaling of the KKT residuals.
@@ -29,6 +29,8 @@ pub struct SqpSolver {
     mineq: usize,
     jg_pat: Vec<PatternEntry>,
     jh_pat: Vec<PatternEntry>,
+    /// Band row of every variable in the banded QP solver (the problem's elimination order).
+    band_pos: Vec<usize>,
     jg_vals: Vec<f64>,
     jh_vals: Vec<f64>,
     hess: HessianWorkspace,
@@ -96,6 +98,7 @@ impl SqpSolver {
         let jh_pat = problem.inequality_jacobian_pattern();
         validate_pattern(&jg_pat, meq, n, "equality jacobian")?;
         validate_pattern(&jh_pat, mineq, n, "inequality jacobian")?;
+        let band_pos = band_positions(problem.elimination_order(), n)?;
         let needs_hess = match settings.hessian {
             HessianMode::Exact => true,
             HessianMode::GaussNewton { constraint_curvature } => constraint_curvature,
@@ -123,6 +126,7 @@ impl SqpSolver {
             jh_vals: z(jh_pat.len()),
             jg_pat,
             jh_pat,
+            band_pos,
             hess,
             layout: None,
             qp: None,
@@ -262,7 +266,7 @@ impl SqpSolver {
         if self.layout.as_ref() != Some(&layout) || self.built_qp_settings != s.qp {
             self.qp = Some(QpSubproblem::new(
                 s.qp.solver, self.n, self.meq, self.mineq, &layout, &self.jg_pat, &self.jh_pat,
-                &self.hess.pattern, false,
+                &self.hess.pattern, &self.band_pos, false,
             )?);
             self.eqp = None;
             self.layout = Some(layout);
@@ -583,7 +587,7 @@ impl SqpSolver {
             if let Some(layout) = self.layout.as_ref() {
                 self.eqp = Some(QpSubproblem::new(
                     s.qp.solver, self.n, self.meq, self.mineq, layout, &self.jg_pat, &self.jh_pat,
-                    &self.hess.pattern, true,
+                    &self.hess.pattern, &self.band_pos, true,
                 )?);
             }
         }

@@ -19,6 +19,28 @@ pub(crate) fn validate_pattern(
     Ok(())
 }
 
+/// Checks a problem's elimination order and returns the band row of every variable (the
+/// inverse permutation); the identity when the problem gives no order.
+pub(crate) fn band_positions(order: Option<Vec<usize>>, n: usize) -> Result<Vec<usize>, SqpError> {
+    let Some(order) = order else {
+        return Ok((0..n).collect());
+    };
+    if order.len() != n {
+        return Err(SqpError::InvalidEliminationOrder { n, reason: format!("it has {} entries", order.len()) });
+    }
+    let mut pos = vec![usize::MAX; n];
+    for (row, &var) in order.iter().enumerate() {
+        if var >= n {
+            return Err(SqpError::InvalidEliminationOrder { n, reason: format!("entry {row} is variable {var}") });
+        }
+        if pos[var] != usize::MAX {
+            return Err(SqpError::InvalidEliminationOrder { n, reason: format!("variable {var} appears twice") });
+        }
+        pos[var] = row;
+    }
+    Ok(pos)
+}
+
 /// A CSC sparsity pattern built from a list of `(row, col)` entries (sorted, unique).
 #[derive(Clone, Debug)]
 pub(crate) struct CscPattern {

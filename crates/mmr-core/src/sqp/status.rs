@@ -184,6 +184,15 @@ pub enum SqpError {
         /// What is missing.
         needs: &'static str,
     },
+    /// [`NlpProblem::elimination_order`](super::NlpProblem::elimination_order) is not a
+    /// permutation of the variables.
+    #[error("elimination order is not a permutation of the {n} variables: {reason}")]
+    InvalidEliminationOrder {
+        /// Number of variables.
+        n: usize,
+        /// What is wrong (length, out-of-range or repeated entry).
+        reason: String,
+    },
     /// Clarabel refused to build the QP solver (message from Clarabel).
     #[error("QP solver setup failed: {0}")]
     QpSetup(String),

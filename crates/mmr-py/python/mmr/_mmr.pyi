@@ -108,7 +108,8 @@ class SolverError(MmrError):
 
     ``kind``: the SQP error variant (``dimension_mismatch``, ``non_finite_input``,
     ``invalid_bounds``, ``pattern_out_of_range``, ``non_finite_evaluation``,
-    ``invalid_settings``, ``unsupported_mode``, ``qp_setup``) or ``collision_check`` (a
+    ``invalid_settings``, ``unsupported_mode``, ``invalid_elimination_order``,
+    ``qp_setup``) or ``collision_check`` (a
     simulation distance query failed); ``reason``: the message. A horizon that does not
     converge is never an error but a :attr:`Horizon.status`."""
 
