@@ -313,7 +313,10 @@ fn run_run(scenario_path: &Path, out: &Path, export_horizons: bool) -> Result<u8
     let s = &result.summary;
     println!("scenario        {}", scenario_path.display());
     println!("path            {} nodes, reference {:.2} m, {:.1} s", plan.path.len(), reference.length_m, reference.duration_s);
-    println!("horizons        {} ({} converged, {} feasible, {} failed)", s.horizons, s.status_counts[0], s.status_counts[1], s.status_counts[2]);
+    println!(
+        "horizons        {} ({} converged, {} feasible, {} failed; {} with switches held)",
+        s.horizons, s.status_counts[0], s.status_counts[1], s.status_counts[2], s.switches_held
+    );
     println!(
         "solve time      min {:.1} ms, mean {:.1} ms, median {:.1} ms, max {:.1} ms, SD {:.1} ms",
         1e3 * s.solve_min_s, 1e3 * s.solve_mean_s, 1e3 * s.solve_median_s, 1e3 * s.solve_max_s, 1e3 * s.solve_sd_s

@@ -307,6 +307,13 @@ impl Horizon {
         self.inner.sqp_iterations
     }
 
+    /// Whether the horizon failed where it asked for a new polygon and was solved again
+    /// with the previous plan's polygons (iterations and solve time cover both solves).
+    #[getter]
+    fn switches_held(&self) -> bool {
+        self.inner.switches_held
+    }
+
     /// Wall time of the SQP solve (s).
     #[getter]
     fn solve_s(&self) -> f64 {

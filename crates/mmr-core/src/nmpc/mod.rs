@@ -93,8 +93,12 @@ pub struct HorizonSolution {
     pub controls: Vec<Vec<f64>>,
     /// Path-region index (into `GlobalPlan::path_regions`) constraining each step `1..=Nh`.
     pub regions: Vec<usize>,
-    /// SQP iterations.
+    /// SQP iterations (of both solves when `switches_held`).
     pub sqp_iterations: usize,
+    /// `converged` mode: the horizon failed where it asked for a new polygon and was
+    /// solved again with every step's polygon held at the previous plan's (see
+    /// [`polygons`]); `solve_s` and the iteration counts cover both solves.
+    pub switches_held: bool,
     /// QP subproblems solved (main, elastic and second-order-correction QPs).
     pub qp_solves: usize,
     /// QP interior-point iterations over all QPs of the horizon (banded or Clarabel,
@@ -125,6 +129,10 @@ pub struct NmpcPlanner {
     previous_multipliers: Option<Multipliers>,
     last_assigned: Vec<usize>,
     last_guess: Vec<Vec<f64>>,
+    /// The last horizon's assignment without its new switches (each step's region no
+    /// further than the previous plan's for the same instant), and its warm start without
+    /// the transition shape: the retry of a horizon that fails at a new switch.
+    held: Option<(Vec<usize>, Vec<Vec<f64>>)>,
     /// Per path region `j >= 1`: `[psi, q_11, ..., q_n3]` of the plan's node between
     /// regions `j - 1` and `j` (a formation that fits both), the shape the warm start takes
     /// on when the horizon first asks for region `j`.
@@ -198,6 +206,7 @@ impl NmpcPlanner {
             previous_multipliers: None,
             last_assigned: Vec::new(),
             last_guess: Vec::new(),
+            held: None,
             transition_shapes,
         })
     }
@@ -254,6 +263,9 @@ impl NmpcPlanner {
         let (guess, shift) = self.guess(t, x0);
         self.progress = polygons::progress(self.problem.model(), x0, &self.regions, self.progress, self.d_safe);
         let assigned = polygons::assign(self.problem.model(), &guess, &self.regions, self.progress, self.switch_step, self.d_safe);
+        // converged mode: the retry of a failed solve holds back the new switches
+        let held: Vec<usize> = assigned.iter().enumerate().map(|(k, &j)| j.min(self.previous_region(k, shift))).collect();
+        self.held = (self.settings.mode == NmpcMode::Converged && held != assigned).then(|| (held, guess.clone()));
         // converged mode: a new region gets the plan's transition shape in the warm start
         // (rti keeps iterating on the previous plan, which a reshaped start would break)
         let guess = if self.settings.mode == NmpcMode::Converged { self.shape_guess(guess, &assigned, shift)? } else { guess };
@@ -286,12 +298,7 @@ impl NmpcPlanner {
     /// shape, can end in a locally infeasible point (scaling/n6 at door A: one base kept
     /// 3 cm outside the door region).
     fn shape_guess(&self, mut guess: Vec<Vec<f64>>, assigned: &[usize], shift: usize) -> Result<Vec<Vec<f64>>, NmpcError> {
-        // the region the previous plan had for the instant of step k
-        let before = |k: usize| match &self.previous {
-            Some(p) if !p.regions.is_empty() => p.regions[(k + shift).min(p.regions.len() - 1)],
-            _ => self.progress,
-        };
-        let Some(k_new) = (0..guess.len()).find(|&k| assigned[k] > before(k)) else {
+        let Some(k_new) = (0..guess.len()).find(|&k| assigned[k] > self.previous_region(k, shift)) else {
             return Ok(guess);
         };
         let j = assigned[k_new];
@@ -312,6 +319,15 @@ impl NmpcPlanner {
         Ok(guess)
     }
 
+    /// The region the previous plan had for the instant of step `k + 1` of a horizon
+    /// shifted by `shift` steps (the progress index on the first horizon).
+    fn previous_region(&self, k: usize, shift: usize) -> usize {
+        match &self.previous {
+            Some(p) if !p.regions.is_empty() => p.regions[(k + shift).min(p.regions.len() - 1)],
+            _ => self.progress,
+        }
+    }
+
     /// Plans one horizon at time `t` from the measured state `x0` (Eqn. lo). A usable
     /// solution becomes the warm start of the next horizon.
     pub fn plan(&mut self, t: f64, x0: &[f64], obstacles: &[ObstacleEstimate]) -> Result<HorizonSolution, NmpcError> {
@@ -324,13 +340,38 @@ impl NmpcPlanner {
         self.solver.settings_mut().max_qp_solves = self.settings.qp_solves_per_iteration.saturating_mul(iterations);
         let feasible_tolerance = if rti { self.settings.rti_feasibility_tolerance } else { FEASIBLE_TOLERANCE };
         let started = Instant::now();
-        let mut result = match &self.previous_multipliers {
-            Some(m) if self.previous.is_some() => {
-                let duals = self.shift_multipliers(m, shift);
-                self.solver.solve_warm(&self.problem, &z0, &duals)?
-            }
-            _ => self.solver.solve(&self.problem, &z0)?,
+        let duals = match &self.previous_multipliers {
+            Some(m) if self.previous.is_some() => Some(self.shift_multipliers(m, shift)),
+            _ => None,
         };
+        let mut result = match &duals {
+            Some(d) => self.solver.solve_warm(&self.problem, &z0, d)?,
+            None => self.solver.solve(&self.problem, &z0)?,
+        };
+        let (mut iterations_done, mut qp_solves, mut qp_iterations) = (result.iterations, result.qp_solves, result.qp_iterations);
+        let mut switches_held = false;
+        // converged mode: a horizon that fails where it asks for a new region is solved
+        // again without the new switches (they come back at the next horizon, from a
+        // formation further along)
+        if !rti && result.status != SqpStatus::Converged && result.residuals.feasibility > FEASIBLE_TOLERANCE {
+            if let Some((held, guess)) = self.held.take() {
+                for (k, &j) in held.iter().enumerate() {
+                    self.problem.set_polygon(k + 1, &self.regions[j])?;
+                }
+                let z_held = self.problem.decision_vector(&guess)?;
+                let retry = match &duals {
+                    Some(d) => self.solver.solve_warm(&self.problem, &z_held, d)?,
+                    None => self.solver.solve(&self.problem, &z_held)?,
+                };
+                iterations_done += retry.iterations;
+                qp_solves += retry.qp_solves;
+                qp_iterations += retry.qp_iterations;
+                self.last_assigned = held;
+                self.last_guess = guess;
+                result = retry;
+                switches_held = true;
+            }
+        }
         // RTI: the next replanning comes after one step, so only the part of the plan that
         // may be executed before a usable plan replaces it must be feasible now (the
         // executed step, and the fallback tail of up to `max_failed_horizons` steps); the
@@ -364,9 +405,10 @@ impl NmpcPlanner {
             states: self.problem.states(&result.x),
             controls: self.problem.controls(&result.x),
             regions: self.last_assigned.clone(),
-            sqp_iterations: result.iterations,
-            qp_solves: result.qp_solves,
-            qp_iterations: result.qp_iterations,
+            sqp_iterations: iterations_done,
+            switches_held,
+            qp_solves,
+            qp_iterations,
             solve_s,
             infeasibility,
             objective: result.objective,

@@ -14,6 +14,12 @@
 //!    `j_k = j_{k-1}`. `k_switch` is `Te / Tc` (the steps executed per horizon) in
 //!    `converged` mode and `N_h` (the last step) in `rti` mode
 //!    ([`NmpcSettings::switch_step`](super::NmpcSettings::switch_step)).
+//! 3. **Hold back** (`converged` mode): a horizon whose solve fails (neither converged nor
+//!    feasible) while it asks for a region the previous plan did not have at that instant
+//!    is solved once more with every step's region capped at the previous plan's (and its
+//!    warm start without the transition shape); the new regions come back at the next
+//!    horizon, from a formation further along
+//!    ([`HorizonSolution::switches_held`](super::HorizonSolution::switches_held)).
 //!
 //! The first condition keeps the warm start feasible whenever the formation already fits;
 //! the second lets the planner ask for the next region only beyond the part that will be

@@ -90,8 +90,11 @@ pub struct HorizonRecord {
     pub t: f64,
     /// SQP wall time (s).
     pub solve_s: f64,
-    /// SQP iterations.
+    /// SQP iterations (of both solves when `switches_held`).
     pub sqp_iterations: usize,
+    /// The horizon failed where it asked for a new polygon and was solved again with the
+    /// previous plan's polygons ([`HorizonSolution::switches_held`](crate::nmpc::HorizonSolution::switches_held)).
+    pub switches_held: bool,
     /// `converged`, `feasible` or `failed`.
     pub status: HorizonStatus,
     /// The SQP status (debug form).
@@ -115,6 +118,9 @@ pub struct Summary {
     pub horizons: usize,
     /// Horizons per status `[converged, feasible, failed]`.
     pub status_counts: [usize; 3],
+    /// Horizons solved again with their new polygon switches held back
+    /// ([`HorizonRecord::switches_held`]).
+    pub switches_held: usize,
     /// Solve time per horizon: minimum (s).
     pub solve_min_s: f64,
     /// Mean (s).
@@ -236,6 +242,7 @@ pub fn simulate_observed(
             t,
             solve_s: sol.solve_s,
             sqp_iterations: sol.sqp_iterations,
+            switches_held: sol.switches_held,
             status: sol.status,
             sqp_status: format!("{:?}", sol.sqp_status),
             executed,
@@ -314,6 +321,7 @@ fn summarize(outcome: Outcome, steps: &[Step], horizons: &[HorizonRecord], t: f6
         time_to_goal_s: (outcome == Outcome::ReachedGoal).then_some(t),
         horizons: horizons.len(),
         status_counts: counts,
+        switches_held: horizons.iter().filter(|h| h.switches_held).count(),
         solve_min_s: times.first().copied().unwrap_or(0.0),
         solve_mean_s: mean,
         solve_median_s: median,

@@ -802,6 +802,11 @@ class Horizon:
         """SQP iterations."""
 
     @property
+    def switches_held(self) -> bool:
+        """Whether the horizon failed where it asked for a new polygon and was solved again
+        with the previous plan's polygons (``iterations`` and ``solve_s`` cover both)."""
+
+    @property
     def solve_s(self) -> float:
         """Wall time of the SQP solve (s)."""
 
@@ -876,8 +881,8 @@ class Simulation:
 
     @property
     def horizons(self) -> list[dict[str, Any]]:
-        """One dict per horizon (``t``, ``solve_s``, ``sqp_iterations``, ``status``,
-        ``sqp_status``, ``executed`` = ``plan``/``tail``/``stop``, ``regions``)."""
+        """One dict per horizon (``t``, ``solve_s``, ``sqp_iterations``, ``switches_held``,
+        ``status``, ``sqp_status``, ``executed`` = ``plan``/``tail``/``stop``, ``regions``)."""
 
     @property
     def summary(self) -> dict[str, Any]:
