@@ -85,6 +85,25 @@ fn comparison_reaches_goal_and_avoidance_bites() {
     reaches_goal_and_avoidance_bites("comparison.yaml");
 }
 
+/// Hold-back rule of `nmpc::polygons`: case 2 has horizons that fail where they first ask
+/// for the next polygon (three failed before the rule); each is solved again with the
+/// previous plan's polygons, so no horizon fails, and a held horizon's last step is in no
+/// later region than the previous horizon's.
+#[test]
+fn case2_failed_switches_are_held_back() {
+    let s = scenario("case2.yaml");
+    let r = run(&s);
+    check_success(&s, &r);
+    assert!(r.horizons.iter().any(|h| h.switches_held), "case 2 no longer exercises the hold-back: {:#?}", r.summary);
+    for (i, h) in r.horizons.iter().enumerate() {
+        assert!(h.status.usable(), "horizon at t = {} failed ({})", h.t, h.sqp_status);
+        if h.switches_held && i > 0 {
+            let before = &r.horizons[i - 1];
+            assert!(h.regions[1] <= before.regions[1], "held horizon at t = {} advanced to region {} (previous {})", h.t, h.regions[1], before.regions[1]);
+        }
+    }
+}
+
 /// Six robots through the 1.5 m door A: the horizon that first asks for the door region
 /// needs the transition warm start (the plan node's formation shape); started from the
 /// old shape the SQP ends locally infeasible and the team stops at 24 s.
