@@ -133,6 +133,15 @@ pub struct NmpcPlanner {
     /// further than the previous plan's for the same instant), and its warm start without
     /// the transition shape: the retry of a horizon that fails at a new switch.
     held: Option<(Vec<usize>, Vec<Vec<f64>>)>,
+    /// `rti` mode: the last prepared horizon reaches a region further than the previous
+    /// plan did, and is solved as in `converged` (transition warm start, hold-back retry).
+    converge_now: bool,
+    /// The polygon chain ([`polygons::chain`]): entry `m` of `regions` is path edge
+    /// `chain[m]`. Planner-internal region indices are chain indices; solutions report
+    /// path-region indices.
+    chain: Vec<usize>,
+    /// Chain indices of the previous usable plan's steps.
+    previous_regions: Vec<usize>,
     /// Per path region `j >= 1`: `[psi, q_11, ..., q_n3]` of the plan's node between
     /// regions `j - 1` and `j` (a formation that fits both), the shape the warm start takes
     /// on when the horizon first asks for region `j`.
@@ -150,17 +159,31 @@ impl NmpcPlanner {
         if plan.path_regions.is_empty() {
             return Err(NmpcError::Plan("the path has no edge".into()));
         }
-        let mut regions = Vec::with_capacity(plan.path_regions.len());
-        for &r in &plan.path_regions {
+        let chain = if std::env::var("MMR_NOCHAIN").is_ok() { (0..plan.path_regions.len()).collect() } else { polygons::chain(&plan.path_regions) };
+        let mut regions = Vec::with_capacity(chain.len());
+        for &j in &chain {
+            let r = plan.path_regions[j];
             let region = free.regions.get(r).ok_or_else(|| NmpcError::Plan(format!("path region {r} does not exist")))?;
             regions.push(region.normals.iter().copied().zip(region.offsets.iter().copied()).collect::<Vec<Face>>());
         }
         let fmax = regions.iter().map(Vec::len).max().unwrap_or(0);
         let weights = Weights { input: s.weight_input, tracking: s.weight_tracking, terminal: s.weight_terminal };
-        let problem = HorizonProblem::new(model, nh, tc, fmax, scenario.dynamic_obstacles.len(), scenario.planner.d_safe_m, scenario.planner.d_safe_dyn_m, weights, x0)?;
+        // rti back-off: the static one capped by the goal formation's slack in its polygon
+        let goal_slack = match (plan.path.last().and_then(|&k| plan.nodes.get(k)), regions.last()) {
+            (Some(goal), Some(faces)) => polygons::slack(&model, &goal.configuration(), faces, scenario.planner.d_safe_m).max(0.0),
+            _ => 0.0,
+        };
+        let (static_full, dynamic_full) = (s.rti_backoff_m.min(goal_slack), s.rti_backoff_m);
+        let mut problem = HorizonProblem::new(model, nh, tc, fmax, scenario.dynamic_obstacles.len(), scenario.planner.d_safe_m, scenario.planner.d_safe_dyn_m, weights, x0)?;
+        let ramp = |full: f64| (1..=nh).map(|k| s.backoff_at(k, full)).collect::<Vec<_>>();
+        problem.set_backoff(&ramp(static_full), &ramp(dynamic_full))?;
+        // the polygon rule tests fits with the full static back-off (the clearance of the
+        // steps after the first)
+        let d_safe = scenario.planner.d_safe_m + s.backoff_at(nh, static_full);
+        // the node between chain entries m - 1 and m ends path edge chain[m - 1]
         let mut transition_shapes = vec![None; regions.len()];
-        for (j, shape) in transition_shapes.iter_mut().enumerate().skip(1) {
-            if let Some(node) = plan.path.get(j).and_then(|&k| plan.nodes.get(k)) {
+        for (m, shape) in transition_shapes.iter_mut().enumerate().skip(1) {
+            if let Some(node) = plan.path.get(chain[m - 1] + 1).and_then(|&k| plan.nodes.get(k)) {
                 // [psi, q_11, ..., q_n3]: the reduced step without the object position
                 *shape = Some(problem.reduce(&node.configuration())?.split_off(2));
             }
@@ -190,7 +213,7 @@ impl NmpcPlanner {
             ..SqpSettings::default()
         };
         let solver = SqpSolver::new(&problem, settings)?;
-        let progress = polygons::progress(problem.model(), x0, &regions, 0, scenario.planner.d_safe_m);
+        let progress = polygons::progress(problem.model(), x0, &regions, 0, d_safe);
         Ok(NmpcPlanner {
             problem,
             solver,
@@ -200,13 +223,16 @@ impl NmpcPlanner {
             execution_steps: s.execution_steps(tc),
             switch_step: s.switch_step(tc),
             settings: s,
-            d_safe: scenario.planner.d_safe_m,
+            d_safe,
             tc,
             previous: None,
             previous_multipliers: None,
             last_assigned: Vec::new(),
             last_guess: Vec::new(),
             held: None,
+            converge_now: false,
+            chain,
+            previous_regions: Vec::new(),
             transition_shapes,
         })
     }
@@ -265,10 +291,15 @@ impl NmpcPlanner {
         let assigned = polygons::assign(self.problem.model(), &guess, &self.regions, self.progress, self.switch_step, self.d_safe);
         // converged mode: the retry of a failed solve holds back the new switches
         let held: Vec<usize> = assigned.iter().enumerate().map(|(k, &j)| j.min(self.previous_region(k, shift))).collect();
-        self.held = (self.settings.mode == NmpcMode::Converged && held != assigned).then(|| (held, guess.clone()));
+        // rti: the horizon that first reaches a further region is solved to convergence
+        // (one iteration cannot reshape the formation for a door)
+        let furthest_before = if self.previous.is_some() { self.previous_regions.last().copied() } else { None }.unwrap_or(self.progress);
+        self.converge_now = self.settings.mode == NmpcMode::Rti && assigned.last().is_some_and(|&j| j > furthest_before);
+        let full = self.settings.mode == NmpcMode::Converged || self.converge_now;
+        self.held = (full && held != assigned).then(|| (held, guess.clone()));
         // converged mode: a new region gets the plan's transition shape in the warm start
         // (rti keeps iterating on the previous plan, which a reshaped start would break)
-        let guess = if self.settings.mode == NmpcMode::Converged { self.shape_guess(guess, &assigned, shift)? } else { guess };
+        let guess = if full { self.shape_guess(guess, &assigned, shift)? } else { guess };
         for (k, &j) in assigned.iter().enumerate() {
             self.problem.set_polygon(k + 1, &self.regions[j])?;
         }
@@ -322,8 +353,8 @@ impl NmpcPlanner {
     /// The region the previous plan had for the instant of step `k + 1` of a horizon
     /// shifted by `shift` steps (the progress index on the first horizon).
     fn previous_region(&self, k: usize, shift: usize) -> usize {
-        match &self.previous {
-            Some(p) if !p.regions.is_empty() => p.regions[(k + shift).min(p.regions.len() - 1)],
+        match (&self.previous, self.previous_regions.len()) {
+            (Some(_), len) if len > 0 => self.previous_regions[(k + shift).min(len - 1)],
             _ => self.progress,
         }
     }
@@ -334,7 +365,7 @@ impl NmpcPlanner {
         let (z0, shift) = self.prepare(t, x0, obstacles)?;
         // RTI iterates from the last usable plan (the one a fallback executes, so the warm
         // start matches the measured motion); the first horizon is solved to convergence
-        let rti = self.settings.mode == NmpcMode::Rti && self.previous.is_some();
+        let rti = self.settings.mode == NmpcMode::Rti && self.previous.is_some() && !self.converge_now;
         let iterations = if rti { 1 } else { self.settings.max_sqp_iterations };
         self.solver.settings_mut().max_iterations = iterations;
         self.solver.settings_mut().max_qp_solves = self.settings.qp_solves_per_iteration.saturating_mul(iterations);
@@ -404,7 +435,7 @@ impl NmpcPlanner {
             sqp_status: result.status,
             states: self.problem.states(&result.x),
             controls: self.problem.controls(&result.x),
-            regions: self.last_assigned.clone(),
+            regions: self.last_assigned.iter().map(|&j| self.chain[j]).collect(),
             sqp_iterations: iterations_done,
             switches_held,
             qp_solves,
@@ -415,6 +446,7 @@ impl NmpcPlanner {
         };
         if status.usable() {
             self.previous = Some(solution.clone());
+            self.previous_regions = self.last_assigned.clone();
             self.previous_multipliers = Some(result.multipliers);
         }
         Ok(solution)

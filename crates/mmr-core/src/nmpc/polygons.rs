@@ -48,6 +48,32 @@ pub fn fits(model: &FormationModel, x: &[f64], faces: &[Face], d_safe: f64, obje
     object_only || (0..model.n_robots()).all(|i| inside([x[l.x(i)], x[l.y(i)]], model.r_base()))
 }
 
+/// The polygon chain the planner follows: indices into the path's region sequence
+/// (`GlobalPlan::path_regions`) with every loop cut out. A path that leaves a polygon and
+/// comes back to it (`[.., P, Q, P, ..]`, the global planner's detour around an edge whose
+/// interpolated formation leaves `P`) keeps only the later occurrence of `P`, so the NMPC
+/// never has to fit the whole formation into the detour's polygon: it shapes the formation
+/// itself. The node between consecutive entries `a < b` is the path node after edge `a`,
+/// which lies in both polygons.
+pub fn chain(path_regions: &[usize]) -> Vec<usize> {
+    let mut chain: Vec<usize> = Vec::with_capacity(path_regions.len());
+    for (j, &r) in path_regions.iter().enumerate() {
+        if let Some(pos) = chain.iter().position(|&i| path_regions[i] == r) {
+            chain.truncate(pos);
+        }
+        chain.push(j);
+    }
+    chain
+}
+
+/// The smallest slack of the circles of `x` (every base circle and the object circle)
+/// in the polygon beyond `d_safe` (m; negative where a circle is closer).
+pub fn slack(model: &FormationModel, x: &[f64], faces: &[Face], d_safe: f64) -> f64 {
+    let l = model.layout();
+    let of = |c: [f64; 2], r: f64| faces.iter().map(|(a, b)| b - r - d_safe - a[0] * c[0] - a[1] * c[1]).fold(f64::INFINITY, f64::min);
+    (0..model.n_robots()).map(|i| of([x[l.x(i)], x[l.y(i)]], model.r_base())).fold(of([x[l.px()], x[l.py()]], model.r_obj()), f64::min)
+}
+
 /// Step 1 of the rule: the new progress index.
 pub fn progress(model: &FormationModel, x0: &[f64], regions: &[Vec<Face>], current: usize, d_safe: f64) -> usize {
     let mut j = current.min(regions.len().saturating_sub(1));

@@ -34,10 +34,12 @@
 //!   (linear for the arm joints, nonlinear for the base through the map above);
 //! * block B, static obstacles (Eqns. lo3 / StaticObstacleConstr): every base circle and
 //!   the object circle inside the step's free polygon `{a . c <= b}`:
-//!   `a . c - (b - r - d_safe) <= 0`. Each step has [`HorizonProblem::faces_per_step`] rows
+//!   `a . c - (b - r - d_safe - delta_k) <= 0`, `delta_k` the step's static clearance
+//!   back-off ([`HorizonProblem::set_backoff`], zero unless set; `rti` mode sets it). Each step has [`HorizonProblem::faces_per_step`] rows
 //!   per circle; unused rows are inactive (`-1`);
 //! * block C, dynamic obstacles (Eqns. lo4 / doa) in squared form
-//!   `(r_dyn + r_m + d_safe,dyn)^2 - ||p_dyn^k - p_m^k||^2 <= 0` for every base circle, the
+//!   `(r_dyn + r_m + d_safe,dyn + epsilon_k)^2 - ||p_dyn^k - p_m^k||^2 <= 0` (`epsilon_k` the
+//!   dynamic back-off) for every base circle, the
 //!   object circle and every arm circle; rows of obstacles not sensed this horizon are
 //!   inactive (`-1`).
 //!
@@ -103,6 +105,9 @@ pub struct HorizonProblem {
     ndyn: usize,
     d_safe: f64,
     d_safe_dyn: f64,
+    /// Clearance back-offs per step `k = 1..=Nh` (m): static `delta_k`, dynamic `epsilon_k`.
+    backoff_static: Vec<f64>,
+    backoff_dynamic: Vec<f64>,
     weights: Weights,
     u_lo: [f64; 6],
     u_hi: [f64; 6],
@@ -175,6 +180,8 @@ impl HorizonProblem {
             ndyn: n_dynamic,
             d_safe,
             d_safe_dyn,
+            backoff_static: vec![0.0; nh],
+            backoff_dynamic: vec![0.0; nh],
             weights,
             u_lo,
             u_hi,
@@ -283,6 +290,28 @@ impl HorizonProblem {
         }
         self.reference.copy_from_slice(reference);
         Ok(())
+    }
+
+    /// Sets the clearance back-offs (m, one per step `1..=Nh`, finite and non-negative):
+    /// `static_per_step` (`delta_k`) is added to `d_safe` in the polygon rows,
+    /// `dynamic_per_step` (`epsilon_k`) to `d_safe,dyn` in the dynamic-obstacle rows.
+    pub fn set_backoff(&mut self, static_per_step: &[f64], dynamic_per_step: &[f64]) -> Result<(), FormationError> {
+        for (what, v) in [("static", static_per_step), ("dynamic", dynamic_per_step)] {
+            if v.len() != self.nh {
+                return Err(FormationError::DimensionMismatch { what: "clearance back-off per step", expected: self.nh, got: v.len() });
+            }
+            if let Some((k, &value)) = v.iter().enumerate().find(|(_, x)| !(x.is_finite() && **x >= 0.0)) {
+                return Err(FormationError::OutOfRange { field: format!("{what} clearance back-off of step {}", k + 1), value, expected: "finite and >= 0 m".into() });
+            }
+        }
+        self.backoff_static.copy_from_slice(static_per_step);
+        self.backoff_dynamic.copy_from_slice(dynamic_per_step);
+        Ok(())
+    }
+
+    /// The static and dynamic clearance back-offs of steps `1..=Nh` (m).
+    pub fn backoff(&self) -> (&[f64], &[f64]) {
+        (&self.backoff_static, &self.backoff_dynamic)
     }
 
     /// Sets the free polygon of step `k` (`1..=Nh`); at most `faces_per_step` faces.
@@ -777,7 +806,7 @@ impl NlpProblem for HorizonProblem {
                 let (c, r) = self.dynamic_circle(z, k, m);
                 for f in 0..self.fmax {
                     h[row] = match self.faces[(k - 1) * self.fmax + f] {
-                        Some((a, b)) => a[0] * c[0] + a[1] * c[1] - (b - r - self.d_safe),
+                        Some((a, b)) => a[0] * c[0] + a[1] * c[1] - (b - r - self.d_safe - self.backoff_static[k - 1]),
                         None => -1.0,
                     };
                     row += 1;
@@ -792,7 +821,7 @@ impl NlpProblem for HorizonProblem {
                     h[row] = match pred {
                         Some(p) => {
                             let (c, r) = self.dynamic_circle(z, k, m);
-                            let rs = p.radius + r + self.d_safe_dyn;
+                            let rs = p.radius + r + self.d_safe_dyn + self.backoff_dynamic[k - 1];
                             rs * rs - ((c[0] - p.centre[0]).powi(2) + (c[1] - p.centre[1]).powi(2))
                         }
                         None => -1.0,

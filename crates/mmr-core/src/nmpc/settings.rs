@@ -23,7 +23,10 @@ pub enum NmpcMode {
     /// is solved as in `converged`. A plan is executed when its first
     /// `max_failed_horizons` steps (what a fallback may execute) violate no constraint by
     /// more than `rti_feasibility_tolerance`. The next free polygon enters a horizon at its
-    /// last step ([`NmpcSettings::switch_step`]).
+    /// last step ([`NmpcSettings::switch_step`]); the horizon where it first enters is
+    /// solved as in `converged` (with the transition warm start and the hold-back retry of
+    /// [`polygons`](super::polygons)), since single iterations cannot reshape the
+    /// formation to pass a door. The clearances are tightened by `rti_backoff_m`.
     Rti,
 }
 
@@ -75,6 +78,14 @@ pub struct NmpcSettings {
     /// m for the polygon and rate rows, m^2 for the squared-distance rows) over the first
     /// `max_failed_horizons` steps of an executed plan. Default `1e-3`.
     pub rti_feasibility_tolerance: f64,
+    /// In `rti` mode, the tightening of both clearances, `d_safe` and `d_safe,dyn` (m):
+    /// a single SQP iteration leaves a linearisation error that a converged solve does
+    /// not, and the back-off keeps the executed motion at least as far from obstacles.
+    /// Half of it applies at step 1 and all of it from step 2 on, so a formation that
+    /// starts (or is caught) closer than the tightened clearance can still plan away. The
+    /// static back-off is capped at the goal formation's own slack in its polygon, so the
+    /// goal stays reachable. Default `0.01`.
+    pub rti_backoff_m: f64,
     /// KKT tolerance of a `converged` horizon: the SQP's scaled stationarity and
     /// complementarity (see [`SqpSettings`](crate::sqp::SqpSettings)); the constraint
     /// violation must be below `1e-8`. Default `1e-3`, at which the objective agrees with
@@ -105,6 +116,7 @@ impl Default for NmpcSettings {
             max_sqp_iterations: 15,
             tol_kkt: 1e-3,
             rti_feasibility_tolerance: 1e-3,
+            rti_backoff_m: 0.01,
             qp_solves_per_iteration: 2,
             time_limit_s: None,
             collision_substeps: 5,
@@ -121,6 +133,15 @@ impl NmpcSettings {
     /// Number of steps `N_h = round(Th / Tc)`.
     pub fn steps(&self, step_s: f64) -> usize {
         (self.horizon_s / step_s).round().max(1.0) as usize
+    }
+
+    /// Clearance back-off (m) at step `k = 1..=N_h` of a horizon for a full back-off of
+    /// `full` (m): half of it at step 1, all of it after; zero in `converged` mode.
+    pub fn backoff_at(&self, k: usize, full: f64) -> f64 {
+        match self.mode {
+            NmpcMode::Rti => full * if k <= 1 { 0.5 } else { 1.0 },
+            NmpcMode::Converged => 0.0,
+        }
     }
 
     /// Steps executed between replannings: `1` in `rti` mode, else
@@ -178,6 +199,7 @@ impl NmpcSettings {
         pos("sensing_range_m", self.sensing_range_m)?;
         pos("tol_kkt", self.tol_kkt)?;
         pos("rti_feasibility_tolerance", self.rti_feasibility_tolerance)?;
+        nonneg("rti_backoff_m", self.rti_backoff_m)?;
         if self.qp_solves_per_iteration == 0 {
             return Err(invalid("qp_solves_per_iteration", "must be at least 1, got 0".into()));
         }
