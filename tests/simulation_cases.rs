@@ -120,17 +120,41 @@ fn case3_two_obstacles_reaches_goal_and_avoidance_bites() {
 }
 
 /// `rti` mode (one QP per replanning, every Tc): the same safety checks as `converged`, a
-/// replanning every step, and the avoidance still bites.
-fn rti_reaches_goal_and_avoidance_bites(file: &str) {
+/// replanning every step, one SQP iteration per horizon except where a horizon first
+/// reaches a further polygon (solved to convergence), and the avoidance still bites.
+fn rti_reaches_goal_and_avoidance_bites(file: &str) -> SimulationResult {
     let mut s = scenario(file);
     s.nmpc.mode = mmr_core::nmpc::NmpcMode::Rti;
     let r = run(&s);
     check_success(&s, &r);
     assert_eq!(r.horizons.len(), r.steps.len() - 1, "rti replans every Tc");
-    assert!(r.horizons.iter().skip(1).all(|h| h.sqp_iterations <= 1), "rti runs one SQP iteration per horizon");
+    let mut furthest = r.horizons[0].regions[1];
+    for h in r.horizons.iter().skip(1) {
+        assert!(
+            h.sqp_iterations <= 1 || h.switches_held || h.regions[1] > furthest,
+            "rti horizon at t = {} ran {} SQP iterations without reaching a further polygon",
+            h.t,
+            h.sqp_iterations
+        );
+        if h.status.usable() {
+            furthest = furthest.max(h.regions[1]);
+        }
+    }
     let mut off = s.clone();
     off.nmpc.dynamic_avoidance = false;
     assert_eq!(run(&off).outcome, Outcome::Collision, "{file} (rti) without avoidance");
+    r
+}
+
+/// The five-robot scenarios: rti's smallest static and dynamic margins (real shapes) are
+/// at least converged's (the rti back-off covers the linearisation error of its single
+/// iterations; with `rti_backoff_m: 0` each of the four fails: rti comes 7.3 mm closer
+/// than converged on case 2, 0.7 mm on case 3, 0.4 mm on comparison, 0.2 mm on case 1).
+fn margins_at_least_converged(file: &str, rti: &SimulationResult) {
+    let converged = run(&scenario(file));
+    let (r, c) = (&rti.summary, &converged.summary);
+    assert!(r.min_static_margin_m >= c.min_static_margin_m - 1e-6, "{file}: rti static margin {} < converged {}", r.min_static_margin_m, c.min_static_margin_m);
+    assert!(r.min_dynamic_margin_m >= c.min_dynamic_margin_m - 1e-6, "{file}: rti dynamic margin {} < converged {}", r.min_dynamic_margin_m, c.min_dynamic_margin_m);
 }
 
 #[test]
@@ -140,7 +164,8 @@ fn rti_hardware_2mmr_reaches_goal_and_avoidance_bites() {
 
 #[test]
 fn rti_comparison_reaches_goal_and_avoidance_bites() {
-    rti_reaches_goal_and_avoidance_bites("comparison.yaml");
+    let rti = rti_reaches_goal_and_avoidance_bites("comparison.yaml");
+    margins_at_least_converged("comparison.yaml", &rti);
 }
 
 /// Through the 1.5 m door A and the 1.85 m door B with one QP per replanning: this needs
@@ -148,17 +173,30 @@ fn rti_comparison_reaches_goal_and_avoidance_bites() {
 /// converged mode's switch step the team stopped at door A after 27 s.
 #[test]
 fn rti_case1_reaches_goal_and_avoidance_bites() {
-    rti_reaches_goal_and_avoidance_bites("case1.yaml");
+    let rti = rti_reaches_goal_and_avoidance_bites("case1.yaml");
+    margins_at_least_converged("case1.yaml", &rti);
 }
 
 #[test]
 fn rti_case2_reaches_goal_and_avoidance_bites() {
-    rti_reaches_goal_and_avoidance_bites("case2.yaml");
+    let rti = rti_reaches_goal_and_avoidance_bites("case2.yaml");
+    margins_at_least_converged("case2.yaml", &rti);
 }
 
 #[test]
 fn rti_case3_reaches_goal_and_avoidance_bites() {
-    rti_reaches_goal_and_avoidance_bites("case3.yaml");
+    let rti = rti_reaches_goal_and_avoidance_bites("case3.yaml");
+    margins_at_least_converged("case3.yaml", &rti);
+}
+
+/// rti through door A with six robots: the horizon where the door region first enters is
+/// solved to convergence with the transition warm start; with single iterations only the
+/// team waited at door A until the time limit.
+#[test]
+fn rti_scaling_n6_passes_door_a() {
+    let mut s = scenario("scaling/n6.yaml");
+    s.nmpc.mode = mmr_core::nmpc::NmpcMode::Rti;
+    check_success(&s, &run(&s));
 }
 
 /// The banded QP solver (the NMPC default) and Clarabel drive the same closed loop: both

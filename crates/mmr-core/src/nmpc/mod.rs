@@ -159,7 +159,7 @@ impl NmpcPlanner {
         if plan.path_regions.is_empty() {
             return Err(NmpcError::Plan("the path has no edge".into()));
         }
-        let chain = if std::env::var("MMR_NOCHAIN").is_ok() { (0..plan.path_regions.len()).collect() } else { polygons::chain(&plan.path_regions) };
+        let chain = polygons::chain(&plan.path_regions);
         let mut regions = Vec::with_capacity(chain.len());
         for &j in &chain {
             let r = plan.path_regions[j];
