@@ -105,6 +105,12 @@ PAD_FACE = (0.0, 0.0, 1.0e3)
 IPOPT_OK = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
 
+def _backoff(h: dict[str, Any], key: str, nh: int) -> np.ndarray:
+    """A horizon's clearance back-off per step (``rti`` mode); zeros when absent."""
+    v = h.get(key) or []
+    return np.asarray(v, dtype=float) if len(v) == nh else np.zeros(nh)
+
+
 class ExportFormatError(ValueError):
     """The input is not a well-formed ``mmr-horizons/1`` export."""
 
@@ -207,6 +213,9 @@ def validate(data: Any) -> None:
             raise ExportFormatError(f"{w}.dynamic: expected a list")
         for o, ob in enumerate(dyn):
             _matrix(ob, nh, 3, f"{w}.dynamic[{o}]")
+        for key in ("backoff_static", "backoff_dynamic"):
+            if h.get(key):
+                _vector(h[key], nh, f"{w}.{key}")
         _matrix(_field(h, "initial_guess", w), nh, d, f"{w}.initial_guess")
         m = _field(h, "mmr", w)
         _matrix(_field(m, "states", f"{w}.mmr"), nh + 1, d, f"{w}.mmr.states")
@@ -301,6 +310,7 @@ def evaluate(team: dict[str, Any], h: dict[str, Any], states: Sequence[Sequence[
 
     rbase, robj, rarm = float(team["r_base"]), float(team["r_obj"]), float(team["r_arm"])
     ds, dsd = float(h["d_safe"]), float(h["d_safe_dyn"])
+    bos, bod = _backoff(h, "backoff_static", nh), _backoff(h, "backoff_dynamic", nh)
     static = 0.0
     for k in range(nh):
         fk = np.asarray(h["faces"][k], dtype=float).reshape(-1, 3)
@@ -308,8 +318,8 @@ def evaluate(team: dict[str, Any], h: dict[str, Any], states: Sequence[Sequence[
             continue
         a, b = fk[:, 0:2], fk[:, 2]
         bases = np.stack([xi[k], yi[k]], axis=1)  # (n, 2)
-        vb = bases @ a.T - (b - rbase - ds)
-        vo = a @ np.array([px[k], py[k]]) - (b - robj - ds)
+        vb = bases @ a.T - (b - rbase - ds - bos[k])
+        vo = a @ np.array([px[k], py[k]]) - (b - robj - ds - bos[k])
         static = max(static, float(vb.max()), float(vo.max()))
 
     dynamic = 0.0
@@ -318,7 +328,7 @@ def evaluate(team: dict[str, Any], h: dict[str, Any], states: Sequence[Sequence[
     for ob in h["dynamic"]:
         o = np.asarray(ob, dtype=float)  # (Nh, 3)
         for cx, cy, rm in ((xi, yi, rbase), (px[:, None], py[:, None], robj), (arm_x, arm_y, rarm)):
-            rs = o[:, 2:3] + rm + dsd
+            rs = o[:, 2:3] + rm + dsd + bod[:, None]
             dist2 = (o[:, 0:1] - cx) ** 2 + (o[:, 1:2] - cy) ** 2
             dynamic = max(dynamic, float((rs * rs - dist2).max()))
     return Evaluation(cost, grasp, joint, rate, max(0.0, static), max(0.0, dynamic))
@@ -383,6 +393,8 @@ class HorizonNlp:
             "inv_tc2": 1,
             "d_safe": 1,
             "d_safe_dyn": 1,
+            "backoff_static": nh,
+            "backoff_dynamic": nh,
         }
         self._slices: dict[str, slice] = {}
         off = 0
@@ -399,6 +411,7 @@ class HorizonNlp:
         x0, ref, faces, dyn, dyn_on = par("x0"), par("ref"), par("faces"), par("dyn"), par("dyn_on")
         wu, we, wn, inv_tc2 = par("wu"), par("we"), par("wn"), par("inv_tc2")
         ds, dsd = par("d_safe"), par("d_safe_dyn")
+        bos, bod = par("backoff_static"), par("backoff_dynamic")
 
         states = [x0] + [z[k * d : (k + 1) * d] for k in range(nh)]
         rbase, robj, rarm = float(team["r_base"]), float(team["r_obj"]), float(team["r_arm"])
@@ -455,7 +468,7 @@ class HorizonNlp:
             for cx, cy, rr in circles:
                 for fi in range(fmax):
                     o = 3 * (fmax * (k - 1) + fi)
-                    g.append(faces[o] * cx + faces[o + 1] * cy - faces[o + 2] + rr + ds)
+                    g.append(faces[o] * cx + faces[o + 1] * cy - faces[o + 2] + rr + ds + bos[k - 1])
                     lbg.append(-inf)
                     ubg.append(0.0)
             # Dynamic obstacles (squared form), masked slots give the constant 1 >= 0.
@@ -469,7 +482,7 @@ class HorizonNlp:
                     th = xk[b + 2] + xk[b + 3]
                     dyn_circles.append((xk[b] + shift * xk[b + 4] * ca.cos(th), xk[b + 1] + shift * xk[b + 4] * ca.sin(th), rarm))
                 for cx, cy, rr in dyn_circles:
-                    rs = r0 + rr + dsd
+                    rs = r0 + rr + dsd + bod[k - 1]
                     g.append(on * ((cx0 - cx) ** 2 + (cy0 - cy) ** 2 - rs**2) + (1 - on))
                     lbg.append(0.0)
                     ubg.append(inf)
@@ -547,6 +560,8 @@ class HorizonNlp:
         put("inv_tc2", [1.0 / float(h["tc"]) ** 2])
         put("d_safe", [h["d_safe"]])
         put("d_safe_dyn", [h["d_safe_dyn"]])
+        put("backoff_static", _backoff(h, "backoff_static", nh))
+        put("backoff_dynamic", _backoff(h, "backoff_dynamic", nh))
         return p
 
     def bounds_g(self, tc: float) -> tuple[np.ndarray, np.ndarray]:

@@ -218,3 +218,40 @@ def test_bad_input_exits_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -
     (tmp_path / "bad.json").write_text("{not json")
     assert cc.main([str(tmp_path / "bad.json")]) == 2
     assert "not JSON" in capsys.readouterr().err
+
+
+@pytest.fixture(scope="module")
+def rti_export(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
+    """The hardware scenario in rti mode, whose horizons carry the clearance back-off."""
+    cli = _mmr()
+    out = tmp_path_factory.mktemp("hardware_rti")
+    scenario = out / "hardware_rti.yaml"
+    assert "\nnmpc:" not in SCENARIO.read_text()
+    scenario.write_text(SCENARIO.read_text() + "\nnmpc:\n  mode: rti\n  time_limit_s: 4.0\n")
+    run = subprocess.run([cli, "run", str(scenario), "--out", str(out), "--export-horizons"], capture_output=True, text=True)
+    assert run.returncode in (0, 5), f"mmr run failed ({run.returncode}):\n{run.stdout}\n{run.stderr}"
+    return cc.load_export(out / "horizons.json")
+
+
+def test_rti_backoff_is_exported_and_enforced(rti_export: dict[str, Any]) -> None:
+    """rti horizons export their clearance back-off (half at step 1, full after); mmr's
+    states meet the tightened rows, a larger back-off is reported as a violation, and
+    IPOPT solves the first horizon (a converged one) to mmr's optimum under the same rows."""
+    _casadi()
+    team, h = rti_export["team"], rti_export["horizons"][0]
+    bs, bd = h["backoff_static"], h["backoff_dynamic"]
+    assert len(bs) == len(bd) == h["steps"]
+    assert bd[0] == pytest.approx(0.5 * bd[1]) and bd[1] > 0.0 and all(v == bd[1] for v in bd[1:])
+    assert all(v <= bd[1] for v in bs)
+    assert cc.evaluate(team, h, h["mmr"]["states"]).max_violation <= 1e-6
+    wide = copy.deepcopy(h)
+    wide["backoff_static"] = [v + 0.5 for v in bs]
+    wide["backoff_dynamic"] = [v + 5.0 for v in bd]
+    ev = cc.evaluate(team, wide, h["mmr"]["states"])
+    assert h["dynamic"], "the hardware obstacle should be sensed from the start"
+    assert ev.static > 0.1 and ev.dynamic > 0.1, ev
+    records, _ = cc.compare({**rti_export, "horizons": [h]}, 1)
+    r = records[0]
+    assert r.ipopt_success and r.ipopt_violation <= 1e-6, r.ipopt_violation_by_group
+    assert h["mmr"]["status"] == "converged" and r.comparable
+    assert abs(r.cost_gap) < 1e-4, f"mmr {r.mmr_objective!r} vs IPOPT {r.ipopt_objective!r}"

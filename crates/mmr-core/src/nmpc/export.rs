@@ -92,6 +92,13 @@ pub struct HorizonExport {
     pub d_safe: f64,
     /// Dynamic clearance `d_safe,dyn` (m).
     pub d_safe_dyn: f64,
+    /// Static clearance back-off `delta_k` added to `d_safe` at steps `1..=Nh` (m; `rti`
+    /// mode, see [`HorizonProblem::set_backoff`]; empty in older files: zero).
+    #[serde(default)]
+    pub backoff_static: Vec<f64>,
+    /// Dynamic clearance back-off `epsilon_k` added to `d_safe,dyn` at steps `1..=Nh` (m).
+    #[serde(default)]
+    pub backoff_dynamic: Vec<f64>,
     /// Cost weights.
     pub weights: WeightsExport,
     /// Measured `X^0` (layout `[p_x, p_y, psi, x_1, y_1, phi_1, q_11, q_12, q_13, ...]`).
@@ -150,6 +157,8 @@ impl HorizonExport {
             tc: problem.step_s(),
             d_safe: problem.d_safe(),
             d_safe_dyn: problem.d_safe_dyn(),
+            backoff_static: problem.backoff().0.to_vec(),
+            backoff_dynamic: problem.backoff().1.to_vec(),
             weights: WeightsExport { input: w.input, tracking: w.tracking, terminal: w.terminal },
             x0: problem.initial_state().to_vec(),
             reference: problem.reference().to_vec(),
