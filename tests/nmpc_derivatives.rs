@@ -102,3 +102,48 @@ fn objective_is_the_paper_cost() {
     }
     assert!((p.objective(&z) - f).abs() <= 1e-10 * f.abs().max(1.0), "{} vs {f}", p.objective(&z));
 }
+
+/// The clearance back-off tightens exactly the obstacle rows, by exactly its value per
+/// step: a static row grows by `delta_k`, a dynamic row `(r + d)^2 - dist^2` by
+/// `(r + d + eps_k)^2 - (r + d)^2`; rate rows are untouched; bad input is rejected.
+#[test]
+fn backoff_tightens_the_obstacle_rows_by_its_value() {
+    let (mut p, z) = problem(&TeamConfig::hardware());
+    let n = p.model().n_robots();
+    let m = p.num_inequalities();
+    let mut h0 = vec![0.0; m];
+    p.inequalities(&z, &mut h0);
+    let (delta, eps) = ([0.005, 0.01, 0.01, 0.02], [0.0, 0.03, 0.03, 0.03]);
+    p.set_backoff(&delta, &eps).unwrap();
+    assert_eq!(p.backoff(), (&delta[..], &eps[..]));
+    let mut h1 = vec![0.0; m];
+    p.inequalities(&z, &mut h1);
+    let (ra, rb, _) = p.inequality_blocks();
+    let per_step = (n + 1) * p.faces_per_step();
+    for i in 0..ra {
+        assert_eq!(h0[i], h1[i], "rate row {i} changed");
+    }
+    for i in ra..ra + rb {
+        let k = (i - ra) / per_step;
+        let expected = if h0[i] == -1.0 { 0.0 } else { delta[k] };
+        assert!((h1[i] - h0[i] - expected).abs() < 1e-12, "static row {i} (step {}): {} -> {}", k + 1, h0[i], h1[i]);
+    }
+    // slot 0 is sensed: its rows for step k hold (r + d)^2 - dist^2
+    let rows_per = 2 * n + 1;
+    for k in 0..p.steps() {
+        for j in 0..rows_per {
+            let i = ra + rb + k * rows_per + j;
+            let dist2_plus = h0[i]; // (r + d)^2 - dist^2
+            // circle j: base j < n, the object j = n, arm j - n - 1 > n
+            let r = if j < n { p.model().r_base() } else if j == n { p.model().r_obj() } else { p.model().r_arm() };
+            let rs = 0.25 + r + p.d_safe_dyn();
+            let expected = (rs + eps[k]).powi(2) - rs * rs;
+            assert!((h1[i] - dist2_plus - expected).abs() < 1e-12, "dynamic row {i} (step {}): {} -> {}", k + 1, h0[i], h1[i]);
+        }
+    }
+    assert!(p.set_backoff(&delta[..3], &eps).is_err());
+    let e = p.set_backoff(&[0.0, -0.01, 0.0, 0.0], &eps).unwrap_err().to_string();
+    assert!(e.contains("static clearance back-off of step 2"), "{e}");
+    let e = p.set_backoff(&delta, &[0.0, 0.0, f64::NAN, 0.0]).unwrap_err().to_string();
+    assert!(e.contains("dynamic clearance back-off of step 3"), "{e}");
+}

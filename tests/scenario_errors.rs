@@ -112,6 +112,8 @@ fn bad_settings() {
     assert!(matches!(e.inner(), ScenarioError::InvalidValue { field, .. } if field == "regions.coverage_target"), "{e}");
     let e = err(&format!("{GOOD}planner:\n  operating_speed_mps: 0\n"));
     assert!(matches!(e.inner(), ScenarioError::InvalidValue { field, .. } if field == "planner.operating_speed_mps"), "{e}");
+    let e = err(&format!("{GOOD}nmpc:\n  rti_backoff_m: -0.01\n"));
+    assert!(matches!(e.inner(), ScenarioError::InvalidValue { field, .. } if field == "nmpc.rti_backoff_m"), "{e}");
     let e = err(&GOOD.replace("bounds: [0, 0, 10, 10]", "bounds: [10, 0, 0, 10]"));
     assert!(matches!(e.inner(), ScenarioError::InvalidValue { field, .. } if field == "world.bounds"), "{e}");
 }

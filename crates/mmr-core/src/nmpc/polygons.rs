@@ -99,3 +99,56 @@ pub fn assign(model: &FormationModel, predicted: &[Vec<f64>], regions: &[Vec<Fac
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::formation::TeamConfig;
+
+    #[test]
+    fn chain_cuts_every_loop_and_keeps_the_later_occurrence() {
+        // case 1's path: a detour 3 -> 5 -> 3 before door B
+        assert_eq!(chain(&[6, 3, 5, 3, 4, 7]), vec![0, 3, 4, 5]);
+        // scaling/n2: two detours between the same pair
+        assert_eq!(chain(&[6, 3, 4, 3, 4, 7]), vec![0, 3, 4, 5]);
+        // a loop through two polygons, and a path without loops
+        assert_eq!(chain(&[1, 2, 3, 1, 4]), vec![3, 4]);
+        assert_eq!(chain(&[1, 2, 3]), vec![0, 1, 2]);
+        assert_eq!(chain(&[]), Vec::<usize>::new());
+        // consecutive entries are path edges a < b whose node after a joins both polygons:
+        // path_regions[a + 1] is the polygon of b
+        let path = [6, 3, 5, 3, 4, 3, 7];
+        let c = chain(&path);
+        for w in c.windows(2) {
+            assert!(w[0] < w[1]);
+            assert_eq!(path[w[0] + 1], path[w[1]], "chain {c:?}");
+        }
+        let polygons: Vec<usize> = c.iter().map(|&j| path[j]).collect();
+        let mut unique = polygons.clone();
+        unique.sort_unstable();
+        unique.dedup();
+        assert_eq!(unique.len(), polygons.len(), "a polygon repeats in {polygons:?}");
+    }
+
+    #[test]
+    fn slack_is_the_smallest_circle_clearance_beyond_d_safe() {
+        let model = FormationModel::new(&TeamConfig::hardware()).unwrap();
+        let arms = vec![[0.0, 0.2, 0.0]; model.n_robots()];
+        let x = model.formation_from_object_pose([2.0, 2.0, 0.0], &arms).unwrap();
+        let l = model.layout();
+        // a box [0, 4] x [0, 4]: the slack is the nearest circle's distance to a side
+        let faces: Vec<Face> = vec![([1.0, 0.0], 4.0), ([-1.0, 0.0], 0.0), ([0.0, 1.0], 4.0), ([0.0, -1.0], 0.0)];
+        let d_safe = 0.05;
+        let mut expected = f64::INFINITY;
+        let mut circles = vec![([x[l.px()], x[l.py()]], model.r_obj())];
+        circles.extend((0..model.n_robots()).map(|i| ([x[l.x(i)], x[l.y(i)]], model.r_base())));
+        for (c, r) in circles {
+            for v in [c[0], 4.0 - c[0], c[1], 4.0 - c[1]] {
+                expected = expected.min(v - r - d_safe);
+            }
+        }
+        let s = slack(&model, &x, &faces, d_safe);
+        assert!((s - expected).abs() < 1e-12, "{s} vs {expected}");
+        assert!(fits(&model, &x, &faces, d_safe + s - 1e-9, false) && !fits(&model, &x, &faces, d_safe + s + 1e-5, false));
+    }
+}
