@@ -1,8 +1,10 @@
 //! Which free polygon constrains each step of a horizon (Eqn. lo3).
 //!
-//! The global plan gives the sequence of regions `R_0, R_1, ..., R_{m-1}` its path edges
-//! run in (`GlobalPlan::path_regions`); consecutive regions overlap and the plan's nodes
-//! sit in their intersections. Rule, applied at the start of every horizon:
+//! The global plan gives the sequence of regions its path edges run in
+//! (`GlobalPlan::path_regions`); consecutive regions overlap and the plan's nodes sit in
+//! their intersections. The planner follows that sequence with its loops cut out
+//! ([`chain`]): `R_0, R_1, ..., R_{m-1}`, no polygon twice. Rule, applied at the start of
+//! every horizon:
 //!
 //! 1. **Progress** `j_0`: the furthest index `j >= j_0(previous)` (advancing one region at
 //!    a time) such that the measured formation `X^0` lies wholly in `R_j` (every base
@@ -14,11 +16,12 @@
 //!    `j_k = j_{k-1}`. `k_switch` is `Te / Tc` (the steps executed per horizon) in
 //!    `converged` mode and `N_h` (the last step) in `rti` mode
 //!    ([`NmpcSettings::switch_step`](super::NmpcSettings::switch_step)).
-//! 3. **Hold back** (`converged` mode): a horizon whose solve fails (neither converged nor
-//!    feasible) while it asks for a region the previous plan did not have at that instant
-//!    is solved once more with every step's region capped at the previous plan's (and its
-//!    warm start without the transition shape); the new regions come back at the next
-//!    horizon, from a formation further along
+//! 3. **Hold back**: a horizon solved to convergence (every `converged` horizon; in `rti`
+//!    mode the one that first reaches a further region) whose solve fails (neither
+//!    converged nor feasible) while it asks for a region the previous plan did not have
+//!    at that instant is solved once more with every step's region capped at the previous
+//!    plan's (and its warm start without the transition shape); the new regions come back
+//!    at the next horizon, from a formation further along
 //!    ([`HorizonSolution::switches_held`](super::HorizonSolution::switches_held)).
 //!
 //! The first condition keeps the warm start feasible whenever the formation already fits;
@@ -27,9 +30,19 @@
 //! the arms to pass a door) and a failed solve never leaves an unreachable constraint in
 //! the executed part. In `rti` mode, where one iteration per `Tc` must keep the first
 //! steps feasible, the next region's rows enter only at the last step and come closer
-//! only through the first condition. Indices never decrease along the horizon or between horizons, so a
-//! formation that lags the reference keeps its current polygon, and one that leads gets
-//! the next polygon as soon as it fits.
+//! only through the first condition; the horizon where they first enter is solved to
+//! convergence, with the transition warm start, because single iterations cannot reshape
+//! the formation (scaling/n6 waited at door A until the time limit). Indices never
+//! decrease along the horizon or between horizons, so a formation that lags the reference
+//! keeps its current polygon, and one that leads gets the next polygon as soon as it fits.
+//! In `rti` mode `d_safe` here includes the static back-off (`nmpc.rti_backoff_m`).
+//!
+//! Why cut loops: the global planner detours through a neighbouring polygon where the
+//! straight interpolation between two nodes of one polygon would swing a base out of it
+//! (case 1: `3 -> 5 -> 3`). Following the detour would make the NMPC fit the whole
+//! formation into the detour's polygon for no reason; it shapes the formation itself.
+//! With the detours kept, rti on scaling/n2 never fitted the formation back into the
+//! polygon it had left and stopped 0.3 m short of the goal.
 
 use super::problem::Face;
 use crate::formation::FormationModel;
