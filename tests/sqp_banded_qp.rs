@@ -375,6 +375,71 @@ fn infeasible_problem_is_reported_like_clarabel() {
     assert!((viol(&a.x) - viol(&b.x)).abs() <= 1e-4, "violations {} vs {}", viol(&a.x), viol(&b.x));
 }
 
+/// `x <= -1` and `x >= 1` with a nonlinear objective: every linearisation is infeasible,
+/// so every SQP step comes from the elastic QP, until the l1 violation is stationary
+/// (anywhere in `[-1, 1]`).
+struct LinearContradiction;
+
+impl NlpProblem for LinearContradiction {
+    fn num_variables(&self) -> usize {
+        2
+    }
+    fn num_inequalities(&self) -> usize {
+        2
+    }
+    fn objective(&self, x: &[f64]) -> f64 {
+        x[0].powi(4) + (x[1] - 0.5).powi(2)
+    }
+    fn gradient(&self, x: &[f64], g: &mut [f64]) {
+        g[0] = 4.0 * x[0].powi(3);
+        g[1] = 2.0 * (x[1] - 0.5);
+    }
+    fn inequalities(&self, x: &[f64], h: &mut [f64]) {
+        h[0] = x[0] + 1.0;
+        h[1] = 1.0 - x[0];
+    }
+    fn inequality_jacobian_pattern(&self) -> Vec<PatternEntry> {
+        vec![(0, 0), (1, 0)]
+    }
+    fn inequality_jacobian_values(&self, _x: &[f64], v: &mut [f64]) {
+        v.copy_from_slice(&[1.0, -1.0]);
+    }
+    fn hessian_pattern(&self) -> Vec<PatternEntry> {
+        vec![(0, 0), (1, 1)]
+    }
+    fn hessian_values(&self, x: &[f64], s: f64, _l: &[f64], _mu: &[f64], v: &mut [f64]) {
+        v[0] = s * 12.0 * x[0] * x[0];
+        v[1] = s * 2.0;
+    }
+}
+
+/// The elastic budget: started far outside, the infeasible problem takes elastic steps
+/// and ends `LocallyInfeasible`; with `max_leading_elastic_iterations = 1` it stops after
+/// its first (elastic) iteration with `MaxIterations`. A problem that needs no elastic step
+/// is unaffected by the smallest budget; zero is rejected by name.
+#[test]
+fn leading_elastic_budget_stops_an_infeasible_solve_early() {
+    let x0 = [5.0, 0.0];
+    for solver in [QpSolver::Clarabel, QpSolver::Banded] {
+        let full = solve(&LinearContradiction, &x0, SqpSettings { record_history: true, ..settings(solver) });
+        assert_eq!(full.status, SqpStatus::LocallyInfeasible, "{solver:?}");
+        assert!(!full.history.is_empty() && full.history.iter().all(|r| r.elastic), "{solver:?}: {:?}", full.history);
+        let cut = solve(&LinearContradiction, &x0, SqpSettings { record_history: true, max_leading_elastic_iterations: 1, ..settings(solver) });
+        assert_eq!(cut.status, SqpStatus::MaxIterations, "{solver:?}");
+        assert_eq!(cut.iterations, 1, "{solver:?}");
+        assert!(cut.history[0].elastic);
+    }
+    let p = Stages::new(3, 12, 4, false);
+    let x0 = vec![0.25; p.n()];
+    let a = solve(&p, &x0, settings(QpSolver::Banded));
+    let b = solve(&p, &x0, SqpSettings { max_leading_elastic_iterations: 1, ..settings(QpSolver::Banded) });
+    assert_eq!((a.status, a.iterations), (b.status, b.iterations));
+    match SqpSolver::new(&p, SqpSettings { max_leading_elastic_iterations: 0, ..settings(QpSolver::Banded) }) {
+        Err(SqpError::InvalidSettings { name, .. }) => assert_eq!(name, "max_leading_elastic_iterations"),
+        other => panic!("expected InvalidSettings, got {:?}", other.err()),
+    }
+}
+
 #[test]
 fn equality_constraints_are_rejected_with_a_named_setting() {
     let p = common::hs7();

@@ -113,6 +113,14 @@ pub struct HorizonSolution {
     pub objective: f64,
 }
 
+/// Elastic steps in a row at the start of a solve after which a horizon that asks for a
+/// new polygon gives up and takes the hold-back retry ([`polygons`], rule 3). Measured on
+/// the 12 scenarios: solves that failed there took 3 to 11 elastic steps before ending
+/// locally infeasible (up to 0.6 s at n = 10), while 29 of 32 successful ones took at most
+/// 2; with 3 the converged mean per horizon dropped by 25 to 42 % for n >= 5 (one run of
+/// each scaling scenario) and every run still reaches the goal.
+pub const HOLD_BACK_ELASTIC_BUDGET: usize = 3;
+
 /// The receding-horizon planner (see the module docs).
 pub struct NmpcPlanner {
     problem: HorizonProblem,
@@ -375,10 +383,14 @@ impl NmpcPlanner {
             Some(m) if self.previous.is_some() => Some(self.shift_multipliers(m, shift)),
             _ => None,
         };
+        // a solve that may fall back on the hold-back retry gives up after a few elastic
+        // steps in a row at its start
+        self.solver.settings_mut().max_leading_elastic_iterations = if !rti && self.held.is_some() { HOLD_BACK_ELASTIC_BUDGET } else { usize::MAX };
         let mut result = match &duals {
             Some(d) => self.solver.solve_warm(&self.problem, &z0, d)?,
             None => self.solver.solve(&self.problem, &z0)?,
         };
+        self.solver.settings_mut().max_leading_elastic_iterations = usize::MAX;
         let (mut iterations_done, mut qp_solves, mut qp_iterations) = (result.iterations, result.qp_solves, result.qp_iterations);
         let mut switches_held = false;
         // converged mode: a horizon that fails where it asks for a new region is solved

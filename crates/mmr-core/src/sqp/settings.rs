@@ -112,6 +112,14 @@ pub struct SqpSettings {
     /// infeasible problems, whose elastic mode may need several QPs per iteration.
     /// Default `usize::MAX` (no budget).
     pub max_qp_solves: usize,
+    /// Budget of elastic steps at the start of a solve: when the first this-many
+    /// iterations all took their step from the elastic QP (the linearised constraints
+    /// stayed infeasible each time), the solve ends with
+    /// [`SqpStatus::MaxIterations`](super::SqpStatus::MaxIterations). A caller with a
+    /// cheaper fallback (the NMPC's hold-back retry) gives up early on a problem that is
+    /// probably infeasible; successful solves rarely start with several elastic steps.
+    /// Default `usize::MAX` (no budget).
+    pub max_leading_elastic_iterations: usize,
     /// Tolerance on the scaled stationarity residual `‖∇L‖∞ / s_d` (see module docs).
     /// Default `1e-8`.
     pub tol_stationarity: f64,
@@ -194,6 +202,7 @@ impl Default for SqpSettings {
         Self {
             max_iterations: 100,
             max_qp_solves: usize::MAX,
+            max_leading_elastic_iterations: usize::MAX,
             tol_stationarity: 1e-8,
             tol_feasibility: 1e-8,
             tol_complementarity: 1e-8,

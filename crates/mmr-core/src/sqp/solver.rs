@@ -304,6 +304,8 @@ impl SqpSolver {
         let mut kkt = self.kkt();
         let mut iter = 0usize;
         let mut small_steps = 0usize;
+        // accepted iterations so far that all took elastic steps (None once one did not)
+        let mut leading_elastic = Some(0usize);
 
         let status = if converged(&kkt, &s) {
             SqpStatus::Converged
@@ -493,6 +495,10 @@ impl SqpSolver {
                 }
                 if converged(&kkt, &s) {
                     break SqpStatus::Converged;
+                }
+                leading_elastic = leading_elastic.filter(|_| kind == QpKind::Elastic).map(|k| k + 1);
+                if leading_elastic.is_some_and(|k| k >= s.max_leading_elastic_iterations) {
+                    break SqpStatus::MaxIterations;
                 }
                 if small_steps >= 3 {
                     break if self.infeasibility_stationary(&s) {
@@ -930,6 +936,9 @@ fn validate_settings(s: &SqpSettings) -> Result<(), SqpError> {
     }
     if s.nonmonotone_memory == 0 {
         return Err(SqpError::InvalidSettings { name: "nonmonotone_memory", reason: "must be >= 1" });
+    }
+    if s.max_leading_elastic_iterations == 0 {
+        return Err(SqpError::InvalidSettings { name: "max_leading_elastic_iterations", reason: "must be >= 1" });
     }
     Ok(())
 }
