@@ -59,6 +59,16 @@ fn after_first_horizon(o: &Offline) -> (NmpcPlanner, Vec<f64>, f64) {
     (p, sol.states[ne.min(sol.states.len() - 1)].clone(), te)
 }
 
+/// An rti planner that has solved its first two horizons (the converged first one, and the
+/// one where the hardware scenario's next polygon first enters, also solved to
+/// convergence), and the state one `Tc` later: the next horizon is a single iteration.
+fn after_two_rti_horizons(o: &Offline) -> (NmpcPlanner, Vec<f64>, f64) {
+    let (mut p, x, t) = after_first_horizon(o);
+    let sol = p.plan(t, &x, &estimates(o, t)).unwrap_or_else(|e| panic!("{e}"));
+    let tc = o.scenario.planner.step_s;
+    (p, sol.states[1].clone(), t + tc)
+}
+
 fn bench(c: &mut Criterion) {
     let case1 = offline(None);
     let x0 = case1.plan.nodes[0].configuration();
@@ -105,14 +115,22 @@ fn bench(c: &mut Criterion) {
     }
     g.finish();
 
-    // rti: one QP per replanning; the horizon one Tc after a converged first horizon
+    // rti: one QP per replanning; the third horizon (a single iteration)
     let mut g = c.benchmark_group("nmpc_rti_horizon");
     g.sample_size(20);
     for (name, o) in [("case1_n5", offline(None)), ("hardware_n2", offline_file("hardware_2mmr.yaml"))] {
         let mut o = o;
         o.scenario.nmpc.mode = mmr_core::nmpc::NmpcMode::Rti;
         g.bench_function(name, |b| {
-            b.iter_batched(|| after_first_horizon(&o), |(mut p, x, t)| p.plan(t, &x, &estimates(&o, t)).map(|s| s.sqp_iterations), BatchSize::PerIteration)
+            b.iter_batched(
+                || after_two_rti_horizons(&o),
+                |(mut p, x, t)| {
+                    let s = p.plan(t, &x, &estimates(&o, t)).unwrap_or_else(|e| panic!("{e}"));
+                    assert_eq!(s.sqp_iterations, 1, "{name}: the benchmarked rti horizon should be one iteration");
+                    s.sqp_iterations
+                },
+                BatchSize::PerIteration,
+            )
         });
     }
     g.finish();

@@ -12,10 +12,14 @@
 //! [`NmpcPlanner`] owns one [`HorizonProblem`] and one [`SqpSolver`] (sparsity patterns and
 //! the QP workspace are built once) and warm-starts every horizon from the previous
 //! solution shifted by the time elapsed since it was computed, with its multipliers
-//! shifted alike. In `converged` mode, when a horizon first asks for the next free
+//! shifted alike. When a horizon solved to convergence (every `converged` horizon, the
+//! `rti` horizon where a further polygon first enters) first asks for the next free
 //! polygon, the warm start's formation shape (object orientation and arm joints) is
-//! blended towards that of the global plan's node between the two polygons (see
-//! `NmpcPlanner::plan`). Non-convergence is a [`HorizonStatus`], never an error.
+//! blended towards that of the global plan's node between the two polygons, and a solve
+//! that fails there is repeated with the previous plan's polygons ([`polygons`], rule 3).
+//! In `rti` mode the clearances carry the back-off `rti_backoff_m`
+//! ([`HorizonProblem::set_backoff`]). Non-convergence is a [`HorizonStatus`], never an
+//! error.
 
 pub mod export;
 pub mod fallback;
