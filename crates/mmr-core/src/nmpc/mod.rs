@@ -99,7 +99,8 @@ pub struct HorizonSolution {
     pub regions: Vec<usize>,
     /// SQP iterations (of both solves when `switches_held`).
     pub sqp_iterations: usize,
-    /// `converged` mode: the horizon failed where it asked for a new polygon and was
+    /// A horizon solved to convergence (every `converged` horizon, an `rti` horizon where
+    /// a further polygon first enters) failed where it asked for a new polygon and was
     /// solved again with every step's polygon held at the previous plan's (see
     /// [`polygons`]); `solve_s` and the iteration counts cover both solves.
     pub switches_held: bool,
@@ -154,9 +155,9 @@ pub struct NmpcPlanner {
     chain: Vec<usize>,
     /// Chain indices of the previous usable plan's steps.
     previous_regions: Vec<usize>,
-    /// Per path region `j >= 1`: `[psi, q_11, ..., q_n3]` of the plan's node between
-    /// regions `j - 1` and `j` (a formation that fits both), the shape the warm start takes
-    /// on when the horizon first asks for region `j`.
+    /// Per chain entry `m >= 1`: `[psi, q_11, ..., q_n3]` of the plan's node between
+    /// chain polygons `m - 1` and `m` (a formation that fits both), the shape the warm
+    /// start takes on when the horizon first asks for polygon `m`.
     transition_shapes: Vec<Option<Vec<f64>>>,
 }
 
@@ -301,7 +302,8 @@ impl NmpcPlanner {
         let (guess, shift) = self.guess(t, x0);
         self.progress = polygons::progress(self.problem.model(), x0, &self.regions, self.progress, self.d_safe);
         let assigned = polygons::assign(self.problem.model(), &guess, &self.regions, self.progress, self.switch_step, self.d_safe);
-        // converged mode: the retry of a failed solve holds back the new switches
+        // the hold-back retry of a failed full solve caps every step at the previous plan's
+        // region
         let held: Vec<usize> = assigned.iter().enumerate().map(|(k, &j)| j.min(self.previous_region(k, shift))).collect();
         // rti: the horizon that first reaches a further region is solved to convergence
         // (one iteration cannot reshape the formation for a door)
@@ -309,8 +311,8 @@ impl NmpcPlanner {
         self.converge_now = self.settings.mode == NmpcMode::Rti && assigned.last().is_some_and(|&j| j > furthest_before);
         let full = self.settings.mode == NmpcMode::Converged || self.converge_now;
         self.held = (full && held != assigned).then(|| (held, guess.clone()));
-        // converged mode: a new region gets the plan's transition shape in the warm start
-        // (rti keeps iterating on the previous plan, which a reshaped start would break)
+        // full solves: a new region gets the plan's transition shape in the warm start (rti
+        // iterations keep iterating on the previous plan, which a reshaped start would break)
         let guess = if full { self.shape_guess(guess, &assigned, shift)? } else { guess };
         for (k, &j) in assigned.iter().enumerate() {
             self.problem.set_polygon(k + 1, &self.regions[j])?;
@@ -332,7 +334,7 @@ impl NmpcPlanner {
         Ok((z0, shift))
     }
 
-    /// Transition warm start (converged mode). Where the horizon asks for a region for the
+    /// Transition warm start (full solves). Where the horizon asks for a region for the
     /// first time (the first step whose region is beyond the previous plan's for the same
     /// instant) and the warm start does not fit it, the warm start takes on the shape
     /// (`psi` and the arm joints) of the plan's node between that region and the one
@@ -397,9 +399,8 @@ impl NmpcPlanner {
         self.solver.settings_mut().max_leading_elastic_iterations = usize::MAX;
         let (mut iterations_done, mut qp_solves, mut qp_iterations) = (result.iterations, result.qp_solves, result.qp_iterations);
         let mut switches_held = false;
-        // converged mode: a horizon that fails where it asks for a new region is solved
-        // again without the new switches (they come back at the next horizon, from a
-        // formation further along)
+        // a full solve that fails where it asks for a new region is solved again without the
+        // new switches (they come back at the next horizon, from a formation further along)
         if !rti && result.status != SqpStatus::Converged && result.residuals.feasibility > FEASIBLE_TOLERANCE {
             if let Some((held, guess)) = self.held.take() {
                 for (k, &j) in held.iter().enumerate() {
