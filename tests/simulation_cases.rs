@@ -8,7 +8,9 @@ use mmr_core::formation::FormationModel;
 use mmr_core::scenario::Scenario;
 use mmr_core::simulation::{simulate, Outcome, SimulationResult};
 use mmr_core::{global_plan, reference, regions};
+use std::collections::HashMap;
 use std::path::PathBuf;
+use std::sync::{Mutex, OnceLock};
 
 /// Between two `Tc` instants the formation moves along a straight line in configuration
 /// space while the constraints hold at the instants only; the real-shape margin may dip
@@ -18,6 +20,18 @@ const STATIC_TOLERANCE_M: f64 = 5e-3;
 fn scenario(name: &str) -> Scenario {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenarios").join(name);
     Scenario::from_file(path).unwrap()
+}
+
+/// The default (converged) run of a scenario file, computed once per test binary: the
+/// converged tests and the rti margin comparisons share it.
+fn converged_run(file: &str) -> SimulationResult {
+    static RUNS: OnceLock<Mutex<HashMap<String, SimulationResult>>> = OnceLock::new();
+    let runs = RUNS.get_or_init(Default::default);
+    if let Some(r) = runs.lock().unwrap().get(file) {
+        return r.clone();
+    }
+    let r = run(&scenario(file));
+    runs.lock().unwrap().entry(file.to_string()).or_insert(r).clone()
 }
 
 fn run(s: &Scenario) -> SimulationResult {
@@ -58,7 +72,7 @@ fn check_success(s: &Scenario, r: &SimulationResult) {
 /// run collides: the obstacle really crosses the formation's way, so the test bites.
 fn reaches_goal_and_avoidance_bites(file: &str) {
     let s = scenario(file);
-    check_success(&s, &run(&s));
+    check_success(&s, &converged_run(file));
     let mut off = s.clone();
     off.nmpc.dynamic_avoidance = false;
     let r = run(&off);
@@ -92,7 +106,7 @@ fn comparison_reaches_goal_and_avoidance_bites() {
 #[test]
 fn case2_failed_switches_are_held_back() {
     let s = scenario("case2.yaml");
-    let r = run(&s);
+    let r = converged_run("case2.yaml");
     check_success(&s, &r);
     assert!(r.horizons.iter().any(|h| h.switches_held), "case 2 no longer exercises the hold-back: {:#?}", r.summary);
     for (i, h) in r.horizons.iter().enumerate() {
@@ -149,9 +163,10 @@ fn rti_reaches_goal_and_avoidance_bites(file: &str) -> SimulationResult {
 /// The five-robot scenarios: rti's smallest static and dynamic margins (real shapes) are
 /// at least converged's (the rti back-off covers the linearisation error of its single
 /// iterations; with `rti_backoff_m: 0` each of the four fails: rti comes 7.3 mm closer
-/// than converged on case 2, 0.7 mm on case 3, 0.4 mm on comparison, 0.2 mm on case 1).
-fn margins_at_least_converged(file: &str, rti: &SimulationResult) {
-    let converged = run(&scenario(file));
+/// than converged on case 2, 1.4 mm on case 1, 0.7 mm on case 3, 0.4 mm on comparison).
+fn rti_margins_at_least_converged(file: &str) {
+    let rti = rti_reaches_goal_and_avoidance_bites(file);
+    let converged = converged_run(file);
     let (r, c) = (&rti.summary, &converged.summary);
     assert!(r.min_static_margin_m >= c.min_static_margin_m - 1e-6, "{file}: rti static margin {} < converged {}", r.min_static_margin_m, c.min_static_margin_m);
     assert!(r.min_dynamic_margin_m >= c.min_dynamic_margin_m - 1e-6, "{file}: rti dynamic margin {} < converged {}", r.min_dynamic_margin_m, c.min_dynamic_margin_m);
@@ -164,8 +179,7 @@ fn rti_hardware_2mmr_reaches_goal_and_avoidance_bites() {
 
 #[test]
 fn rti_comparison_reaches_goal_and_avoidance_bites() {
-    let rti = rti_reaches_goal_and_avoidance_bites("comparison.yaml");
-    margins_at_least_converged("comparison.yaml", &rti);
+    rti_margins_at_least_converged("comparison.yaml");
 }
 
 /// Through the 1.5 m door A and the 1.85 m door B with one QP per replanning: this needs
@@ -173,20 +187,17 @@ fn rti_comparison_reaches_goal_and_avoidance_bites() {
 /// converged mode's switch step the team stopped at door A after 27 s.
 #[test]
 fn rti_case1_reaches_goal_and_avoidance_bites() {
-    let rti = rti_reaches_goal_and_avoidance_bites("case1.yaml");
-    margins_at_least_converged("case1.yaml", &rti);
+    rti_margins_at_least_converged("case1.yaml");
 }
 
 #[test]
 fn rti_case2_reaches_goal_and_avoidance_bites() {
-    let rti = rti_reaches_goal_and_avoidance_bites("case2.yaml");
-    margins_at_least_converged("case2.yaml", &rti);
+    rti_margins_at_least_converged("case2.yaml");
 }
 
 #[test]
 fn rti_case3_reaches_goal_and_avoidance_bites() {
-    let rti = rti_reaches_goal_and_avoidance_bites("case3.yaml");
-    margins_at_least_converged("case3.yaml", &rti);
+    rti_margins_at_least_converged("case3.yaml");
 }
 
 /// rti through door A with six robots: the horizon where the door region first enters is

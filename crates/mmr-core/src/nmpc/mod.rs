@@ -119,11 +119,11 @@ pub struct HorizonSolution {
 }
 
 /// Elastic steps in a row at the start of a solve after which a horizon that asks for a
-/// new polygon gives up and takes the hold-back retry ([`polygons`], rule 3). Measured on
-/// the 12 scenarios: solves that failed there took 3 to 11 elastic steps before ending
-/// locally infeasible (up to 0.6 s at n = 10), while 29 of 32 successful ones took at most
-/// 2; with 3 the converged mean per horizon dropped by 25 to 42 % for n >= 5 (one run of
-/// each scaling scenario) and every run still reaches the goal.
+/// new polygon gives up and takes the hold-back retry ([`polygons`], rule 3). Such solves
+/// that went on mostly ended locally infeasible after several more elastic steps (up to
+/// 0.6 s at n = 10), while successful ones rarely start with more than two. Against no
+/// budget, `mmr run` on the scaling scenarios gives converged means per horizon a quarter
+/// to two fifths lower for n >= 5, every run still reaching the goal.
 pub const HOLD_BACK_ELASTIC_BUDGET: usize = 3;
 
 /// The receding-horizon planner (see the module docs).
@@ -153,7 +153,7 @@ pub struct NmpcPlanner {
     /// `chain[m]`. Planner-internal region indices are chain indices; solutions report
     /// path-region indices.
     chain: Vec<usize>,
-    /// Chain indices of the previous usable plan's steps.
+    /// Chain indices of the previous usable plan's steps (empty before the first).
     previous_regions: Vec<usize>,
     /// Per chain entry `m >= 1`: `[psi, q_11, ..., q_n3]` of the plan's node between
     /// chain polygons `m - 1` and `m` (a formation that fits both), the shape the warm
@@ -307,7 +307,7 @@ impl NmpcPlanner {
         let held: Vec<usize> = assigned.iter().enumerate().map(|(k, &j)| j.min(self.previous_region(k, shift))).collect();
         // rti: the horizon that first reaches a further region is solved to convergence
         // (one iteration cannot reshape the formation for a door)
-        let furthest_before = if self.previous.is_some() { self.previous_regions.last().copied() } else { None }.unwrap_or(self.progress);
+        let furthest_before = self.previous_regions.last().copied().unwrap_or(self.progress);
         self.converge_now = self.settings.mode == NmpcMode::Rti && assigned.last().is_some_and(|&j| j > furthest_before);
         let full = self.settings.mode == NmpcMode::Converged || self.converge_now;
         self.held = (full && held != assigned).then(|| (held, guess.clone()));
@@ -367,9 +367,9 @@ impl NmpcPlanner {
     /// The region the previous plan had for the instant of step `k + 1` of a horizon
     /// shifted by `shift` steps (the progress index on the first horizon).
     fn previous_region(&self, k: usize, shift: usize) -> usize {
-        match (&self.previous, self.previous_regions.len()) {
-            (Some(_), len) if len > 0 => self.previous_regions[(k + shift).min(len - 1)],
-            _ => self.progress,
+        match self.previous_regions.len() {
+            0 => self.progress,
+            len => self.previous_regions[(k + shift).min(len - 1)],
         }
     }
 

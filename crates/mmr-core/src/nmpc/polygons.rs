@@ -41,8 +41,8 @@
 //! straight interpolation between two nodes of one polygon would swing a base out of it
 //! (case 1: `3 -> 5 -> 3`). Following the detour would make the NMPC fit the whole
 //! formation into the detour's polygon for no reason; it shapes the formation itself.
-//! With the detours kept, rti on scaling/n2 never fitted the formation back into the
-//! polygon it had left and stopped 0.3 m short of the goal.
+//! With the detours kept, rti on scaling/n2 (with its clearance back-off) never fitted the
+//! formation back into the polygon it had left and stopped short of the goal.
 
 use super::problem::Face;
 use crate::formation::FormationModel;
@@ -53,12 +53,19 @@ pub const FIT_TOLERANCE_M: f64 = 1e-6;
 /// Whether every base circle and the object circle of `x` lie in the polygon with
 /// `d_safe` (`object_only`: the object circle only).
 pub fn fits(model: &FormationModel, x: &[f64], faces: &[Face], d_safe: f64, object_only: bool) -> bool {
+    x.len() >= model.layout().len() && circle_slack(model, x, faces, d_safe, object_only) >= -FIT_TOLERANCE_M
+}
+
+/// The smallest clearance beyond `d_safe` of the object circle and (unless `object_only`)
+/// every base circle of `x` to the polygon's faces (m; negative where a circle is closer).
+fn circle_slack(model: &FormationModel, x: &[f64], faces: &[Face], d_safe: f64, object_only: bool) -> f64 {
     let l = model.layout();
-    let inside = |c: [f64; 2], r: f64| faces.iter().all(|(a, b)| a[0] * c[0] + a[1] * c[1] <= b - r - d_safe + FIT_TOLERANCE_M);
-    if x.len() < l.len() || !inside([x[l.px()], x[l.py()]], model.r_obj()) {
-        return false;
+    let of = |c: [f64; 2], r: f64| faces.iter().map(|(a, b)| b - r - d_safe - a[0] * c[0] - a[1] * c[1]).fold(f64::INFINITY, f64::min);
+    let object = of([x[l.px()], x[l.py()]], model.r_obj());
+    if object_only {
+        return object;
     }
-    object_only || (0..model.n_robots()).all(|i| inside([x[l.x(i)], x[l.y(i)]], model.r_base()))
+    (0..model.n_robots()).map(|i| of([x[l.x(i)], x[l.y(i)]], model.r_base())).fold(object, f64::min)
 }
 
 /// The polygon chain the planner follows: indices into the path's region sequence
@@ -82,9 +89,7 @@ pub fn chain(path_regions: &[usize]) -> Vec<usize> {
 /// The smallest slack of the circles of `x` (every base circle and the object circle)
 /// in the polygon beyond `d_safe` (m; negative where a circle is closer).
 pub fn slack(model: &FormationModel, x: &[f64], faces: &[Face], d_safe: f64) -> f64 {
-    let l = model.layout();
-    let of = |c: [f64; 2], r: f64| faces.iter().map(|(a, b)| b - r - d_safe - a[0] * c[0] - a[1] * c[1]).fold(f64::INFINITY, f64::min);
-    (0..model.n_robots()).map(|i| of([x[l.x(i)], x[l.y(i)]], model.r_base())).fold(of([x[l.px()], x[l.py()]], model.r_obj()), f64::min)
+    circle_slack(model, x, faces, d_safe, false)
 }
 
 /// Step 1 of the rule: the new progress index.
