@@ -477,7 +477,10 @@ impl NmpcPlanner {
         let shift = |v: &[f64], start: usize, block: usize, count: usize, out: &mut Vec<f64>| {
             for k in 0..count {
                 let src = start + (k + s).min(count - 1) * block;
-                out.extend_from_slice(v.get(src..src + block).unwrap_or(&vec![0.0; block]));
+                match v.get(src..src + block) {
+                    Some(b) => out.extend_from_slice(b),
+                    None => out.resize(out.len() + block, 0.0),
+                }
             }
         };
         let (ra, rb, _) = p.inequality_blocks();
