@@ -114,6 +114,10 @@ fn bad_settings() {
     assert!(matches!(e.inner(), ScenarioError::InvalidValue { field, .. } if field == "planner.operating_speed_mps"), "{e}");
     let e = err(&format!("{GOOD}nmpc:\n  rti_backoff_m: -0.01\n"));
     assert!(matches!(e.inner(), ScenarioError::InvalidValue { field, .. } if field == "nmpc.rti_backoff_m"), "{e}");
+    for bad in ["0", "0.5", ".nan"] {
+        let e = err(&format!("{GOOD}nmpc:\n  qp_tolerance: {bad}\n"));
+        assert!(matches!(e.inner(), ScenarioError::InvalidValue { field, .. } if field == "nmpc.qp_tolerance"), "{bad}: {e}");
+    }
     let e = err(&GOOD.replace("bounds: [0, 0, 10, 10]", "bounds: [10, 0, 0, 10]"));
     assert!(matches!(e.inner(), ScenarioError::InvalidValue { field, .. } if field == "world.bounds"), "{e}");
 }

@@ -211,11 +211,16 @@ fn rti_scaling_n6_passes_door_a() {
 }
 
 /// The banded QP solver (the NMPC default) and Clarabel drive the same closed loop: both
-/// reach the goal and the object paths agree to well below the safety distances.
+/// reach the goal and the object paths agree to well below the safety distances. The
+/// QPs are solved to `1e-6` here: at the default `qp_tolerance` (`1e-3`) the early QP
+/// steps of the two solvers differ within that accuracy, each SQP then stops at a
+/// different point inside `tol_kkt`, and the paths drift apart by centimetres (2.4 cm on
+/// this scenario) although both runs succeed.
 #[test]
 fn banded_and_clarabel_qp_solvers_give_the_same_closed_loop() {
-    let banded = scenario("hardware_2mmr.yaml");
+    let mut banded = scenario("hardware_2mmr.yaml");
     assert_eq!(banded.nmpc.qp_solver, mmr_core::nmpc::NmpcQpSolver::Banded);
+    banded.nmpc.qp_tolerance = 1e-6;
     let mut clarabel = banded.clone();
     clarabel.nmpc.qp_solver = mmr_core::nmpc::NmpcQpSolver::Clarabel;
     let (a, b) = (run(&banded), run(&clarabel));

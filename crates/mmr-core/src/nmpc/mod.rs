@@ -216,6 +216,9 @@ impl NmpcPlanner {
             // (Clarabel) iterative refinement costs a third of the QP time and does not
             // change the SQP iterates at the QP tolerances used (measured on case 1)
             qp: QpSettings {
+                tol_feas: s.qp_tolerance,
+                tol_gap_abs: s.qp_tolerance,
+                tol_gap_rel: s.qp_tolerance,
                 iterative_refinement_enable: false,
                 solver: match s.qp_solver {
                     NmpcQpSolver::Banded => QpSolver::Banded,

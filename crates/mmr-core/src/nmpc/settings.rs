@@ -92,6 +92,12 @@ pub struct NmpcSettings {
     /// IPOPT at `tol = 1e-8` to a median `4e-8` relative on case 1
     /// (`benches/casadi_compare.py`).
     pub tol_kkt: f64,
+    /// Loosest accuracy to which the SQP solves a QP subproblem (relative primal and dual
+    /// residuals and complementarity gap). The SQP asks for `0.01 x` its current KKT
+    /// error (a power of ten) and never for more than this: far from the solution a QP
+    /// step needs only a few digits, and as the SQP converges the QPs tighten with it (to
+    /// `1e-10` at most), so `tol_kkt` is still met. Default `1e-3`.
+    pub qp_tolerance: f64,
     /// Simulation time limit (s); `null` means `2 x` the reference duration plus 60 s.
     pub time_limit_s: Option<f64>,
     /// Collision-check sub-steps per `Tc` in the simulation.
@@ -115,6 +121,7 @@ impl Default for NmpcSettings {
             dynamic_avoidance: true,
             max_sqp_iterations: 15,
             tol_kkt: 1e-3,
+            qp_tolerance: 1e-3,
             rti_feasibility_tolerance: 1e-3,
             rti_backoff_m: 0.01,
             qp_solves_per_iteration: 2,
@@ -198,6 +205,10 @@ impl NmpcSettings {
         nonneg("weight_terminal", self.weight_terminal)?;
         pos("sensing_range_m", self.sensing_range_m)?;
         pos("tol_kkt", self.tol_kkt)?;
+        pos("qp_tolerance", self.qp_tolerance)?;
+        if self.qp_tolerance > 0.1 {
+            return Err(invalid("qp_tolerance", format!("must be at most 0.1 (a QP step with less than one correct digit), got {}", self.qp_tolerance)));
+        }
         pos("rti_feasibility_tolerance", self.rti_feasibility_tolerance)?;
         nonneg("rti_backoff_m", self.rti_backoff_m)?;
         if self.qp_solves_per_iteration == 0 {
