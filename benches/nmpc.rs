@@ -1,7 +1,9 @@
 //! One NMPC horizon (n = 5, N_h = 24) on case 1: the first horizon from the start formation
 //! (cold) and the second one after executing `Te` of the first (warm start, the receding
 //! horizon's steady state); the warm horizon for team sizes 2 to 5 on the case-1 map and
-//! for 6, 8 and 10 on the scaling scenarios.
+//! for 6, 8 and 10 on the scaling scenarios; the same warm horizon on the open-floor
+//! scaling scenarios (`scaling/open_nK.yaml`, n = 2 to 10), where every team meets the same
+//! loose geometry.
 //! And one `rti` horizon (one QP) on case 1 (n = 5) and on the hardware setup (n = 2).
 //! The warm case-1 horizon also runs with Clarabel as the QP solver, for the ratio to the
 //! default banded QP solver.
@@ -109,6 +111,17 @@ fn bench(c: &mut Criterion) {
     // larger teams: the scaling scenarios (case-1 map, doors widened for n >= 8)
     for n in [6usize, 8, 10] {
         let o = offline_file(&format!("scaling/n{n}.yaml"));
+        g.bench_function(format!("n{n}"), |b| {
+            b.iter_batched(|| after_first_horizon(&o), |(mut p, x, t)| p.plan(t, &x, &estimates(&o, t)).map(|s| s.sqp_iterations), BatchSize::PerIteration)
+        });
+    }
+    g.finish();
+
+    // the open floor: the same teams, one pillar, no doors
+    let mut g = c.benchmark_group("nmpc_open_floor_warm_horizon_by_team_size");
+    g.sample_size(20);
+    for n in [2usize, 3, 4, 5, 6, 8, 10] {
+        let o = offline_file(&format!("scaling/open_n{n}.yaml"));
         g.bench_function(format!("n{n}"), |b| {
             b.iter_batched(|| after_first_horizon(&o), |(mut p, x, t)| p.plan(t, &x, &estimates(&o, t)).map(|s| s.sqp_iterations), BatchSize::PerIteration)
         });

@@ -232,3 +232,58 @@ fn banded_and_clarabel_qp_solvers_give_the_same_closed_loop() {
     });
     assert!(dev <= 1e-3, "object paths differ by {dev} m");
 }
+
+/// rti on the open floor: the reference passes the pillar while the formation, pressed
+/// against the side of its polygon nearest the reference, never has its predicted object
+/// circle in the next polygon. The lag rule (`nmpc/polygons.rs`, rule 4) gives the last
+/// step the next polygon once the reference has left the current one; without it both
+/// teams waited in front of the pillar until the time limit.
+#[test]
+fn rti_open_floor_teams_pass_the_pillar() {
+    for file in ["scaling/open_n2.yaml", "scaling/open_n3.yaml"] {
+        let mut s = scenario(file);
+        s.nmpc.mode = mmr_core::nmpc::NmpcMode::Rti;
+        check_success(&s, &run(&s));
+    }
+}
+
+/// At equal geometry the iteration counts do not grow with the team: on the open floor
+/// the ten-robot team needs no more SQP iterations per horizon (median) than the
+/// two-robot team, and at most a quarter more interior-point iterations (measured with
+/// `mmr run scenarios/scaling/open_nK.yaml`: medians 2 and 9 for n = 2, 2 and 10 for
+/// n = 3 to 10). The per-horizon time then grows with the work per interior-point
+/// iteration alone.
+#[test]
+fn open_floor_iteration_counts_do_not_grow_with_the_team() {
+    let median = |mut v: Vec<usize>| {
+        v.sort_unstable();
+        v[v.len() / 2]
+    };
+    let counts = |file: &str| {
+        let s = scenario(file);
+        let r = converged_run(file);
+        check_success(&s, &r);
+        (median(r.horizons.iter().map(|h| h.sqp_iterations).collect()), median(r.horizons.iter().map(|h| h.qp_iterations).collect()))
+    };
+    let (sqp2, qp2) = counts("scaling/open_n2.yaml");
+    let (sqp10, qp10) = counts("scaling/open_n10.yaml");
+    assert!(sqp10 <= sqp2, "median SQP iterations: n = 10 {sqp10}, n = 2 {sqp2}");
+    assert!(4 * qp10 <= 5 * qp2, "median interior-point iterations: n = 10 {qp10}, n = 2 {qp2}");
+}
+
+/// rti: after a held-back full solve (a switch that could not be made yet) the next `Te`
+/// of horizons keep the previous plan's regions, so held horizons are at least `Te / Tc`
+/// horizons apart. Without the cooldown scaling/n2 held back 59 horizons in a row, each a
+/// failing full solve and its retry, where single iterations would have done.
+#[test]
+fn rti_held_switches_are_retried_once_per_te() {
+    let mut s = scenario("scaling/n2.yaml");
+    s.nmpc.mode = mmr_core::nmpc::NmpcMode::Rti;
+    let r = run(&s);
+    check_success(&s, &r);
+    let per_te = s.nmpc.lookahead_steps(s.planner.step_s);
+    let held: Vec<usize> = r.horizons.iter().enumerate().filter(|(_, h)| h.switches_held).map(|(i, _)| i).collect();
+    for w in held.windows(2) {
+        assert!(w[1] - w[0] > per_te, "held horizons {} and {} (t = {} s, {} s)", w[0], w[1], r.horizons[w[0]].t, r.horizons[w[1]].t);
+    }
+}

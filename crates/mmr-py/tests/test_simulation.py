@@ -63,6 +63,7 @@ def test_case1_equals_the_cli_run_json(case1_run: tuple[mmr.Simulation, float], 
     np.testing.assert_allclose(sim.t, [s["t"] for s in steps], rtol=0, atol=1e-12)
     assert [h["status"] for h in sim.horizons] == [h["status"] for h in cli_run_json["horizons"]]
     assert [h["sqp_iterations"] for h in sim.horizons] == [h["sqp_iterations"] for h in cli_run_json["horizons"]]
+    assert [h["qp_iterations"] for h in sim.horizons] == [h["qp_iterations"] for h in cli_run_json["horizons"]]
 
 
 def test_simulate_from_stages() -> None:

@@ -149,6 +149,12 @@ pub struct NmpcPlanner {
     /// `rti` mode: the last prepared horizon reaches a region further than the previous
     /// plan did, and is solved as in `converged` (transition warm start, hold-back retry).
     converge_now: bool,
+    /// `rti` mode: consecutive horizons whose last step stayed behind the reference
+    /// ([`polygons::behind`], rule 4 of [`polygons`]).
+    behind_horizons: usize,
+    /// `rti` mode: horizons still to keep the previous plan's regions after a held-back
+    /// full solve (rule 3 of [`polygons`]).
+    hold_cooldown: usize,
     /// The polygon chain ([`polygons::chain`]): entry `m` of `regions` is path edge
     /// `chain[m]`. Planner-internal region indices are chain indices; solutions report
     /// path-region indices.
@@ -247,6 +253,8 @@ impl NmpcPlanner {
             last_guess: Vec::new(),
             held: None,
             converge_now: false,
+            behind_horizons: 0,
+            hold_cooldown: 0,
             chain,
             previous_regions: Vec::new(),
             transition_shapes,
@@ -304,10 +312,30 @@ impl NmpcPlanner {
         let nh = self.problem.steps();
         let (guess, shift) = self.guess(t, x0);
         self.progress = polygons::progress(self.problem.model(), x0, &self.regions, self.progress, self.d_safe);
-        let assigned = polygons::assign(self.problem.model(), &guess, &self.regions, self.progress, self.switch_step, self.d_safe);
+        let mut assigned = polygons::assign(self.problem.model(), &guess, &self.regions, self.progress, self.switch_step, self.d_safe);
+        // rule 4 (rti): a last step that has stayed behind the reference for more than Te
+        if self.settings.mode == NmpcMode::Rti {
+            if let Some(last) = assigned.last_mut() {
+                let reference_last = self.reference.at(t + nh as f64 * self.tc).position;
+                let behind = polygons::behind(self.problem.model(), &self.regions, *last, reference_last, self.d_safe);
+                self.behind_horizons = if behind { self.behind_horizons + 1 } else { 0 };
+                if self.behind_horizons > self.settings.lookahead_steps(self.tc) {
+                    // asked once per Te: a failed attempt is held back (rule 3) and tried
+                    // again only after another Te
+                    *last += 1;
+                    self.behind_horizons = 0;
+                }
+            }
+        }
         // the hold-back retry of a failed full solve caps every step at the previous plan's
         // region
         let held: Vec<usize> = assigned.iter().enumerate().map(|(k, &j)| j.min(self.previous_region(k, shift))).collect();
+        // rti: after a held-back full solve the next Te of horizons keep the previous plan's
+        // regions (one failing full solve per Te, not one per Tc)
+        if self.settings.mode == NmpcMode::Rti && self.hold_cooldown > 0 {
+            self.hold_cooldown -= 1;
+            assigned = held.clone();
+        }
         // rti: the horizon that first reaches a further region is solved to convergence
         // (one iteration cannot reshape the formation for a door)
         let furthest_before = self.previous_regions.last().copied().unwrap_or(self.progress);
@@ -421,6 +449,9 @@ impl NmpcPlanner {
                 self.last_guess = guess;
                 result = retry;
                 switches_held = true;
+                if self.settings.mode == NmpcMode::Rti {
+                    self.hold_cooldown = self.settings.lookahead_steps(self.tc);
+                }
             }
         }
         // RTI: the next replanning comes after one step, so only the part of the plan that

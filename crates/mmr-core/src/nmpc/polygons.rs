@@ -22,7 +22,24 @@
 //!    at that instant is solved once more with every step's region capped at the previous
 //!    plan's (and its warm start without the transition shape); the new regions come back
 //!    at the next horizon, from a formation further along
-//!    ([`HorizonSolution::switches_held`](super::HorizonSolution::switches_held)).
+//!    ([`HorizonSolution::switches_held`](super::HorizonSolution::switches_held)). In
+//!    `rti` mode the next `Te` of horizons then keep the previous plan's regions, so a
+//!    switch that cannot be made yet costs one failing full solve per `Te`, not one per
+//!    `Tc` (scaling/n2 held back 59 horizons in a row before this).
+//! 4. **Lag** (`rti` mode): where the last step `N_h` of a horizon has had the region `R_j`
+//!    while the reference object circle at that step lay outside `R_j` ([`behind`]) for
+//!    more than `Te` (that many consecutive rti horizons), the last step gets `R_{j+1}`,
+//!    at most once per `Te` (a solve that fails there is held back by rule 3).
+//!    rti's object-circle test is on the last step only,
+//!    and a formation that presses against the side of `R_j` nearest the reference never
+//!    has its predicted object circle in `R_{j+1}`: without the rule the team waited in
+//!    front of the pillar of `scaling/open_n2.yaml` and `open_n3.yaml` until the time
+//!    limit. The condition must last `Te` so that the rule acts on a team that stays
+//!    behind, not on one that is just approaching a door: acting at once, rti on
+//!    scaling/n6 and n10 asked for the next door polygon too early and held back 56 and 54
+//!    switches instead of 10 and 17. `converged` mode does not need the rule (its
+//!    object-circle test runs from step `Te / Tc` on); acting at once there, case 1 held
+//!    back 9 switches instead of 5 and reached the goal 8 s later.
 //!
 //! The first condition keeps the warm start feasible whenever the formation already fits;
 //! the second lets the planner ask for the next region only beyond the part that will be
@@ -118,6 +135,18 @@ pub fn assign(model: &FormationModel, predicted: &[Vec<f64>], regions: &[Vec<Fac
     out
 }
 
+/// The condition of step 4: the last step's region `last` has a successor, and the
+/// reference object circle at the last step (centre `reference_last`) is not in it.
+pub fn behind(model: &FormationModel, regions: &[Vec<Face>], last: usize, reference_last: [f64; 2], d_safe: f64) -> bool {
+    last + 1 < regions.len() && !object_circle_fits(model, reference_last, &regions[last], d_safe)
+}
+
+/// Whether the object circle centred at `p` lies in the polygon with `d_safe`.
+fn object_circle_fits(model: &FormationModel, p: [f64; 2], faces: &[Face], d_safe: f64) -> bool {
+    let r = model.r_obj();
+    faces.iter().all(|(a, b)| b - r - d_safe - a[0] * p[0] - a[1] * p[1] >= -FIT_TOLERANCE_M)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -146,6 +175,24 @@ mod tests {
         unique.sort_unstable();
         unique.dedup();
         assert_eq!(unique.len(), polygons.len(), "a polygon repeats in {polygons:?}");
+    }
+
+    /// Rule 4's condition: the reference object circle has left the last step's region,
+    /// and a region follows it.
+    #[test]
+    fn behind_when_the_reference_circle_has_left_the_last_region() {
+        let model = FormationModel::new(&TeamConfig::hardware()).unwrap();
+        let boxed = |x0: f64, x1: f64| -> Vec<Face> { vec![([1.0, 0.0], x1), ([-1.0, 0.0], -x0), ([0.0, 1.0], 4.0), ([0.0, -1.0], 0.0)] };
+        let regions = vec![boxed(0.0, 4.0), boxed(3.0, 8.0)];
+        let d_safe = 0.05;
+        let edge = 4.0 - model.r_obj() - d_safe;
+        assert!(!behind(&model, &regions, 0, [3.0, 2.0], d_safe));
+        assert!(!behind(&model, &regions, 0, [edge - 1e-3, 2.0], d_safe));
+        assert!(behind(&model, &regions, 0, [edge + 1e-3, 2.0], d_safe));
+        assert!(behind(&model, &regions, 0, [6.0, 2.0], d_safe));
+        // no region after the last one
+        assert!(!behind(&model, &regions, 1, [20.0, 2.0], d_safe));
+        assert!(!behind(&model, &regions[..1], 0, [6.0, 2.0], d_safe));
     }
 
     #[test]

@@ -92,6 +92,9 @@ pub struct HorizonRecord {
     pub solve_s: f64,
     /// SQP iterations (of both solves when `switches_held`).
     pub sqp_iterations: usize,
+    /// Interior-point iterations over all the horizon's QPs (of both solves when
+    /// `switches_held`): with `sqp_iterations`, what the solve time is made of.
+    pub qp_iterations: usize,
     /// The horizon failed where it asked for a new polygon and was solved again with the
     /// previous plan's polygons ([`HorizonSolution::switches_held`](crate::nmpc::HorizonSolution::switches_held)).
     pub switches_held: bool,
@@ -242,6 +245,7 @@ pub fn simulate_observed(
             t,
             solve_s: sol.solve_s,
             sqp_iterations: sol.sqp_iterations,
+            qp_iterations: sol.qp_iterations,
             switches_held: sol.switches_held,
             status: sol.status,
             sqp_status: format!("{:?}", sol.sqp_status),

@@ -1,0 +1,27 @@
+# Scaling study, open floor: the team of scaling/n10.yaml on a 14 m x 8 m floor with one
+# pillar to pass and no doors, so that every team meets the same, loose geometry and the
+# per-horizon cost shows the effect of the team size alone (scenarios/README.md).
+name: scaling_open_n10
+world:
+  bounds: [0.0, 0.0, 14.0, 8.0]
+  obstacles:
+    # a 1.2 m x 1.2 m pillar on the straight line from start to goal
+    - [[6.4, 3.4], [7.6, 3.4], [7.6, 4.6], [6.4, 4.6]]
+task:
+  start: [2.0, 4.0, 0.0]
+  goal: [12.0, 4.0, 0.0]
+team:
+  object:
+    # regular 10-gon of circumradius 0.6 m grasped at its vertices
+    vertices: [[0.6, 0.0], [0.485410196625, 0.352671151375], [0.185410196625, 0.570633909777], [-0.185410196625, 0.570633909777], [-0.485410196625, 0.352671151375], [-0.6, 0.0], [-0.485410196625, -0.352671151375], [-0.185410196625, -0.570633909777], [0.185410196625, -0.570633909777], [0.485410196625, -0.352671151375]]
+    grasps:
+      - {point: [0.6, 0.0], angle: 0.0}
+      - {point: [0.485410196625, 0.352671151375], angle: 0.628318530718}
+      - {point: [0.185410196625, 0.570633909777], angle: 1.256637061436}
+      - {point: [-0.185410196625, 0.570633909777], angle: 1.884955592154}
+      - {point: [-0.485410196625, 0.352671151375], angle: 2.513274122872}
+      - {point: [-0.6, 0.0], angle: 3.14159265359}
+      - {point: [-0.485410196625, -0.352671151375], angle: 3.769911184308}
+      - {point: [-0.185410196625, -0.570633909777], angle: 4.398229715026}
+      - {point: [0.185410196625, -0.570633909777], angle: 5.026548245744}
+      - {point: [0.485410196625, -0.352671151375], angle: 5.654866776462}

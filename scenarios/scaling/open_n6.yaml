@@ -1,0 +1,23 @@
+# Scaling study, open floor: the team of scaling/n6.yaml on a 14 m x 8 m floor with one
+# pillar to pass and no doors, so that every team meets the same, loose geometry and the
+# per-horizon cost shows the effect of the team size alone (scenarios/README.md).
+name: scaling_open_n6
+world:
+  bounds: [0.0, 0.0, 14.0, 8.0]
+  obstacles:
+    # a 1.2 m x 1.2 m pillar on the straight line from start to goal
+    - [[6.4, 3.4], [7.6, 3.4], [7.6, 4.6], [6.4, 4.6]]
+task:
+  start: [2.0, 4.0, 0.0]
+  goal: [12.0, 4.0, 0.0]
+team:
+  object:
+    # regular 6-gon of circumradius 0.45 m grasped at its vertices
+    vertices: [[0.45, 0.0], [0.225, 0.389711431703], [-0.225, 0.389711431703], [-0.45, 0.0], [-0.225, -0.389711431703], [0.225, -0.389711431703]]
+    grasps:
+      - {point: [0.45, 0.0], angle: 0.0}
+      - {point: [0.225, 0.389711431703], angle: 1.047197551197}
+      - {point: [-0.225, 0.389711431703], angle: 2.094395102393}
+      - {point: [-0.45, 0.0], angle: 3.14159265359}
+      - {point: [-0.225, -0.389711431703], angle: 4.188790204786}
+      - {point: [0.225, -0.389711431703], angle: 5.235987755983}
