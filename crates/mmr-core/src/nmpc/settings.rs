@@ -89,7 +89,7 @@ pub struct NmpcSettings {
     /// KKT tolerance of a `converged` horizon: the SQP's scaled stationarity and
     /// complementarity (see [`SqpSettings`](crate::sqp::SqpSettings)); the constraint
     /// violation must be below `1e-8`. Default `1e-3`, at which the objective agrees with
-    /// IPOPT at `tol = 1e-8` to a median `4e-8` relative on case 1
+    /// IPOPT at `tol = 1e-8` to a median `7e-8` relative on case 1
     /// (`benches/casadi_compare.py`).
     pub tol_kkt: f64,
     /// Loosest accuracy to which the SQP solves a QP subproblem (relative primal and dual
