@@ -25,7 +25,7 @@
 //!    ([`HorizonSolution::switches_held`](super::HorizonSolution::switches_held)). In
 //!    `rti` mode the next `Te` of horizons then keep the previous plan's regions, so a
 //!    switch that cannot be made yet costs one failing full solve per `Te`, not one per
-//!    `Tc` (scaling/n2 held back 59 horizons in a row before this).
+//!    `Tc` (with rule 4 and without this, scaling/n2 held back 59 horizons in a row).
 //! 4. **Lag** (`rti` mode): where the last step `N_h` of a horizon has had the region `R_j`
 //!    while the reference object circle at that step lay outside `R_j` ([`behind`]) for
 //!    more than `Te` (that many consecutive rti horizons), the last step gets `R_{j+1}`,
