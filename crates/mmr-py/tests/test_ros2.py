@@ -47,6 +47,15 @@ def wait_for_state(adapter: Ros2Adapter, seconds: float = 10.0) -> None:
         time.sleep(0.05)
 
 
+def wait_for_obstacles(adapter: Ros2Adapter, count: int, seconds: float = 10.0) -> None:
+    """The obstacle topic is a separate subscription: its first message may arrive after
+    the first complete state (seen once on a loaded CI machine)."""
+    deadline = time.monotonic() + seconds
+    while len(adapter.read_obstacles()) < count:
+        assert time.monotonic() < deadline, f"fewer than {count} obstacles from the mock team"
+        time.sleep(0.05)
+
+
 def test_topics() -> None:
     r = RobotTopics("a")
     assert (r.topic("cmd_vel"), r.topic("pose"), r.topic("joint_states")) == ("/a/cmd_vel", "/vicon/a/a", "/a/joint_states")
@@ -69,6 +78,7 @@ def test_mock_team_reaches_the_goal_through_ros(ros: None) -> None:
         difference = m.states - start
         difference[:, [2, 3, 5]] = mmr.adapters.wrap_pi(difference[:, [2, 3, 5]])
         np.testing.assert_allclose(difference, 0.0, atol=1e-9)
+        wait_for_obstacles(adapter, 1)
         assert len(adapter.read_obstacles()) == 1
         runner = Runner(scenario, mmr.Nmpc(scenario, regions, plan), adapter, clock, RunnerConfig(stale_after_s=0.5, watchdog_s=1.5), plan.reference.duration_s)
         # the true team's grasp residual, sampled while it runs
