@@ -35,9 +35,9 @@
 //!    has its predicted object circle in `R_{j+1}`: without the rule the team waited in
 //!    front of the pillar of `scaling/open_n2.yaml` and `open_n3.yaml` until the time
 //!    limit. The condition must last `Te` so that the rule acts on a team that stays
-//!    behind, not on one that is just approaching a door: acting at once, rti on
-//!    scaling/n6 and n10 asked for the next door polygon too early and held back 56 and 54
-//!    switches instead of 10 and 17. `converged` mode does not need the rule (its
+//!    behind, not on one that is just approaching a door: acting at once (measured before
+//!    the rti cooldown of rule 3 existed), rti on scaling/n6 and n10 asked for the next
+//!    door polygon too early and held back 56 and 54 switches instead of 10 and 17. `converged` mode does not need the rule (its
 //!    object-circle test runs from step `Te / Tc` on); acting at once there, case 1 held
 //!    back 9 switches instead of 5 and reached the goal 8 s later.
 //!
@@ -77,7 +77,7 @@ pub fn fits(model: &FormationModel, x: &[f64], faces: &[Face], d_safe: f64, obje
 /// every base circle of `x` to the polygon's faces (m; negative where a circle is closer).
 fn circle_slack(model: &FormationModel, x: &[f64], faces: &[Face], d_safe: f64, object_only: bool) -> f64 {
     let l = model.layout();
-    let of = |c: [f64; 2], r: f64| faces.iter().map(|(a, b)| b - r - d_safe - a[0] * c[0] - a[1] * c[1]).fold(f64::INFINITY, f64::min);
+    let of = |c: [f64; 2], r: f64| circle_clearance(c, r, faces, d_safe);
     let object = of([x[l.px()], x[l.py()]], model.r_obj());
     if object_only {
         return object;
@@ -143,8 +143,13 @@ pub fn behind(model: &FormationModel, regions: &[Vec<Face>], last: usize, refere
 
 /// Whether the object circle centred at `p` lies in the polygon with `d_safe`.
 fn object_circle_fits(model: &FormationModel, p: [f64; 2], faces: &[Face], d_safe: f64) -> bool {
-    let r = model.r_obj();
-    faces.iter().all(|(a, b)| b - r - d_safe - a[0] * p[0] - a[1] * p[1] >= -FIT_TOLERANCE_M)
+    circle_clearance(p, model.r_obj(), faces, d_safe) >= -FIT_TOLERANCE_M
+}
+
+/// Clearance beyond `d_safe` of the circle (centre `c`, radius `r`) to the polygon's
+/// faces (m; negative where it is closer, or outside).
+fn circle_clearance(c: [f64; 2], r: f64, faces: &[Face], d_safe: f64) -> f64 {
+    faces.iter().map(|(a, b)| b - r - d_safe - a[0] * c[0] - a[1] * c[1]).fold(f64::INFINITY, f64::min)
 }
 
 #[cfg(test)]
