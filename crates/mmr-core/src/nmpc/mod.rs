@@ -423,10 +423,7 @@ impl NmpcPlanner {
         // a solve that may fall back on the hold-back retry gives up after a few elastic
         // steps in a row at its start
         self.solver.settings_mut().max_leading_elastic_iterations = if !rti && self.held.is_some() { HOLD_BACK_ELASTIC_BUDGET } else { usize::MAX };
-        let mut result = match &duals {
-            Some(d) => self.solver.solve_warm(&self.problem, &z0, d)?,
-            None => self.solver.solve(&self.problem, &z0)?,
-        };
+        let mut result = self.solver.solve_from(&self.problem, &z0, duals.as_ref())?;
         self.solver.settings_mut().max_leading_elastic_iterations = usize::MAX;
         let (mut iterations_done, mut qp_solves, mut qp_iterations) = (result.iterations, result.qp_solves, result.qp_iterations);
         let mut switches_held = false;
@@ -438,10 +435,7 @@ impl NmpcPlanner {
                     self.problem.set_polygon(k + 1, &self.regions[j])?;
                 }
                 let z_held = self.problem.decision_vector(&guess)?;
-                let retry = match &duals {
-                    Some(d) => self.solver.solve_warm(&self.problem, &z_held, d)?,
-                    None => self.solver.solve(&self.problem, &z_held)?,
-                };
+                let retry = self.solver.solve_from(&self.problem, &z_held, duals.as_ref())?;
                 iterations_done += retry.iterations;
                 qp_solves += retry.qp_solves;
                 qp_iterations += retry.qp_iterations;

@@ -198,6 +198,16 @@ impl SqpSolver {
         self.solve_impl(problem, x0, Some(duals))
     }
 
+    /// [`Self::solve_warm`] with a dual guess, [`Self::solve`] without one.
+    pub fn solve_from<P: NlpProblem + ?Sized>(
+        &mut self,
+        problem: &P,
+        x0: &[f64],
+        duals: Option<&Multipliers>,
+    ) -> Result<SqpResult, SqpError> {
+        self.solve_impl(problem, x0, duals)
+    }
+
     fn check_input<P: NlpProblem + ?Sized>(
         &mut self,
         problem: &P,
