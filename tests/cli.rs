@@ -70,3 +70,24 @@ fn plan_writes_nodes_path_and_reference() {
     assert!(std::fs::read_to_string(out.join("plan.svg")).unwrap().contains("<polyline"));
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// `mmr ... | head -1`: a reader that closes stdout early neither makes the binary panic
+/// nor stops it from writing its files.
+#[test]
+fn a_closed_stdout_is_not_a_panic() {
+    use std::process::Stdio;
+    let out = temp_dir("closed-stdout");
+    let mut child = mmr()
+        .args(["plan", &scenario("case1.yaml"), "--out"])
+        .arg(&out)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success() && !err.contains("panicked"), "status {:?}: {err}", o.status);
+    assert!(out.join("plan.json").exists(), "plan.json not written");
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -118,6 +118,14 @@ fn bad_settings() {
         let e = err(&format!("{GOOD}nmpc:\n  qp_tolerance: {bad}\n"));
         assert!(matches!(e.inner(), ScenarioError::InvalidValue { field, .. } if field == "nmpc.qp_tolerance"), "{bad}: {e}");
     }
+    let e = err(&format!("{GOOD}nmpc:\n  max_interior_point_iterations: 0\n"));
+    assert!(matches!(e.inner(), ScenarioError::InvalidValue { field, .. } if field == "nmpc.max_interior_point_iterations"), "{e}");
+    // the interior-point method runs on the banded normal equations
+    let e = err(&format!("{GOOD}nmpc:\n  qp_solver: clarabel\n"));
+    assert!(matches!(e.inner(), ScenarioError::InvalidValue { field, .. } if field == "nmpc.nlp_solver"), "{e}");
+    assert!(e.to_string().contains("qp_solver: banded"), "{e}");
+    let e = err(&format!("{GOOD}nmpc:\n  nlp_solver: newton\n"));
+    assert!(e.to_string().contains("nlp_solver") || e.to_string().contains("newton"), "{e}");
     let e = err(&GOOD.replace("bounds: [0, 0, 10, 10]", "bounds: [10, 0, 0, 10]"));
     assert!(matches!(e.inner(), ScenarioError::InvalidValue { field, .. } if field == "world.bounds"), "{e}");
 }

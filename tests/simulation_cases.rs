@@ -5,6 +5,7 @@
 //! avoidance test bites).
 
 use mmr_core::formation::FormationModel;
+use mmr_core::nmpc::{HorizonStatus, NmpcNlpSolver, NmpcPlanner, ObstacleEstimate};
 use mmr_core::scenario::Scenario;
 use mmr_core::simulation::{simulate, Outcome, SimulationResult};
 use mmr_core::{global_plan, reference, regions};
@@ -20,6 +21,11 @@ const STATIC_TOLERANCE_M: f64 = 5e-3;
 fn scenario(name: &str) -> Scenario {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenarios").join(name);
     Scenario::from_file(path).unwrap()
+}
+
+/// The true dynamic obstacles at `t`, as an exact estimate.
+fn obstacles(s: &Scenario, t: f64) -> Vec<ObstacleEstimate> {
+    s.dynamic_obstacles.iter().map(|d| ObstacleEstimate { position: d.position_at(t), velocity: d.velocity_at(t), radius: d.radius }).collect()
 }
 
 /// The default (converged) run of a scenario file, computed once per test binary: the
@@ -221,6 +227,8 @@ fn banded_and_clarabel_qp_solvers_give_the_same_closed_loop() {
     let mut banded = scenario("hardware_2mmr.yaml");
     assert_eq!(banded.nmpc.qp_solver, mmr_core::nmpc::NmpcQpSolver::Banded);
     banded.nmpc.qp_tolerance = 1e-6;
+    // the SQP's QPs (the interior-point method runs on the banded normal equations only)
+    banded.nmpc.nlp_solver = NmpcNlpSolver::Sqp;
     let mut clarabel = banded.clone();
     clarabel.nmpc.qp_solver = mmr_core::nmpc::NmpcQpSolver::Clarabel;
     let (a, b) = (run(&banded), run(&clarabel));
@@ -248,27 +256,65 @@ fn rti_open_floor_teams_pass_the_pillar() {
 }
 
 /// At equal geometry the iteration counts do not grow with the team: on the open floor
-/// the ten-robot team needs no more SQP iterations per horizon (median) than the
-/// two-robot team, and at most a quarter more interior-point iterations (measured with
-/// `mmr run scenarios/scaling/open_nK.yaml`: medians 2 and 9 for n = 2, 2 and 10 for
-/// n = 3 to 10). The per-horizon time then grows with the work per interior-point
-/// iteration alone.
+/// the ten-robot team needs at most a quarter more banded factorisations per horizon
+/// (median) than the two-robot team, with the interior-point method (the default; medians
+/// 5 and 5.5 Newton iterations from `mmr run scenarios/scaling/open_nK.yaml`) and with
+/// the SQP (no more SQP iterations, medians 2, and 9 and 10 interior-point QP
+/// iterations). The per-horizon time then grows with the work per factorisation alone.
 #[test]
 fn open_floor_iteration_counts_do_not_grow_with_the_team() {
     let median = |mut v: Vec<usize>| {
         v.sort_unstable();
         v[v.len() / 2]
     };
-    let counts = |file: &str| {
-        let s = scenario(file);
-        let r = converged_run(file);
+    let counts = |file: &str, solver: NmpcNlpSolver| {
+        let mut s = scenario(file);
+        s.nmpc.nlp_solver = solver;
+        let r = if solver == NmpcNlpSolver::InteriorPoint { converged_run(file) } else { run(&s) };
         check_success(&s, &r);
         (median(r.horizons.iter().map(|h| h.sqp_iterations).collect()), median(r.horizons.iter().map(|h| h.qp_iterations).collect()))
     };
-    let (sqp2, qp2) = counts("scaling/open_n2.yaml");
-    let (sqp10, qp10) = counts("scaling/open_n10.yaml");
+    let (_, ipm2) = counts("scaling/open_n2.yaml", NmpcNlpSolver::InteriorPoint);
+    let (_, ipm10) = counts("scaling/open_n10.yaml", NmpcNlpSolver::InteriorPoint);
+    assert!(4 * ipm10 <= 5 * ipm2, "median interior-point iterations: n = 10 {ipm10}, n = 2 {ipm2}");
+    let (sqp2, qp2) = counts("scaling/open_n2.yaml", NmpcNlpSolver::Sqp);
+    let (sqp10, qp10) = counts("scaling/open_n10.yaml", NmpcNlpSolver::Sqp);
     assert!(sqp10 <= sqp2, "median SQP iterations: n = 10 {sqp10}, n = 2 {sqp2}");
-    assert!(4 * qp10 <= 5 * qp2, "median interior-point iterations: n = 10 {qp10}, n = 2 {qp2}");
+    assert!(4 * qp10 <= 5 * qp2, "median QP interior-point iterations: n = 10 {qp10}, n = 2 {qp2}");
+}
+
+/// The interior-point method and the SQP find the same optimum of a horizon: case 1's
+/// first horizon (cold, from the reference) and its second (warm, after executing `Te` of
+/// the first plan) agree in cost to 1e-5 relative and in the planned object path to a
+/// millimetre, both converged and feasible.
+#[test]
+fn interior_point_and_sqp_find_the_same_horizon_optimum() {
+    let s = scenario("case1.yaml");
+    let free = regions::decompose(&s).unwrap();
+    let plan = global_plan::plan(&s, &free).unwrap();
+    let x0 = plan.nodes[0].configuration();
+    let plans = |solver: NmpcNlpSolver| {
+        let mut sc = s.clone();
+        sc.nmpc.nlp_solver = solver;
+        let r = reference::for_plan(&sc, &free, &plan);
+        let mut planner = NmpcPlanner::new(&sc, &free, &plan, r, &x0).unwrap();
+        let first = planner.plan(0.0, &x0, &obstacles(&sc, 0.0)).unwrap();
+        let ne = planner.execution_steps();
+        let te = ne as f64 * sc.planner.step_s;
+        let second = planner.plan(te, &first.states[ne], &obstacles(&sc, te)).unwrap();
+        [first, second]
+    };
+    let (ipm, sqp) = (plans(NmpcNlpSolver::InteriorPoint), plans(NmpcNlpSolver::Sqp));
+    for (k, (a, b)) in ipm.iter().zip(&sqp).enumerate() {
+        assert_eq!(a.status, HorizonStatus::Converged, "horizon {k}: interior point {:?}", a.sqp_status);
+        assert_eq!(b.status, HorizonStatus::Converged, "horizon {k}: SQP {:?}", b.sqp_status);
+        assert!(!a.sqp_fallback, "horizon {k}: the SQP had to take over");
+        assert!(a.infeasibility <= 1e-8, "horizon {k}: violation {}", a.infeasibility);
+        let gap = (a.objective - b.objective).abs() / b.objective.abs().max(1.0);
+        assert!(gap <= 1e-5, "horizon {k}: objectives {} (interior point) vs {} (SQP)", a.objective, b.objective);
+        let dev = a.states.iter().zip(&b.states).fold(0.0f64, |m, (p, q)| m.max((p[0] - q[0]).hypot(p[1] - q[1])));
+        assert!(dev <= 1e-3, "horizon {k}: object paths differ by {dev} m");
+    }
 }
 
 /// rti: after a held-back full solve (a switch that could not be made yet) the next `Te`

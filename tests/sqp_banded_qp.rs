@@ -1,10 +1,12 @@
 //! The banded interior-point QP solver (`QpSolver::Banded`) against Clarabel: the same
-//! SQP solutions on stage-structured problems, infeasibility handling, clear errors.
+//! SQP solutions on stage-structured problems, infeasibility handling, clear errors; and
+//! the interior-point method on the NLP (`NlpMethod::InteriorPoint`), which runs on the
+//! same banded normal equations, against the SQP.
 mod common;
 
 use mmr_core::sqp::{
-    check_derivatives, DerivativeCheckSettings, NlpProblem, PatternEntry, QpSettings, QpSolver, SqpError, SqpResult,
-    SqpSettings, SqpSolver, SqpStatus,
+    check_derivatives, DerivativeCheckSettings, HessianMode, NlpMethod, NlpProblem, PatternEntry, QpSettings, QpSolver,
+    SqpError, SqpResult, SqpSettings, SqpSolver, SqpStatus,
 };
 
 /// Deterministic pseudo-random numbers in [-1, 1) (64-bit LCG).
@@ -510,4 +512,106 @@ fn a_too_wide_band_is_rejected_and_clarabel_solves_it() {
     assert_eq!(res.status, SqpStatus::Converged);
     assert!((res.x[0] - 0.5).abs() < 1e-6 && (res.x[7999] - 0.5).abs() < 1e-6, "x0 {} x7999 {}", res.x[0], res.x[7999]);
     assert!(res.x[1..7999].iter().all(|v| v.abs() < 1e-9));
+}
+
+fn interior_point_settings() -> SqpSettings {
+    SqpSettings { method: NlpMethod::InteriorPoint, ..settings(QpSolver::Banded) }
+}
+
+/// The interior-point method on the NLP (`NlpMethod::InteriorPoint`) converges to the
+/// SQP's solutions of the stage problems, linear and nonlinear rows alike, with every row
+/// satisfied and the fixed variable in place, one factorisation per Newton iteration.
+#[test]
+fn the_interior_point_method_finds_the_sqp_solutions() {
+    let problems = [(Stages::new(3, 20, 4, false), "QP seed 3"), (Stages::new(6, 20, 4, false), "QP seed 6"), (Stages::new(11, 16, 5, true), "NLP seed 11"), (Stages::new(14, 16, 5, true), "NLP seed 14")];
+    for (p, label) in problems {
+        let x0 = vec![0.25; p.n()];
+        let sqp = solve(&p, &x0, settings(QpSolver::Banded));
+        let ipm = solve(&p, &x0, interior_point_settings());
+        assert_eq!(sqp.status, SqpStatus::Converged, "{label}: SQP {:?}", sqp.status);
+        assert_eq!(ipm.status, SqpStatus::Converged, "{label}: interior point {:?}", ipm.status);
+        assert!(max_violation(&p, &ipm.x) <= 1e-8, "{label}: violation {}", max_violation(&p, &ipm.x));
+        assert!(ipm.x[0] == 0.25, "{label}: the fixed variable moved to {}", ipm.x[0]);
+        let dx = sqp.x.iter().zip(&ipm.x).fold(0.0f64, |m, (u, v)| m.max((u - v).abs()));
+        let df = (sqp.objective - ipm.objective).abs() / sqp.objective.abs().max(1.0);
+        assert!(dx <= 1e-5 && df <= 1e-8, "{label}: |dx| {dx:e}, objectives {} vs {}", sqp.objective, ipm.objective);
+        assert_eq!(ipm.qp_iterations, ipm.iterations, "{label}: one factorisation per Newton iteration");
+        eprintln!("{label}: interior point {} iterations, SQP {} QP iterations", ipm.iterations, sqp.qp_iterations);
+    }
+}
+
+#[test]
+fn hock_schittkowski_inequality_problems_with_the_interior_point_method() {
+    for p in common::hs_set().into_iter().filter(|p| p.meq == 0) {
+        let res = solve(&p, &p.x0, interior_point_settings());
+        assert_eq!(res.status, SqpStatus::Converged, "{}", p.name);
+        let err = (res.objective - p.fstar).abs() / p.fstar.abs().max(1.0);
+        assert!(err <= 1e-6, "{}: f = {} vs f* = {}", p.name, res.objective, p.fstar);
+    }
+}
+
+/// A warm start at the solution with its multipliers converges at once; started from the
+/// multipliers of a nearby problem, in a few iterations.
+#[test]
+fn the_interior_point_method_restarts_at_its_solution() {
+    let p = Stages::new(12, 16, 5, true);
+    let mut solver = SqpSolver::new(&p, interior_point_settings()).expect("solver");
+    let first = solver.solve(&p, &vec![0.25; p.n()]).expect("solve");
+    assert_eq!(first.status, SqpStatus::Converged);
+    let again = solver.solve_warm(&p, &first.x, &first.multipliers).expect("solve");
+    assert_eq!(again.status, SqpStatus::Converged);
+    assert!(again.iterations <= 3, "{} iterations from the solution", again.iterations);
+    let df = (again.objective - first.objective).abs() / first.objective.abs().max(1.0);
+    assert!(df <= 1e-8, "objective moved from {} to {}", first.objective, again.objective);
+}
+
+/// An infeasible problem is never reported converged, and its iterate is finite.
+#[test]
+fn the_interior_point_method_does_not_pretend_on_an_infeasible_problem() {
+    for x0 in [[0.3, -0.2], [5.0, 5.0]] {
+        let r = solve(&Contradiction, &x0, interior_point_settings());
+        assert_ne!(r.status, SqpStatus::Converged, "from {x0:?}");
+        assert!(r.x.iter().all(|v| v.is_finite()), "from {x0:?}: {:?}", r.x);
+        assert!(r.residuals.feasibility > 1e-3, "from {x0:?}: violation {}", r.residuals.feasibility);
+    }
+}
+
+/// The interior-point method needs the banded normal equations and a Hessian it can use
+/// as it is (no BFGS updates): other settings are rejected by name.
+#[test]
+fn the_interior_point_method_rejects_settings_it_cannot_use() {
+    let p = Stages::new(1, 6, 3, false);
+    let x0 = vec![0.25; p.n()];
+    let cases = [
+        (SqpSettings { method: NlpMethod::InteriorPoint, ..settings(QpSolver::Clarabel) }, "QpSolver::Banded"),
+        (SqpSettings { hessian: HessianMode::DampedBfgs, ..interior_point_settings() }, "BFGS"),
+    ];
+    for (s, expected) in cases {
+        let mut solver = SqpSolver::new(&p, s).expect("solver");
+        match solver.solve(&p, &x0) {
+            Err(e @ SqpError::InvalidSettings { name: "method", .. }) => assert!(e.to_string().contains(expected), "{e}"),
+            other => panic!("expected InvalidSettings for method, got {other:?}"),
+        }
+    }
+}
+
+/// `interior_point_stall_iterations`: on the contradictory rows the violation never
+/// halves, so with the setting at 2 the solve ends after 2 iterations with
+/// `NoFeasibilityProgress`; by default it runs on until its multipliers diverge
+/// (`LocallyInfeasible`, 3 iterations). A feasible start never stalls: the stage NLP from
+/// a feasible point converges with the setting at 1.
+#[test]
+fn a_stalled_infeasible_start_is_given_up_when_asked() {
+    let x0 = [0.3, -0.2];
+    let stalled = solve(&Contradiction, &x0, SqpSettings { interior_point_stall_iterations: 2, ..interior_point_settings() });
+    assert_eq!(stalled.status, SqpStatus::NoFeasibilityProgress);
+    assert_eq!(stalled.iterations, 2);
+    let full = solve(&Contradiction, &x0, interior_point_settings());
+    assert_eq!(full.status, SqpStatus::LocallyInfeasible);
+    assert!(full.iterations > 2);
+    let p = Stages::new(11, 16, 5, true);
+    let x0 = vec![0.25; p.n()];
+    assert_eq!(max_violation(&p, &x0), 0.0);
+    let r = solve(&p, &x0, SqpSettings { interior_point_stall_iterations: 1, ..interior_point_settings() });
+    assert_eq!(r.status, SqpStatus::Converged);
 }

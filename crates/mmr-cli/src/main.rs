@@ -13,6 +13,17 @@ use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+
+/// `println!` that keeps going when stdout is closed (`mmr run | head`): the run still
+/// writes its files, and nothing panics on the broken pipe.
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        // a closed stdout only loses the summary lines; the files are the result
+        let _ = writeln!(std::io::stdout(), $($arg)*);
+    }};
+}
+
 #[derive(Parser)]
 #[command(name = "mmr", version, about = "Kinodynamic motion planning for teams of mobile manipulators carrying one object")]
 struct Cli {
@@ -127,9 +138,9 @@ fn run_render(input: &Path, out: &Path, times: &[f64], no_gif: bool, replay: boo
     let gif_options = render::animation::GifOptions { size_px: gif_size, max_frames: gif_frames, ..Default::default() };
     let opts = render::RenderOptions { times: times.to_vec(), gif: !no_gif, replay, gif_options };
     let done = render::render_file(input, out, &opts)?;
-    println!("input         {}", input.display());
+    say!("input         {}", input.display());
     for f in &done.files {
-        println!("wrote         {}", f.display());
+        say!("wrote         {}", f.display());
     }
     Ok(())
 }
@@ -162,12 +173,12 @@ fn run_regions(scenario_path: &Path, out: &Path) -> Result<(), Failure> {
     write_text(&out.join("regions.svg"), &render::regions_svg(&scenario, &free))?;
     let targeted = free.regions.iter().filter(|r| r.kind == regions::SeedKind::Targeted).count();
     let skipped = free.targeted_seeds.iter().filter(|s| s.skipped.is_some()).count();
-    println!("scenario      {}", scenario_path.display());
-    println!("regions       {} ({} targeted, {} random)", free.regions.len(), targeted, free.regions.len() - targeted);
-    println!("seeds         {} targeted ({} skipped), {} random drawn", free.targeted_seeds.len(), skipped, free.random_seeds_drawn);
-    println!("coverage      {:.1} % of the free area (target {:.1} %)", 100.0 * free.coverage, 100.0 * scenario.regions.coverage_target);
-    println!("time          {:.2} ms", 1e3 * free.elapsed_s);
-    println!("wrote         {}, {}", out.join("regions.json").display(), out.join("regions.svg").display());
+    say!("scenario      {}", scenario_path.display());
+    say!("regions       {} ({} targeted, {} random)", free.regions.len(), targeted, free.regions.len() - targeted);
+    say!("seeds         {} targeted ({} skipped), {} random drawn", free.targeted_seeds.len(), skipped, free.random_seeds_drawn);
+    say!("coverage      {:.1} % of the free area (target {:.1} %)", 100.0 * free.coverage, 100.0 * scenario.regions.coverage_target);
+    say!("time          {:.2} ms", 1e3 * free.elapsed_s);
+    say!("wrote         {}, {}", out.join("regions.json").display(), out.join("regions.svg").display());
     Ok(())
 }
 
@@ -230,15 +241,15 @@ fn run_plan(scenario_path: &Path, out: &Path) -> Result<(), Failure> {
     };
     write_json(&out.join("plan.json"), &file)?;
     write_text(&out.join("plan.svg"), &render::plan_svg(&scenario, &free, &plan, &reference))?;
-    println!("scenario      {}", scenario_path.display());
-    println!("regions       {} (coverage {:.1} %)", free.regions.len(), 100.0 * free.coverage);
-    println!("intersections {} ({} nodes, {} dropped)", plan.intersections, plan.nodes.len() - 2, plan.dropped.len());
-    println!("path          {} nodes, {:.2} m (smoothed {:.2} m, {:.1} s at {:.2} m/s)", plan.path.len(), plan.path_length_m, reference.length_m, reference.duration_s, scenario.planner.operating_speed_mps);
-    println!(
+    say!("scenario      {}", scenario_path.display());
+    say!("regions       {} (coverage {:.1} %)", free.regions.len(), 100.0 * free.coverage);
+    say!("intersections {} ({} nodes, {} dropped)", plan.intersections, plan.nodes.len() - 2, plan.dropped.len());
+    say!("path          {} nodes, {:.2} m (smoothed {:.2} m, {:.1} s at {:.2} m/s)", plan.path.len(), plan.path_length_m, reference.length_m, reference.duration_s, scenario.planner.operating_speed_mps);
+    say!(
         "time          regions {:.1} ms, formations {:.1} ms, graph {:.1} ms, reference {:.1} ms, total {:.1} ms",
         1e3 * timings.regions_s, 1e3 * timings.formations_s, 1e3 * timings.graph_s, 1e3 * timings.reference_s, 1e3 * total_s
     );
-    println!("wrote         {}, {}", out.join("plan.json").display(), out.join("plan.svg").display());
+    say!("wrote         {}, {}", out.join("plan.json").display(), out.join("plan.svg").display());
     Ok(())
 }
 
@@ -311,29 +322,29 @@ fn run_run(scenario_path: &Path, out: &Path, export_horizons: bool) -> Result<u8
         write_text(&out.join(format!("robot_{i}.csv")), &robot_csv(&result, i))?;
     }
     let s = &result.summary;
-    println!("scenario        {}", scenario_path.display());
-    println!("path            {} nodes, reference {:.2} m, {:.1} s", plan.path.len(), reference.length_m, reference.duration_s);
-    println!(
+    say!("scenario        {}", scenario_path.display());
+    say!("path            {} nodes, reference {:.2} m, {:.1} s", plan.path.len(), reference.length_m, reference.duration_s);
+    say!(
         "horizons        {} ({} converged, {} feasible, {} failed; {} with switches held)",
         s.horizons, s.status_counts[0], s.status_counts[1], s.status_counts[2], s.switches_held
     );
-    println!(
+    say!(
         "solve time      min {:.1} ms, mean {:.1} ms, median {:.1} ms, max {:.1} ms, SD {:.1} ms",
         1e3 * s.solve_min_s, 1e3 * s.solve_mean_s, 1e3 * s.solve_median_s, 1e3 * s.solve_max_s, 1e3 * s.solve_sd_s
     );
-    println!("SQP iterations  mean {:.1}, max {}", s.sqp_iterations_mean, s.sqp_iterations_max);
+    say!("SQP iterations  mean {:.1}, max {}", s.sqp_iterations_mean, s.sqp_iterations_max);
     match s.time_to_goal_s {
-        Some(t) => println!("time to goal    {t:.2} s"),
-        None => println!("time to goal    - (ended at {:.2} s, {:.3} m from the goal)", s.final_time_s, s.final_goal_distance_m),
+        Some(t) => say!("time to goal    {t:.2} s"),
+        None => say!("time to goal    - (ended at {:.2} s, {:.3} m from the goal)", s.final_time_s, s.final_goal_distance_m),
     }
-    println!("static margin   {:.4} m (min, real shapes; d_safe {:.3} m)", s.min_static_margin_m, scenario.planner.d_safe_m);
-    println!("dynamic margin  {:.4} m (min, real shapes; d_safe,dyn {:.3} m)", s.min_dynamic_margin_m, scenario.planner.d_safe_dyn_m);
-    println!("grasp error     {:.2e} (max)", s.max_grasp_residual);
+    say!("static margin   {:.4} m (min, real shapes; d_safe {:.3} m)", s.min_static_margin_m, scenario.planner.d_safe_m);
+    say!("dynamic margin  {:.4} m (min, real shapes; d_safe,dyn {:.3} m)", s.min_dynamic_margin_m, scenario.planner.d_safe_dyn_m);
+    say!("grasp error     {:.2e} (max)", s.max_grasp_residual);
     let outcome = serde_json::to_value(result.outcome).ok().and_then(|v| v.as_str().map(str::to_string)).unwrap_or_default();
-    println!("outcome         {outcome}");
-    println!("wrote           {}, robot_<i>.csv", out.join("run.json").display());
+    say!("outcome         {outcome}");
+    say!("wrote           {}, robot_<i>.csv", out.join("run.json").display());
     let rendered = render::render_file(&out.join("run.json"), out, &Default::default())?;
-    println!("rendered        {} files (snapshots, plots, run.gif, viewer.html) in {}", rendered.files.len(), out.display());
+    say!("rendered        {} files (snapshots, plots, run.gif, viewer.html) in {}", rendered.files.len(), out.display());
     Ok(match result.outcome {
         simulation::Outcome::ReachedGoal => 0,
         simulation::Outcome::Collision => 3,

@@ -301,10 +301,18 @@ impl Horizon {
         self.inner.regions.clone()
     }
 
-    /// SQP iterations.
+    /// Iterations of the horizon's solves (interior-point Newton iterations plus SQP
+    /// iterations).
     #[getter]
     fn iterations(&self) -> usize {
         self.inner.sqp_iterations
+    }
+
+    /// Whether the interior-point method did not converge and the SQP solved the horizon
+    /// again from the same start.
+    #[getter]
+    fn sqp_fallback(&self) -> bool {
+        self.inner.sqp_fallback
     }
 
     /// Whether the horizon failed where it asked for a new polygon and was solved again
@@ -314,7 +322,7 @@ impl Horizon {
         self.inner.switches_held
     }
 
-    /// Wall time of the SQP solve (s).
+    /// Wall time of the horizon's solves (s).
     #[getter]
     fn solve_s(&self) -> f64 {
         self.inner.solve_s

@@ -71,9 +71,11 @@ pub struct SolutionExport {
     pub solve_s: f64,
     /// `converged`, `feasible` or `failed`.
     pub status: String,
-    /// SQP iterations.
+    /// Iterations of the solves (interior-point Newton iterations plus SQP iterations).
     pub sqp_iterations: usize,
-    /// QP interior-point iterations over all QPs (banded or Clarabel, `nmpc.qp_solver`).
+    /// Banded factorisations: one per interior-point Newton iteration plus the
+    /// interior-point iterations of every SQP QP (Clarabel iterations with
+    /// `nmpc.qp_solver: clarabel`).
     pub qp_iterations: usize,
     /// Max-norm constraint violation of the solution.
     pub infeasibility: f64,

@@ -1,6 +1,8 @@
 //! Online motion planning (section "Online Motion Planning", Eqn. lo): a nonlinear MPC
 //! over `N_h = Th / Tc` steps that plans the bases and the arms of all robots jointly,
-//! solved by the crate's [`sqp`](crate::sqp) solver in Gauss-Newton mode.
+//! solved by the crate's [`sqp`](crate::sqp) solvers with the Gauss-Newton Hessian: the
+//! interior-point method on the horizon NLP (default, `nmpc.nlp_solver`), with the SQP
+//! taking over a horizon it does not solve, and the SQP's single iterations in `rti` mode.
 //!
 //! * [`problem`]: the NLP of one horizon (variables, cost Eqns. tcf/tlcf, grasp, joint and
 //!   rate limits, static polygons, dynamic obstacles Eqn. doa).
@@ -30,14 +32,14 @@ pub mod settings;
 
 pub use obstacles::ObstacleEstimate;
 pub use problem::{Face, HorizonProblem, PredictedCircle, Weights};
-pub use settings::{NmpcMode, NmpcQpSolver, NmpcSettings};
+pub use settings::{NmpcMode, NmpcNlpSolver, NmpcQpSolver, NmpcSettings};
 
 use crate::formation::{FormationError, FormationModel};
 use crate::global_plan::GlobalPlan;
 use crate::reference::ReferenceTrajectory;
 use crate::regions::FreeRegions;
 use crate::scenario::Scenario;
-use crate::sqp::{HessianMode, Multipliers, NlpProblem, QpSettings, QpSolver, SqpError, SqpSettings, SqpSolver, SqpStatus};
+use crate::sqp::{HessianMode, Multipliers, NlpMethod, NlpProblem, QpSettings, QpSolver, SqpError, SqpResult, SqpSettings, SqpSolver, SqpStatus};
 use serde::Serialize;
 use std::time::Instant;
 
@@ -64,9 +66,9 @@ pub enum NmpcError {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum HorizonStatus {
-    /// The SQP met every KKT tolerance.
+    /// The solve met every KKT tolerance.
     Converged,
-    /// The SQP stopped early but the iterate satisfies every constraint within
+    /// The solve stopped early but the iterate satisfies every constraint within
     /// [`FEASIBLE_TOLERANCE`] (`rti` mode: `nmpc.rti_feasibility_tolerance`): usable,
     /// suboptimal. Every `rti` horizon after the first ends so unless it happens to meet
     /// the KKT tolerance.
@@ -89,7 +91,7 @@ pub struct HorizonSolution {
     pub t: f64,
     /// Outcome class.
     pub status: HorizonStatus,
-    /// The SQP's own status.
+    /// The status of the solve whose plan this is (interior-point method or SQP).
     pub sqp_status: SqpStatus,
     /// Formation states `X^0 .. X^Nh`.
     pub states: Vec<Vec<f64>>,
@@ -97,19 +99,24 @@ pub struct HorizonSolution {
     pub controls: Vec<Vec<f64>>,
     /// Path-region index (into `GlobalPlan::path_regions`) constraining each step `1..=Nh`.
     pub regions: Vec<usize>,
-    /// SQP iterations (of both solves when `switches_held`).
+    /// Iterations of the horizon's solves (of both when `switches_held`): Newton
+    /// iterations of the interior-point method plus SQP iterations.
     pub sqp_iterations: usize,
     /// A horizon solved to convergence (every `converged` horizon, an `rti` horizon where
     /// a further polygon first enters) failed where it asked for a new polygon and was
     /// solved again with every step's polygon held at the previous plan's (see
     /// [`polygons`]); `solve_s` and the iteration counts cover both solves.
     pub switches_held: bool,
+    /// `nlp_solver: interior_point` did not converge on this horizon and the SQP solved
+    /// it again from the same start (the counts and `solve_s` cover both).
+    pub sqp_fallback: bool,
     /// QP subproblems solved (main, elastic and second-order-correction QPs).
     pub qp_solves: usize,
-    /// QP interior-point iterations over all QPs of the horizon (banded or Clarabel,
+    /// Banded factorisations (or Clarabel iterations): one per interior-point Newton
+    /// iteration plus the interior-point iterations of every SQP QP (banded or Clarabel,
     /// `nmpc.qp_solver`).
     pub qp_iterations: usize,
-    /// Wall time of the SQP solve (s).
+    /// Wall time of the horizon's solves (s).
     pub solve_s: f64,
     /// Final constraint violation (max-norm); in `rti` mode that of the first
     /// `max_failed_horizons` steps (the part a fallback may execute).
@@ -125,6 +132,30 @@ pub struct HorizonSolution {
 /// budget, `mmr run` on the scaling scenarios gives converged means per horizon a quarter
 /// to two fifths lower for n >= 5, every run still reaching the goal.
 pub const HOLD_BACK_ELASTIC_BUDGET: usize = 3;
+
+/// Iterations of the solves of one horizon.
+#[derive(Default)]
+struct SolveCounts {
+    iterations: usize,
+    qp_solves: usize,
+    qp_iterations: usize,
+    sqp_fallback: bool,
+}
+
+impl SolveCounts {
+    fn add(&mut self, r: &SqpResult) {
+        self.iterations += r.iterations;
+        self.qp_solves += r.qp_solves;
+        self.qp_iterations += r.qp_iterations;
+    }
+}
+
+/// Iterations after which an interior-point solve that started infeasible and has not
+/// halved its violation hands the horizon to the SQP. With the stop, `mmr run
+/// scenarios/case1.yaml` reaches the goal at 64.75 s (without it 73.25 s: the interior
+/// point found a worse local minimum where the first door's polygon entered, 4 % above the
+/// SQP's, and the switch was held back twice more).
+pub const INTERIOR_POINT_STALL_ITERATIONS: usize = 10;
 
 /// The receding-horizon planner (see the module docs).
 pub struct NmpcPlanner {
@@ -411,21 +442,17 @@ impl NmpcPlanner {
         // RTI iterates from the last usable plan (the one a fallback executes, so the warm
         // start matches the measured motion); the first horizon is solved to convergence
         let rti = self.settings.mode == NmpcMode::Rti && self.previous.is_some() && !self.converge_now;
-        let iterations = if rti { 1 } else { self.settings.max_sqp_iterations };
-        self.solver.settings_mut().max_iterations = iterations;
-        self.solver.settings_mut().max_qp_solves = self.settings.qp_solves_per_iteration.saturating_mul(iterations);
         let feasible_tolerance = if rti { self.settings.rti_feasibility_tolerance } else { FEASIBLE_TOLERANCE };
         let started = Instant::now();
         let duals = match &self.previous_multipliers {
             Some(m) if self.previous.is_some() => Some(self.shift_multipliers(m, shift)),
             _ => None,
         };
+        let mut counts = SolveCounts::default();
         // a solve that may fall back on the hold-back retry gives up after a few elastic
         // steps in a row at its start
-        self.solver.settings_mut().max_leading_elastic_iterations = if !rti && self.held.is_some() { HOLD_BACK_ELASTIC_BUDGET } else { usize::MAX };
-        let mut result = self.solver.solve_from(&self.problem, &z0, duals.as_ref())?;
-        self.solver.settings_mut().max_leading_elastic_iterations = usize::MAX;
-        let (mut iterations_done, mut qp_solves, mut qp_iterations) = (result.iterations, result.qp_solves, result.qp_iterations);
+        let hold_back_possible = !rti && self.held.is_some();
+        let mut result = self.solve_once(&z0, duals.as_ref(), rti, hold_back_possible, &mut counts)?;
         let mut switches_held = false;
         // a full solve that fails where it asks for a new region is solved again without the
         // new switches (they come back at the next horizon, from a formation further along)
@@ -435,10 +462,7 @@ impl NmpcPlanner {
                     self.problem.set_polygon(k + 1, &self.regions[j])?;
                 }
                 let z_held = self.problem.decision_vector(&guess)?;
-                let retry = self.solver.solve_from(&self.problem, &z_held, duals.as_ref())?;
-                iterations_done += retry.iterations;
-                qp_solves += retry.qp_solves;
-                qp_iterations += retry.qp_iterations;
+                let retry = self.solve_once(&z_held, duals.as_ref(), rti, false, &mut counts)?;
                 self.last_assigned = held;
                 self.last_guess = guess;
                 result = retry;
@@ -481,10 +505,11 @@ impl NmpcPlanner {
             states: self.problem.states(&result.x),
             controls: self.problem.controls(&result.x),
             regions: self.last_assigned.iter().map(|&j| self.chain[j]).collect(),
-            sqp_iterations: iterations_done,
+            sqp_iterations: counts.iterations,
             switches_held,
-            qp_solves,
-            qp_iterations,
+            sqp_fallback: counts.sqp_fallback,
+            qp_solves: counts.qp_solves,
+            qp_iterations: counts.qp_iterations,
             solve_s,
             infeasibility,
             objective: result.objective,
@@ -495,6 +520,50 @@ impl NmpcPlanner {
             self.previous_multipliers = Some(result.multipliers);
         }
         Ok(solution)
+    }
+
+    /// One solve of the horizon problem from `z0`: one SQP iteration in `rti` mode, else by
+    /// `nlp_solver`. A horizon the interior-point method does not solve to convergence is
+    /// solved again by the SQP from the same start (an infeasible warm start, typically
+    /// where a new polygon enters, is what the SQP's elastic mode repairs and the
+    /// interior-point method may not).
+    fn solve_once(
+        &mut self,
+        z0: &[f64],
+        duals: Option<&Multipliers>,
+        rti: bool,
+        hold_back_possible: bool,
+        counts: &mut SolveCounts,
+    ) -> Result<SqpResult, NmpcError> {
+        if !rti && self.settings.nlp_solver == NmpcNlpSolver::InteriorPoint {
+            let s = self.solver.settings_mut();
+            s.method = NlpMethod::InteriorPoint;
+            s.max_iterations = self.settings.max_interior_point_iterations;
+            // the objective as accurate as the SQP's (which solves its QPs to 0.01 x the
+            // KKT error): with the per-row test alone case 1's first horizon ends 1.6e-4
+            // above the SQP's cost, with this 7.5e-7 (two more iterations)
+            s.tol_interior_point_gap = 0.01 * self.settings.tol_kkt;
+            // an infeasible start the interior point cannot repair quickly goes to the SQP
+            // (on scaling/n10 such attempts ran 20 to 50 iterations before failing)
+            s.interior_point_stall_iterations = INTERIOR_POINT_STALL_ITERATIONS;
+            let result = self.solver.solve_from(&self.problem, z0, duals)?;
+            counts.add(&result);
+            if result.status == SqpStatus::Converged {
+                return Ok(result);
+            }
+            counts.sqp_fallback = true;
+        }
+        let iterations = if rti { 1 } else { self.settings.max_sqp_iterations };
+        let s = self.solver.settings_mut();
+        s.method = NlpMethod::Sqp;
+        s.max_iterations = iterations;
+        s.max_qp_solves = self.settings.qp_solves_per_iteration.saturating_mul(iterations);
+        s.max_leading_elastic_iterations = if hold_back_possible { HOLD_BACK_ELASTIC_BUDGET } else { usize::MAX };
+        let result = self.solver.solve_from(&self.problem, z0, duals);
+        self.solver.settings_mut().max_leading_elastic_iterations = usize::MAX;
+        let result = result?;
+        counts.add(&result);
+        Ok(result)
     }
 
     /// Shifts per-step multiplier blocks by `s` steps (last block held).

@@ -42,6 +42,25 @@ pub enum NmpcQpSolver {
     Clarabel,
 }
 
+/// Which method solves a `converged` horizon.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NmpcNlpSolver {
+    /// `sqp`: the SQP ([`NlpMethod::Sqp`](crate::sqp::NlpMethod::Sqp)), a banded QP per
+    /// iteration (at most `max_sqp_iterations`).
+    Sqp,
+    /// `interior_point`: a primal-dual interior-point method on the horizon problem itself
+    /// ([`NlpMethod::InteriorPoint`](crate::sqp::NlpMethod::InteriorPoint)), one banded
+    /// factorisation per Newton iteration (at most `max_interior_point_iterations`). A
+    /// horizon it does not solve to convergence is solved again by the SQP from the same
+    /// start (`sqp_fallback` in run.json): an infeasible warm start where a new polygon
+    /// enters is what the SQP's elastic mode repairs. Needs `qp_solver: banded`. `rti`
+    /// horizons stay single SQP iterations. The default: at the same closed-loop outcomes
+    /// its per-horizon medians are 1.3 to 2.6 times below the SQP's (README).
+    #[default]
+    InteriorPoint,
+}
+
 /// NMPC (Eqn. lo) and simulation settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -67,8 +86,13 @@ pub struct NmpcSettings {
     /// Impose the dynamic obstacle constraints (Eqn. doa). Default `true`; `false` exists
     /// only to prove that tests detect the collisions avoidance prevents.
     pub dynamic_avoidance: bool,
+    /// Method of the `converged` horizons (and of `rti`'s converged ones). Default
+    /// `interior_point`.
+    pub nlp_solver: NmpcNlpSolver,
     /// SQP iteration cap per horizon.
     pub max_sqp_iterations: usize,
+    /// Newton iteration cap per horizon of `nlp_solver: interior_point`.
+    pub max_interior_point_iterations: usize,
     /// QP budget per SQP iteration: a horizon may solve at most this many QPs per allowed
     /// SQP iteration (`max_sqp_iterations`, or 1 in `rti` mode). Elastic steps on
     /// infeasible horizons need several QPs each; the budget bounds the time a failing
@@ -119,7 +143,9 @@ impl Default for NmpcSettings {
             qp_solver: NmpcQpSolver::Banded,
             sensing_range_m: 1e3,
             dynamic_avoidance: true,
+            nlp_solver: NmpcNlpSolver::InteriorPoint,
             max_sqp_iterations: 15,
+            max_interior_point_iterations: 60,
             tol_kkt: 1e-3,
             qp_tolerance: 1e-3,
             rti_feasibility_tolerance: 1e-3,
@@ -216,6 +242,12 @@ impl NmpcSettings {
         }
         if self.max_sqp_iterations == 0 {
             return Err(invalid("max_sqp_iterations", "must be at least 1, got 0".into()));
+        }
+        if self.max_interior_point_iterations == 0 {
+            return Err(invalid("max_interior_point_iterations", "must be at least 1, got 0".into()));
+        }
+        if self.nlp_solver == NmpcNlpSolver::InteriorPoint && self.qp_solver != NmpcQpSolver::Banded {
+            return Err(invalid("nlp_solver", "interior_point runs on the banded normal equations: needs qp_solver: banded, got clarabel".into()));
         }
         if let Some(t) = self.time_limit_s {
             pos("time_limit_s", t)?;

@@ -88,13 +88,18 @@ pub struct Step {
 pub struct HorizonRecord {
     /// Start time (s).
     pub t: f64,
-    /// SQP wall time (s).
+    /// Wall time of the horizon's solves (s).
     pub solve_s: f64,
-    /// SQP iterations (of both solves when `switches_held`).
+    /// Iterations of the horizon's solves (of both when `switches_held`): Newton
+    /// iterations of the interior-point method plus SQP iterations.
     pub sqp_iterations: usize,
-    /// Interior-point iterations over all the horizon's QPs (of both solves when
-    /// `switches_held`): with `sqp_iterations`, what the solve time is made of.
+    /// Banded factorisations: one per interior-point Newton iteration plus the
+    /// interior-point iterations of every SQP QP (of both solves when `switches_held`):
+    /// with `sqp_iterations`, what the solve time is made of.
     pub qp_iterations: usize,
+    /// `nmpc.nlp_solver: interior_point` did not converge and the SQP solved the horizon
+    /// again from the same start ([`HorizonSolution::sqp_fallback`](crate::nmpc::HorizonSolution::sqp_fallback)).
+    pub sqp_fallback: bool,
     /// The horizon failed where it asked for a new polygon and was solved again with the
     /// previous plan's polygons ([`HorizonSolution::switches_held`](crate::nmpc::HorizonSolution::switches_held)).
     pub switches_held: bool,
@@ -246,6 +251,7 @@ pub fn simulate_observed(
             solve_s: sol.solve_s,
             sqp_iterations: sol.sqp_iterations,
             qp_iterations: sol.qp_iterations,
+            sqp_fallback: sol.sqp_fallback,
             switches_held: sol.switches_held,
             status: sol.status,
             sqp_status: format!("{:?}", sol.sqp_status),

@@ -172,6 +172,16 @@ fn max_step(v: &[f64], dv: &[f64], mut alpha: f64) -> f64 {
     alpha
 }
 
+/// Largest `α <= alpha` with `v + α dv >= (1 - tau) v` (fraction to the boundary).
+fn max_step_fraction(v: &[f64], dv: &[f64], tau: f64, mut alpha: f64) -> f64 {
+    for (&a, &b) in v.iter().zip(dv) {
+        if b < 0.0 && alpha * b < -tau * a {
+            alpha = -tau * a / b;
+        }
+    }
+    alpha
+}
+
 /// Dot product with four independent accumulators (lets the compiler vectorise).
 #[inline]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
@@ -880,74 +890,11 @@ impl BandedQp {
             if dnorm > 1e12 {
                 return (SolverStatus::DualInfeasible, iter);
             }
-            // normal matrix
-            for r in 0..self.m {
-                self.iz[r] = 1.0 / self.z[r];
-                let mut v = self.s[r] * self.iz[r];
-                if self.elastic {
-                    self.iw[r] = 1.0 / self.w[r];
-                    v += self.t[r] * self.iw[r];
-                }
-                self.dr[r] = v;
-                self.winv[r] = 1.0 / v;
-            }
-            for k in 0..self.su.len() {
-                self.isu[k] = 1.0 / self.su[k];
-            }
-            for k in 0..self.sl.len() {
-                self.isl[k] = 1.0 / self.sl[k];
-            }
-            let winv = std::mem::take(&mut self.winv);
-            self.assemble(&winv);
-            self.winv = winv;
-            if self.factor().is_none() {
+            if !self.factor_normal_matrix() {
                 let status = if almost { SolverStatus::AlmostSolved } else { SolverStatus::NumericalError };
                 return (status, iter);
             }
-            // predictor
-            for r in 0..self.m {
-                self.rs[r] = self.s[r] * self.z[r];
-            }
-            for r in 0..self.t.len() {
-                self.rtw[r] = self.t[r] * self.w[r];
-            }
-            for k in 0..self.su.len() {
-                self.rsu[k] = self.su[k] * self.zu[k];
-            }
-            for k in 0..self.sl.len() {
-                self.rsl[k] = self.sl[k] * self.zl[k];
-            }
-            self.direction();
-            let aa = self.step_length();
-            let mut gap_aff = 0.0;
-            for r in 0..self.m {
-                gap_aff += (self.s[r] + aa * self.ds[r]) * (self.z[r] + aa * self.dz[r]);
-            }
-            for r in 0..self.t.len() {
-                gap_aff += (self.t[r] + aa * self.dt[r]) * (self.w[r] + aa * self.dw[r]);
-            }
-            for k in 0..self.su.len() {
-                gap_aff += (self.su[k] + aa * self.dsu[k]) * (self.zu[k] + aa * self.dzu[k]);
-            }
-            for k in 0..self.sl.len() {
-                gap_aff += (self.sl[k] + aa * self.dsl[k]) * (self.zl[k] + aa * self.dzl[k]);
-            }
-            let sigma = (gap_aff / gap).clamp(0.0, 1.0).powi(3);
-            let target = sigma * mu;
-            // corrector
-            for r in 0..self.m {
-                self.rs[r] = self.s[r] * self.z[r] + self.ds[r] * self.dz[r] - target;
-            }
-            for r in 0..self.t.len() {
-                self.rtw[r] = self.t[r] * self.w[r] + self.dt[r] * self.dw[r] - target;
-            }
-            for k in 0..self.su.len() {
-                self.rsu[k] = self.su[k] * self.zu[k] + self.dsu[k] * self.dzu[k] - target;
-            }
-            for k in 0..self.sl.len() {
-                self.rsl[k] = self.sl[k] * self.zl[k] + self.dsl[k] * self.dzl[k] - target;
-            }
-            self.direction();
+            let (aa, sigma) = self.mehrotra_direction(gap, mu);
             let alpha = (0.99 * self.step_length()).min(1.0);
             if settings.verbose {
                 eprintln!("     alpha_aff {aa:.3} sigma {sigma:.2e} alpha {alpha:.3}");
@@ -969,6 +916,139 @@ impl BandedQp {
         }
         let status = if almost { SolverStatus::AlmostSolved } else { SolverStatus::MaxIterations };
         (status, settings.max_iter)
+    }
+
+    /// Assembles and factorises the normal matrix of the current iterate (the residuals
+    /// must be current). `false` if no diagonal shift made it positive definite.
+    fn factor_normal_matrix(&mut self) -> bool {
+        for r in 0..self.m {
+            self.iz[r] = 1.0 / self.z[r];
+            let mut v = self.s[r] * self.iz[r];
+            if self.elastic {
+                self.iw[r] = 1.0 / self.w[r];
+                v += self.t[r] * self.iw[r];
+            }
+            self.dr[r] = v;
+            self.winv[r] = 1.0 / v;
+        }
+        for k in 0..self.su.len() {
+            self.isu[k] = 1.0 / self.su[k];
+        }
+        for k in 0..self.sl.len() {
+            self.isl[k] = 1.0 / self.sl[k];
+        }
+        let winv = std::mem::take(&mut self.winv);
+        self.assemble(&winv);
+        self.winv = winv;
+        self.factor().is_some()
+    }
+
+    /// Mehrotra's predictor-corrector direction with the factorised normal matrix: the
+    /// affine direction, the centring `σ = (gap_aff / gap)³`, then the corrected and
+    /// centred direction (left in `dd, ds, dz, ...`). Returns `(α_aff, σ)`.
+    fn mehrotra_direction(&mut self, gap: f64, mu: f64) -> (f64, f64) {
+        self.centring_residuals(0.0, false);
+        self.direction();
+        let aa = self.step_length();
+        let mut gap_aff = 0.0;
+        for r in 0..self.m {
+            gap_aff += (self.s[r] + aa * self.ds[r]) * (self.z[r] + aa * self.dz[r]);
+        }
+        for r in 0..self.t.len() {
+            gap_aff += (self.t[r] + aa * self.dt[r]) * (self.w[r] + aa * self.dw[r]);
+        }
+        for k in 0..self.su.len() {
+            gap_aff += (self.su[k] + aa * self.dsu[k]) * (self.zu[k] + aa * self.dzu[k]);
+        }
+        for k in 0..self.sl.len() {
+            gap_aff += (self.sl[k] + aa * self.dsl[k]) * (self.zl[k] + aa * self.dzl[k]);
+        }
+        let sigma = (gap_aff / gap).clamp(0.0, 1.0).powi(3);
+        self.centring_residuals(sigma * mu, true);
+        self.direction();
+        (aa, sigma)
+    }
+
+    /// Complementarity residuals `s z (+ Δs Δz) - target` of the next direction.
+    fn centring_residuals(&mut self, target: f64, second_order: bool) {
+        let c = if second_order { 1.0 } else { 0.0 };
+        for r in 0..self.m {
+            self.rs[r] = self.s[r] * self.z[r] + c * self.ds[r] * self.dz[r] - target;
+        }
+        for r in 0..self.t.len() {
+            self.rtw[r] = self.t[r] * self.w[r] + c * self.dt[r] * self.dw[r] - target;
+        }
+        for k in 0..self.su.len() {
+            self.rsu[k] = self.su[k] * self.zu[k] + c * self.dsu[k] * self.dzu[k] - target;
+        }
+        for k in 0..self.sl.len() {
+            self.rsl[k] = self.sl[k] * self.zl[k] + c * self.dsl[k] * self.dzl[k] - target;
+        }
+    }
+
+    /// Loads the iterate of the interior-point method on the NLP
+    /// ([`super::interior_point`]): step `d = 0`, row slacks `s` and multipliers `z` of
+    /// the NLP, bound slacks equal to the distances to the bounds (set by
+    /// [`Self::set_b`]) and the bound multipliers `zl, zu` (full length `n`).
+    pub fn nlp_load(&mut self, s: &[f64], z: &[f64], zl: &[f64], zu: &[f64]) {
+        self.d.fill(0.0);
+        self.s.copy_from_slice(s);
+        self.z.copy_from_slice(z);
+        for (k, &j) in self.layout.upper.iter().enumerate() {
+            self.su[k] = self.ub[k];
+            self.zu[k] = zu[j];
+        }
+        for (k, &j) in self.layout.lower.iter().enumerate() {
+            self.sl[k] = -self.lb[k];
+            self.zl[k] = zl[j];
+        }
+    }
+
+    /// Residuals and factorised normal matrix of the loaded NLP iterate. Returns the
+    /// average complementarity `μ` (`None` if the factorisation failed).
+    pub fn nlp_factor(&mut self) -> Option<(f64, f64)> {
+        self.residuals();
+        let (gap, count) = self.complementarity();
+        let mu = gap / count.max(1) as f64;
+        self.factor_normal_matrix().then_some((gap, mu))
+    }
+
+    /// Mehrotra direction of the loaded and factorised NLP iterate; returns the
+    /// complementarity target `σ μ` it aims at.
+    pub fn nlp_mehrotra(&mut self, gap: f64, mu: f64) -> f64 {
+        let (_, sigma) = self.mehrotra_direction(gap, mu);
+        sigma * mu
+    }
+
+    /// Pure Newton direction of the barrier problem with parameter `target` (no
+    /// second-order term: a descent direction of the barrier merit function).
+    pub fn nlp_centring(&mut self, target: f64) {
+        self.centring_residuals(target, false);
+        self.direction();
+    }
+
+    /// Largest primal and dual step sizes in `(0, 1]` that keep every slack and multiplier
+    /// above `1 - tau` times its value (fraction to the boundary).
+    pub fn nlp_step_bounds(&self, tau: f64) -> (f64, f64) {
+        let f = |v: &[f64], dv: &[f64], a: f64| max_step_fraction(v, dv, tau, a);
+        let ap = f(&self.sl, &self.dsl, f(&self.su, &self.dsu, f(&self.s, &self.ds, 1.0)));
+        let ad = f(&self.zl, &self.dzl, f(&self.zu, &self.dzu, f(&self.z, &self.dz, 1.0)));
+        (ap, ad)
+    }
+
+    /// The direction: `Δx`, `Δs` and `Δz` of the rows.
+    pub fn nlp_direction(&self) -> (&[f64], &[f64], &[f64]) {
+        (&self.dd, &self.ds, &self.dz)
+    }
+
+    /// Adds `alpha` times the bound-multiplier direction to `zl, zu` (full length `n`).
+    pub fn nlp_step_bound_duals(&self, alpha: f64, zl: &mut [f64], zu: &mut [f64]) {
+        for (k, &j) in self.layout.upper.iter().enumerate() {
+            zu[j] = self.zu[k] + alpha * self.dzu[k];
+        }
+        for (k, &j) in self.layout.lower.iter().enumerate() {
+            zl[j] = self.zl[k] + alpha * self.dzl[k];
+        }
     }
 
     fn quad_d(&mut self) -> f64 {

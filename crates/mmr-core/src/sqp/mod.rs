@@ -80,6 +80,17 @@
 //! normal equations stops it short of a very tight tolerance. It rejects equality
 //! constraints with [`SqpError::InvalidSettings`] naming `qp.solver`.
 //!
+//! ## Interior-point method
+//! [`SqpSettings::method`] = [`NlpMethod::InteriorPoint`] solves the same problems
+//! (inequalities and bounds, no equalities) by a primal-dual interior-point method on the
+//! NLP itself: one Mehrotra predictor-corrector Newton step of the barrier KKT conditions
+//! per iteration on the banded solver's normal equations (so it needs
+//! [`QpSolver::Banded`]), the linearisation renewed at every factorisation, and a line
+//! search on a barrier l1 merit function with one penalty weight per row. Its iterations
+//! cost one factorisation each, where an SQP iteration costs a QP of several; it returns
+//! the same [`SqpResult`] (`iterations` and `qp_iterations` both count Newton
+//! iterations). The `interior_point` module of the solver documents the method.
+//!
 //! ## Termination (IPOPT-like scaling)
 //! With `s_max = 100`, `s_d = max(s_max, (‖λ‖₁+‖μ‖₁+‖z_l‖₁+‖z_u‖₁)/(m_eq+m_in+2n))/s_max` and
 //! `s_c = max(s_max, (‖μ‖₁+‖z_l‖₁+‖z_u‖₁)/(m_in+2n))/s_max`, the solve has
@@ -128,7 +139,7 @@ mod status;
 
 pub use derivative_check::{check_derivatives, DerivativeCheckSettings, DerivativeReport, MatrixCheck};
 pub use problem::{NlpProblem, PatternEntry};
-pub use settings::{HessianMode, QpSettings, QpSolver, SqpSettings};
+pub use settings::{HessianMode, NlpMethod, QpSettings, QpSolver, SqpSettings};
 pub use solver::SqpSolver;
 pub use status::{IterationRecord, KktResiduals, Multipliers, SqpError, SqpResult, SqpStatus};
 

@@ -18,6 +18,22 @@ pub enum HessianMode {
     DampedBfgs,
 }
 
+/// Which method solves the NLP.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum NlpMethod {
+    /// Sequential quadratic programming: a QP per iteration, an l1-merit line search with
+    /// second-order corrections, elastic mode for inconsistent linearisations.
+    #[default]
+    Sqp,
+    /// A primal-dual interior-point method on the NLP itself: one Newton step of the
+    /// barrier KKT conditions per banded factorisation, with the linearisation renewed at
+    /// every step (see the `interior_point` docs of [`SqpSolver`](super::SqpSolver)).
+    /// Needs [`QpSolver::Banded`] and no equality constraints; `max_iterations` then
+    /// counts Newton iterations, and the QP, elastic and second-order-correction settings
+    /// do not apply.
+    InteriorPoint,
+}
+
 /// Which solver runs the QP subproblems.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum QpSolver {
@@ -129,6 +145,21 @@ pub struct SqpSettings {
     /// Tolerance on the scaled complementarity `max |μᵢ hᵢ|, z(x - bound)` / `s_c`.
     /// Default `1e-8`.
     pub tol_complementarity: f64,
+    /// Solution method. Default [`NlpMethod::Sqp`].
+    pub method: NlpMethod,
+    /// [`NlpMethod::InteriorPoint`] only: the solve also needs the duality gap, the total
+    /// complementarity `Σ sᵢ zᵢ` over rows and bounds, at most this times `max(1, |f|)`.
+    /// The per-row complementarity test leaves the objective up to the number of rows
+    /// times `tol_complementarity` above the optimum, as every row of an interior point
+    /// carries about the same product; this bounds the objective error itself. Default
+    /// `1e-6`.
+    pub tol_interior_point_gap: f64,
+    /// [`NlpMethod::InteriorPoint`] only: a solve that starts infeasible and has not halved
+    /// its constraint violation after this many iterations ends with
+    /// [`SqpStatus::NoFeasibilityProgress`](super::SqpStatus::NoFeasibilityProgress), for a
+    /// caller with a better tool for such starts (the NMPC's SQP, 10). Default
+    /// `usize::MAX` (never).
+    pub interior_point_stall_iterations: usize,
     /// Hessian source. Default [`HessianMode::Exact`].
     pub hessian: HessianMode,
     /// Convexify with `σ Jₐᵀ Jₐ` (equalities and predicted-active inequalities) before
@@ -206,6 +237,9 @@ impl Default for SqpSettings {
             tol_stationarity: 1e-8,
             tol_feasibility: 1e-8,
             tol_complementarity: 1e-8,
+            method: NlpMethod::Sqp,
+            tol_interior_point_gap: 1e-6,
+            interior_point_stall_iterations: usize::MAX,
             hessian: HessianMode::Exact,
             augmented_convexification: true,
             trust_gauss_newton: false,

@@ -8,9 +8,11 @@ use super::hessian::HessianWorkspace;
 use super::merit::{l1_violation, max_violation, MeritHistory};
 use super::problem::{NlpProblem, PatternEntry};
 use super::qp::{BoundLayout, Changed, QpSubproblem, INF_BOUND};
-use super::settings::{HessianMode, SqpSettings};
+use super::settings::{HessianMode, NlpMethod, SqpSettings};
 use super::sparse::{band_positions, first_non_finite, mat_t_vec, mat_vec, norm_inf, validate_pattern};
 use super::status::{IterationRecord, KktResiduals, Multipliers, SqpError, SqpResult, SqpStatus};
+
+mod interior_point;
 
 /// IPOPT's `s_max` for the multiplier-based scaling of the KKT residuals.
 const S_MAX: f64 = 100.0;
@@ -271,17 +273,11 @@ impl SqpSolver {
         let mut qp_iters = 0usize;
         let mut history = Vec::new();
 
-        // QP structure: rebuild only if the bound classification or QP settings changed
-        let layout = BoundLayout::classify(&self.lower, &self.upper);
-        if self.layout.as_ref() != Some(&layout) || self.built_qp_settings != s.qp {
-            self.qp = Some(QpSubproblem::new(
-                s.qp.solver, self.n, self.meq, self.mineq, &layout, &self.jg_pat, &self.jh_pat,
-                &self.hess.pattern, &self.band_pos, false,
-            )?);
-            self.eqp = None;
-            self.layout = Some(layout);
-            self.built_qp_settings = s.qp.clone();
+        if s.method == NlpMethod::InteriorPoint {
+            self.validate_interior_point()?;
+            return self.solve_interior_point(problem, x0, duals, t0);
         }
+        self.prepare_qp(&s)?;
         self.hess.reset();
         self.hist.clear();
 
@@ -542,6 +538,22 @@ impl SqpSolver {
             solve_time: t0.elapsed(),
             history,
         })
+    }
+
+    /// Builds the QP subproblem solver unless the one kept from the last solve fits (same
+    /// bound classification and QP settings).
+    fn prepare_qp(&mut self, s: &SqpSettings) -> Result<(), SqpError> {
+        let layout = BoundLayout::classify(&self.lower, &self.upper);
+        if self.layout.as_ref() != Some(&layout) || self.built_qp_settings != s.qp {
+            self.qp = Some(QpSubproblem::new(
+                s.qp.solver, self.n, self.meq, self.mineq, &layout, &self.jg_pat, &self.jh_pat,
+                &self.hess.pattern, &self.band_pos, false,
+            )?);
+            self.eqp = None;
+            self.layout = Some(layout);
+            self.built_qp_settings = s.qp.clone();
+        }
+        Ok(())
     }
 
     /// Loads the QP data and solves the (normal, else elastic) step QP. Fills `d` and the
@@ -922,6 +934,7 @@ fn validate_settings(s: &SqpSettings) -> Result<(), SqpError> {
     pos("tol_stationarity", s.tol_stationarity)?;
     pos("tol_feasibility", s.tol_feasibility)?;
     pos("tol_complementarity", s.tol_complementarity)?;
+    pos("tol_interior_point_gap", s.tol_interior_point_gap)?;
     pos("reg_first", s.reg_first)?;
     pos("reg_min", s.reg_min)?;
     pos("reg_max", s.reg_max)?;

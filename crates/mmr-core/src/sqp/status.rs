@@ -22,6 +22,11 @@ pub enum SqpStatus {
     /// Clarabel did not solve the QP subproblem (even after rebuilding it); the Clarabel
     /// status is attached.
     QpFailed(clarabel::solver::SolverStatus),
+    /// The interior-point method ([`NlpMethod::InteriorPoint`](super::NlpMethod::InteriorPoint))
+    /// started infeasible and had not halved its constraint violation after
+    /// [`SqpSettings::interior_point_stall_iterations`](super::SqpSettings::interior_point_stall_iterations)
+    /// iterations: a start it is unlikely to repair (the SQP's elastic mode may).
+    NoFeasibilityProgress,
     /// The Hessian could not be made positive definite with a diagonal shift up to
     /// [`SqpSettings::reg_max`](super::SqpSettings::reg_max).
     HessianRegularizationFailed,
@@ -94,11 +99,14 @@ pub struct SqpResult {
     pub objective: f64,
     /// Multipliers at `x`.
     pub multipliers: Multipliers,
-    /// Number of SQP iterations (accepted steps).
+    /// Number of SQP iterations (accepted steps); Newton iterations with
+    /// [`NlpMethod::InteriorPoint`](super::NlpMethod::InteriorPoint).
     pub iterations: usize,
     /// Number of QP subproblems solved by Clarabel (main, elastic and SOC QPs).
     pub qp_solves: usize,
-    /// Total interior-point iterations of the QP solver (Clarabel or banded).
+    /// Total interior-point iterations of the QP solver (Clarabel or banded); the Newton
+    /// iterations (one banded factorisation each) with
+    /// [`NlpMethod::InteriorPoint`](super::NlpMethod::InteriorPoint).
     pub qp_iterations: usize,
     /// Number of Clarabel solver constructions during this solve (0 when the solver kept
     /// from an earlier solve could be reused).

@@ -799,7 +799,12 @@ class Horizon:
 
     @property
     def iterations(self) -> int:
-        """SQP iterations."""
+        """Iterations of the horizon's solves (interior-point Newton iterations plus SQP iterations)."""
+
+    @property
+    def sqp_fallback(self) -> bool:
+        """Whether the interior-point method did not converge and the SQP solved the horizon
+        again from the same start (``iterations`` and ``solve_s`` cover both)."""
 
     @property
     def switches_held(self) -> bool:
@@ -808,7 +813,7 @@ class Horizon:
 
     @property
     def solve_s(self) -> float:
-        """Wall time of the SQP solve (s)."""
+        """Wall time of the horizon's solves (s)."""
 
     @property
     def infeasibility(self) -> float:
@@ -881,7 +886,7 @@ class Simulation:
 
     @property
     def horizons(self) -> list[dict[str, Any]]:
-        """One dict per horizon (``t``, ``solve_s``, ``sqp_iterations``, ``qp_iterations``, ``switches_held``,
+        """One dict per horizon (``t``, ``solve_s``, ``sqp_iterations``, ``qp_iterations``, ``sqp_fallback``, ``switches_held``,
         ``status``, ``sqp_status``, ``executed`` = ``plan``/``tail``/``stop``, ``regions``)."""
 
     @property

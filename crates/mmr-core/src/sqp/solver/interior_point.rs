@@ -1,0 +1,445 @@
+//! A primal-dual interior-point method on the NLP itself ([`NlpMethod::InteriorPoint`](crate::sqp::NlpMethod::InteriorPoint)).
+//!
+//! The SQP solves a QP per iteration, each by several interior-point iterations (one
+//! banded factorisation each). This method takes one Newton step of the barrier KKT
+//! conditions of the *nonlinear* problem per factorisation instead, as IPOPT does:
+//!
+//! ```text
+//!   min f(x)  s.t.  h(x) + s = 0,  s >= 0,  lower <= x <= upper
+//! ```
+//!
+//! At the iterate `(x, s, z, z_l, z_u)` the derivatives are evaluated, the QP data of the
+//! banded solver are loaded with the step `d = 0` and the NLP's own slacks and
+//! multipliers, and one Mehrotra predictor-corrector direction is computed on the same
+//! normal equations `B + J_hᵀ S⁻¹Z J_h + bound terms` the banded QP solver factorises
+//! (`B` the SQP's convexified Hessian model, Gauss-Newton for the NMPC). So the cost of an
+//! iteration is one banded factorisation plus one derivative evaluation, and the
+//! linearisation is renewed at every factorisation.
+//!
+//! # Globalisation
+//! A backtracking line search on the barrier merit function with one l1 penalty weight
+//! per row,
+//!
+//! ```text
+//!   φ(x, s) = f(x) - μₜ (Σ ln sᵢ + Σ ln(uⱼ - xⱼ) + Σ ln(xⱼ - lⱼ)) + Σ νᵢ |hᵢ(x) + sᵢ|
+//! ```
+//!
+//! with the direction's complementarity target `μₜ = σ μ`. The weights follow Powell's
+//! rule, `νᵢ = max(1.1 |zᵢ + Δzᵢ|, (ν_old,i + 1.1 |zᵢ + Δzᵢ|) / 2)`: each is above its new
+//! multiplier, which makes the direction a descent direction, and an inactive row (a tiny
+//! multiplier) barely counts. With a single weight `ν >= ‖z + Δz‖∞` instead, the
+//! curvature of the thousands of inactive rows of an NMPC horizon made `‖h + s‖₁` grow
+//! quadratically along every step: the line search cut the steps to 1/64 and case 1's
+//! second horizon ran out of iterations. The primal step starts at the largest size that
+//! keeps every slack above `1 - τ` of its value (`τ = max(0.99, 1 - μ)`, fraction to the
+//! boundary) and halves until `φ(α) <= φ(0) + η α D` (Armijo with
+//! [`SqpSettings::armijo`](crate::sqp::SqpSettings::armijo)). When the corrected Mehrotra
+//! direction is not a descent direction of `φ`, the pure Newton direction of the barrier
+//! problem with parameter `μₜ` (which is, for a positive semidefinite `B`) replaces it; the
+//! factorisation is reused. The multipliers take the dual fraction-to-boundary step. After
+//! a step a slack below `-hᵢ(x)` is raised to it (the merit can only fall). The bound
+//! multipliers of fixed variables (`lower == upper`, no barrier term) are the values that
+//! close stationarity, as for the SQP's QP solutions.
+//!
+//! # Start and termination
+//! The start point is projected into the bounds and pushed inside them by
+//! `min(1e-3 max(1, |bound|), (u - l) / 3)`; the slacks start at `max(-h(x), 1e-2)` and the
+//! multipliers at the dual guess (or 1), at least `1e-2`: the warm-start margins of the
+//! banded QP solver. The solve ends
+//! [`SqpStatus::Converged`](crate::sqp::SqpStatus::Converged) on the SQP's scaled KKT test
+//! (module docs of [`crate::sqp`]), evaluated with the row multipliers `z`, so a converged
+//! point is a KKT point of the NLP whatever its slacks, once also the duality gap
+//! `Σ sᵢ zᵢ` (rows and bounds) is at most
+//! [`SqpSettings::tol_interior_point_gap`](crate::sqp::SqpSettings::tol_interior_point_gap)
+//! `· max(1, |f|)`. `LineSearchFailed` reports a step below `SqpSettings::min_step`,
+//! `LocallyInfeasible` row multipliers above `1e10` at an infeasible point (the signature
+//! of an empty feasible set), `NoFeasibilityProgress` an infeasible start whose violation
+//! has not halved after `SqpSettings::interior_point_stall_iterations` iterations, and
+//! `MaxIterations` more than `SqpSettings::max_iterations` Newton iterations.
+//!
+//! The slack, weight and direction vectors are allocated once per solve; the iterations
+//! do not allocate.
+
+use std::time::Instant;
+
+use clarabel::solver::SolverStatus;
+
+use super::{converged, eval_functions, SqpSolver};
+use crate::sqp::merit::max_violation;
+use crate::sqp::problem::NlpProblem;
+use crate::sqp::qp::{QpSubproblem, INF_BOUND};
+use crate::sqp::settings::{HessianMode, NlpMethod, QpSolver};
+use crate::sqp::sparse::norm_inf;
+use crate::sqp::status::{IterationRecord, Multipliers, SqpError, SqpResult, SqpStatus};
+
+/// Smallest start slack and multiplier (the banded QP solver's warm-start margin).
+const START_MARGIN: f64 = 1e-2;
+/// Relative push of a start point into its bounds.
+const BOUND_PUSH: f64 = 1e-3;
+/// Row multipliers beyond this at an infeasible point: the feasible set is empty.
+const DIVERGED_MULTIPLIER: f64 = 1e10;
+
+impl SqpSolver {
+    /// Checks that the settings allow the interior-point method.
+    pub(super) fn validate_interior_point(&self) -> Result<(), SqpError> {
+        let s = self.settings();
+        debug_assert_eq!(s.method, NlpMethod::InteriorPoint);
+        if s.qp.solver != QpSolver::Banded {
+            return Err(SqpError::InvalidSettings {
+                name: "method",
+                reason: "the interior-point method runs on the banded solver's normal equations: set qp.solver = QpSolver::Banded",
+            });
+        }
+        if s.hessian == HessianMode::DampedBfgs {
+            return Err(SqpError::InvalidSettings {
+                name: "method",
+                reason: "the interior-point method needs HessianMode::Exact or HessianMode::GaussNewton (no BFGS updates)",
+            });
+        }
+        Ok(())
+    }
+
+    /// The interior-point iteration (module docs). Inputs are checked and the bounds read.
+    pub(super) fn solve_interior_point<P: NlpProblem + ?Sized>(
+        &mut self,
+        problem: &P,
+        x0: &[f64],
+        duals: Option<&Multipliers>,
+        t0: Instant,
+    ) -> Result<SqpResult, SqpError> {
+        let s = self.settings.clone();
+        self.prepare_qp(&s)?;
+        self.hess.reset();
+        let (n, m) = (self.n, self.mineq);
+        // start point strictly inside the bounds
+        for j in 0..n {
+            let (lo, up) = (self.lower[j], self.upper[j]);
+            let mut v = x0[j].clamp(lo, up);
+            if lo < up {
+                let room = if lo > -INF_BOUND && up < INF_BOUND { (up - lo) / 3.0 } else { f64::INFINITY };
+                if lo > -INF_BOUND {
+                    v = v.max(lo + (BOUND_PUSH * lo.abs().max(1.0)).min(room));
+                }
+                if up < INF_BOUND {
+                    v = v.min(up - (BOUND_PUSH * up.abs().max(1.0)).min(room));
+                }
+            }
+            self.x[j] = v;
+        }
+        let mut f = eval_functions(problem, &self.x, &mut self.g, &mut self.h).map_err(|c| c.at_start())?;
+        self.eval_derivatives(problem)?;
+        let guess = |v: Option<&Vec<f64>>, k: usize| v.and_then(|v| v.get(k).copied()).unwrap_or(1.0).max(START_MARGIN);
+        let mut slack: Vec<f64> = self.h.iter().map(|&h| (-h).max(START_MARGIN)).collect();
+        for i in 0..m {
+            self.mu[i] = guess(duals.map(|d| &d.ineq).filter(|v| v.len() == m), i);
+        }
+        for j in 0..n {
+            let (lo, up) = (self.lower[j], self.upper[j]);
+            let free = lo < up;
+            self.zl[j] = if free && lo > -INF_BOUND { guess(duals.map(|d| &d.lower).filter(|v| v.len() == n), j) } else { 0.0 };
+            self.zu[j] = if free && up < INF_BOUND { guess(duals.map(|d| &d.upper).filter(|v| v.len() == n), j) } else { 0.0 };
+        }
+        self.lam.fill(0.0);
+        // per-row l1 penalty weights (Powell's rule)
+        let mut weights = vec![0.0; m];
+        let mut previous_weights = vec![0.0; m];
+        let (mut ds, mut trial_slack) = (vec![0.0; m], vec![0.0; m]);
+        let mut history = Vec::new();
+        let mut iter = 0usize;
+        let mut kkt;
+        let mut start_violation = 0.0;
+        let status = loop {
+            self.close_fixed_stationarity();
+            kkt = self.kkt();
+            if converged(&kkt, &s) && self.duality_gap(&slack) <= s.tol_interior_point_gap * f.abs().max(1.0) {
+                break SqpStatus::Converged;
+            }
+            if kkt.feasibility > s.tol_feasibility && norm_inf(&self.mu) > DIVERGED_MULTIPLIER {
+                break SqpStatus::LocallyInfeasible;
+            }
+            if iter == 0 {
+                start_violation = kkt.feasibility;
+            }
+            if iter == s.interior_point_stall_iterations && start_violation > s.tol_feasibility && kkt.feasibility > 0.5 * start_violation {
+                break SqpStatus::NoFeasibilityProgress;
+            }
+            if iter >= s.max_iterations {
+                break SqpStatus::MaxIterations;
+            }
+            // ---- Newton system of the barrier KKT conditions
+            previous_weights.copy_from_slice(&weights);
+            self.hess.assemble(problem, &self.x, &self.lam, &self.mu)?;
+            let Some(conv) = self.hess.convexify(&s, &self.jg_vals, &self.jh_vals, |_| false) else {
+                break SqpStatus::HessianRegularizationFailed;
+            };
+            let Some(QpSubproblem::Banded(qp)) = self.qp.as_mut() else {
+                break SqpStatus::QpFailed(SolverStatus::Unsolved);
+            };
+            qp.set_hessian(&self.hess.values);
+            qp.set_jacobian(&self.jh_vals);
+            qp.set_q(&self.grad, 0.0);
+            qp.set_b(&self.h, &self.x, &self.lower, &self.upper);
+            qp.nlp_load(&slack, &self.mu, &self.zl, &self.zu);
+            let Some((gap, mu_avg)) = qp.nlp_factor() else {
+                break SqpStatus::QpFailed(SolverStatus::NumericalError);
+            };
+            let mut target = qp.nlp_mehrotra(gap, mu_avg);
+            let mut deriv = merit_derivative(qp.nlp_direction(), &self.grad, &slack, &self.x, &self.lower, &self.upper, target);
+            update_weights(&mut weights, qp.nlp_direction().2, &self.mu, &previous_weights, s.penalty_max);
+            let residual = weighted_residual(&weights, &self.h, &slack);
+            if deriv - residual >= 0.0 {
+                // the corrector spoilt descent: the Newton direction of the barrier problem
+                target = target.max(0.1 * mu_avg);
+                qp.nlp_centring(target);
+                deriv = merit_derivative(qp.nlp_direction(), &self.grad, &slack, &self.x, &self.lower, &self.upper, target);
+                update_weights(&mut weights, qp.nlp_direction().2, &self.mu, &previous_weights, s.penalty_max);
+            }
+            let residual = weighted_residual(&weights, &self.h, &slack);
+            let dphi = (deriv - residual).min(0.0);
+            let tau = (1.0 - mu_avg).max(0.99);
+            let (alpha_max, alpha_dual) = qp.nlp_step_bounds(tau);
+            let (dx, dsl, _) = qp.nlp_direction();
+            self.d.copy_from_slice(dx);
+            ds.copy_from_slice(dsl);
+            // ---- line search on the barrier merit function
+            let phi0 = f - target * self.log_barrier(&self.x, &slack) + residual;
+            let mut alpha = alpha_max;
+            let accepted = loop {
+                for j in 0..n {
+                    self.xt[j] = self.x[j] + alpha * self.d[j];
+                }
+                for i in 0..m {
+                    trial_slack[i] = slack[i] + alpha * ds[i];
+                }
+                if let Ok(ft) = eval_functions(problem, &self.xt, &mut self.gt, &mut self.ht) {
+                    let viol = weighted_residual(&weights, &self.ht, &trial_slack);
+                    let phit = ft - target * self.log_barrier(&self.xt, &trial_slack) + viol;
+                    if phit.is_finite() && phit <= phi0 + s.armijo * alpha * dphi {
+                        break Some(ft);
+                    }
+                }
+                alpha *= 0.5;
+                if alpha < s.min_step {
+                    break None;
+                }
+            };
+            let Some(ft) = accepted else {
+                break SqpStatus::LineSearchFailed;
+            };
+            // ---- accept: primal step, dual fraction-to-boundary step, slack reset
+            let Some(QpSubproblem::Banded(qp)) = self.qp.as_ref() else {
+                break SqpStatus::QpFailed(SolverStatus::Unsolved);
+            };
+            let dz = qp.nlp_direction().2;
+            for i in 0..m {
+                self.mu[i] += alpha_dual * dz[i];
+            }
+            qp.nlp_step_bound_duals(alpha_dual, &mut self.zl, &mut self.zu);
+            std::mem::swap(&mut self.x, &mut self.xt);
+            std::mem::swap(&mut self.h, &mut self.ht);
+            for i in 0..m {
+                slack[i] = trial_slack[i].max(-self.h[i]);
+            }
+            f = ft;
+            self.eval_derivatives(problem)?;
+            iter += 1;
+            if s.record_history || s.verbose {
+                let rec = IterationRecord {
+                    iter,
+                    step: alpha,
+                    soc: false,
+                    elastic: false,
+                    objective: f,
+                    feasibility: max_violation(&self.g, &self.h),
+                    stationarity: kkt.stationarity_scaled,
+                    penalty: norm_inf(&weights),
+                    hessian_shift: conv.delta,
+                    step_norm: norm_inf(&self.d),
+                };
+                if s.verbose {
+                    eprintln!(
+                        "ipm {:4} f={:+.10e} feas={:.2e} stat={:.2e} compl={:.2e} mu={mu_avg:.2e} target={target:.2e} step={alpha:.3e} amax={alpha_max:.3e} dual={alpha_dual:.3e} |d|={:.2e} nu={:.1e}",
+                        iter, f, rec.feasibility, kkt.stationarity_scaled, kkt.complementarity_scaled, rec.step_norm, rec.penalty
+                    );
+                }
+                if s.record_history {
+                    history.push(rec);
+                }
+            }
+        };
+        Ok(SqpResult {
+            status,
+            x: self.x.clone(),
+            objective: f,
+            multipliers: Multipliers { eq: self.lam.clone(), ineq: self.mu.clone(), lower: self.zl.clone(), upper: self.zu.clone() },
+            iterations: iter,
+            qp_solves: 0,
+            qp_iterations: iter,
+            qp_rebuilds: 0,
+            residuals: kkt,
+            penalty: norm_inf(&weights),
+            solve_time: t0.elapsed(),
+            history,
+        })
+    }
+
+    /// Bound multipliers of the fixed variables (`lower == upper`, no barrier term): the
+    /// values that close stationarity, as for the SQP's QP solution.
+    fn close_fixed_stationarity(&mut self) {
+        self.lagrangian_grad(false);
+        for j in 0..self.n {
+            if self.lower[j] >= self.upper[j] {
+                let v = -self.wn[j];
+                self.zu[j] = v.max(0.0);
+                self.zl[j] = (-v).max(0.0);
+            }
+        }
+    }
+
+    /// Total complementarity `Σ sᵢ zᵢ` over the rows and the finite bounds of free
+    /// variables.
+    fn duality_gap(&self, slack: &[f64]) -> f64 {
+        let mut gap: f64 = slack.iter().zip(&self.mu).map(|(s, z)| s * z).sum();
+        for j in 0..self.n {
+            let (lo, up) = (self.lower[j], self.upper[j]);
+            if lo >= up {
+                continue;
+            }
+            if lo > -INF_BOUND {
+                gap += self.zl[j] * (self.x[j] - lo);
+            }
+            if up < INF_BOUND {
+                gap += self.zu[j] * (up - self.x[j]);
+            }
+        }
+        gap
+    }
+
+    /// `Σ ln sᵢ + Σ ln(uⱼ - xⱼ) + Σ ln(xⱼ - lⱼ)` over the finite bounds of free variables
+    /// (`-∞` outside them).
+    fn log_barrier(&self, x: &[f64], slack: &[f64]) -> f64 {
+        let mut sum = LogSum::default();
+        for &si in slack {
+            sum.add(si);
+        }
+        for j in 0..self.n {
+            let (lo, up) = (self.lower[j], self.upper[j]);
+            if lo >= up {
+                continue;
+            }
+            if lo > -INF_BOUND {
+                sum.add(x[j] - lo);
+            }
+            if up < INF_BOUND {
+                sum.add(up - x[j]);
+            }
+        }
+        sum.value()
+    }
+}
+
+/// `Σ ln vᵢ` with one logarithm per run of factors (the line search evaluates the barrier
+/// of every row at every trial point): the product is flushed into the sum before it
+/// could leave `[1e-150, 1e150]`. A non-positive value makes the sum `-∞`.
+#[derive(Default)]
+struct LogSum {
+    sum: f64,
+    product: Option<f64>,
+}
+
+impl LogSum {
+    fn add(&mut self, v: f64) {
+        if !(v > 0.0) {
+            self.sum = f64::NEG_INFINITY;
+            return;
+        }
+        if !(1e-100..=1e100).contains(&v) {
+            self.sum += v.ln();
+            return;
+        }
+        let p = self.product.unwrap_or(1.0) * v;
+        if (1e-50..=1e50).contains(&p) {
+            self.product = Some(p);
+        } else {
+            self.sum += p.ln();
+            self.product = None;
+        }
+    }
+
+    fn value(&self) -> f64 {
+        self.sum + self.product.map_or(0.0, f64::ln)
+    }
+}
+
+/// Powell's penalty weights: `νᵢ = max(w |zᵢ + Δzᵢ|, (ν_old,i + w |zᵢ + Δzᵢ|) / 2)` with
+/// `w = 1.1` (a weight above the new multiplier makes the direction a descent direction of
+/// the merit function; the average lets a weight fall slowly where a row turns inactive).
+fn update_weights(weights: &mut [f64], dz: &[f64], z: &[f64], previous: &[f64], max: f64) {
+    for ((w, &old), (&d, &zi)) in weights.iter_mut().zip(previous).zip(dz.iter().zip(z)) {
+        let need = 1.1 * (zi + d).abs();
+        *w = need.max(0.5 * (old + need)).min(max);
+    }
+}
+
+/// `Σ νᵢ |hᵢ + sᵢ|`.
+fn weighted_residual(weights: &[f64], h: &[f64], slack: &[f64]) -> f64 {
+    weights.iter().zip(h.iter().zip(slack)).map(|(w, (h, s))| w * (h + s).abs()).sum()
+}
+
+/// Directional derivative of `f - μₜ (log barrier)` along `(Δx, Δs)` (the penalty term,
+/// `-ν ‖h + s‖₁` for a direction that meets the linearised rows, is added by the caller).
+fn merit_derivative(
+    dir: (&[f64], &[f64], &[f64]),
+    grad: &[f64],
+    slack: &[f64],
+    x: &[f64],
+    lower: &[f64],
+    upper: &[f64],
+    target: f64,
+) -> f64 {
+    let (dx, ds, _) = dir;
+    let mut gd: f64 = grad.iter().zip(dx).map(|(g, d)| g * d).sum();
+    let mut bar: f64 = ds.iter().zip(slack).map(|(d, s)| d / s).sum();
+    for j in 0..x.len() {
+        let (lo, up) = (lower[j], upper[j]);
+        if lo >= up {
+            continue;
+        }
+        if lo > -INF_BOUND {
+            bar += dx[j] / (x[j] - lo);
+        }
+        if up < INF_BOUND {
+            bar -= dx[j] / (up - x[j]);
+        }
+    }
+    gd -= target * bar;
+    gd
+}
+
+#[cfg(test)]
+mod tests {
+    use super::LogSum;
+
+    #[test]
+    fn log_sum_matches_the_sum_of_logarithms() {
+        let mut state = 12345u64;
+        let mut values = Vec::new();
+        for k in 0..2000 {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let u = (state >> 11) as f64 / (1u64 << 53) as f64;
+            // magnitudes from 1e-130 to 1e130, so that products are flushed and the
+            // extremes take the direct path
+            values.push(10f64.powf(260.0 * u - 130.0) * (1.0 + (k % 7) as f64));
+        }
+        let mut sum = LogSum::default();
+        for &v in &values {
+            sum.add(v);
+        }
+        let exact: f64 = values.iter().map(|v| v.ln()).sum();
+        assert!((sum.value() - exact).abs() <= 1e-9 * exact.abs().max(1.0), "{} vs {exact}", sum.value());
+        sum.add(0.0);
+        assert_eq!(sum.value(), f64::NEG_INFINITY);
+        sum.add(2.0);
+        assert_eq!(sum.value(), f64::NEG_INFINITY, "a non-positive value stays -inf");
+    }
+}
