@@ -5,14 +5,15 @@
 //! scaling scenarios (`scaling/open_nK.yaml`, n = 2 to 10), where every team meets the same
 //! loose geometry.
 //! And one `rti` horizon (one QP) on case 1 (n = 5) and on the hardware setup (n = 2).
-//! The warm case-1 horizon also runs with Clarabel as the QP solver, for the ratio to the
-//! default banded QP solver.
+//! Every converged horizon runs with both methods, the default interior-point method
+//! (`interior_point/...`) and the SQP (`sqp/...`); the warm case-1 horizon also with the
+//! SQP on Clarabel QPs, for the ratio to the banded QP solver.
 //! Run: `cargo bench -p mmr-core --bench nmpc`.
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use mmr_core::formation::{ObjectConfig, TeamConfig};
 use mmr_core::global_plan::{self, GlobalPlan};
-use mmr_core::nmpc::{NmpcPlanner, ObstacleEstimate};
+use mmr_core::nmpc::{NmpcNlpSolver, NmpcPlanner, ObstacleEstimate};
 use mmr_core::reference::{self, ReferenceTrajectory};
 use mmr_core::regions::{self, FreeRegions};
 use mmr_core::scenario::Scenario;
@@ -47,6 +48,15 @@ fn offline_file(file: &str) -> Offline {
     Offline { scenario, free, plan, reference }
 }
 
+/// The methods of the converged horizons, with their bench-name prefixes.
+const METHODS: [(NmpcNlpSolver, &str); 2] = [(NmpcNlpSolver::InteriorPoint, "interior_point"), (NmpcNlpSolver::Sqp, "sqp")];
+
+fn with_method(o: &Offline, method: NmpcNlpSolver) -> Offline {
+    let mut scenario = o.scenario.clone();
+    scenario.nmpc.nlp_solver = method;
+    Offline { scenario, free: o.free.clone(), plan: o.plan.clone(), reference: o.reference.clone() }
+}
+
 fn estimates(o: &Offline, t: f64) -> Vec<ObstacleEstimate> {
     o.scenario.dynamic_obstacles.iter().map(|d| ObstacleEstimate { position: d.position_at(t), velocity: d.velocity_at(t), radius: d.radius }).collect()
 }
@@ -72,24 +82,27 @@ fn after_two_rti_horizons(o: &Offline) -> (NmpcPlanner, Vec<f64>, f64) {
 }
 
 fn bench(c: &mut Criterion) {
-    let case1 = offline(None);
-    let x0 = case1.plan.nodes[0].configuration();
+    let case1_default = offline(None);
+    let x0 = case1_default.plan.nodes[0].configuration();
     let mut g = c.benchmark_group("nmpc_case1_n5");
     g.sample_size(10);
-    g.bench_function("first_horizon_cold", |b| {
-        b.iter_batched(
-            || NmpcPlanner::new(&case1.scenario, &case1.free, &case1.plan, case1.reference.clone(), &x0).unwrap_or_else(|e| panic!("{e}")),
-            |mut p| p.plan(0.0, &x0, &estimates(&case1, 0.0)).map(|s| s.sqp_iterations),
-            BatchSize::PerIteration,
-        )
-    });
-    g.bench_function("second_horizon_warm", |b| {
-        b.iter_batched(|| after_first_horizon(&case1), |(mut p, x, t)| p.plan(t, &x, &estimates(&case1, t)).map(|s| s.sqp_iterations), BatchSize::PerIteration)
-    });
-    // the same horizon with Clarabel as the QP solver (nmpc.qp_solver: clarabel)
-    let mut case1_clarabel = offline(None);
+    for (method, name) in METHODS {
+        let case1 = with_method(&case1_default, method);
+        g.bench_function(format!("{name}/first_horizon_cold"), |b| {
+            b.iter_batched(
+                || NmpcPlanner::new(&case1.scenario, &case1.free, &case1.plan, case1.reference.clone(), &x0).unwrap_or_else(|e| panic!("{e}")),
+                |mut p| p.plan(0.0, &x0, &estimates(&case1, 0.0)).map(|s| s.sqp_iterations),
+                BatchSize::PerIteration,
+            )
+        });
+        g.bench_function(format!("{name}/second_horizon_warm"), |b| {
+            b.iter_batched(|| after_first_horizon(&case1), |(mut p, x, t)| p.plan(t, &x, &estimates(&case1, t)).map(|s| s.sqp_iterations), BatchSize::PerIteration)
+        });
+    }
+    // the same horizon by the SQP with Clarabel as the QP solver (nmpc.qp_solver: clarabel)
+    let mut case1_clarabel = with_method(&case1_default, NmpcNlpSolver::Sqp);
     case1_clarabel.scenario.nmpc.qp_solver = mmr_core::nmpc::NmpcQpSolver::Clarabel;
-    g.bench_function("second_horizon_warm_clarabel", |b| {
+    g.bench_function("sqp/second_horizon_warm_clarabel", |b| {
         b.iter_batched(
             || after_first_horizon(&case1_clarabel),
             |(mut p, x, t)| p.plan(t, &x, &estimates(&case1_clarabel, t)).map(|s| s.sqp_iterations),
@@ -104,16 +117,22 @@ fn bench(c: &mut Criterion) {
         let object = if n == 2 { ObjectConfig::plate(0.5, 0.3, 0.5) } else { ObjectConfig::regular_polygon(n, 0.35) };
         let team = TeamConfig { object, ..TeamConfig::default() };
         let o = offline(Some(team));
-        g.bench_function(format!("n{n}"), |b| {
-            b.iter_batched(|| after_first_horizon(&o), |(mut p, x, t)| p.plan(t, &x, &estimates(&o, t)).map(|s| s.sqp_iterations), BatchSize::PerIteration)
-        });
+        for (method, name) in METHODS {
+            let o = with_method(&o, method);
+            g.bench_function(format!("{name}/n{n}"), |b| {
+                b.iter_batched(|| after_first_horizon(&o), |(mut p, x, t)| p.plan(t, &x, &estimates(&o, t)).map(|s| s.sqp_iterations), BatchSize::PerIteration)
+            });
+        }
     }
     // larger teams: the scaling scenarios (case-1 map, doors widened for n >= 8)
     for n in [6usize, 8, 10] {
         let o = offline_file(&format!("scaling/n{n}.yaml"));
-        g.bench_function(format!("n{n}"), |b| {
-            b.iter_batched(|| after_first_horizon(&o), |(mut p, x, t)| p.plan(t, &x, &estimates(&o, t)).map(|s| s.sqp_iterations), BatchSize::PerIteration)
-        });
+        for (method, name) in METHODS {
+            let o = with_method(&o, method);
+            g.bench_function(format!("{name}/n{n}"), |b| {
+                b.iter_batched(|| after_first_horizon(&o), |(mut p, x, t)| p.plan(t, &x, &estimates(&o, t)).map(|s| s.sqp_iterations), BatchSize::PerIteration)
+            });
+        }
     }
     g.finish();
 
@@ -122,9 +141,12 @@ fn bench(c: &mut Criterion) {
     g.sample_size(20);
     for n in [2usize, 3, 4, 5, 6, 8, 10] {
         let o = offline_file(&format!("scaling/open_n{n}.yaml"));
-        g.bench_function(format!("n{n}"), |b| {
-            b.iter_batched(|| after_first_horizon(&o), |(mut p, x, t)| p.plan(t, &x, &estimates(&o, t)).map(|s| s.sqp_iterations), BatchSize::PerIteration)
-        });
+        for (method, name) in METHODS {
+            let o = with_method(&o, method);
+            g.bench_function(format!("{name}/n{n}"), |b| {
+                b.iter_batched(|| after_first_horizon(&o), |(mut p, x, t)| p.plan(t, &x, &estimates(&o, t)).map(|s| s.sqp_iterations), BatchSize::PerIteration)
+            });
+        }
     }
     g.finish();
 

@@ -32,6 +32,8 @@ def test_step_shapes_and_status(hw: tuple[mmr.Scenario, mmr.FreeRegions, mmr.Glo
     # the plant model q_dot = u: the controls are the state differences
     np.testing.assert_allclose(h.controls, np.diff(h.states, axis=0) / nmpc.tc, atol=1e-9)
     assert len(h.regions) == nh and h.iterations >= 1 and h.solve_s > 0 and h.infeasibility <= 1e-6
+    # the default interior-point method solves the first hardware horizon itself
+    assert h.sqp_fallback is False
     assert np.isfinite(h.objective) and h.sqp_status == "Converged" or h.status == "feasible"
     for k in range(nh + 1):
         assert nmpc.grasp_residual(h.poses[k], h.states[k]) < 1e-6

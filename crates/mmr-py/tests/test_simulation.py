@@ -64,6 +64,7 @@ def test_case1_equals_the_cli_run_json(case1_run: tuple[mmr.Simulation, float], 
     assert [h["status"] for h in sim.horizons] == [h["status"] for h in cli_run_json["horizons"]]
     assert [h["sqp_iterations"] for h in sim.horizons] == [h["sqp_iterations"] for h in cli_run_json["horizons"]]
     assert [h["qp_iterations"] for h in sim.horizons] == [h["qp_iterations"] for h in cli_run_json["horizons"]]
+    assert [h["sqp_fallback"] for h in sim.horizons] == [h["sqp_fallback"] for h in cli_run_json["horizons"]]
 
 
 def test_simulate_from_stages() -> None:

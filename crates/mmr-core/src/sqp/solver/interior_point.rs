@@ -43,9 +43,10 @@
 //!
 //! # Start and termination
 //! The start point is projected into the bounds and pushed inside them by
-//! `min(1e-3 max(1, |bound|), (u - l) / 3)`; the slacks start at `max(-h(x), 1e-2)` and the
-//! multipliers at the dual guess (or 1), at least `1e-2`: the warm-start margins of the
-//! banded QP solver. The solve ends
+//! `min(1e-3 max(1, |bound|), (u - l) / 3)`; the slacks start at `max(-h(x), 1e-2)` (the
+//! warm-start margin of the banded QP solver) and the multipliers at the dual guess (or
+//! 1), at least `min(1e-2, 1e-5 / slack)`: a row or bound far from active starts near the
+//! complementarity `1e-5`, so the duality gap of a warm start is small. The solve ends
 //! [`SqpStatus::Converged`](crate::sqp::SqpStatus::Converged) on the SQP's scaled KKT test
 //! (module docs of [`crate::sqp`]), evaluated with the row multipliers `z`, so a converged
 //! point is a KKT point of the NLP whatever its slacks, once also the duality gap
@@ -74,6 +75,11 @@ use crate::sqp::status::{IterationRecord, Multipliers, SqpError, SqpResult, SqpS
 
 /// Smallest start slack and multiplier (the banded QP solver's warm-start margin).
 const START_MARGIN: f64 = 1e-2;
+/// Complementarity `s z` a start gives the rows and bounds far from active (measured with
+/// `mmr run` on the open-floor scenarios: median Newton iterations per horizon 9 with a
+/// fixed floor of `START_MARGIN` on the multipliers, 3 to 4 with this; 1e-4 and 1e-6 cost
+/// more iterations in the case-1 map).
+const START_PRODUCT: f64 = 1e-5;
 /// Relative push of a start point into its bounds.
 const BOUND_PUSH: f64 = 1e-3;
 /// Row multipliers beyond this at an infeasible point: the feasible set is empty.
@@ -128,16 +134,19 @@ impl SqpSolver {
         }
         let mut f = eval_functions(problem, &self.x, &mut self.g, &mut self.h).map_err(|c| c.at_start())?;
         self.eval_derivatives(problem)?;
-        let guess = |v: Option<&Vec<f64>>, k: usize| v.and_then(|v| v.get(k).copied()).unwrap_or(1.0).max(START_MARGIN);
+        // a multiplier of a row or bound far from active starts near the complementarity
+        // START_PRODUCT, not at START_MARGIN times its slack
+        let floor = |slack: f64| START_MARGIN.min(START_PRODUCT / slack);
+        let guess = |v: Option<&Vec<f64>>, k: usize, slack: f64| v.and_then(|v| v.get(k).copied()).unwrap_or(1.0).max(floor(slack));
         let mut slack: Vec<f64> = self.h.iter().map(|&h| (-h).max(START_MARGIN)).collect();
         for i in 0..m {
-            self.mu[i] = guess(duals.map(|d| &d.ineq).filter(|v| v.len() == m), i);
+            self.mu[i] = guess(duals.map(|d| &d.ineq).filter(|v| v.len() == m), i, slack[i]);
         }
         for j in 0..n {
             let (lo, up) = (self.lower[j], self.upper[j]);
             let free = lo < up;
-            self.zl[j] = if free && lo > -INF_BOUND { guess(duals.map(|d| &d.lower).filter(|v| v.len() == n), j) } else { 0.0 };
-            self.zu[j] = if free && up < INF_BOUND { guess(duals.map(|d| &d.upper).filter(|v| v.len() == n), j) } else { 0.0 };
+            self.zl[j] = if free && lo > -INF_BOUND { guess(duals.map(|d| &d.lower).filter(|v| v.len() == n), j, self.x[j] - lo) } else { 0.0 };
+            self.zu[j] = if free && up < INF_BOUND { guess(duals.map(|d| &d.upper).filter(|v| v.len() == n), j, up - self.x[j]) } else { 0.0 };
         }
         self.lam.fill(0.0);
         // per-row l1 penalty weights (Powell's rule)
@@ -258,8 +267,8 @@ impl SqpSolver {
                 };
                 if s.verbose {
                     eprintln!(
-                        "ipm {:4} f={:+.10e} feas={:.2e} stat={:.2e} compl={:.2e} mu={mu_avg:.2e} target={target:.2e} step={alpha:.3e} amax={alpha_max:.3e} dual={alpha_dual:.3e} |d|={:.2e} nu={:.1e}",
-                        iter, f, rec.feasibility, kkt.stationarity_scaled, kkt.complementarity_scaled, rec.step_norm, rec.penalty
+                        "ipm {:4} gap={:.2e} f={:+.10e} feas={:.2e} stat={:.2e} compl={:.2e} mu={mu_avg:.2e} target={target:.2e} step={alpha:.3e} amax={alpha_max:.3e} dual={alpha_dual:.3e} |d|={:.2e} nu={:.1e}",
+                        iter, self.duality_gap(&slack), f, rec.feasibility, kkt.stationarity_scaled, kkt.complementarity_scaled, rec.step_norm, rec.penalty
                     );
                 }
                 if s.record_history {
