@@ -309,7 +309,7 @@ fn interior_point_and_sqp_find_the_same_horizon_optimum() {
     for (k, (a, b)) in ipm.iter().zip(&sqp).enumerate() {
         assert_eq!(a.status, HorizonStatus::Converged, "horizon {k}: interior point {:?}", a.sqp_status);
         assert_eq!(b.status, HorizonStatus::Converged, "horizon {k}: SQP {:?}", b.sqp_status);
-        assert!(!a.sqp_fallback, "horizon {k}: the SQP had to take over");
+        assert!(!a.sqp_fallback && a.qp_iterations == a.sqp_iterations, "horizon {k}: the SQP had to take over");
         assert!(a.infeasibility <= 1e-8, "horizon {k}: violation {}", a.infeasibility);
         let gap = (a.objective - b.objective).abs() / b.objective.abs().max(1.0);
         assert!(gap <= 1e-5, "horizon {k}: objectives {} (interior point) vs {} (SQP)", a.objective, b.objective);

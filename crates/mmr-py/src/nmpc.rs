@@ -308,8 +308,8 @@ impl Horizon {
         self.inner.sqp_iterations
     }
 
-    /// Whether the interior-point method did not converge and the SQP solved the horizon
-    /// again from the same start.
+    /// Whether the SQP solved the horizon under `nlp_solver: interior_point`: it asked for a
+    /// new polygon, or the interior-point method did not converge.
     #[getter]
     fn sqp_fallback(&self) -> bool {
         self.inner.sqp_fallback

@@ -107,8 +107,9 @@ pub struct HorizonSolution {
     /// solved again with every step's polygon held at the previous plan's (see
     /// [`polygons`]); `solve_s` and the iteration counts cover both solves.
     pub switches_held: bool,
-    /// `nlp_solver: interior_point` did not converge on this horizon and the SQP solved
-    /// it again from the same start (the counts and `solve_s` cover both).
+    /// With `nlp_solver: interior_point`, the SQP solved this horizon: it asked for a new
+    /// polygon, or the interior-point method did not converge and the SQP solved it again
+    /// from the same start (the counts and `solve_s` then cover both).
     pub sqp_fallback: bool,
     /// QP subproblems solved (main, elastic and second-order-correction QPs).
     pub qp_solves: usize,
@@ -149,13 +150,6 @@ impl SolveCounts {
         self.qp_iterations += r.qp_iterations;
     }
 }
-
-/// Iterations after which an interior-point solve that started infeasible and has not
-/// halved its violation hands the horizon to the SQP. With the stop, `mmr run
-/// scenarios/case1.yaml` reaches the goal at 64.75 s (without it 73.25 s: the interior
-/// point found a worse local minimum where the first door's polygon entered, 4 % above the
-/// SQP's, and the switch was held back twice more).
-pub const INTERIOR_POINT_STALL_ITERATIONS: usize = 10;
 
 /// The receding-horizon planner (see the module docs).
 pub struct NmpcPlanner {
@@ -522,11 +516,11 @@ impl NmpcPlanner {
         Ok(solution)
     }
 
-    /// One solve of the horizon problem from `z0`: one SQP iteration in `rti` mode, else by
+    /// One solve of the horizon problem from `z0`: one SQP iteration in `rti` mode, the SQP
+    /// where the horizon asks for a new polygon (`hold_back_possible`), else by
     /// `nlp_solver`. A horizon the interior-point method does not solve to convergence is
-    /// solved again by the SQP from the same start (an infeasible warm start, typically
-    /// where a new polygon enters, is what the SQP's elastic mode repairs and the
-    /// interior-point method may not).
+    /// solved again by the SQP from the same start (an infeasible warm start is what the
+    /// SQP's elastic mode repairs and the interior-point method may not).
     fn solve_once(
         &mut self,
         z0: &[f64],
@@ -535,7 +529,16 @@ impl NmpcPlanner {
         hold_back_possible: bool,
         counts: &mut SolveCounts,
     ) -> Result<SqpResult, NmpcError> {
-        if !rti && self.settings.nlp_solver == NmpcNlpSolver::InteriorPoint {
+        // a horizon that asks for a new polygon (warm start reshaped towards the plan's
+        // transition formation) goes to the SQP: from such starts the interior point
+        // converged to worse local minima (case 1 at t = 36 s: cost 10.6 where the SQP and
+        // IPOPT find 0.98)
+        let new_polygon = hold_back_possible;
+        let interior_point = !rti && self.settings.nlp_solver == NmpcNlpSolver::InteriorPoint;
+        if interior_point && new_polygon {
+            counts.sqp_fallback = true;
+        }
+        if interior_point && !new_polygon {
             let s = self.solver.settings_mut();
             s.method = NlpMethod::InteriorPoint;
             s.max_iterations = self.settings.max_interior_point_iterations;
@@ -543,9 +546,6 @@ impl NmpcPlanner {
             // KKT error): with the per-row test alone case 1's first horizon ends 1.6e-4
             // above the SQP's cost, with this 7.5e-7 (two more iterations)
             s.tol_interior_point_gap = 0.01 * self.settings.tol_kkt;
-            // an infeasible start the interior point cannot repair quickly goes to the SQP
-            // (on scaling/n10 such attempts ran 20 to 50 iterations before failing)
-            s.interior_point_stall_iterations = INTERIOR_POINT_STALL_ITERATIONS;
             let result = self.solver.solve_from(&self.problem, z0, duals)?;
             counts.add(&result);
             if result.status == SqpStatus::Converged {

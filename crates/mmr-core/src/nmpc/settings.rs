@@ -53,10 +53,11 @@ pub enum NmpcNlpSolver {
     /// ([`NlpMethod::InteriorPoint`](crate::sqp::NlpMethod::InteriorPoint)), one banded
     /// factorisation per Newton iteration (at most `max_interior_point_iterations`). A
     /// horizon it does not solve to convergence is solved again by the SQP from the same
-    /// start (`sqp_fallback` in run.json): an infeasible warm start where a new polygon
-    /// enters is what the SQP's elastic mode repairs. Needs `qp_solver: banded`. `rti`
-    /// horizons stay single SQP iterations. The default: at the same closed-loop outcomes
-    /// its per-horizon medians are 1.3 to 2.6 times below the SQP's (README).
+    /// start (`sqp_fallback` in run.json), and a horizon that asks for a new polygon (its
+    /// warm start reshaped towards the plan's transition formation) is solved by the SQP
+    /// alone: from such starts the interior point found worse local minima. Needs
+    /// `qp_solver: banded`. `rti` horizons stay single SQP iterations. The default: at
+    /// the same closed-loop outcomes its per-horizon medians are below the SQP's (README).
     #[default]
     InteriorPoint,
 }

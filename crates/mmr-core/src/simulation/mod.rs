@@ -97,8 +97,9 @@ pub struct HorizonRecord {
     /// interior-point iterations of every SQP QP (of both solves when `switches_held`):
     /// with `sqp_iterations`, what the solve time is made of.
     pub qp_iterations: usize,
-    /// `nmpc.nlp_solver: interior_point` did not converge and the SQP solved the horizon
-    /// again from the same start ([`HorizonSolution::sqp_fallback`](crate::nmpc::HorizonSolution::sqp_fallback)).
+    /// With `nmpc.nlp_solver: interior_point`, the SQP solved the horizon: it asked for a
+    /// new polygon, or the interior-point method did not converge
+    /// ([`HorizonSolution::sqp_fallback`](crate::nmpc::HorizonSolution::sqp_fallback)).
     pub sqp_fallback: bool,
     /// The horizon failed where it asked for a new polygon and was solved again with the
     /// previous plan's polygons ([`HorizonSolution::switches_held`](crate::nmpc::HorizonSolution::switches_held)).

@@ -157,7 +157,7 @@ pub struct SqpSettings {
     /// [`NlpMethod::InteriorPoint`] only: a solve that starts infeasible and has not halved
     /// its constraint violation after this many iterations ends with
     /// [`SqpStatus::NoFeasibilityProgress`](super::SqpStatus::NoFeasibilityProgress), for a
-    /// caller with a better tool for such starts (the NMPC's SQP, 10). Default
+    /// caller with a better tool for such starts. Default
     /// `usize::MAX` (never).
     pub interior_point_stall_iterations: usize,
     /// Hessian source. Default [`HessianMode::Exact`].
