@@ -332,7 +332,7 @@ fn run_run(scenario_path: &Path, out: &Path, export_horizons: bool) -> Result<u8
         "solve time      min {:.1} ms, mean {:.1} ms, median {:.1} ms, max {:.1} ms, SD {:.1} ms",
         1e3 * s.solve_min_s, 1e3 * s.solve_mean_s, 1e3 * s.solve_median_s, 1e3 * s.solve_max_s, 1e3 * s.solve_sd_s
     );
-    say!("SQP iterations  mean {:.1}, max {}", s.sqp_iterations_mean, s.sqp_iterations_max);
+    say!("iterations      mean {:.1}, max {} (interior-point Newton plus SQP)", s.sqp_iterations_mean, s.sqp_iterations_max);
     match s.time_to_goal_s {
         Some(t) => say!("time to goal    {t:.2} s"),
         None => say!("time to goal    - (ended at {:.2} s, {:.3} m from the goal)", s.final_time_s, s.final_goal_distance_m),

@@ -19,5 +19,7 @@ pub mod reference;
 pub mod regions;
 pub mod scenario;
 pub mod simulation;
-/// Sparse SQP solver for nonlinear programs (formation poses, NMPC), QP subproblems by Clarabel.
+/// Sparse SQP solver for nonlinear programs (formation poses, NMPC), QP subproblems by
+/// Clarabel or the banded interior-point QP solver; and an interior-point method on the
+/// NLP itself on the same banded normal equations (the NMPC's default).
 pub mod sqp;

@@ -256,7 +256,8 @@ impl Horizon {
         self.inner.status.usable()
     }
 
-    /// The SQP's own status (debug form, e.g. `"Converged"`, `"MaxIterations"`).
+    /// The status of the solve whose plan this is, interior point or SQP (debug form, e.g.
+    /// `"Converged"`, `"MaxIterations"`).
     #[getter]
     fn sqp_status(&self) -> String {
         format!("{:?}", self.inner.sqp_status)

@@ -140,9 +140,9 @@ pub struct Summary {
     pub solve_max_s: f64,
     /// Standard deviation (s).
     pub solve_sd_s: f64,
-    /// Mean SQP iterations per horizon.
+    /// Mean iterations per horizon (interior-point Newton plus SQP iterations).
     pub sqp_iterations_mean: f64,
-    /// Maximum SQP iterations of a horizon.
+    /// Maximum iterations of a horizon (interior-point Newton plus SQP iterations).
     pub sqp_iterations_max: usize,
     /// Smallest static margin (m).
     pub min_static_margin_m: f64,

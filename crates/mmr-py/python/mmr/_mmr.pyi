@@ -770,7 +770,7 @@ class Horizon:
 
     @property
     def sqp_status(self) -> str:
-        """The SQP's status (e.g. ``"Converged"``, ``"MaxIterations"``)."""
+        """The status of the solve whose plan this is, interior point or SQP (e.g. ``"Converged"``, ``"MaxIterations"``)."""
 
     @property
     def t0(self) -> float:
