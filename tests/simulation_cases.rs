@@ -334,3 +334,24 @@ fn rti_held_switches_are_retried_once_per_te() {
         assert!(w[1] - w[0] > per_te, "held horizons {} and {} (t = {} s, {} s)", w[0], w[1], r.horizons[w[0]].t, r.horizons[w[1]].t);
     }
 }
+
+/// Which method solved each converged horizon of case 1 (`nlp_solver: interior_point`,
+/// the default): a horizon whose last step got a further polygon than the previous
+/// horizon's asked for a new polygon and is solved by the SQP (`sqp_fallback`, more QP
+/// iterations than SQP iterations); the others mostly by the interior point alone, one
+/// factorisation per Newton iteration.
+#[test]
+fn case1_new_polygon_horizons_go_to_the_sqp() {
+    let r = converged_run("case1.yaml");
+    let mut switched = 0;
+    for w in r.horizons.windows(2) {
+        let (before, h) = (&w[0], &w[1]);
+        if h.regions[1] > before.regions[1] {
+            switched += 1;
+            assert!(h.sqp_fallback && h.qp_iterations > h.sqp_iterations, "t = {}: a new polygon not solved by the SQP: {h:?}", h.t);
+        }
+    }
+    assert!(switched >= 2, "case 1 passes at least two polygon switches, saw {switched}");
+    let interior = r.horizons.iter().filter(|h| !h.sqp_fallback && h.qp_iterations == h.sqp_iterations && h.sqp_iterations > 0).count();
+    assert!(2 * interior > r.horizons.len(), "only {interior} of {} horizons solved by the interior point alone", r.horizons.len());
+}
