@@ -10,7 +10,8 @@
 //! SQP on Clarabel QPs, for the ratio to the banded QP solver.
 //! Run: `cargo bench -p mmr-core --bench nmpc`.
 
-use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
+use criterion::measurement::WallTime;
+use criterion::{criterion_group, criterion_main, BatchSize, BenchmarkGroup, Criterion};
 use mmr_core::formation::{ObjectConfig, TeamConfig};
 use mmr_core::global_plan::{self, GlobalPlan};
 use mmr_core::nmpc::{NmpcNlpSolver, NmpcPlanner, ObstacleEstimate};
@@ -81,6 +82,14 @@ fn after_two_rti_horizons(o: &Offline) -> (NmpcPlanner, Vec<f64>, f64) {
     (p, sol.states[1].clone(), t + tc)
 }
 
+/// Benchmarks the second horizon of `o` (after executing `Te` of the first), the receding
+/// horizon's steady state.
+fn warm_horizon(g: &mut BenchmarkGroup<'_, WallTime>, id: String, o: &Offline) {
+    g.bench_function(id, |b| {
+        b.iter_batched(|| after_first_horizon(o), |(mut p, x, t)| p.plan(t, &x, &estimates(o, t)).map(|s| s.sqp_iterations), BatchSize::PerIteration)
+    });
+}
+
 fn bench(c: &mut Criterion) {
     let case1_default = offline(None);
     let x0 = case1_default.plan.nodes[0].configuration();
@@ -95,20 +104,12 @@ fn bench(c: &mut Criterion) {
                 BatchSize::PerIteration,
             )
         });
-        g.bench_function(format!("{name}/second_horizon_warm"), |b| {
-            b.iter_batched(|| after_first_horizon(&case1), |(mut p, x, t)| p.plan(t, &x, &estimates(&case1, t)).map(|s| s.sqp_iterations), BatchSize::PerIteration)
-        });
+        warm_horizon(&mut g, format!("{name}/second_horizon_warm"), &case1);
     }
     // the same horizon by the SQP with Clarabel as the QP solver (nmpc.qp_solver: clarabel)
     let mut case1_clarabel = with_method(&case1_default, NmpcNlpSolver::Sqp);
     case1_clarabel.scenario.nmpc.qp_solver = mmr_core::nmpc::NmpcQpSolver::Clarabel;
-    g.bench_function("sqp/second_horizon_warm_clarabel", |b| {
-        b.iter_batched(
-            || after_first_horizon(&case1_clarabel),
-            |(mut p, x, t)| p.plan(t, &x, &estimates(&case1_clarabel, t)).map(|s| s.sqp_iterations),
-            BatchSize::PerIteration,
-        )
-    });
+    warm_horizon(&mut g, "sqp/second_horizon_warm_clarabel".to_string(), &case1_clarabel);
     g.finish();
 
     let mut g = c.benchmark_group("nmpc_warm_horizon_by_team_size");
@@ -119,9 +120,7 @@ fn bench(c: &mut Criterion) {
         let o = offline(Some(team));
         for (method, name) in METHODS {
             let o = with_method(&o, method);
-            g.bench_function(format!("{name}/n{n}"), |b| {
-                b.iter_batched(|| after_first_horizon(&o), |(mut p, x, t)| p.plan(t, &x, &estimates(&o, t)).map(|s| s.sqp_iterations), BatchSize::PerIteration)
-            });
+            warm_horizon(&mut g, format!("{name}/n{n}"), &o);
         }
     }
     // larger teams: the scaling scenarios (case-1 map, doors widened for n >= 8)
@@ -129,9 +128,7 @@ fn bench(c: &mut Criterion) {
         let o = offline_file(&format!("scaling/n{n}.yaml"));
         for (method, name) in METHODS {
             let o = with_method(&o, method);
-            g.bench_function(format!("{name}/n{n}"), |b| {
-                b.iter_batched(|| after_first_horizon(&o), |(mut p, x, t)| p.plan(t, &x, &estimates(&o, t)).map(|s| s.sqp_iterations), BatchSize::PerIteration)
-            });
+            warm_horizon(&mut g, format!("{name}/n{n}"), &o);
         }
     }
     g.finish();
@@ -143,9 +140,7 @@ fn bench(c: &mut Criterion) {
         let o = offline_file(&format!("scaling/open_n{n}.yaml"));
         for (method, name) in METHODS {
             let o = with_method(&o, method);
-            g.bench_function(format!("{name}/n{n}"), |b| {
-                b.iter_batched(|| after_first_horizon(&o), |(mut p, x, t)| p.plan(t, &x, &estimates(&o, t)).map(|s| s.sqp_iterations), BatchSize::PerIteration)
-            });
+            warm_horizon(&mut g, format!("{name}/n{n}"), &o);
         }
     }
     g.finish();

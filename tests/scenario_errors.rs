@@ -106,26 +106,27 @@ fn negative_radius_and_nan() {
     assert!(matches!(e.inner(), ScenarioError::Obstacle { source: PolygonError::NonFinite { index: 2, .. }, .. }), "{e}");
 }
 
+/// The scenario `GOOD` plus `extra` is rejected as an invalid value of `field`.
+fn invalid_value(extra: &str, field: &str) -> ScenarioError {
+    let e = err(&format!("{GOOD}{extra}"));
+    assert!(matches!(e.inner(), ScenarioError::InvalidValue { field: f, .. } if f == field), "{extra:?}: {e}");
+    e
+}
+
 #[test]
 fn bad_settings() {
-    let e = err(&format!("{GOOD}regions:\n  coverage_target: 1.5\n"));
-    assert!(matches!(e.inner(), ScenarioError::InvalidValue { field, .. } if field == "regions.coverage_target"), "{e}");
-    let e = err(&format!("{GOOD}planner:\n  operating_speed_mps: 0\n"));
-    assert!(matches!(e.inner(), ScenarioError::InvalidValue { field, .. } if field == "planner.operating_speed_mps"), "{e}");
-    let e = err(&format!("{GOOD}nmpc:\n  rti_backoff_m: -0.01\n"));
-    assert!(matches!(e.inner(), ScenarioError::InvalidValue { field, .. } if field == "nmpc.rti_backoff_m"), "{e}");
+    invalid_value("regions:\n  coverage_target: 1.5\n", "regions.coverage_target");
+    invalid_value("planner:\n  operating_speed_mps: 0\n", "planner.operating_speed_mps");
+    invalid_value("nmpc:\n  rti_backoff_m: -0.01\n", "nmpc.rti_backoff_m");
     for bad in ["0", "0.5", ".nan"] {
-        let e = err(&format!("{GOOD}nmpc:\n  qp_tolerance: {bad}\n"));
-        assert!(matches!(e.inner(), ScenarioError::InvalidValue { field, .. } if field == "nmpc.qp_tolerance"), "{bad}: {e}");
+        invalid_value(&format!("nmpc:\n  qp_tolerance: {bad}\n"), "nmpc.qp_tolerance");
     }
-    let e = err(&format!("{GOOD}nmpc:\n  max_interior_point_iterations: 0\n"));
-    assert!(matches!(e.inner(), ScenarioError::InvalidValue { field, .. } if field == "nmpc.max_interior_point_iterations"), "{e}");
+    invalid_value("nmpc:\n  max_interior_point_iterations: 0\n", "nmpc.max_interior_point_iterations");
     // the interior-point method runs on the banded normal equations
-    let e = err(&format!("{GOOD}nmpc:\n  qp_solver: clarabel\n"));
-    assert!(matches!(e.inner(), ScenarioError::InvalidValue { field, .. } if field == "nmpc.nlp_solver"), "{e}");
+    let e = invalid_value("nmpc:\n  qp_solver: clarabel\n", "nmpc.nlp_solver");
     assert!(e.to_string().contains("qp_solver: banded"), "{e}");
     let e = err(&format!("{GOOD}nmpc:\n  nlp_solver: newton\n"));
-    assert!(e.to_string().contains("nlp_solver") || e.to_string().contains("newton"), "{e}");
+    assert!(e.to_string().contains("interior_point") && e.to_string().contains("sqp"), "the error should list the variants: {e}");
     let e = err(&GOOD.replace("bounds: [0, 0, 10, 10]", "bounds: [10, 0, 0, 10]"));
     assert!(matches!(e.inner(), ScenarioError::InvalidValue { field, .. } if field == "world.bounds"), "{e}");
 }

@@ -237,6 +237,11 @@ impl NmpcPlanner {
             tol_stationarity: s.tol_kkt,
             tol_feasibility: 1e-8,
             tol_complementarity: s.tol_kkt,
+            // the interior point's objective as accurate as the SQP's (which solves its QPs
+            // to 0.01 x the KKT error): with the per-row test alone case 1's first horizon
+            // ends 1.6e-4 above the SQP's cost, with this 7.5e-7, two more iterations
+            // (`interior_point_and_sqp_find_the_same_horizon_optimum` fails without it)
+            tol_interior_point_gap: 0.01 * s.tol_kkt,
             hessian: HessianMode::GaussNewton { constraint_curvature: false },
             augmented_convexification: false,
             trust_gauss_newton: true,
@@ -531,8 +536,9 @@ impl NmpcPlanner {
     ) -> Result<SqpResult, NmpcError> {
         // a horizon that asks for a new polygon (warm start reshaped towards the plan's
         // transition formation) goes to the SQP: from such starts the interior point
-        // converged to worse local minima (case 1 at t = 36 s: cost 10.6 where the SQP and
-        // IPOPT find 0.98)
+        // converged to worse local minima (commit c8e1a6b, case 1 at t = 36 s: cost 10.6
+        // where IPOPT finds 0.98, from `mmr run --export-horizons` and
+        // `benches/casadi_compare.py`)
         let new_polygon = hold_back_possible;
         let interior_point = !rti && self.settings.nlp_solver == NmpcNlpSolver::InteriorPoint;
         if interior_point && new_polygon {
@@ -542,10 +548,6 @@ impl NmpcPlanner {
             let s = self.solver.settings_mut();
             s.method = NlpMethod::InteriorPoint;
             s.max_iterations = self.settings.max_interior_point_iterations;
-            // the objective as accurate as the SQP's (which solves its QPs to 0.01 x the
-            // KKT error): with the per-row test alone case 1's first horizon ends 1.6e-4
-            // above the SQP's cost, with this 7.5e-7 (two more iterations)
-            s.tol_interior_point_gap = 0.01 * self.settings.tol_kkt;
             let result = self.solver.solve_from(&self.problem, z0, duals)?;
             counts.add(&result);
             if result.status == SqpStatus::Converged {

@@ -72,6 +72,8 @@ pub struct SqpSolver {
     /// The multipliers are a guess worth warm-starting the QP from (a dual guess was
     /// given, or a QP has been solved in this solve).
     duals_known: bool,
+    /// Row vectors of the interior-point method (`interior_point`), kept between solves.
+    ipm: interior_point::Workspace,
 }
 
 /// Which QP produced the step.
@@ -161,6 +163,7 @@ impl SqpSolver {
             qp_tol: f64::INFINITY,
             slack_qp: z(mineq),
             duals_known: false,
+            ipm: interior_point::Workspace::new(mineq),
         })
     }
 
@@ -796,6 +799,11 @@ impl SqpSolver {
 
     fn kkt(&mut self) -> KktResiduals {
         self.lagrangian_grad(true);
+        self.kkt_from_gradient()
+    }
+
+    /// [`Self::kkt`] with the Lagrangian gradient (bounds included) already in `wn`.
+    fn kkt_from_gradient(&self) -> KktResiduals {
         let stat = norm_inf(&self.wn);
         let mut compl: f64 = 0.0;
         for i in 0..self.mineq {

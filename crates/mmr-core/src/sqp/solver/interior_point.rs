@@ -30,7 +30,8 @@
 //! multiplier) barely counts. With a single weight `ν >= ‖z + Δz‖∞` instead, the
 //! curvature of the thousands of inactive rows of an NMPC horizon made `‖h + s‖₁` grow
 //! quadratically along every step: the line search cut the steps to 1/64 and case 1's
-//! second horizon ran out of iterations. The primal step starts at the largest size that
+//! second horizon ran out of iterations (measured while building the method; no
+//! committed code reproduces it). The primal step starts at the largest size that
 //! keeps every slack above `1 - τ` of its value (`τ = max(0.99, 1 - μ)`, fraction to the
 //! boundary) and halves until `φ(α) <= φ(0) + η α D` (Armijo with
 //! [`SqpSettings::armijo`](crate::sqp::SqpSettings::armijo)). When the corrected Mehrotra
@@ -58,8 +59,8 @@
 //! has not halved after `SqpSettings::interior_point_stall_iterations` iterations, and
 //! `MaxIterations` more than `SqpSettings::max_iterations` Newton iterations.
 //!
-//! The slack, weight and direction vectors are allocated once per solve; the iterations
-//! do not allocate.
+//! The slack, weight and direction vectors are allocated once, with the solver; a solve
+//! does not allocate beyond its result.
 
 use std::time::Instant;
 
@@ -71,19 +72,36 @@ use crate::sqp::problem::NlpProblem;
 use crate::sqp::qp::{QpSubproblem, INF_BOUND};
 use crate::sqp::settings::{HessianMode, NlpMethod, QpSolver};
 use crate::sqp::sparse::norm_inf;
-use crate::sqp::status::{IterationRecord, Multipliers, SqpError, SqpResult, SqpStatus};
+use crate::sqp::status::{IterationRecord, KktResiduals, Multipliers, SqpError, SqpResult, SqpStatus};
 
 /// Smallest start slack and multiplier (the banded QP solver's warm-start margin).
 const START_MARGIN: f64 = 1e-2;
-/// Complementarity `s z` a start gives the rows and bounds far from active (measured with
-/// `mmr run` on the open-floor scenarios: median Newton iterations per horizon 9 with a
-/// fixed floor of `START_MARGIN` on the multipliers, 3 to 4 with this; 1e-4 and 1e-6 cost
-/// more iterations in the case-1 map).
+/// Complementarity `s z` a start gives the rows and bounds far from active (`mmr run` on
+/// the open-floor scenarios: median Newton iterations per horizon 9 at commit bc100ae,
+/// with a fixed floor of `START_MARGIN` on the multipliers, and 3 to 4 with this; 1e-4
+/// and 1e-6 cost more iterations in the case-1 map in scratch runs).
 const START_PRODUCT: f64 = 1e-5;
 /// Relative push of a start point into its bounds.
 const BOUND_PUSH: f64 = 1e-3;
 /// Row multipliers beyond this at an infeasible point: the feasible set is empty.
 const DIVERGED_MULTIPLIER: f64 = 1e10;
+
+/// The row vectors of the interior-point iteration (length `num_inequalities`), allocated
+/// once with the solver.
+pub(super) struct Workspace {
+    slack: Vec<f64>,
+    trial_slack: Vec<f64>,
+    ds: Vec<f64>,
+    weights: Vec<f64>,
+    previous_weights: Vec<f64>,
+}
+
+impl Workspace {
+    pub(super) fn new(m: usize) -> Self {
+        let z = || vec![0.0; m];
+        Self { slack: z(), trial_slack: z(), ds: z(), weights: z(), previous_weights: z() }
+    }
+}
 
 impl SqpSolver {
     /// Checks that the settings allow the interior-point method.
@@ -138,7 +156,12 @@ impl SqpSolver {
         // START_PRODUCT, not at START_MARGIN times its slack
         let floor = |slack: f64| START_MARGIN.min(START_PRODUCT / slack);
         let guess = |v: Option<&Vec<f64>>, k: usize, slack: f64| v.and_then(|v| v.get(k).copied()).unwrap_or(1.0).max(floor(slack));
-        let mut slack: Vec<f64> = self.h.iter().map(|&h| (-h).max(START_MARGIN)).collect();
+        // the row vectors, taken out of the workspace for the solve (no allocation)
+        let mut work = std::mem::replace(&mut self.ipm, Workspace::new(0));
+        let Workspace { slack, trial_slack, ds, weights, previous_weights } = &mut work;
+        for (s, &h) in slack.iter_mut().zip(&self.h) {
+            *s = (-h).max(START_MARGIN);
+        }
         for i in 0..m {
             self.mu[i] = guess(duals.map(|d| &d.ineq).filter(|v| v.len() == m), i, slack[i]);
         }
@@ -150,17 +173,14 @@ impl SqpSolver {
         }
         self.lam.fill(0.0);
         // per-row l1 penalty weights (Powell's rule)
-        let mut weights = vec![0.0; m];
-        let mut previous_weights = vec![0.0; m];
-        let (mut ds, mut trial_slack) = (vec![0.0; m], vec![0.0; m]);
+        weights.fill(0.0);
         let mut history = Vec::new();
         let mut iter = 0usize;
         let mut kkt;
         let mut start_violation = 0.0;
         let status = loop {
-            self.close_fixed_stationarity();
-            kkt = self.kkt();
-            if converged(&kkt, &s) && self.duality_gap(&slack) <= s.tol_interior_point_gap * f.abs().max(1.0) {
+            kkt = self.kkt_closing_fixed();
+            if converged(&kkt, &s) && self.duality_gap(slack) <= s.tol_interior_point_gap * f.abs().max(1.0) {
                 break SqpStatus::Converged;
             }
             if kkt.feasibility > s.tol_feasibility && norm_inf(&self.mu) > DIVERGED_MULTIPLIER {
@@ -176,7 +196,7 @@ impl SqpSolver {
                 break SqpStatus::MaxIterations;
             }
             // ---- Newton system of the barrier KKT conditions
-            previous_weights.copy_from_slice(&weights);
+            previous_weights.copy_from_slice(weights);
             self.hess.assemble(problem, &self.x, &self.lam, &self.mu)?;
             let Some(conv) = self.hess.convexify(&s, &self.jg_vals, &self.jh_vals, |_| false) else {
                 break SqpStatus::HessianRegularizationFailed;
@@ -188,22 +208,22 @@ impl SqpSolver {
             qp.set_jacobian(&self.jh_vals);
             qp.set_q(&self.grad, 0.0);
             qp.set_b(&self.h, &self.x, &self.lower, &self.upper);
-            qp.nlp_load(&slack, &self.mu, &self.zl, &self.zu);
+            qp.nlp_load(slack, &self.mu, &self.zl, &self.zu);
             let Some((gap, mu_avg)) = qp.nlp_factor() else {
                 break SqpStatus::QpFailed(SolverStatus::NumericalError);
             };
             let mut target = qp.nlp_mehrotra(gap, mu_avg);
-            let mut deriv = merit_derivative(qp.nlp_direction(), &self.grad, &slack, &self.x, &self.lower, &self.upper, target);
-            update_weights(&mut weights, qp.nlp_direction().2, &self.mu, &previous_weights, s.penalty_max);
-            let residual = weighted_residual(&weights, &self.h, &slack);
+            let mut deriv = merit_derivative(qp.nlp_direction(), &self.grad, slack, &self.x, &self.lower, &self.upper, target);
+            update_weights(weights, qp.nlp_direction().2, &self.mu, previous_weights, s.penalty_max);
+            let residual = weighted_residual(weights, &self.h, slack);
             if deriv - residual >= 0.0 {
                 // the corrector spoilt descent: the Newton direction of the barrier problem
                 target = target.max(0.1 * mu_avg);
                 qp.nlp_centring(target);
-                deriv = merit_derivative(qp.nlp_direction(), &self.grad, &slack, &self.x, &self.lower, &self.upper, target);
-                update_weights(&mut weights, qp.nlp_direction().2, &self.mu, &previous_weights, s.penalty_max);
+                deriv = merit_derivative(qp.nlp_direction(), &self.grad, slack, &self.x, &self.lower, &self.upper, target);
+                update_weights(weights, qp.nlp_direction().2, &self.mu, previous_weights, s.penalty_max);
             }
-            let residual = weighted_residual(&weights, &self.h, &slack);
+            let residual = weighted_residual(weights, &self.h, slack);
             let dphi = (deriv - residual).min(0.0);
             let tau = (1.0 - mu_avg).max(0.99);
             let (alpha_max, alpha_dual) = qp.nlp_step_bounds(tau);
@@ -211,7 +231,7 @@ impl SqpSolver {
             self.d.copy_from_slice(dx);
             ds.copy_from_slice(dsl);
             // ---- line search on the barrier merit function
-            let phi0 = f - target * self.log_barrier(&self.x, &slack) + residual;
+            let phi0 = f - target * self.log_barrier(&self.x, slack) + residual;
             let mut alpha = alpha_max;
             let accepted = loop {
                 for j in 0..n {
@@ -221,8 +241,8 @@ impl SqpSolver {
                     trial_slack[i] = slack[i] + alpha * ds[i];
                 }
                 if let Ok(ft) = eval_functions(problem, &self.xt, &mut self.gt, &mut self.ht) {
-                    let viol = weighted_residual(&weights, &self.ht, &trial_slack);
-                    let phit = ft - target * self.log_barrier(&self.xt, &trial_slack) + viol;
+                    let viol = weighted_residual(weights, &self.ht, trial_slack);
+                    let phit = ft - target * self.log_barrier(&self.xt, trial_slack) + viol;
                     if phit.is_finite() && phit <= phi0 + s.armijo * alpha * dphi {
                         break Some(ft);
                     }
@@ -261,14 +281,14 @@ impl SqpSolver {
                     objective: f,
                     feasibility: max_violation(&self.g, &self.h),
                     stationarity: kkt.stationarity_scaled,
-                    penalty: norm_inf(&weights),
+                    penalty: norm_inf(weights),
                     hessian_shift: conv.delta,
                     step_norm: norm_inf(&self.d),
                 };
                 if s.verbose {
                     eprintln!(
                         "ipm {:4} gap={:.2e} f={:+.10e} feas={:.2e} stat={:.2e} compl={:.2e} mu={mu_avg:.2e} target={target:.2e} step={alpha:.3e} amax={alpha_max:.3e} dual={alpha_dual:.3e} |d|={:.2e} nu={:.1e}",
-                        iter, self.duality_gap(&slack), f, rec.feasibility, kkt.stationarity_scaled, kkt.complementarity_scaled, rec.step_norm, rec.penalty
+                        iter, self.duality_gap(slack), f, rec.feasibility, kkt.stationarity_scaled, kkt.complementarity_scaled, rec.step_norm, rec.penalty
                     );
                 }
                 if s.record_history {
@@ -276,6 +296,8 @@ impl SqpSolver {
                 }
             }
         };
+        let penalty = norm_inf(&work.weights);
+        self.ipm = work;
         Ok(SqpResult {
             status,
             x: self.x.clone(),
@@ -286,23 +308,33 @@ impl SqpSolver {
             qp_iterations: iter,
             qp_rebuilds: 0,
             residuals: kkt,
-            penalty: norm_inf(&weights),
+            penalty,
             solve_time: t0.elapsed(),
             history,
         })
     }
 
-    /// Bound multipliers of the fixed variables (`lower == upper`, no barrier term): the
-    /// values that close stationarity, as for the SQP's QP solution.
-    fn close_fixed_stationarity(&mut self) {
-        self.lagrangian_grad(false);
+    /// The KKT residuals, after giving the fixed variables (`lower == upper`, no barrier
+    /// term) the bound multipliers that close stationarity, as for the SQP's QP solution.
+    /// One Lagrangian gradient: the fixed variables' multipliers are zeroed before it and
+    /// their entries then closed in place.
+    fn kkt_closing_fixed(&mut self) -> KktResiduals {
+        for j in 0..self.n {
+            if self.lower[j] >= self.upper[j] {
+                self.zl[j] = 0.0;
+                self.zu[j] = 0.0;
+            }
+        }
+        self.lagrangian_grad(true);
         for j in 0..self.n {
             if self.lower[j] >= self.upper[j] {
                 let v = -self.wn[j];
                 self.zu[j] = v.max(0.0);
                 self.zl[j] = (-v).max(0.0);
+                self.wn[j] = 0.0;
             }
         }
+        self.kkt_from_gradient()
     }
 
     /// Total complementarity `Σ sᵢ zᵢ` over the rows and the finite bounds of free
