@@ -91,3 +91,20 @@ fn a_closed_stdout_is_not_a_panic() {
     assert!(out.join("plan.json").exists(), "plan.json not written");
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// `mmr run --no-render` writes run.json and the CSVs but no figures, and prints the
+/// factorisation figures of the summary.
+#[test]
+fn run_without_figures() {
+    let out = temp_dir("no-render");
+    let o = mmr().args(["run", &scenario("hardware_2mmr.yaml"), "--no-render", "--out"]).arg(&out).output().unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{text}\n{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.join("run.json").exists() && out.join("robot_0.csv").exists() && out.join("robot_1.csv").exists());
+    assert!(!out.join("run.gif").exists() && !out.join("viewer.html").exists(), "figures written with --no-render");
+    assert!(!text.contains("rendered"), "{text}");
+    let run: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+    let median = run["summary"]["factorisations_median"].as_f64().unwrap();
+    assert!(median >= 1.0 && text.contains(&format!("factorisations  median {median:.1} per horizon")), "{text}");
+    let _ = std::fs::remove_dir_all(&out);
+}

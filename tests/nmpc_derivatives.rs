@@ -1,7 +1,8 @@
 //! The NMPC horizon problem (grasp-reduced coordinates) against finite differences and
 //! against the formation model: cost residuals, gradient, rate/static/dynamic inequality
 //! Jacobians and the Lagrangian Hessian agree with finite differences; the expanded states satisfy the
-//! grasp constraints exactly; the eliminated inputs are the first-order model.
+//! grasp constraints exactly; the eliminated inputs are the first-order model; the active
+//! set counts the rows and bounds at their limits.
 
 use mmr_core::formation::{FormationModel, TeamConfig};
 use mmr_core::nmpc::{HorizonProblem, PredictedCircle, Weights};
@@ -146,4 +147,42 @@ fn backoff_tightens_the_obstacle_rows_by_its_value() {
     assert!(e.contains("static clearance back-off of step 2"), "{e}");
     let e = p.set_backoff(&delta, &[0.0, 0.0, f64::NAN, 0.0]).unwrap_err().to_string();
     assert!(e.contains("dynamic clearance back-off of step 3"), "{e}");
+}
+
+#[test]
+fn active_set_marks_rows_and_bounds_at_their_limits() {
+    let tol = 1e-4;
+    for team in [TeamConfig::default(), TeamConfig::hardware()] {
+        let (p, mut z) = problem(&team);
+        let (m, nv) = (p.num_inequalities(), p.num_variables());
+        let (mut lower, mut upper) = (vec![0.0; nv], vec![0.0; nv]);
+        p.variable_bounds(&mut lower, &mut upper);
+        let free: Vec<usize> = (0..nv).filter(|&j| lower[j] < upper[j]).collect();
+        let finite: Vec<usize> = free.iter().copied().filter(|&j| lower[j] > -1e19 && upper[j] < 1e19).collect();
+        assert!(finite.len() >= 2, "the test needs two bounded variables");
+        // start strictly inside every bound
+        for &j in &free {
+            z[j] = z[j].clamp(lower[j] + 10.0 * tol, upper[j] - 10.0 * tol);
+        }
+        let active = p.active_set(&z, tol);
+        assert_eq!(active.len(), m + 2 * free.len(), "rows, then a lower and an upper flag per free variable");
+        let mut h = vec![0.0; m];
+        p.inequalities(&z, &mut h);
+        for (i, &v) in h.iter().enumerate() {
+            assert_eq!(active[i], v >= -tol, "row {i}: h = {v}");
+        }
+        assert!(active[..m].iter().any(|&a| a), "the violated obstacle rows are active");
+        assert!(active[m..].iter().all(|&a| !a), "no bound is active inside the bounds");
+        // one variable onto its lower bound, another within the tolerance of its upper one
+        let (a, b) = (finite[0], finite[finite.len() / 2]);
+        z[a] = lower[a];
+        z[b] = upper[b] - 0.5 * tol;
+        let moved = p.active_set(&z, tol);
+        let ka = free.iter().position(|&j| j == a).unwrap();
+        let kb = free.iter().position(|&j| j == b).unwrap();
+        for (k, &flag) in moved[m..].iter().enumerate() {
+            let expected = (k == 2 * ka) || (k == 2 * kb + 1);
+            assert_eq!(flag, expected, "bound flag {k} (variable {}, {})", free[k / 2], if k % 2 == 0 { "lower" } else { "upper" });
+        }
+    }
 }

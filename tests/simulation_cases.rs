@@ -355,3 +355,25 @@ fn case1_new_polygon_horizons_go_to_the_sqp() {
     let interior = r.horizons.iter().filter(|h| !h.sqp_fallback && h.qp_iterations == h.sqp_iterations && h.sqp_iterations > 0).count();
     assert!(2 * interior > r.horizons.len(), "only {interior} of {} horizons solved by the interior point alone", r.horizons.len());
 }
+
+/// The summary's factorisation figures are the medians of the horizon records (the
+/// iteration count and the cost of one iteration, which `benches/scaling.py` compares
+/// across team sizes), and every horizon records its contacts.
+#[test]
+fn case1_summary_separates_iterations_from_their_cost() {
+    let r = converged_run("case1.yaml");
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        let k = v.len();
+        if k % 2 == 1 { v[k / 2] } else { 0.5 * (v[k / 2 - 1] + v[k / 2]) }
+    };
+    let s = &r.summary;
+    assert_eq!(s.factorisations_median, median(r.horizons.iter().map(|h| h.qp_iterations as f64).collect()));
+    let per = median(r.horizons.iter().filter(|h| h.qp_iterations > 0).map(|h| h.solve_s / h.qp_iterations as f64).collect());
+    assert!((s.solve_per_factorisation_median_s - per).abs() <= 1e-15, "{} vs {per}", s.solve_per_factorisation_median_s);
+    assert!(s.solve_per_factorisation_median_s > 0.0 && s.solve_per_factorisation_median_s <= s.solve_max_s);
+    // the team passes two doors at about d_safe: some horizons plan contacts, and some
+    // solves change the active set of their warm start
+    assert!(r.horizons.iter().any(|h| h.active_constraints > 0), "no horizon with a contact");
+    assert!(r.horizons.iter().any(|h| h.active_set_changes > 0), "no horizon changed its active set");
+}

@@ -66,6 +66,11 @@ enum Command {
         /// start, mmr's solution), for `benches/casadi_compare.py`.
         #[arg(long)]
         export_horizons: bool,
+        /// Skip the figures (snapshots, plots, run.gif, viewer.html): run.json and the CSVs
+        /// only, for batch runs such as `benches/scaling.py` (`mmr render DIR/run.json`
+        /// draws them later).
+        #[arg(long)]
+        no_render: bool,
     },
     /// Figures of a run.json (snapshots, margins, base pose, joints, EE tracking, grasp
     /// error as SVG + PNG, run.gif, viewer.html) or of a plan.json (plan_snapshot.svg/png
@@ -290,7 +295,7 @@ fn robot_csv(result: &simulation::SimulationResult, i: usize) -> String {
     s
 }
 
-fn run_run(scenario_path: &Path, out: &Path, export_horizons: bool) -> Result<u8, Failure> {
+fn run_run(scenario_path: &Path, out: &Path, export_horizons: bool, no_render: bool) -> Result<u8, Failure> {
     let scenario = Scenario::from_file(scenario_path)?;
     let (free, plan, reference, _) = offline(&scenario)?;
     let mut exported = Vec::new();
@@ -333,6 +338,11 @@ fn run_run(scenario_path: &Path, out: &Path, export_horizons: bool) -> Result<u8
         1e3 * s.solve_min_s, 1e3 * s.solve_mean_s, 1e3 * s.solve_median_s, 1e3 * s.solve_max_s, 1e3 * s.solve_sd_s
     );
     say!("iterations      mean {:.1}, max {} (interior-point Newton plus SQP)", s.sqp_iterations_mean, s.sqp_iterations_max);
+    say!(
+        "factorisations  median {:.1} per horizon, {:.3} ms each (median per horizon)",
+        s.factorisations_median,
+        1e3 * s.solve_per_factorisation_median_s
+    );
     match s.time_to_goal_s {
         Some(t) => say!("time to goal    {t:.2} s"),
         None => say!("time to goal    - (ended at {:.2} s, {:.3} m from the goal)", s.final_time_s, s.final_goal_distance_m),
@@ -343,8 +353,10 @@ fn run_run(scenario_path: &Path, out: &Path, export_horizons: bool) -> Result<u8
     let outcome = serde_json::to_value(result.outcome).ok().and_then(|v| v.as_str().map(str::to_string)).unwrap_or_default();
     say!("outcome         {outcome}");
     say!("wrote           {}, robot_<i>.csv", out.join("run.json").display());
-    let rendered = render::render_file(&out.join("run.json"), out, &Default::default())?;
-    say!("rendered        {} files (snapshots, plots, run.gif, viewer.html) in {}", rendered.files.len(), out.display());
+    if !no_render {
+        let rendered = render::render_file(&out.join("run.json"), out, &Default::default())?;
+        say!("rendered        {} files (snapshots, plots, run.gif, viewer.html) in {}", rendered.files.len(), out.display());
+    }
     Ok(match result.outcome {
         simulation::Outcome::ReachedGoal => 0,
         simulation::Outcome::Collision => 3,
@@ -358,7 +370,7 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Regions { scenario, out } => run_regions(scenario, out).map(|()| 0),
         Command::Plan { scenario, out } => run_plan(scenario, out).map(|()| 0),
-        Command::Run { scenario, out, export_horizons } => run_run(scenario, out, *export_horizons),
+        Command::Run { scenario, out, export_horizons, no_render } => run_run(scenario, out, *export_horizons, *no_render),
         Command::Render { input, out, times, no_gif, replay, gif_size, gif_frames } => {
             run_render(input, out, times, *no_gif, *replay, *gif_size, *gif_frames).map(|()| 0)
         }

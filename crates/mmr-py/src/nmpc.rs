@@ -323,6 +323,20 @@ impl Horizon {
         self.inner.switches_held
     }
 
+    /// Constraints of the plan at their bound within 1e-4 (m, rad, m/s or rad/s): the
+    /// horizon's contacts.
+    #[getter]
+    fn active_constraints(&self) -> usize {
+        self.inner.active_constraints
+    }
+
+    /// Constraints whose activity (within 1e-4) differs between the warm start and the
+    /// plan: the change of the active set the solve had to find.
+    #[getter]
+    fn active_set_changes(&self) -> usize {
+        self.inner.active_set_changes
+    }
+
     /// Wall time of the horizon's solves (s).
     #[getter]
     fn solve_s(&self) -> f64 {

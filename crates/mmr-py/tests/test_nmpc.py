@@ -34,6 +34,8 @@ def test_step_shapes_and_status(hw: tuple[mmr.Scenario, mmr.FreeRegions, mmr.Glo
     assert len(h.regions) == nh and h.iterations >= 1 and h.solve_s > 0 and h.infeasibility <= 1e-6
     # the default interior-point method solves the first hardware horizon itself
     assert h.sqp_fallback is False
+    assert isinstance(h.active_constraints, int) and h.active_constraints >= 0
+    assert isinstance(h.active_set_changes, int) and h.active_set_changes >= 0
     assert np.isfinite(h.objective) and h.sqp_status == "Converged" or h.status == "feasible"
     for k in range(nh + 1):
         assert nmpc.grasp_residual(h.poses[k], h.states[k]) < 1e-6

@@ -124,7 +124,19 @@ pub struct HorizonSolution {
     pub infeasibility: f64,
     /// Final objective.
     pub objective: f64,
+    /// Constraints of the plan at their bound within [`ACTIVE_TOLERANCE`]
+    /// ([`HorizonProblem::active_set`]): the horizon's contacts.
+    pub active_constraints: usize,
+    /// Constraints at their bound in the plan but not in the warm start, or the other way
+    /// round ([`HorizonProblem::active_set`] of both): the change of the active set the
+    /// solve had to find. At equal changes the interior-point method's Newton iterations
+    /// hardly depend on the team size (`benches/scaling.py`).
+    pub active_set_changes: usize,
 }
+
+/// Distance to its bound within which [`HorizonSolution::active_constraints`] counts a
+/// constraint as active (m, rad, m/s or rad/s: the unit of the constraint).
+pub const ACTIVE_TOLERANCE: f64 = 1e-4;
 
 /// Elastic steps in a row at the start of a solve after which a horizon that asks for a
 /// new polygon gives up and takes the hold-back retry ([`polygons`], rule 3). Such solves
@@ -497,6 +509,8 @@ impl NmpcPlanner {
             _ if infeasibility <= feasible_tolerance && result.x.iter().all(|v| v.is_finite()) => HorizonStatus::Feasible,
             _ => HorizonStatus::Failed,
         };
+        let active = self.problem.active_set(&result.x, ACTIVE_TOLERANCE);
+        let active_start = self.problem.active_set(&z0, ACTIVE_TOLERANCE);
         let solution = HorizonSolution {
             t,
             status,
@@ -512,6 +526,8 @@ impl NmpcPlanner {
             solve_s,
             infeasibility,
             objective: result.objective,
+            active_constraints: active.iter().filter(|&&a| a).count(),
+            active_set_changes: active.iter().zip(&active_start).filter(|(a, b)| a != b).count(),
         };
         if status.usable() {
             self.previous = Some(solution.clone());

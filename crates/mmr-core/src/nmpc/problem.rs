@@ -1032,6 +1032,27 @@ impl HorizonProblem {
 }
 
 impl HorizonProblem {
+    /// Which constraints of the plan `z` are at their bound within `tolerance` (in the
+    /// units of each constraint: metres for clearances, radians for joint limits, rad/s or
+    /// m/s for rates): the inequality rows with `h_i(z) >= -tolerance`, then the lower
+    /// and upper bounds of the free variables (not of the fixed initial state) within
+    /// `tolerance` of `z`, in variable order.
+    pub fn active_set(&self, z: &[f64], tolerance: f64) -> Vec<bool> {
+        let mut h = vec![0.0; self.num_inequalities()];
+        self.inequalities(z, &mut h);
+        let n = self.num_variables();
+        let (mut lower, mut upper) = (vec![0.0; n], vec![0.0; n]);
+        self.variable_bounds(&mut lower, &mut upper);
+        let mut active: Vec<bool> = h.iter().map(|&v| v >= -tolerance).collect();
+        for j in 0..n.min(z.len()) {
+            if lower[j] < upper[j] {
+                active.push(z[j] - lower[j] <= tolerance);
+                active.push(upper[j] - z[j] <= tolerance);
+            }
+        }
+        active
+    }
+
     /// Largest violation `max(h_i, 0)` over the inequality rows of steps `1..=k_max` (the
     /// rate limits into those steps, their polygons and obstacle distances), e.g. of the
     /// part of a plan that will be executed. Bounds are not counted (the SQP keeps its

@@ -101,6 +101,12 @@ pub struct HorizonRecord {
     /// new polygon, or the interior-point method did not converge
     /// ([`HorizonSolution::sqp_fallback`](crate::nmpc::HorizonSolution::sqp_fallback)).
     pub sqp_fallback: bool,
+    /// Constraints of the horizon's plan at their bound
+    /// ([`HorizonSolution::active_constraints`](crate::nmpc::HorizonSolution::active_constraints)).
+    pub active_constraints: usize,
+    /// Constraints whose activity differs between the warm start and the plan
+    /// ([`HorizonSolution::active_set_changes`](crate::nmpc::HorizonSolution::active_set_changes)).
+    pub active_set_changes: usize,
     /// The horizon failed where it asked for a new polygon and was solved again with the
     /// previous plan's polygons ([`HorizonSolution::switches_held`](crate::nmpc::HorizonSolution::switches_held)).
     pub switches_held: bool,
@@ -144,6 +150,12 @@ pub struct Summary {
     pub sqp_iterations_mean: f64,
     /// Maximum iterations of a horizon (interior-point Newton plus SQP iterations).
     pub sqp_iterations_max: usize,
+    /// Median banded factorisations per horizon (`qp_iterations`).
+    pub factorisations_median: f64,
+    /// Median over the horizons of the solve time per banded factorisation,
+    /// `solve_s / qp_iterations` (s): the cost of one iteration, separated from the
+    /// iteration count.
+    pub solve_per_factorisation_median_s: f64,
     /// Smallest static margin (m).
     pub min_static_margin_m: f64,
     /// Smallest dynamic margin (m).
@@ -253,6 +265,8 @@ pub fn simulate_observed(
             sqp_iterations: sol.sqp_iterations,
             qp_iterations: sol.qp_iterations,
             sqp_fallback: sol.sqp_fallback,
+            active_constraints: sol.active_constraints,
+            active_set_changes: sol.active_set_changes,
             switches_held: sol.switches_held,
             status: sol.status,
             sqp_status: format!("{:?}", sol.sqp_status),
@@ -305,19 +319,25 @@ pub fn simulate_observed(
     Ok(SimulationResult { outcome, steps, horizons, summary })
 }
 
+/// Median of `values` (sorted in place; 0 when empty).
+fn median_of(values: &mut [f64]) -> f64 {
+    values.sort_by(f64::total_cmp);
+    match values.len() {
+        0 => 0.0,
+        k if k % 2 == 1 => values[k / 2],
+        k => 0.5 * (values[k / 2 - 1] + values[k / 2]),
+    }
+}
+
 fn summarize(outcome: Outcome, steps: &[Step], horizons: &[HorizonRecord], t: f64, final_goal_distance_m: f64) -> Summary {
     let mut times: Vec<f64> = horizons.iter().map(|h| h.solve_s).collect();
-    times.sort_by(f64::total_cmp);
     let count = times.len().max(1) as f64;
     let mean = times.iter().sum::<f64>() / count;
     let sd = (times.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / count).sqrt();
-    let median = if times.is_empty() {
-        0.0
-    } else if times.len() % 2 == 1 {
-        times[times.len() / 2]
-    } else {
-        0.5 * (times[times.len() / 2 - 1] + times[times.len() / 2])
-    };
+    // sorts `times` too: min and max are its ends
+    let median = median_of(&mut times);
+    let mut factorisations: Vec<f64> = horizons.iter().map(|h| h.qp_iterations as f64).collect();
+    let mut per_factorisation: Vec<f64> = horizons.iter().filter(|h| h.qp_iterations > 0).map(|h| h.solve_s / h.qp_iterations as f64).collect();
     let mut counts = [0; 3];
     for h in horizons {
         counts[match h.status {
@@ -340,6 +360,8 @@ fn summarize(outcome: Outcome, steps: &[Step], horizons: &[HorizonRecord], t: f6
         solve_sd_s: sd,
         sqp_iterations_mean: horizons.iter().map(|h| h.sqp_iterations as f64).sum::<f64>() / count,
         sqp_iterations_max: horizons.iter().map(|h| h.sqp_iterations).max().unwrap_or(0),
+        factorisations_median: median_of(&mut factorisations),
+        solve_per_factorisation_median_s: median_of(&mut per_factorisation),
         min_static_margin_m: steps.iter().map(|s| s.static_margin_m).fold(f64::INFINITY, f64::min),
         min_dynamic_margin_m: steps.iter().map(|s| s.dynamic_margin_m).fold(f64::INFINITY, f64::min),
         max_grasp_residual: steps.iter().map(|s| s.grasp_residual).fold(0.0, f64::max),

@@ -813,6 +813,16 @@ class Horizon:
         with the previous plan's polygons (``iterations`` and ``solve_s`` cover both)."""
 
     @property
+    def active_constraints(self) -> int:
+        """Constraints of the plan at their bound within 1e-4 (m, rad, m/s or rad/s): the
+        horizon's contacts."""
+
+    @property
+    def active_set_changes(self) -> int:
+        """Constraints whose activity (within 1e-4) differs between the warm start and the
+        plan: the change of the active set the solve had to find."""
+
+    @property
     def solve_s(self) -> float:
         """Wall time of the horizon's solves (s)."""
 
@@ -887,7 +897,7 @@ class Simulation:
 
     @property
     def horizons(self) -> list[dict[str, Any]]:
-        """One dict per horizon (``t``, ``solve_s``, ``sqp_iterations``, ``qp_iterations``, ``sqp_fallback``, ``switches_held``,
+        """One dict per horizon (``t``, ``solve_s``, ``sqp_iterations``, ``qp_iterations``, ``sqp_fallback``, ``active_constraints``, ``switches_held``,
         ``status``, ``sqp_status``, ``executed`` = ``plan``/``tail``/``stop``, ``regions``)."""
 
     @property

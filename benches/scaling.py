@@ -1,0 +1,139 @@
+#!/usr/bin/env python3
+"""Team-size study of the online planner: per-horizon time split into iterations and the
+cost of one iteration.
+
+Runs `mmr run SCENARIO --no-render` on the scaling scenarios (`scenarios/scaling/nK.yaml`,
+the case-1 map, and `scenarios/scaling/open_nK.yaml`, the open floor with one pillar) for
+n = 2, 3, 4, 5, 6, 8, 10, `--runs` times each, and prints from their run.json:
+
+* per team size: the median solve time per horizon, the median banded factorisations per
+  horizon (`qp_iterations`: one per interior-point Newton iteration) and the median time
+  per factorisation (`summary.solve_per_factorisation_median_s`), each also as a ratio to
+  n = 2; times are medians over the runs, the counts are the same in every run (the
+  planner is deterministic) and a differing count is reported;
+* the exponent p of a least-squares fit `value ~ n^p` over the team sizes (p = 1: linear
+  growth);
+* the median Newton iterations of the horizons the interior-point method solved alone, by
+  how many constraints changed activity between the warm start and the plan
+  (`horizons[].active_set_changes`): the iterations follow the change of the active set,
+  not the team size.
+
+Usage: python3 benches/scaling.py [--mmr target/release/mmr] [--runs 3] [--family map|open|both]
+(the binary: `cargo build --release -p mmr-cli`; `MMR_CLI` overrides the default path).
+No third-party packages are needed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+TEAMS = [2, 3, 4, 5, 6, 8, 10]
+FAMILIES = {"map": "scenarios/scaling/n{n}.yaml", "open": "scenarios/scaling/open_n{n}.yaml"}
+# bins of active_set_changes for the iteration table
+BINS = [(0, 24), (25, 49), (50, 99), (100, None)]
+
+
+def run_once(mmr: str, scenario: Path, out: Path) -> dict:
+    """One `mmr run`; returns its run.json (exits on a failed run)."""
+    proc = subprocess.run([mmr, "run", str(scenario), "--out", str(out), "--no-render"], capture_output=True, text=True)
+    if proc.returncode != 0:
+        sys.exit(f"error: `mmr run {scenario}` exited with {proc.returncode}:\n{proc.stdout}{proc.stderr}")
+    return json.loads((out / "run.json").read_text())
+
+
+def power_exponent(ns: list[int], values: list[float]) -> float:
+    """Least-squares slope of log(value) against log(n)."""
+    xs = [math.log(n) for n in ns]
+    ys = [math.log(v) for v in values]
+    mx, my = statistics.fmean(xs), statistics.fmean(ys)
+    return sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sum((x - mx) ** 2 for x in xs)
+
+
+def bin_label(lo: int, hi: int | None) -> str:
+    return f"{lo}+" if hi is None else f"{lo}-{hi}"
+
+
+def study(mmr: str, family: str, runs: int, scratch: Path) -> None:
+    rows = []
+    by_bin: dict[int, dict[tuple[int, int | None], list[int]]] = {}
+    for n in TEAMS:
+        scenario = ROOT / FAMILIES[family].format(n=n)
+        results = [run_once(mmr, scenario, scratch / f"{family}_n{n}_{r}") for r in range(runs)]
+        summaries = [r["summary"] for r in results]
+        factorisations = {s["factorisations_median"] for s in summaries}
+        if len(factorisations) > 1:
+            print(f"note: {scenario.name}: the median factorisations differ between runs: {sorted(factorisations)}")
+        rows.append(
+            {
+                "n": n,
+                "solve_ms": 1e3 * statistics.median(s["solve_median_s"] for s in summaries),
+                "factorisations": summaries[0]["factorisations_median"],
+                "per_factorisation_ms": 1e3 * statistics.median(s["solve_per_factorisation_median_s"] for s in summaries),
+                "goal": summaries[0]["time_to_goal_s"],
+            }
+        )
+        bins: dict[tuple[int, int | None], list[int]] = {b: [] for b in BINS}
+        for h in results[0]["horizons"]:
+            if h["sqp_fallback"]:
+                continue
+            for lo, hi in BINS:
+                if h["active_set_changes"] >= lo and (hi is None or h["active_set_changes"] <= hi):
+                    bins[(lo, hi)].append(h["sqp_iterations"])
+        by_bin[n] = bins
+
+    base = rows[0]
+    print(f"\n## {family}: {FAMILIES[family].format(n='K')}, {runs} run(s) each")
+    print("| n | median solve | factorisations | per factorisation | time to goal |")
+    print("|---|---|---|---|---|")
+    for r in rows:
+        print(
+            f"| {r['n']} | {r['solve_ms']:.2f} ms ({r['solve_ms'] / base['solve_ms']:.1f}x) "
+            f"| {r['factorisations']:g} ({r['factorisations'] / base['factorisations']:.2f}x) "
+            f"| {r['per_factorisation_ms']:.3f} ms ({r['per_factorisation_ms'] / base['per_factorisation_ms']:.1f}x) "
+            f"| {r['goal']} s |"
+        )
+    ns = [r["n"] for r in rows]
+    print(
+        f"fit value ~ n^p over n = {ns[0]}..{ns[-1]} ({ns[-1] / ns[0]:g}x the robots): "
+        f"median solve p = {power_exponent(ns, [r['solve_ms'] for r in rows]):.2f}, "
+        f"factorisations p = {power_exponent(ns, [r['factorisations'] for r in rows]):.2f}, "
+        f"per factorisation p = {power_exponent(ns, [r['per_factorisation_ms'] for r in rows]):.2f}"
+    )
+    print("\nNewton iterations of the horizons solved by the interior point alone, by active_set_changes: median (horizons)")
+    print("| n | " + " | ".join(bin_label(lo, hi) for lo, hi in BINS) + " |")
+    print("|---|" + "---|" * len(BINS))
+    for n in TEAMS:
+        cells = []
+        for b in BINS:
+            v = by_bin[n][b]
+            cells.append(f"{statistics.median(v):g} ({len(v)})" if v else "-")
+        print(f"| {n} | " + " | ".join(cells) + " |")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--mmr", default=os.environ.get("MMR_CLI", str(ROOT / "target" / "release" / "mmr")), help="the mmr binary")
+    ap.add_argument("--runs", type=int, default=3, help="runs per scenario (times are medians over them)")
+    ap.add_argument("--family", choices=["map", "open", "both"], default="both")
+    args = ap.parse_args()
+    if args.runs < 1:
+        sys.exit("error: --runs must be at least 1")
+    if not Path(args.mmr).exists():
+        sys.exit(f"error: no mmr binary at {args.mmr} (cargo build --release -p mmr-cli, or --mmr PATH)")
+    families = ["map", "open"] if args.family == "both" else [args.family]
+    with tempfile.TemporaryDirectory(prefix="mmr-scaling-") as scratch:
+        for family in families:
+            study(args.mmr, family, args.runs, Path(scratch))
+
+
+if __name__ == "__main__":
+    main()
