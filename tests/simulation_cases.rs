@@ -377,3 +377,21 @@ fn case1_summary_separates_iterations_from_their_cost() {
     assert!(r.horizons.iter().any(|h| h.active_constraints > 0), "no horizon with a contact");
     assert!(r.horizons.iter().any(|h| h.active_set_changes > 0), "no horizon changed its active set");
 }
+
+/// The NMPC centres the interior point's shifted warm start
+/// (`SqpSettings::interior_point_centred_warm_start`): on scaling/n10, the team of ten in
+/// the case-1 map, the horizons the interior point solves alone take a median of at most
+/// 16 Newton iterations (14 with the centring, 20.5 without), with the run reaching the
+/// goal as before.
+#[test]
+fn scaling_n10_centred_warm_starts_keep_the_newton_iterations_low() {
+    let s = scenario("scaling/n10.yaml");
+    let r = converged_run("scaling/n10.yaml");
+    check_success(&s, &r);
+    let mut its: Vec<usize> = r.horizons.iter().filter(|h| !h.sqp_fallback).map(|h| h.sqp_iterations).collect();
+    its.sort_unstable();
+    assert!(its.len() >= 20, "only {} horizons solved by the interior point alone", its.len());
+    let k = its.len();
+    let median = if k % 2 == 1 { its[k / 2] as f64 } else { 0.5 * (its[k / 2 - 1] + its[k / 2]) as f64 };
+    assert!(median <= 16.0, "median Newton iterations {median} ({its:?})");
+}

@@ -565,6 +565,35 @@ fn the_interior_point_method_restarts_at_its_solution() {
     assert!(df <= 1e-8, "objective moved from {} to {}", first.objective, again.objective);
 }
 
+/// `interior_point_centred_warm_start`: a warm start from the solution and multipliers
+/// of a nearby problem (another seed of the same stage shape, as an NMPC horizon starts
+/// from the previous one) converges to the cold solution with and without the centring,
+/// and a cold start is left as it is.
+#[test]
+fn a_centred_warm_start_converges_to_the_same_solution() {
+    let centred = SqpSettings { interior_point_centred_warm_start: true, ..interior_point_settings() };
+    for (seed, nearby) in [(12, 13), (11, 14)] {
+        let (p, q) = (Stages::new(seed, 16, 5, true), Stages::new(nearby, 16, 5, true));
+        let x0 = vec![0.25; p.n()];
+        let previous = solve(&q, &x0, interior_point_settings());
+        let cold = solve(&p, &x0, interior_point_settings());
+        assert_eq!(cold.status, SqpStatus::Converged);
+        let cold_centred = solve(&p, &x0, centred.clone());
+        assert_eq!((cold_centred.iterations, cold_centred.x.clone()), (cold.iterations, cold.x.clone()), "seed {seed}: the cold start changed");
+        for s in [interior_point_settings(), centred.clone()] {
+            let label = if s.interior_point_centred_warm_start { "centred" } else { "plain" };
+            let mut solver = SqpSolver::new(&p, s).expect("solver");
+            let warm = solver.solve_warm(&p, &previous.x, &previous.multipliers).expect("solve");
+            assert_eq!(warm.status, SqpStatus::Converged, "seed {seed}, {label}");
+            assert!(max_violation(&p, &warm.x) <= 1e-8, "seed {seed}, {label}: violation {}", max_violation(&p, &warm.x));
+            let dx = cold.x.iter().zip(&warm.x).fold(0.0f64, |m, (u, v)| m.max((u - v).abs()));
+            let df = (cold.objective - warm.objective).abs() / cold.objective.abs().max(1.0);
+            assert!(dx <= 1e-5 && df <= 1e-8, "seed {seed}, {label}: |dx| {dx:e}, objectives {} vs {}", cold.objective, warm.objective);
+            eprintln!("seed {seed}, {label}: {} iterations from the nearby solution (cold {})", warm.iterations, cold.iterations);
+        }
+    }
+}
+
 /// An infeasible problem is never reported converged, and its iterate is finite.
 #[test]
 fn the_interior_point_method_does_not_pretend_on_an_infeasible_problem() {

@@ -254,6 +254,9 @@ impl NmpcPlanner {
             // ends 1.6e-4 above the SQP's cost, with this 7.5e-7, two more iterations
             // (`interior_point_and_sqp_find_the_same_horizon_optimum` fails without it)
             tol_interior_point_gap: 0.01 * s.tol_kkt,
+            // the shifted warm start is badly centred (stale multipliers meet large slacks):
+            // the interior point centres it (see the setting for the measured effect)
+            interior_point_centred_warm_start: true,
             hessian: HessianMode::GaussNewton { constraint_curvature: false },
             augmented_convexification: false,
             trust_gauss_newton: true,

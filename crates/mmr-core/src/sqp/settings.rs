@@ -154,6 +154,17 @@ pub struct SqpSettings {
     /// carries about the same product; this bounds the objective error itself. Default
     /// `1e-6`.
     pub tol_interior_point_gap: f64,
+    /// [`NlpMethod::InteriorPoint`] only: a warm start (a solve given a dual guess) raises
+    /// every row and bound multiplier to at least `μ₀ / slack`, `μ₀` the start's average
+    /// complementarity `s z`, so that no product is below the mean the first directions aim
+    /// at (the `interior_point` module docs). Made for the NMPC's shifted warm starts: on
+    /// the scaling scenarios the median Newton iterations of the horizons the method solved
+    /// alone fell from 20.5 to 14 at n = 10 and from 18 to 16 at n = 5
+    /// (`benches/scaling.py`; `tests/simulation_cases.rs` checks n = 10). It is no general
+    /// gain: a warm start at the solution of the same problem, or from the solution of an
+    /// unrelated stage problem (`tests/sqp_banded_qp.rs`), takes more iterations with it, as
+    /// the raised multipliers of inactive rows have to fall again. Default `false`.
+    pub interior_point_centred_warm_start: bool,
     /// [`NlpMethod::InteriorPoint`] only: a solve that starts infeasible and has not halved
     /// its constraint violation after this many iterations ends with
     /// [`SqpStatus::NoFeasibilityProgress`](super::SqpStatus::NoFeasibilityProgress), for a
@@ -239,6 +250,7 @@ impl Default for SqpSettings {
             tol_complementarity: 1e-8,
             method: NlpMethod::Sqp,
             tol_interior_point_gap: 1e-6,
+            interior_point_centred_warm_start: false,
             interior_point_stall_iterations: usize::MAX,
             hessian: HessianMode::Exact,
             augmented_convexification: true,

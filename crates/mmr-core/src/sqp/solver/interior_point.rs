@@ -47,7 +47,15 @@
 //! `min(1e-3 max(1, |bound|), (u - l) / 3)`; the slacks start at `max(-h(x), 1e-2)` (the
 //! warm-start margin of the banded QP solver) and the multipliers at the dual guess (or
 //! 1), at least `min(1e-2, 1e-5 / slack)`: a row or bound far from active starts near the
-//! complementarity `1e-5`, so the duality gap of a warm start is small. The solve ends
+//! complementarity `1e-5`, so the duality gap of a warm start is small. With
+//! [`SqpSettings::interior_point_centred_warm_start`](crate::sqp::SqpSettings::interior_point_centred_warm_start)
+//! a warm start (a dual guess) is then centred: every multiplier is raised to at least
+//! `μ₀ / slack`, `μ₀` the start's average complementarity. A shifted NMPC warm start holds
+//! a few rows whose multiplier of the previous plan meets a large slack (the held tail, a
+//! moved obstacle), with products up to 1e2 among thousands near 1e-5; Mehrotra's first
+//! directions aim every product at a fraction of their mean, and the steps towards it were
+//! cut to 1e-4 by the fraction to the boundary. Centred, the first steps are long (numbers
+//! at the setting). The solve ends
 //! [`SqpStatus::Converged`](crate::sqp::SqpStatus::Converged) on the SQP's scaled KKT test
 //! (module docs of [`crate::sqp`]), evaluated with the row multipliers `z`, so a converged
 //! point is a KKT point of the NLP whatever its slacks, once also the duality gap
@@ -170,6 +178,9 @@ impl SqpSolver {
             let free = lo < up;
             self.zl[j] = if free && lo > -INF_BOUND { guess(duals.map(|d| &d.lower).filter(|v| v.len() == n), j, self.x[j] - lo) } else { 0.0 };
             self.zu[j] = if free && up < INF_BOUND { guess(duals.map(|d| &d.upper).filter(|v| v.len() == n), j, up - self.x[j]) } else { 0.0 };
+        }
+        if s.interior_point_centred_warm_start && duals.is_some() {
+            self.centre_start(slack);
         }
         self.lam.fill(0.0);
         // per-row l1 penalty weights (Powell's rule)
@@ -335,6 +346,38 @@ impl SqpSolver {
             }
         }
         self.kkt_from_gradient()
+    }
+
+    /// Centres the start: every row and bound multiplier is raised to at least `μ₀ / s`,
+    /// `μ₀` the start's average complementarity, so no product `s z` is below the mean the
+    /// first direction aims at (the multipliers of a warm start are kept where larger).
+    fn centre_start(&mut self, slack: &[f64]) {
+        let mut pairs = slack.len();
+        for j in 0..self.n {
+            let (lo, up) = (self.lower[j], self.upper[j]);
+            if lo < up {
+                pairs += usize::from(lo > -INF_BOUND) + usize::from(up < INF_BOUND);
+            }
+        }
+        let mu0 = self.duality_gap(slack) / pairs.max(1) as f64;
+        if !(mu0 > 0.0 && mu0.is_finite()) {
+            return;
+        }
+        for (z, &s) in self.mu.iter_mut().zip(slack) {
+            *z = z.max(mu0 / s);
+        }
+        for j in 0..self.n {
+            let (lo, up) = (self.lower[j], self.upper[j]);
+            if lo >= up {
+                continue;
+            }
+            if lo > -INF_BOUND {
+                self.zl[j] = self.zl[j].max(mu0 / (self.x[j] - lo));
+            }
+            if up < INF_BOUND {
+                self.zu[j] = self.zu[j].max(mu0 / (up - self.x[j]));
+            }
+        }
     }
 
     /// Total complementarity `Σ sᵢ zᵢ` over the rows and the finite bounds of free
