@@ -13,14 +13,16 @@ n = 2, 3, 4, 5, 6, 8, 10, `--runs` times each, and prints from their run.json:
   planner is deterministic) and a differing count is reported;
 * the exponent p of a least-squares fit `value ~ n^p` over the team sizes (p = 1: linear
   growth);
-* the median Newton iterations of the horizons the interior-point method solved alone, by
-  how many constraints changed activity between the warm start and the plan
-  (`horizons[].active_set_changes`): the iterations follow the change of the active set,
-  not the team size.
+* the median iterations of the horizons not marked `sqp_fallback` (by default the Newton
+  iterations of the horizons the interior-point method solved alone), by how many
+  constraints changed activity between the warm start and the plan
+  (`horizons[].active_set_changes`): at equal changes they hardly depend on the team size.
 
 Usage: python3 benches/scaling.py [--mmr target/release/mmr] [--runs 3] [--family map|open|both]
-(the binary: `cargo build --release -p mmr-cli`; `MMR_CLI` overrides the default path).
-No third-party packages are needed.
+[--nmpc KEY=VALUE ...] (the binary: `cargo build --release -p mmr-cli`; `MMR_CLI` overrides
+the default path). `--nmpc nlp_solver=sqp` or `--nmpc mode=rti` runs copies of the scenarios
+with that `nmpc:` setting added (scenarios/README.md lists the settings). No third-party
+packages are needed.
 """
 
 from __future__ import annotations
@@ -40,6 +42,24 @@ TEAMS = [2, 3, 4, 5, 6, 8, 10]
 FAMILIES = {"map": "scenarios/scaling/n{n}.yaml", "open": "scenarios/scaling/open_n{n}.yaml"}
 # bins of active_set_changes for the iteration table
 BINS = [(0, 24), (25, 49), (50, 99), (100, None)]
+
+
+def with_nmpc(scenario: Path, overrides: list[str], scratch: Path) -> Path:
+    """`scenario`, or a copy of it with an `nmpc:` section of `overrides` (KEY=VALUE)."""
+    if not overrides:
+        return scenario
+    text = scenario.read_text()
+    if any(line.startswith("nmpc:") for line in text.splitlines()):
+        sys.exit(f"error: {scenario} has its own nmpc: section; --nmpc cannot add one")
+    pairs = []
+    for item in overrides:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip() or not value.strip():
+            sys.exit(f"error: --nmpc {item!r}: expected KEY=VALUE, e.g. nlp_solver=sqp")
+        pairs.append(f"{key.strip()}: {value.strip()}")
+    copy = scratch / f"{scenario.stem}_{'_'.join(o.replace('=', '-') for o in overrides)}.yaml"
+    copy.write_text(text.rstrip("\n") + "\nnmpc: {" + ", ".join(pairs) + "}\n")
+    return copy
 
 
 def run_once(mmr: str, scenario: Path, out: Path) -> dict:
@@ -62,11 +82,11 @@ def bin_label(lo: int, hi: int | None) -> str:
     return f"{lo}+" if hi is None else f"{lo}-{hi}"
 
 
-def study(mmr: str, family: str, runs: int, scratch: Path) -> None:
+def study(mmr: str, family: str, runs: int, scratch: Path, overrides: list[str]) -> None:
     rows = []
     by_bin: dict[int, dict[tuple[int, int | None], list[int]]] = {}
     for n in TEAMS:
-        scenario = ROOT / FAMILIES[family].format(n=n)
+        scenario = with_nmpc(ROOT / FAMILIES[family].format(n=n), overrides, scratch)
         results = [run_once(mmr, scenario, scratch / f"{family}_n{n}_{r}") for r in range(runs)]
         summaries = [r["summary"] for r in results]
         factorisations = {s["factorisations_median"] for s in summaries}
@@ -91,7 +111,8 @@ def study(mmr: str, family: str, runs: int, scratch: Path) -> None:
         by_bin[n] = bins
 
     base = rows[0]
-    print(f"\n## {family}: {FAMILIES[family].format(n='K')}, {runs} run(s) each")
+    setting = ", nmpc: {" + ", ".join(o.replace("=", ": ", 1) for o in overrides) + "}" if overrides else ""
+    print(f"\n## {family}: {FAMILIES[family].format(n='K')}{setting}, {runs} run(s) each")
     print("| n | median solve | factorisations | per factorisation | time to goal |")
     print("|---|---|---|---|---|")
     for r in rows:
@@ -108,7 +129,10 @@ def study(mmr: str, family: str, runs: int, scratch: Path) -> None:
         f"factorisations p = {power_exponent(ns, [r['factorisations'] for r in rows]):.2f}, "
         f"per factorisation p = {power_exponent(ns, [r['per_factorisation_ms'] for r in rows]):.2f}"
     )
-    print("\nNewton iterations of the horizons solved by the interior point alone, by active_set_changes: median (horizons)")
+    print(
+        "\nIterations (`sqp_iterations`) of the horizons not marked `sqp_fallback` (with the interior point: the "
+        "Newton iterations of the horizons it solved alone), by active_set_changes: median (horizons)"
+    )
     print("| n | " + " | ".join(bin_label(lo, hi) for lo, hi in BINS) + " |")
     print("|---|" + "---|" * len(BINS))
     for n in TEAMS:
@@ -124,6 +148,7 @@ def main() -> None:
     ap.add_argument("--mmr", default=os.environ.get("MMR_CLI", str(ROOT / "target" / "release" / "mmr")), help="the mmr binary")
     ap.add_argument("--runs", type=int, default=3, help="runs per scenario (times are medians over them)")
     ap.add_argument("--family", choices=["map", "open", "both"], default="both")
+    ap.add_argument("--nmpc", action="append", default=[], metavar="KEY=VALUE", help="an nmpc: setting added to every scenario (repeatable)")
     args = ap.parse_args()
     if args.runs < 1:
         sys.exit("error: --runs must be at least 1")
@@ -132,7 +157,7 @@ def main() -> None:
     families = ["map", "open"] if args.family == "both" else [args.family]
     with tempfile.TemporaryDirectory(prefix="mmr-scaling-") as scratch:
         for family in families:
-            study(args.mmr, family, args.runs, Path(scratch))
+            study(args.mmr, family, args.runs, Path(scratch), args.nmpc)
 
 
 if __name__ == "__main__":
