@@ -11,6 +11,9 @@ n = 2, 3, 4, 5, 6, 8, 10, `--runs` times each, and prints from their run.json:
   per factorisation (`summary.solve_per_factorisation_median_s`), each also as a ratio to
   n = 2; times are medians over the runs, the counts are the same in every run (the
   planner is deterministic) and a differing count is reported;
+* the median iterations per horizon (by default: the Newton iterations of the horizons the
+  interior-point method solved alone, those not marked `sqp_fallback`; with `--nmpc`, of
+  all horizons);
 * the exponent p of a least-squares fit `value ~ n^p` over the team sizes (p = 1: linear
   growth);
 * the median iterations of the horizons not marked `sqp_fallback` (by default the Newton
@@ -78,6 +81,10 @@ def power_exponent(ns: list[int], values: list[float]) -> float:
     return sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sum((x - mx) ** 2 for x in xs)
 
 
+def median_or_zero(values: list[int]) -> float:
+    return statistics.median(values) if values else 0.0
+
+
 def bin_label(lo: int, hi: int | None) -> str:
     return f"{lo}+" if hi is None else f"{lo}-{hi}"
 
@@ -99,6 +106,7 @@ def study(mmr: str, family: str, runs: int, scratch: Path, overrides: list[str])
                 "factorisations": summaries[0]["factorisations_median"],
                 "per_factorisation_ms": 1e3 * statistics.median(s["solve_per_factorisation_median_s"] for s in summaries),
                 "goal": summaries[0]["time_to_goal_s"],
+                "alone": median_or_zero([h["sqp_iterations"] for h in results[0]["horizons"] if overrides or not h["sqp_fallback"]]),
             }
         )
         bins: dict[tuple[int, int | None], list[int]] = {b: [] for b in BINS}
@@ -113,14 +121,15 @@ def study(mmr: str, family: str, runs: int, scratch: Path, overrides: list[str])
     base = rows[0]
     setting = ", nmpc: {" + ", ".join(o.replace("=", ": ", 1) for o in overrides) + "}" if overrides else ""
     print(f"\n## {family}: {FAMILIES[family].format(n='K')}{setting}, {runs} run(s) each")
-    print("| n | median solve | factorisations | per factorisation | time to goal |")
-    print("|---|---|---|---|---|")
+    alone = "iterations" if overrides else "Newton iterations alone"
+    print(f"| n | median solve | factorisations | per factorisation | {alone} | time to goal |")
+    print("|---|---|---|---|---|---|")
     for r in rows:
         print(
             f"| {r['n']} | {r['solve_ms']:.2f} ms ({r['solve_ms'] / base['solve_ms']:.1f}x) "
             f"| {r['factorisations']:g} ({r['factorisations'] / base['factorisations']:.2f}x) "
             f"| {r['per_factorisation_ms']:.3f} ms ({r['per_factorisation_ms'] / base['per_factorisation_ms']:.1f}x) "
-            f"| {r['goal']} s |"
+            f"| {r['alone']:g} | {r['goal']} s |"
         )
     ns = [r["n"] for r in rows]
     print(

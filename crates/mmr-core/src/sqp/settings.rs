@@ -159,8 +159,9 @@ pub struct SqpSettings {
     /// complementarity `s z`, so that no product is below the mean the first directions aim
     /// at (the `interior_point` module docs). Made for the NMPC's shifted warm starts: on
     /// the scaling scenarios the median Newton iterations of the horizons the method solved
-    /// alone fell from 20.5 to 14 at n = 10 and from 18 to 16 at n = 5
-    /// (`benches/scaling.py`; `tests/simulation_cases.rs` checks n = 10). It is no general
+    /// alone fell from 20.5 to 14 at n = 10 and from 18 to 16 at n = 5 (`benches/scaling.py`
+    /// prints them; `tests/simulation_cases.rs` checks n = 10 and, with this off, fails
+    /// showing the 20.5). It is no general
     /// gain: a warm start at the solution of the same problem, or from the solution of an
     /// unrelated stage problem (`tests/sqp_banded_qp.rs`), takes more iterations with it, as
     /// the raised multipliers of inactive rows have to fall again. Default `false`.

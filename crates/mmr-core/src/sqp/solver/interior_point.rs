@@ -52,7 +52,7 @@
 //! a warm start (a dual guess) is then centred: every multiplier is raised to at least
 //! `μ₀ / slack`, `μ₀` the start's average complementarity. A shifted NMPC warm start holds
 //! a few rows whose multiplier of the previous plan meets a large slack (the held tail, a
-//! moved obstacle), with products up to 1e2 among thousands near 1e-5; Mehrotra's first
+//! moved obstacle), with products up to 1e3 among thousands near 1e-5; Mehrotra's first
 //! directions aim every product at a fraction of their mean, and the steps towards it were
 //! cut to 1e-4 by the fraction to the boundary. Centred, the first steps are long (numbers
 //! at the setting). The solve ends
