@@ -335,25 +335,28 @@ fn rti_held_switches_are_retried_once_per_te() {
     }
 }
 
-/// Which method solved each converged horizon of case 1 (`nlp_solver: interior_point`,
-/// the default): a horizon whose last step got a further polygon than the previous
-/// horizon's asked for a new polygon and is solved by the SQP (`sqp_fallback`, more QP
-/// iterations than SQP iterations); the others mostly by the interior point alone, one
-/// factorisation per Newton iteration.
+/// Where case 1's horizons ask for a new polygon the interior point solves them, from the
+/// plain shifted plan (the reshaped start the SQP gets with `nlp_solver: sqp` led it to
+/// worse local minima): fewer than half of the horizons whose last step gets a further
+/// polygon need the SQP, and at most two horizons of the run do (every one of them did
+/// before, when those horizons went to the SQP).
 #[test]
-fn case1_new_polygon_horizons_go_to_the_sqp() {
+fn case1_new_polygon_horizons_are_solved_by_the_interior_point() {
     let r = converged_run("case1.yaml");
-    let mut switched = 0;
+    let (mut switched, mut by_sqp) = (0, 0);
     for w in r.horizons.windows(2) {
         let (before, h) = (&w[0], &w[1]);
         if h.regions[1] > before.regions[1] {
             switched += 1;
-            assert!(h.sqp_fallback && h.qp_iterations > h.sqp_iterations, "t = {}: a new polygon not solved by the SQP: {h:?}", h.t);
+            by_sqp += usize::from(h.sqp_fallback);
         }
     }
     assert!(switched >= 2, "case 1 passes at least two polygon switches, saw {switched}");
+    assert!(2 * by_sqp < switched, "{by_sqp} of {switched} new-polygon horizons needed the SQP");
+    let fallbacks = r.horizons.iter().filter(|h| h.sqp_fallback).count();
+    assert!(fallbacks <= 2, "{fallbacks} horizons needed the SQP");
     let interior = r.horizons.iter().filter(|h| !h.sqp_fallback && h.qp_iterations == h.sqp_iterations && h.sqp_iterations > 0).count();
-    assert!(2 * interior > r.horizons.len(), "only {interior} of {} horizons solved by the interior point alone", r.horizons.len());
+    assert!(interior + fallbacks == r.horizons.len(), "every other horizon is solved by the interior point alone");
 }
 
 /// The summary's factorisation figures are the medians of the horizon records (the

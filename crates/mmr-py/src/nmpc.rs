@@ -309,8 +309,8 @@ impl Horizon {
         self.inner.sqp_iterations
     }
 
-    /// Whether the SQP solved the horizon under `nlp_solver: interior_point`: it asked for a
-    /// new polygon, or the interior-point method did not converge.
+    /// Whether the SQP solved the horizon under `nlp_solver: interior_point`: the
+    /// interior-point method did not converge.
     #[getter]
     fn sqp_fallback(&self) -> bool {
         self.inner.sqp_fallback

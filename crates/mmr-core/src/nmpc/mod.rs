@@ -16,9 +16,10 @@
 //! solution shifted by the time elapsed since it was computed, with its multipliers
 //! shifted alike. When a horizon solved to convergence (every `converged` horizon, the
 //! `rti` horizon where a further polygon first enters) first asks for the next free
-//! polygon, the warm start's formation shape (object orientation and arm joints) is
-//! blended towards that of the global plan's node between the two polygons, and a solve
-//! that fails there is repeated with the previous plan's polygons ([`polygons`], rule 3).
+//! polygon, a solve that fails there is repeated with the previous plan's polygons
+//! ([`polygons`], rule 3); with `nlp_solver: sqp` the warm start's formation shape (object
+//! orientation and arm joints) is first blended towards that of the global plan's node
+//! between the two polygons (the interior point starts from the plain shifted plan).
 //! In `rti` mode the clearances carry the back-off `rti_backoff_m`
 //! ([`HorizonProblem::set_backoff`]). Non-convergence is a [`HorizonStatus`], never an
 //! error.
@@ -107,9 +108,9 @@ pub struct HorizonSolution {
     /// solved again with every step's polygon held at the previous plan's (see
     /// [`polygons`]); `solve_s` and the iteration counts cover both solves.
     pub switches_held: bool,
-    /// With `nlp_solver: interior_point`, the SQP solved this horizon: it asked for a new
-    /// polygon, or the interior-point method did not converge and the SQP solved it again
-    /// from the same start (the counts and `solve_s` then cover both).
+    /// With `nlp_solver: interior_point`, the SQP solved this horizon: the interior-point
+    /// method did not converge and the SQP solved it again from the same start (the counts
+    /// and `solve_s` then cover both).
     pub sqp_fallback: bool,
     /// QP subproblems solved (main, elastic and second-order-correction QPs).
     pub qp_solves: usize,
@@ -387,9 +388,14 @@ impl NmpcPlanner {
         self.converge_now = self.settings.mode == NmpcMode::Rti && assigned.last().is_some_and(|&j| j > furthest_before);
         let full = self.settings.mode == NmpcMode::Converged || self.converge_now;
         self.held = (full && held != assigned).then(|| (held, guess.clone()));
-        // full solves: a new region gets the plan's transition shape in the warm start (rti
-        // iterations keep iterating on the previous plan, which a reshaped start would break)
-        let guess = if full { self.shape_guess(guess, &assigned, shift)? } else { guess };
+        // full SQP solves (`nlp_solver: sqp`): a new region gets the plan's transition shape
+        // in the warm start (rti iterations keep iterating on the previous plan, which a
+        // reshaped start would break). The interior point starts from the plain shifted
+        // plan: from reshaped starts it converged to worse local minima (commit c8e1a6b,
+        // case 1 at t = 36 s: cost 10.6 where IPOPT finds 0.98, `mmr run --export-horizons`
+        // and `benches/casadi_compare.py`), from plain ones to IPOPT's (below, README)
+        let reshape = full && self.settings.nlp_solver == NmpcNlpSolver::Sqp;
+        let guess = if reshape { self.shape_guess(guess, &assigned, shift)? } else { guess };
         for (k, &j) in assigned.iter().enumerate() {
             self.problem.set_polygon(k + 1, &self.regions[j])?;
         }
@@ -540,11 +546,12 @@ impl NmpcPlanner {
         Ok(solution)
     }
 
-    /// One solve of the horizon problem from `z0`: one SQP iteration in `rti` mode, the SQP
-    /// where the horizon asks for a new polygon (`hold_back_possible`), else by
+    /// One solve of the horizon problem from `z0`: one SQP iteration in `rti` mode, else by
     /// `nlp_solver`. A horizon the interior-point method does not solve to convergence is
     /// solved again by the SQP from the same start (an infeasible warm start is what the
-    /// SQP's elastic mode repairs and the interior-point method may not).
+    /// SQP's elastic mode repairs and the interior-point method may not); where the horizon
+    /// asks for a new polygon (`hold_back_possible`) that SQP gives up after a few elastic
+    /// steps in a row, for the hold-back retry.
     fn solve_once(
         &mut self,
         z0: &[f64],
@@ -553,17 +560,8 @@ impl NmpcPlanner {
         hold_back_possible: bool,
         counts: &mut SolveCounts,
     ) -> Result<SqpResult, NmpcError> {
-        // a horizon that asks for a new polygon (warm start reshaped towards the plan's
-        // transition formation) goes to the SQP: from such starts the interior point
-        // converged to worse local minima (commit c8e1a6b, case 1 at t = 36 s: cost 10.6
-        // where IPOPT finds 0.98, from `mmr run --export-horizons` and
-        // `benches/casadi_compare.py`)
-        let new_polygon = hold_back_possible;
         let interior_point = !rti && self.settings.nlp_solver == NmpcNlpSolver::InteriorPoint;
-        if interior_point && new_polygon {
-            counts.sqp_fallback = true;
-        }
-        if interior_point && !new_polygon {
+        if interior_point {
             let s = self.solver.settings_mut();
             s.method = NlpMethod::InteriorPoint;
             s.max_iterations = self.settings.max_interior_point_iterations;

@@ -53,9 +53,9 @@ pub enum NmpcNlpSolver {
     /// ([`NlpMethod::InteriorPoint`](crate::sqp::NlpMethod::InteriorPoint)), one banded
     /// factorisation per Newton iteration (at most `max_interior_point_iterations`). A
     /// horizon it does not solve to convergence is solved again by the SQP from the same
-    /// start (`sqp_fallback` in run.json), and a horizon that asks for a new polygon (its
-    /// warm start reshaped towards the plan's transition formation) is solved by the SQP
-    /// alone: from such starts the interior point found worse local minima. Needs
+    /// start (`sqp_fallback` in run.json). Where a horizon asks for a new polygon it starts
+    /// from the plain shifted plan, not from the SQP's start reshaped towards the plan's
+    /// transition formation: from those the interior point found worse local minima. Needs
     /// `qp_solver: banded`. `rti` horizons stay single SQP iterations. The default: at
     /// the same closed-loop outcomes its per-horizon medians are below the SQP's (README).
     #[default]

@@ -97,8 +97,8 @@ pub struct HorizonRecord {
     /// interior-point iterations of every SQP QP (of both solves when `switches_held`):
     /// with `sqp_iterations`, what the solve time is made of.
     pub qp_iterations: usize,
-    /// With `nmpc.nlp_solver: interior_point`, the SQP solved the horizon: it asked for a
-    /// new polygon, or the interior-point method did not converge
+    /// With `nmpc.nlp_solver: interior_point`, the SQP solved the horizon: the
+    /// interior-point method did not converge
     /// ([`HorizonSolution::sqp_fallback`](crate::nmpc::HorizonSolution::sqp_fallback)).
     pub sqp_fallback: bool,
     /// Constraints of the horizon's plan at their bound

@@ -803,9 +803,9 @@ class Horizon:
 
     @property
     def sqp_fallback(self) -> bool:
-        """Whether the SQP solved the horizon under ``nlp_solver: interior_point``: it asked for
-        a new polygon, or the interior-point method did not converge (``iterations`` and
-        ``solve_s`` then cover both solves)."""
+        """Whether the SQP solved the horizon under ``nlp_solver: interior_point``: the
+        interior-point method did not converge (``iterations`` and ``solve_s`` then cover
+        both solves)."""
 
     @property
     def switches_held(self) -> bool:
