@@ -30,6 +30,18 @@ fn obstacles(s: &Scenario, t: f64) -> Vec<ObstacleEstimate> {
 
 /// The default (converged) run of a scenario file, computed once per test binary: the
 /// converged tests and the rti margin comparisons share it.
+/// Median (the mean of the two middle values for an even count), computed here
+/// independently of the summary's.
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let k = v.len();
+    if k % 2 == 1 {
+        v[k / 2]
+    } else {
+        0.5 * (v[k / 2 - 1] + v[k / 2])
+    }
+}
+
 fn converged_run(file: &str) -> SimulationResult {
     static RUNS: OnceLock<Mutex<HashMap<String, SimulationResult>>> = OnceLock::new();
     let runs = RUNS.get_or_init(Default::default);
@@ -365,11 +377,6 @@ fn case1_new_polygon_horizons_are_solved_by_the_interior_point() {
 #[test]
 fn case1_summary_separates_iterations_from_their_cost() {
     let r = converged_run("case1.yaml");
-    let median = |mut v: Vec<f64>| {
-        v.sort_by(f64::total_cmp);
-        let k = v.len();
-        if k % 2 == 1 { v[k / 2] } else { 0.5 * (v[k / 2 - 1] + v[k / 2]) }
-    };
     let s = &r.summary;
     assert_eq!(s.factorisations_median, median(r.horizons.iter().map(|h| h.qp_iterations as f64).collect()));
     let per = median(r.horizons.iter().filter(|h| h.qp_iterations > 0).map(|h| h.solve_s / h.qp_iterations as f64).collect());
@@ -391,10 +398,8 @@ fn scaling_n10_centred_warm_starts_keep_the_newton_iterations_low() {
     let s = scenario("scaling/n10.yaml");
     let r = converged_run("scaling/n10.yaml");
     check_success(&s, &r);
-    let mut its: Vec<usize> = r.horizons.iter().filter(|h| !h.sqp_fallback).map(|h| h.sqp_iterations).collect();
-    its.sort_unstable();
+    let its: Vec<f64> = r.horizons.iter().filter(|h| !h.sqp_fallback).map(|h| h.sqp_iterations as f64).collect();
     assert!(its.len() >= 20, "only {} horizons solved by the interior point alone", its.len());
-    let k = its.len();
-    let median = if k % 2 == 1 { its[k / 2] as f64 } else { 0.5 * (its[k / 2 - 1] + its[k / 2]) as f64 };
-    assert!(median <= 16.0, "median Newton iterations {median} ({its:?})");
+    let m = median(its.clone());
+    assert!(m <= 16.0, "median Newton iterations {m} ({its:?})");
 }

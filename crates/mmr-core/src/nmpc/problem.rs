@@ -1040,14 +1040,11 @@ impl HorizonProblem {
     pub fn active_set(&self, z: &[f64], tolerance: f64) -> Vec<bool> {
         let mut h = vec![0.0; self.num_inequalities()];
         self.inequalities(z, &mut h);
-        let n = self.num_variables();
-        let (mut lower, mut upper) = (vec![0.0; n], vec![0.0; n]);
-        self.variable_bounds(&mut lower, &mut upper);
         let mut active: Vec<bool> = h.iter().map(|&v| v >= -tolerance).collect();
-        for j in 0..n.min(z.len()) {
-            if lower[j] < upper[j] {
-                active.push(z[j] - lower[j] <= tolerance);
-                active.push(upper[j] - z[j] <= tolerance);
+        for ((&v, &lo), &up) in z.iter().zip(&self.lower).zip(&self.upper) {
+            if lo < up {
+                active.push(v - lo <= tolerance);
+                active.push(up - v <= tolerance);
             }
         }
         active

@@ -897,7 +897,7 @@ class Simulation:
 
     @property
     def horizons(self) -> list[dict[str, Any]]:
-        """One dict per horizon (``t``, ``solve_s``, ``sqp_iterations``, ``qp_iterations``, ``sqp_fallback``, ``active_constraints``, ``switches_held``,
+        """One dict per horizon (``t``, ``solve_s``, ``sqp_iterations``, ``qp_iterations``, ``sqp_fallback``, ``active_constraints``, ``active_set_changes``, ``switches_held``,
         ``status``, ``sqp_status``, ``executed`` = ``plan``/``tail``/``stop``, ``regions``)."""
 
     @property

@@ -54,8 +54,9 @@
 //! a few rows whose multiplier of the previous plan meets a large slack (the held tail, a
 //! moved obstacle), with products up to 1e3 among thousands near 1e-5; Mehrotra's first
 //! directions aim every product at a fraction of their mean, and the steps towards it were
-//! cut to 1e-4 by the fraction to the boundary. Centred, the first steps are long (numbers
-//! at the setting). The solve ends
+//! cut to 1e-4 by the fraction to the boundary (seen with `SqpSettings::verbose` in a
+//! development build; no scenario setting prints it). Centred, the first steps are long
+//! (the iteration counts are at the setting). The solve ends
 //! [`SqpStatus::Converged`](crate::sqp::SqpStatus::Converged) on the SQP's scaled KKT test
 //! (module docs of [`crate::sqp`]), evaluated with the row multipliers `z`, so a converged
 //! point is a KKT point of the NLP whatever its slacks, once also the duality gap
@@ -352,14 +353,8 @@ impl SqpSolver {
     /// `μ₀` the start's average complementarity, so no product `s z` is below the mean the
     /// first direction aims at (the multipliers of a warm start are kept where larger).
     fn centre_start(&mut self, slack: &[f64]) {
-        let mut pairs = slack.len();
-        for j in 0..self.n {
-            let (lo, up) = (self.lower[j], self.upper[j]);
-            if lo < up {
-                pairs += usize::from(lo > -INF_BOUND) + usize::from(up < INF_BOUND);
-            }
-        }
-        let mu0 = self.duality_gap(slack) / pairs.max(1) as f64;
+        let (gap, pairs) = self.complementarity_total(slack);
+        let mu0 = gap / pairs.max(1) as f64;
         if !(mu0 > 0.0 && mu0.is_finite()) {
             return;
         }
@@ -383,7 +378,14 @@ impl SqpSolver {
     /// Total complementarity `Σ sᵢ zᵢ` over the rows and the finite bounds of free
     /// variables.
     fn duality_gap(&self, slack: &[f64]) -> f64 {
+        self.complementarity_total(slack).0
+    }
+
+    /// [`Self::duality_gap`] and the number of its pairs (rows and finite bounds of free
+    /// variables).
+    fn complementarity_total(&self, slack: &[f64]) -> (f64, usize) {
         let mut gap: f64 = slack.iter().zip(&self.mu).map(|(s, z)| s * z).sum();
+        let mut pairs = slack.len();
         for j in 0..self.n {
             let (lo, up) = (self.lower[j], self.upper[j]);
             if lo >= up {
@@ -391,12 +393,14 @@ impl SqpSolver {
             }
             if lo > -INF_BOUND {
                 gap += self.zl[j] * (self.x[j] - lo);
+                pairs += 1;
             }
             if up < INF_BOUND {
                 gap += self.zu[j] * (up - self.x[j]);
+                pairs += 1;
             }
         }
-        gap
+        (gap, pairs)
     }
 
     /// `Σ ln sᵢ + Σ ln(uⱼ - xⱼ) + Σ ln(xⱼ - lⱼ)` over the finite bounds of free variables
