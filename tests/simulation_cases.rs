@@ -23,6 +23,16 @@ fn scenario(name: &str) -> Scenario {
     Scenario::from_file(path).unwrap()
 }
 
+/// Case 1's free regions, global plan and start state, for the tests that plan single
+/// horizons with their own planners.
+fn case1_planning() -> (Scenario, mmr_core::regions::FreeRegions, mmr_core::global_plan::GlobalPlan, Vec<f64>) {
+    let s = scenario("case1.yaml");
+    let free = regions::decompose(&s).unwrap();
+    let plan = global_plan::plan(&s, &free).unwrap();
+    let x0 = plan.nodes[0].configuration();
+    (s, free, plan, x0)
+}
+
 /// The true dynamic obstacles at `t`, as an exact estimate.
 fn obstacles(s: &Scenario, t: f64) -> Vec<ObstacleEstimate> {
     s.dynamic_obstacles.iter().map(|d| ObstacleEstimate { position: d.position_at(t), velocity: d.velocity_at(t), radius: d.radius }).collect()
@@ -253,6 +263,22 @@ fn banded_and_clarabel_qp_solvers_give_the_same_closed_loop() {
     assert!(dev <= 1e-3, "object paths differ by {dev} m");
 }
 
+/// `converged` on the open floor, three robots: the team passes the pillar with no
+/// horizon executed as `failed`. The pillar holds this scenario's hardest horizons: at
+/// t = 34 s the team, in front of it, asks for the polygon beside it from a warm start
+/// that violates the new rows by 0.37 m, and the interior point stops at its iteration
+/// limit. Variants of the interior point's line search tried while building
+/// `NmpcPlanner::solve_once` changed that horizon's outcome, and with the SQP restarted
+/// from the shifted plan the switch was then held back at every horizon and the team
+/// stayed in front of the pillar until the time limit.
+#[test]
+fn converged_open_floor_team_passes_the_pillar() {
+    let result = converged_run("scaling/open_n3.yaml");
+    check_success(&scenario("scaling/open_n3.yaml"), &result);
+    let failed = result.horizons.iter().filter(|h| h.status == HorizonStatus::Failed).count();
+    assert_eq!(failed, 0, "failed horizons");
+}
+
 /// rti on the open floor: the reference passes the pillar while the formation, pressed
 /// against the side of its polygon nearest the reference, never has its predicted object
 /// circle in the next polygon. The lag rule (`nmpc/polygons.rs`, rule 4) gives the last
@@ -302,10 +328,7 @@ fn open_floor_iteration_counts_do_not_grow_with_the_team() {
 /// millimetre, both converged and feasible.
 #[test]
 fn interior_point_and_sqp_find_the_same_horizon_optimum() {
-    let s = scenario("case1.yaml");
-    let free = regions::decompose(&s).unwrap();
-    let plan = global_plan::plan(&s, &free).unwrap();
-    let x0 = plan.nodes[0].configuration();
+    let (s, free, plan, x0) = case1_planning();
     let plans = |solver: NmpcNlpSolver| {
         let mut sc = s.clone();
         sc.nmpc.nlp_solver = solver;
@@ -402,4 +425,39 @@ fn scaling_n10_centred_warm_starts_keep_the_newton_iterations_low() {
     assert!(its.len() >= 20, "only {} horizons solved by the interior point alone", its.len());
     let m = median(its.clone());
     assert!(m <= 16.0, "median Newton iterations {m} ({its:?})");
+}
+
+/// A horizon the interior point stops short of convergence on, at a feasible iterate, is
+/// finished by the SQP from that iterate and its multipliers (`NmpcPlanner::solve_once`),
+/// not from the shifted plan again: on case 1's second horizon, with the interior point
+/// cut off after a few Newton iterations, the SQP then needs fewer iterations than the
+/// SQP alone from the shifted plan, and reaches the same optimum.
+#[test]
+fn the_sqp_finishes_a_feasible_interior_point_iterate() {
+    let (s, free, plan, x0) = case1_planning();
+    let second = |solver: NmpcNlpSolver, ipm_iterations: usize| {
+        let mut sc = s.clone();
+        let r = reference::for_plan(&sc, &free, &plan);
+        let mut planner = NmpcPlanner::new(&sc, &free, &plan, r.clone(), &x0).unwrap();
+        let first = planner.plan(0.0, &x0, &obstacles(&sc, 0.0)).unwrap();
+        sc.nmpc.nlp_solver = solver;
+        sc.nmpc.max_interior_point_iterations = ipm_iterations;
+        let mut planner_b = NmpcPlanner::new(&sc, &free, &plan, r, &x0).unwrap();
+        let _ = planner_b.plan(0.0, &x0, &obstacles(&sc, 0.0)).unwrap();
+        let ne = planner.execution_steps();
+        let te = ne as f64 * sc.planner.step_s;
+        planner_b.plan(te, &first.states[ne], &obstacles(&sc, te)).unwrap()
+    };
+    let sqp = second(NmpcNlpSolver::Sqp, 60);
+    assert_eq!(sqp.status, HorizonStatus::Converged, "SQP alone: {:?}", sqp.sqp_status);
+    for cut in [5, 8] {
+        let a = second(NmpcNlpSolver::InteriorPoint, cut);
+        assert_eq!(a.status, HorizonStatus::Converged, "cut at {cut}: {:?}", a.sqp_status);
+        assert!(a.sqp_fallback, "cut at {cut}: the interior point converged");
+        // the SQP's QP iterations after the cut (one per banded factorisation)
+        let after = a.qp_iterations - cut;
+        assert!(5 * after <= 4 * sqp.qp_iterations, "cut at {cut}: {after} QP iterations after it, {} from the shifted plan", sqp.qp_iterations);
+        let gap = (a.objective - sqp.objective).abs() / sqp.objective.abs().max(1.0);
+        assert!(gap <= 1e-6, "cut at {cut}: objectives {} vs {}", a.objective, sqp.objective);
+    }
 }

@@ -548,10 +548,22 @@ impl NmpcPlanner {
 
     /// One solve of the horizon problem from `z0`: one SQP iteration in `rti` mode, else by
     /// `nlp_solver`. A horizon the interior-point method does not solve to convergence is
-    /// solved again by the SQP from the same start (an infeasible warm start is what the
-    /// SQP's elastic mode repairs and the interior-point method may not); where the horizon
-    /// asks for a new polygon (`hold_back_possible`) that SQP gives up after a few elastic
-    /// steps in a row, for the hold-back retry.
+    /// solved again by the SQP: from the interior point's last iterate and multipliers where
+    /// that iterate is feasible (within [`FEASIBLE_TOLERANCE`]), else from the same start
+    /// (an infeasible warm start is what the SQP's elastic mode repairs and the
+    /// interior-point method may not); where the horizon asks for a new polygon
+    /// (`hold_back_possible`) that SQP gives up after a few elastic steps in a row, for the
+    /// hold-back retry. When the SQP from a feasible interior-point iterate does not
+    /// converge either, the better of the two feasible points (lower cost) is returned, or
+    /// the interior point's if the SQP's is not feasible: a horizon executed as `feasible`.
+    /// Why: where the interior point stops short of convergence at a feasible point, that
+    /// point is better than the shifted plan, which may violate a new polygon's rows, and
+    /// its multipliers fit it. On case 1's second horizon, with the interior point cut off
+    /// after 5 Newton iterations, the SQP from its iterate needs 31 QP iterations instead of
+    /// 51 (`tests/simulation_cases.rs`). The interior point also stops short on degenerate
+    /// horizons it has solved (6 horizons of the 19 scenarios, at `MaxIterations`, among
+    /// them scaling/open_n3 at t = 34 s, at cost 1279.0872 and a violation of 1.3e-13): the
+    /// SQP from there converges on 2 of them, and the others are executed as `feasible`.
     fn solve_once(
         &mut self,
         z0: &[f64],
@@ -571,7 +583,25 @@ impl NmpcPlanner {
                 return Ok(result);
             }
             counts.sqp_fallback = true;
+            if result.residuals.feasibility <= FEASIBLE_TOLERANCE && result.x.iter().all(|v| v.is_finite()) {
+                let sqp = self.sqp_solve(&result.x, Some(&result.multipliers), rti, hold_back_possible, counts)?;
+                let sqp_better = sqp.status == SqpStatus::Converged
+                    || (sqp.residuals.feasibility <= FEASIBLE_TOLERANCE && sqp.objective <= result.objective && sqp.x.iter().all(|v| v.is_finite()));
+                return Ok(if sqp_better { sqp } else { result });
+            }
         }
+        self.sqp_solve(z0, duals, rti, hold_back_possible, counts)
+    }
+
+    /// The SQP solve of [`Self::solve_once`] from `z0` (one iteration in `rti` mode).
+    fn sqp_solve(
+        &mut self,
+        z0: &[f64],
+        duals: Option<&Multipliers>,
+        rti: bool,
+        hold_back_possible: bool,
+        counts: &mut SolveCounts,
+    ) -> Result<SqpResult, NmpcError> {
         let iterations = if rti { 1 } else { self.settings.max_sqp_iterations };
         let s = self.solver.settings_mut();
         s.method = NlpMethod::Sqp;
