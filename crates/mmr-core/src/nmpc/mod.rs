@@ -108,9 +108,11 @@ pub struct HorizonSolution {
     /// solved again with every step's polygon held at the previous plan's (see
     /// [`polygons`]); `solve_s` and the iteration counts cover both solves.
     pub switches_held: bool,
-    /// With `nlp_solver: interior_point`, the SQP solved this horizon: the interior-point
-    /// method did not converge and the SQP solved it again from the same start (the counts
-    /// and `solve_s` then cover both).
+    /// With `nlp_solver: interior_point`, the SQP took over this horizon: the
+    /// interior-point method did not converge and the SQP solved it again, from the
+    /// interior point's iterate where that is feasible, else from the same start (the
+    /// counts and `solve_s` then cover both; the plan is the better feasible point of the
+    /// two where neither converged).
     pub sqp_fallback: bool,
     /// QP subproblems solved (main, elastic and second-order-correction QPs).
     pub qp_solves: usize,
