@@ -563,9 +563,10 @@ impl NmpcPlanner {
     /// its multipliers fit it. On case 1's second horizon, with the interior point cut off
     /// after 5 Newton iterations, the SQP from its iterate needs 31 QP iterations instead of
     /// 51 (`tests/simulation_cases.rs`). The interior point also stops short on degenerate
-    /// horizons it has solved (6 horizons of the 19 scenarios, at `MaxIterations`, among
-    /// them scaling/open_n3 at t = 34 s, at cost 1279.0872 and a violation of 1.3e-13): the
-    /// SQP from there converges on 2 of them, and the others are executed as `feasible`.
+    /// horizons it has solved: 6 horizons of `scenarios/*.yaml` and
+    /// `scenarios/scaling/*.yaml` end at `MaxIterations`, among them scaling/open_n3 at
+    /// t = 34 s, at cost 1279.0872 and a violation of 1.3e-13. The SQP from there converges
+    /// on 2 of them, and the others are executed as `feasible`.
     fn solve_once(
         &mut self,
         z0: &[f64],
