@@ -3,7 +3,7 @@
 //! (RPR) joints `q_a = [q1, q2, q3]` used by the planar formation model.
 //!
 //! # Reading of Table 1
-//! Table 1 of the paper (`../shared/seeds/000_eb1df29bcbbc865c.txt`) lists, per joint,
+//! Table 1 of the paper lists, per joint,
 //! `d = [0.070, 0, 0.100, 0.125, 0]`, `a = [0, 0, 0, 0, 0.120]`,
 //! `alpha = [0, pi/2, -pi, pi, -pi/2]`. Evaluated *literally* with standard DH
 //! ([`DhChain::table1_as_printed`]) this chain is degenerate: joints 1 and 2 are coaxial

@@ -1,17 +1,18 @@
 //! Formation kinematic model of `n` mobile manipulators (MMRs) carrying one rigid object
-//! (Patra, Sinha, Guha; paper source `../shared/seeds/000_eb1df29bcbbc865c.txt`).
+//! (Patra, Sinha, Guha, *Kinodynamic Motion Planning for Collaborative Object Transportation
+//! by Multiple Mobile Manipulators*).
 //!
 //! * Configuration `X = [p_x, p_y, psi, q_1, ..., q_n]`, `q_i = [x_i, y_i, phi_i, q_i1,
-//!   q_i2, q_i3]` ("Collaborative MMRs Formation"), laid out by [`FormationLayout`](crate::formation::FormationLayout).
+//!   q_i2, q_i3]` ("Collaborative MMRs Formation"), laid out by [`FormationLayout`].
 //! * First-order holonomic model `q_dot_i = u_i = [vx, vy, omega, q1dot, q2dot, q3dot]`
 //!   (world-frame base velocity, arm joint rates) with the limits of Eqn.
-//!   AdmissiableLimits ([`RobotConfig`](crate::formation::RobotConfig)).
+//!   AdmissiableLimits ([`RobotConfig`]).
 //! * EE position `p_ee,i = p_i + q_i2 [cos(phi_i + q_i1), sin(phi_i + q_i1)]`; grasp
-//!   equalities of Eqn. gpco in [`GraspConstraints`](crate::formation::GraspConstraints).
-//! * Convex-cone self-collision limits (Eqns. convexcone, SCAextremum) in [`cone`](crate::formation::cone).
-//! * Table 1 arm and the Appendix RPR mapping in [`arm`](crate::formation::arm).
+//!   equalities of Eqn. gpco in [`GraspConstraints`].
+//! * Convex-cone self-collision limits (Eqns. convexcone, SCAextremum) in [`cone`].
+//! * Table 1 arm and the Appendix RPR mapping in [`arm`].
 //!
-//! [`FormationModel`](crate::formation::FormationModel) bundles a validated [`TeamConfig`](crate::formation::TeamConfig) with the derived radii,
+//! [`FormationModel`] bundles a validated [`TeamConfig`] with the derived radii,
 //! admissible joint boxes and the constraint/geometry functions.
 
 pub mod arm;
