@@ -52,9 +52,9 @@ enum Command {
         out: PathBuf,
     },
     /// Regions, plan, then the receding-horizon NMPC simulation; prints a Table-3-like
-    /// summary and writes DIR/run.json and DIR/robot_<i>.csv. Exit code 0: reached the
-    /// goal; 3: collision; 4: stopped (too many failed horizons); 5: timeout; 2: bad
-    /// input; 1: other errors.
+    /// summary and writes DIR/run.json and DIR/robot_I.csv (I = 0, 1, ...). Exit code 0:
+    /// reached the goal; 3: collision; 4: stopped (too many failed horizons); 5: timeout;
+    /// 2: bad input; 1: other errors.
     Run {
         /// Scenario YAML file.
         #[arg(default_value = "scenarios/case1.yaml")]
