@@ -454,8 +454,10 @@ fn the_sqp_finishes_a_feasible_interior_point_iterate() {
         let a = second(NmpcNlpSolver::InteriorPoint, cut);
         assert_eq!(a.status, HorizonStatus::Converged, "cut at {cut}: {:?}", a.sqp_status);
         assert!(a.sqp_fallback, "cut at {cut}: the interior point converged");
+        assert!(a.sqp_from_interior_point, "cut at {cut}: the SQP did not start from the interior point's iterate");
         // the SQP's QP iterations after the cut (one per banded factorisation)
         let after = a.qp_iterations - cut;
+        eprintln!("cut at {cut}: {after} QP iterations after it, {} from the shifted plan", sqp.qp_iterations);
         assert!(5 * after <= 4 * sqp.qp_iterations, "cut at {cut}: {after} QP iterations after it, {} from the shifted plan", sqp.qp_iterations);
         let gap = (a.objective - sqp.objective).abs() / sqp.objective.abs().max(1.0);
         assert!(gap <= 1e-6, "cut at {cut}: objectives {} vs {}", a.objective, sqp.objective);

@@ -316,6 +316,13 @@ impl Horizon {
         self.inner.sqp_fallback
     }
 
+    /// With `sqp_fallback`: whether the SQP started from the interior point's last iterate
+    /// (it was feasible) rather than from the warm start.
+    #[getter]
+    fn sqp_from_interior_point(&self) -> bool {
+        self.inner.sqp_from_interior_point
+    }
+
     /// Whether the horizon failed where it asked for a new polygon and was solved again
     /// with the previous plan's polygons (iterations and solve time cover both solves).
     #[getter]

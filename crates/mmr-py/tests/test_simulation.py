@@ -65,6 +65,7 @@ def test_case1_equals_the_cli_run_json(case1_run: tuple[mmr.Simulation, float], 
     assert [h["sqp_iterations"] for h in sim.horizons] == [h["sqp_iterations"] for h in cli_run_json["horizons"]]
     assert [h["qp_iterations"] for h in sim.horizons] == [h["qp_iterations"] for h in cli_run_json["horizons"]]
     assert [h["sqp_fallback"] for h in sim.horizons] == [h["sqp_fallback"] for h in cli_run_json["horizons"]]
+    assert [h["sqp_from_interior_point"] for h in sim.horizons] == [h["sqp_from_interior_point"] for h in cli_run_json["horizons"]]
     assert [h["active_constraints"] for h in sim.horizons] == [h["active_constraints"] for h in cli_run_json["horizons"]]
     assert [h["active_set_changes"] for h in sim.horizons] == [h["active_set_changes"] for h in cli_run_json["horizons"]]
 

@@ -114,6 +114,9 @@ pub struct HorizonSolution {
     /// counts and `solve_s` then cover both; the plan is the better feasible point of the
     /// two where neither converged).
     pub sqp_fallback: bool,
+    /// With `sqp_fallback`: the SQP started from the interior point's last iterate and
+    /// multipliers (that iterate was feasible), not from the warm start.
+    pub sqp_from_interior_point: bool,
     /// QP subproblems solved (main, elastic and second-order-correction QPs).
     pub qp_solves: usize,
     /// Banded factorisations (or Clarabel iterations): one per interior-point Newton
@@ -156,6 +159,7 @@ struct SolveCounts {
     qp_solves: usize,
     qp_iterations: usize,
     sqp_fallback: bool,
+    sqp_from_interior_point: bool,
 }
 
 impl SolveCounts {
@@ -532,6 +536,7 @@ impl NmpcPlanner {
             sqp_iterations: counts.iterations,
             switches_held,
             sqp_fallback: counts.sqp_fallback,
+            sqp_from_interior_point: counts.sqp_from_interior_point,
             qp_solves: counts.qp_solves,
             qp_iterations: counts.qp_iterations,
             solve_s,
@@ -587,6 +592,7 @@ impl NmpcPlanner {
             }
             counts.sqp_fallback = true;
             if result.residuals.feasibility <= FEASIBLE_TOLERANCE && result.x.iter().all(|v| v.is_finite()) {
+                counts.sqp_from_interior_point = true;
                 let sqp = self.sqp_solve(&result.x, Some(&result.multipliers), rti, hold_back_possible, counts)?;
                 let sqp_better = sqp.status == SqpStatus::Converged
                     || (sqp.residuals.feasibility <= FEASIBLE_TOLERANCE && sqp.objective <= result.objective && sqp.x.iter().all(|v| v.is_finite()));

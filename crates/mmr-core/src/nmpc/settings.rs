@@ -52,8 +52,9 @@ pub enum NmpcNlpSolver {
     /// `interior_point`: a primal-dual interior-point method on the horizon problem itself
     /// ([`NlpMethod::InteriorPoint`](crate::sqp::NlpMethod::InteriorPoint)), one banded
     /// factorisation per Newton iteration (at most `max_interior_point_iterations`). A
-    /// horizon it does not solve to convergence is solved again by the SQP from the same
-    /// start (`sqp_fallback` in run.json). Where a horizon asks for a new polygon it starts
+    /// horizon it does not solve to convergence is solved again by the SQP, from its last
+    /// iterate where that is feasible, else from the same start (`sqp_fallback` and
+    /// `sqp_from_interior_point` in run.json). Where a horizon asks for a new polygon it starts
     /// from the plain shifted plan, not from the SQP's start reshaped towards the plan's
     /// transition formation: from those the interior point found worse local minima. Needs
     /// `qp_solver: banded`. `rti` horizons stay single SQP iterations. The default: at

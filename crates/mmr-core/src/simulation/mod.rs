@@ -101,6 +101,9 @@ pub struct HorizonRecord {
     /// interior-point method did not converge
     /// ([`HorizonSolution::sqp_fallback`](crate::nmpc::HorizonSolution::sqp_fallback)).
     pub sqp_fallback: bool,
+    /// With `sqp_fallback`: the SQP started from the interior point's feasible iterate
+    /// ([`HorizonSolution::sqp_from_interior_point`](crate::nmpc::HorizonSolution::sqp_from_interior_point)).
+    pub sqp_from_interior_point: bool,
     /// Constraints of the horizon's plan at their bound
     /// ([`HorizonSolution::active_constraints`](crate::nmpc::HorizonSolution::active_constraints)).
     pub active_constraints: usize,
@@ -265,6 +268,7 @@ pub fn simulate_observed(
             sqp_iterations: sol.sqp_iterations,
             qp_iterations: sol.qp_iterations,
             sqp_fallback: sol.sqp_fallback,
+            sqp_from_interior_point: sol.sqp_from_interior_point,
             active_constraints: sol.active_constraints,
             active_set_changes: sol.active_set_changes,
             switches_held: sol.switches_held,

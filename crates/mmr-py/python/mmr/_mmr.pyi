@@ -808,6 +808,11 @@ class Horizon:
         both solves)."""
 
     @property
+    def sqp_from_interior_point(self) -> bool:
+        """With ``sqp_fallback``: whether the SQP started from the interior point's last
+        iterate (it was feasible) rather than from the warm start."""
+
+    @property
     def switches_held(self) -> bool:
         """Whether the horizon failed where it asked for a new polygon and was solved again
         with the previous plan's polygons (``iterations`` and ``solve_s`` cover both)."""
@@ -897,7 +902,7 @@ class Simulation:
 
     @property
     def horizons(self) -> list[dict[str, Any]]:
-        """One dict per horizon (``t``, ``solve_s``, ``sqp_iterations``, ``qp_iterations``, ``sqp_fallback``, ``active_constraints``, ``active_set_changes``, ``switches_held``,
+        """One dict per horizon (``t``, ``solve_s``, ``sqp_iterations``, ``qp_iterations``, ``sqp_fallback``, ``sqp_from_interior_point``, ``active_constraints``, ``active_set_changes``, ``switches_held``,
         ``status``, ``sqp_status``, ``executed`` = ``plan``/``tail``/``stop``, ``regions``)."""
 
     @property
