@@ -569,9 +569,10 @@ impl NmpcPlanner {
     /// after 5 Newton iterations, the SQP from its iterate needs 31 QP iterations instead of
     /// 51 (`tests/simulation_cases.rs`). The interior point also stops short on degenerate
     /// horizons it has solved: 6 horizons of `scenarios/*.yaml` and
-    /// `scenarios/scaling/*.yaml` end at `MaxIterations`, among them scaling/open_n3 at
-    /// t = 34 s, at cost 1279.0872 and a violation of 1.3e-13. The SQP from there converges
-    /// on 2 of them, and the others are executed as `feasible`.
+    /// `scenarios/scaling/*.yaml` end at `MaxIterations` (`sqp_from_interior_point` in
+    /// run.json), among them scaling/open_n3 at t = 34 s, executed at cost 1279.0872 with a
+    /// violation of 4e-11 (`mmr run --export-horizons`). The SQP from there converges on 2
+    /// of them, and the others are executed as `feasible`.
     fn solve_once(
         &mut self,
         z0: &[f64],
