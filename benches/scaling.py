@@ -14,8 +14,13 @@ n = 2, 3, 4, 5, 6, 8, 10, `--runs` times each, and prints from their run.json:
 * the median iterations per horizon (by default: the Newton iterations of the horizons the
   interior-point method solved alone, those not marked `sqp_fallback`; with `--nmpc`, of
   all horizons);
-* the exponent p of a least-squares fit `value ~ n^p` over the team sizes (p = 1: linear
-  growth);
+* the exponent p of a least-squares fit `value ~ n^p` over the team sizes (p = 1:
+  growth in proportion to the team);
+* a least-squares straight line `value ~ a + b n` over the team sizes: its slope b (per
+  added robot), intercept a, coefficient of determination R^2, the largest deviation of a
+  team size from the line relative to its value, and the increments per added robot between
+  neighbouring team sizes (min to max); constant increments are linear growth with an
+  offset, which p alone does not show (an offset a < 0 makes p > 1);
 * the median iterations of the horizons not marked `sqp_fallback` (by default the Newton
   iterations of the horizons the interior-point method solved alone), by how many
   constraints changed activity between the warm start and the plan
@@ -81,6 +86,25 @@ def power_exponent(ns: list[int], values: list[float]) -> float:
     return sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sum((x - mx) ** 2 for x in xs)
 
 
+def straight_line(ns: list[int], values: list[float]) -> dict[str, float]:
+    """Least-squares line `value ~ a + b n`: slope b, intercept a, R^2, the largest
+    |value - line| / value, and the smallest and largest increment per added robot."""
+    mx, my = statistics.fmean(ns), statistics.fmean(values)
+    b = sum((x - mx) * (y - my) for x, y in zip(ns, values)) / sum((x - mx) ** 2 for x in ns)
+    a = my - b * mx
+    ss_res = sum((y - a - b * x) ** 2 for x, y in zip(ns, values))
+    ss_tot = sum((y - my) ** 2 for y in values)
+    increments = [(y1 - y0) / (x1 - x0) for x0, x1, y0, y1 in zip(ns, ns[1:], values, values[1:])]
+    return {
+        "slope": b,
+        "intercept": a,
+        "r2": 1.0 - ss_res / ss_tot if ss_tot > 0 else 1.0,
+        "deviation": max(abs(y - a - b * x) / y for x, y in zip(ns, values)),
+        "increment_min": min(increments),
+        "increment_max": max(increments),
+    }
+
+
 def median_or_zero(values: list[int]) -> float:
     return statistics.median(values) if values else 0.0
 
@@ -138,6 +162,13 @@ def study(mmr: str, family: str, runs: int, scratch: Path, overrides: list[str])
         f"factorisations p = {power_exponent(ns, [r['factorisations'] for r in rows]):.2f}, "
         f"per factorisation p = {power_exponent(ns, [r['per_factorisation_ms'] for r in rows]):.2f}"
     )
+    for label, key, unit in [("median solve", "solve_ms", "ms"), ("per factorisation", "per_factorisation_ms", "ms")]:
+        line = straight_line(ns, [r[key] for r in rows])
+        print(
+            f"fit {label} ~ a + b n over n = {ns[0]}..{ns[-1]}: b = {line['slope']:.3f} {unit} per robot, "
+            f"a = {line['intercept']:.3f} {unit}, R^2 = {line['r2']:.4f}, largest deviation {100 * line['deviation']:.0f} %, "
+            f"increments per added robot {line['increment_min']:.3f} to {line['increment_max']:.3f} {unit}"
+        )
     print(
         "\nIterations (`sqp_iterations`) of the horizons not marked `sqp_fallback` (with the interior point: the "
         "Newton iterations of the horizons it solved alone), by active_set_changes: median (horizons)"
