@@ -130,7 +130,10 @@ fn comparison_reaches_goal_and_avoidance_bites() {
 /// Hold-back rule of `nmpc::polygons`: case 2 has horizons that fail where they first ask
 /// for the next polygon (three failed before the rule); each is solved again with the
 /// previous plan's polygons, so no horizon fails, and a held horizon's last step is in no
-/// later region than the previous horizon's.
+/// later region than the previous horizon's. The interior point ends those first solves
+/// locally infeasible and hands them to the retry without an SQP run (`solve_once`): every
+/// factorisation of a held horizon is a Newton iteration (with the SQP run, 116 to 157
+/// factorisations against 34 to 40).
 #[test]
 fn case2_failed_switches_are_held_back() {
     let s = scenario("case2.yaml");
@@ -142,6 +145,15 @@ fn case2_failed_switches_are_held_back() {
         if h.switches_held && i > 0 {
             let before = &r.horizons[i - 1];
             assert!(h.regions[1] <= before.regions[1], "held horizon at t = {} advanced to region {} (previous {})", h.t, h.regions[1], before.regions[1]);
+        }
+        if h.switches_held {
+            assert!(
+                !h.sqp_fallback && h.qp_iterations == h.sqp_iterations,
+                "held horizon at t = {} ran the SQP: {} factorisations for {} iterations",
+                h.t,
+                h.qp_iterations,
+                h.sqp_iterations
+            );
         }
     }
 }

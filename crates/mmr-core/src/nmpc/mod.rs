@@ -560,7 +560,17 @@ impl NmpcPlanner {
     /// (an infeasible warm start is what the SQP's elastic mode repairs and the
     /// interior-point method may not); where the horizon asks for a new polygon
     /// (`hold_back_possible`) that SQP gives up after a few elastic steps in a row, for the
-    /// hold-back retry. When the SQP from a feasible interior-point iterate does not
+    /// hold-back retry. Where that retry is possible and the interior point ends at an
+    /// infeasible point with a status that says the given polygons cannot be met from this
+    /// start (`LocallyInfeasible`, `LineSearchFailed`, `NoFeasibilityProgress`), the SQP is
+    /// skipped and the retry follows at once. Why: on the 19 scenarios of `scenarios/*.yaml`
+    /// and `scenarios/scaling/*.yaml` at commit 643b4f1, 27 horizons took that SQP run. On
+    /// 26 it failed too (the horizons with `switches_held` in run.json); skipping it lowers
+    /// their `qp_iterations` by 76 to 162 each, to 15 to 69, with the same plans. The
+    /// 27th, scaling/n6 at t = 18 s, stopped at a feasible point short of convergence
+    /// (`feasible`); without it n6 holds its next polygon back for 5 more horizons and
+    /// reaches the goal at the same time. When the SQP from a feasible
+    /// interior-point iterate does not
     /// converge either, the better of the two feasible points (lower cost) is returned, or
     /// the interior point's if the SQP's is not feasible: a horizon executed as `feasible`.
     /// Why: where the interior point stops short of convergence at a feasible point, that
@@ -589,6 +599,9 @@ impl NmpcPlanner {
             let result = self.solver.solve_from(&self.problem, z0, duals)?;
             counts.add(&result);
             if result.status == SqpStatus::Converged {
+                return Ok(result);
+            }
+            if hold_back_possible && result.residuals.feasibility > FEASIBLE_TOLERANCE && ends_infeasible(result.status) {
                 return Ok(result);
             }
             counts.sqp_fallback = true;
@@ -654,4 +667,12 @@ impl NmpcPlanner {
         // Polygon rows may now belong to another region: their duals are only a guess.
         Multipliers { eq: Vec::new(), ineq, lower, upper }
     }
+}
+
+/// Interior-point statuses of a solve that ended at an infeasible point because the
+/// horizon's constraints could not be met from its start (see [`NmpcPlanner`]'s
+/// `solve_once`): row multipliers diverging, no acceptable step, or no progress towards
+/// feasibility. `MaxIterations` is not among them: the point may still be on its way.
+fn ends_infeasible(status: SqpStatus) -> bool {
+    matches!(status, SqpStatus::LocallyInfeasible | SqpStatus::LineSearchFailed | SqpStatus::NoFeasibilityProgress)
 }
