@@ -131,22 +131,29 @@ fn comparison_reaches_goal_and_avoidance_bites() {
 /// for the next polygon (three failed before the rule); each is solved again with the
 /// previous plan's polygons, so no horizon fails, and a held horizon's last step is in no
 /// later region than the previous horizon's. The interior point ends those first solves
-/// locally infeasible and hands them to the retry without an SQP run (`solve_once`): every
-/// factorisation of a held horizon is a Newton iteration (with the SQP run, 116 to 157
-/// factorisations against 34 to 40).
+/// locally infeasible; after a horizon that was not held back it hands them to the retry
+/// without an SQP run (`solve_once`), so every factorisation of such a held horizon is a
+/// Newton iteration (with the SQP run, 157 factorisations against 40 at t = 32 s), and a
+/// switch that fails again right after a hold-back gets the SQP first.
 #[test]
 fn case2_failed_switches_are_held_back() {
     let s = scenario("case2.yaml");
     let r = converged_run("case2.yaml");
     check_success(&s, &r);
     assert!(r.horizons.iter().any(|h| h.switches_held), "case 2 no longer exercises the hold-back: {:#?}", r.summary);
+    assert!(
+        r.horizons.windows(2).any(|w| w[0].switches_held && w[1].switches_held),
+        "case 2 no longer holds back two horizons in a row: {:#?}",
+        r.summary
+    );
     for (i, h) in r.horizons.iter().enumerate() {
         assert!(h.status.usable(), "horizon at t = {} failed ({})", h.t, h.sqp_status);
         if h.switches_held && i > 0 {
             let before = &r.horizons[i - 1];
             assert!(h.regions[1] <= before.regions[1], "held horizon at t = {} advanced to region {} (previous {})", h.t, h.regions[1], before.regions[1]);
         }
-        if h.switches_held {
+        let after_held = i > 0 && r.horizons[i - 1].switches_held;
+        if h.switches_held && !after_held {
             assert!(
                 !h.sqp_fallback && h.qp_iterations == h.sqp_iterations,
                 "held horizon at t = {} ran the SQP: {} factorisations for {} iterations",
@@ -154,6 +161,9 @@ fn case2_failed_switches_are_held_back() {
                 h.qp_iterations,
                 h.sqp_iterations
             );
+        }
+        if h.switches_held && after_held {
+            assert!(h.sqp_fallback, "held horizon at t = {} right after a hold-back did not try the SQP", h.t);
         }
     }
 }

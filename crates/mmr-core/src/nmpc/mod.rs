@@ -199,6 +199,9 @@ pub struct NmpcPlanner {
     /// `rti` mode: horizons still to keep the previous plan's regions after a held-back
     /// full solve (rule 3 of [`polygons`]).
     hold_cooldown: usize,
+    /// Whether the last full solve (every horizon in `converged` mode; in `rti` the first
+    /// and those where a further polygon enters) was held back (`switches_held`).
+    last_full_solve_held: bool,
     /// The polygon chain ([`polygons::chain`]): entry `m` of `regions` is path edge
     /// `chain[m]`. Planner-internal region indices are chain indices; solutions report
     /// path-region indices.
@@ -307,6 +310,7 @@ impl NmpcPlanner {
             converge_now: false,
             behind_horizons: 0,
             hold_cooldown: 0,
+            last_full_solve_held: false,
             chain,
             previous_regions: Vec::new(),
             transition_shapes,
@@ -476,9 +480,13 @@ impl NmpcPlanner {
         };
         let mut counts = SolveCounts::default();
         // a solve that may fall back on the hold-back retry gives up after a few elastic
-        // steps in a row at its start
-        let hold_back_possible = !rti && self.held.is_some();
-        let mut result = self.solve_once(&z0, duals.as_ref(), rti, hold_back_possible, &mut counts)?;
+        // steps in a row at its start (and, the first time, without the SQP: `solve_once`)
+        let after_failure = match (!rti && self.held.is_some(), self.last_full_solve_held) {
+            (false, _) => AfterFailure::Nothing,
+            (true, false) => AfterFailure::HoldBack,
+            (true, true) => AfterFailure::HoldBackAgain,
+        };
+        let mut result = self.solve_once(&z0, duals.as_ref(), rti, after_failure, &mut counts)?;
         let mut switches_held = false;
         // a full solve that fails where it asks for a new region is solved again without the
         // new switches (they come back at the next horizon, from a formation further along)
@@ -488,7 +496,7 @@ impl NmpcPlanner {
                     self.problem.set_polygon(k + 1, &self.regions[j])?;
                 }
                 let z_held = self.problem.decision_vector(&guess)?;
-                let retry = self.solve_once(&z_held, duals.as_ref(), rti, false, &mut counts)?;
+                let retry = self.solve_once(&z_held, duals.as_ref(), rti, AfterFailure::Nothing, &mut counts)?;
                 self.last_assigned = held;
                 self.last_guess = guess;
                 result = retry;
@@ -497,6 +505,9 @@ impl NmpcPlanner {
                     self.hold_cooldown = self.settings.lookahead_steps(self.tc);
                 }
             }
+        }
+        if !rti {
+            self.last_full_solve_held = switches_held;
         }
         // RTI: the next replanning comes after one step, so only the part of the plan that
         // may be executed before a usable plan replaces it must be feasible now (the
@@ -560,19 +571,22 @@ impl NmpcPlanner {
     /// (an infeasible warm start is what the SQP's elastic mode repairs and the
     /// interior-point method may not); where the horizon asks for a new polygon
     /// (`hold_back_possible`) that SQP gives up after a few elastic steps in a row, for the
-    /// hold-back retry. Where that retry is possible and the interior point ends at an
-    /// infeasible point with a status that says the given polygons cannot be met from this
-    /// start (`LocallyInfeasible`, `LineSearchFailed`, `NoFeasibilityProgress`), the SQP is
-    /// skipped and the retry follows at once. Why: on the 19 scenarios of `scenarios/*.yaml`
-    /// and `scenarios/scaling/*.yaml` at commit 643b4f1, 27 horizons took that SQP run. On
-    /// 26 it failed too (the horizons with `switches_held` in run.json); skipping it lowers
-    /// their `qp_iterations` by 76 to 162 each, to 15 to 69, with the same plans. The
-    /// 27th, scaling/n6 at t = 18 s, stopped at a feasible point short of convergence
-    /// (`feasible`); without it n6 holds its next polygon back for 5 more horizons and
-    /// reaches the goal at the same time. When the SQP from a feasible
-    /// interior-point iterate does not
-    /// converge either, the better of the two feasible points (lower cost) is returned, or
-    /// the interior point's if the SQP's is not feasible: a horizon executed as `feasible`.
+    /// hold-back retry. Where that retry follows a failure ([`AfterFailure::HoldBack`]: the
+    /// last full solve was not held back) and the interior point ends at an infeasible
+    /// point with a status that says the given polygons cannot be met from this start
+    /// (`LocallyInfeasible`, `LineSearchFailed`, `NoFeasibilityProgress`), the SQP is
+    /// skipped and the retry follows at once; a switch that fails again right after a
+    /// hold-back ([`AfterFailure::HoldBackAgain`]) gets the SQP first, whose elastic mode
+    /// may repair it. Why: on the 19 scenarios of `scenarios/*.yaml` and
+    /// `scenarios/scaling/*.yaml` at commit 643b4f1, 27 horizons ran the SQP after such an
+    /// end, at 76 to 162 QP iterations each, and 26 of those SQP runs failed too. The one
+    /// that did not, scaling/n6 at t = 18 s, stopped at a feasible point that made the
+    /// switch; skipping the SQP there too kept n6's next polygon back for 5 more horizons.
+    /// With the rule the plans of all 19 are the same as at that commit (statuses, regions,
+    /// margins and times to goal in run.json) at 18 % fewer banded factorisations in all.
+    /// When the SQP from a feasible interior-point iterate does not converge either, the
+    /// better of the two feasible points (lower cost) is returned, or the interior point's
+    /// if the SQP's is not feasible: a horizon executed as `feasible`.
     /// Why: where the interior point stops short of convergence at a feasible point, that
     /// point is better than the shifted plan, which may violate a new polygon's rows, and
     /// its multipliers fit it. On case 1's second horizon, with the interior point cut off
@@ -588,9 +602,10 @@ impl NmpcPlanner {
         z0: &[f64],
         duals: Option<&Multipliers>,
         rti: bool,
-        hold_back_possible: bool,
+        after_failure: AfterFailure,
         counts: &mut SolveCounts,
     ) -> Result<SqpResult, NmpcError> {
+        let hold_back_possible = after_failure != AfterFailure::Nothing;
         let interior_point = !rti && self.settings.nlp_solver == NmpcNlpSolver::InteriorPoint;
         if interior_point {
             let s = self.solver.settings_mut();
@@ -601,7 +616,7 @@ impl NmpcPlanner {
             if result.status == SqpStatus::Converged {
                 return Ok(result);
             }
-            if hold_back_possible && result.residuals.feasibility > FEASIBLE_TOLERANCE && ends_infeasible(result.status) {
+            if after_failure == AfterFailure::HoldBack && result.residuals.feasibility > FEASIBLE_TOLERANCE && ends_infeasible(result.status) {
                 return Ok(result);
             }
             counts.sqp_fallback = true;
@@ -667,6 +682,18 @@ impl NmpcPlanner {
         // Polygon rows may now belong to another region: their duals are only a guess.
         Multipliers { eq: Vec::new(), ineq, lower, upper }
     }
+}
+
+/// What follows a failed full solve of a horizon in [`NmpcPlanner`]'s `solve_once`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum AfterFailure {
+    /// Nothing: the result is the horizon's (the interior point hands a failure to the SQP).
+    Nothing,
+    /// The hold-back retry, for a new polygon asked for after a full solve that was not
+    /// held back: an interior point that ends infeasible goes to the retry without the SQP.
+    HoldBack,
+    /// The hold-back retry, after a full solve that was held back: the SQP tries first.
+    HoldBackAgain,
 }
 
 /// Interior-point statuses of a solve that ended at an infeasible point because the
