@@ -112,7 +112,8 @@ pub struct HorizonSolution {
     /// interior-point method did not converge and the SQP solved it again, from the
     /// interior point's iterate where that is feasible, else from the same start (the
     /// counts and `solve_s` then cover both; the plan is the better feasible point of the
-    /// two where neither converged).
+    /// two where neither converged). Not set where the interior point ended infeasible
+    /// before a first hold-back retry (`switches_held`): that retry follows without the SQP.
     pub sqp_fallback: bool,
     /// With `sqp_fallback`: the SQP started from the interior point's last iterate and
     /// multipliers (that iterate was feasible), not from the warm start.

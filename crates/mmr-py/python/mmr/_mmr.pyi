@@ -805,7 +805,8 @@ class Horizon:
     def sqp_fallback(self) -> bool:
         """Whether the SQP solved the horizon under ``nlp_solver: interior_point``: the
         interior-point method did not converge (``iterations`` and ``solve_s`` then cover
-        both solves)."""
+        both solves); not where it ended infeasible before a first hold-back retry
+        (``switches_held``), which follows without the SQP."""
 
     @property
     def sqp_from_interior_point(self) -> bool:
