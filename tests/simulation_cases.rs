@@ -38,8 +38,6 @@ fn obstacles(s: &Scenario, t: f64) -> Vec<ObstacleEstimate> {
     s.dynamic_obstacles.iter().map(|d| ObstacleEstimate { position: d.position_at(t), velocity: d.velocity_at(t), radius: d.radius }).collect()
 }
 
-/// The default (converged) run of a scenario file, computed once per test binary: the
-/// converged tests and the rti margin comparisons share it.
 /// Median (the mean of the two middle values for an even count), computed here
 /// independently of the summary's.
 fn median(mut v: Vec<f64>) -> f64 {
@@ -52,6 +50,8 @@ fn median(mut v: Vec<f64>) -> f64 {
     }
 }
 
+/// The default (converged) run of a scenario file, computed once per test binary: the
+/// converged tests and the rti margin comparisons share it.
 fn converged_run(file: &str) -> SimulationResult {
     static RUNS: OnceLock<Mutex<HashMap<String, SimulationResult>>> = OnceLock::new();
     let runs = RUNS.get_or_init(Default::default);
