@@ -13,7 +13,11 @@ use parry2d_f64::query::PointQuery;
 use parry2d_f64::shape::ConvexPolygon as ParryPolygon;
 
 fn case1() -> Scenario {
-    Scenario::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/case1.yaml")).unwrap()
+    Scenario::from_file(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/case1.yaml"
+    ))
+    .unwrap()
 }
 
 fn planned(s: &Scenario) -> (FreeRegions, GlobalPlan) {
@@ -30,8 +34,14 @@ fn node_formations_are_feasible_with_real_footprints_inside() {
     assert!(p.nodes.len() > 2);
     for (k, node) in p.nodes.iter().enumerate() {
         let x = node.configuration();
-        assert!(model.grasp_residual(&x).unwrap() < 1e-6, "node {k}: grasp residual {}", model.grasp_residual(&x).unwrap());
-        model.check_joint_limits(&x, 1e-9).unwrap_or_else(|e| panic!("node {k}: {e}"));
+        assert!(
+            model.grasp_residual(&x).unwrap() < 1e-6,
+            "node {k}: grasp residual {}",
+            model.grasp_residual(&x).unwrap()
+        );
+        model
+            .check_joint_limits(&x, 1e-9)
+            .unwrap_or_else(|e| panic!("node {k}: {e}"));
         // The polygon the node was optimised in: one region or the intersection of two.
         let poly = match node.regions.as_slice() {
             [a] => free.regions[*a].vertices.clone(),
@@ -48,8 +58,12 @@ fn node_formations_are_feasible_with_real_footprints_inside() {
         for (b, body) in bodies.iter().enumerate() {
             for v in body {
                 let q = Point::new(v[0], v[1]);
-                let inside = container.contains_point(&id, &q) || container.distance_to_point(&id, &q, true) < 1e-7;
-                assert!(inside, "node {k}: vertex {v:?} of body {b} is outside its polygon");
+                let inside = container.contains_point(&id, &q)
+                    || container.distance_to_point(&id, &q, true) < 1e-7;
+                assert!(
+                    inside,
+                    "node {k}: vertex {v:?} of body {b} is outside its polygon"
+                );
             }
         }
     }
@@ -59,7 +73,11 @@ fn node_formations_are_feasible_with_real_footprints_inside() {
 fn case1_goes_through_both_doorways() {
     let s = case1();
     let (_, p) = planned(&s);
-    let xs: Vec<[f64; 2]> = p.path.iter().map(|&k| [p.nodes[k].object[0], p.nodes[k].object[1]]).collect();
+    let xs: Vec<[f64; 2]> = p
+        .path
+        .iter()
+        .map(|&k| [p.nodes[k].object[0], p.nodes[k].object[1]])
+        .collect();
     // Door 1 spans x in [2.25, 3.75] at y = 3: the path crosses y = 3 inside it.
     let crosses = |a: [f64; 2], b: [f64; 2]| -> Option<[f64; 2]> {
         // Crossing of the line y = 3 (door 1) or x = 5 (door 2).
@@ -74,10 +92,26 @@ fn case1_goes_through_both_doorways() {
         None
     };
     let crossings: Vec<[f64; 2]> = xs.windows(2).filter_map(|w| crosses(w[0], w[1])).collect();
-    assert!(crossings.iter().any(|c| c[1] == 3.0 && c[0] > 2.25 && c[0] < 3.75), "path {xs:?} misses door 1");
-    assert!(crossings.iter().any(|c| c[0] == 5.0 && c[1] > 5.0 && c[1] < 6.85), "path {xs:?} misses door 2");
-    let straight = ((s.task.goal[0] - s.task.start[0]).powi(2) + (s.task.goal[1] - s.task.start[1]).powi(2)).sqrt();
-    assert!(p.path_length_m >= straight && p.path_length_m < 1.5 * straight, "path length {}", p.path_length_m);
+    assert!(
+        crossings
+            .iter()
+            .any(|c| c[1] == 3.0 && c[0] > 2.25 && c[0] < 3.75),
+        "path {xs:?} misses door 1"
+    );
+    assert!(
+        crossings
+            .iter()
+            .any(|c| c[0] == 5.0 && c[1] > 5.0 && c[1] < 6.85),
+        "path {xs:?} misses door 2"
+    );
+    let straight = ((s.task.goal[0] - s.task.start[0]).powi(2)
+        + (s.task.goal[1] - s.task.start[1]).powi(2))
+    .sqrt();
+    assert!(
+        p.path_length_m >= straight && p.path_length_m < 1.5 * straight,
+        "path length {}",
+        p.path_length_m
+    );
     assert_eq!(p.path_regions.len(), p.path.len() - 1);
 }
 
@@ -88,12 +122,26 @@ fn the_narrow_door_needs_turned_arms() {
     // the door region has a turned arm.
     let s = case1();
     let (free, p) = planned(&s);
-    let door = free.targeted_seeds.iter().find(|t| (t.edge.length_m - 1.5).abs() < 1e-9).and_then(|t| t.region).unwrap();
-    let in_door: Vec<_> = p.path.iter().map(|&k| &p.nodes[k]).filter(|n| n.regions.contains(&door)).collect();
+    let door = free
+        .targeted_seeds
+        .iter()
+        .find(|t| (t.edge.length_m - 1.5).abs() < 1e-9)
+        .and_then(|t| t.region)
+        .unwrap();
+    let in_door: Vec<_> = p
+        .path
+        .iter()
+        .map(|&k| &p.nodes[k])
+        .filter(|n| n.regions.contains(&door))
+        .collect();
     assert!(!in_door.is_empty(), "no path node in the door region");
     for n in in_door {
         let max_q3 = n.robots.iter().map(|r| r[5].abs()).fold(0.0, f64::max);
-        assert!(max_q3 > 0.1, "node {:?} passes the 1.5 m door with straight arms (max |q3| = {max_q3})", n.object);
+        assert!(
+            max_q3 > 0.1,
+            "node {:?} passes the 1.5 m door with straight arms (max |q3| = {max_q3})",
+            n.object
+        );
     }
 }
 
@@ -106,9 +154,31 @@ fn a_doorway_narrower_than_the_folded_formation_has_no_path() {
     s.validate().unwrap();
     let free = decompose(&s).unwrap();
     match plan(&s, &free) {
-        Err(PlanError::NoPath { reason, dropped }) => {
-            assert!(reason.contains("between obstacles 0 and 1") && reason.contains("1.20 m wide"), "{reason}");
+        Err(PlanError::NoPath {
+            reason,
+            dropped,
+            certificate,
+        }) => {
+            assert!(
+                reason.contains("between obstacles 0 and 1") && reason.contains("1.20 m wide"),
+                "{reason}"
+            );
             assert!(!dropped.is_empty());
+            // the door is narrower than the five-robot formation folds: a proof, with the
+            // door's half width inside its bounds
+            let c = certificate.expect(
+                "a 1.2 m door against the formation's smallest width carries a certificate",
+            );
+            assert!(
+                c.gap_half_width_upper_m >= 0.6 - 1e-9
+                    && 2.0 * c.gap_half_width_upper_m < c.formation_width_m,
+                "{c:?}"
+            );
+            assert!(
+                (c.at[1] - 3.0).abs() < 0.2 && (2.4..=3.6).contains(&c.at[0]),
+                "narrowest at {:?}",
+                c.at
+            );
         }
         Ok(p) => panic!("found a path through a 1.2 m door: {:?}", p.path),
         Err(e) => panic!("unexpected error {e}"),
@@ -120,14 +190,34 @@ fn every_reference_sample_keeps_the_object_circle_in_a_free_polygon() {
     let s = case1();
     let (free, p) = planned(&s);
     let model = FormationModel::new(&s.team).unwrap();
-    let waypoints: Vec<[f64; 2]> = p.path.iter().map(|&k| [p.nodes[k].object[0], p.nodes[k].object[1]]).collect();
+    let waypoints: Vec<[f64; 2]> = p
+        .path
+        .iter()
+        .map(|&k| [p.nodes[k].object[0], p.nodes[k].object[1]])
+        .collect();
     let headings: Vec<f64> = p.path.iter().map(|&k| p.nodes[k].object[2]).collect();
     let clearance = model.r_obj() + s.planner.d_safe_m;
-    let r = reference::build(&waypoints, &headings, &free.regions, clearance, s.planner.operating_speed_mps, s.planner.step_s);
+    let r = reference::build(
+        &waypoints,
+        &headings,
+        &free.regions,
+        clearance,
+        s.planner.operating_speed_mps,
+        s.planner.step_s,
+    );
     assert!(r.samples.len() > 10);
     for smp in &r.samples {
-        let best = free.regions.iter().map(|g| g.clearance(smp.position)).fold(f64::NEG_INFINITY, f64::max);
-        assert!(best >= clearance - 1e-6, "sample at t = {} ({:?}) has clearance {best} < {clearance}", smp.t, smp.position);
+        let best = free
+            .regions
+            .iter()
+            .map(|g| g.clearance(smp.position))
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert!(
+            best >= clearance - 1e-6,
+            "sample at t = {} ({:?}) has clearance {best} < {clearance}",
+            smp.t,
+            smp.position
+        );
     }
     // Timed at v_op: consecutive samples are v_op * Tc apart along the path (at most).
     for w in r.samples.windows(2) {
@@ -135,7 +225,64 @@ fn every_reference_sample_keeps_the_object_circle_in_a_free_polygon() {
         assert!(d <= s.planner.operating_speed_mps * s.planner.step_s + 1e-9);
     }
     let last = r.samples.last().unwrap();
-    assert!((last.position[0] - s.task.goal[0]).abs() < 1e-9 && (last.position[1] - s.task.goal[1]).abs() < 1e-9);
+    assert!(
+        (last.position[0] - s.task.goal[0]).abs() < 1e-9
+            && (last.position[1] - s.task.goal[1]).abs() < 1e-9
+    );
     assert!((last.c - 1.0).abs() < 1e-12 && r.samples[0].c == 0.0);
     assert!((r.duration_s - r.length_m / s.planner.operating_speed_mps).abs() < 1e-9);
+}
+
+/// On generated worlds (`mmr_core::worlds`): wherever a disc holding the whole formation
+/// passes from the start to the goal (`PathCertificate::Exists`) the planner finds a path,
+/// and its every edge keeps the formation in the edge's polygon; wherever even the
+/// formation's smallest width cannot pass (`Blocked`) the planner says so with a
+/// certificate.
+#[test]
+fn generated_worlds_get_a_path_wherever_the_formation_disc_passes() {
+    use mmr_core::worlds::{generate, PathCertificate, WorldClass};
+    let class = WorldClass::default();
+    let mut exists = 0;
+    for seed in 5000..5024 {
+        let world = generate(seed, &class).unwrap();
+        let s = &world.scenario;
+        let free = decompose(s).unwrap();
+        let result = plan(s, &free);
+        match (&world.certificate, result) {
+            (PathCertificate::Exists { .. }, Ok(p)) => {
+                exists += 1;
+                let model = FormationModel::new(&s.team).unwrap();
+                for (e, &k) in p.path_regions.iter().enumerate() {
+                    for node in [&p.nodes[p.path[e]], &p.nodes[p.path[e + 1]]] {
+                        assert!(
+                            node.member_of.contains(&k),
+                            "seed {seed}: path node {:?} is not in its edge's region {k}",
+                            node.object
+                        );
+                    }
+                }
+                assert!(model.n_robots() >= 2);
+            }
+            (PathCertificate::Exists { .. }, Err(e)) => {
+                panic!("seed {seed}: a disc route exists, but: {e}")
+            }
+            (PathCertificate::Blocked { .. }, Ok(p)) => {
+                panic!("seed {seed}: blocked world planned: {:?}", p.path)
+            }
+            (PathCertificate::Blocked { .. }, Err(PlanError::NoPath { certificate, .. })) => {
+                assert!(
+                    certificate.is_some(),
+                    "seed {seed}: blocked world without a no-path certificate"
+                )
+            }
+            (PathCertificate::Blocked { .. }, Err(e)) => {
+                panic!("seed {seed}: blocked world, unexpected error {e}")
+            }
+            (PathCertificate::Unknown { .. }, _) => {}
+        }
+    }
+    assert!(
+        exists >= 8,
+        "only {exists} of 24 generated worlds have a disc route"
+    );
 }

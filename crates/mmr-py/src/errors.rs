@@ -133,6 +133,7 @@ pub fn scenario_error(py: Python<'_>, e: &CoreScenarioError) -> PyErr {
 pub fn region_error(py: Python<'_>, e: &CoreRegionError) -> PyErr {
     let (kind, point, status) = match e {
         CoreRegionError::Scenario(s) => return scenario_error(py, s),
+        CoreRegionError::Formation(f) => return formation_error(py, f),
         CoreRegionError::Solver { origin, status } => ("solver", *origin, Some(status.clone())),
         CoreRegionError::DegenerateEllipse { seed } => ("degenerate_ellipse", *seed, None),
         CoreRegionError::SeedNotFree { seed } => ("seed_not_free", *seed, None),

@@ -133,6 +133,7 @@ impl FreeRegion {
             SeedKind::Targeted => "targeted",
             SeedKind::Endpoint => "endpoint",
             SeedKind::Random => "random",
+            SeedKind::Corridor => "corridor",
         }
     }
 

@@ -140,7 +140,7 @@ pub fn regions_svg(scenario: &Scenario, free: &FreeRegions) -> String {
     for r in &free.regions {
         let style = match r.kind {
             SeedKind::Targeted => r##"fill="#2da44e" fill-opacity="0.18" stroke="#1a7f37" stroke-width="1.5""##,
-            SeedKind::Random | SeedKind::Endpoint => r##"fill="#0969da" fill-opacity="0.10" stroke="#0969da" stroke-width="1""##,
+            SeedKind::Random | SeedKind::Endpoint | SeedKind::Corridor => r##"fill="#0969da" fill-opacity="0.10" stroke="#0969da" stroke-width="1""##,
         };
         c.polygon(&r.vertices, style);
     }

@@ -199,14 +199,15 @@ impl FormationModel {
         if arms.len() != n {
             return Err(FormationError::CountMismatch { what: "per-robot [q1, q2, q3]", expected: n, got: arms.len() });
         }
-        for (k, v) in pose.iter().enumerate() {
+        // (the field name is formatted only for the error: this runs per edge sample)
+        for (k, v) in pose.iter().enumerate().filter(|(_, v)| !v.is_finite()) {
             config::finite(&format!("pose[{k}]"), *v)?;
         }
         let mut x = vec![0.0; FormationLayout::new(n).len()];
         x[..3].copy_from_slice(&pose);
         let l = FormationLayout::new(n);
         for (i, (g, q)) in self.team.object.grasps.iter().zip(arms).enumerate() {
-            for (k, v) in q.iter().enumerate() {
+            for (k, v) in q.iter().enumerate().filter(|(_, v)| !v.is_finite()) {
                 config::finite(&format!("arms[{i}][{k}]"), *v)?;
             }
             let r = rot(pose[2], g.point);

@@ -23,6 +23,39 @@ use crate::sqp::{NlpProblem, PatternEntry};
 /// 1/rad^2): small against the path cost, whose Hessian is 4 I on the object centre.
 pub const REGULARISATION_WEIGHT: f64 = 1e-3;
 
+/// The straight-arm joints `[q1, q2, q3]` per robot that the regulariser pulls towards:
+/// `q1 = 0` and `q3 = 0` (clamped into the admissible box), `q2` mid reach.
+pub fn nominal_joints(model: &FormationModel) -> Vec<[f64; 3]> {
+    model
+        .admissible_boxes()
+        .iter()
+        .map(|b| {
+            [
+                b.q1.lower.max(0.0f64.min(b.q1.upper)),
+                0.5 * (b.q2.lower + b.q2.upper),
+                b.q3.lower.max(0.0f64.min(b.q3.upper)),
+            ]
+        })
+        .collect()
+}
+
+/// Radius of the smallest disc about the object centre that holds every circle (object,
+/// bases, arms) of the formation `x`, plus `clearance` (m).
+pub fn disc_radius(
+    model: &FormationModel,
+    x: &[f64],
+    clearance: f64,
+) -> Result<f64, crate::formation::FormationError> {
+    let o = model.object_circle(x)?;
+    let mut r = o.radius;
+    for i in 0..model.n_robots() {
+        for c in [model.base_circle(x, i)?, model.arm_circle(x, i)?] {
+            r = r.max((c.centre[0] - o.centre[0]).hypot(c.centre[1] - o.centre[1]) + c.radius);
+        }
+    }
+    Ok(r + clearance)
+}
+
 /// The formation pose optimization of one convex polygon (an intersection of two regions,
 /// or a region around the start or goal).
 pub struct FormationPoseProblem<'a> {
@@ -55,11 +88,7 @@ impl<'a> FormationPoseProblem<'a> {
         fixed_object: Option<[f64; 3]>,
         fixed_heading: Option<f64>,
     ) -> Self {
-        let nominal_joints = model
-            .admissible_boxes()
-            .iter()
-            .map(|b| [b.q1.lower.max(0.0f64.min(b.q1.upper)), 0.5 * (b.q2.lower + b.q2.upper), b.q3.lower.max(0.0f64.min(b.q3.upper))])
-            .collect();
+        let nominal_joints = nominal_joints(model);
         let grasp_pattern_len = model.grasp_constraints().hessian_pattern().len();
         Self {
             model,
@@ -139,10 +168,15 @@ impl NlpProblem for FormationPoseProblem<'_> {
     fn objective(&self, x: &[f64]) -> f64 {
         let l = self.model.layout();
         let p = [x[l.px()], x[l.py()]];
-        let mut f = (p[0] - self.goal[0]).powi(2) + (p[1] - self.goal[1]).powi(2) + (p[0] - self.start[0]).powi(2) + (p[1] - self.start[1]).powi(2);
+        let mut f = (p[0] - self.goal[0]).powi(2)
+            + (p[1] - self.goal[1]).powi(2)
+            + (p[0] - self.start[0]).powi(2)
+            + (p[1] - self.start[1]).powi(2);
         let mut reg = (x[l.psi()] - self.psi_ref).powi(2);
         for (i, q) in self.nominal_joints.iter().enumerate() {
-            reg += (x[l.q1(i)] - q[0]).powi(2) + (x[l.q2(i)] - q[1]).powi(2) + (x[l.q3(i)] - q[2]).powi(2);
+            reg += (x[l.q1(i)] - q[0]).powi(2)
+                + (x[l.q2(i)] - q[1]).powi(2)
+                + (x[l.q3(i)] - q[2]).powi(2);
         }
         f += REGULARISATION_WEIGHT * reg;
         f
@@ -171,7 +205,8 @@ impl NlpProblem for FormationPoseProblem<'_> {
         for (k, face) in self.faces.iter().enumerate() {
             for b in 0..m {
                 let (cx, cy, clearance) = self.body(b);
-                h[k * m + b] = face.normal[0] * x[cx] + face.normal[1] * x[cy] - (face.offset - clearance);
+                h[k * m + b] =
+                    face.normal[0] * x[cx] + face.normal[1] * x[cy] - (face.offset - clearance);
             }
         }
     }
@@ -181,7 +216,10 @@ impl NlpProblem for FormationPoseProblem<'_> {
     }
 
     fn equality_jacobian_values(&self, x: &[f64], values: &mut [f64]) {
-        let _ = self.model.grasp_constraints().jacobian_values_into(x, values);
+        let _ = self
+            .model
+            .grasp_constraints()
+            .jacobian_values_into(x, values);
     }
 
     fn inequality_jacobian_pattern(&self) -> Vec<PatternEntry> {
@@ -233,9 +271,19 @@ impl NlpProblem for FormationPoseProblem<'_> {
 
     fn residual_jacobian_pattern(&self) -> Vec<PatternEntry> {
         let l = self.model.layout();
-        let mut p = vec![(0, l.px()), (1, l.py()), (2, l.px()), (3, l.py()), (4, l.psi())];
+        let mut p = vec![
+            (0, l.px()),
+            (1, l.py()),
+            (2, l.px()),
+            (3, l.py()),
+            (4, l.psi()),
+        ];
         for i in 0..self.n() {
-            p.extend([(5 + 3 * i, l.q1(i)), (6 + 3 * i, l.q2(i)), (7 + 3 * i, l.q3(i))]);
+            p.extend([
+                (5 + 3 * i, l.q1(i)),
+                (6 + 3 * i, l.q2(i)),
+                (7 + 3 * i, l.q3(i)),
+            ]);
         }
         p
     }
@@ -256,7 +304,14 @@ impl NlpProblem for FormationPoseProblem<'_> {
         p
     }
 
-    fn hessian_values(&self, x: &[f64], obj_factor: f64, lambda: &[f64], _mu: &[f64], values: &mut [f64]) {
+    fn hessian_values(
+        &self,
+        x: &[f64],
+        obj_factor: f64,
+        lambda: &[f64],
+        _mu: &[f64],
+        values: &mut [f64],
+    ) {
         let head = 3 + 3 * self.n();
         values[0] = 4.0 * obj_factor;
         values[1] = 4.0 * obj_factor;
@@ -264,6 +319,9 @@ impl NlpProblem for FormationPoseProblem<'_> {
             *v = 2.0 * REGULARISATION_WEIGHT * obj_factor;
         }
         let tail = &mut values[head..head + self.grasp_pattern_len];
-        let _ = self.model.grasp_constraints().hessian_values_into(x, lambda, tail);
+        let _ = self
+            .model
+            .grasp_constraints()
+            .hessian_values_into(x, lambda, tail);
     }
 }

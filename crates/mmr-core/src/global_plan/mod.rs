@@ -15,6 +15,7 @@ pub mod formation_pose;
 
 use crate::formation::{FormationError, FormationModel};
 use crate::geometry::{clip_by_half_plane, HalfPlane, Point2};
+use crate::regions::route::DiscRoute;
 use crate::regions::{FreeRegion, FreeRegions, SeedKind};
 use crate::scenario::Scenario;
 use crate::sqp::{HessianMode, QpSettings, SqpError, SqpSettings, SqpSolver, SqpStatus};
@@ -63,7 +64,29 @@ pub enum PlanError {
         reason: String,
         /// Every intersection that was dropped, with its reason.
         dropped: Vec<DroppedIntersection>,
+        /// Proof that no formation passes, where there is one: every route is narrower
+        /// than the formation's smallest width. `None`: the planner found no path within
+        /// its model, but one may exist.
+        certificate: Option<NoPathCertificate>,
     },
+}
+
+/// Why no formation of the team can pass from the start to the goal: every continuous
+/// route between the two object centres comes within `gap_half_width_upper_m` of an
+/// obstacle or the bounds (the widest route's bound,
+/// [`DiscRoute::bottleneck_upper_m`](crate::regions::route::DiscRoute::bottleneck_upper_m)),
+/// so no set wider than twice that passes, and the formation is at least
+/// `formation_width_m` wide in every direction at every admissible configuration
+/// ([`minimum_formation_width`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct NoPathCertificate {
+    /// Upper bound on the half width of the widest route (m).
+    pub gap_half_width_upper_m: f64,
+    /// Where the widest route is narrowest (m).
+    pub at: Point2,
+    /// Lower bound on the formation's width in its narrowest direction, `d_safe` included
+    /// (m).
+    pub formation_width_m: f64,
 }
 
 /// A node of the graph: a feasible formation.
@@ -164,7 +187,11 @@ struct Planner<'a> {
 
 /// Base offsets `r_i + q2 [cos(gamma_i - q3), sin(gamma_i - q3)]` over a `q2 x q3` grid of
 /// each robot's admissible box, and the grid spacing (m).
-fn reach_grid(model: &FormationModel, q2_points: usize, q3_points: usize) -> (Vec<Vec<Point2>>, f64) {
+fn reach_grid(
+    model: &FormationModel,
+    q2_points: usize,
+    q3_points: usize,
+) -> (Vec<Vec<Point2>>, f64) {
     let mut spacing: f64 = 0.0;
     let grids = model
         .config()
@@ -177,12 +204,14 @@ fn reach_grid(model: &FormationModel, q2_points: usize, q3_points: usize) -> (Ve
             for a in 0..q2_points {
                 let q2 = b.q2.lower + (b.q2.upper - b.q2.lower) * a as f64 / (q2_points - 1) as f64;
                 for c in 0..q3_points {
-                    let q3 = b.q3.lower + (b.q3.upper - b.q3.lower) * c as f64 / (q3_points - 1) as f64;
+                    let q3 =
+                        b.q3.lower + (b.q3.upper - b.q3.lower) * c as f64 / (q3_points - 1) as f64;
                     let ang = g.angle - q3;
                     pts.push([g.point[0] + q2 * ang.cos(), g.point[1] + q2 * ang.sin()]);
                 }
             }
-            let step = ((b.q2.upper - b.q2.lower) / (q2_points - 1) as f64).max(b.q2.upper * (b.q3.upper - b.q3.lower) / (q3_points - 1) as f64);
+            let step = ((b.q2.upper - b.q2.lower) / (q2_points - 1) as f64)
+                .max(b.q2.upper * (b.q3.upper - b.q3.lower) / (q3_points - 1) as f64);
             spacing = spacing.max(step);
             pts
         })
@@ -197,14 +226,21 @@ impl Planner<'_> {
     /// converges. Nodes of neighbouring intersections then share headings, and an edge
     /// between two of them translates the formation without rotating it, which is what
     /// fits through a narrow region. `Err` carries the reasons when none converged.
-    fn optimise(&self, faces: Vec<HalfPlane>, centre: Point2, fixed: Option<[f64; 3]>) -> OptimiseOutcome {
+    fn optimise(
+        &self,
+        faces: Vec<HalfPlane>,
+        centre: Point2,
+        fixed: Option<[f64; 3]>,
+    ) -> OptimiseOutcome {
         let s = self.scenario.task.start;
         let g = self.scenario.task.goal;
         let n = self.model.n_robots();
         let sector = std::f64::consts::TAU / n.max(1) as f64;
         let headings: Vec<f64> = match fixed {
             Some(pose) => vec![pose[2]],
-            None => (0..HEADINGS_PER_INTERSECTION).map(|k| s[2] + sector * k as f64 / HEADINGS_PER_INTERSECTION as f64).collect(),
+            None => (0..HEADINGS_PER_INTERSECTION)
+                .map(|k| s[2] + sector * k as f64 / HEADINGS_PER_INTERSECTION as f64)
+                .collect(),
         };
         let l = self.model.layout();
         let mut found: Vec<(Vec<f64>, usize)> = Vec::new();
@@ -216,9 +252,20 @@ impl Planner<'_> {
                 continue;
             }
             let heading = if fixed.is_none() { Some(psi) } else { None };
-            let problem = FormationPoseProblem::new(&self.model, faces.clone(), [s[0], s[1]], [g[0], g[1]], psi, self.scenario.planner.d_safe_m, fixed, heading);
+            let problem = FormationPoseProblem::new(
+                &self.model,
+                faces.clone(),
+                [s[0], s[1]],
+                [g[0], g[1]],
+                psi,
+                self.scenario.planner.d_safe_m,
+                fixed,
+                heading,
+            );
             let pose = fixed.unwrap_or([centre[0], centre[1], psi]);
-            let x0 = self.model.formation_from_object_pose(pose, problem.nominal_joints())?;
+            let x0 = self
+                .model
+                .formation_from_object_pose(pose, problem.nominal_joints())?;
             // One solver (and Clarabel workspace) per polygon: the headings change only
             // bounds and data, not the pattern.
             let solver = match &mut solver {
@@ -229,18 +276,30 @@ impl Planner<'_> {
             // A formation is a valid node once it is feasible; optimality only shortens the
             // path. So an iterate that stopped short of the KKT tolerances (iteration cap, no
             // merit decrease) with every constraint and joint limit met is kept too.
-            let feasible_stop = matches!(result.status, SqpStatus::MaxIterations | SqpStatus::LineSearchFailed | SqpStatus::StepTooSmall)
-                && result.residuals.feasibility <= self.settings.tol_feasibility
+            let feasible_stop = matches!(
+                result.status,
+                SqpStatus::MaxIterations | SqpStatus::LineSearchFailed | SqpStatus::StepTooSmall
+            ) && result.residuals.feasibility <= self.settings.tol_feasibility
                 && self.model.check_joint_limits(&result.x, 1e-9).is_ok();
             if result.status == SqpStatus::Converged || feasible_stop {
-                if !found.iter().any(|(x, _)| (x[l.psi()] - result.x[l.psi()]).abs() < DISTINCT_HEADING_RAD) {
+                if !found
+                    .iter()
+                    .any(|(x, _)| (x[l.psi()] - result.x[l.psi()]).abs() < DISTINCT_HEADING_RAD)
+                {
                     found.push((result.x, result.iterations));
                 }
             } else {
-                reasons.push(format!("heading {psi:.3} rad: {:?} after {} iterations (violation {:.2e} m)", result.status, result.iterations, result.residuals.feasibility));
+                reasons.push(format!(
+                    "heading {psi:.3} rad: {:?} after {} iterations (violation {:.2e} m)",
+                    result.status, result.iterations, result.residuals.feasibility
+                ));
             }
         }
-        Ok(if found.is_empty() { Err(reasons.join("; ")) } else { Ok(found) })
+        Ok(if found.is_empty() {
+            Err(reasons.join("; "))
+        } else {
+            Ok(found)
+        })
     }
 
     /// A necessary condition for a formation of heading `psi` to fit in `faces`: with each
@@ -255,49 +314,74 @@ impl Planner<'_> {
             .iter()
             .map(|f| {
                 // In the object frame the face normal is R(psi)^T a.
-                let a = [cs * f.normal[0] + sn * f.normal[1], -sn * f.normal[0] + cs * f.normal[1]];
+                let a = [
+                    cs * f.normal[0] + sn * f.normal[1],
+                    -sn * f.normal[0] + cs * f.normal[1],
+                ];
                 let mut offset = f.offset - (self.model.r_obj() + d);
                 for pts in &self.reach {
-                    let least = pts.iter().map(|o| a[0] * o[0] + a[1] * o[1]).fold(f64::INFINITY, f64::min) - self.reach_spacing;
+                    let least = pts
+                        .iter()
+                        .map(|o| a[0] * o[0] + a[1] * o[1])
+                        .fold(f64::INFINITY, f64::min)
+                        - self.reach_spacing;
                     offset = offset.min(f.offset - (self.model.r_base() + d) - least);
                 }
-                HalfPlane { normal: f.normal, offset }
+                HalfPlane {
+                    normal: f.normal,
+                    offset,
+                }
             })
             .collect();
         let b = self.scenario.world.bounds;
         let pad = 1.0 + (b[2] - b[0]).max(b[3] - b[1]);
-        crate::geometry::vertices_of(&shrink, [b[0] - pad, b[1] - pad, b[2] + pad, b[3] + pad]).len() >= 3
+        crate::geometry::vertices_of(&shrink, [b[0] - pad, b[1] - pad, b[2] + pad, b[3] + pad])
+            .len()
+            >= 3
     }
 
     /// Regions that contain every circle of the formation `x` with `d_safe`.
     fn member_of(&self, x: &[f64]) -> Vec<usize> {
-        (0..self.regions.len()).filter(|&k| self.inside(x, &self.regions[k])).collect()
+        (0..self.regions.len())
+            .filter(|&k| self.inside(x, &self.regions[k]))
+            .collect()
     }
 
     fn inside(&self, x: &[f64], region: &FreeRegion) -> bool {
         let l = self.model.layout();
         let d = self.scenario.planner.d_safe_m;
-        let mut ok = region.clearance([x[l.px()], x[l.py()]]) >= self.model.r_obj() + d - CLEARANCE_TOLERANCE_M;
+        let mut ok = region.clearance([x[l.px()], x[l.py()]])
+            >= self.model.r_obj() + d - CLEARANCE_TOLERANCE_M;
         for i in 0..self.model.n_robots() {
-            ok &= region.clearance([x[l.x(i)], x[l.y(i)]]) >= self.model.r_base() + d - CLEARANCE_TOLERANCE_M;
+            ok &= region.clearance([x[l.x(i)], x[l.y(i)]])
+                >= self.model.r_base() + d - CLEARANCE_TOLERANCE_M;
         }
         ok
     }
 
     /// The grasp-consistent interpolation of an edge stays inside `region` (see module docs).
-    fn edge_stays_inside(&self, a: &[f64], b: &[f64], region: &FreeRegion) -> Result<bool, PlanError> {
+    fn edge_stays_inside(
+        &self,
+        a: &[f64],
+        b: &[f64],
+        region: &FreeRegion,
+    ) -> Result<bool, PlanError> {
         let l = self.model.layout();
         let n = self.model.n_robots();
         let dist = (b[l.px()] - a[l.px()]).hypot(b[l.py()] - a[l.py()]);
         let samples = ((dist / EDGE_SAMPLE_SPACING_M).ceil() as usize).max(8);
         let mut arms = vec![[0.0; 3]; n];
-        for k in 0..=samples {
+        // coarse to fine (the samples in bit-reversed order): an edge that leaves the
+        // region is found out after a few samples, not after all those before the exit
+        for k in coarse_to_fine(samples + 1) {
             let t = k as f64 / samples as f64;
             let lerp = |c: usize| a[c] + t * (b[c] - a[c]);
             for (i, arm) in arms.iter_mut().enumerate() {
                 *arm = [lerp(l.q1(i)), lerp(l.q2(i)), lerp(l.q3(i))];
             }
-            let x = self.model.formation_from_object_pose([lerp(l.px()), lerp(l.py()), lerp(l.psi())], &arms)?;
+            let x = self
+                .model
+                .formation_from_object_pose([lerp(l.px()), lerp(l.py()), lerp(l.psi())], &arms)?;
             if !self.inside(&x, region) {
                 return Ok(false);
             }
@@ -307,17 +391,85 @@ impl Planner<'_> {
 
     fn node(&self, x: Vec<f64>, regions: Vec<usize>, sqp_iterations: usize) -> PlanNode {
         let l = self.model.layout();
-        let robots = (0..self.model.n_robots()).filter_map(|i| l.robot_states(&x, i)).collect();
+        let robots = (0..self.model.n_robots())
+            .filter_map(|i| l.robot_states(&x, i))
+            .collect();
         let member_of = self.member_of(&x);
-        PlanNode { object: [x[l.px()], x[l.py()], x[l.psi()]], robots, regions, member_of, sqp_iterations }
+        PlanNode {
+            object: [x[l.px()], x[l.py()], x[l.psi()]],
+            robots,
+            regions,
+            member_of,
+            sqp_iterations,
+        }
+    }
+
+    /// The nodes of the second pass along the formation's disc route: the formation at
+    /// nominal arms and the start heading at the route point before every place where it
+    /// leaves the current polygon for one that holds it at both points, and at the goal
+    /// position (from where the goal node turns it in place). Where the route's regions
+    /// hold the disc of `required_clearance_m` about every point ([`crate::regions`]'s
+    /// corridor step), each of these nodes fits both its polygons, and consecutive ones
+    /// differ by a translation inside one convex polygon: an edge by convexity.
+    fn route_nodes(&self, route: &DiscRoute) -> Result<Vec<PlanNode>, PlanError> {
+        let psi = self.scenario.task.start[2];
+        let arms = formation_pose::nominal_joints(&self.model);
+        let formations: Vec<Vec<f64>> = route
+            .points
+            .iter()
+            .map(|p| {
+                self.model
+                    .formation_from_object_pose([p[0], p[1], psi], &arms)
+            })
+            .collect::<Result<_, _>>()?;
+        let holding = |x: &[f64]| -> Vec<usize> {
+            (0..self.regions.len())
+                .filter(|&k| self.inside(x, &self.regions[k]))
+                .collect()
+        };
+        let mut out = Vec::new();
+        let Some(first) = formations.first() else {
+            return Ok(out);
+        };
+        let mut current = holding(first).first().copied();
+        for k in 1..formations.len() {
+            let here = holding(&formations[k]);
+            if current.is_some_and(|c| here.contains(&c)) {
+                continue;
+            }
+            let before = holding(&formations[k - 1]);
+            let next = here
+                .iter()
+                .copied()
+                .find(|j| before.contains(j))
+                .or(here.first().copied());
+            out.push(self.node(
+                formations[k - 1].clone(),
+                current.into_iter().chain(next).collect(),
+                0,
+            ));
+            current = next;
+        }
+        if let Some(last) = formations.last() {
+            out.push(self.node(last.clone(), current.into_iter().collect(), 0));
+        }
+        Ok(out)
     }
 
     fn endpoint(&self, which: &'static str, pose: [f64; 3]) -> Result<PlanNode, PlanError> {
         let mut reasons = Vec::new();
-        let candidates: Vec<usize> =
-            (0..self.regions.len()).filter(|&k| self.regions[k].clearance([pose[0], pose[1]]) >= self.model.r_obj() + self.scenario.planner.d_safe_m).collect();
+        let candidates: Vec<usize> = (0..self.regions.len())
+            .filter(|&k| {
+                self.regions[k].clearance([pose[0], pose[1]])
+                    >= self.model.r_obj() + self.scenario.planner.d_safe_m
+            })
+            .collect();
         if candidates.is_empty() {
-            return Err(PlanError::EndpointInfeasible { which, pose, reason: "no free region holds the object circle there with d_safe".into() });
+            return Err(PlanError::EndpointInfeasible {
+                which,
+                pose,
+                reason: "no free region holds the object circle there with d_safe".into(),
+            });
         }
         for k in candidates {
             let faces: Vec<HalfPlane> = self.regions[k].half_planes().collect();
@@ -329,7 +481,11 @@ impl Planner<'_> {
                 Err(r) => reasons.push(format!("region {k}: {r}")),
             }
         }
-        Err(PlanError::EndpointInfeasible { which, pose, reason: reasons.join(" | ") })
+        Err(PlanError::EndpointInfeasible {
+            which,
+            pose,
+            reason: reasons.join(" | "),
+        })
     }
 }
 
@@ -348,24 +504,44 @@ pub fn plan(scenario: &Scenario, free: &FreeRegions) -> Result<GlobalPlan, PlanE
         tol_stationarity: 1e-7,
         tol_feasibility: 1e-9,
         tol_complementarity: 1e-7,
-        hessian: HessianMode::GaussNewton { constraint_curvature: false },
+        hessian: HessianMode::GaussNewton {
+            constraint_curvature: false,
+        },
         // A modest penalty cap: a polygon too small for the formation is then proven
         // locally infeasible in a few elastic QPs instead of a long penalty escalation.
         penalty_max: 1e4,
-        qp: QpSettings { iterative_refinement_enable: false, ..QpSettings::default() },
+        qp: QpSettings {
+            iterative_refinement_enable: false,
+            ..QpSettings::default()
+        },
         ..SqpSettings::default()
     };
     let (reach, reach_spacing) = reach_grid(&model, 9, 17);
-    let planner = Planner { scenario, regions: &free.regions, model, settings, reach, reach_spacing };
+    let planner = Planner {
+        scenario,
+        regions: &free.regions,
+        model,
+        settings,
+        reach,
+        reach_spacing,
+    };
 
     let min_formation_width = minimum_formation_width(&planner.model, scenario.planner.d_safe_m);
-    let mut nodes = vec![planner.endpoint("start", scenario.task.start)?, planner.endpoint("goal", scenario.task.goal)?];
+    let mut nodes = vec![
+        planner.endpoint("start", scenario.task.start)?,
+        planner.endpoint("goal", scenario.task.goal)?,
+    ];
     let mut dropped = Vec::new();
     let mut intersections = 0;
     let r = &free.regions;
     let mut jobs: Vec<([usize; 2], Vec<HalfPlane>, Point2)> = Vec::new();
-    for i in 0..r.len() {
-        for j in (i + 1)..r.len() {
+    // The corridor regions serve the second pass only (below): where the first finds a
+    // path they would add intersections and edges for nothing.
+    let first_pass: Vec<usize> = (0..r.len())
+        .filter(|&k| r[k].kind != SeedKind::Corridor)
+        .collect();
+    for (a, &i) in first_pass.iter().enumerate() {
+        for &j in &first_pass[a + 1..] {
             let poly = intersection_vertices(&r[i], &r[j]);
             if poly.is_empty() {
                 continue;
@@ -373,7 +549,16 @@ pub fn plan(scenario: &Scenario, free: &FreeRegions) -> Result<GlobalPlan, PlanE
             intersections += 1;
             // Only the faces that carry an edge of the intersection constrain a formation
             // inside it; the others are redundant rows of every QP.
-            let faces: Vec<HalfPlane> = r[i].half_planes().chain(r[j].half_planes()).filter(|h| poly.iter().filter(|&&v| h.violation(v).abs() <= 1e-9).count() >= 2).collect();
+            let faces: Vec<HalfPlane> = r[i]
+                .half_planes()
+                .chain(r[j].half_planes())
+                .filter(|h| {
+                    poly.iter()
+                        .filter(|&&v| h.violation(v).abs() <= 1e-9)
+                        .count()
+                        >= 2
+                })
+                .collect();
             let needed = planner.model.r_obj() + scenario.planner.d_safe_m;
             let (_, inradius) = chebyshev_centre(&poly);
             if inradius < needed {
@@ -393,7 +578,9 @@ pub fn plan(scenario: &Scenario, free: &FreeRegions) -> Result<GlobalPlan, PlanE
             }
             let centre = {
                 let k = poly.len() as f64;
-                let (sx, sy) = poly.iter().fold((0.0, 0.0), |(a, b), v| (a + v[0], b + v[1]));
+                let (sx, sy) = poly
+                    .iter()
+                    .fold((0.0, 0.0), |(a, b), v| (a + v[0], b + v[1]));
                 [sx / k, sy / k]
             };
             jobs.push(([i, j], faces, centre));
@@ -401,14 +588,24 @@ pub fn plan(scenario: &Scenario, free: &FreeRegions) -> Result<GlobalPlan, PlanE
     }
     // The optimizations are independent: spread them over the available cores (scoped
     // threads, results gathered in job order so the plan is deterministic).
-    let workers = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1).clamp(1, jobs.len().max(1));
+    let workers = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1)
+        .clamp(1, jobs.len().max(1));
     let mut outcomes: Vec<Option<OptimiseOutcome>> = (0..jobs.len()).map(|_| None).collect();
     std::thread::scope(|scope| {
         let planner = &planner;
         let handles: Vec<_> = (0..workers)
             .map(|w| {
-                let mine: Vec<(usize, &([usize; 2], Vec<HalfPlane>, Point2))> = jobs.iter().enumerate().skip(w).step_by(workers).collect();
-                scope.spawn(move || mine.into_iter().map(|(k, (_, faces, centre))| (k, planner.optimise(faces.clone(), *centre, None))).collect::<Vec<_>>())
+                let mine: Vec<(usize, &([usize; 2], Vec<HalfPlane>, Point2))> =
+                    jobs.iter().enumerate().skip(w).step_by(workers).collect();
+                scope.spawn(move || {
+                    mine.into_iter()
+                        .map(|(k, (_, faces, centre))| {
+                            (k, planner.optimise(faces.clone(), *centre, None))
+                        })
+                        .collect::<Vec<_>>()
+                })
             })
             .collect();
         for h in handles {
@@ -421,38 +618,136 @@ pub fn plan(scenario: &Scenario, free: &FreeRegions) -> Result<GlobalPlan, PlanE
     });
     for ((pair, _, _), outcome) in jobs.iter().zip(outcomes) {
         let Some(outcome) = outcome else {
-            dropped.push(DroppedIntersection { regions: *pair, reason: "its optimization thread failed".into() });
+            dropped.push(DroppedIntersection {
+                regions: *pair,
+                reason: "its optimization thread failed".into(),
+            });
             continue;
         };
         match outcome? {
-            Ok(found) => nodes.extend(found.into_iter().map(|(x, it)| planner.node(x, pair.to_vec(), it))),
-            Err(reason) => dropped.push(DroppedIntersection { regions: *pair, reason: format!("no formation fits: {reason}") }),
+            Ok(found) => nodes.extend(
+                found
+                    .into_iter()
+                    .map(|(x, it)| planner.node(x, pair.to_vec(), it)),
+            ),
+            Err(reason) => dropped.push(DroppedIntersection {
+                regions: *pair,
+                reason: format!("no formation fits: {reason}"),
+            }),
         }
     }
     let formations_s = started.elapsed().as_secs_f64();
 
     // Graph: an edge where two nodes share a region and the edge check passes there.
     let graph_started = Instant::now();
-    let configs: Vec<Vec<f64>> = nodes.iter().map(PlanNode::configuration).collect();
+    for node in &mut nodes {
+        node.member_of.retain(|&k| r[k].kind != SeedKind::Corridor);
+    }
+    let mut adjacency: Vec<Vec<(usize, f64, usize)>> = Vec::new();
+    connect(&planner, &nodes, &mut adjacency, r);
+    let mut search = dijkstra(&adjacency, 0, 1);
+    if search.is_none() && !free.route.points.is_empty() {
+        // Second pass: the formation's disc route. Nodes along it at nominal arms and the
+        // start heading, one where the route leaves a polygon for the next, every one
+        // inside both polygons by the route's construction (see `route_nodes`), joined to
+        // each other by translations inside one convex polygon.
+        for node in &mut nodes {
+            node.member_of = planner.member_of(&node.configuration());
+        }
+        nodes.extend(planner.route_nodes(&free.route)?);
+        connect(&planner, &nodes, &mut adjacency, r);
+        search = dijkstra(&adjacency, 0, 1);
+    }
+    let graph_s = graph_started.elapsed().as_secs_f64();
+    let Some((path, path_regions, path_length_m)) = search else {
+        let certificate = no_path_certificate(&free.route, min_formation_width);
+        let mut reason = no_path_reason(free, &nodes, &adjacency, &dropped);
+        if let Some(c) = &certificate {
+            reason = format!(
+                "every route from the start to the goal passes within {:.3} m of an obstacle or the bounds (near [{:.2}, {:.2}]), and the formation is at least {:.3} m wide in every direction; {reason}",
+                c.gap_half_width_upper_m, c.at[0], c.at[1], c.formation_width_m
+            );
+        }
+        return Err(PlanError::NoPath {
+            reason,
+            dropped,
+            certificate,
+        });
+    };
+    let object_radius_m = planner.model.r_obj();
+    Ok(GlobalPlan {
+        nodes,
+        path,
+        path_regions,
+        path_length_m,
+        dropped,
+        intersections,
+        object_radius_m,
+        timings: PlanTimings {
+            formations_s,
+            graph_s,
+        },
+    })
+}
+
+/// The indices `0..count` in coarse-to-fine order: both ends, then the points of ever
+/// finer dyadic subdivisions (each index once).
+fn coarse_to_fine(count: usize) -> impl Iterator<Item = usize> {
+    let last = count.saturating_sub(1);
+    let bits = usize::BITS - last.max(1).leading_zeros();
+    let span = 1usize << bits;
+    let ends = if count > 1 { vec![0, last] } else { vec![0] };
+    ends.into_iter()
+        .chain(
+            (1..span)
+                .map(move |k| k.reverse_bits() >> (usize::BITS - bits))
+                .map(move |k| (k * last) / span)
+                .filter(move |&k| k != 0 && k != last),
+        )
+        .scan(vec![false; count], |seen, k| {
+            Some((!std::mem::replace(&mut seen[k], true)).then_some(k))
+        })
+        .flatten()
+}
+
+/// Adds to `adjacency` every edge of a node not yet in it: an edge where two nodes share a
+/// region and the edge check passes there (nodes already in `adjacency` keep theirs).
+fn connect(
+    planner: &Planner<'_>,
+    nodes: &[PlanNode],
+    adjacency: &mut Vec<Vec<(usize, f64, usize)>>,
+    r: &[FreeRegion],
+) {
+    let old = adjacency.len();
     let m = nodes.len();
-    let mut adjacency: Vec<Vec<(usize, f64, usize)>> = vec![Vec::new(); m];
-    for u in 0..m {
-        for v in (u + 1)..m {
-            let shared = nodes[u].member_of.iter().copied().find(|k| nodes[v].member_of.contains(k) && planner.edge_stays_inside(&configs[u], &configs[v], &r[*k]).unwrap_or(false));
+    adjacency.resize(m, Vec::new());
+    let configs: Vec<Vec<f64>> = nodes.iter().map(PlanNode::configuration).collect();
+    for v in old..m {
+        for u in 0..v {
+            let shared = nodes[u].member_of.iter().copied().find(|k| {
+                nodes[v].member_of.contains(k)
+                    && planner
+                        .edge_stays_inside(&configs[u], &configs[v], &r[*k])
+                        .unwrap_or(false)
+            });
             if let Some(k) = shared {
-                let w = (nodes[u].object[0] - nodes[v].object[0]).hypot(nodes[u].object[1] - nodes[v].object[1]);
+                let w = (nodes[u].object[0] - nodes[v].object[0])
+                    .hypot(nodes[u].object[1] - nodes[v].object[1]);
                 adjacency[u].push((v, w, k));
                 adjacency[v].push((u, w, k));
             }
         }
     }
-    let search = dijkstra(&adjacency, 0, 1);
-    let graph_s = graph_started.elapsed().as_secs_f64();
-    let Some((path, path_regions, path_length_m)) = search else {
-        return Err(PlanError::NoPath { reason: no_path_reason(free, &nodes, &adjacency, &dropped), dropped });
-    };
-    let object_radius_m = planner.model.r_obj();
-    Ok(GlobalPlan { nodes, path, path_regions, path_length_m, dropped, intersections, object_radius_m, timings: PlanTimings { formations_s, graph_s } })
+}
+
+/// The certificate of [`PlanError::NoPath`], where the widest route is narrower than the
+/// formation's smallest width.
+fn no_path_certificate(route: &DiscRoute, formation_width_m: f64) -> Option<NoPathCertificate> {
+    (2.0 * route.bottleneck_upper_m < formation_width_m).then_some(NoPathCertificate {
+        gap_half_width_upper_m: route.bottleneck_upper_m,
+        at: route.bottleneck_point,
+        formation_width_m,
+    })
 }
 
 /// Width of a convex polygon (counter-clockwise vertices): the smallest distance between
@@ -464,7 +759,9 @@ pub fn minimum_width(poly: &[Point2]) -> f64 {
             let (a, b) = (poly[k], poly[(k + 1) % n]);
             let e = [b[0] - a[0], b[1] - a[1]];
             let len = e[0].hypot(e[1]).max(1e-300);
-            poly.iter().map(|v| crate::geometry::cross(e, [v[0] - a[0], v[1] - a[1]]) / len).fold(0.0, f64::max)
+            poly.iter()
+                .map(|v| crate::geometry::cross(e, [v[0] - a[0], v[1] - a[1]]) / len)
+                .fold(0.0, f64::max)
         })
         .fold(f64::INFINITY, f64::min)
 }
@@ -490,10 +787,12 @@ pub fn minimum_formation_width(model: &FormationModel, d_safe: f64) -> f64 {
         let mut hi = r_obj;
         let mut lo = -r_obj;
         for pts in &offsets {
-            let (mn, mx) = pts.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(mn, mx), p| {
-                let d = u[0] * p[0] + u[1] * p[1];
-                (mn.min(d), mx.max(d))
-            });
+            let (mn, mx) = pts
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(mn, mx), p| {
+                    let d = u[0] * p[0] + u[1] * p[1];
+                    (mn.min(d), mx.max(d))
+                });
             hi = hi.max(mn + r_base);
             lo = lo.min(mx - r_base);
         }
@@ -515,7 +814,12 @@ pub fn chebyshev_centre(poly: &[Point2]) -> (Point2, f64) {
             HalfPlane::new(normal, normal[0] * a[0] + normal[1] * a[1])
         })
         .collect();
-    let depth = |p: Point2| lines.iter().map(|h| -h.violation(p)).fold(f64::INFINITY, f64::min);
+    let depth = |p: Point2| {
+        lines
+            .iter()
+            .map(|h| -h.violation(p))
+            .fold(f64::INFINITY, f64::min)
+    };
     let mut best = (poly[0], 0.0);
     let m = lines.len();
     for i in 0..m {
@@ -524,9 +828,12 @@ pub fn chebyshev_centre(poly: &[Point2]) -> (Point2, f64) {
                 // Solve a_l . x + r = b_l for l in {i, j, k}.
                 let rows = [lines[i], lines[j], lines[k]];
                 let det3 = |m: [[f64; 3]; 3]| {
-                    m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+                    m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+                        - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+                        + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
                 };
-                let a: [[f64; 3]; 3] = [0, 1, 2].map(|q| [rows[q].normal[0], rows[q].normal[1], 1.0]);
+                let a: [[f64; 3]; 3] =
+                    [0, 1, 2].map(|q| [rows[q].normal[0], rows[q].normal[1], 1.0]);
                 let d = det3(a);
                 if d.abs() < 1e-12 {
                     continue;
@@ -552,14 +859,20 @@ pub fn chebyshev_centre(poly: &[Point2]) -> (Point2, f64) {
 }
 
 /// Shortest path by Dijkstra: `(nodes, region of each edge, length)`.
-fn dijkstra(adjacency: &[Vec<(usize, f64, usize)>], from: usize, to: usize) -> Option<(Vec<usize>, Vec<usize>, f64)> {
+fn dijkstra(
+    adjacency: &[Vec<(usize, f64, usize)>],
+    from: usize,
+    to: usize,
+) -> Option<(Vec<usize>, Vec<usize>, f64)> {
     let m = adjacency.len();
     let mut dist = vec![f64::INFINITY; m];
     let mut prev: Vec<Option<(usize, usize)>> = vec![None; m];
     let mut done = vec![false; m];
     dist[from] = 0.0;
     loop {
-        let u = (0..m).filter(|&u| !done[u] && dist[u].is_finite()).min_by(|&a, &b| dist[a].total_cmp(&dist[b]))?;
+        let u = (0..m)
+            .filter(|&u| !done[u] && dist[u].is_finite())
+            .min_by(|&a, &b| dist[a].total_cmp(&dist[b]))?;
         if u == to {
             break;
         }
@@ -587,7 +900,12 @@ fn dijkstra(adjacency: &[Vec<(usize, f64, usize)>], from: usize, to: usize) -> O
 /// Names the narrow gaps (targeted regions) that got no node and would join the part of
 /// the graph reachable from the start to the part that reaches the goal: the doorway no
 /// formation fits through. Falls back to every node-less gap, then to a generic reason.
-fn no_path_reason(free: &FreeRegions, nodes: &[PlanNode], adjacency: &[Vec<(usize, f64, usize)>], dropped: &[DroppedIntersection]) -> String {
+fn no_path_reason(
+    free: &FreeRegions,
+    nodes: &[PlanNode],
+    adjacency: &[Vec<(usize, f64, usize)>],
+    dropped: &[DroppedIntersection],
+) -> String {
     let component = |from: usize| {
         let mut seen = vec![false; nodes.len()];
         let mut stack = vec![from];
@@ -597,18 +915,27 @@ fn no_path_reason(free: &FreeRegions, nodes: &[PlanNode], adjacency: &[Vec<(usiz
             }
             stack.extend(adjacency[u].iter().map(|e| e.0).filter(|&v| !seen[v]));
         }
-        let mut regions: Vec<usize> = (0..nodes.len()).filter(|&u| seen[u]).flat_map(|u| nodes[u].member_of.iter().copied()).collect();
+        let mut regions: Vec<usize> = (0..nodes.len())
+            .filter(|&u| seen[u])
+            .flat_map(|u| nodes[u].member_of.iter().copied())
+            .collect();
         regions.sort_unstable();
         regions.dedup();
         regions
     };
     let (from_start, to_goal) = (component(0), component(1));
-    let touches = |k: usize, set: &[usize]| set.iter().any(|&r| r == k || !intersection_vertices(&free.regions[k], &free.regions[r]).is_empty());
+    let touches = |k: usize, set: &[usize]| {
+        set.iter().any(|&r| {
+            r == k || !intersection_vertices(&free.regions[k], &free.regions[r]).is_empty()
+        })
+    };
     let mut blocking = Vec::new();
     let mut others = Vec::new();
     for seed in &free.targeted_seeds {
         let Some(k) = seed.region else { continue };
-        if free.regions[k].kind != SeedKind::Targeted || nodes.iter().skip(2).any(|n| n.regions.contains(&k)) {
+        if free.regions[k].kind != SeedKind::Targeted
+            || nodes.iter().skip(2).any(|n| n.regions.contains(&k))
+        {
             continue;
         }
         let tried = dropped.iter().filter(|d| d.regions.contains(&k)).count();
@@ -633,5 +960,32 @@ fn no_path_reason(free: &FreeRegions, nodes: &[PlanNode], adjacency: &[Vec<(usiz
         joined(others)
     } else {
         format!("the start and goal formations are not connected through the {} feasible intersection formations", nodes.len().saturating_sub(2))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::coarse_to_fine;
+
+    #[test]
+    fn coarse_to_fine_visits_every_sample_once_ends_first() {
+        for count in [1, 2, 3, 9, 17, 64, 65, 200] {
+            let order: Vec<usize> = coarse_to_fine(count).collect();
+            let mut sorted = order.clone();
+            sorted.sort_unstable();
+            assert_eq!(
+                sorted,
+                (0..count).collect::<Vec<_>>(),
+                "count {count}: {order:?}"
+            );
+            if count > 2 {
+                assert_eq!(&order[..2], &[0, count - 1]);
+                // the third sample is the middle one
+                assert!(
+                    (order[2] as f64 - (count - 1) as f64 / 2.0).abs() <= 1.0,
+                    "count {count}: {order:?}"
+                );
+            }
+        }
     }
 }

@@ -27,7 +27,9 @@
 use crate::geometry::{vertices_of, HalfPlane, Point2};
 use crate::scenario::IrisSettings;
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
 use serde::{Deserialize, Serialize};
 
 use super::RegionError;
@@ -44,7 +46,10 @@ pub struct Ellipse {
 impl Ellipse {
     /// A circle of `radius` metres around `center`.
     pub fn circle(center: Point2, radius: f64) -> Self {
-        Self { shape: [[radius, 0.0], [0.0, radius]], center }
+        Self {
+            shape: [[radius, 0.0], [0.0, radius]],
+            center,
+        }
     }
 
     /// `det C`.
@@ -64,19 +69,28 @@ impl Ellipse {
             return None;
         }
         let c = self.shape;
-        Some([[c[1][1] / det, -c[0][1] / det], [-c[1][0] / det, c[0][0] / det]])
+        Some([
+            [c[1][1] / det, -c[0][1] / det],
+            [-c[1][0] / det, c[0][0] / det],
+        ])
     }
 
     /// The point `C u + d`.
     pub fn map(&self, u: Point2) -> Point2 {
         let c = self.shape;
-        [c[0][0] * u[0] + c[0][1] * u[1] + self.center[0], c[1][0] * u[0] + c[1][1] * u[1] + self.center[1]]
+        [
+            c[0][0] * u[0] + c[0][1] * u[1] + self.center[0],
+            c[1][0] * u[0] + c[1][1] * u[1] + self.center[1],
+        ]
     }
 
     /// Support value `max_{x in E} a . x = |C a| + a . d`.
     pub fn support(&self, a: Point2) -> f64 {
         let c = self.shape;
-        let ca = [c[0][0] * a[0] + c[0][1] * a[1], c[1][0] * a[0] + c[1][1] * a[1]];
+        let ca = [
+            c[0][0] * a[0] + c[0][1] * a[1],
+            c[1][0] * a[0] + c[1][1] * a[1],
+        ];
         ca[0].hypot(ca[1]) + a[0] * self.center[0] + a[1] * self.center[1]
     }
 }
@@ -115,14 +129,34 @@ pub fn inflate(
     workspace: &mut IrisWorkspace,
 ) -> Result<Inflation, RegionError> {
     let bound_planes = [
-        HalfPlane { normal: [-1.0, 0.0], offset: -bounds[0] },
-        HalfPlane { normal: [0.0, -1.0], offset: -bounds[1] },
-        HalfPlane { normal: [1.0, 0.0], offset: bounds[2] },
-        HalfPlane { normal: [0.0, 1.0], offset: bounds[3] },
+        HalfPlane {
+            normal: [-1.0, 0.0],
+            offset: -bounds[0],
+        },
+        HalfPlane {
+            normal: [0.0, -1.0],
+            offset: -bounds[1],
+        },
+        HalfPlane {
+            normal: [1.0, 0.0],
+            offset: bounds[2],
+        },
+        HalfPlane {
+            normal: [0.0, 1.0],
+            offset: bounds[3],
+        },
     ];
-    let middle = [(seed[0][0] + seed[1][0]) / 2.0, (seed[0][1] + seed[1][1]) / 2.0];
-    let inside_bounds = |p: Point2| p[0] > bounds[0] && p[0] < bounds[2] && p[1] > bounds[1] && p[1] < bounds[3];
-    if !(inside_bounds(seed[0]) && inside_bounds(seed[1])) || obstacles.iter().any(|o| crate::geometry::convex_polygons_intersect(o, &seed)) {
+    let middle = [
+        (seed[0][0] + seed[1][0]) / 2.0,
+        (seed[0][1] + seed[1][1]) / 2.0,
+    ];
+    let inside_bounds =
+        |p: Point2| p[0] > bounds[0] && p[0] < bounds[2] && p[1] > bounds[1] && p[1] < bounds[3];
+    if !(inside_bounds(seed[0]) && inside_bounds(seed[1]))
+        || obstacles
+            .iter()
+            .any(|o| crate::geometry::convex_polygons_intersect(o, &seed))
+    {
         return Err(RegionError::SeedNotFree { seed: middle });
     }
     let mut ellipse = Ellipse::circle(middle, settings.initial_radius_m);
@@ -138,10 +172,80 @@ pub fn inflate(
         }
     }
     let pad = 1.0 + (bounds[2] - bounds[0]).max(bounds[3] - bounds[1]);
-    let big = [bounds[0] - pad, bounds[1] - pad, bounds[2] + pad, bounds[3] + pad];
+    let big = [
+        bounds[0] - pad,
+        bounds[1] - pad,
+        bounds[2] + pad,
+        bounds[3] + pad,
+    ];
     let vertices = vertices_of(&workspace.half_planes, big);
     let half_planes = supporting_half_planes(&workspace.half_planes, &vertices);
-    Ok(Inflation { half_planes, vertices, ellipse, iterations })
+    Ok(Inflation {
+        half_planes,
+        vertices,
+        ellipse,
+        iterations,
+    })
+}
+
+/// The obstacle-free polygon of one separating step around the disc of `radius` metres
+/// about `centre` (IRIS's first step with that disc as its ellipse): for every obstacle,
+/// nearest first and unless already cut off, the line through its closest point to
+/// `centre`, perpendicular to the segment between the two. The polygon holds the whole
+/// disc when `radius` is at most the distance from `centre` to every obstacle and side of
+/// the bounds (every line is at least that far from `centre`). The corridor regions of
+/// [`super::decompose`] fall back on it where a grown region would not hold their disc.
+pub fn disc_polygon(
+    centre: Point2,
+    radius: f64,
+    obstacles: &[&[Point2]],
+    bounds: [f64; 4],
+    workspace: &mut IrisWorkspace,
+) -> Result<Inflation, RegionError> {
+    let bound_planes = [
+        HalfPlane {
+            normal: [-1.0, 0.0],
+            offset: -bounds[0],
+        },
+        HalfPlane {
+            normal: [0.0, -1.0],
+            offset: -bounds[1],
+        },
+        HalfPlane {
+            normal: [1.0, 0.0],
+            offset: bounds[2],
+        },
+        HalfPlane {
+            normal: [0.0, 1.0],
+            offset: bounds[3],
+        },
+    ];
+    if !(radius.is_finite() && radius > 0.0) {
+        return Err(RegionError::DegenerateEllipse { seed: centre });
+    }
+    let ellipse = Ellipse::circle(centre, radius);
+    separating_lines(
+        [centre, centre],
+        &ellipse,
+        obstacles,
+        &bound_planes,
+        workspace,
+    )?;
+    let pad = 1.0 + (bounds[2] - bounds[0]).max(bounds[3] - bounds[1]);
+    let big = [
+        bounds[0] - pad,
+        bounds[1] - pad,
+        bounds[2] + pad,
+        bounds[3] + pad,
+    ];
+    let vertices = vertices_of(&workspace.half_planes, big);
+    let half_planes = supporting_half_planes(&workspace.half_planes, &vertices);
+    Ok(Inflation {
+        half_planes,
+        vertices,
+        ellipse,
+        iterations: 0,
+    })
 }
 
 /// Step 1: the lines separating every obstacle from the ellipse and the seed segment.
@@ -152,15 +256,27 @@ fn separating_lines(
     bound_planes: &[HalfPlane; 4],
     ws: &mut IrisWorkspace,
 ) -> Result<(), RegionError> {
-    let middle = [(seed[0][0] + seed[1][0]) / 2.0, (seed[0][1] + seed[1][1]) / 2.0];
-    let inv = ellipse.inverse_shape().ok_or(RegionError::DegenerateEllipse { seed: middle })?;
+    let middle = [
+        (seed[0][0] + seed[1][0]) / 2.0,
+        (seed[0][1] + seed[1][1]) / 2.0,
+    ];
+    let inv = ellipse
+        .inverse_shape()
+        .ok_or(RegionError::DegenerateEllipse { seed: middle })?;
     let to_frame = |x: Point2| {
         let v = [x[0] - ellipse.center[0], x[1] - ellipse.center[1]];
-        [inv[0][0] * v[0] + inv[0][1] * v[1], inv[1][0] * v[0] + inv[1][1] * v[1]]
+        [
+            inv[0][0] * v[0] + inv[0][1] * v[1],
+            inv[1][0] * v[0] + inv[1][1] * v[1],
+        ]
     };
     let seed_u = [to_frame(seed[0]), to_frame(seed[1])];
     let seed_in_ellipse = seed_u.iter().all(|u| u[0].hypot(u[1]) <= 1.0);
-    let hull = if seed_in_ellipse { Vec::new() } else { inscribed_hull(seed_u) };
+    let hull = if seed_in_ellipse {
+        Vec::new()
+    } else {
+        inscribed_hull(seed_u)
+    };
     ws.half_planes.clear();
     ws.half_planes.extend_from_slice(bound_planes);
     ws.order.clear();
@@ -174,14 +290,25 @@ fn separating_lines(
     for idx in 0..ws.order.len() {
         let k = ws.order[idx].1;
         let obstacle = obstacles[k];
-        if ws.half_planes.iter().any(|h| obstacle.iter().all(|&v| h.violation(v) >= 0.0)) {
+        if ws
+            .half_planes
+            .iter()
+            .any(|h| obstacle.iter().all(|&v| h.violation(v) >= 0.0))
+        {
             continue;
         }
         ws.transformed.clear();
         ws.transformed.extend(obstacle.iter().map(|&v| to_frame(v)));
         let (on_obstacle, normal_u) = if seed_in_ellipse {
             let x = closest_to_origin(&ws.transformed);
-            (x, if x[0].hypot(x[1]) > 1e-15 { x } else { [1.0, 0.0] })
+            (
+                x,
+                if x[0].hypot(x[1]) > 1e-15 {
+                    x
+                } else {
+                    [1.0, 0.0]
+                },
+            )
         } else {
             let (o, k, d) = crate::geometry::closest_points(&ws.transformed, &hull);
             if d > 1e-12 && !crate::geometry::convex_polygons_intersect(&ws.transformed, &hull) {
@@ -191,11 +318,16 @@ fn separating_lines(
             }
         };
         // Line n . u <= n . o in the ellipse frame, mapped to the world frame.
-        let a = [inv[0][0] * normal_u[0] + inv[1][0] * normal_u[1], inv[0][1] * normal_u[0] + inv[1][1] * normal_u[1]];
+        let a = [
+            inv[0][0] * normal_u[0] + inv[1][0] * normal_u[1],
+            inv[0][1] * normal_u[0] + inv[1][1] * normal_u[1],
+        ];
         let beta = normal_u[0] * on_obstacle[0] + normal_u[1] * on_obstacle[1];
         let offset = beta + a[0] * ellipse.center[0] + a[1] * ellipse.center[1];
         let line = HalfPlane::new(a, offset).filter(|h| {
-            h.violation(seed[0]) <= 0.0 && h.violation(seed[1]) <= 0.0 && obstacle.iter().all(|&v| h.violation(v) >= -1e-9)
+            h.violation(seed[0]) <= 0.0
+                && h.violation(seed[1]) <= 0.0
+                && obstacle.iter().all(|&v| h.violation(v) >= -1e-9)
         });
         let h = match line {
             Some(h) => h,
@@ -204,7 +336,8 @@ fn separating_lines(
             None => {
                 let (o, k, _) = crate::geometry::closest_points(obstacle, &seed);
                 let n = [o[0] - k[0], o[1] - k[1]];
-                HalfPlane::new(n, n[0] * o[0] + n[1] * o[1]).ok_or(RegionError::SeedNotFree { seed: middle })?
+                HalfPlane::new(n, n[0] * o[0] + n[1] * o[1])
+                    .ok_or(RegionError::SeedNotFree { seed: middle })?
             }
         };
         ws.half_planes.push(h);
@@ -232,13 +365,21 @@ fn inscribed_hull(seed_u: [Point2; 2]) -> Vec<Point2> {
 /// Andrew's monotone chain; counter-clockwise, collinear points dropped.
 fn convex_hull(mut pts: Vec<Point2>) -> Vec<Point2> {
     pts.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
-    let turn = |o: Point2, a: Point2, b: Point2| crate::geometry::cross([a[0] - o[0], a[1] - o[1]], [b[0] - o[0], b[1] - o[1]]);
+    let turn = |o: Point2, a: Point2, b: Point2| {
+        crate::geometry::cross([a[0] - o[0], a[1] - o[1]], [b[0] - o[0], b[1] - o[1]])
+    };
     let mut hull: Vec<Point2> = Vec::with_capacity(pts.len() + 1);
     for pass in 0..2 {
         let start = hull.len();
-        let iter: Box<dyn Iterator<Item = &Point2>> = if pass == 0 { Box::new(pts.iter()) } else { Box::new(pts.iter().rev()) };
+        let iter: Box<dyn Iterator<Item = &Point2>> = if pass == 0 {
+            Box::new(pts.iter())
+        } else {
+            Box::new(pts.iter().rev())
+        };
         for &p in iter {
-            while hull.len() >= start + 2 && turn(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0 {
+            while hull.len() >= start + 2
+                && turn(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
+            {
                 hull.pop();
             }
             hull.push(p);
@@ -278,9 +419,14 @@ fn closest_to_origin(poly: &[Point2]) -> Point2 {
 fn supporting_half_planes(planes: &[HalfPlane], vertices: &[Point2]) -> Vec<HalfPlane> {
     let mut kept: Vec<HalfPlane> = Vec::new();
     for h in planes {
-        let on = vertices.iter().filter(|&&v| h.violation(v).abs() <= 1e-9).count();
+        let on = vertices
+            .iter()
+            .filter(|&&v| h.violation(v).abs() <= 1e-9)
+            .count();
         let duplicate = kept.iter().any(|k| {
-            (k.normal[0] - h.normal[0]).abs() < 1e-12 && (k.normal[1] - h.normal[1]).abs() < 1e-12 && (k.offset - h.offset).abs() < 1e-12
+            (k.normal[0] - h.normal[0]).abs() < 1e-12
+                && (k.normal[1] - h.normal[1]).abs() < 1e-12
+                && (k.offset - h.offset).abs() < 1e-12
         });
         if on >= 2 && !duplicate {
             kept.push(*h);
@@ -291,7 +437,10 @@ fn supporting_half_planes(planes: &[HalfPlane], vertices: &[Point2]) -> Vec<Half
 
 /// Step 2: the maximum-area ellipse inscribed in `{x : a_i . x <= b_i}` (a Clarabel SOCP,
 /// solved in coordinates centred at `origin` for conditioning).
-pub fn maximum_inscribed_ellipse(planes: &[HalfPlane], origin: Point2) -> Result<Ellipse, RegionError> {
+pub fn maximum_inscribed_ellipse(
+    planes: &[HalfPlane],
+    origin: Point2,
+) -> Result<Ellipse, RegionError> {
     let m = planes.len();
     let rows = 3 * m + 4;
     let n = 6; // c11, c12, c22, d1, d2, t
@@ -354,16 +503,28 @@ pub fn maximum_inscribed_ellipse(planes: &[HalfPlane], origin: Point2) -> Result
         .tol_feas(1e-6)
         .equilibrate_enable(false)
         .build()
-        .map_err(|e| RegionError::Solver { origin, status: format!("settings: {e:?}") })?;
-    let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings)
-        .map_err(|e| RegionError::Solver { origin, status: format!("{e:?}") })?;
+        .map_err(|e| RegionError::Solver {
+            origin,
+            status: format!("settings: {e:?}"),
+        })?;
+    let mut solver =
+        DefaultSolver::new(&p, &q, &a, &b, &cones, settings).map_err(|e| RegionError::Solver {
+            origin,
+            status: format!("{e:?}"),
+        })?;
     solver.solve();
     let status = solver.solution.status;
     if !matches!(status, SolverStatus::Solved | SolverStatus::AlmostSolved) {
-        return Err(RegionError::Solver { origin, status: format!("{status:?}") });
+        return Err(RegionError::Solver {
+            origin,
+            status: format!("{status:?}"),
+        });
     }
     let x = &solver.solution.x;
-    let e = Ellipse { shape: [[x[0], x[1]], [x[1], x[2]]], center: [x[3] + origin[0], x[4] + origin[1]] };
+    let e = Ellipse {
+        shape: [[x[0], x[1]], [x[1], x[2]]],
+        center: [x[3] + origin[0], x[4] + origin[1]],
+    };
     if !(e.determinant() > 0.0) {
         return Err(RegionError::DegenerateEllipse { seed: origin });
     }

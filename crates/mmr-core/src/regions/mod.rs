@@ -1,8 +1,12 @@
 //! Free-space decomposition (section "Static Obstacle-free Region"): targeted seeds in
 //! narrow gaps first (Algorithms 1 and 2), then random seeds in what no region covers yet,
-//! each grown into a convex obstacle-free polygon by IRIS region inflation.
+//! each grown into a convex obstacle-free polygon by IRIS region inflation; last, corridor
+//! regions along the formation's disc route ([`route`]) wherever no region holds the
+//! disc yet, so that a formation that fits in a disc which passes from the start to the
+//! goal always has consecutive polygons to move through.
 
 pub mod iris;
+pub mod route;
 pub mod seeding;
 
 use crate::geometry::{ConvexPolygon, HalfPlane, Point2};
@@ -35,6 +39,9 @@ pub enum RegionError {
         /// The seed (metres).
         seed: Point2,
     },
+    /// The team could not be modelled (the corridor needs the formation's size).
+    #[error("team: {0}")]
+    Formation(#[from] crate::formation::FormationError),
     /// The seed is not in free space.
     #[error("seed [{:.3}, {:.3}] is not in free space", seed[0], seed[1])]
     SeedNotFree {
@@ -55,6 +62,9 @@ pub enum SeedKind {
     /// inside some region, and a region grown from the point itself is the roomiest one
     /// around it.
     Endpoint,
+    /// A point of the formation's disc route ([`route::DiscRoute`]) that no region held
+    /// with the disc: the region holds the disc of `required_clearance_m` about it.
+    Corridor,
 }
 
 /// A convex obstacle-free polygon `P = {x : A x <= b}` (Eqn. 12) with unit rows.
@@ -83,7 +93,10 @@ pub struct FreeRegion {
 impl FreeRegion {
     /// The faces as half-planes.
     pub fn half_planes(&self) -> impl Iterator<Item = HalfPlane> + '_ {
-        self.normals.iter().zip(&self.offsets).map(|(&normal, &offset)| HalfPlane { normal, offset })
+        self.normals
+            .iter()
+            .zip(&self.offsets)
+            .map(|(&normal, &offset)| HalfPlane { normal, offset })
     }
 
     /// `true` when `p` satisfies every face within `tolerance` metres.
@@ -93,7 +106,9 @@ impl FreeRegion {
 
     /// Signed clearance of `p`: the smallest `b_i - a_i . p` (metres; negative outside).
     pub fn clearance(&self, p: Point2) -> f64 {
-        self.half_planes().map(|h| -h.violation(p)).fold(f64::INFINITY, f64::min)
+        self.half_planes()
+            .map(|h| -h.violation(p))
+            .fold(f64::INFINITY, f64::min)
     }
 }
 
@@ -117,7 +132,7 @@ pub struct TargetedSeed {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FreeRegions {
     /// Targeted regions first (in seed order), then the start and goal regions, then random
-    /// ones.
+    /// ones, then the corridor ones.
     pub regions: Vec<FreeRegion>,
     /// Every targeted seed with its fate.
     pub targeted_seeds: Vec<TargetedSeed>,
@@ -125,6 +140,9 @@ pub struct FreeRegions {
     pub coverage: f64,
     /// How many random seeds were drawn.
     pub random_seeds_drawn: usize,
+    /// The formation's disc route from the start to the goal object centre, and the
+    /// bounds on the widest route's clearance (the global planner's no-path certificate).
+    pub route: route::DiscRoute,
     /// Wall time of the decomposition (seconds).
     pub elapsed_s: f64,
 }
@@ -132,7 +150,9 @@ pub struct FreeRegions {
 impl FreeRegions {
     /// Indices of the regions containing `p` (within `tolerance` metres).
     pub fn containing(&self, p: Point2, tolerance: f64) -> Vec<usize> {
-        (0..self.regions.len()).filter(|&i| self.regions[i].contains(p, tolerance)).collect()
+        (0..self.regions.len())
+            .filter(|&i| self.regions[i].contains(p, tolerance))
+            .collect()
     }
 }
 
@@ -147,7 +167,9 @@ fn bound_strips(b: [f64; 4]) -> Vec<ConvexPolygon> {
     ];
     rects
         .iter()
-        .filter_map(|r| ConvexPolygon::new(&[[r[0], r[1]], [r[2], r[1]], [r[2], r[3]], [r[0], r[3]]]).ok())
+        .filter_map(|r| {
+            ConvexPolygon::new(&[[r[0], r[1]], [r[2], r[1]], [r[2], r[3]], [r[0], r[3]]]).ok()
+        })
         .collect()
 }
 
@@ -163,7 +185,12 @@ fn halton_points(count: usize, b: [f64; 4]) -> Vec<Point2> {
         r
     }
     (1..=count)
-        .map(|i| [b[0] + (b[2] - b[0]) * radical_inverse(i, 2), b[1] + (b[3] - b[1]) * radical_inverse(i, 3)])
+        .map(|i| {
+            [
+                b[0] + (b[2] - b[0]) * radical_inverse(i, 2),
+                b[1] + (b[3] - b[1]) * radical_inverse(i, 3),
+            ]
+        })
         .collect()
 }
 
@@ -186,7 +213,8 @@ pub fn decompose(scenario: &Scenario) -> Result<FreeRegions, RegionError> {
     }
     let seeds = seeding::targeted_seeds(&seeding_obstacles, &mut rng);
 
-    let inside_bounds = |p: Point2| p[0] > bounds[0] && p[0] < bounds[2] && p[1] > bounds[1] && p[1] < bounds[3];
+    let inside_bounds =
+        |p: Point2| p[0] > bounds[0] && p[0] < bounds[2] && p[1] > bounds[1] && p[1] < bounds[3];
     let in_obstacle = |p: Point2| obstacles.iter().position(|o| o.contains(p, 1e-9));
 
     let mut regions: Vec<FreeRegion> = Vec::new();
@@ -203,32 +231,67 @@ pub fn decompose(scenario: &Scenario) -> Result<FreeRegions, RegionError> {
         };
         let region = if skipped.is_none() {
             let segment = targeted_segment(&edge, &obstacle_vertices);
-            regions.push(grow(segment, SeedKind::Targeted, &obstacle_vertices, bounds, scenario, &mut workspace)?);
+            regions.push(grow(
+                segment,
+                SeedKind::Targeted,
+                &obstacle_vertices,
+                bounds,
+                scenario,
+                &mut workspace,
+            )?);
             Some(regions.len() - 1)
         } else {
             None
         };
-        targeted_seeds.push(TargetedSeed { rank: rank + 1, point, edge, region, skipped });
+        targeted_seeds.push(TargetedSeed {
+            rank: rank + 1,
+            point,
+            edge,
+            region,
+            skipped,
+        });
     }
 
     for p in [scenario.task.start, scenario.task.goal] {
-        regions.push(grow([[p[0], p[1]], [p[0], p[1]]], SeedKind::Endpoint, &obstacle_vertices, bounds, scenario, &mut workspace)?);
+        regions.push(grow(
+            [[p[0], p[1]], [p[0], p[1]]],
+            SeedKind::Endpoint,
+            &obstacle_vertices,
+            bounds,
+            scenario,
+            &mut workspace,
+        )?);
     }
 
     // Coverage bookkeeping on free sample points.
-    let samples: Vec<Point2> = halton_points(settings.coverage_samples, bounds).into_iter().filter(|&p| in_obstacle(p).is_none()).collect();
-    let mut covered: Vec<bool> = samples.iter().map(|&p| regions.iter().any(|r| r.contains(p, 0.0))).collect();
+    let samples: Vec<Point2> = halton_points(settings.coverage_samples, bounds)
+        .into_iter()
+        .filter(|&p| in_obstacle(p).is_none())
+        .collect();
+    let mut covered: Vec<bool> = samples
+        .iter()
+        .map(|&p| regions.iter().any(|r| r.contains(p, 0.0)))
+        .collect();
     let mut covered_count = covered.iter().filter(|&&c| c).count();
     let total = samples.len().max(1);
     let mut drawn = 0;
-    while (covered_count as f64) / (total as f64) < settings.coverage_target && drawn < settings.max_random_seeds {
+    while (covered_count as f64) / (total as f64) < settings.coverage_target
+        && drawn < settings.max_random_seeds
+    {
         let uncovered: Vec<usize> = (0..samples.len()).filter(|&i| !covered[i]).collect();
         if uncovered.is_empty() {
             break;
         }
         drawn += 1;
         let seed = samples[uncovered[rng.random_range(0..uncovered.len())]];
-        let region = grow([seed, seed], SeedKind::Random, &obstacle_vertices, bounds, scenario, &mut workspace)?;
+        let region = grow(
+            [seed, seed],
+            SeedKind::Random,
+            &obstacle_vertices,
+            bounds,
+            scenario,
+            &mut workspace,
+        )?;
         for &i in &uncovered {
             if region.contains(samples[i], 0.0) {
                 covered[i] = true;
@@ -237,13 +300,93 @@ pub fn decompose(scenario: &Scenario) -> Result<FreeRegions, RegionError> {
         }
         regions.push(region);
     }
+    let route = corridor(scenario, &obstacle_vertices, &mut regions, &mut workspace)?;
     Ok(FreeRegions {
         regions,
         targeted_seeds,
         coverage: covered_count as f64 / total as f64,
         random_seeds_drawn: drawn,
+        route,
         elapsed_s: started.elapsed().as_secs_f64(),
     })
+}
+
+/// The corridor step of [`decompose`]: the formation's disc route ([`route::disc_route`],
+/// disc of the start formation with nominal arms, plus `d_safe`) and, at every route point
+/// that no region holds with the route's `required_clearance_m`, a new region that does:
+/// the polygon of one separating step around the clearance disc ([`iris::disc_polygon`])
+/// of the route point furthest ahead whose clearance disc still holds that disc. Consecutive
+/// route points are at most `required_clearance_m - formation_radius_m` apart, so the
+/// regions of two consecutive points both hold the formation's disc about the first: the
+/// formation fits in their intersection at any heading (see [`route`]).
+fn corridor(
+    scenario: &Scenario,
+    obstacles: &[&[Point2]],
+    regions: &mut Vec<FreeRegion>,
+    workspace: &mut IrisWorkspace,
+) -> Result<route::DiscRoute, RegionError> {
+    let model = crate::formation::FormationModel::new(&scenario.team)?;
+    let d_safe = scenario.planner.d_safe_m;
+    let arms = crate::global_plan::formation_pose::nominal_joints(&model);
+    let mut radius: f64 = 0.0;
+    for pose in [scenario.task.start, scenario.task.goal] {
+        let x = model.formation_from_object_pose(pose, &arms)?;
+        radius = radius.max(crate::global_plan::formation_pose::disc_radius(
+            &model, &x, d_safe,
+        )?);
+    }
+    let bounds = scenario.world.bounds;
+    let s = scenario.task.start;
+    let g = scenario.task.goal;
+    let half_width = 0.5 * crate::global_plan::minimum_formation_width(&model, d_safe);
+    let route = route::disc_route(
+        obstacles,
+        bounds,
+        [s[0], s[1]],
+        [g[0], g[1]],
+        radius,
+        half_width,
+        route::ROUTE_GRID_M,
+    );
+    let need = route.required_clearance_m;
+    let clearance: Vec<f64> = route
+        .points
+        .iter()
+        .map(|&p| route::point_clearance(p, obstacles, bounds))
+        .collect();
+    for (k, &p) in route.points.iter().enumerate() {
+        if regions.iter().any(|r| r.clearance(p) >= need) {
+            continue;
+        }
+        // the seed: the route point furthest ahead whose clearance disc still holds the
+        // disc of `need` about `p` (so one region serves as many points as it can)
+        let mut seed = k;
+        for j in k + 1..route.points.len() {
+            let q = route.points[j];
+            let d = (q[0] - p[0]).hypot(q[1] - p[1]);
+            if d > clearance[j] - need {
+                if d > 2.0 * route.formation_radius_m + 1.0 {
+                    break;
+                }
+                continue;
+            }
+            seed = j;
+        }
+        let q = route.points[seed];
+        let inflation = iris::disc_polygon(q, clearance[seed], obstacles, bounds, workspace)?;
+        let area_m2 = crate::geometry::polygon::signed_area(&inflation.vertices);
+        regions.push(FreeRegion {
+            seed: q,
+            kind: SeedKind::Corridor,
+            normals: inflation.half_planes.iter().map(|h| h.normal).collect(),
+            offsets: inflation.half_planes.iter().map(|h| h.offset).collect(),
+            vertices: inflation.vertices,
+            area_m2,
+            ellipse: inflation.ellipse,
+            iterations: inflation.iterations,
+        });
+    }
+    Ok(route)
 }
 
 /// The seed segment of a targeted region: the connecting edge pulled in by
@@ -257,8 +400,14 @@ fn targeted_segment(edge: &ObstacleEdge, obstacles: &[&[Point2]]) -> [Point2; 2]
         return [m, m];
     }
     let t = TARGETED_SEGMENT_INSET_M / len;
-    let segment = [[p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])], [q[0] - t * (q[0] - p[0]), q[1] - t * (q[1] - p[1])]];
-    if obstacles.iter().any(|o| crate::geometry::convex_polygons_intersect(o, &segment)) {
+    let segment = [
+        [p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])],
+        [q[0] - t * (q[0] - p[0]), q[1] - t * (q[1] - p[1])],
+    ];
+    if obstacles
+        .iter()
+        .any(|o| crate::geometry::convex_polygons_intersect(o, &segment))
+    {
         [m, m]
     } else {
         segment
@@ -278,7 +427,10 @@ fn grow(
     workspace: &mut IrisWorkspace,
 ) -> Result<FreeRegion, RegionError> {
     let inflation = iris::inflate(seed, obstacles, bounds, &scenario.regions.iris, workspace)?;
-    let seed = [(seed[0][0] + seed[1][0]) / 2.0, (seed[0][1] + seed[1][1]) / 2.0];
+    let seed = [
+        (seed[0][0] + seed[1][0]) / 2.0,
+        (seed[0][1] + seed[1][1]) / 2.0,
+    ];
     let area_m2 = crate::geometry::polygon::signed_area(&inflation.vertices);
     Ok(FreeRegion {
         seed,

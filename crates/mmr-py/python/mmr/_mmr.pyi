@@ -292,7 +292,8 @@ class FreeRegion:
 
     @property
     def kind(self) -> str:
-        """``"targeted"``, ``"endpoint"`` (grown from the start or goal) or ``"random"``."""
+        """``"targeted"``, ``"endpoint"`` (grown from the start or goal), ``"random"`` or
+        ``"corridor"`` (along the formation's disc route, where no region held the disc)."""
 
     @property
     def area_m2(self) -> float:
