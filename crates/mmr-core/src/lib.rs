@@ -6,6 +6,7 @@
 //! [`scenario`] -> [`regions`] (targeted seeding + IRIS) -> [`global_plan`] ->
 //! [`mod@reference`] -> [`nmpc`] -> [`simulation`]. [`sqp`] is the nonlinear-program solver both
 //! optimizations use. [`formation`] is the kinematic model the planners share.
+//! [`worlds`] draws random scenarios with a path certificate, for failure-rate campaigns.
 
 #![deny(missing_docs)]
 
@@ -18,3 +19,5 @@ pub mod regions;
 pub mod scenario;
 pub mod simulation;
 pub mod sqp;
+/// Random worlds from an integer seed, with a planner-independent path certificate.
+pub mod worlds;
