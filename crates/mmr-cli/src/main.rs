@@ -24,6 +24,8 @@ macro_rules! say {
     }};
 }
 
+mod campaign;
+
 #[derive(Parser)]
 #[command(name = "mmr", version, about = "Kinodynamic motion planning for teams of mobile manipulators carrying one object")]
 struct Cli {
@@ -71,6 +73,38 @@ enum Command {
         /// draws them later).
         #[arg(long)]
         no_render: bool,
+    },
+    /// One random world (mmr_core::worlds) as a scenario file, with its seed and path
+    /// certificate in a comment line; `mmr run FILE` reproduces any campaign run.
+    World {
+        /// The world's seed.
+        seed: u64,
+        /// Write the YAML here (default: print it).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// World class YAML (the fields of WorldClass; default: the default class).
+        #[arg(long)]
+        class: Option<PathBuf>,
+    },
+    /// Run the whole pipeline on the random worlds of a seed range, re-check every run on
+    /// the real shapes independently, classify it; writes DIR/campaign.json and
+    /// DIR/campaign.md and prints the table. Exit code 0 whatever the runs do.
+    Campaign {
+        /// Seed range A..B (B excluded).
+        #[arg(long)]
+        seeds: String,
+        /// NMPC mode of the runs.
+        #[arg(long, value_enum, default_value = "converged")]
+        mode: campaign::CampaignMode,
+        /// Output directory (created if missing).
+        #[arg(long, default_value = "out/campaign")]
+        out: PathBuf,
+        /// Also write every run's scenario.yaml and run.json into DIR/SEED/MODE/.
+        #[arg(long)]
+        keep_runs: bool,
+        /// World class YAML (the fields of WorldClass; default: the default class).
+        #[arg(long)]
+        class: Option<PathBuf>,
     },
     /// Figures of a run.json (snapshots, margins, base pose, joints, EE tracking, grasp
     /// error as SVG + PNG, run.gif, viewer.html) or of a plan.json (plan_snapshot.svg/png
@@ -371,6 +405,10 @@ fn main() -> ExitCode {
         Command::Regions { scenario, out } => run_regions(scenario, out).map(|()| 0),
         Command::Plan { scenario, out } => run_plan(scenario, out).map(|()| 0),
         Command::Run { scenario, out, export_horizons, no_render } => run_run(scenario, out, *export_horizons, *no_render),
+        Command::World { seed, out, class } => campaign::run_world(*seed, out.as_deref(), class.as_deref()).map(|()| 0),
+        Command::Campaign { seeds, mode, out, keep_runs, class } => {
+            campaign::run_campaign(seeds, *mode, out, *keep_runs, class.as_deref()).map(|()| 0)
+        }
         Command::Render { input, out, times, no_gif, replay, gif_size, gif_frames } => {
             run_render(input, out, times, *no_gif, *replay, *gif_size, *gif_frames).map(|()| 0)
         }

@@ -173,6 +173,16 @@ pub enum WorldError {
     /// The room cannot hold the start and goal formations with their margins.
     #[error("world layout: {0}")]
     Layout(String),
+    /// A world class file does not match the [`WorldClass`] format.
+    #[error("world class {origin}: field `{path}`: {message}")]
+    Parse {
+        /// The file name (or `<string>`).
+        origin: String,
+        /// The field path, e.g. `door_width_m`.
+        path: String,
+        /// What is wrong.
+        message: String,
+    },
     /// The generated scenario did not validate (a generator bug).
     #[error("generated scenario: {0}")]
     Scenario(#[from] ScenarioError),
@@ -212,6 +222,20 @@ fn check_count(field: &str, r: [usize; 2]) -> Result<(), WorldError> {
 }
 
 impl WorldClass {
+    /// Reads a class from YAML (missing fields take their defaults, unknown fields are
+    /// rejected) and validates it; `origin` names the source in error messages.
+    pub fn from_yaml_str(text: &str, origin: &str) -> Result<Self, WorldError> {
+        let de = serde_yaml_ng::Deserializer::from_str(text);
+        let class: WorldClass =
+            serde_path_to_error::deserialize(de).map_err(|e| WorldError::Parse {
+                origin: origin.to_string(),
+                path: e.path().to_string(),
+                message: e.into_inner().to_string(),
+            })?;
+        class.validate()?;
+        Ok(class)
+    }
+
     /// Checks every field; the first problem names its field.
     pub fn validate(&self) -> Result<(), WorldError> {
         check_range("size_m", self.size_m, false)?;
