@@ -214,7 +214,7 @@ fn a_0_3_m_door_is_blocked_and_a_wide_one_exists() {
             formation_width_m,
         } => {
             assert!(gap_width_m < formation_width_m);
-            assert!(gap_width_m >= 0.3 && gap_width_m < 0.5, "{gap_width_m}");
+            assert!((0.3..0.5).contains(&gap_width_m), "{gap_width_m}");
         }
         other => panic!("a 0.3 m door must be blocked, got {other:?}"),
     }
