@@ -2,7 +2,7 @@
 # The big failure-rate campaign on random worlds (README, "Random worlds"): 500 worlds of
 # the default class, each run in both NMPC modes, every run re-checked on the real shapes
 # and classified; writes out/campaign/campaign.json and campaign.md and prints the table.
-# About 0.5 s of wall time per run on a 2-core machine, so some 10 minutes in all.
+# About 0.6 s of wall time per run on a 2-core machine, two at once: some 6 minutes.
 # Extra arguments are passed on, e.g. `benches/campaign.sh --keep-runs` or
 # `--class my-class.yaml`.
 set -euo pipefail
