@@ -322,6 +322,21 @@ fn bad_classes_name_their_field() {
             ..WorldClass::default()
         }
     );
+    let read = WorldClass::from_yaml_str("walls: [1, 1]\nfollower: true\n", "class.yaml").unwrap();
+    assert_eq!(read, class);
+    match WorldClass::from_yaml_str("door_widths_m: [1, 2]\n", "class.yaml") {
+        Err(WorldError::Parse {
+            origin, message, ..
+        }) => assert!(
+            origin == "class.yaml" && message.contains("door_widths_m"),
+            "{message}"
+        ),
+        other => panic!("expected a parse error, got {other:?}"),
+    }
+    match WorldClass::from_yaml_str("robots: [4, 3]\n", "class.yaml") {
+        Err(WorldError::InvalidClass { field, .. }) => assert_eq!(field, "robots"),
+        other => panic!("expected an invalid class, got {other:?}"),
+    }
 }
 
 #[test]
