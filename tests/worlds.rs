@@ -214,7 +214,7 @@ fn a_0_3_m_door_is_blocked_and_a_wide_one_exists() {
             formation_width_m,
         } => {
             assert!(gap_width_m < formation_width_m);
-            assert!(gap_width_m >= 0.3 && gap_width_m < 0.5, "{gap_width_m}");
+            assert!((0.3..0.5).contains(&gap_width_m), "{gap_width_m}");
         }
         other => panic!("a 0.3 m door must be blocked, got {other:?}"),
     }
@@ -322,6 +322,21 @@ fn bad_classes_name_their_field() {
             ..WorldClass::default()
         }
     );
+    let read = WorldClass::from_yaml_str("walls: [1, 1]\nfollower: true\n", "class.yaml").unwrap();
+    assert_eq!(read, class);
+    match WorldClass::from_yaml_str("door_widths_m: [1, 2]\n", "class.yaml") {
+        Err(WorldError::Parse {
+            origin, message, ..
+        }) => assert!(
+            origin == "class.yaml" && message.contains("door_widths_m"),
+            "{message}"
+        ),
+        other => panic!("expected a parse error, got {other:?}"),
+    }
+    match WorldClass::from_yaml_str("robots: [4, 3]\n", "class.yaml") {
+        Err(WorldError::InvalidClass { field, .. }) => assert_eq!(field, "robots"),
+        other => panic!("expected an invalid class, got {other:?}"),
+    }
 }
 
 #[test]
