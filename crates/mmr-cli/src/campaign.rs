@@ -451,7 +451,10 @@ fn run_job(job: &Job, class: &WorldClass, keep: Option<&Path>) -> RunRecord {
         Ok(p) => p,
         Err(e @ (PlanError::NoPath { .. } | PlanError::EndpointInfeasible { .. })) => {
             rec.plan_s = Some(offline_started.elapsed().as_secs_f64());
-            rec.verdict = if matches!(world.certificate, PathCertificate::Blocked { .. }) {
+            // certified: the planner's own error proves it (a certificate against a world
+            // the generator proved passable would be a planner bug: a failure)
+            let proven = matches!(e, PlanError::NoPath { certificate: Some(_), .. });
+            rec.verdict = if proven && !matches!(world.certificate, PathCertificate::Exists { .. }) {
                 Verdict::NoPathCertified
             } else {
                 Verdict::NoPath
