@@ -472,7 +472,7 @@ fn the_sqp_finishes_a_feasible_interior_point_iterate() {
     };
     let sqp = second(NmpcNlpSolver::Sqp, 60);
     assert_eq!(sqp.status, HorizonStatus::Converged, "SQP alone: {:?}", sqp.sqp_status);
-    for cut in [5, 8] {
+    for cut in [5, 7] {
         let a = second(NmpcNlpSolver::InteriorPoint, cut);
         assert_eq!(a.status, HorizonStatus::Converged, "cut at {cut}: {:?}", a.sqp_status);
         assert!(a.sqp_fallback, "cut at {cut}: the interior point converged");

@@ -525,6 +525,7 @@ fn run_job(job: &Job, class: &WorldClass, keep: Option<&Path>) -> RunRecord {
                 .collect(),
             steps: &result.steps,
             horizons: &result.horizons,
+            replans: &result.replans,
             outcome: result.outcome,
             summary: &result.summary,
         };

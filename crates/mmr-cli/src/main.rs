@@ -306,6 +306,7 @@ struct RunFile<'a> {
     reference: Vec<[f64; 4]>,
     steps: &'a [simulation::Step],
     horizons: &'a [simulation::HorizonRecord],
+    replans: &'a [simulation::Replan],
     outcome: simulation::Outcome,
     summary: &'a simulation::Summary,
 }
@@ -352,6 +353,7 @@ fn run_run(scenario_path: &Path, out: &Path, export_horizons: bool, no_render: b
         reference: reference.samples.iter().map(|s| [s.t, s.position[0], s.position[1], s.psi]).collect(),
         steps: &result.steps,
         horizons: &result.horizons,
+        replans: &result.replans,
         outcome: result.outcome,
         summary: &result.summary,
     };
@@ -384,6 +386,17 @@ fn run_run(scenario_path: &Path, out: &Path, export_horizons: bool, no_render: b
     say!("static margin   {:.4} m (min, real shapes; d_safe {:.3} m)", s.min_static_margin_m, scenario.planner.d_safe_m);
     say!("dynamic margin  {:.4} m (min, real shapes; d_safe,dyn {:.3} m)", s.min_dynamic_margin_m, scenario.planner.d_safe_dyn_m);
     say!("grasp error     {:.2e} (max)", s.max_grasp_residual);
+    if !result.replans.is_empty() {
+        let list: Vec<String> = result
+            .replans
+            .iter()
+            .map(|r| {
+                let reason = serde_json::to_value(r.reason).ok().and_then(|v| v.as_str().map(str::to_string)).unwrap_or_default();
+                format!("t = {:.2} s {reason}{}", r.t, if r.error.is_some() { " (no new plan)" } else { "" })
+            })
+            .collect();
+        say!("replans         {}: {}", result.replans.len(), list.join(", "));
+    }
     let outcome = serde_json::to_value(result.outcome).ok().and_then(|v| v.as_str().map(str::to_string)).unwrap_or_default();
     say!("outcome         {outcome}");
     say!("wrote           {}, robot_<i>.csv", out.join("run.json").display());

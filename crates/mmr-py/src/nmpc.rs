@@ -75,6 +75,7 @@ pub struct Nmpc {
     tc: f64,
     te: f64,
     th: f64,
+    d_safe_dyn: f64,
 }
 
 #[pymethods]
@@ -105,7 +106,7 @@ impl Nmpc {
         let (s, free, p, reference) = (Arc::clone(&scenario.inner), Arc::clone(&regions.inner), Arc::clone(&plan.inner), (*plan.reference).clone());
         let planner = py.detach(move || NmpcPlanner::new(&s, &free, &p, reference, &x0)).map_err(|e| nmpc_error(py, &e))?;
         let settings = &scenario.inner.nmpc;
-        Ok(Nmpc { planner, n, tc: scenario.inner.planner.step_s, te: settings.execution_s, th: settings.horizon_s })
+        Ok(Nmpc { planner, n, tc: scenario.inner.planner.step_s, te: settings.execution_s, th: settings.horizon_s, d_safe_dyn: scenario.inner.planner.d_safe_dyn_m })
     }
 
     /// Plans one horizon at time `t` (s) from the measured formation `pose (3,)` +
@@ -127,7 +128,8 @@ impl Nmpc {
     /// usable horizon) from time `t`, `steps + 1` states (default `steps` =
     /// `execution_steps`), as `(poses (steps+1, 3), states (steps+1, n, 6))`; `None` when
     /// the tail is not valid (off its time grid, too short, the measured state is not its
-    /// state at `t`, or a predicted obstacle overlaps it): then `stop` applies.
+    /// state at `t`, or a predicted obstacle comes closer than `d_safe,dyn` to it): then
+    /// `stop` applies.
     #[pyo3(signature = (previous, t, pose, states, obstacles = None, steps = None))]
     #[allow(clippy::too_many_arguments)]
     fn fallback_tail<'py>(
@@ -146,7 +148,7 @@ impl Nmpc {
             None => Vec::new(),
         };
         let steps = steps.unwrap_or_else(|| self.planner.execution_steps());
-        match fallback::tail(self.planner.model(), &previous.inner, t, &x0, steps, self.tc, &estimates) {
+        match fallback::tail(self.planner.model(), &previous.inner, t, &x0, steps, self.tc, &estimates, self.d_safe_dyn) {
             Some(seq) => Ok(Some(trajectory(py, &seq, self.n)?)),
             None => Ok(None),
         }

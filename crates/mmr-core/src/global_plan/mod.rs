@@ -491,6 +491,29 @@ impl Planner<'_> {
 
 /// Plans the global path of the scenario's formation through the free regions.
 pub fn plan(scenario: &Scenario, free: &FreeRegions) -> Result<GlobalPlan, PlanError> {
+    plan_with_start(scenario, free, None)
+}
+
+/// Plans anew from where the team is (the replanning of the online stage): the global
+/// path from the formation `x` (the flat configuration `[p, psi, q_1 .. q_n]`) to the
+/// scenario's goal through the same free regions. Node 0 is `x` itself where the whole
+/// formation lies in some region (with `d_safe`), else the formation pose optimization at
+/// its object pose (the arms re-optimised), as for a start pose. Errors as [`plan`]; a
+/// configuration of the wrong length or with a non-finite value is
+/// [`PlanError::Formation`].
+pub fn plan_from(scenario: &Scenario, free: &FreeRegions, x: &[f64]) -> Result<GlobalPlan, PlanError> {
+    let model = FormationModel::new(&scenario.team)?;
+    // (the length, and a NaN anywhere through the grasp residual)
+    model.check_grasp(x, f64::INFINITY)?;
+    if let Some(index) = x.iter().position(|v| !v.is_finite()) {
+        return Err(PlanError::Formation(FormationError::NonFinite { field: format!("replanning state X[{index}]"), value: x[index] }));
+    }
+    let mut from = scenario.clone();
+    from.task.start = [x[0], x[1], x[2]];
+    plan_with_start(&from, free, Some(x))
+}
+
+fn plan_with_start(scenario: &Scenario, free: &FreeRegions, start: Option<&[f64]>) -> Result<GlobalPlan, PlanError> {
     let started = Instant::now();
     let model = FormationModel::new(&scenario.team)?;
     // At most 12 iterations: feasible polygons converge in under 10 (Gauss-Newton, linear
@@ -527,10 +550,11 @@ pub fn plan(scenario: &Scenario, free: &FreeRegions) -> Result<GlobalPlan, PlanE
     };
 
     let min_formation_width = minimum_formation_width(&planner.model, scenario.planner.d_safe_m);
-    let mut nodes = vec![
-        planner.endpoint("start", scenario.task.start)?,
-        planner.endpoint("goal", scenario.task.goal)?,
-    ];
+    let start_node = match start.map(|x| (x, planner.member_of(x))) {
+        Some((x, member_of)) if !member_of.is_empty() => planner.node(x.to_vec(), vec![member_of[0]], 0),
+        _ => planner.endpoint("start", scenario.task.start)?,
+    };
+    let mut nodes = vec![start_node, planner.endpoint("goal", scenario.task.goal)?];
     let mut dropped = Vec::new();
     let mut intersections = 0;
     let r = &free.regions;

@@ -1,20 +1,28 @@
 //! What to execute when a horizon has no usable solution: the still-valid tail of the
-//! last accepted plan, or a controlled stop.
+//! last accepted plan, or the stop that still avoids ([`evade`]): the formation holds
+//! still where nothing approaches it, and otherwise translates away from the moving
+//! obstacles within the base velocity limits and the static free space.
 //!
 //! The tail is valid when the last accepted plan started at `t0`, the current time is on
 //! its grid (`i0 = (t - t0) / Tc`), it still covers the next `steps` steps
 //! (`i0 + steps <= Nh`), the measured state equals its state `i0` (the plant followed it),
-//! and none of its circles (bases, object, arms) overlaps a dynamic obstacle predicted
-//! at constant velocity from the current estimates. Otherwise the formation stops:
-//! with the first-order model `q_dot = u`, `u = 0` stops it at once, so the stop plan
-//! holds `X^0`.
+//! and none of its circles (bases, object, arms) comes closer than `d_safe,dyn` to a
+//! dynamic obstacle predicted at constant velocity from the current estimates. Otherwise
+//! the formation stops or evades ([`evade`]): with the first-order model `q_dot = u`,
+//! `u = 0` stops it at once, so a stop holds `X^0`.
 
 use super::obstacles::ObstacleEstimate;
+use super::problem::Face;
 use super::HorizonSolution;
-use crate::formation::FormationModel;
+use crate::formation::{Circle, FormationModel};
+use crate::geometry::{closest_points, convex_polygons_intersect, Point2};
+use crate::regions::route::point_clearance;
 
-/// Returns the next `steps + 1` states (`X^0` first) of the previous plan's tail, if valid.
-pub fn tail(model: &FormationModel, previous: &HorizonSolution, t: f64, x0: &[f64], steps: usize, tc: f64, obstacles: &[ObstacleEstimate]) -> Option<Vec<Vec<f64>>> {
+/// Returns the next `steps + 1` states (`X^0` first) of the previous plan's tail, if valid:
+/// among the conditions of the module docs, every circle keeps `d_safe_dyn` (m) from
+/// every predicted obstacle circle at the tail's steps (the clearance the plan itself
+/// kept to the obstacles as they were predicted then).
+pub fn tail(model: &FormationModel, previous: &HorizonSolution, t: f64, x0: &[f64], steps: usize, tc: f64, obstacles: &[ObstacleEstimate], d_safe_dyn: f64) -> Option<Vec<Vec<f64>>> {
     let r = (t - previous.t) / tc;
     if r < -1e-6 || (r - r.round()).abs() > 1e-6 {
         return None;
@@ -32,7 +40,7 @@ pub fn tail(model: &FormationModel, previous: &HorizonSolution, t: f64, x0: &[f6
         let dt = k as f64 * tc;
         for o in obstacles {
             let p = [o.position[0] + o.velocity[0] * dt, o.position[1] + o.velocity[1] * dt];
-            if circles_overlap(model, x, p, o.radius) {
+            if circles_overlap(model, x, p, o.radius + d_safe_dyn) {
                 return None;
             }
         }
@@ -54,4 +62,206 @@ fn circles_overlap(model: &FormationModel, x: &[f64], p: [f64; 2], r: f64) -> bo
     }
     circles.extend(model.object_circle(x).ok());
     circles.iter().any(|c| (c.centre[0] - p[0]).hypot(c.centre[1] - p[1]) < c.radius + r)
+}
+
+/// The static world the evasive stop keeps clear of: the obstacle polygons
+/// (counter-clockwise), the bounds `[xmin, ymin, xmax, ymax]` and `d_safe` (m), and the
+/// free regions it prefers to stay in (where the planners can go on from).
+#[derive(Debug, Clone, PartialEq)]
+pub struct StaticWorld {
+    /// Convex obstacle polygons, counter-clockwise (m).
+    pub obstacles: Vec<Vec<Point2>>,
+    /// World bounds (m).
+    pub bounds: [f64; 4],
+    /// Static safety distance `d_safe` (m).
+    pub d_safe_m: f64,
+    /// The free regions' faces.
+    pub regions: Vec<Vec<Face>>,
+}
+
+impl StaticWorld {
+    /// The static world of a (validated) scenario and its free regions.
+    pub fn of(scenario: &crate::scenario::Scenario, free: &crate::regions::FreeRegions) -> Self {
+        let obstacles = scenario.obstacle_polygons().map(|o| o.iter().map(|p| p.vertices().to_vec()).collect()).unwrap_or_default();
+        let regions = free.regions.iter().map(|r| r.normals.iter().copied().zip(r.offsets.iter().copied()).collect()).collect();
+        StaticWorld { obstacles, bounds: scenario.world.bounds, d_safe_m: scenario.planner.d_safe_m, regions }
+    }
+}
+
+/// The stop that still avoids, as chosen by [`evade`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Evasion {
+    /// `X^0 .. X^steps`.
+    pub states: Vec<Vec<f64>>,
+    /// The common base velocity of the translation (m/s, world frame); zero: hold still.
+    pub velocity: Point2,
+    /// Smallest clearance beyond `d_safe,dyn` of any formation circle to any obstacle
+    /// circle over the look-ahead, obstacles at constant velocity and the formation
+    /// keeping its velocity (m; negative: the prediction comes closer than
+    /// `d_safe,dyn`).
+    pub dynamic_slack_m: f64,
+    /// The same for holding still: negative where something approaches within the
+    /// look-ahead (then an evasion is preferable to executing an old plan's tail).
+    pub hold_slack_m: f64,
+}
+
+/// Speeds tried, as fractions of the largest the base velocity box allows per direction.
+const EVASION_SPEEDS: [f64; 4] = [0.25, 0.5, 0.75, 1.0];
+
+/// Directions tried (evenly spread).
+const EVASION_DIRECTIONS: usize = 24;
+
+/// How far below its threshold the static clearance of an evasion may end (m): rounding
+/// only.
+const EVASION_STATIC_TOLERANCE_M: f64 = 1e-9;
+
+/// The stop that still avoids: the formation translates rigidly (every base and the
+/// object at one velocity `v`, arms and headings held, so the grasp holds exactly and the
+/// rate limits are met whenever `v` is in every base's velocity box) for `steps` steps of
+/// `tc` (the next replanning follows; the holding still then is what a stop does). `v = 0`
+/// (hold still) where that keeps every circle of the formation `d_safe,dyn` clear of
+/// every obstacle predicted at constant velocity over `lookahead_s`; otherwise the
+/// candidate (24 directions, 4 speeds up to the velocity box) that keeps every circle's
+/// static clearance at least `d_safe` (or not below what it is now, where it is less)
+/// over its steps and is best by, first, the smallest predicted clearance beyond
+/// `d_safe,dyn` up to one step after its steps (capped at zero: every candidate that
+/// stays clear until the next replanning is as good), then whether it keeps the base and
+/// object circles in the online planner's current `polygon` (not less inside than now:
+/// the planner goes on from there), then whether it ends with the whole formation in some
+/// free region of `world` (a new global plan can start there), then the smallest
+/// clearance over the look-ahead with the velocity held (the escape it starts). Where
+/// nothing approaches but the formation is in no free region (an earlier evasion took it
+/// out), the candidates are tried too: the first that brings it back into one within the
+/// static clearances wins. A candidate replaces holding
+/// still, or an earlier one, only where it gains more than a millimetre. The distances to the moving obstacles
+/// are exact minima over time (both move linearly on each piece), and so are the static
+/// ones (segment to polygon distances).
+#[allow(clippy::too_many_arguments)]
+pub fn evade(model: &FormationModel, x0: &[f64], steps: usize, tc: f64, obstacles: &[ObstacleEstimate], world: &StaticWorld, polygon: &[Face], d_safe_dyn: f64, lookahead_s: f64) -> Evasion {
+    let circles = formation_circles(model, x0);
+    let move_s = steps as f64 * tc;
+    let horizon = lookahead_s.max(move_s);
+    // whether the translated formation still lies in the planner's polygon (convex: the
+    // end of a translation decides), so that the online planner can go on from there
+    let slack_now = polygon_slack(model, x0, polygon, world.d_safe_m);
+    let in_polygon = |v: Point2| -> bool {
+        let end = translated(model, x0, v, move_s);
+        polygon_slack(model, &end, polygon, world.d_safe_m) >= slack_now.min(0.0) - 1e-9
+    };
+    let in_region = |v: Point2| -> bool {
+        let end = translated(model, x0, v, move_s);
+        world.regions.iter().any(|faces| super::polygons::fits(model, &end, faces, world.d_safe_m, false))
+    };
+    // (the slack until the next replanning, capped at zero: any safe one will do; then
+    // staying in the polygon; then ending in some free region; then the slack over the
+    // look-ahead, the escape held at its velocity)
+    let score = |v: Point2| {
+        let soon = dynamic_slack(&circles, v, move_s, move_s + tc, obstacles, d_safe_dyn).min(0.0);
+        (soon, in_polygon(v), in_region(v), dynamic_slack(&circles, v, horizon, horizon, obstacles, d_safe_dyn))
+    };
+    let hold = score([0.0, 0.0]);
+    let better = |a: (f64, bool, bool, f64), b: (f64, bool, bool, f64)| {
+        if a.0 > b.0 + 1e-3 {
+            return true;
+        }
+        a.0 >= b.0 - 1e-12 && (a.1, a.2) >= (b.1, b.2) && ((a.1, a.2) != (b.1, b.2) || a.3 > b.3 + 1e-3)
+    };
+    let mut best = ([0.0, 0.0], hold);
+    if hold.3 < 0.0 || !hold.2 {
+        let (lo, hi) = model.config().robot.input_bounds();
+        let refs: Vec<&[Point2]> = world.obstacles.iter().map(|o| o.as_slice()).collect();
+        let now: Vec<f64> = circles.iter().map(|c| point_clearance(c.centre, &refs, world.bounds) - c.radius).collect();
+        for k in 0..EVASION_DIRECTIONS {
+            let a = std::f64::consts::TAU * k as f64 / EVASION_DIRECTIONS as f64;
+            let d = [a.cos(), a.sin()];
+            // the largest speed along d inside the box [lo, hi] of (vx, vy)
+            let reach = |c: usize| if d[c] > 1e-12 { hi[c] / d[c] } else if d[c] < -1e-12 { lo[c] / d[c] } else { f64::INFINITY };
+            let top = reach(0).min(reach(1)).max(0.0);
+            for f in EVASION_SPEEDS {
+                let v = [f * top * d[0], f * top * d[1]];
+                let candidate = score(v);
+                if !better(candidate, best.1) || !statically_clear(&circles, &now, v, move_s, &refs, world) {
+                    continue;
+                }
+                best = (v, candidate);
+            }
+        }
+    }
+    let (v, (_, _, _, dynamic_slack_m)) = best;
+    let states = (0..=steps).map(|k| translated(model, x0, v, k as f64 * tc)).collect();
+    Evasion { states, velocity: v, dynamic_slack_m, hold_slack_m: hold.3 }
+}
+
+/// `x` with the object and every base moved by `v t` (m).
+fn translated(model: &FormationModel, x: &[f64], v: Point2, t: f64) -> Vec<f64> {
+    let l = model.layout();
+    let mut y = x.to_vec();
+    for (cx, cy) in std::iter::once((l.px(), l.py())).chain((0..model.n_robots()).map(|i| (l.x(i), l.y(i)))) {
+        y[cx] += v[0] * t;
+        y[cy] += v[1] * t;
+    }
+    y
+}
+
+/// The smallest slack beyond `d_safe` of the base and object circles of `x` in `polygon`
+/// (infinite for an empty polygon).
+fn polygon_slack(model: &FormationModel, x: &[f64], polygon: &[Face], d_safe: f64) -> f64 {
+    if polygon.is_empty() {
+        return f64::INFINITY;
+    }
+    super::polygons::slack(model, x, polygon, d_safe)
+}
+
+/// The base, arm and object circles of `x`.
+fn formation_circles(model: &FormationModel, x: &[f64]) -> Vec<Circle> {
+    let n = model.n_robots();
+    let mut circles = Vec::with_capacity(2 * n + 1);
+    for i in 0..n {
+        circles.extend(model.base_circle(x, i).ok());
+        circles.extend(model.arm_circle(x, i).ok());
+    }
+    circles.extend(model.object_circle(x).ok());
+    circles
+}
+
+/// Smallest distance over `t` in `[0, T]` between points moving as `p + v t`: the relative
+/// position `r + w t` (m).
+fn closest_over(r: Point2, w: Point2, duration: f64) -> f64 {
+    let ww = w[0] * w[0] + w[1] * w[1];
+    let t = if ww > 0.0 { (-(r[0] * w[0] + r[1] * w[1]) / ww).clamp(0.0, duration) } else { 0.0 };
+    (r[0] + w[0] * t).hypot(r[1] + w[1] * t)
+}
+
+/// Smallest clearance beyond `d_safe_dyn` of the circles translating at `v` for `move_s`
+/// and then holding, to the obstacles at constant velocity, over `[0, horizon]` (m;
+/// `horizon >= move_s`).
+fn dynamic_slack(circles: &[Circle], v: Point2, move_s: f64, horizon: f64, obstacles: &[ObstacleEstimate], d_safe_dyn: f64) -> f64 {
+    let mut slack = f64::INFINITY;
+    for o in obstacles {
+        for c in circles {
+            let r0 = [c.centre[0] - o.position[0], c.centre[1] - o.position[1]];
+            let moving = closest_over(r0, [v[0] - o.velocity[0], v[1] - o.velocity[1]], move_s);
+            let r1 = [r0[0] + (v[0] - o.velocity[0]) * move_s, r0[1] + (v[1] - o.velocity[1]) * move_s];
+            let holding = closest_over(r1, [-o.velocity[0], -o.velocity[1]], (horizon - move_s).max(0.0));
+            slack = slack.min(moving.min(holding) - c.radius - o.radius - d_safe_dyn);
+        }
+    }
+    slack
+}
+
+/// Whether every circle translating at `v` for `move_s` keeps its static clearance at
+/// least `d_safe`, or at least what it is now (`now`, clearance less radius) where that is
+/// less, exactly: a translating centre sweeps a segment, whose distance to a convex
+/// obstacle is the smallest over the motion, and its distance to a side of the bounds is
+/// smallest at an end.
+fn statically_clear(circles: &[Circle], now: &[f64], v: Point2, move_s: f64, obstacles: &[&[Point2]], world: &StaticWorld) -> bool {
+    let b = world.bounds;
+    circles.iter().zip(now).all(|(c, &c0)| {
+        let need = world.d_safe_m.min(c0) - EVASION_STATIC_TOLERANCE_M;
+        let end = [c.centre[0] + v[0] * move_s, c.centre[1] + v[1] * move_s];
+        let walls = |p: Point2| (p[0] - b[0]).min(b[2] - p[0]).min(p[1] - b[1]).min(b[3] - p[1]);
+        let segment = [c.centre, end];
+        walls(c.centre).min(walls(end)) - c.radius >= need
+            && obstacles.iter().all(|o| !convex_polygons_intersect(o, &segment) && closest_points(&segment, o).2 - c.radius >= need)
+    })
 }

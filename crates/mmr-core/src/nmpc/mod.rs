@@ -36,6 +36,7 @@ pub use problem::{Face, HorizonProblem, PredictedCircle, Weights};
 pub use settings::{NmpcMode, NmpcNlpSolver, NmpcQpSolver, NmpcSettings};
 
 use crate::formation::{FormationError, FormationModel};
+use crate::geometry::Point2;
 use crate::global_plan::GlobalPlan;
 use crate::reference::ReferenceTrajectory;
 use crate::regions::FreeRegions;
@@ -145,6 +146,12 @@ pub struct HorizonSolution {
 /// constraint as active (m, rad, m/s or rad/s: the unit of the constraint).
 pub const ACTIVE_TOLERANCE: f64 = 1e-4;
 
+/// How much further into the next polygon (the growth of the formation's smallest slack
+/// there) the team must have got since the last horizon to count as progressing (m): a
+/// team that lags its reference but moves into the next polygon is left alone
+/// ([`NmpcPlanner`]'s re-timing).
+pub const STALL_PROGRESS_M: f64 = 1e-3;
+
 /// Elastic steps in a row at the start of a solve after which a horizon that asks for a
 /// new polygon gives up and takes the hold-back retry ([`polygons`], rule 3). Such solves
 /// that went on mostly ended locally infeasible after several more elastic steps (up to
@@ -209,6 +216,27 @@ pub struct NmpcPlanner {
     chain: Vec<usize>,
     /// Chain indices of the previous usable plan's steps (empty before the first).
     previous_regions: Vec<usize>,
+    /// Per chain entry `m >= 1`: the object centre of the plan's node between chain
+    /// polygons `m - 1` and `m` (it fits both) and the reference time nearest to it (s):
+    /// where the team must pass to enter polygon `m`, and when the reference expects it
+    /// there.
+    transitions: Vec<Option<(Point2, f64)>>,
+    /// The reference is read at `t - reference_offset_s` (s): zero until the team falls
+    /// behind (see [`Self::prepare`]) or a replanned planner starts later than `t = 0`.
+    reference_offset_s: f64,
+    /// The largest speed of a base under its velocity box (m/s): what bounds the motion of
+    /// the formation's circles between two steps.
+    base_speed_max_mps: f64,
+    /// The smallest radius among the formation's circles (m).
+    smallest_circle_m: f64,
+    /// Since the last re-timing (at the time given, s) the team has not advanced beyond
+    /// this progress index: the reference of a step that lies beyond its polygon is the
+    /// transition node.
+    recovering: Option<(usize, f64)>,
+    /// The progress index and the formation's slack in the next polygon at the last
+    /// horizon ([`polygons::slack`], m, negative while it does not fit): whether the team
+    /// is getting into it.
+    next_slack: Option<(usize, f64)>,
     /// Per chain entry `m >= 1`: `[psi, q_11, ..., q_n3]` of the plan's node between
     /// chain polygons `m - 1` and `m` (a formation that fits both), the shape the warm
     /// start takes on when the horizon first asks for polygon `m`.
@@ -292,6 +320,22 @@ impl NmpcPlanner {
         };
         let solver = SqpSolver::new(&problem, settings)?;
         let progress = polygons::progress(problem.model(), x0, &regions, 0, d_safe);
+        let (lo, hi) = scenario.team.robot.input_bounds();
+        let base_speed_max_mps = lo[0].abs().max(hi[0].abs()).hypot(lo[1].abs().max(hi[1].abs()));
+        let m = problem.model();
+        let smallest_circle_m = m.r_base().min(m.r_arm()).min(m.r_obj());
+        let mut transitions = vec![None; regions.len()];
+        for (m, transition) in transitions.iter_mut().enumerate().skip(1) {
+            if let Some(node) = plan.path.get(chain[m - 1] + 1).and_then(|&k| plan.nodes.get(k)) {
+                let p = [node.object[0], node.object[1]];
+                let nearest = reference.samples.iter().min_by(|a, b| {
+                    let da = (a.position[0] - p[0]).hypot(a.position[1] - p[1]);
+                    let db = (b.position[0] - p[0]).hypot(b.position[1] - p[1]);
+                    da.total_cmp(&db)
+                });
+                *transition = nearest.map(|r| (p, r.t));
+            }
+        }
         Ok(NmpcPlanner {
             problem,
             solver,
@@ -314,6 +358,12 @@ impl NmpcPlanner {
             last_full_solve_held: false,
             chain,
             previous_regions: Vec::new(),
+            transitions,
+            reference_offset_s: 0.0,
+            base_speed_max_mps,
+            smallest_circle_m,
+            recovering: None,
+            next_slack: None,
             transition_shapes,
         })
     }
@@ -343,6 +393,65 @@ impl NmpcPlanner {
         self.progress
     }
 
+    /// The faces of the polygon at the current progress index (the one the measured
+    /// formation was last wholly inside), as `(unit normal, offset)`.
+    pub fn current_polygon(&self) -> &[Face] {
+        self.regions.get(self.progress).map(Vec::as_slice).unwrap_or(&[])
+    }
+
+    /// The reference is read at `t - offset` from now on (s): a planner built for a new
+    /// global plan at time `t0` (a replan, [`crate::simulation`]) starts its reference at
+    /// `t0`. Also moved forward by the re-timing of a team that fell behind (below).
+    pub fn set_reference_offset(&mut self, offset_s: f64) {
+        self.reference_offset_s = offset_s;
+    }
+
+    /// The current reference offset (s), see [`Self::set_reference_offset`].
+    pub fn reference_offset(&self) -> f64 {
+        self.reference_offset_s
+    }
+
+    /// Whether the planner is recovering from falling behind its reference (see
+    /// [`Self::prepare`]): since the last re-timing the team has not yet entered the
+    /// polygon after the one it was in.
+    pub fn recovering(&self) -> bool {
+        self.recovering.is_some()
+    }
+
+    /// When the current recovery began (s): the first re-timing since the team last
+    /// entered a further polygon.
+    pub fn recovering_since(&self) -> Option<f64> {
+        self.recovering.map(|(_, t)| t)
+    }
+
+    /// Whether some polygon of the chain, from the current progress index on, holds the
+    /// whole formation `x` (every base circle and the object circle with `d_safe`): false
+    /// after the formation has left its polygons (an evasion), when the planner cannot go
+    /// on from `x` and a new global plan is due.
+    ///
+    /// The test is against `d_safe` itself (not the `rti` back-off) within the tolerance
+    /// an executed plan may violate its constraints by ([`FEASIBLE_TOLERANCE`], in `rti`
+    /// mode `nmpc.rti_feasibility_tolerance`).
+    pub fn holds(&self, x: &[f64]) -> bool {
+        let tolerance = match self.settings.mode {
+            NmpcMode::Rti => self.settings.rti_feasibility_tolerance.max(FEASIBLE_TOLERANCE),
+            NmpcMode::Converged => FEASIBLE_TOLERANCE,
+        };
+        let d_safe = self.problem.d_safe() - tolerance;
+        self.regions.iter().skip(self.progress).any(|faces| polygons::fits(self.problem.model(), x, faces, d_safe, false))
+    }
+
+    /// Drops the last usable plan as a warm start: the executed motion has left it (an
+    /// evasion or a stop after failed horizons, [`fallback`]), so its shifted states and
+    /// multipliers describe a motion that did not happen. The next horizon starts from the
+    /// measured state held, as the first one does (in `rti` mode: solved to convergence);
+    /// the progress along the path is kept.
+    pub fn forget_plan(&mut self) {
+        self.previous = None;
+        self.previous_regions.clear();
+        self.previous_multipliers = None;
+    }
+
     /// The warm-start states `X^1..X^Nh` for a horizon at `t`: the previous solution
     /// shifted by `(t - t_prev) / Tc` steps (last state held), or `X^0` held.
     fn guess(&self, t: f64, x0: &[f64]) -> (Vec<Vec<f64>>, usize) {
@@ -369,11 +478,21 @@ impl NmpcPlanner {
         let nh = self.problem.steps();
         let (guess, shift) = self.guess(t, x0);
         self.progress = polygons::progress(self.problem.model(), x0, &self.regions, self.progress, self.d_safe);
+        self.retime(t, x0);
         let mut assigned = polygons::assign(self.problem.model(), &guess, &self.regions, self.progress, self.switch_step, self.d_safe);
+        // never below the previous plan's region for the same instant (rule 2): the warm
+        // start is that plan's state there, which met it
+        if !self.previous_regions.is_empty() {
+            let mut floor = 0;
+            for (k, j) in assigned.iter_mut().enumerate() {
+                floor = floor.max(self.previous_region(k, shift));
+                *j = (*j).max(floor);
+            }
+        }
         // rule 4 (rti): a last step that has stayed behind the reference for more than Te
         if self.settings.mode == NmpcMode::Rti {
             if let Some(last) = assigned.last_mut() {
-                let reference_last = self.reference.at(t + nh as f64 * self.tc).position;
+                let reference_last = self.reference.at(t - self.reference_offset_s + nh as f64 * self.tc).position;
                 let behind = polygons::behind(self.problem.model(), &self.regions, *last, reference_last, self.d_safe);
                 self.behind_horizons = if behind { self.behind_horizons + 1 } else { 0 };
                 if self.behind_horizons > self.settings.lookahead_steps(self.tc) {
@@ -410,13 +529,21 @@ impl NmpcPlanner {
         for (k, &j) in assigned.iter().enumerate() {
             self.problem.set_polygon(k + 1, &self.regions[j])?;
         }
-        let reference: Vec<[f64; 2]> = (1..=nh).map(|k| self.reference.at(t + k as f64 * self.tc).position).collect();
+        let reference = self.step_references(t, &assigned);
         self.problem.set_reference(&reference)?;
         let centre = [x0[0], x0[1]];
         for d in 0..self.problem.dynamic_slots() {
             match obstacles.get(d) {
                 Some(o) if self.settings.dynamic_avoidance && o.sensed_from(centre, self.settings.sensing_range_m) => {
-                    self.problem.set_dynamic(d, Some(&o.predict(nh, self.tc)))?
+                    // the rows hold at the steps: the radius grows by what the clearance
+                    // may lose between two of them ([`obstacles::substep_margin`])
+                    let step_m = (self.base_speed_max_mps + o.velocity[0].hypot(o.velocity[1])) * self.tc;
+                    let grow = obstacles::substep_margin(o.radius + self.smallest_circle_m + self.problem.d_safe_dyn(), step_m);
+                    let mut circles = o.predict(nh, self.tc);
+                    for c in &mut circles {
+                        c.radius += grow;
+                    }
+                    self.problem.set_dynamic(d, Some(&circles))?
                 }
                 _ => self.problem.set_dynamic(d, None)?,
             }
@@ -425,6 +552,60 @@ impl NmpcPlanner {
         let z0 = self.problem.decision_vector(&guess)?;
         self.last_guess = guess;
         Ok((z0, shift))
+    }
+
+    /// Re-timing of a team that fell behind (the recovery of [`Self::prepare`]). The
+    /// reference expects the team at the node into the next polygon of its chain at that
+    /// node's reference time; where the reference has passed it by more than one horizon
+    /// `Th` while the team is still in the polygon before and has got no further into the
+    /// next one since the last horizon (its formation's smallest slack there,
+    /// [`polygons::slack`], has not grown by [`STALL_PROGRESS_M`]), the reference has gone
+    /// where the
+    /// current polygon does not reach, and the tracking pulls the formation against the
+    /// polygon's side nearest the reference, which need not be the way into the next one
+    /// (a team then stands still once the reference ends). The reference is re-timed so
+    /// that it is one horizon past that node now (it runs on from there at `v_op`, and is
+    /// held back so again while the team stays stalled), and until the team
+    /// enters the next polygon the reference of a step whose polygon does not hold the
+    /// reference object circle is that polygon's transition node
+    /// ([`Self::step_references`]): a formation that fits both polygons, where the next
+    /// polygon's rows enter by rule 2 of [`polygons`]. Neither acts on a team that keeps
+    /// within one horizon of its reference, or on one that is getting into the next polygon.
+    fn retime(&mut self, t: f64, x0: &[f64]) {
+        if self.recovering.is_some_and(|(j, _)| self.progress > j) {
+            self.recovering = None;
+        }
+        let (Some(&Some((_, node_t))), Some(next)) = (self.transitions.get(self.progress + 1), self.regions.get(self.progress + 1)) else {
+            return;
+        };
+        // not getting further into the next polygon (by a millimetre) since the last horizon
+        let slack = polygons::slack(self.problem.model(), x0, next, self.d_safe);
+        let last = self.next_slack.replace((self.progress, slack));
+        let stalled = last.is_some_and(|(j, before)| j == self.progress && slack < before + STALL_PROGRESS_M);
+        let horizon_s = self.problem.steps() as f64 * self.tc;
+        if stalled && t - self.reference_offset_s > node_t + horizon_s {
+            self.reference_offset_s = t - (node_t + horizon_s);
+            let since = self.recovering.map_or(t, |(_, since)| since);
+            self.recovering = Some((self.progress, since));
+        }
+    }
+
+    /// The reference object centres of steps `1..=Nh` of the horizon at `t` (s), read at
+    /// `t - reference_offset_s`; while recovering ([`Self::retime`]) a step whose polygon
+    /// `assigned[k]` does not hold the reference object circle with `d_safe` gets that
+    /// polygon's transition node instead (which it holds).
+    fn step_references(&self, t: f64, assigned: &[usize]) -> Vec<[f64; 2]> {
+        let model = self.problem.model();
+        (1..=self.problem.steps())
+            .map(|k| {
+                let p = self.reference.at(t - self.reference_offset_s + k as f64 * self.tc).position;
+                let Some(&j) = assigned.get(k - 1) else { return p };
+                match (self.recovering, self.transitions.get(j + 1)) {
+                    (Some(_), Some(&Some((node, _)))) if !polygons::object_circle_fits(model, p, &self.regions[j], self.d_safe) => node,
+                    _ => p,
+                }
+            })
+            .collect()
     }
 
     /// Transition warm start (full solves). Where the horizon asks for a region for the
@@ -591,8 +772,8 @@ impl NmpcPlanner {
     /// Why: where the interior point stops short of convergence at a feasible point, that
     /// point is better than the shifted plan, which may violate a new polygon's rows, and
     /// its multipliers fit it. On case 1's second horizon, with the interior point cut off
-    /// after 5 Newton iterations, the SQP from its iterate needs 31 QP iterations instead of
-    /// 51 (`tests/simulation_cases.rs`). The interior point also stops short on degenerate
+    /// after 5 Newton iterations, the SQP from its iterate needs 30 QP iterations instead of
+    /// 50 (`tests/simulation_cases.rs`, which prints them). The interior point also stops short on degenerate
     /// horizons it has solved: 6 horizons of `scenarios/*.yaml` and
     /// `scenarios/scaling/*.yaml` end at `MaxIterations` (`sqp_from_interior_point` in
     /// run.json), among them scaling/open_n3 at t = 34 s, executed at cost 1279.0872 with a

@@ -6,14 +6,20 @@
 //! ([`chain`]): `R_0, R_1, ..., R_{m-1}`, no polygon twice. Rule, applied at the start of
 //! every horizon:
 //!
-//! 1. **Progress** `j_0`: the furthest index `j >= j_0(previous)` (advancing one region at
-//!    a time) such that the measured formation `X^0` lies wholly in `R_j` (every base
-//!    circle and the object circle with `d_safe`).
+//! 1. **Progress** `j_0`: the furthest index `j >= j_0(previous)` such that the measured
+//!    formation `X^0` lies wholly in `R_j` (every base circle and the object circle with
+//!    `d_safe`). The scan looks at every later polygon, not only the next: a plan that
+//!    moved the formation from `R_j` straight into `R_{j+2}` (the two overlap) leaves it
+//!    outside `R_{j+1}`, and a progress that waited for `R_{j+1}` would constrain the
+//!    next horizon to `R_j`, which the formation has left.
 //! 2. **Per step** `k = 1..=Nh`, from the warm-start prediction `X^k` (the previous
 //!    solution shifted by `Te`, or `X^0` held on the first horizon): `j_k = j_{k-1} + 1`
 //!    if the predicted formation lies wholly in `R_{j_{k-1}+1}`, or if `k >= k_switch`
 //!    and the predicted *object circle* lies in `R_{j_{k-1}+1}` with `d_safe`; otherwise
-//!    `j_k = j_{k-1}`. `k_switch` is `Te / Tc` (the steps executed per horizon) in
+//!    `j_k = j_{k-1}`; and never below the previous usable plan's region for the same
+//!    instant (the warm start is that plan's state there, which met that region: a
+//!    horizon never takes back a switch its warm start has made). `k_switch` is `Te / Tc`
+//!    (the steps executed per horizon) in
 //!    `converged` mode and `N_h` (the last step) in `rti` mode
 //!    ([`NmpcSettings::switch_step`](super::NmpcSettings::switch_step)).
 //! 3. **Hold back**: a horizon solved to convergence (every `converged` horizon; in `rti`
@@ -109,13 +115,11 @@ pub fn slack(model: &FormationModel, x: &[f64], faces: &[Face], d_safe: f64) -> 
     circle_slack(model, x, faces, d_safe, false)
 }
 
-/// Step 1 of the rule: the new progress index.
+/// Step 1 of the rule: the new progress index, the furthest chain index at or after
+/// `current` whose polygon holds the whole formation `x0` (`current` if none does).
 pub fn progress(model: &FormationModel, x0: &[f64], regions: &[Vec<Face>], current: usize, d_safe: f64) -> usize {
-    let mut j = current.min(regions.len().saturating_sub(1));
-    while j + 1 < regions.len() && fits(model, x0, &regions[j + 1], d_safe, false) {
-        j += 1;
-    }
-    j
+    let j = current.min(regions.len().saturating_sub(1));
+    (j + 1..regions.len()).rev().find(|&k| fits(model, x0, &regions[k], d_safe, false)).unwrap_or(j)
 }
 
 /// Step 2 of the rule: the region index of each step `1..=Nh` from the predictions.
@@ -142,7 +146,7 @@ pub fn behind(model: &FormationModel, regions: &[Vec<Face>], last: usize, refere
 }
 
 /// Whether the object circle centred at `p` lies in the polygon with `d_safe`.
-fn object_circle_fits(model: &FormationModel, p: [f64; 2], faces: &[Face], d_safe: f64) -> bool {
+pub fn object_circle_fits(model: &FormationModel, p: [f64; 2], faces: &[Face], d_safe: f64) -> bool {
     circle_clearance(p, model.r_obj(), faces, d_safe) >= -FIT_TOLERANCE_M
 }
 

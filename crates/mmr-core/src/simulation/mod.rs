@@ -15,7 +15,8 @@
 //!   the true dynamic obstacle circles at every sub-step. The minimum static and dynamic
 //!   distances are the margins; a distance `<= 0` is a collision and ends the run.
 //! * **Fallback**: on a horizon without a usable plan the still-valid tail of the previous
-//!   plan is executed, or a controlled stop ([`nmpc::fallback`](crate::nmpc::fallback));
+//!   plan is executed, or the stop that still avoids: hold still where nothing approaches,
+//!   else translate away from the moving obstacles ([`nmpc::fallback`](crate::nmpc::fallback));
 //!   after [`NmpcSettings::max_failed_horizons`] consecutive failures the run ends as
 //!   `stopped`.
 //!
@@ -27,7 +28,7 @@ mod collision;
 pub use collision::{CollisionChecker, Margins};
 
 use crate::formation::{FormationError, FormationModel};
-use crate::global_plan::GlobalPlan;
+use crate::global_plan::{self, GlobalPlan};
 use crate::nmpc::{fallback, HorizonSolution, HorizonStatus, NmpcError, NmpcPlanner, ObstacleEstimate};
 use crate::reference::ReferenceTrajectory;
 use crate::regions::FreeRegions;
@@ -117,7 +118,8 @@ pub struct HorizonRecord {
     pub status: HorizonStatus,
     /// The SQP status (debug form).
     pub sqp_status: String,
-    /// What was executed: `plan`, `tail` or `stop`.
+    /// What was executed: `plan`, `tail`, `evade` (the formation translated away from a
+    /// moving obstacle, [`fallback::evade`]) or `stop` (held still: nothing approached).
     pub executed: &'static str,
     /// Path-region index constraining the first and the last step.
     pub regions: [usize; 2],
@@ -167,6 +169,37 @@ pub struct Summary {
     pub max_grasp_residual: f64,
     /// Distance of the object centre to the goal at the end (m).
     pub final_goal_distance_m: f64,
+    /// Replannings from where the team was ([`SimulationResult::replans`]).
+    pub replans: usize,
+}
+
+/// Why the simulation asked for a new global plan from where the team was.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ReplanReason {
+    /// The formation lies wholly in none of the online planner's polygons from its
+    /// progress on (it left them evading a moving obstacle): the planner cannot go on.
+    LeftPolygons,
+    /// One more failed horizon would end the run as `stopped`.
+    FailedHorizons,
+    /// The planner has been recovering from falling behind its reference for two horizon
+    /// lengths ([`NmpcPlanner::recovering_since`]) without entering its next polygon.
+    Stalled,
+}
+
+/// A replanning: at the start of a horizon the global plan is computed anew from the
+/// measured formation ([`global_plan::plan_from`]) and the online planner restarts on it,
+/// its reference starting then. At most one per horizon length `Th`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Replan {
+    /// Time (s).
+    pub t: f64,
+    /// Why.
+    pub reason: ReplanReason,
+    /// Length of the new path (m); `None` where planning failed.
+    pub path_length_m: Option<f64>,
+    /// Why planning failed (the run goes on with the previous plan).
+    pub error: Option<String>,
 }
 
 /// A whole run.
@@ -178,6 +211,8 @@ pub struct SimulationResult {
     pub steps: Vec<Step>,
     /// One record per horizon.
     pub horizons: Vec<HorizonRecord>,
+    /// Every replanning from where the team was, in time order.
+    pub replans: Vec<Replan>,
     /// Figures.
     pub summary: Summary,
 }
@@ -208,6 +243,7 @@ pub fn simulate_observed(
     let start = plan.nodes.first().ok_or_else(|| NmpcError::Plan("the plan has no start node".into()))?.configuration();
     let mut planner = NmpcPlanner::new(scenario, free, plan, reference.clone(), &start)?;
     let checker = CollisionChecker::new(scenario, &model)?;
+    let world = fallback::StaticWorld::of(scenario, free);
     let tc = scenario.planner.step_s;
     let s = &scenario.nmpc;
     let ne = planner.execution_steps();
@@ -223,6 +259,8 @@ pub fn simulate_observed(
     let mut steps: Vec<Step> = Vec::new();
     let mut horizons = Vec::new();
     let mut failed = 0usize;
+    let mut replans: Vec<Replan> = Vec::new();
+    let mut last_replan: Option<f64> = None;
     let goal_dist = |x: &[f64]| (x[0] - goal[0]).hypot(x[1] - goal[1]);
     let obstacles_at = |t: f64| -> Vec<[f64; 3]> { scenario.dynamic_obstacles.iter().map(|o| { let p = o.position_at(t); [p[0], p[1], o.radius] }).collect() };
     let record = |t: f64, x: &[f64], u: Vec<[f64; 6]>, m: Margins| -> Result<Step, SimulationError> {
@@ -249,6 +287,32 @@ pub fn simulate_observed(
             .iter()
             .map(|o| ObstacleEstimate { position: o.position_at(t), velocity: o.velocity_at(t), radius: o.radius })
             .collect();
+        // replanning from where the team is (see `Replan`), at most once per horizon length
+        let reason = if !planner.holds(&x) {
+            Some(ReplanReason::LeftPolygons)
+        } else if failed + 1 >= s.max_failed_horizons {
+            Some(ReplanReason::FailedHorizons)
+        } else if planner.recovering_since().is_some_and(|since| t - since >= 2.0 * s.horizon_s) {
+            Some(ReplanReason::Stalled)
+        } else {
+            None
+        };
+        if let Some(reason) = reason.filter(|_| last_replan.is_none_or(|t0| t - t0 >= s.horizon_s - 1e-9)) {
+            last_replan = Some(t);
+            match global_plan::plan_from(scenario, free, &x) {
+                Ok(new_plan) => {
+                    let new_reference = crate::reference::for_plan(scenario, free, &new_plan);
+                    let mut from = scenario.clone();
+                    from.task.start = [x[0], x[1], x[2]];
+                    let mut next = NmpcPlanner::new(&from, free, &new_plan, new_reference, &x)?;
+                    next.set_reference_offset(t);
+                    replans.push(Replan { t, reason, path_length_m: Some(new_plan.path_length_m), error: None });
+                    planner = next;
+                    failed = 0;
+                }
+                Err(e) => replans.push(Replan { t, reason, path_length_m: None, error: Some(e.to_string()) }),
+            }
+        }
         let previous = planner.previous().cloned();
         let sol = planner.plan(t, &x, &estimates)?;
         observer(&planner, &sol);
@@ -257,9 +321,16 @@ pub fn simulate_observed(
             (sol.states[..=ne.min(sol.states.len() - 1)].to_vec(), "plan")
         } else {
             failed += 1;
-            match previous.as_ref().and_then(|p| fallback::tail(&model, p, t, &x, ne, tc, &estimates)) {
+            // where something approaches, evade at once (the tail of a plan that cannot be
+            // renewed only spends the time an escape needs); else the tail, else hold
+            let evasion = fallback::evade(&model, &x, ne, tc, &estimates, &world, planner.current_polygon(), scenario.planner.d_safe_dyn_m, s.horizon_s);
+            let tail = if evasion.hold_slack_m < 0.0 { None } else { previous.as_ref().and_then(|p| fallback::tail(&model, p, t, &x, ne, tc, &estimates, scenario.planner.d_safe_dyn_m)) };
+            match tail {
                 Some(tail) => (tail, "tail"),
-                None => (fallback::stop(&x, ne), "stop"),
+                None => {
+                    planner.forget_plan();
+                    (evasion.states, if evasion.velocity != [0.0, 0.0] { "evade" } else { "stop" })
+                }
             }
         };
         horizons.push(HorizonRecord {
@@ -319,8 +390,9 @@ pub fn simulate_observed(
         let m = checker.margins(&model, &x, t)?;
         steps.push(record(t, &x, vec![[0.0; 6]; n], m)?);
     }
-    let summary = summarize(outcome, &steps, &horizons, t, goal_dist(&x));
-    Ok(SimulationResult { outcome, steps, horizons, summary })
+    let mut summary = summarize(outcome, &steps, &horizons, t, goal_dist(&x));
+    summary.replans = replans.len();
+    Ok(SimulationResult { outcome, steps, horizons, replans, summary })
 }
 
 /// Median of `values` (sorted in place; 0 when empty).
@@ -370,5 +442,6 @@ fn summarize(outcome: Outcome, steps: &[Step], horizons: &[HorizonRecord], t: f6
         min_dynamic_margin_m: steps.iter().map(|s| s.dynamic_margin_m).fold(f64::INFINITY, f64::min),
         max_grasp_residual: steps.iter().map(|s| s.grasp_residual).fold(0.0, f64::max),
         final_goal_distance_m,
+        replans: 0,
     }
 }
