@@ -129,7 +129,8 @@ const EVASION_STATIC_TOLERANCE_M: f64 = 1e-9;
 /// object circles in the online planner's current `polygon` (not less inside than now:
 /// the planner goes on from there), then whether it ends with the whole formation in some
 /// free region of `world` (a new global plan can start there), then the smallest
-/// clearance over the look-ahead with the velocity held (the escape it starts). Where
+/// clearance over the look-ahead with the velocity held (the escape it starts) for as
+/// long as the static clearances let it, the formation then holding. Where
 /// nothing approaches but the formation is in no free region (an earlier evasion took it
 /// out), the candidates are tried too: the first that brings it back into one within the
 /// static clearances wins. A candidate replaces holding
@@ -152,12 +153,32 @@ pub fn evade(model: &FormationModel, x0: &[f64], steps: usize, tc: f64, obstacle
         let end = translated(model, x0, v, move_s);
         world.regions.iter().any(|faces| super::polygons::fits(model, &end, faces, world.d_safe_m, false))
     };
+    let refs: Vec<&[Point2]> = world.obstacles.iter().map(|o| o.as_slice()).collect();
+    let now: Vec<f64> = circles.iter().map(|c| point_clearance(c.centre, &refs, world.bounds) - c.radius).collect();
+    // how long the escape at `v` may go on before the static world stops it (bisection to
+    // a hundredth of the look-ahead): an escape into a corner is worth only its way there
+    let escape_s = |v: Point2| -> f64 {
+        if statically_clear(&circles, &now, v, horizon, &refs, world) {
+            return horizon;
+        }
+        let (mut lo, mut hi) = (0.0, horizon);
+        while hi - lo > 0.01 * horizon {
+            let mid = 0.5 * (lo + hi);
+            if statically_clear(&circles, &now, v, mid, &refs, world) {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        lo
+    };
     // (the slack until the next replanning, capped at zero: any safe one will do; then
     // staying in the polygon; then ending in some free region; then the slack over the
-    // look-ahead, the escape held at its velocity)
+    // look-ahead, the escape held at its velocity as far as the static world lets it)
     let score = |v: Point2| {
         let soon = dynamic_slack(&circles, v, move_s, move_s + tc, obstacles, d_safe_dyn).min(0.0);
-        (soon, in_polygon(v), in_region(v), dynamic_slack(&circles, v, horizon, horizon, obstacles, d_safe_dyn))
+        let far = if v == [0.0, 0.0] { dynamic_slack(&circles, v, 0.0, horizon, obstacles, d_safe_dyn) } else { dynamic_slack(&circles, v, escape_s(v), horizon, obstacles, d_safe_dyn) };
+        (soon, in_polygon(v), in_region(v), far)
     };
     let hold = score([0.0, 0.0]);
     let better = |a: (f64, bool, bool, f64), b: (f64, bool, bool, f64)| {
@@ -169,8 +190,6 @@ pub fn evade(model: &FormationModel, x0: &[f64], steps: usize, tc: f64, obstacle
     let mut best = ([0.0, 0.0], hold);
     if hold.3 < 0.0 || !hold.2 {
         let (lo, hi) = model.config().robot.input_bounds();
-        let refs: Vec<&[Point2]> = world.obstacles.iter().map(|o| o.as_slice()).collect();
-        let now: Vec<f64> = circles.iter().map(|c| point_clearance(c.centre, &refs, world.bounds) - c.radius).collect();
         for k in 0..EVASION_DIRECTIONS {
             let a = std::f64::consts::TAU * k as f64 / EVASION_DIRECTIONS as f64;
             let d = [a.cos(), a.sin()];
@@ -179,8 +198,11 @@ pub fn evade(model: &FormationModel, x0: &[f64], steps: usize, tc: f64, obstacle
             let top = reach(0).min(reach(1)).max(0.0);
             for f in EVASION_SPEEDS {
                 let v = [f * top * d[0], f * top * d[1]];
+                if !statically_clear(&circles, &now, v, move_s, &refs, world) {
+                    continue;
+                }
                 let candidate = score(v);
-                if !better(candidate, best.1) || !statically_clear(&circles, &now, v, move_s, &refs, world) {
+                if !better(candidate, best.1) {
                     continue;
                 }
                 best = (v, candidate);

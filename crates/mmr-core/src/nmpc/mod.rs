@@ -229,10 +229,12 @@ pub struct NmpcPlanner {
     base_speed_max_mps: f64,
     /// The smallest radius among the formation's circles (m).
     smallest_circle_m: f64,
-    /// Since the last re-timing (at the time given, s) the team has not advanced beyond
-    /// this progress index: the reference of a step that lies beyond its polygon is the
-    /// transition node.
-    recovering: Option<(usize, f64)>,
+    /// Since the last re-timing the team has not advanced beyond this progress index: the
+    /// reference of a step that lies beyond its polygon is the transition node.
+    recovering: Option<usize>,
+    /// Since when (s) every horizon has found the team stalled behind its reference
+    /// ([`Self::retime`]), without a break.
+    stalled_since: Option<f64>,
     /// The progress index and the formation's slack in the next polygon at the last
     /// horizon ([`polygons::slack`], m, negative while it does not fit): whether the team
     /// is getting into it.
@@ -363,6 +365,7 @@ impl NmpcPlanner {
             base_speed_max_mps,
             smallest_circle_m,
             recovering: None,
+            stalled_since: None,
             next_slack: None,
             transition_shapes,
         })
@@ -418,10 +421,12 @@ impl NmpcPlanner {
         self.recovering.is_some()
     }
 
-    /// When the current recovery began (s): the first re-timing since the team last
-    /// entered a further polygon.
-    pub fn recovering_since(&self) -> Option<f64> {
-        self.recovering.map(|(_, t)| t)
+    /// Since when (s) every horizon has found the team stalled behind its reference: the
+    /// reference one horizon past the node into the next polygon, and the formation no
+    /// further into that polygon than at the horizon before ([`Self::prepare`]'s
+    /// re-timing). `None` while the team progresses.
+    pub fn stalled_since(&self) -> Option<f64> {
+        self.stalled_since
     }
 
     /// Whether some polygon of the chain, from the current progress index on, holds the
@@ -523,8 +528,11 @@ impl NmpcPlanner {
         // reshaped start would break). The interior point starts from the plain shifted
         // plan: from reshaped starts it converged to worse local minima (commit c8e1a6b,
         // case 1 at t = 36 s: cost 10.6 where IPOPT finds 0.98, `mmr run --export-horizons`
-        // and `benches/casadi_compare.py`), from plain ones to IPOPT's (below, README)
-        let reshape = full && self.settings.nlp_solver == NmpcNlpSolver::Sqp;
+        // and `benches/casadi_compare.py`), from plain ones to IPOPT's (below, README).
+        // A recovering team ([`Self::retime`]) gets the transition
+        // shape with either method: it is stalled before the next polygon because its
+        // formation's shape does not fit there, which the plain shifted plan keeps
+        let reshape = full && (self.settings.nlp_solver == NmpcNlpSolver::Sqp || self.recovering.is_some());
         let guess = if reshape { self.shape_guess(guess, &assigned, shift)? } else { guess };
         for (k, &j) in assigned.iter().enumerate() {
             self.problem.set_polygon(k + 1, &self.regions[j])?;
@@ -572,10 +580,11 @@ impl NmpcPlanner {
     /// polygon's rows enter by rule 2 of [`polygons`]. Neither acts on a team that keeps
     /// within one horizon of its reference, or on one that is getting into the next polygon.
     fn retime(&mut self, t: f64, x0: &[f64]) {
-        if self.recovering.is_some_and(|(j, _)| self.progress > j) {
+        if self.recovering.is_some_and(|j| self.progress > j) {
             self.recovering = None;
         }
         let (Some(&Some((_, node_t))), Some(next)) = (self.transitions.get(self.progress + 1), self.regions.get(self.progress + 1)) else {
+            self.stalled_since = None;
             return;
         };
         // not getting further into the next polygon (by a millimetre) since the last horizon
@@ -585,8 +594,10 @@ impl NmpcPlanner {
         let horizon_s = self.problem.steps() as f64 * self.tc;
         if stalled && t - self.reference_offset_s > node_t + horizon_s {
             self.reference_offset_s = t - (node_t + horizon_s);
-            let since = self.recovering.map_or(t, |(_, since)| since);
-            self.recovering = Some((self.progress, since));
+            self.recovering = Some(self.progress);
+            self.stalled_since.get_or_insert(t);
+        } else if !stalled {
+            self.stalled_since = None;
         }
     }
 

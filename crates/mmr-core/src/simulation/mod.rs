@@ -182,8 +182,8 @@ pub enum ReplanReason {
     LeftPolygons,
     /// One more failed horizon would end the run as `stopped`.
     FailedHorizons,
-    /// The planner has been recovering from falling behind its reference for two horizon
-    /// lengths ([`NmpcPlanner::recovering_since`]) without entering its next polygon.
+    /// Every horizon for two horizon lengths has found the team stalled behind its
+    /// reference ([`NmpcPlanner::stalled_since`]): the re-timing has not brought it on.
     Stalled,
 }
 
@@ -292,7 +292,7 @@ pub fn simulate_observed(
             Some(ReplanReason::LeftPolygons)
         } else if failed + 1 >= s.max_failed_horizons {
             Some(ReplanReason::FailedHorizons)
-        } else if planner.recovering_since().is_some_and(|since| t - since >= 2.0 * s.horizon_s) {
+        } else if planner.stalled_since().is_some_and(|since| t - since >= 2.0 * s.horizon_s) {
             Some(ReplanReason::Stalled)
         } else {
             None
