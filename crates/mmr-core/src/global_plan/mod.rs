@@ -170,6 +170,14 @@ pub fn intersection_vertices(a: &FreeRegion, b: &FreeRegion) -> Vec<Point2> {
     poly
 }
 
+/// One start of a formation pose optimization: the heading the regulariser pulls towards
+/// (and the start's heading), whether it is held, and the arms' start joints.
+struct Attempt {
+    psi: f64,
+    heading: Option<f64>,
+    arms: Vec<[f64; 3]>,
+}
+
 /// Formations found in one polygon (configuration, SQP iterations), or why none.
 type OptimiseOutcome = Result<Result<Vec<(Vec<f64>, usize)>, String>, PlanError>;
 
@@ -225,7 +233,12 @@ impl Planner<'_> {
     /// (`2 pi / n`, from the start heading), the heading held fixed, keeping every one that
     /// converges. Nodes of neighbouring intersections then share headings, and an edge
     /// between two of them translates the formation without rotating it, which is what
-    /// fits through a narrow region. `Err` carries the reasons when none converged.
+    /// fits through a narrow region. Where none of the grid headings gives a formation,
+    /// the heading is freed (started at the grid heading that came nearest to feasible), so
+    /// an intersection that holds the formation only at a heading between the grid's still
+    /// gets its node; a start or goal pose whose nominal arms give none is tried with the
+    /// arms started folded in and stretched out. `Err` carries the reasons when none
+    /// converged.
     fn optimise(
         &self,
         faces: Vec<HalfPlane>,
@@ -233,66 +246,60 @@ impl Planner<'_> {
         fixed: Option<[f64; 3]>,
     ) -> OptimiseOutcome {
         let s = self.scenario.task.start;
-        let g = self.scenario.task.goal;
         let n = self.model.n_robots();
         let sector = std::f64::consts::TAU / n.max(1) as f64;
-        let headings: Vec<f64> = match fixed {
-            Some(pose) => vec![pose[2]],
+        let nominal = formation_pose::nominal_joints(&self.model);
+        // first the heading grid (intersections) or the given pose (start, goal), arms
+        // nominal; only where none of those converges, further candidates: the heading
+        // free, started at the grid heading that came nearest to feasible (intersections),
+        // or the arms started folded in and stretched out (start, goal)
+        let first: Vec<Attempt> = match fixed {
+            Some(pose) => vec![Attempt { psi: pose[2], heading: None, arms: nominal.clone() }],
             None => (0..HEADINGS_PER_INTERSECTION)
                 .map(|k| s[2] + sector * k as f64 / HEADINGS_PER_INTERSECTION as f64)
+                .map(|psi| Attempt { psi, heading: Some(psi), arms: nominal.clone() })
                 .collect(),
         };
-        let l = self.model.layout();
         let mut found: Vec<(Vec<f64>, usize)> = Vec::new();
         let mut reasons = Vec::new();
         let mut solver: Option<SqpSolver> = None;
-        for psi in headings {
-            if fixed.is_none() && !self.heading_may_fit(&faces, psi) {
-                reasons.push(format!("heading {psi:.3} rad: the formation cannot fit at this heading (relaxation empty)"));
+        let mut nearest: Option<(f64, f64)> = None;
+        for attempt in &first {
+            if fixed.is_none() && !self.heading_may_fit(&faces, attempt.psi) {
+                reasons.push(format!("heading {:.3} rad: the formation cannot fit at this heading (relaxation empty)", attempt.psi));
                 continue;
             }
-            let heading = if fixed.is_none() { Some(psi) } else { None };
-            let problem = FormationPoseProblem::new(
-                &self.model,
-                faces.clone(),
-                [s[0], s[1]],
-                [g[0], g[1]],
-                psi,
-                self.scenario.planner.d_safe_m,
-                fixed,
-                heading,
-            );
-            let pose = fixed.unwrap_or([centre[0], centre[1], psi]);
-            let x0 = self
-                .model
-                .formation_from_object_pose(pose, problem.nominal_joints())?;
-            // One solver (and Clarabel workspace) per polygon: the headings change only
-            // bounds and data, not the pattern.
-            let solver = match &mut solver {
-                Some(s) => s,
-                None => solver.insert(SqpSolver::new(&problem, self.settings.clone())?),
-            };
-            let result = solver.solve(&problem, &x0)?;
-            // A formation is a valid node once it is feasible; optimality only shortens the
-            // path. So an iterate that stopped short of the KKT tolerances (iteration cap, no
-            // merit decrease) with every constraint and joint limit met is kept too.
-            let feasible_stop = matches!(
-                result.status,
-                SqpStatus::MaxIterations | SqpStatus::LineSearchFailed | SqpStatus::StepTooSmall
-            ) && result.residuals.feasibility <= self.settings.tol_feasibility
-                && self.model.check_joint_limits(&result.x, 1e-9).is_ok();
-            if result.status == SqpStatus::Converged || feasible_stop {
-                if !found
+            let violation = self.attempt(&faces, centre, fixed, attempt, &mut solver, &mut found, &mut reasons)?;
+            if nearest.is_none_or(|(v, _)| violation < v) {
+                nearest = Some((violation, attempt.psi));
+            }
+        }
+        if found.is_empty() {
+            let more: Vec<Attempt> = match fixed {
+                Some(pose) => self
+                    .model
+                    .admissible_boxes()
                     .iter()
-                    .any(|(x, _)| (x[l.psi()] - result.x[l.psi()]).abs() < DISTINCT_HEADING_RAD)
-                {
-                    found.push((result.x, result.iterations));
+                    .zip(&nominal)
+                    .map(|(b, q)| {
+                        let reach = |f: f64| b.q2.lower + f * (b.q2.upper - b.q2.lower);
+                        [[q[0], reach(0.1), q[2]], [q[0], reach(0.9), q[2]]]
+                    })
+                    .fold(vec![Vec::new(), Vec::new()], |mut acc, pair| {
+                        acc[0].push(pair[0]);
+                        acc[1].push(pair[1]);
+                        acc
+                    })
+                    .into_iter()
+                    .map(|arms| Attempt { psi: pose[2], heading: None, arms })
+                    .collect(),
+                None => nearest.map(|(_, psi)| Attempt { psi, heading: None, arms: nominal.clone() }).into_iter().collect(),
+            };
+            for attempt in &more {
+                self.attempt(&faces, centre, fixed, attempt, &mut solver, &mut found, &mut reasons)?;
+                if !found.is_empty() {
+                    break;
                 }
-            } else {
-                reasons.push(format!(
-                    "heading {psi:.3} rad: {:?} after {} iterations (violation {:.2e} m)",
-                    result.status, result.iterations, result.residuals.feasibility
-                ));
             }
         }
         Ok(if found.is_empty() {
@@ -300,6 +307,55 @@ impl Planner<'_> {
         } else {
             Ok(found)
         })
+    }
+
+    /// One formation pose optimization of [`Self::optimise`]: keeps the formation in
+    /// `found` when it converges (or stops feasible), else notes why in `reasons`; returns
+    /// the final constraint violation (m).
+    #[allow(clippy::too_many_arguments)]
+    fn attempt(
+        &self,
+        faces: &[HalfPlane],
+        centre: Point2,
+        fixed: Option<[f64; 3]>,
+        attempt: &Attempt,
+        solver: &mut Option<SqpSolver>,
+        found: &mut Vec<(Vec<f64>, usize)>,
+        reasons: &mut Vec<String>,
+    ) -> Result<f64, PlanError> {
+        let s = self.scenario.task.start;
+        let g = self.scenario.task.goal;
+        let l = self.model.layout();
+        let psi = attempt.psi;
+        let problem = FormationPoseProblem::new(&self.model, faces.to_vec(), [s[0], s[1]], [g[0], g[1]], psi, self.scenario.planner.d_safe_m, fixed, attempt.heading);
+        let pose = fixed.unwrap_or([centre[0], centre[1], psi]);
+        let x0 = self.model.formation_from_object_pose(pose, &attempt.arms)?;
+        // One solver (and Clarabel workspace) per polygon: the headings change only
+        // bounds and data, not the pattern.
+        let solver = match solver {
+            Some(s) => s,
+            None => solver.insert(SqpSolver::new(&problem, self.settings.clone())?),
+        };
+        let result = solver.solve(&problem, &x0)?;
+        // A formation is a valid node once it is feasible; optimality only shortens the
+        // path. So an iterate that stopped short of the KKT tolerances (iteration cap, no
+        // merit decrease) with every constraint and joint limit met is kept too.
+        let feasible_stop = matches!(result.status, SqpStatus::MaxIterations | SqpStatus::LineSearchFailed | SqpStatus::StepTooSmall)
+            && result.residuals.feasibility <= self.settings.tol_feasibility
+            && self.model.check_joint_limits(&result.x, 1e-9).is_ok();
+        let what = match attempt.heading {
+            Some(_) => format!("heading {psi:.3} rad"),
+            None if fixed.is_none() => format!("heading free from {psi:.3} rad"),
+            None => format!("arms from q2 = {:.3} m", attempt.arms.first().map_or(0.0, |q| q[1])),
+        };
+        if result.status == SqpStatus::Converged || feasible_stop {
+            if !found.iter().any(|(x, _)| (x[l.psi()] - result.x[l.psi()]).abs() < DISTINCT_HEADING_RAD) {
+                found.push((result.x, result.iterations));
+            }
+        } else {
+            reasons.push(format!("{what}: {:?} after {} iterations (violation {:.2e} m)", result.status, result.iterations, result.residuals.feasibility));
+        }
+        Ok(result.residuals.feasibility)
     }
 
     /// A necessary condition for a formation of heading `psi` to fit in `faces`: with each

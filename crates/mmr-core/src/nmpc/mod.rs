@@ -146,10 +146,10 @@ pub struct HorizonSolution {
 /// constraint as active (m, rad, m/s or rad/s: the unit of the constraint).
 pub const ACTIVE_TOLERANCE: f64 = 1e-4;
 
-/// How much further into the next polygon (the growth of the formation's smallest slack
-/// there) the team must have got since the last horizon to count as progressing (m): a
-/// team that lags its reference but moves into the next polygon is left alone
-/// ([`NmpcPlanner`]'s re-timing).
+/// How much further into the next polygon than ever before (the formation's smallest
+/// slack there beyond its largest so far) the team must have got at a horizon to count as
+/// progressing (m): a team that lags its reference but moves into the next polygon is
+/// left alone ([`NmpcPlanner`]'s re-timing).
 pub const STALL_PROGRESS_M: f64 = 1e-3;
 
 /// Elastic steps in a row at the start of a solve after which a horizon that asks for a
@@ -235,9 +235,9 @@ pub struct NmpcPlanner {
     /// Since when (s) every horizon has found the team stalled behind its reference
     /// ([`Self::retime`]), without a break.
     stalled_since: Option<f64>,
-    /// The progress index and the formation's slack in the next polygon at the last
-    /// horizon ([`polygons::slack`], m, negative while it does not fit): whether the team
-    /// is getting into it.
+    /// The progress index and the formation's largest slack in the next polygon at that
+    /// index so far ([`polygons::slack`], m, negative while it does not fit): whether the
+    /// team is getting into it.
     next_slack: Option<(usize, f64)>,
     /// Per chain entry `m >= 1`: `[psi, q_11, ..., q_n3]` of the plan's node between
     /// chain polygons `m - 1` and `m` (a formation that fits both), the shape the warm
@@ -566,9 +566,9 @@ impl NmpcPlanner {
     /// reference expects the team at the node into the next polygon of its chain at that
     /// node's reference time; where the reference has passed it by more than one horizon
     /// `Th` while the team is still in the polygon before and has got no further into the
-    /// next one since the last horizon (its formation's smallest slack there,
-    /// [`polygons::slack`], has not grown by [`STALL_PROGRESS_M`]), the reference has gone
-    /// where the
+    /// next one than ever before (its formation's smallest slack there,
+    /// [`polygons::slack`], has not passed its largest value so far by
+    /// [`STALL_PROGRESS_M`]), the reference has gone where the
     /// current polygon does not reach, and the tracking pulls the formation against the
     /// polygon's side nearest the reference, which need not be the way into the next one
     /// (a team then stands still once the reference ends). The reference is re-timed so
@@ -587,10 +587,12 @@ impl NmpcPlanner {
             self.stalled_since = None;
             return;
         };
-        // not getting further into the next polygon (by a millimetre) since the last horizon
+        // not further into the next polygon (by a millimetre) than ever before at this
+        // progress index (a formation that swings to and fro gets no further either)
         let slack = polygons::slack(self.problem.model(), x0, next, self.d_safe);
-        let last = self.next_slack.replace((self.progress, slack));
-        let stalled = last.is_some_and(|(j, before)| j == self.progress && slack < before + STALL_PROGRESS_M);
+        let best = self.next_slack.filter(|&(j, _)| j == self.progress).map(|(_, b)| b);
+        let stalled = best.is_some_and(|b| slack < b + STALL_PROGRESS_M);
+        self.next_slack = Some((self.progress, best.map_or(slack, |b| b.max(slack))));
         let horizon_s = self.problem.steps() as f64 * self.tc;
         if stalled && t - self.reference_offset_s > node_t + horizon_s {
             self.reference_offset_s = t - (node_t + horizon_s);
