@@ -7,7 +7,7 @@
 //! +-- ScenarioError             kind, field, line, column, origin
 //! +-- RegionError               kind, point, status
 //! +-- FormationError            kind, field, robot
-//! +-- PlanningError             kind, reason
+//! +-- PlanningError             kind, reason, certificate
 //! +-- SolverError               kind, reason   (NMPC / SQP / simulation plant)
 //! ```
 //!
@@ -17,6 +17,7 @@
 //! Argument shapes and dtypes are checked before the core is called and raise `ValueError`
 //! ([`crate::convert`]).
 
+use crate::plan::NoPathCertificate;
 use mmr_core::formation::FormationError as CoreFormationError;
 use mmr_core::global_plan::PlanError as CorePlanError;
 use mmr_core::nmpc::NmpcError as CoreNmpcError;
@@ -41,7 +42,7 @@ create_exception!(
     mmr,
     PlanningError,
     MmrError,
-    "The global planner found no plan (`kind`: `no_path`, `endpoint_infeasible`, `solver`; `reason`: why, e.g. which doorway no formation fits through)."
+    "The global planner found no plan (`kind`: `no_path`, `endpoint_infeasible`, `solver`; `reason`: why, e.g. which doorway no formation fits through; `certificate`: a `NoPathCertificate` where a `no_path` is proven, else None)."
 );
 create_exception!(
     mmr,
@@ -59,7 +60,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
         ("ScenarioError", ScenarioError::type_object(py), &["field", "line", "column", "origin"]),
         ("RegionError", RegionError::type_object(py), &["point", "status"]),
         ("FormationError", FormationError::type_object(py), &["field", "robot"]),
-        ("PlanningError", PlanningError::type_object(py), &["reason"]),
+        ("PlanningError", PlanningError::type_object(py), &["reason", "certificate"]),
         ("SolverError", SolverError::type_object(py), &["reason"]),
     ];
     for (name, class, attributes) in classes {
@@ -147,15 +148,33 @@ pub fn region_error(py: Python<'_>, e: &CoreRegionError) -> PyErr {
 }
 
 /// Maps a core `PlanError` to `mmr.PlanningError` (or `mmr.FormationError` for an invalid
-/// team).
+/// team); a `NoPath` with a certificate sets `certificate` (an `mmr.NoPathCertificate`).
 pub fn planning_error(py: Python<'_>, e: &CorePlanError) -> PyErr {
-    let (kind, reason) = match e {
+    let (kind, reason, certificate) = match e {
         CorePlanError::Formation(f) => return formation_error(py, f),
-        CorePlanError::Solver(s) => ("solver", s.to_string()),
-        CorePlanError::EndpointInfeasible { reason, .. } => ("endpoint_infeasible", reason.clone()),
-        CorePlanError::NoPath { reason, .. } => ("no_path", reason.clone()),
+        CorePlanError::Solver(s) => ("solver", s.to_string(), None),
+        CorePlanError::EndpointInfeasible { reason, .. } => {
+            ("endpoint_infeasible", reason.clone(), None)
+        }
+        CorePlanError::NoPath {
+            reason,
+            certificate,
+            ..
+        } => (
+            "no_path",
+            reason.clone(),
+            certificate.map(|inner| NoPathCertificate { inner }),
+        ),
     };
-    raise::<PlanningError>(py, e.to_string(), vec![("kind", some(py, Some(kind))), ("reason", some(py, Some(reason)))])
+    raise::<PlanningError>(
+        py,
+        e.to_string(),
+        vec![
+            ("kind", some(py, Some(kind))),
+            ("reason", some(py, Some(reason))),
+            ("certificate", some(py, certificate)),
+        ],
+    )
 }
 
 /// Maps a core `FormationError` to `mmr.FormationError`.

@@ -1,7 +1,8 @@
-//! `mmr.Nmpc` and `mmr.Horizon`: the receding-horizon planner
+//! `mmr.Nmpc`, `mmr.Horizon` and `mmr.Evasion`: the receding-horizon planner
 //! ([`mmr_core::nmpc::NmpcPlanner`]), one horizon's solution
-//! ([`mmr_core::nmpc::HorizonSolution`]) and the planner's fallback
-//! ([`mmr_core::nmpc::fallback`]).
+//! ([`mmr_core::nmpc::HorizonSolution`]), the planner's fallback
+//! ([`mmr_core::nmpc::fallback`]) and the replanning from where the team is
+//! ([`mmr_core::global_plan::plan_from`]).
 //!
 //! The measured state is the full formation configuration: object pose `pose (3,)` and
 //! robot states `states (n, 6)` (rows `[x, y, phi, q1, q2, q3]`), as everywhere in the
@@ -13,13 +14,18 @@
 //! slots; extra entries are ignored, missing ones leave their slot inactive).
 
 use crate::convert::{array1, array2, array_nd, vector};
-use crate::errors::{formation_error, nmpc_error};
+use crate::errors::{formation_error, nmpc_error, planning_error, sqp_error};
 use crate::formation::configuration;
 use crate::plan::GlobalPlan;
 use crate::regions::FreeRegions;
 use crate::scenario::Scenario;
-use mmr_core::formation::FormationLayout;
+use mmr_core::formation::{FormationError, FormationLayout};
+use mmr_core::global_plan::{self, PlanError};
 use mmr_core::nmpc::{self as core, fallback, HorizonSolution, NmpcPlanner, ObstacleEstimate};
+use mmr_core::reference;
+use mmr_core::regions::FreeRegions as CoreFreeRegions;
+use mmr_core::scenario::Scenario as CoreScenario;
+use mmr_core::sqp::SqpError;
 use numpy::{PyArray1, PyArray2, PyArrayDyn};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -66,11 +72,40 @@ pub fn trajectory<'py>(py: Python<'py>, xs: &[Vec<f64>], n: usize) -> PyResult<T
     Ok((array2(py, &poses)?, array_nd(py, &[xs.len(), n, FormationLayout::ROBOT_DIM], states)?))
 }
 
+/// The first non-finite value of a formation configuration `X`, named as the argument
+/// (`pose[i]` or `states[i, j]`), as the core's `FormationError::NonFinite`.
+fn non_finite_configuration(x: &[f64]) -> Option<FormationError> {
+    let index = x.iter().position(|v| !v.is_finite())?;
+    let (o, r) = (FormationLayout::OBJECT_DIM, FormationLayout::ROBOT_DIM);
+    let field = if index < o {
+        format!("pose[{index}]")
+    } else {
+        format!("states[{}, {}]", (index - o) / r, (index - o) % r)
+    };
+    Some(FormationError::NonFinite {
+        field,
+        value: x[index],
+    })
+}
+
+/// Why `Nmpc.replan` failed: no new plan, or no planner on it.
+enum ReplanError {
+    Plan(PlanError),
+    Nmpc(core::NmpcError),
+}
+
 /// The online planner of one run (stateful: it warm-starts every horizon from the last
 /// usable one and tracks the progress along the plan's regions).
 #[pyclass(module = "mmr", name = "Nmpc")]
 pub struct Nmpc {
     planner: NmpcPlanner,
+    /// The scenario and regions it was built with (what a replanning plans in).
+    scenario: Arc<CoreScenario>,
+    free: Arc<CoreFreeRegions>,
+    /// The global plan the planner follows (the last replanned one).
+    plan: GlobalPlan,
+    /// The static world of the evasive stop.
+    world: fallback::StaticWorld,
     n: usize,
     tc: f64,
     te: f64,
@@ -106,7 +141,71 @@ impl Nmpc {
         let (s, free, p, reference) = (Arc::clone(&scenario.inner), Arc::clone(&regions.inner), Arc::clone(&plan.inner), (*plan.reference).clone());
         let planner = py.detach(move || NmpcPlanner::new(&s, &free, &p, reference, &x0)).map_err(|e| nmpc_error(py, &e))?;
         let settings = &scenario.inner.nmpc;
-        Ok(Nmpc { planner, n, tc: scenario.inner.planner.step_s, te: settings.execution_s, th: settings.horizon_s, d_safe_dyn: scenario.inner.planner.d_safe_dyn_m })
+        let world = fallback::StaticWorld::of(&scenario.inner, &regions.inner);
+        Ok(Nmpc {
+            planner,
+            scenario: Arc::clone(&scenario.inner),
+            free: Arc::clone(&regions.inner),
+            plan: plan.clone(),
+            world,
+            n,
+            tc: scenario.inner.planner.step_s,
+            te: settings.execution_s,
+            th: settings.horizon_s,
+            d_safe_dyn: scenario.inner.planner.d_safe_dyn_m,
+        })
+    }
+
+    /// Plans anew from where the team is: the global plan from the measured formation
+    /// `pose (3,)` + `states (n, 6)` to the scenario's goal through the regions this
+    /// planner was built with (node 0 is that formation where the whole of it lies in a
+    /// region with `d_safe`, else the formation optimised at its object pose), and the
+    /// planner rebuilt on it, its reference starting at time `t` (s): the new plan's
+    /// reference at time `tau` is tracked at `t + tau`. The new plan becomes `plan`, the
+    /// warm start and the progress start afresh. Raises `PlanningError` (with
+    /// `certificate` where no path is proven), `FormationError` (kind `non_finite` for a
+    /// NaN or infinite state, naming the entry) or `SolverError`, and then keeps the
+    /// previous plan and planner. Releases the GIL.
+    fn replan(
+        &mut self,
+        py: Python<'_>,
+        pose: &Bound<'_, PyAny>,
+        states: &Bound<'_, PyAny>,
+        t: f64,
+    ) -> PyResult<GlobalPlan> {
+        let x = configuration(pose, states, self.n)?;
+        if let Some(e) = non_finite_configuration(&x) {
+            return Err(formation_error(py, &e));
+        }
+        if !t.is_finite() {
+            return Err(PyValueError::new_err(format!(
+                "argument `t`: expected a finite time (s), got {t}"
+            )));
+        }
+        let (s, free) = (Arc::clone(&self.scenario), Arc::clone(&self.free));
+        let result = py.detach(move || {
+            let plan = global_plan::plan_from(&s, &free, &x).map_err(ReplanError::Plan)?;
+            let reference = reference::for_plan(&s, &free, &plan);
+            // the planner starts where the team is (as the simulation's replanning does)
+            let mut from = (*s).clone();
+            from.task.start = [x[0], x[1], x[2]];
+            let mut planner = NmpcPlanner::new(&from, &free, &plan, reference.clone(), &x)
+                .map_err(ReplanError::Nmpc)?;
+            planner.set_reference_offset(t);
+            Ok((plan, reference, planner))
+        });
+        match result {
+            Ok((plan, reference, planner)) => {
+                self.planner = planner;
+                self.plan = GlobalPlan {
+                    inner: Arc::new(plan),
+                    reference: Arc::new(reference),
+                };
+                Ok(self.plan.clone())
+            }
+            Err(ReplanError::Plan(e)) => Err(planning_error(py, &e)),
+            Err(ReplanError::Nmpc(e)) => Err(nmpc_error(py, &e)),
+        }
     }
 
     /// Plans one horizon at time `t` (s) from the measured formation `pose (3,)` +
@@ -162,6 +261,122 @@ impl Nmpc {
         let x0 = configuration(pose, states, self.n)?;
         let steps = steps.unwrap_or_else(|| self.planner.execution_steps());
         trajectory(py, &fallback::stop(&x0, steps), self.n)
+    }
+
+    /// The stop that still avoids, after a failed horizon at time `t` (s): from the
+    /// measured formation `pose (3,)` + `states (n, 6)`, hold still where no obstacle
+    /// (predicted at constant velocity from the estimates) comes within `d_safe,dyn` over
+    /// `Th`; else translate the formation rigidly (grasp, headings and arms held) at one
+    /// velocity inside the base velocity box for `steps` steps (default
+    /// `execution_steps`), keeping the static clearance `d_safe` (or what it is now, where
+    /// less), preferring the planner's current polygon and the free regions. Where a tail
+    /// is also valid, the simulation executes the evasion instead when `hold_slack_m < 0`.
+    /// After executing it, call `forget_plan`. Raises `SolverError` (kind
+    /// `non_finite_input`) for a non-finite state or estimate.
+    #[pyo3(signature = (t, pose, states, obstacles = None, steps = None))]
+    fn evade(
+        &self,
+        py: Python<'_>,
+        t: f64,
+        pose: &Bound<'_, PyAny>,
+        states: &Bound<'_, PyAny>,
+        obstacles: Option<&Bound<'_, PyAny>>,
+        steps: Option<usize>,
+    ) -> PyResult<Evasion> {
+        let x0 = configuration(pose, states, self.n)?;
+        if let Some(index) = x0.iter().position(|v| !v.is_finite()) {
+            return Err(sqp_error(
+                py,
+                &SqpError::NonFiniteInput {
+                    what: "measured formation state X^0",
+                    index,
+                },
+            ));
+        }
+        if !t.is_finite() {
+            return Err(PyValueError::new_err(format!(
+                "argument `t`: expected a finite time (s), got {t}"
+            )));
+        }
+        let estimates = match obstacles {
+            Some(o) => obstacle_estimates(o)?,
+            None => Vec::new(),
+        };
+        let finite = |o: &ObstacleEstimate| {
+            o.position
+                .iter()
+                .chain(&o.velocity)
+                .chain([&o.radius])
+                .all(|v| v.is_finite())
+        };
+        if let Some(index) = estimates.iter().position(|o| !finite(o)) {
+            let what = "obstacle estimate (position, velocity, radius)";
+            return Err(sqp_error(py, &SqpError::NonFiniteInput { what, index }));
+        }
+        let steps = steps.unwrap_or_else(|| self.planner.execution_steps());
+        let (model, polygon) = (self.planner.model(), self.planner.current_polygon());
+        let evasion = fallback::evade(
+            model,
+            &x0,
+            steps,
+            self.tc,
+            &estimates,
+            &self.world,
+            polygon,
+            self.d_safe_dyn,
+            self.th,
+        );
+        Ok(Evasion {
+            inner: Arc::new(evasion),
+            t,
+            n: self.n,
+            tc: self.tc,
+        })
+    }
+
+    /// Drops the last usable horizon as the warm start (after executing a stop or an
+    /// evasion, whose motion left it): the next horizon starts from the measured state
+    /// held, as the first one does. The progress along the path is kept.
+    fn forget_plan(&mut self) {
+        self.planner.forget_plan();
+    }
+
+    /// Whether some polygon of the plan's chain, from the current progress on, holds the
+    /// whole formation `pose (3,)` + `states (n, 6)` (base and object circles with
+    /// `d_safe`): `False` after the formation has left its polygons (an evasion), when a
+    /// `replan` is due; `False` for a non-finite state.
+    fn holds(&self, pose: &Bound<'_, PyAny>, states: &Bound<'_, PyAny>) -> PyResult<bool> {
+        let x = configuration(pose, states, self.n)?;
+        Ok(x.iter().all(|v| v.is_finite()) && self.planner.holds(&x))
+    }
+
+    /// The global plan the planner follows: the one it was built with, or the last
+    /// `replan`'s.
+    #[getter]
+    fn plan(&self) -> GlobalPlan {
+        self.plan.clone()
+    }
+
+    /// The reference is read at `t - reference_offset_s` (s): zero at first, the time of
+    /// the last `replan` after one, moved forward by the re-timing of a team that fell
+    /// behind its reference.
+    #[getter]
+    fn reference_offset_s(&self) -> f64 {
+        self.planner.reference_offset()
+    }
+
+    /// Whether the planner is recovering from falling behind its reference: since a
+    /// re-timing the team has not yet entered the polygon after the one it was in.
+    #[getter]
+    fn recovering(&self) -> bool {
+        self.planner.recovering()
+    }
+
+    /// When the current recovery began (s), or `None` (the simulation replans after two
+    /// horizon lengths of it).
+    #[getter]
+    fn recovering_since(&self) -> Option<f64> {
+        self.planner.recovering_since()
     }
 
     /// The last usable horizon (the warm start of the next one), or `None`.
@@ -371,5 +586,102 @@ impl Horizon {
 
     fn __repr__(&self) -> String {
         format!("Horizon(t0={}, status={:?}, {} steps, {} iterations, {:.1} ms)", self.inner.t, self.status(), self.inner.controls.len(), self.inner.sqp_iterations, 1e3 * self.inner.solve_s)
+    }
+}
+
+/// The stop that still avoids (`Nmpc.evade`): the formation held still, or translated
+/// rigidly away from the moving obstacles, over `len(evasion)` steps of `Tc`.
+#[pyclass(module = "mmr", name = "Evasion", frozen)]
+#[derive(Debug, Clone)]
+pub struct Evasion {
+    inner: Arc<fallback::Evasion>,
+    t: f64,
+    n: usize,
+    tc: f64,
+}
+
+#[pymethods]
+impl Evasion {
+    /// Start time (s).
+    #[getter]
+    fn t0(&self) -> f64 {
+        self.t
+    }
+
+    /// Times of the states `t0 + k Tc`, shape (K+1,) (s).
+    #[getter]
+    fn t<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        let t: Vec<f64> = (0..self.inner.states.len())
+            .map(|k| self.t + k as f64 * self.tc)
+            .collect();
+        array1(py, &t)
+    }
+
+    /// Object poses, shape (K+1, 3).
+    #[getter]
+    fn poses<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        Ok(trajectory(py, &self.inner.states, self.n)?.0)
+    }
+
+    /// Robot states, shape (K+1, n, 6), rows `[x, y, phi, q1, q2, q3]`.
+    #[getter]
+    fn states<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        Ok(trajectory(py, &self.inner.states, self.n)?.1)
+    }
+
+    /// Inputs, shape (K, n, 6), rows `[vx, vy, 0, 0, 0, 0]` (every base at `velocity`,
+    /// world frame, m/s), constant on `[t_k, t_k + Tc)`.
+    #[getter]
+    fn controls<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let k = self.inner.states.len().saturating_sub(1);
+        let v = self.inner.velocity;
+        let row = [v[0], v[1], 0.0, 0.0, 0.0, 0.0];
+        let values: Vec<f64> = std::iter::repeat_n(row, k * self.n).flatten().collect();
+        array_nd(py, &[k, self.n, FormationLayout::INPUT_DIM], values)
+    }
+
+    /// The common velocity of the object and every base `[vx, vy]`, shape (2,) (m/s,
+    /// world frame); zero: hold still.
+    #[getter]
+    fn velocity<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        array1(py, &self.inner.velocity)
+    }
+
+    /// Whether the formation moves (`velocity` is not zero): what the simulation records
+    /// as `executed: "evade"` rather than `"stop"`.
+    #[getter]
+    fn evading(&self) -> bool {
+        self.inner.velocity != [0.0, 0.0]
+    }
+
+    /// Smallest predicted clearance beyond `d_safe,dyn` of any formation circle to any
+    /// obstacle over `Th`, the obstacles at constant velocity and the formation keeping
+    /// `velocity` (m; negative: closer than `d_safe,dyn`; `inf` without obstacles).
+    #[getter]
+    fn dynamic_slack_m(&self) -> f64 {
+        self.inner.dynamic_slack_m
+    }
+
+    /// The same for holding still (m): negative where something approaches within `Th`.
+    #[getter]
+    fn hold_slack_m(&self) -> f64 {
+        self.inner.hold_slack_m
+    }
+
+    fn __len__(&self) -> usize {
+        self.inner.states.len().saturating_sub(1)
+    }
+
+    fn __repr__(&self) -> String {
+        let (v, e) = (self.inner.velocity, &self.inner);
+        format!(
+            "Evasion(t0={}, velocity=[{:.3}, {:.3}], {} steps, dynamic_slack_m={:.3}, hold_slack_m={:.3})",
+            self.t,
+            v[0],
+            v[1],
+            self.__len__(),
+            e.dynamic_slack_m,
+            e.hold_slack_m
+        )
     }
 }

@@ -1,5 +1,5 @@
-//! `mmr.GlobalPlan`, `mmr.PlanNode`, `mmr.Reference` and `mmr.plan`: views of
-//! [`mmr_core::global_plan`] and [`mmr_core::reference`].
+//! `mmr.GlobalPlan`, `mmr.PlanNode`, `mmr.Reference`, `mmr.NoPathCertificate` and
+//! `mmr.plan`: views of [`mmr_core::global_plan`] and [`mmr_core::reference`].
 
 use crate::convert::{array1, array2, to_python_data};
 use crate::errors::planning_error;
@@ -199,5 +199,44 @@ impl Reference {
 
     fn __len__(&self) -> usize {
         self.inner.samples.len()
+    }
+}
+
+/// Why no formation of the team passes from the start to the goal
+/// (`PlanningError.certificate` of a `no_path` error): every route between the two
+/// object centres comes within `gap_half_width_upper_m` of an obstacle or the bounds, and
+/// the formation is at least `formation_width_m` wide in every direction, which is more
+/// than twice that.
+#[pyclass(module = "mmr", name = "NoPathCertificate", frozen, eq)]
+#[derive(Debug, Clone, PartialEq)]
+pub struct NoPathCertificate {
+    /// The core certificate.
+    pub inner: core::NoPathCertificate,
+}
+
+#[pymethods]
+impl NoPathCertificate {
+    /// Upper bound on the half width of the widest route from the start to the goal (m).
+    #[getter]
+    fn gap_half_width_upper_m(&self) -> f64 {
+        self.inner.gap_half_width_upper_m
+    }
+
+    /// Where the widest route is narrowest `[x, y]`, shape (2,) (m).
+    #[getter]
+    fn at<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        array1(py, &self.inner.at)
+    }
+
+    /// Lower bound on the formation's width in its narrowest direction, `d_safe` included
+    /// (m).
+    #[getter]
+    fn formation_width_m(&self) -> f64 {
+        self.inner.formation_width_m
+    }
+
+    fn __repr__(&self) -> String {
+        let c = &self.inner;
+        format!("NoPathCertificate(gap_half_width_upper_m={:.3}, at=[{:.2}, {:.2}], formation_width_m={:.3})", c.gap_half_width_upper_m, c.at[0], c.at[1], c.formation_width_m)
     }
 }

@@ -1,10 +1,11 @@
 //! `mmr.FreeRegions`, `mmr.FreeRegion`, `mmr.Ellipse`, `mmr.TargetedSeed`,
-//! `mmr.ObstacleEdge` and `mmr.decompose`: views of [`mmr_core::regions`].
+//! `mmr.ObstacleEdge`, `mmr.DiscRoute` and `mmr.decompose`: views of
+//! [`mmr_core::regions`].
 
 use crate::convert::{array1, array2, to_python_data, vector};
 use crate::errors::region_error;
 use crate::scenario::Scenario;
-use mmr_core::regions::{self as core, iris, seeding, SeedKind};
+use mmr_core::regions::{self as core, iris, route, seeding, SeedKind};
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use std::sync::Arc;
@@ -62,6 +63,16 @@ impl FreeRegions {
     #[getter]
     fn elapsed_s(&self) -> f64 {
         self.inner.elapsed_s
+    }
+
+    /// The formation's disc route from the start to the goal object centre and the bounds
+    /// on the widest route's clearance (what the `corridor` regions follow and the global
+    /// planner's no-path certificate rests on).
+    #[getter]
+    fn route(&self) -> DiscRoute {
+        DiscRoute {
+            inner: self.inner.route.clone(),
+        }
     }
 
     /// Indices of the regions containing `point` (shape (2,)) within `tolerance` m.
@@ -126,7 +137,8 @@ impl FreeRegion {
         array1(py, &self.inner.seed)
     }
 
-    /// `"targeted"`, `"endpoint"` (grown from the start or goal) or `"random"`.
+    /// `"targeted"`, `"endpoint"` (grown from the start or goal), `"random"` or
+    /// `"corridor"` (grown at a point of the formation's disc route that no region held).
     #[getter]
     fn kind(&self) -> &'static str {
         match self.inner.kind {
@@ -282,5 +294,79 @@ impl ObstacleEdge {
 
     fn __repr__(&self) -> String {
         format!("ObstacleEdge(obstacles={:?}, length_m={})", self.inner.obstacles, self.inner.length_m)
+    }
+}
+
+/// The widest and the formation's routes between the start and the goal object centres,
+/// on a clearance grid of spacing `grid_m`.
+#[pyclass(module = "mmr", name = "DiscRoute", frozen, eq)]
+#[derive(Debug, Clone, PartialEq)]
+pub struct DiscRoute {
+    inner: route::DiscRoute,
+}
+
+#[pymethods]
+impl DiscRoute {
+    /// Spacing `h` of the clearance grid (m).
+    #[getter]
+    fn grid_m(&self) -> f64 {
+        self.inner.grid_m
+    }
+
+    /// Radius of the smallest disc about the object centre holding every circle of the
+    /// formation (object and bases, nominal arms, at the start and the goal) plus
+    /// `d_safe` (m).
+    #[getter]
+    fn formation_radius_m(&self) -> f64 {
+        self.inner.formation_radius_m
+    }
+
+    /// The clearance every point of `points` keeps: `formation_radius_m + sqrt(2) h` (m).
+    #[getter]
+    fn required_clearance_m(&self) -> f64 {
+        self.inner.required_clearance_m
+    }
+
+    /// Every continuous route from the start to the goal comes within this distance of an
+    /// obstacle or the bounds (m); `inf` where the widest route is wider than the grid
+    /// resolves.
+    #[getter]
+    fn bottleneck_upper_m(&self) -> f64 {
+        self.inner.bottleneck_upper_m
+    }
+
+    /// Some route keeps at least this clearance from obstacles and bounds (m).
+    #[getter]
+    fn bottleneck_lower_m(&self) -> f64 {
+        self.inner.bottleneck_lower_m
+    }
+
+    /// Where the widest route's clearance is smallest, shape (2,) (m).
+    #[getter]
+    fn bottleneck_point<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        array1(py, &self.inner.bottleneck_point)
+    }
+
+    /// The formation's route, start to goal, shape (P, 2) (m): points at most `sqrt(2) h`
+    /// apart that keep `required_clearance_m` (plus 0.2 m where a route can); shape (0, 2)
+    /// where there is none.
+    #[getter]
+    fn points<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        array2(py, &self.inner.points)
+    }
+
+    fn __len__(&self) -> usize {
+        self.inner.points.len()
+    }
+
+    fn __repr__(&self) -> String {
+        let r = &self.inner;
+        format!(
+            "DiscRoute({} points, formation_radius_m={:.3}, bottleneck_lower_m={:.3}, bottleneck_upper_m={:.3})",
+            r.points.len(),
+            r.formation_radius_m,
+            r.bottleneck_lower_m,
+            r.bottleneck_upper_m
+        )
     }
 }

@@ -129,15 +129,25 @@ impl Simulation {
     }
 
     /// One dict per horizon: `t`, `solve_s`, `sqp_iterations`, `qp_iterations`, `sqp_fallback`, `sqp_from_interior_point`, `active_constraints`, `active_set_changes`, `switches_held`, `status`
-    /// (`converged`/`feasible`/`failed`), `sqp_status`, `executed` (`plan`/`tail`/`stop`),
-    /// `regions` (first and last step) — the `horizons` of run.json.
+    /// (`converged`/`feasible`/`failed`), `sqp_status`, `executed`
+    /// (`plan`/`tail`/`evade`/`stop`), `regions` (first and last step) — the `horizons` of
+    /// run.json.
     #[getter]
     fn horizons<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         to_python_data(py, &self.inner.horizons)
     }
 
+    /// One dict per replanning from where the team was, in time order: `t` (s), `reason`
+    /// (`left_polygons`/`failed_horizons`/`stalled`), `path_length_m` (m; None where
+    /// planning failed), `error` (why, or None) — the `replans` of run.json.
+    #[getter]
+    fn replans<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_python_data(py, &self.inner.replans)
+    }
+
     /// The figures of the run as a dict (the `summary` of run.json: outcome, times,
-    /// status counts, solve-time statistics, margins, grasp residual, goal distance).
+    /// status counts, solve-time statistics, margins, grasp residual, goal distance,
+    /// replannings).
     #[getter]
     fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         to_python_data(py, &self.inner.summary)
@@ -149,8 +159,8 @@ impl Simulation {
         self.n
     }
 
-    /// The whole log as plain Python data (`steps`, `horizons`, `outcome`, `summary` as
-    /// in run.json).
+    /// The whole log as plain Python data (`steps`, `horizons`, `replans`, `outcome`,
+    /// `summary` as in run.json).
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         to_python_data(py, &*self.inner)
     }

@@ -9,9 +9,10 @@ core type. Arrays are numpy float64, shapes are documented in ``_mmr.pyi``:
 * trajectories ``t (T,)``, ``poses (T, 3)``, ``states (T, n, 6)``, ``controls (T, n, 6)``
   rows ``[vx, vy, omega, q1dot, q2dot, q3dot]`` (world-frame base velocities).
 
-The online planner is :class:`Nmpc` (one :class:`Horizon` per ``step``), the closed-loop
-simulation :func:`run` / :func:`simulate` (a :class:`Simulation` log); hardware adapters
-and the receding-horizon runner live in :mod:`mmr.adapters`.
+The online planner is :class:`Nmpc` (one :class:`Horizon` per ``step``; after a failed
+horizon ``fallback_tail`` or the :class:`Evasion` of ``evade``; ``replan`` from where the
+team is), the closed-loop simulation :func:`run` / :func:`simulate` (a :class:`Simulation`
+log); hardware adapters and the receding-horizon runner live in :mod:`mmr.adapters`.
 
 Errors derive from :class:`MmrError`; bad argument shapes raise :class:`ValueError`.
 """
@@ -19,8 +20,10 @@ Errors derive from :class:`MmrError`; bad argument shapes raise :class:`ValueErr
 from ._mmr import (
     ArmModel,
     DEFAULT_EE_HEIGHT_M,
+    DiscRoute,
     DynamicObstacle,
     Ellipse,
+    Evasion,
     FormationError,
     FormationModel,
     FreeRegion,
@@ -29,6 +32,7 @@ from ._mmr import (
     Horizon,
     MmrError,
     Nmpc,
+    NoPathCertificate,
     ObstacleEdge,
     PlanNode,
     PlanningError,
@@ -49,8 +53,10 @@ from ._mmr import (
 __all__ = [
     "ArmModel",
     "DEFAULT_EE_HEIGHT_M",
+    "DiscRoute",
     "DynamicObstacle",
     "Ellipse",
+    "Evasion",
     "FormationError",
     "FormationModel",
     "FreeRegion",
@@ -59,6 +65,7 @@ __all__ = [
     "Horizon",
     "MmrError",
     "Nmpc",
+    "NoPathCertificate",
     "ObstacleEdge",
     "PlanNode",
     "PlanningError",

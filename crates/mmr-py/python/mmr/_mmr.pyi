@@ -17,8 +17,10 @@ __version__: str
 __all__ = [
     "ArmModel",
     "DEFAULT_EE_HEIGHT_M",
+    "DiscRoute",
     "DynamicObstacle",
     "Ellipse",
+    "Evasion",
     "FormationError",
     "FormationModel",
     "FreeRegion",
@@ -27,6 +29,7 @@ __all__ = [
     "Horizon",
     "MmrError",
     "Nmpc",
+    "NoPathCertificate",
     "ObstacleEdge",
     "PlanNode",
     "PlanningError",
@@ -98,10 +101,14 @@ class PlanningError(MmrError):
     """The global planner found no plan.
 
     ``kind``: ``no_path``, ``endpoint_infeasible`` or ``solver``; ``reason``: why (for
-    ``no_path``, which doorway no formation fits through). :class:`Nmpc` raises it with
-    ``kind="unusable_plan"`` for a plan without a path edge or with an unknown region."""
+    ``no_path``, which doorway no formation fits through). ``certificate``: for a
+    ``no_path`` that is proven (every route from the start to the goal is narrower than the
+    formation's smallest width), a :class:`NoPathCertificate`; else ``None``.
+    :class:`Nmpc` raises it with ``kind="unusable_plan"`` for a plan without a path edge or
+    with an unknown region."""
 
     reason: str | None
+    certificate: NoPathCertificate | None
 
 class SolverError(MmrError):
     """The online planner or the simulation rejected its input.
@@ -261,6 +268,12 @@ class FreeRegions:
     def elapsed_s(self) -> float:
         """Wall time of the decomposition (s)."""
 
+    @property
+    def route(self) -> DiscRoute:
+        """The formation's disc route from the start to the goal object centre and the
+        bounds on the widest route's clearance (what the ``corridor`` regions follow and
+        the global planner's no-path certificate rests on)."""
+
     def containing(self, point: _ArrayLike, tolerance: float = 0.0) -> list[int]:
         """Indices of the regions containing ``point`` (shape (2,)) within ``tolerance``."""
 
@@ -379,6 +392,49 @@ class ObstacleEdge:
     def midpoint(self) -> _FloatArray:
         """Midpoint of the segment (the targeted seed), shape (2,)."""
 
+    def __eq__(self, value: object, /) -> bool: ...
+
+@final
+class DiscRoute:
+    """The widest and the formation's routes between the start and the goal object
+    centres, on a clearance grid of spacing ``grid_m``. ``len(route)`` is the number of
+    route points."""
+
+    @property
+    def grid_m(self) -> float:
+        """Spacing ``h`` of the clearance grid (m)."""
+
+    @property
+    def formation_radius_m(self) -> float:
+        """Radius of the smallest disc about the object centre holding every circle of the
+        formation (object and bases, nominal arms, at the start and the goal) plus
+        ``d_safe`` (m)."""
+
+    @property
+    def required_clearance_m(self) -> float:
+        """The clearance every route point keeps: ``formation_radius_m + sqrt(2) h`` (m)."""
+
+    @property
+    def bottleneck_upper_m(self) -> float:
+        """Every continuous route from the start to the goal comes within this distance of
+        an obstacle or the bounds (m); ``inf`` where the widest route is wider than the
+        grid resolves."""
+
+    @property
+    def bottleneck_lower_m(self) -> float:
+        """Some route keeps at least this clearance from obstacles and bounds (m)."""
+
+    @property
+    def bottleneck_point(self) -> _FloatArray:
+        """Where the widest route's clearance is smallest, shape (2,) (m)."""
+
+    @property
+    def points(self) -> _FloatArray:
+        """The formation's route, start to goal, shape (P, 2) (m): points at most
+        ``sqrt(2) h`` apart that keep ``required_clearance_m`` (plus 0.2 m where a route
+        can); shape (0, 2) where there is none."""
+
+    def __len__(self) -> int: ...
     def __eq__(self, value: object, /) -> bool: ...
 
 # ---------------------------------------------------------------------------------------
@@ -598,6 +654,29 @@ class Reference:
 
     def __len__(self) -> int: ...
 
+@final
+class NoPathCertificate:
+    """Why no formation of the team passes from the start to the goal
+    (:attr:`PlanningError.certificate`): every route between the two object centres comes
+    within ``gap_half_width_upper_m`` of an obstacle or the bounds, and the formation is at
+    least ``formation_width_m`` wide in every direction, more than twice that."""
+
+    @property
+    def gap_half_width_upper_m(self) -> float:
+        """Upper bound on the half width of the widest route from the start to the goal
+        (m)."""
+
+    @property
+    def at(self) -> _FloatArray:
+        """Where the widest route is narrowest ``[x, y]``, shape (2,) (m)."""
+
+    @property
+    def formation_width_m(self) -> float:
+        """Lower bound on the formation's width in its narrowest direction, ``d_safe``
+        included (m)."""
+
+    def __eq__(self, value: object, /) -> bool: ...
+
 # ---------------------------------------------------------------------------------------
 # Arm (Table 1 and the Appendix mapping)
 # ---------------------------------------------------------------------------------------
@@ -712,10 +791,71 @@ class Nmpc:
         """The still-valid tail of ``previous`` from ``t``: ``steps + 1`` states (default
         ``execution_steps``) as ``(poses (steps+1, 3), states (steps+1, n, 6))``, or
         ``None`` (off its time grid, too short, the measured state is not its state at
-        ``t``, or a predicted obstacle overlaps it): then :meth:`stop` applies."""
+        ``t``, or a predicted obstacle comes closer than ``d_safe,dyn`` to it): then
+        :meth:`evade` (or :meth:`stop`) applies."""
 
     def stop(self, pose: _ArrayLike, states: _ArrayLike, steps: int | None = None) -> _Trajectory:
         """The controlled stop: the formation held for ``steps`` steps (zero controls)."""
+
+    def evade(
+        self,
+        t: float,
+        pose: _ArrayLike,
+        states: _ArrayLike,
+        obstacles: _Obstacles | None = None,
+        steps: int | None = None,
+    ) -> Evasion:
+        """The stop that still avoids, after a failed horizon at time ``t`` (s), from the
+        measured ``pose (3,)`` + ``states (n, 6)``: hold still where no obstacle (predicted
+        at constant velocity) comes within ``d_safe,dyn`` over ``Th``; else translate the
+        whole formation rigidly (grasp, headings and arms held) at one velocity inside the
+        base velocity box for ``steps`` steps (default ``execution_steps``), keeping the
+        static clearance ``d_safe`` (or what it is now, where less) and preferring the
+        current polygon and the free regions. Where a tail is valid too, execute the
+        evasion instead when ``hold_slack_m < 0``; after executing it call
+        :meth:`forget_plan`. Raises :class:`SolverError` (``non_finite_input``) for a
+        non-finite state or estimate."""
+
+    def forget_plan(self) -> None:
+        """Drops the last usable horizon as the warm start (after executing a stop or an
+        evasion): the next horizon starts from the measured state held. The progress is
+        kept."""
+
+    def replan(self, pose: _ArrayLike, states: _ArrayLike, t: float) -> GlobalPlan:
+        """Plans anew from the measured ``pose (3,)`` + ``states (n, 6)`` to the goal
+        through the planner's regions (node 0 is that formation where all of it lies in a
+        region with ``d_safe``, else the formation optimised at its object pose) and
+        rebuilds the planner on it with its reference starting at time ``t`` (s): the new
+        plan's reference at ``tau`` is tracked at ``t + tau``. The new plan becomes
+        :attr:`plan`. Raises :class:`PlanningError` (``certificate`` set where no path is
+        proven), :class:`FormationError` (``non_finite``, ``field`` naming the entry) or
+        :class:`SolverError`, and then keeps the previous plan and planner. Releases the
+        GIL."""
+
+    def holds(self, pose: _ArrayLike, states: _ArrayLike) -> bool:
+        """Whether some polygon of the plan's chain from the current progress on holds the
+        whole formation (base and object circles with ``d_safe``): ``False`` once it has
+        left them (after an evasion), when a :meth:`replan` is due; ``False`` for a
+        non-finite state."""
+
+    @property
+    def plan(self) -> GlobalPlan:
+        """The global plan followed: the one given, or the last :meth:`replan`'s."""
+
+    @property
+    def reference_offset_s(self) -> float:
+        """The reference is read at ``t - reference_offset_s`` (s): 0 at first, the time
+        of the last :meth:`replan` after one, moved forward when a team that fell behind
+        is re-timed."""
+
+    @property
+    def recovering(self) -> bool:
+        """Whether the planner is recovering from falling behind its reference (since a
+        re-timing the team has not entered its next polygon)."""
+
+    @property
+    def recovering_since(self) -> float | None:
+        """When the current recovery began (s), or ``None``."""
 
     @property
     def previous(self) -> Horizon | None:
@@ -844,6 +984,57 @@ class Horizon:
 
     def __len__(self) -> int: ...
 
+@final
+class Evasion:
+    """The stop that still avoids (:meth:`Nmpc.evade`): the formation held still or
+    translated rigidly away from the moving obstacles, K steps of ``Tc``;
+    ``len(evasion)`` is K."""
+
+    @property
+    def t0(self) -> float:
+        """Start time (s)."""
+
+    @property
+    def t(self) -> _FloatArray:
+        """State times ``t0 + k Tc``, shape (K+1,) (s)."""
+
+    @property
+    def poses(self) -> _FloatArray:
+        """Object poses, shape (K+1, 3)."""
+
+    @property
+    def states(self) -> _FloatArray:
+        """Robot states, shape (K+1, n, 6)."""
+
+    @property
+    def controls(self) -> _FloatArray:
+        """Inputs, shape (K, n, 6), rows ``[vx, vy, 0, 0, 0, 0]`` (every base at
+        :attr:`velocity`, world frame, m/s)."""
+
+    @property
+    def velocity(self) -> _FloatArray:
+        """Common velocity ``[vx, vy]`` of the object and every base, shape (2,) (m/s,
+        world frame); zero: hold still."""
+
+    @property
+    def evading(self) -> bool:
+        """Whether the formation moves (the simulation's ``executed: "evade"`` rather than
+        ``"stop"``)."""
+
+    @property
+    def dynamic_slack_m(self) -> float:
+        """Smallest predicted clearance beyond ``d_safe,dyn`` of any formation circle to
+        any obstacle over ``Th``, obstacles at constant velocity, the formation keeping
+        :attr:`velocity` (m; negative: closer than ``d_safe,dyn``; ``inf`` without
+        obstacles)."""
+
+    @property
+    def hold_slack_m(self) -> float:
+        """The same for holding still (m): negative where something approaches within
+        ``Th``."""
+
+    def __len__(self) -> int: ...
+
 # ---------------------------------------------------------------------------------------
 # Closed-loop simulation
 # ---------------------------------------------------------------------------------------
@@ -905,7 +1096,15 @@ class Simulation:
     @property
     def horizons(self) -> list[dict[str, Any]]:
         """One dict per horizon (``t``, ``solve_s``, ``sqp_iterations``, ``qp_iterations``, ``sqp_fallback``, ``sqp_from_interior_point``, ``active_constraints``, ``active_set_changes``, ``switches_held``,
-        ``status``, ``sqp_status``, ``executed`` = ``plan``/``tail``/``stop``, ``regions``)."""
+        ``status``, ``sqp_status``, ``executed`` = ``plan``/``tail``/``evade``/``stop``,
+        ``regions``)."""
+
+    @property
+    def replans(self) -> list[dict[str, Any]]:
+        """One dict per replanning from where the team was, in time order: ``t`` (s),
+        ``reason`` (``left_polygons``/``failed_horizons``/``stalled``), ``path_length_m``
+        (m, ``None`` where planning failed), ``error`` (why, or ``None``): run.json's
+        ``replans``."""
 
     @property
     def summary(self) -> dict[str, Any]:
@@ -916,6 +1115,6 @@ class Simulation:
         """Number of robots n."""
 
     def to_dict(self) -> dict[str, Any]:
-        """``steps``, ``horizons``, ``outcome``, ``summary`` as in run.json."""
+        """``steps``, ``horizons``, ``replans``, ``outcome``, ``summary`` as in run.json."""
 
     def __len__(self) -> int: ...
