@@ -34,6 +34,7 @@ def test_hierarchy() -> None:
     assert (mmr.ScenarioError.field, mmr.ScenarioError.line, mmr.ScenarioError.column, mmr.ScenarioError.origin) == (None,) * 4
     assert (mmr.RegionError.point, mmr.RegionError.status) == (None, None)
     assert (mmr.FormationError.field, mmr.FormationError.robot) == (None, None)
+    assert (mmr.PlanningError.reason, mmr.PlanningError.certificate) == (None, None)
 
 
 def test_unknown_field_is_a_parse_error_with_field_and_line() -> None:

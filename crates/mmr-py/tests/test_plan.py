@@ -77,3 +77,12 @@ def test_a_too_narrow_door_raises_planning_error(case1_path: Path) -> None:
     assert info.value.kind == "no_path"
     assert info.value.reason is not None and "1.20 m wide" in info.value.reason
     assert isinstance(info.value, mmr.MmrError)
+    # proven: every route passes within the bound of an obstacle, and the formation is wider
+    certificate = info.value.certificate
+    assert isinstance(certificate, mmr.NoPathCertificate)
+    assert 0.0 < 2.0 * certificate.gap_half_width_upper_m < certificate.formation_width_m
+    assert certificate.gap_half_width_upper_m < 0.65  # half the 1.2 m door plus the grid's slack
+    assert certificate.at.shape == (2,) and 2.4 <= certificate.at[0] <= 3.6 and 2.8 <= certificate.at[1] <= 3.2
+    assert "every route from the start to the goal passes within" in str(info.value)
+    assert f"{certificate.gap_half_width_upper_m:.3f} m" in info.value.reason
+

@@ -18,7 +18,7 @@ def test_shapes_and_types(case1_regions: mmr.FreeRegions) -> None:
         assert r.vertices.ndim == 2 and r.vertices.shape[1] == 2
         assert r.seed.shape == (2,)
         assert all(a.dtype == np.float64 for a in (r.A, r.b, r.vertices, r.seed))
-        assert r.kind in ("targeted", "endpoint", "random")
+        assert r.kind in ("targeted", "endpoint", "random", "corridor")
         np.testing.assert_allclose(np.linalg.norm(r.A, axis=1), 1.0, atol=1e-12)  # unit rows
         assert np.all(r.A @ r.seed <= r.b + 1e-9)
         assert np.all(r.vertices @ r.A.T <= r.b + 1e-9)
@@ -112,3 +112,41 @@ def test_decompose_releases_the_gil(case1_path: Any) -> None:
     inside = [window["start"], *[s for s in stamps if window["start"] < s < window["end"]], window["end"]]
     largest_gap = max(b - a for a, b in zip(inside, inside[1:]))
     assert largest_gap < 0.5 * duration, f"main thread stalled {largest_gap:.4f} s of a {duration:.4f} s call"
+
+
+def test_route(case1_regions: mmr.FreeRegions, cli_regions_json: dict[str, Any]) -> None:
+    route = case1_regions.route
+    assert route.grid_m > 0 and route.formation_radius_m > 0
+    assert route.required_clearance_m == pytest.approx(route.formation_radius_m + np.sqrt(2) * route.grid_m)
+    assert 0 < route.bottleneck_lower_m <= route.bottleneck_upper_m
+    assert route.bottleneck_point.shape == (2,) and route.points.ndim == 2 and route.points.shape[1] == 2
+    assert len(route) == len(route.points)
+    # case 1's doors are narrower than the formation's disc: no disc route, the bottleneck
+    # at door A (1.5 m wide, 0.75 m half width)
+    assert len(route) == 0 and route.bottleneck_upper_m < route.formation_radius_m
+    assert route.bottleneck_lower_m <= 0.75 <= route.bottleneck_upper_m + 1e-9
+    expected = cli_regions_json["route"]
+    assert set(expected) == {"grid_m", "formation_radius_m", "required_clearance_m", "bottleneck_upper_m", "bottleneck_lower_m", "bottleneck_point", "points"}
+    assert case1_regions.to_dict()["route"] == expected
+    for field in ("grid_m", "formation_radius_m", "required_clearance_m", "bottleneck_upper_m", "bottleneck_lower_m"):
+        assert getattr(route, field) == expected[field]
+    assert route.bottleneck_point.tolist() == expected["bottleneck_point"] and route.points.tolist() == expected["points"]
+    assert route == mmr.FreeRegions.compute(mmr.Scenario.from_yaml(__import__("json").dumps(cli_regions_json["scenario"]))).route
+
+
+def test_an_open_floor_has_a_disc_route() -> None:
+    text = """\
+name: open
+world:
+  bounds: [0.0, 0.0, 8.0, 8.0]
+  obstacles:
+    - [[3.5, 3.5], [4.5, 3.5], [4.5, 4.5], [3.5, 4.5]]
+task:
+  start: [1.2, 1.2, 0.0]
+  goal: [6.8, 6.8, 0.0]
+"""
+    route = mmr.decompose(mmr.Scenario.from_yaml(text)).route
+    assert len(route) >= 2 and route.bottleneck_lower_m >= route.required_clearance_m
+    np.testing.assert_allclose(route.points[0], [1.2, 1.2], atol=route.grid_m)
+    np.testing.assert_allclose(route.points[-1], [6.8, 6.8], atol=route.grid_m)
+    assert np.max(np.linalg.norm(np.diff(route.points, axis=0), axis=1)) <= np.sqrt(2) * route.grid_m + 1e-9

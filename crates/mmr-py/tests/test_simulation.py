@@ -47,7 +47,11 @@ def test_case1_log_shapes(case1_run: tuple[mmr.Simulation, float], case1: mmr.Sc
     summary = sim.summary
     assert summary["outcome"] == "reached_goal" and summary["horizons"] == len(sim.horizons)
     assert sum(summary["status_counts"]) == len(sim.horizons)
-    assert {h["executed"] for h in sim.horizons} <= {"plan", "tail", "stop"}
+    assert {h["executed"] for h in sim.horizons} <= {"plan", "tail", "evade", "stop"}
+    assert summary["replans"] == len(sim.replans) and sim.replans == sim.to_dict()["replans"]
+    for r in sim.replans:
+        assert set(r) == {"t", "reason", "path_length_m", "error"}
+        assert r["reason"] in ("left_polygons", "failed_horizons", "stalled")
     assert {h["status"] for h in sim.horizons} <= {"converged", "feasible", "failed"}
     assert len(sim.to_dict()["steps"]) == T
 
@@ -62,6 +66,8 @@ def test_case1_equals_the_cli_run_json(case1_run: tuple[mmr.Simulation, float], 
     np.testing.assert_allclose(sim.poses, [s["object"] for s in steps], rtol=0, atol=1e-9)
     np.testing.assert_allclose(sim.t, [s["t"] for s in steps], rtol=0, atol=1e-12)
     assert [h["status"] for h in sim.horizons] == [h["status"] for h in cli_run_json["horizons"]]
+    assert [h["executed"] for h in sim.horizons] == [h["executed"] for h in cli_run_json["horizons"]]
+    assert sim.replans == cli_run_json["replans"] and sim.summary["replans"] == cli_run_json["summary"]["replans"]
     assert [h["sqp_iterations"] for h in sim.horizons] == [h["sqp_iterations"] for h in cli_run_json["horizons"]]
     assert [h["qp_iterations"] for h in sim.horizons] == [h["qp_iterations"] for h in cli_run_json["horizons"]]
     assert [h["sqp_fallback"] for h in sim.horizons] == [h["sqp_fallback"] for h in cli_run_json["horizons"]]
