@@ -372,11 +372,11 @@ impl Nmpc {
         self.planner.recovering()
     }
 
-    /// When the current recovery began (s), or `None` (the simulation replans after two
-    /// horizon lengths of it).
+    /// Since when (s) every horizon has found the team stalled behind its reference, or
+    /// `None` while it progresses (the simulation replans after two horizon lengths of it).
     #[getter]
-    fn recovering_since(&self) -> Option<f64> {
-        self.planner.recovering_since()
+    fn stalled_since(&self) -> Option<f64> {
+        self.planner.stalled_since()
     }
 
     /// The last usable horizon (the warm start of the next one), or `None`.

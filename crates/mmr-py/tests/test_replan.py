@@ -31,7 +31,7 @@ def test_replan_from_a_mid_run_state(
 ) -> None:
     t, pose, states = mid_run
     nmpc = mmr.Nmpc(case1, case1_regions, case1_plan)
-    assert nmpc.reference_offset_s == 0.0 and nmpc.recovering is False and nmpc.recovering_since is None
+    assert nmpc.reference_offset_s == 0.0 and nmpc.recovering is False and nmpc.stalled_since is None
     assert nmpc.plan.path_length_m == case1_plan.path_length_m
     # the formation lies in the plan's polygons: node 0 of the new plan is that formation
     assert nmpc.holds(pose, states)

@@ -854,8 +854,10 @@ class Nmpc:
         re-timing the team has not entered its next polygon)."""
 
     @property
-    def recovering_since(self) -> float | None:
-        """When the current recovery began (s), or ``None``."""
+    def stalled_since(self) -> float | None:
+        """Since when (s) every horizon has found the team stalled behind its reference,
+        or ``None`` while it progresses (the simulation replans after two horizon lengths
+        of it)."""
 
     @property
     def previous(self) -> Horizon | None:
