@@ -363,12 +363,44 @@ pub struct RunRecord {
     min_dynamic_clearance_m: Option<f64>,
     static_violation: bool,
     dynamic_violation: bool,
+    /// The largest excess of an applied control over its limit, as a fraction of the limit.
+    max_control_excess: Option<f64>,
+    /// `max_control_excess` above [`CONTROL_TOLERANCE`].
+    control_violation: bool,
+    /// rti horizons whose single iteration was replaced by a full solve.
+    rti_converged: usize,
     mmr_min_static_margin_m: Option<f64>,
     mmr_min_dynamic_margin_m: Option<f64>,
     horizons: usize,
     solve_median_s: Option<f64>,
     plan_s: Option<f64>,
     wall_s: f64,
+}
+
+/// Largest excess of an applied control over its limit that still counts as within it, as
+/// a fraction of the limit (0.1 %).
+const CONTROL_TOLERANCE: f64 = 1e-3;
+
+/// The largest excess of any applied control (`steps[].controls`, the inputs held over each
+/// `Tc`) over the team's input limits, as a fraction of the limit (0 when all are within).
+fn control_excess(scenario: &Scenario, steps: &[simulation::Step]) -> f64 {
+    let (lo, hi) = scenario.team.robot.input_bounds();
+    let mut excess: f64 = 0.0;
+    for step in steps {
+        for u in &step.controls {
+            for k in 0..6 {
+                let over = if u[k] > hi[k] {
+                    (u[k] - hi[k]) / hi[k].abs().max(1e-12)
+                } else if u[k] < lo[k] {
+                    (lo[k] - u[k]) / lo[k].abs().max(1e-12)
+                } else {
+                    0.0
+                };
+                excess = excess.max(if over.is_nan() { f64::INFINITY } else { over });
+            }
+        }
+    }
+    excess
 }
 
 fn finite(v: f64) -> Option<f64> {
@@ -404,6 +436,9 @@ fn blank(job: &Job, wall: &Instant) -> RunRecord {
         min_dynamic_clearance_m: None,
         static_violation: false,
         dynamic_violation: false,
+        max_control_excess: None,
+        control_violation: false,
+        rti_converged: 0,
         mmr_min_static_margin_m: None,
         mmr_min_dynamic_margin_m: None,
         horizons: 0,
@@ -486,6 +521,10 @@ fn run_job(job: &Job, class: &WorldClass, keep: Option<&Path>) -> RunRecord {
     rec.static_violation = check.min_static_m < scenario.planner.d_safe_m - VIOLATION_TOLERANCE_M;
     rec.dynamic_violation =
         check.min_dynamic_m < scenario.planner.d_safe_dyn_m - VIOLATION_TOLERANCE_M;
+    let excess = control_excess(&scenario, &result.steps);
+    rec.max_control_excess = Some(excess);
+    rec.control_violation = excess > CONTROL_TOLERANCE;
+    rec.rti_converged = s.rti_converged;
     rec.mmr_min_static_margin_m = finite(s.min_static_margin_m);
     rec.mmr_min_dynamic_margin_m = finite(s.min_dynamic_margin_m);
     rec.horizons = s.horizons;
@@ -558,6 +597,8 @@ struct ModeSummary {
     reached_of_certain_pct: Option<f64>,
     verdicts: std::collections::BTreeMap<&'static str, usize>,
     clearance_violations: usize,
+    control_violations: usize,
+    rti_converged: usize,
     solve_median_s: Option<f64>,
     plan_median_s: Option<f64>,
     wall_mean_s: Option<f64>,
@@ -589,6 +630,8 @@ fn summarise(mode: &'static str, runs: &[&RunRecord]) -> ModeSummary {
             .iter()
             .filter(|r| r.static_violation || r.dynamic_violation)
             .count(),
+        control_violations: runs.iter().filter(|r| r.control_violation).count(),
+        rti_converged: runs.iter().map(|r| r.rti_converged).sum(),
         solve_median_s: median(runs.iter().filter_map(|r| r.solve_median_s).collect()),
         plan_median_s: median(runs.iter().filter_map(|r| r.plan_s).collect()),
         wall_mean_s: (!runs.is_empty())
@@ -615,7 +658,7 @@ fn ms(v: Option<f64>) -> String {
 
 fn table(summary: &[ModeSummary]) -> String {
     let mut t = String::from(
-        "| mode | runs | path certainly exists | reached of those | reached (all runs) | no_path_certified | no_path | timeout | stopped | collision | crash | clearance violations | median solve per horizon | median offline plan |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| mode | runs | path certainly exists | reached of those | reached (all runs) | no_path_certified | no_path | timeout | stopped | collision | crash | clearance violations | control violations | rti full solves | median solve per horizon | median offline plan |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for s in summary {
         let v = |k: &str| s.verdicts.get(k).copied().unwrap_or(0);
@@ -624,7 +667,7 @@ fn table(summary: &[ModeSummary]) -> String {
             .map(|p| format!(" ({p:.1} %)"))
             .unwrap_or_default();
         t.push_str(&format!(
-            "| {} | {} | {} | {}{} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            "| {} | {} | {} | {}{} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
             s.mode,
             s.runs,
             s.path_certainly_exists,
@@ -638,6 +681,8 @@ fn table(summary: &[ModeSummary]) -> String {
             v("collision"),
             v("crash"),
             s.clearance_violations,
+            s.control_violations,
+            s.rti_converged,
             ms(s.solve_median_s),
             ms(s.plan_median_s)
         ));
@@ -652,7 +697,11 @@ pub fn run_campaign(
     out: &Path,
     keep_runs: bool,
     class: Option<&Path>,
+    workers: Option<usize>,
 ) -> Result<(), Failure> {
+    if workers == Some(0) {
+        return Err(Failure { code: 2, message: "--workers: must be at least 1 (got 0)".into() });
+    }
     let range = parse_seeds(seeds)?;
     let class = read_class(class)?;
     let modes: Vec<NmpcMode> = match mode {
@@ -665,10 +714,9 @@ pub fn run_campaign(
         .clone()
         .flat_map(|seed| modes.iter().map(move |&mode| Job { seed, mode }))
         .collect();
-    let workers = std::thread::available_parallelism()
-        .map(|n| n.get())
-        .unwrap_or(1)
-        .clamp(1, jobs.len());
+    let workers = workers
+        .unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1))
+        .clamp(1, jobs.len().max(1));
     let started = Instant::now();
     let next = AtomicUsize::new(0);
     let results: Mutex<Vec<Option<RunRecord>>> =

@@ -105,6 +105,10 @@ enum Command {
         /// World class YAML (the fields of WorldClass; default: the default class).
         #[arg(long)]
         class: Option<PathBuf>,
+        /// Runs at once (default: the available cores). 1 measures the offline time of a
+        /// run as `mmr plan` does (the formation optimizations use the cores themselves).
+        #[arg(long)]
+        workers: Option<usize>,
     },
     /// Figures of a run.json (snapshots, margins, base pose, joints, EE tracking, grasp
     /// error as SVG + PNG, run.gif, viewer.html) or of a plan.json (plan_snapshot.svg/png
@@ -419,8 +423,8 @@ fn main() -> ExitCode {
         Command::Plan { scenario, out } => run_plan(scenario, out).map(|()| 0),
         Command::Run { scenario, out, export_horizons, no_render } => run_run(scenario, out, *export_horizons, *no_render),
         Command::World { seed, out, class } => campaign::run_world(*seed, out.as_deref(), class.as_deref()).map(|()| 0),
-        Command::Campaign { seeds, mode, out, keep_runs, class } => {
-            campaign::run_campaign(seeds, *mode, out, *keep_runs, class.as_deref()).map(|()| 0)
+        Command::Campaign { seeds, mode, out, keep_runs, class, workers } => {
+            campaign::run_campaign(seeds, *mode, out, *keep_runs, class.as_deref(), *workers).map(|()| 0)
         }
         Command::Render { input, out, times, no_gif, replay, gif_size, gif_frames } => {
             run_render(input, out, times, *no_gif, *replay, *gif_size, *gif_frames).map(|()| 0)

@@ -547,6 +547,14 @@ impl Horizon {
         self.inner.switches_held
     }
 
+    /// `rti` mode: whether the horizon's single iteration was not executable (infeasible
+    /// in its first steps, or an executed input beyond its limit by more than 0.1 %) and
+    /// the horizon was solved in full instead.
+    #[getter]
+    fn rti_converged(&self) -> bool {
+        self.inner.rti_converged
+    }
+
     /// Constraints of the plan at their bound within 1e-4 (m, rad, m/s or rad/s): the
     /// horizon's contacts.
     #[getter]

@@ -109,6 +109,18 @@ pub struct HorizonSolution {
     /// solved again with every step's polygon held at the previous plan's (see
     /// [`polygons`]); `solve_s` and the iteration counts cover both solves.
     pub switches_held: bool,
+    /// `rti` mode: the horizon's single iteration was not executable (its first
+    /// `max_failed_horizons` steps infeasible after the step shortening, or an executed
+    /// input beyond its limit by more than [`RTI_INPUT_TOLERANCE`] of the limit) and the
+    /// horizon was solved in full as in `converged` mode instead; `solve_s` and the
+    /// counts cover both.
+    pub rti_converged: bool,
+    /// The horizon kept clear of the moving obstacles over its first this many steps only:
+    /// no plan kept clear of their constant-velocity prediction over the whole horizon, and
+    /// a shorter foresight (half the horizon, then one step beyond the executed ones) gave
+    /// one; `None` where the whole horizon was kept clear (or the retries failed too).
+    /// `solve_s` and the counts cover every solve.
+    pub dynamic_foresight_steps: Option<usize>,
     /// With `nlp_solver: interior_point`, the SQP took over this horizon: the
     /// interior-point method did not converge and the SQP solved it again, from the
     /// interior point's iterate where that is feasible, else from the same start (the
@@ -141,6 +153,11 @@ pub struct HorizonSolution {
     /// hardly depend on the team size (`benches/scaling.py`).
     pub active_set_changes: usize,
 }
+
+/// Largest excess of an executed input over its limit in `rti` mode, as a fraction of the
+/// limit (0.1 %): beyond it the single iteration is not executed
+/// ([`HorizonSolution::rti_converged`]).
+pub const RTI_INPUT_TOLERANCE: f64 = 1e-3;
 
 /// Distance to its bound within which [`HorizonSolution::active_constraints`] counts a
 /// constraint as active (m, rad, m/s or rad/s: the unit of the constraint).
@@ -704,6 +721,28 @@ impl NmpcPlanner {
         if !rti {
             self.last_full_solve_held = switches_held;
         }
+        // a full solve that no plan can make keep clear of the moving obstacles over the
+        // whole horizon (their constant-velocity prediction sweeps over every way out of
+        // the polygons) is solved again keeping clear of them over a shorter foresight:
+        // half the horizon, then one step beyond what is executed before the next
+        // replanning. The executed part stays clear of the predicted obstacles; what lies
+        // further ahead is planned again, from the obstacles as they will then be seen.
+        let mut dynamic_foresight_steps = None;
+        if !rti && result.status != SqpStatus::Converged && result.residuals.feasibility > FEASIBLE_TOLERANCE && self.problem.has_dynamic() {
+            let z_retry = self.problem.decision_vector(&self.last_guess)?;
+            for foresight in [self.problem.steps() / 2, self.execution_steps + 1] {
+                if foresight >= self.problem.steps() {
+                    continue;
+                }
+                self.problem.limit_dynamic_foresight(foresight);
+                let retry = self.solve_once(&z_retry, duals.as_ref(), false, AfterFailure::Nothing, &mut counts)?;
+                if retry.status == SqpStatus::Converged || retry.residuals.feasibility <= FEASIBLE_TOLERANCE {
+                    result = retry;
+                    dynamic_foresight_steps = Some(foresight);
+                    break;
+                }
+            }
+        }
         // RTI: the next replanning comes after one step, so only the part of the plan that
         // may be executed before a usable plan replaces it must be feasible now (the
         // executed step, and the fallback tail of up to `max_failed_horizons` steps); the
@@ -724,6 +763,21 @@ impl NmpcPlanner {
                 }
             }
         }
+        // rti: a single iteration whose executable part is still infeasible, or whose
+        // executed inputs exceed a limit by more than `RTI_INPUT_TOLERANCE` of it (the
+        // linearisation executed as if it were feasible), is replaced by a full solve of the
+        // same horizon from the same start (the converged mode's; at most
+        // `max_interior_point_iterations` Newton iterations, then the SQP)
+        let mut rti_converged = false;
+        if rti && (infeasibility.is_nan() || infeasibility > feasible_tolerance || self.input_excess(&result.x) > RTI_INPUT_TOLERANCE) {
+            let full = self.solve_once(&z0, duals.as_ref(), false, AfterFailure::Nothing, &mut counts)?;
+            let v = full.residuals.feasibility;
+            if full.status == SqpStatus::Converged || (v <= FEASIBLE_TOLERANCE && full.x.iter().all(|c| c.is_finite())) {
+                result = full;
+                infeasibility = v;
+                rti_converged = true;
+            }
+        }
         let solve_s = started.elapsed().as_secs_f64();
         let status = match result.status {
             SqpStatus::Converged => HorizonStatus::Converged,
@@ -741,6 +795,8 @@ impl NmpcPlanner {
             regions: self.last_assigned.iter().map(|&j| self.chain[j]).collect(),
             sqp_iterations: counts.iterations,
             switches_held,
+            rti_converged,
+            dynamic_foresight_steps,
             sqp_fallback: counts.sqp_fallback,
             sqp_from_interior_point: counts.sqp_from_interior_point,
             qp_solves: counts.qp_solves,
@@ -757,6 +813,25 @@ impl NmpcPlanner {
             self.previous_multipliers = Some(result.multipliers);
         }
         Ok(solution)
+    }
+
+    /// The largest excess of the inputs executed before the next replanning (the first
+    /// `execution_steps` of the plan `z`) over their limits, as a fraction of each limit
+    /// (0 when all are within).
+    fn input_excess(&self, z: &[f64]) -> f64 {
+        let (lo, hi) = self.problem.model().config().robot.input_bounds();
+        let n = self.problem.model().n_robots();
+        let mut excess: f64 = 0.0;
+        for u in self.problem.controls(z).iter().take(self.execution_steps) {
+            for i in 0..n {
+                for k in 0..6 {
+                    let v = u[6 * i + k];
+                    let over = if v > hi[k] { (v - hi[k]) / hi[k].abs().max(1e-12) } else if v < lo[k] { (lo[k] - v) / lo[k].abs().max(1e-12) } else { 0.0 };
+                    excess = excess.max(if over.is_nan() { f64::INFINITY } else { over });
+                }
+            }
+        }
+        excess
     }
 
     /// One solve of the horizon problem from `z0`: one SQP iteration in `rti` mode, else by

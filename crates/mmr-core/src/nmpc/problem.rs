@@ -345,6 +345,23 @@ impl HorizonProblem {
         Ok(())
     }
 
+    /// Keeps the dynamic obstacles' rows of the steps `1..=steps` only (the later ones
+    /// inactive until the next [`Self::set_dynamic`]): the planner's shortened foresight
+    /// where no plan keeps clear of the full constant-velocity prediction
+    /// ([`crate::nmpc::HorizonSolution::dynamic_foresight_steps`]).
+    pub fn limit_dynamic_foresight(&mut self, steps: usize) {
+        for d in 0..self.ndyn {
+            for k in steps.min(self.nh)..self.nh {
+                self.dynamic[d * self.nh + k] = None;
+            }
+        }
+    }
+
+    /// Whether some dynamic obstacle slot is active at some step.
+    pub fn has_dynamic(&self) -> bool {
+        self.dynamic.iter().any(Option::is_some)
+    }
+
     /// The reduced step `Z = [p_x, p_y, psi, q_11, q_12, q_13, ...]` of a formation state.
     pub fn reduce(&self, x: &[f64]) -> Result<Vec<f64>, FormationError> {
         if x.len() != self.dim {

@@ -114,6 +114,12 @@ pub struct HorizonRecord {
     /// The horizon failed where it asked for a new polygon and was solved again with the
     /// previous plan's polygons ([`HorizonSolution::switches_held`](crate::nmpc::HorizonSolution::switches_held)).
     pub switches_held: bool,
+    /// `rti` mode: the single iteration was not executable and the horizon was solved in
+    /// full instead ([`HorizonSolution::rti_converged`](crate::nmpc::HorizonSolution::rti_converged)).
+    pub rti_converged: bool,
+    /// The plan kept clear of the moving obstacles over its first this many steps only
+    /// ([`HorizonSolution::dynamic_foresight_steps`](crate::nmpc::HorizonSolution::dynamic_foresight_steps)).
+    pub dynamic_foresight_steps: Option<usize>,
     /// `converged`, `feasible` or `failed`.
     pub status: HorizonStatus,
     /// The SQP status (debug form).
@@ -141,6 +147,12 @@ pub struct Summary {
     /// Horizons solved again with their new polygon switches held back
     /// ([`HorizonRecord::switches_held`]).
     pub switches_held: usize,
+    /// `rti` horizons whose single iteration was replaced by a full solve
+    /// ([`HorizonRecord::rti_converged`]).
+    pub rti_converged: usize,
+    /// The largest solve time of those horizons (s; 0 when there were none): what the
+    /// full solve costs against the real-time budget `Tc`.
+    pub rti_converged_max_s: f64,
     /// Solve time per horizon: minimum (s).
     pub solve_min_s: f64,
     /// Mean (s).
@@ -343,6 +355,8 @@ pub fn simulate_observed(
             active_constraints: sol.active_constraints,
             active_set_changes: sol.active_set_changes,
             switches_held: sol.switches_held,
+            rti_converged: sol.rti_converged,
+            dynamic_foresight_steps: sol.dynamic_foresight_steps,
             status: sol.status,
             sqp_status: format!("{:?}", sol.sqp_status),
             executed,
@@ -429,6 +443,8 @@ fn summarize(outcome: Outcome, steps: &[Step], horizons: &[HorizonRecord], t: f6
         horizons: horizons.len(),
         status_counts: counts,
         switches_held: horizons.iter().filter(|h| h.switches_held).count(),
+        rti_converged: horizons.iter().filter(|h| h.rti_converged).count(),
+        rti_converged_max_s: horizons.iter().filter(|h| h.rti_converged).map(|h| h.solve_s).fold(0.0, f64::max),
         solve_min_s: times.first().copied().unwrap_or(0.0),
         solve_mean_s: mean,
         solve_median_s: median,

@@ -962,6 +962,12 @@ class Horizon:
         with the previous plan's polygons (``iterations`` and ``solve_s`` cover both)."""
 
     @property
+    def rti_converged(self) -> bool:
+        """``rti`` mode: whether the single iteration was not executable (infeasible in its
+        first steps, or an executed input beyond its limit by more than 0.1 %) and the
+        horizon was solved in full instead."""
+
+    @property
     def active_constraints(self) -> int:
         """Constraints of the plan at their bound within 1e-4 (m, rad, m/s or rad/s): the
         horizon's contacts."""
