@@ -192,10 +192,22 @@ fn rti_reaches_goal_and_avoidance_bites(file: &str) -> SimulationResult {
     let r = run(&s);
     check_success(&s, &r);
     assert_eq!(r.horizons.len(), r.steps.len() - 1, "rti replans every Tc");
+    // every applied input within its limit to 0.1 % of the limit
+    let (lo, hi) = s.team.robot.input_bounds();
+    for st in &r.steps {
+        for u in &st.controls {
+            for k in 0..6 {
+                let slack = 1e-3 * hi[k].abs().max(lo[k].abs());
+                assert!(u[k] <= hi[k] + slack && u[k] >= lo[k] - slack, "t = {}: input {k} = {} beyond [{}, {}]", st.t, u[k], lo[k], hi[k]);
+            }
+        }
+    }
     let mut furthest = r.horizons[0].regions[1];
     for h in r.horizons.iter().skip(1) {
+        // more than one iteration only where a further polygon enters, a switch was held
+        // back, or the single iteration was not executable (then solved in full)
         assert!(
-            h.sqp_iterations <= 1 || h.switches_held || h.regions[1] > furthest,
+            h.sqp_iterations <= 1 || h.switches_held || h.rti_converged || h.regions[1] > furthest,
             "rti horizon at t = {} ran {} SQP iterations without reaching a further polygon",
             h.t,
             h.sqp_iterations
