@@ -728,19 +728,10 @@ impl NmpcPlanner {
         // replanning. The executed part stays clear of the predicted obstacles; what lies
         // further ahead is planned again, from the obstacles as they will then be seen.
         let mut dynamic_foresight_steps = None;
-        if !rti && result.status != SqpStatus::Converged && result.residuals.feasibility > FEASIBLE_TOLERANCE && self.problem.has_dynamic() {
-            let z_retry = self.problem.decision_vector(&self.last_guess)?;
-            for foresight in [self.problem.steps() / 2, self.execution_steps + 1] {
-                if foresight >= self.problem.steps() {
-                    continue;
-                }
-                self.problem.limit_dynamic_foresight(foresight);
-                let retry = self.solve_once(&z_retry, duals.as_ref(), false, AfterFailure::Nothing, &mut counts)?;
-                if retry.status == SqpStatus::Converged || retry.residuals.feasibility <= FEASIBLE_TOLERANCE {
-                    result = retry;
-                    dynamic_foresight_steps = Some(foresight);
-                    break;
-                }
+        if !rti && result.status != SqpStatus::Converged && result.residuals.feasibility > FEASIBLE_TOLERANCE {
+            if let Some((retry, foresight)) = self.foresight_retry(duals.as_ref(), &mut counts)? {
+                result = retry;
+                dynamic_foresight_steps = Some(foresight);
             }
         }
         // RTI: the next replanning comes after one step, so only the part of the plan that
@@ -770,7 +761,13 @@ impl NmpcPlanner {
         // `max_interior_point_iterations` Newton iterations, then the SQP)
         let mut rti_converged = false;
         if rti && (infeasibility.is_nan() || infeasibility > feasible_tolerance || self.input_excess(&result.x) > RTI_INPUT_TOLERANCE) {
-            let full = self.solve_once(&z0, duals.as_ref(), false, AfterFailure::Nothing, &mut counts)?;
+            let mut full = self.solve_once(&z0, duals.as_ref(), false, AfterFailure::Nothing, &mut counts)?;
+            if full.status != SqpStatus::Converged && full.residuals.feasibility > FEASIBLE_TOLERANCE {
+                if let Some((retry, foresight)) = self.foresight_retry(duals.as_ref(), &mut counts)? {
+                    full = retry;
+                    dynamic_foresight_steps = Some(foresight);
+                }
+            }
             let v = full.residuals.feasibility;
             if full.status == SqpStatus::Converged || (v <= FEASIBLE_TOLERANCE && full.x.iter().all(|c| c.is_finite())) {
                 result = full;
@@ -813,6 +810,28 @@ impl NmpcPlanner {
             self.previous_multipliers = Some(result.multipliers);
         }
         Ok(solution)
+    }
+
+    /// The shorter-foresight retries of a full solve that failed ([`Self::plan`]): the
+    /// horizon solved again from its warm start with the moving obstacles kept clear of
+    /// over half the horizon, then over one step beyond the executed part; the first
+    /// converged or feasible result and its foresight (steps), or `None`.
+    fn foresight_retry(&mut self, duals: Option<&Multipliers>, counts: &mut SolveCounts) -> Result<Option<(SqpResult, usize)>, NmpcError> {
+        if !self.problem.has_dynamic() {
+            return Ok(None);
+        }
+        let z = self.problem.decision_vector(&self.last_guess)?;
+        for foresight in [self.problem.steps() / 2, self.execution_steps + 1] {
+            if foresight >= self.problem.steps() {
+                continue;
+            }
+            self.problem.limit_dynamic_foresight(foresight);
+            let retry = self.solve_once(&z, duals, false, AfterFailure::Nothing, counts)?;
+            if retry.status == SqpStatus::Converged || retry.residuals.feasibility <= FEASIBLE_TOLERANCE {
+                return Ok(Some((retry, foresight)));
+            }
+        }
+        Ok(None)
     }
 
     /// The largest excess of the inputs executed before the next replanning (the first
