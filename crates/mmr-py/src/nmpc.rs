@@ -324,6 +324,7 @@ impl Nmpc {
             &self.world,
             polygon,
             self.d_safe_dyn,
+            self.te,
             self.th,
         );
         Ok(Evasion {

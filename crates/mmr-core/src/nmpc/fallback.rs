@@ -118,7 +118,8 @@ const EVASION_STATIC_TOLERANCE_M: f64 = 1e-9;
 /// The stop that still avoids: the formation translates rigidly (every base and the
 /// object at one velocity `v`, arms and headings held, so the grasp holds exactly and the
 /// rate limits are met whenever `v` is in every base's velocity box) for `steps` steps of
-/// `tc` (the next replanning follows; the holding still then is what a stop does). `v = 0`
+/// `tc` (the next replanning follows; the holding still then is what a stop does), `v`
+/// judged as held for `hold_s` (`Te`, at least the executed steps). `v = 0`
 /// (hold still) where that keeps every circle of the formation `d_safe,dyn` clear of
 /// every obstacle predicted at constant velocity over `lookahead_s`; otherwise the
 /// candidate (24 directions, 4 speeds up to the velocity box) that keeps every circle's
@@ -138,9 +139,12 @@ const EVASION_STATIC_TOLERANCE_M: f64 = 1e-9;
 /// are exact minima over time (both move linearly on each piece), and so are the static
 /// ones (segment to polygon distances).
 #[allow(clippy::too_many_arguments)]
-pub fn evade(model: &FormationModel, x0: &[f64], steps: usize, tc: f64, obstacles: &[ObstacleEstimate], world: &StaticWorld, polygon: &[Face], d_safe_dyn: f64, lookahead_s: f64) -> Evasion {
+pub fn evade(model: &FormationModel, x0: &[f64], steps: usize, tc: f64, obstacles: &[ObstacleEstimate], world: &StaticWorld, polygon: &[Face], d_safe_dyn: f64, hold_s: f64, lookahead_s: f64) -> Evasion {
     let circles = formation_circles(model, x0);
-    let move_s = steps as f64 * tc;
+    // the escape is judged as held for `hold_s` (at least the executed steps): in `rti`
+    // mode one step is executed per decision, but a decision good for one step only
+    // dithers
+    let move_s = (steps as f64 * tc).max(hold_s);
     let horizon = lookahead_s.max(move_s);
     // whether the translated formation still lies in the planner's polygon (convex: the
     // end of a translation decides), so that the online planner can go on from there

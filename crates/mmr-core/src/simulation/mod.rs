@@ -335,7 +335,7 @@ pub fn simulate_observed(
             failed += 1;
             // where something approaches, evade at once (the tail of a plan that cannot be
             // renewed only spends the time an escape needs); else the tail, else hold
-            let evasion = fallback::evade(&model, &x, ne, tc, &estimates, &world, planner.current_polygon(), scenario.planner.d_safe_dyn_m, s.horizon_s);
+            let evasion = fallback::evade(&model, &x, ne, tc, &estimates, &world, planner.current_polygon(), scenario.planner.d_safe_dyn_m, s.execution_s, s.horizon_s);
             let tail = if evasion.hold_slack_m < 0.0 { None } else { previous.as_ref().and_then(|p| fallback::tail(&model, p, t, &x, ne, tc, &estimates, scenario.planner.d_safe_dyn_m)) };
             match tail {
                 Some(tail) => (tail, "tail"),
