@@ -75,6 +75,33 @@ pub struct FormationModel {
     grasp: GraspConstraints,
 }
 
+/// Teams whose self-collision limits were computed last ([`cached_self_collision_limits`]).
+const LIMIT_CACHE_TEAMS: usize = 8;
+
+/// [`cone::self_collision_limits`], remembered for the last few teams: the analysis
+/// (the bulk of [`FormationModel::new`], some 15 ms for the default team) is a pure
+/// function of the team, and every stage of the pipeline builds the model of the same
+/// team (regions, global plan, online planner, simulation).
+fn cached_self_collision_limits(team: &TeamConfig) -> Result<Vec<SelfCollisionLimits>, FormationError> {
+    use std::sync::{Mutex, OnceLock};
+    static CACHE: OnceLock<Mutex<Vec<(TeamConfig, Vec<SelfCollisionLimits>)>>> = OnceLock::new();
+    let cache = CACHE.get_or_init(|| Mutex::new(Vec::new()));
+    // a poisoned lock only loses the memo: compute afresh
+    if let Ok(entries) = cache.lock() {
+        if let Some((_, limits)) = entries.iter().find(|(t, _)| t == team) {
+            return Ok(limits.clone());
+        }
+    }
+    let limits = cone::self_collision_limits(team)?;
+    if let Ok(mut entries) = cache.lock() {
+        if entries.len() >= LIMIT_CACHE_TEAMS {
+            entries.remove(0);
+        }
+        entries.push((team.clone(), limits.clone()));
+    }
+    Ok(limits)
+}
+
 impl FormationModel {
     /// Validates `team`, derives the radii and the self-collision limits, and builds the
     /// model with `X` at offset 0. Errors are those of [`TeamConfig::validate`] and
@@ -87,7 +114,7 @@ impl FormationModel {
     /// (all column indices of Jacobians/Hessians then include the offset).
     pub fn with_layout_offset(team: &TeamConfig, offset: usize) -> Result<Self, FormationError> {
         team.validate()?;
-        let limits = cone::self_collision_limits(team)?;
+        let limits = cached_self_collision_limits(team)?;
         let n = team.n_robots();
         let layout = FormationLayout::with_offset(n, offset);
         let footprint = geometry::ccw(&team.robot.footprint);

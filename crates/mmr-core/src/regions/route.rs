@@ -51,7 +51,9 @@ pub struct DiscRoute {
     /// A route exists that keeps at least this clearance (m): the widest route's grid
     /// bottleneck less `h / sqrt 2`.
     pub bottleneck_lower_m: f64,
-    /// Where the widest route's clearance is smallest (m): the narrowest gap on the way.
+    /// Where the widest route's clearance is smallest (m): the narrowest gap on the way
+    /// (on the shortest of the widest routes where that is narrower than the formation's
+    /// smallest width).
     pub bottleneck_point: Point2,
     /// The shortest route whose points keep `required_clearance_m` plus
     /// [`ROUTE_SPARE_M`] where one exists, else the shortest that keeps
@@ -356,9 +358,13 @@ pub fn disc_route(
     let slack = h / std::f64::consts::SQRT_2;
     let ends =
         point_clearance(start, obstacles, bounds).min(point_clearance(goal, obstacles, bounds));
-    // the narrowest cell of the shortest route among the widest ones: the widest route
-    // itself may wander anywhere above its bottleneck
+    // where the route is narrower than the formation (a no-path certificate will name the
+    // place), the narrowest cell of the shortest route among the widest ones: the widest
+    // route itself may wander anywhere above its bottleneck
     let widest_route = widest(&grid, from, to).map(|(b, cell)| {
+        if b + slack >= half_width_m {
+            return (b, cell);
+        }
         let narrowest = shortest(&grid, from, to, b).and_then(|cells| {
             cells
                 .into_iter()
