@@ -54,14 +54,7 @@ pub fn stop(x0: &[f64], steps: usize) -> Vec<Vec<f64>> {
 }
 
 fn circles_overlap(model: &FormationModel, x: &[f64], p: [f64; 2], r: f64) -> bool {
-    let n = model.n_robots();
-    let mut circles = Vec::with_capacity(2 * n + 1);
-    for i in 0..n {
-        circles.extend(model.base_circle(x, i).ok());
-        circles.extend(model.arm_circle(x, i).ok());
-    }
-    circles.extend(model.object_circle(x).ok());
-    circles.iter().any(|c| (c.centre[0] - p[0]).hypot(c.centre[1] - p[1]) < c.radius + r)
+    formation_circles(model, x).iter().any(|c| (c.centre[0] - p[0]).hypot(c.centre[1] - p[1]) < c.radius + r)
 }
 
 /// The static world the evasive stop keeps clear of: the obstacle polygons

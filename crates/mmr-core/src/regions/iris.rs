@@ -128,24 +128,7 @@ pub fn inflate(
     settings: &IrisSettings,
     workspace: &mut IrisWorkspace,
 ) -> Result<Inflation, RegionError> {
-    let bound_planes = [
-        HalfPlane {
-            normal: [-1.0, 0.0],
-            offset: -bounds[0],
-        },
-        HalfPlane {
-            normal: [0.0, -1.0],
-            offset: -bounds[1],
-        },
-        HalfPlane {
-            normal: [1.0, 0.0],
-            offset: bounds[2],
-        },
-        HalfPlane {
-            normal: [0.0, 1.0],
-            offset: bounds[3],
-        },
-    ];
+    let bound_planes = bound_planes(bounds);
     let middle = [
         (seed[0][0] + seed[1][0]) / 2.0,
         (seed[0][1] + seed[1][1]) / 2.0,
@@ -171,15 +154,7 @@ pub fn inflate(
             break;
         }
     }
-    let pad = 1.0 + (bounds[2] - bounds[0]).max(bounds[3] - bounds[1]);
-    let big = [
-        bounds[0] - pad,
-        bounds[1] - pad,
-        bounds[2] + pad,
-        bounds[3] + pad,
-    ];
-    let vertices = vertices_of(&workspace.half_planes, big);
-    let half_planes = supporting_half_planes(&workspace.half_planes, &vertices);
+    let (half_planes, vertices) = polygon_of(&workspace.half_planes, bounds);
     Ok(Inflation {
         half_planes,
         vertices,
@@ -202,24 +177,7 @@ pub fn disc_polygon(
     bounds: [f64; 4],
     workspace: &mut IrisWorkspace,
 ) -> Result<Inflation, RegionError> {
-    let bound_planes = [
-        HalfPlane {
-            normal: [-1.0, 0.0],
-            offset: -bounds[0],
-        },
-        HalfPlane {
-            normal: [0.0, -1.0],
-            offset: -bounds[1],
-        },
-        HalfPlane {
-            normal: [1.0, 0.0],
-            offset: bounds[2],
-        },
-        HalfPlane {
-            normal: [0.0, 1.0],
-            offset: bounds[3],
-        },
-    ];
+    let bound_planes = bound_planes(bounds);
     if !(radius.is_finite() && radius > 0.0) {
         return Err(RegionError::DegenerateEllipse { seed: centre });
     }
@@ -231,21 +189,32 @@ pub fn disc_polygon(
         &bound_planes,
         workspace,
     )?;
-    let pad = 1.0 + (bounds[2] - bounds[0]).max(bounds[3] - bounds[1]);
-    let big = [
-        bounds[0] - pad,
-        bounds[1] - pad,
-        bounds[2] + pad,
-        bounds[3] + pad,
-    ];
-    let vertices = vertices_of(&workspace.half_planes, big);
-    let half_planes = supporting_half_planes(&workspace.half_planes, &vertices);
+    let (half_planes, vertices) = polygon_of(&workspace.half_planes, bounds);
     Ok(Inflation {
         half_planes,
         vertices,
         ellipse,
         iterations: 0,
     })
+}
+
+/// The four sides of the bounds `[xmin, ymin, xmax, ymax]` as outward half-planes.
+fn bound_planes(bounds: [f64; 4]) -> [HalfPlane; 4] {
+    [
+        HalfPlane { normal: [-1.0, 0.0], offset: -bounds[0] },
+        HalfPlane { normal: [0.0, -1.0], offset: -bounds[1] },
+        HalfPlane { normal: [1.0, 0.0], offset: bounds[2] },
+        HalfPlane { normal: [0.0, 1.0], offset: bounds[3] },
+    ]
+}
+
+/// The polygon of `lines` (they include the bounds): its supporting half-planes and its
+/// counter-clockwise vertices.
+fn polygon_of(lines: &[HalfPlane], bounds: [f64; 4]) -> (Vec<HalfPlane>, Vec<Point2>) {
+    let pad = 1.0 + (bounds[2] - bounds[0]).max(bounds[3] - bounds[1]);
+    let big = [bounds[0] - pad, bounds[1] - pad, bounds[2] + pad, bounds[3] + pad];
+    let vertices = vertices_of(lines, big);
+    (supporting_half_planes(lines, &vertices), vertices)
 }
 
 /// Step 1: the lines separating every obstacle from the ellipse and the seed segment.

@@ -91,6 +91,21 @@ pub struct FreeRegion {
 }
 
 impl FreeRegion {
+    /// The region of an inflation grown from `seed`.
+    fn of(seed: Point2, kind: SeedKind, inflation: iris::Inflation) -> Self {
+        let area_m2 = crate::geometry::polygon::signed_area(&inflation.vertices);
+        FreeRegion {
+            seed,
+            kind,
+            normals: inflation.half_planes.iter().map(|h| h.normal).collect(),
+            offsets: inflation.half_planes.iter().map(|h| h.offset).collect(),
+            vertices: inflation.vertices,
+            area_m2,
+            ellipse: inflation.ellipse,
+            iterations: inflation.iterations,
+        }
+    }
+
     /// The faces as half-planes.
     pub fn half_planes(&self) -> impl Iterator<Item = HalfPlane> + '_ {
         self.normals
@@ -374,17 +389,7 @@ fn corridor(
         }
         let q = route.points[seed];
         let inflation = iris::disc_polygon(q, clearance[seed], obstacles, bounds, workspace)?;
-        let area_m2 = crate::geometry::polygon::signed_area(&inflation.vertices);
-        regions.push(FreeRegion {
-            seed: q,
-            kind: SeedKind::Corridor,
-            normals: inflation.half_planes.iter().map(|h| h.normal).collect(),
-            offsets: inflation.half_planes.iter().map(|h| h.offset).collect(),
-            vertices: inflation.vertices,
-            area_m2,
-            ellipse: inflation.ellipse,
-            iterations: inflation.iterations,
-        });
+        regions.push(FreeRegion::of(q, SeedKind::Corridor, inflation));
     }
     Ok(route)
 }
@@ -431,15 +436,5 @@ fn grow(
         (seed[0][0] + seed[1][0]) / 2.0,
         (seed[0][1] + seed[1][1]) / 2.0,
     ];
-    let area_m2 = crate::geometry::polygon::signed_area(&inflation.vertices);
-    Ok(FreeRegion {
-        seed,
-        kind,
-        normals: inflation.half_planes.iter().map(|h| h.normal).collect(),
-        offsets: inflation.half_planes.iter().map(|h| h.offset).collect(),
-        vertices: inflation.vertices,
-        area_m2,
-        ellipse: inflation.ellipse,
-        iterations: inflation.iterations,
-    })
+    Ok(FreeRegion::of(seed, kind, inflation))
 }
