@@ -261,7 +261,11 @@ fn generated_worlds_get_a_path_wherever_the_formation_disc_passes() {
                         );
                     }
                 }
-                assert!(model.n_robots() >= 2);
+                // every path node, route nodes included, is a formation that holds the grasp
+                for &k in &p.path {
+                    let r = model.grasp_residual(&p.nodes[k].configuration()).unwrap();
+                    assert!(r < 1e-9, "seed {seed}: path node {k} has grasp residual {r}");
+                }
             }
             (PathCertificate::Exists { .. }, Err(e)) => {
                 panic!("seed {seed}: a disc route exists, but: {e}")
