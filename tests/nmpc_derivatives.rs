@@ -186,3 +186,43 @@ fn active_set_marks_rows_and_bounds_at_their_limits() {
         }
     }
 }
+
+/// `limit_step`: a step whose inputs exceed the limits (a long stride in every reduced
+/// coordinate) is shortened to a fraction within them, holding the grasp exactly, and the
+/// fraction is the largest one (a little more exceeds a limit); a step within them is kept.
+#[test]
+fn limited_steps_are_within_the_input_limits_and_hold_the_grasp() {
+    for team in [TeamConfig::default(), TeamConfig::hardware()] {
+        let (p, _) = problem(&team);
+        let model = FormationModel::new(&team).unwrap();
+        let n = model.n_robots();
+        let a = model.formation_from_object_pose([1.0, 2.0, 0.3], &vec![[0.1, 0.2, 0.05]; n]).unwrap();
+        let za = p.reduce(&a).unwrap();
+        let mut checked = 0;
+        for trial in 0..40 {
+            // strides from well within to several times beyond the limits
+            let scale = 0.005 * (1.0 + trial as f64);
+            let zb: Vec<f64> = za.iter().enumerate().map(|(j, v)| v + scale * (((j * 13 + trial * 7) % 9) as f64 - 4.0) / 4.0).collect();
+            let b = p.expand(&zb).unwrap();
+            let (c, lambda) = p.limit_step(&a, &b).unwrap();
+            assert!(p.step_input_excess(&a, &c) <= 0.0, "trial {trial}: inputs beyond the limits after limiting");
+            assert!(model.grasp_residual(&c).unwrap() < 1e-9, "trial {trial}: grasp residual {}", model.grasp_residual(&c).unwrap());
+            if p.step_input_excess(&a, &b) <= 0.0 {
+                assert_eq!((lambda, c.clone()), (1.0, b.clone()), "a step within the limits is kept");
+            } else {
+                checked += 1;
+                assert!(lambda < 1.0);
+                let more: Vec<f64> = za.iter().zip(&zb).map(|(p0, q)| p0 + (lambda + 1e-6) * (q - p0)).collect();
+                assert!(p.step_input_excess(&a, &p.expand(&more).unwrap()) > 0.0, "trial {trial}: lambda {lambda} is not the largest");
+            }
+        }
+        assert!(checked > 10, "too few strides beyond the limits: {checked}");
+        // a start off the grasp manifold (a measured state): scaled in formation coordinates
+        let mut off = a.clone();
+        off[3] += 1e-3;
+        let zb: Vec<f64> = za.iter().map(|v| v + 0.3).collect();
+        let b = p.expand(&zb).unwrap();
+        let (c, lambda) = p.limit_step(&off, &b).unwrap();
+        assert!(lambda > 0.0 && lambda < 1.0 && p.step_input_excess(&off, &c) <= 0.0);
+    }
+}

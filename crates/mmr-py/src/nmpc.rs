@@ -556,6 +556,14 @@ impl Horizon {
         self.inner.rti_converged
     }
 
+    /// The smallest fraction to which an executed step of the plan was shortened so that
+    /// its inputs lie within the input limits (1 where none was): the executed inputs
+    /// (`controls[:execution_steps]`) are within the limits by construction.
+    #[getter]
+    fn executed_fraction(&self) -> f64 {
+        self.inner.executed_fraction
+    }
+
     /// Constraints of the plan at their bound within 1e-4 (m, rad, m/s or rad/s): the
     /// horizon's contacts.
     #[getter]

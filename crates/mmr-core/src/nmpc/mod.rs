@@ -121,6 +121,11 @@ pub struct HorizonSolution {
     /// one; `None` where the whole horizon was kept clear (or the retries failed too).
     /// `solve_s` and the counts cover every solve.
     pub dynamic_foresight_steps: Option<usize>,
+    /// The smallest fraction to which an executed step of the plan was shortened so that
+    /// its inputs lie within the input limits ([`NmpcPlanner::limit_inputs`]); 1 where
+    /// every executed input already was within them (a converged plan, to the solver's
+    /// tolerance), below 1 where an rti iteration's linearisation left one beyond.
+    pub executed_fraction: f64,
     /// With `nlp_solver: interior_point`, the SQP took over this horizon: the
     /// interior-point method did not converge and the SQP solved it again, from the
     /// interior point's iterate where that is feasible, else from the same start (the
@@ -783,12 +788,19 @@ impl NmpcPlanner {
         };
         let active = self.problem.active_set(&result.x, ACTIVE_TOLERANCE);
         let active_start = self.problem.active_set(&z0, ACTIVE_TOLERANCE);
+        // the executed steps with their inputs within the limits, whatever the solve left
+        let mut states = self.problem.states(&result.x);
+        let ne = self.execution_steps.min(states.len().saturating_sub(1));
+        let (executed, executed_fraction) = self.limit_inputs(&states[..=ne]);
+        states.splice(..=ne, executed);
+        let controls = (0..states.len().saturating_sub(1)).map(|k| states[k + 1][3..].iter().zip(&states[k][3..]).map(|(b, a)| (b - a) / self.tc).collect()).collect();
         let solution = HorizonSolution {
             t,
             status,
             sqp_status: result.status,
-            states: self.problem.states(&result.x),
-            controls: self.problem.controls(&result.x),
+            states,
+            controls,
+            executed_fraction,
             regions: self.last_assigned.iter().map(|&j| self.chain[j]).collect(),
             sqp_iterations: counts.iterations,
             switches_held,
@@ -832,6 +844,32 @@ impl NmpcPlanner {
             }
         }
         Ok(None)
+    }
+
+    /// The formation states `seq` (`X^0` first) with every step's inputs brought within
+    /// the input limits (Eqn. lo5): each step, from the state the previous one actually
+    /// reached, is shortened to the largest fraction within them
+    /// ([`HorizonProblem::limit_step`]: in the grasp-reduced coordinates, so the grasp
+    /// holds exactly); and the smallest fraction used (1 where no step needed it). This
+    /// is what makes every executed input within its limit by construction, whatever
+    /// produced the states (a single rti iteration, a fallback tail).
+    pub fn limit_inputs(&self, seq: &[Vec<f64>]) -> (Vec<Vec<f64>>, f64) {
+        let mut out: Vec<Vec<f64>> = Vec::with_capacity(seq.len());
+        let mut fraction: f64 = 1.0;
+        for (k, x) in seq.iter().enumerate() {
+            let next = match out.last() {
+                Some(a) if k > 0 => match self.problem.limit_step(a, x) {
+                    Some((b, lambda)) => {
+                        fraction = fraction.min(lambda);
+                        b
+                    }
+                    None => x.clone(),
+                },
+                _ => x.clone(),
+            };
+            out.push(next);
+        }
+        (out, fraction)
     }
 
     /// The largest excess of the inputs executed before the next replanning (the first

@@ -586,6 +586,88 @@ impl HorizonProblem {
         (0..self.nh).map(|k| (0..6 * self.n).map(|j| (x[k + 1][3 + j] - x[k][3 + j]) / self.tc).collect()).collect()
     }
 
+    /// The largest excess of the inputs `(b - a) / Tc` of one step from formation state `a`
+    /// to `b` over the input limits `U_i` (Eqn. lo5), as a fraction of each limit (0 when
+    /// every entry is within; infinite for a non-finite input).
+    pub fn step_input_excess(&self, a: &[f64], b: &[f64]) -> f64 {
+        let mut excess: f64 = 0.0;
+        for i in 0..self.n {
+            for j in 0..6 {
+                let r = self.model.layout().robot(i) + j;
+                let (Some(&xa), Some(&xb)) = (a.get(r), b.get(r)) else { return f64::INFINITY };
+                let v = (xb - xa) / self.tc;
+                let (lo, hi) = (self.u_lo[j], self.u_hi[j]);
+                let over = if v > hi { (v - hi) / hi.abs().max(1e-12) } else if v < lo { (lo - v) / lo.abs().max(1e-12) } else { 0.0 };
+                excess = excess.max(if over.is_nan() { f64::INFINITY } else { over });
+            }
+        }
+        excess
+    }
+
+    /// The step from formation state `a` towards `b` shortened to the largest fraction
+    /// `lambda in [0, 1]` whose inputs lie within the input limits (Eqn. lo5), and that
+    /// fraction (1 when the step already is within them). The step is shortened in the
+    /// grasp-reduced coordinates, `Z(lambda) = Z_a + lambda (Z_b - Z_a)`, so the grasp
+    /// constraints hold exactly at the shortened state; the arm and base-heading inputs
+    /// are linear in `lambda` and the base positions nearly so, and `lambda = 0` (no
+    /// motion) is within the limits whenever they contain 0, so the bisection always
+    /// ends within them. Where `a` does not hold the grasp exactly (a measured state), no
+    /// reduced step from it is without motion: the step is then scaled in the formation
+    /// coordinates instead, `a + (b - a) / s` with `s` the largest ratio of an input to
+    /// its limit, within the limits exactly. `None` when the limits do not contain 0 or the
+    /// states do not have this team's dimension.
+    pub fn limit_step(&self, a: &[f64], b: &[f64]) -> Option<(Vec<f64>, f64)> {
+        if a.len() != self.dim || b.len() != self.dim || self.u_lo.iter().zip(&self.u_hi).any(|(lo, hi)| *lo > 0.0 || *hi < 0.0) {
+            return None;
+        }
+        if self.step_input_excess(a, b) <= 0.0 {
+            return Some((b.to_vec(), 1.0));
+        }
+        let (za, zb) = (self.reduce(a).ok()?, self.reduce(b).ok()?);
+        let at = |lambda: f64| -> Vec<f64> {
+            let z: Vec<f64> = za.iter().zip(&zb).map(|(p, q)| p + lambda * (q - p)).collect();
+            self.expand_unchecked(&z)
+        };
+        let start = at(0.0);
+        if self.step_input_excess(a, &start) <= 0.0 {
+            let (mut lo, mut hi) = (0.0, 1.0);
+            for _ in 0..48 {
+                let mid = 0.5 * (lo + hi);
+                if self.step_input_excess(a, &at(mid)) <= 0.0 {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            return Some((at(lo), lo));
+        }
+        // `a` is off the grasp manifold: scale the step itself
+        let mut s: f64 = 1.0;
+        for i in 0..self.n {
+            for j in 0..6 {
+                let r = self.model.layout().robot(i) + j;
+                let v = (b[r] - a[r]) / self.tc;
+                let limit = if v > 0.0 { self.u_hi[j] } else { self.u_lo[j] };
+                if v != 0.0 {
+                    s = s.max(if limit == 0.0 { f64::INFINITY } else { v / limit });
+                }
+            }
+        }
+        if !s.is_finite() {
+            return Some((a.to_vec(), 0.0));
+        }
+        let lambda = 1.0 / s;
+        let mut x: Vec<f64> = a.iter().zip(b).map(|(p, q)| p + lambda * (q - p)).collect();
+        // the robots' entries are scaled exactly; clip the last rounding error
+        for i in 0..self.n {
+            for j in 0..6 {
+                let r = self.model.layout().robot(i) + j;
+                x[r] = x[r].clamp(a[r] + self.tc * self.u_lo[j], a[r] + self.tc * self.u_hi[j]);
+            }
+        }
+        Some((x, lambda))
+    }
+
     fn rows_rate(&self) -> usize {
         self.nh * 12 * self.n
     }

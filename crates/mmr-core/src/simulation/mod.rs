@@ -120,6 +120,10 @@ pub struct HorizonRecord {
     /// The plan kept clear of the moving obstacles over its first this many steps only
     /// ([`HorizonSolution::dynamic_foresight_steps`](crate::nmpc::HorizonSolution::dynamic_foresight_steps)).
     pub dynamic_foresight_steps: Option<usize>,
+    /// The smallest fraction to which an executed step was shortened to keep its inputs
+    /// within the limits (of the plan: [`HorizonSolution::executed_fraction`](crate::nmpc::HorizonSolution::executed_fraction);
+    /// of a fallback tail likewise); 1 where none was.
+    pub executed_fraction: f64,
     /// `converged`, `feasible` or `failed`.
     pub status: HorizonStatus,
     /// The SQP status (debug form).
@@ -345,8 +349,12 @@ pub fn simulate_observed(
                 }
             }
         };
+        // every executed input within its limit (a plan's executed steps already are)
+        let (seq, executed_fraction) = planner.limit_inputs(&seq);
+        let executed_fraction = if executed == "plan" { sol.executed_fraction.min(executed_fraction) } else { executed_fraction };
         horizons.push(HorizonRecord {
             t,
+            executed_fraction,
             solve_s: sol.solve_s,
             sqp_iterations: sol.sqp_iterations,
             qp_iterations: sol.qp_iterations,

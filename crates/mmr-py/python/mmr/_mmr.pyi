@@ -968,6 +968,12 @@ class Horizon:
         horizon was solved in full instead."""
 
     @property
+    def executed_fraction(self) -> float:
+        """The smallest fraction to which an executed step of the plan was shortened so that
+        its inputs lie within the input limits (1 where none was): the executed inputs
+        (``controls[:execution_steps]``) are within the limits by construction."""
+
+    @property
     def active_constraints(self) -> int:
         """Constraints of the plan at their bound within 1e-4 (m, rad, m/s or rad/s): the
         horizon's contacts."""
