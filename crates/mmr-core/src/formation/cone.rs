@@ -405,21 +405,103 @@ fn geometry_wrap_near(a: f64, centre: f64) -> f64 {
 
 /// Smallest `t in [0, tmax]` with `dist(r + t [cos b, sin b], P) >= rho` (distance is
 /// non-decreasing in `t` because `r` lies on the convex polygon `P`); `None` if even
-/// `tmax` does not clear. The returned value errs on the safe (larger) side.
+/// `tmax` does not clear. Exact: the points closer than `rho` to `P` are the union of
+/// the capsules of its edges (each a rectangle and two discs) and `P` itself, so along
+/// the ray they end at the largest end of the ray's intervals in those convex pieces
+/// (the capsules cover the boundary of that union). The returned value errs on the safe
+/// (larger) side by a rounding margin.
 fn min_clear_reach(r: [f64; 2], b: f64, poly: &[[f64; 2]], rho: f64, tmax: f64) -> Option<f64> {
     let d = [b.cos(), b.sin()];
-    let dist = |t: f64| geometry::point_polygon_distance([r[0] + t * d[0], r[1] + t * d[1]], poly);
-    if dist(tmax) < rho {
-        return None;
-    }
-    let (mut lo, mut hi) = (0.0, tmax);
-    for _ in 0..30 {
-        let mid = 0.5 * (lo + hi);
-        if dist(mid) >= rho {
-            hi = mid;
-        } else {
-            lo = mid;
+    let n = poly.len();
+    let mut end: f64 = 0.0;
+    // the ray's interval in the disc of radius rho about c: its end, where it meets it
+    let disc_end = |c: [f64; 2]| -> Option<f64> {
+        let w = [r[0] - c[0], r[1] - c[1]];
+        let half_b = d[0] * w[0] + d[1] * w[1];
+        let disc = half_b * half_b - (w[0] * w[0] + w[1] * w[1] - rho * rho);
+        (disc > 0.0).then(|| -half_b + disc.sqrt())
+    };
+    for i in 0..n {
+        let (a0, a1) = (poly[i], poly[(i + 1) % n]);
+        for c in [a0, a1] {
+            if let Some(t) = disc_end(c) {
+                end = end.max(t);
+            }
+        }
+        // the rectangle {0 <= (x - a0).u <= len, |(x - a0).v| <= rho}: a slab intersection
+        let e = [a1[0] - a0[0], a1[1] - a0[1]];
+        let len = e[0].hypot(e[1]);
+        if len <= 0.0 {
+            continue;
+        }
+        let u = [e[0] / len, e[1] / len];
+        let v = [-u[1], u[0]];
+        let w = [r[0] - a0[0], r[1] - a0[1]];
+        let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+        let mut inside = true;
+        for (axis, low, high) in [(u, 0.0, len), (v, -rho, rho)] {
+            let p0 = w[0] * axis[0] + w[1] * axis[1];
+            let rate = d[0] * axis[0] + d[1] * axis[1];
+            if rate.abs() < 1e-15 {
+                inside &= p0 > low && p0 < high;
+            } else {
+                let (t0, t1) = ((low - p0) / rate, (high - p0) / rate);
+                lo = lo.max(t0.min(t1));
+                hi = hi.min(t0.max(t1));
+            }
+        }
+        if inside && hi > lo {
+            end = end.max(hi);
         }
     }
-    Some(hi)
+    let t = end + 1e-12 * (1.0 + end);
+    (t <= tmax).then_some(t)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The exact reach against a bisection on the distance itself, from points on the
+    /// boundary of a pentagon and a rectangle in every direction: equal to the bisection's
+    /// precision, never below it, `None` exactly where `tmax` does not clear.
+    #[test]
+    fn min_clear_reach_matches_a_bisection_on_the_distance() {
+        let pentagon: Vec<[f64; 2]> = (0..5).map(|k| std::f64::consts::TAU * k as f64 / 5.0).map(|a| [0.35 * a.cos(), 0.35 * a.sin()]).collect();
+        let plate = vec![[-0.25, -0.15], [0.25, -0.15], [0.25, 0.15], [-0.25, 0.15]];
+        let mut compared = 0;
+        for poly in [pentagon, plate] {
+            let n = poly.len();
+            for i in 0..n {
+                for f in [0.0, 0.3, 0.5, 0.9] {
+                    let (a, b) = (poly[i], poly[(i + 1) % n]);
+                    let r = [a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])];
+                    for k in 0..72 {
+                        let dir = std::f64::consts::TAU * k as f64 / 72.0;
+                        let d = [dir.cos(), dir.sin()];
+                        let dist = |t: f64| geometry::point_polygon_distance([r[0] + t * d[0], r[1] + t * d[1]], &poly);
+                        let (rho, tmax) = (0.19, 0.6);
+                        let exact = min_clear_reach(r, dir, &poly, rho, tmax);
+                        if dist(tmax) < rho {
+                            assert!(exact.is_none(), "edge {i} f {f} dir {k}: {exact:?} although tmax does not clear");
+                            continue;
+                        }
+                        let (mut lo, mut hi) = (0.0, tmax);
+                        for _ in 0..50 {
+                            let mid = 0.5 * (lo + hi);
+                            if dist(mid) >= rho {
+                                hi = mid;
+                            } else {
+                                lo = mid;
+                            }
+                        }
+                        let t = exact.unwrap_or_else(|| panic!("edge {i} f {f} dir {k}: None although tmax clears"));
+                        assert!((t - hi).abs() < 1e-9 && dist(t) >= rho - 1e-12, "edge {i} f {f} dir {k}: exact {t}, bisection {hi}");
+                        compared += 1;
+                    }
+                }
+            }
+        }
+        assert!(compared > 500, "{compared}");
+    }
 }
