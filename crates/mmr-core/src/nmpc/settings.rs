@@ -129,7 +129,10 @@ pub struct NmpcSettings {
     /// Collision-check sub-steps per `Tc` in the simulation.
     pub collision_substeps: usize,
     /// The simulation stops (outcome `stopped`) after this many consecutive horizons
-    /// without a usable solution.
+    /// without a usable solution, counted in replanning periods `Te` so that both modes
+    /// give a team the same time to recover: in `rti` mode, which replans every `Tc`,
+    /// after `max_failed_horizons x round(Te / Tc)` failed horizons
+    /// ([`Self::failed_horizons_limit`]).
     pub max_failed_horizons: usize,
 }
 
@@ -186,6 +189,18 @@ impl NmpcSettings {
             NmpcMode::Rti => 1,
             NmpcMode::Converged => self.lookahead_steps(step_s),
         }
+    }
+
+    /// Consecutive failed horizons after which a run stops: `max_failed_horizons`
+    /// replanning periods `Te` of them, whatever the mode (`max_failed_horizons` in
+    /// `converged` mode, `max_failed_horizons x round(Te / Tc)` in `rti` mode). The
+    /// fallback of every failed horizon avoids (the tail, or the stop that still
+    /// avoids), so the budget is the time a team is given to get a plan again; counted
+    /// in horizons it gave rti teams an eighth of the converged mode's (1.25 s against
+    /// 10 s by default).
+    pub fn failed_horizons_limit(&self, step_s: f64) -> usize {
+        let per_period = self.lookahead_steps(step_s) / self.execution_steps(step_s).max(1);
+        self.max_failed_horizons.saturating_mul(per_period.max(1))
     }
 
     /// `round(Te / Tc)`: the steps executed per horizon in `converged` mode.

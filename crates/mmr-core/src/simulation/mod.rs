@@ -17,11 +17,12 @@
 //! * **Fallback**: on a horizon without a usable plan the still-valid tail of the previous
 //!   plan is executed, or the stop that still avoids: hold still where nothing approaches,
 //!   else translate away from the moving obstacles ([`nmpc::fallback`](crate::nmpc::fallback));
-//!   after [`NmpcSettings::max_failed_horizons`] consecutive failures the run ends as
-//!   `stopped`.
+//!   after [`NmpcSettings::max_failed_horizons`] replanning periods `Te` of consecutive
+//!   failures ([`NmpcSettings::failed_horizons_limit`] horizons) the run ends as `stopped`.
 //!
 //! [`NmpcSettings::collision_substeps`]: crate::nmpc::NmpcSettings::collision_substeps
 //! [`NmpcSettings::max_failed_horizons`]: crate::nmpc::NmpcSettings::max_failed_horizons
+//! [`NmpcSettings::failed_horizons_limit`]: crate::nmpc::NmpcSettings::failed_horizons_limit
 
 mod collision;
 
@@ -196,7 +197,8 @@ pub enum ReplanReason {
     /// The formation lies wholly in none of the online planner's polygons from its
     /// progress on (it left them evading a moving obstacle): the planner cannot go on.
     LeftPolygons,
-    /// One more failed horizon would end the run as `stopped`.
+    /// One more replanning period `Te` of failed horizons would end the run as
+    /// `stopped` ([`NmpcSettings::failed_horizons_limit`](crate::nmpc::NmpcSettings::failed_horizons_limit)).
     FailedHorizons,
     /// Every horizon for two horizon lengths has found the team stalled behind its
     /// reference ([`NmpcPlanner::stalled_since`]): the re-timing has not brought it on.
@@ -263,6 +265,10 @@ pub fn simulate_observed(
     let tc = scenario.planner.step_s;
     let s = &scenario.nmpc;
     let ne = planner.execution_steps();
+    // the failure budget in horizons, and the horizons per replanning period `Te`: a
+    // new global plan is sought one period before the budget runs out
+    let failed_limit = s.failed_horizons_limit(tc);
+    let per_period = (s.lookahead_steps(tc) / ne.max(1)).max(1);
     let limit = s.time_limit_s.unwrap_or(2.0 * reference.duration_s + 60.0);
     let goal = scenario.task.goal;
     let n = model.n_robots();
@@ -306,7 +312,7 @@ pub fn simulate_observed(
         // replanning from where the team is (see `Replan`), at most once per horizon length
         let reason = if !planner.holds(&x) {
             Some(ReplanReason::LeftPolygons)
-        } else if failed + 1 >= s.max_failed_horizons {
+        } else if failed + per_period >= failed_limit {
             Some(ReplanReason::FailedHorizons)
         } else if planner.stalled_since().is_some_and(|since| t - since >= 2.0 * s.horizon_s) {
             Some(ReplanReason::Stalled)
@@ -370,7 +376,7 @@ pub fn simulate_observed(
             executed,
             regions: [sol.regions.first().copied().unwrap_or(0), sol.regions.last().copied().unwrap_or(0)],
         });
-        if failed >= s.max_failed_horizons {
+        if failed >= failed_limit {
             let m = checker.margins(&model, &x, t)?;
             steps.push(record(t, &x, vec![[0.0; 6]; n], m)?);
             break 'run Outcome::Stopped;

@@ -10,7 +10,8 @@ Safety rules, each ending the run with all robots stopped:
 
 * a non-usable horizon (``status == "failed"``) is replaced by the planner's fallback:
   the still-valid tail of the last usable plan, or a controlled stop (zero commands);
-  after ``max_failed_horizons`` consecutive failures the run ends as ``stopped``;
+  after ``max_failed_horizons`` replanning periods ``Te`` of consecutive failures the run
+  ends as ``stopped``;
 * a measurement older than ``stale_after_s`` (or none at all) ends it as
   ``stale_measurement``; a robot whose own stamp is that old as ``robot_lost``;
 * the watchdog: more than ``watchdog_s`` between two commands (a stalled loop, a long
@@ -104,7 +105,9 @@ class RunnerConfig:
     """Run time limit (s); default the scenario's ``nmpc.time_limit_s`` or ``2 x`` the
     reference duration plus 60 s."""
     max_failed_horizons: int | None = None
-    """Consecutive failed horizons before stopping; default the scenario's."""
+    """Consecutive failed horizons before stopping, counted in replanning periods ``Te``
+    (``rti`` mode, which replans every ``Tc``: this many times ``round(Te / Tc)``
+    horizons, the same time); default the scenario's."""
     goal_tolerance_m: float | None = None
     """Arrival tolerance of the object centre (m); default the scenario's."""
 
@@ -172,6 +175,7 @@ class Runner:
         else:
             self._limit = 2.0 * (reference_duration_s or 0.0) + 60.0
         self._max_failed = int(c.max_failed_horizons if c.max_failed_horizons is not None else nmpc["max_failed_horizons"])
+        self._te = float(nmpc["execution_s"])
         self._goal = np.asarray(scenario.goal, dtype=np.float64)
         self._tolerance = scenario.goal_tolerance_m if c.goal_tolerance_m is None else float(c.goal_tolerance_m)
 
@@ -189,6 +193,8 @@ class Runner:
         ne = self.planner.execution_steps
         tc = self.planner.tc
         per_horizon = ne * self._per_tc
+        # the failure budget in horizons: `max_failed_horizons` periods Te in either mode
+        failed_limit = self._max_failed * max(1, int(round(self._te / tc)) // max(ne, 1))
         log_t: list[float] = []
         log_pose: list[FloatArray] = []
         log_states: list[FloatArray] = []
@@ -246,7 +252,7 @@ class Runner:
                             seq, executed = np.broadcast_to(states, (ne + 1, n, 6)).copy(), "stop"
                             self.adapter.stop()
                     horizons.append({"t": t, "status": h.status, "executed": executed, "iterations": h.iterations, "solve_s": h.solve_s})
-                    if failed >= self._max_failed:
+                    if failed >= failed_limit:
                         outcome, reason = "stopped", f"{failed} consecutive failed horizons at t = {t:.2f} s"
                         break
                 now = self.clock.now()
