@@ -57,7 +57,7 @@ fn the_stop_holds_still_where_nothing_approaches() {
     let x0 = formation(&model, [5.0, 5.0, 0.3]);
     // no obstacle, and one far away moving away
     for obstacles in [vec![], vec![ObstacleEstimate { position: [9.5, 9.5], velocity: [0.05, 0.05], radius: 0.2 }]] {
-        let e = evade(&model, &x0, 8, 0.25, &obstacles, &open_world(), &box_faces(0.0, 0.0, 10.0, 10.0), 0.1, 2.0, 6.0);
+        let e = evade(&model, &x0, 8, 0.25, &obstacles, &open_world(), &box_faces(0.0, 0.0, 10.0, 10.0), 0.1, 2.0, 6.0, None);
         assert_eq!(e.velocity, [0.0, 0.0]);
         assert!(e.states.iter().all(|x| x == &x0));
         assert!(e.hold_slack_m >= 0.0);
@@ -84,7 +84,7 @@ fn the_stop_translates_away_from_an_obstacle_heading_at_the_formation() {
         }
     }
     let o = at(lo);
-    let e = evade(&model, &x0, steps, tc, &[o], &open_world(), &box_faces(0.0, 0.0, 10.0, 10.0), d_dyn, 2.0, look);
+    let e = evade(&model, &x0, steps, tc, &[o], &open_world(), &box_faces(0.0, 0.0, 10.0, 10.0), d_dyn, 2.0, look, None);
     assert!(e.hold_slack_m < 0.0, "holding still should be predicted to come too close");
     assert_ne!(e.velocity, [0.0, 0.0]);
     // inside every base's velocity box
@@ -124,7 +124,7 @@ fn the_stop_does_not_escape_through_a_static_obstacle() {
     let wall_x = 5.0 - arms_reach - 0.08;
     world.obstacles.push(vec![[wall_x - 0.2, 0.5], [wall_x, 0.5], [wall_x, 9.5], [wall_x - 0.2, 9.5]]);
     let o = ObstacleEstimate { position: [7.6, 5.0], velocity: [-0.12, 0.0], radius: 0.3 };
-    let e = evade(&model, &x0, 8, 0.25, &[o], &world, &[], 0.1, 2.0, 6.0);
+    let e = evade(&model, &x0, 8, 0.25, &[o], &world, &[], 0.1, 2.0, 6.0, None);
     let refs: Vec<&[[f64; 2]]> = world.obstacles.iter().map(|w| w.as_slice()).collect();
     for x in &e.states {
         let n = model.n_robots();

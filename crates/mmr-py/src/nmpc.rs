@@ -271,9 +271,12 @@ impl Nmpc {
     /// `execution_steps`), keeping the static clearance `d_safe` (or what it is now, where
     /// less), preferring the planner's current polygon and the free regions. Where a tail
     /// is also valid, the simulation executes the evasion instead when `hold_slack_m < 0`.
-    /// After executing it, call `forget_plan`. Raises `SolverError` (kind
-    /// `non_finite_input`) for a non-finite state or estimate.
-    #[pyo3(signature = (t, pose, states, obstacles = None, steps = None))]
+    /// After executing it, call `forget_plan`. `previous_velocity (2,)`: the velocity of
+    /// the evasion executed last while horizons keep failing (m/s), kept while it scores
+    /// within a centimetre of the best. Raises `SolverError` (kind `non_finite_input`) for
+    /// a non-finite state or estimate.
+    #[pyo3(signature = (t, pose, states, obstacles = None, steps = None, previous_velocity = None))]
+    #[allow(clippy::too_many_arguments)]
     fn evade(
         &self,
         py: Python<'_>,
@@ -282,7 +285,13 @@ impl Nmpc {
         states: &Bound<'_, PyAny>,
         obstacles: Option<&Bound<'_, PyAny>>,
         steps: Option<usize>,
+        previous_velocity: Option<[f64; 2]>,
     ) -> PyResult<Evasion> {
+        if let Some(v) = previous_velocity.filter(|v| !v.iter().all(|c| c.is_finite())) {
+            return Err(PyValueError::new_err(format!(
+                "argument `previous_velocity`: expected a finite velocity (m/s), got {v:?}"
+            )));
+        }
         let x0 = configuration(pose, states, self.n)?;
         if let Some(index) = x0.iter().position(|v| !v.is_finite()) {
             return Err(sqp_error(
@@ -326,6 +335,7 @@ impl Nmpc {
             self.d_safe_dyn,
             self.te,
             self.th,
+            previous_velocity,
         );
         Ok(Evasion {
             inner: Arc::new(evasion),

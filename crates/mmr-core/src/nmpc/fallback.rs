@@ -128,11 +128,16 @@ const EVASION_STATIC_TOLERANCE_M: f64 = 1e-9;
 /// nothing approaches but the formation is in no free region (an earlier evasion took it
 /// out), the candidates are tried too: the first that brings it back into one within the
 /// static clearances wins. A candidate replaces holding
-/// still, or an earlier one, only where it gains more than a millimetre. The distances to the moving obstacles
+/// still, or an earlier one, only where it gains more than a millimetre. Where no
+/// candidate stays clear until the next replanning (a squeeze), the one with the largest
+/// clearance over the look-ahead wins instead. The `previous` escape velocity (the one
+/// executed last, if any) is kept while it scores within a centimetre of the best, so
+/// that decisions taken every step do not switch between escapes of nearly equal worth.
+/// The distances to the moving obstacles
 /// are exact minima over time (both move linearly on each piece), and so are the static
 /// ones (segment to polygon distances).
 #[allow(clippy::too_many_arguments)]
-pub fn evade(model: &FormationModel, x0: &[f64], steps: usize, tc: f64, obstacles: &[ObstacleEstimate], world: &StaticWorld, polygon: &[Face], d_safe_dyn: f64, hold_s: f64, lookahead_s: f64) -> Evasion {
+pub fn evade(model: &FormationModel, x0: &[f64], steps: usize, tc: f64, obstacles: &[ObstacleEstimate], world: &StaticWorld, polygon: &[Face], d_safe_dyn: f64, hold_s: f64, lookahead_s: f64, previous: Option<Point2>) -> Evasion {
     let circles = formation_circles(model, x0);
     // the escape is judged as held for `hold_s` (at least the executed steps): in `rti`
     // mode one step is executed per decision, but a decision good for one step only
@@ -185,6 +190,9 @@ pub fn evade(model: &FormationModel, x0: &[f64], steps: usize, tc: f64, obstacle
         a.0 >= b.0 - 1e-12 && (a.1, a.2) >= (b.1, b.2) && ((a.1, a.2) != (b.1, b.2) || a.3 > b.3 + 1e-3)
     };
     let mut best = ([0.0, 0.0], hold);
+    // every candidate scored, for the ranking where none stays clear until the next
+    // replanning
+    let mut scored: Vec<(Point2, (f64, bool, bool, f64))> = vec![best];
     if hold.3 < 0.0 || !hold.2 {
         let (lo, hi) = model.config().robot.input_bounds();
         for k in 0..EVASION_DIRECTIONS {
@@ -199,10 +207,41 @@ pub fn evade(model: &FormationModel, x0: &[f64], steps: usize, tc: f64, obstacle
                     continue;
                 }
                 let candidate = score(v);
+                scored.push((v, candidate));
                 if !better(candidate, best.1) {
                     continue;
                 }
                 best = (v, candidate);
+            }
+        }
+    }
+    // where nothing stays clear until the next replanning (a squeeze: obstacles close in
+    // from several sides), the clearance until then no longer tells the candidates apart
+    // (the first approach comes within it for all); the escape then is the one that
+    // stays furthest from the obstacles over the whole look-ahead, the velocity held as
+    // the static world lets it (the most time and room for the next plans), the polygon
+    // and the free regions next
+    let squeeze = best.1 .0 < 0.0;
+    if squeeze {
+        let far_better = |a: (f64, bool, bool, f64), b: (f64, bool, bool, f64)| a.3 > b.3 + 1e-3 || (a.3 >= b.3 - 1e-3 && (a.1, a.2) > (b.1, b.2));
+        let mut escape = scored[0];
+        for c in &scored[1..] {
+            if far_better(c.1, escape.1) {
+                escape = *c;
+            }
+        }
+        best = escape;
+    }
+    // an escape under way is kept while it stays about as good as the best (within a
+    // centimetre of clearance): decisions taken every step that switch between escapes
+    // of nearly equal worth (two obstacles closing in) go nowhere
+    if let Some(vp) = previous.filter(|v| *v != [0.0, 0.0] && *v != best.0 && v.iter().all(|c| c.is_finite())) {
+        if statically_clear(&circles, &now, vp, move_s, &refs, world) {
+            let kept = score(vp);
+            let close = |a: f64, b: f64| a >= b - 1e-2;
+            let as_good = if squeeze { close(kept.3, best.1 .3) } else { close(kept.0, best.1 .0) && (kept.1, kept.2) >= (best.1 .1, best.1 .2) && close(kept.3, best.1 .3) };
+            if as_good {
+                best = (vp, kept);
             }
         }
     }

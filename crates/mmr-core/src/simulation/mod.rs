@@ -268,6 +268,8 @@ pub fn simulate_observed(
     // the failure budget in horizons, and the horizons per replanning period `Te`: a
     // new global plan is sought one period before the budget runs out
     let failed_limit = s.failed_horizons_limit(tc);
+    // the escape velocity of the evasion executed last, while horizons keep failing
+    let mut escape: Option<[f64; 2]> = None;
     let per_period = (s.lookahead_steps(tc) / ne.max(1)).max(1);
     let limit = s.time_limit_s.unwrap_or(2.0 * reference.duration_s + 60.0);
     let goal = scenario.task.goal;
@@ -340,17 +342,19 @@ pub fn simulate_observed(
         observer(&planner, &sol);
         let (seq, executed) = if sol.status.usable() {
             failed = 0;
+            escape = None;
             (sol.states[..=ne.min(sol.states.len() - 1)].to_vec(), "plan")
         } else {
             failed += 1;
             // where something approaches, evade at once (the tail of a plan that cannot be
             // renewed only spends the time an escape needs); else the tail, else hold
-            let evasion = fallback::evade(&model, &x, ne, tc, &estimates, &world, planner.current_polygon(), scenario.planner.d_safe_dyn_m, s.execution_s, s.horizon_s);
+            let evasion = fallback::evade(&model, &x, ne, tc, &estimates, &world, planner.current_polygon(), scenario.planner.d_safe_dyn_m, s.execution_s, s.horizon_s, escape);
             let tail = if evasion.hold_slack_m < 0.0 { None } else { previous.as_ref().and_then(|p| fallback::tail(&model, p, t, &x, ne, tc, &estimates, scenario.planner.d_safe_dyn_m)) };
             match tail {
                 Some(tail) => (tail, "tail"),
                 None => {
                     planner.forget_plan();
+                    escape = (evasion.velocity != [0.0, 0.0]).then_some(evasion.velocity);
                     (evasion.states, if evasion.velocity != [0.0, 0.0] { "evade" } else { "stop" })
                 }
             }

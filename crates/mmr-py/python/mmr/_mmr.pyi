@@ -804,6 +804,7 @@ class Nmpc:
         states: _ArrayLike,
         obstacles: _Obstacles | None = None,
         steps: int | None = None,
+        previous_velocity: tuple[float, float] | None = None,
     ) -> Evasion:
         """The stop that still avoids, after a failed horizon at time ``t`` (s), from the
         measured ``pose (3,)`` + ``states (n, 6)``: hold still where no obstacle (predicted
@@ -813,7 +814,9 @@ class Nmpc:
         static clearance ``d_safe`` (or what it is now, where less) and preferring the
         current polygon and the free regions. Where a tail is valid too, execute the
         evasion instead when ``hold_slack_m < 0``; after executing it call
-        :meth:`forget_plan`. Raises :class:`SolverError` (``non_finite_input``) for a
+        :meth:`forget_plan`. ``previous_velocity``: the velocity of the evasion executed
+        last while horizons keep failing (m/s), kept while it scores within a centimetre
+        of the best (no switching between escapes of nearly equal worth). Raises :class:`SolverError` (``non_finite_input``) for a
         non-finite state or estimate."""
 
     def forget_plan(self) -> None:
