@@ -343,7 +343,23 @@ pub fn simulate_observed(
         let (seq, executed) = if sol.status.usable() {
             failed = 0;
             escape = None;
-            (sol.states[..=ne.min(sol.states.len() - 1)].to_vec(), "plan")
+            // a plan kept clear of the moving obstacles over part of the horizon only (no
+            // plan in the polygons keeps clear of their prediction over all of it) heads
+            // where they will be; where an escape keeps clear of them over the whole
+            // look-ahead, the escape is the safer of the two (a team squeezed by two
+            // obstacles was driven between them by such plans)
+            let evasion = sol
+                .dynamic_foresight_steps
+                .map(|_| fallback::evade(&model, &x, ne, tc, &estimates, &world, planner.current_polygon(), scenario.planner.d_safe_dyn_m, s.execution_s, s.horizon_s, None))
+                .filter(|e| e.dynamic_slack_m >= 0.0);
+            match evasion {
+                Some(e) => {
+                    planner.forget_plan();
+                    escape = (e.velocity != [0.0, 0.0]).then_some(e.velocity);
+                    (e.states, if e.velocity != [0.0, 0.0] { "evade" } else { "stop" })
+                }
+                None => (sol.states[..=ne.min(sol.states.len() - 1)].to_vec(), "plan"),
+            }
         } else {
             failed += 1;
             // where something approaches, evade at once (the tail of a plan that cannot be
