@@ -249,6 +249,7 @@ impl TeamConfig {
         let r = &self.robot;
         geometry::validate_polygon("robot.footprint", &r.footprint, "arm mount")?;
         geometry::validate_polygon("object.vertices", &self.object.vertices, "object CoM")?;
+        self.check_ranges()?;
         r.q1.validate("robot.q1")?;
         r.q2.validate("robot.q2")?;
         r.q3.validate("robot.q3")?;
@@ -315,6 +316,86 @@ impl TeamConfig {
             });
         }
         Ok(())
+    }
+}
+
+/// `[min, max]` with its unit and the reason, for [`TeamConfig::check_ranges`].
+struct TeamRange(f64, f64, &'static str);
+
+impl TeamRange {
+    fn check(&self, field: &str, v: f64) -> Result<(), FormationError> {
+        finite(field, v)?;
+        if v >= self.0 && v <= self.1 {
+            return Ok(());
+        }
+        Err(FormationError::OutOfRange { field: field.to_string(), value: v, expected: format!("must be in [{}, {}] {}", self.0, self.1, self.2) })
+    }
+}
+
+/// Base footprint coordinates (m): a base up to 10 m across.
+const FOOTPRINT: TeamRange = TeamRange(-5.0, 5.0, "m (a base up to 10 m across)");
+/// Object vertex coordinates (m): an object up to 20 m across.
+const OBJECT: TeamRange = TeamRange(-10.0, 10.0, "m (an object up to 20 m across)");
+/// Polygon area (m^2): below a square millimetre a polygon is a point.
+const AREA: TeamRange = TeamRange(1e-6, 400.0, "m^2 (from a square millimetre to a 20 m square)");
+/// Revolute joint limits and grasp angles (rad): two turns either way at most.
+const ANGLE: TeamRange = TeamRange(-2.0 * TAU, 2.0 * TAU, "rad (two turns either way)");
+/// Prismatic reach q2 (m): an arm of up to 5 m.
+const REACH: TeamRange = TeamRange(0.0, 5.0, "m (an arm of up to 5 m)");
+/// Base speeds and prismatic rates (m/s): a vehicle indoors.
+const SPEED: TeamRange = TeamRange(-10.0, 10.0, "m/s (a vehicle indoors)");
+/// Turn rates (rad/s): one turn in 0.6 s at most.
+const RATE: TeamRange = TeamRange(-10.0, 10.0, "rad/s (a full turn in 0.6 s at most)");
+/// `self_collision_margin_m` (m).
+const MARGIN: TeamRange = TeamRange(0.0, 1.0, "m (a clearance of up to a metre)");
+/// Most robots in a team: the horizon problem grows with n, and convex cones need room.
+pub const MAX_ROBOTS: usize = 64;
+/// Most vertices of a team polygon.
+const MAX_VERTICES: usize = 1_000;
+
+impl TeamConfig {
+    /// The physical range of every number of the team (documented in
+    /// `scenarios/README.md`), and its counts.
+    fn check_ranges(&self) -> Result<(), FormationError> {
+        let r = &self.robot;
+        for (name, poly, range) in [("robot.footprint", &r.footprint, &FOOTPRINT), ("object.vertices", &self.object.vertices, &OBJECT)] {
+            if poly.len() > MAX_VERTICES {
+                return Err(FormationError::OutOfRange { field: name.into(), value: poly.len() as f64, expected: format!("at most {MAX_VERTICES} vertices") });
+            }
+            for (k, v) in poly.iter().enumerate() {
+                range.check(&format!("{name}[{k}][0]"), v[0])?;
+                range.check(&format!("{name}[{k}][1]"), v[1])?;
+            }
+            AREA.check(&format!("{name} (area)"), geometry::signed_area(poly).abs())?;
+        }
+        if self.object.grasps.len() > MAX_ROBOTS {
+            return Err(FormationError::OutOfRange {
+                field: "object.grasps".into(),
+                value: self.object.grasps.len() as f64,
+                expected: format!("at most {MAX_ROBOTS} grasps (robots)"),
+            });
+        }
+        for (i, g) in self.object.grasps.iter().enumerate() {
+            ANGLE.check(&format!("object.grasps[{i}].angle"), g.angle)?;
+        }
+        for (name, l, range) in [("robot.q1", r.q1, &ANGLE), ("robot.q2", r.q2, &REACH), ("robot.q3", r.q3, &ANGLE)] {
+            range.check(&format!("{name}.lower"), l.lower)?;
+            range.check(&format!("{name}.upper"), l.upper)?;
+        }
+        let b = &r.base_velocity;
+        let a = &r.arm_rate;
+        for (name, l, range) in [
+            ("robot.base_velocity.vx", b.vx, &SPEED),
+            ("robot.base_velocity.vy", b.vy, &SPEED),
+            ("robot.base_velocity.omega", b.omega, &RATE),
+            ("robot.arm_rate.q1", a.q1, &RATE),
+            ("robot.arm_rate.q2", a.q2, &SPEED),
+            ("robot.arm_rate.q3", a.q3, &RATE),
+        ] {
+            range.check(&format!("{name}.lower"), l.lower)?;
+            range.check(&format!("{name}.upper"), l.upper)?;
+        }
+        MARGIN.check("self_collision_margin_m", self.self_collision_margin_m)
     }
 }
 

@@ -27,7 +27,7 @@ pub enum FormationError {
         upper: f64,
     },
     /// A value outside the range its field allows (e.g. a negative length).
-    #[error("{field}: value {value} is out of range ({expected})")]
+    #[error("{field}: value {} is out of range ({expected})", crate::scenario::validate::show(*value))]
     OutOfRange {
         /// Dotted path of the field.
         field: String,

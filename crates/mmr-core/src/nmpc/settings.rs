@@ -209,57 +209,60 @@ impl NmpcSettings {
         }
     }
 
-    /// Checks ranges; `step_s` is `Tc`.
+    /// Checks ranges (`crate::scenario::validate`'s table) and consistency with
+    /// `step_s` (`Tc`): `Th` and `Te` multiples of it, `Te <= Th`, `N_h` bounded, the
+    /// simulation's steps bounded.
     pub fn validate(&self, step_s: f64) -> Result<(), ScenarioError> {
-        let pos = |f: &str, v: f64| if v.is_finite() && v > 0.0 { Ok(()) } else { Err(invalid(f, format!("must be a positive number, got {v}"))) };
-        let nonneg = |f: &str, v: f64| if v.is_finite() && v >= 0.0 { Ok(()) } else { Err(invalid(f, format!("must be a non-negative number, got {v}"))) };
-        pos("horizon_s", self.horizon_s)?;
-        pos("execution_s", self.execution_s)?;
+        use crate::scenario::validate as r;
+        let field = |f: &str| format!("nmpc.{f}");
+        r::HORIZON.check(&field("horizon_s"), self.horizon_s)?;
+        r::EXECUTION.check(&field("execution_s"), self.execution_s)?;
         if self.execution_s > self.horizon_s + 1e-9 {
-            return Err(invalid("execution_s", format!("must not exceed horizon_s ({}), got {}", self.horizon_s, self.execution_s)));
+            return Err(invalid("execution_s", format!("must not exceed horizon_s ({}), got {}", r::show(self.horizon_s), r::show(self.execution_s))));
         }
         for (f, v) in [("horizon_s", self.horizon_s), ("execution_s", self.execution_s)] {
-            let r = v / step_s;
-            if (r - r.round()).abs() > 1e-6 {
-                return Err(invalid(f, format!("must be a multiple of planner.step_s ({step_s}), got {v}")));
+            let ratio = v / step_s;
+            if (ratio - ratio.round()).abs() > 1e-6 || ratio.round() < 1.0 {
+                return Err(invalid(f, format!("must be a multiple of planner.step_s ({step_s}), got {}", r::show(v))));
             }
         }
+        let steps = (self.horizon_s / step_s).round();
+        if steps > r::HORIZON_STEPS.max as f64 {
+            return Err(invalid(
+                "horizon_s",
+                format!("{} s is {steps} steps of planner.step_s = {step_s} s: N_h = horizon_s / step_s {}", self.horizon_s, r::HORIZON_STEPS.describe()),
+            ));
+        }
         for (k, w) in self.weight_input.iter().enumerate() {
-            nonneg(&format!("weight_input[{k}]"), *w)?;
+            r::WEIGHT.check(&field(&format!("weight_input[{k}]")), *w)?;
         }
         for (k, w) in self.weight_tracking.iter().enumerate() {
-            nonneg(&format!("weight_tracking[{k}]"), *w)?;
+            r::WEIGHT.check(&field(&format!("weight_tracking[{k}]")), *w)?;
         }
-        nonneg("weight_terminal", self.weight_terminal)?;
-        pos("sensing_range_m", self.sensing_range_m)?;
-        pos("tol_kkt", self.tol_kkt)?;
-        pos("qp_tolerance", self.qp_tolerance)?;
-        if self.qp_tolerance > 0.1 {
-            return Err(invalid("qp_tolerance", format!("must be at most 0.1 (a QP step with less than one correct digit), got {}", self.qp_tolerance)));
-        }
-        pos("rti_feasibility_tolerance", self.rti_feasibility_tolerance)?;
-        nonneg("rti_backoff_m", self.rti_backoff_m)?;
-        if self.qp_solves_per_iteration == 0 {
-            return Err(invalid("qp_solves_per_iteration", "must be at least 1, got 0".into()));
-        }
-        if self.max_sqp_iterations == 0 {
-            return Err(invalid("max_sqp_iterations", "must be at least 1, got 0".into()));
-        }
-        if self.max_interior_point_iterations == 0 {
-            return Err(invalid("max_interior_point_iterations", "must be at least 1, got 0".into()));
-        }
+        r::WEIGHT.check(&field("weight_terminal"), self.weight_terminal)?;
+        r::SENSING_RANGE.check(&field("sensing_range_m"), self.sensing_range_m)?;
+        r::TOL_KKT.check(&field("tol_kkt"), self.tol_kkt)?;
+        r::QP_TOLERANCE.check(&field("qp_tolerance"), self.qp_tolerance)?;
+        r::RTI_FEASIBILITY.check(&field("rti_feasibility_tolerance"), self.rti_feasibility_tolerance)?;
+        r::RTI_BACKOFF.check(&field("rti_backoff_m"), self.rti_backoff_m)?;
+        r::QP_SOLVES.check(&field("qp_solves_per_iteration"), self.qp_solves_per_iteration)?;
+        r::ITERATIONS.check(&field("max_sqp_iterations"), self.max_sqp_iterations)?;
+        r::ITERATIONS.check(&field("max_interior_point_iterations"), self.max_interior_point_iterations)?;
         if self.nlp_solver == NmpcNlpSolver::InteriorPoint && self.qp_solver != NmpcQpSolver::Banded {
             return Err(invalid("nlp_solver", "interior_point runs on the banded normal equations: needs qp_solver: banded, got clarabel".into()));
         }
         if let Some(t) = self.time_limit_s {
-            pos("time_limit_s", t)?;
+            r::TIME_LIMIT.check(&field("time_limit_s"), t)?;
+            let steps = t / step_s;
+            if steps > r::SIMULATION_STEPS {
+                return Err(invalid(
+                    "time_limit_s",
+                    format!("{t} s is {steps:.0} steps of planner.step_s = {step_s} s, at most {:.0} (every simulation step is recorded)", r::SIMULATION_STEPS),
+                ));
+            }
         }
-        if self.collision_substeps == 0 {
-            return Err(invalid("collision_substeps", "must be at least 1, got 0".into()));
-        }
-        if self.max_failed_horizons == 0 {
-            return Err(invalid("max_failed_horizons", "must be at least 1, got 0".into()));
-        }
+        r::COLLISION_SUBSTEPS.check(&field("collision_substeps"), self.collision_substeps)?;
+        r::FAILED_HORIZONS.check(&field("max_failed_horizons"), self.max_failed_horizons)?;
         Ok(())
     }
 }

@@ -11,7 +11,7 @@
 mod error;
 mod locate;
 mod settings;
-mod validate;
+pub mod validate;
 
 pub use error::ScenarioError;
 pub use settings::{IrisSettings, PlannerSettings, RegionSettings};
@@ -157,7 +157,9 @@ impl Scenario {
             let (line, column) = inner.location().map(|l| (l.line(), l.column())).unwrap_or((0, 0));
             ScenarioError::Parse { origin: origin.to_string(), path, line, column, message: strip_location(&inner.to_string()) }
         })?;
+        let mut scenario = scenario;
         scenario.validate().map_err(|e| e.located(origin, text))?;
+        scenario.wrap_headings();
         Ok(scenario)
     }
 
@@ -167,6 +169,15 @@ impl Scenario {
         let text = std::fs::read_to_string(path)
             .map_err(|e| ScenarioError::Io { path: path.display().to_string(), message: e.to_string() })?;
         Self::from_yaml_str(&text, &path.display().to_string())
+    }
+
+    /// Wraps the start and goal headings to `(-pi, pi]` (the documented rule: a heading is
+    /// an angle, `psi + 2 pi k` is the same pose). [`Self::from_yaml_str`] applies it after
+    /// [`Self::validate`].
+    pub fn wrap_headings(&mut self) {
+        for pose in [&mut self.task.start, &mut self.task.goal] {
+            pose[2] = crate::formation::arm::wrap_pi(pose[2]);
+        }
     }
 
     /// The scenario with every default filled in, as YAML.
@@ -188,9 +199,32 @@ impl Scenario {
 }
 
 /// serde_yaml_ng appends " at line L column C" to messages; we report those separately.
+/// Rust type names in its messages (`expected u64`) are said in the scenario's terms.
 fn strip_location(message: &str) -> String {
-    match message.find(" at line ") {
-        Some(i) => message[..i].to_string(),
-        None => message.to_string(),
+    let message = match message.find(" at line ") {
+        Some(i) => &message[..i],
+        None => message,
+    };
+    plain_words(message)
+}
+
+/// `expected usize` -> `expected a whole number >= 0`, and so on for every Rust type name
+/// serde may print.
+pub fn plain_words(message: &str) -> String {
+    const WORDS: [(&str, &str); 9] = [
+        ("expected usize", "expected a whole number >= 0"),
+        ("expected u64", "expected a whole number >= 0"),
+        ("expected u32", "expected a whole number >= 0"),
+        ("expected u8", "expected a whole number >= 0"),
+        ("expected i64", "expected a whole number"),
+        ("expected f64", "expected a number"),
+        ("expected a boolean", "expected true or false"),
+        ("expected a sequence", "expected a list"),
+        ("expected struct ", "expected a mapping "),
+    ];
+    let mut out = message.to_string();
+    for (rust, plain) in WORDS {
+        out = out.replace(rust, plain);
     }
+    out
 }
