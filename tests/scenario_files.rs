@@ -1,7 +1,9 @@
 //! Every scenario file in `scenarios/` parses and validates, and the offline planner finds a
 //! path for each of them (the scaling study included).
 
+use mmr_core::formation::FormationModel;
 use mmr_core::global_plan::plan;
+use mmr_core::simulation::CollisionChecker;
 use mmr_core::regions::decompose;
 use mmr_core::scenario::Scenario;
 use std::path::{Path, PathBuf};
@@ -34,5 +36,12 @@ fn every_scenario_file_plans_a_path() {
         let p = plan(&s, &free).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
         assert_eq!((p.path[0], *p.path.last().unwrap()), (0, 1), "{}", f.display());
         assert_eq!(p.nodes[0].robots.len(), s.team.n_robots());
+        // the run's start check: no dynamic obstacle overlaps the start formation's real
+        // shapes at t = 0 (else `mmr run` refuses the file with exit 2)
+        let model = FormationModel::new(&s.team).unwrap();
+        let checker = CollisionChecker::new(&s, &model).unwrap();
+        let distances = checker.dynamic_distances(&model, &p.nodes[0].configuration(), 0.0).unwrap();
+        println!("{}: start clearance to the dynamic obstacles {distances:?} m (d_safe,dyn {} m)", f.display(), s.planner.d_safe_dyn_m);
+        assert!(distances.iter().all(|&d| d > 0.0), "{}: {distances:?}", f.display());
     }
 }

@@ -161,7 +161,10 @@ impl From<RegionError> for Failure {
 
 impl From<PlanError> for Failure {
     fn from(e: PlanError) -> Self {
-        Failure { code: 1, message: e.to_string() }
+        match e {
+            PlanError::Scenario(s) => s.into(),
+            other => Failure { code: 1, message: other.to_string() },
+        }
     }
 }
 
@@ -298,7 +301,13 @@ fn run_plan(scenario_path: &Path, out: &Path) -> Result<(), Failure> {
 
 impl From<mmr_core::simulation::SimulationError> for Failure {
     fn from(e: mmr_core::simulation::SimulationError) -> Self {
-        Failure { code: 1, message: e.to_string() }
+        use mmr_core::nmpc::NmpcError;
+        use mmr_core::simulation::SimulationError;
+        match e {
+            // bad input: a dynamic obstacle on the start formation, objects of another scenario
+            SimulationError::Scenario(s) | SimulationError::Nmpc(NmpcError::Scenario(s)) => s.into(),
+            other => Failure { code: 1, message: other.to_string() },
+        }
     }
 }
 

@@ -44,6 +44,9 @@ pub enum PlanError {
     /// The team could not be modelled.
     #[error("team: {0}")]
     Formation(#[from] FormationError),
+    /// The regions belong to another scenario ([`ScenarioError::Mismatch`](crate::scenario::ScenarioError::Mismatch)).
+    #[error(transparent)]
+    Scenario(#[from] crate::scenario::ScenarioError),
     /// The SQP rejected the problem data (a bug or bad input, not non-convergence).
     #[error("formation pose optimization: {0}")]
     Solver(#[from] SqpError),
@@ -153,6 +156,10 @@ pub struct GlobalPlan {
     pub object_radius_m: f64,
     /// Stage timings.
     pub timings: PlanTimings,
+    /// The [`Scenario::world_key`](crate::scenario::Scenario::world_key) of the scenario
+    /// (and regions) planned in: the online planner refuses this plan with another one.
+    #[serde(skip)]
+    pub scenario_key: u64,
 }
 
 /// The polygon `P_i ∩ P_j` as vertices (empty if they do not overlap with positive area).
@@ -558,6 +565,7 @@ pub fn plan(scenario: &Scenario, free: &FreeRegions) -> Result<GlobalPlan, PlanE
 /// configuration of the wrong length or with a non-finite value is
 /// [`PlanError::Formation`].
 pub fn plan_from(scenario: &Scenario, free: &FreeRegions, x: &[f64]) -> Result<GlobalPlan, PlanError> {
+    scenario.check_key("regions", free.scenario_key)?;
     let model = FormationModel::new(&scenario.team)?;
     // (the length, and a NaN anywhere through the grasp residual)
     model.check_grasp(x, f64::INFINITY)?;
@@ -570,6 +578,7 @@ pub fn plan_from(scenario: &Scenario, free: &FreeRegions, x: &[f64]) -> Result<G
 }
 
 fn plan_with_start(scenario: &Scenario, free: &FreeRegions, start: Option<&[f64]>) -> Result<GlobalPlan, PlanError> {
+    scenario.check_key("regions", free.scenario_key)?;
     let started = Instant::now();
     let model = FormationModel::new(&scenario.team)?;
     // At most 12 iterations: feasible polygons converge in under 10 (Gauss-Newton, linear
@@ -767,6 +776,7 @@ fn plan_with_start(scenario: &Scenario, free: &FreeRegions, start: Option<&[f64]
             formations_s,
             graph_s,
         },
+        scenario_key: free.scenario_key,
     })
 }
 

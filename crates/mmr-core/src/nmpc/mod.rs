@@ -62,6 +62,18 @@ pub enum NmpcError {
     /// The global plan has no path edge, or names a region that does not exist.
     #[error("global plan unusable: {0}")]
     Plan(String),
+    /// The regions or the plan belong to another scenario ([`ScenarioError::Mismatch`](crate::scenario::ScenarioError::Mismatch)).
+    #[error(transparent)]
+    Scenario(#[from] crate::scenario::ScenarioError),
+    /// An argument of a horizon is out of its range (a NaN or backwards time, more
+    /// obstacle estimates than the problem has slots, a negative radius, ...).
+    #[error("argument `{argument}`: {message}")]
+    Input {
+        /// The argument, e.g. `obstacles[4]` or `t`.
+        argument: String,
+        /// What is wrong, with the value.
+        message: String,
+    },
 }
 
 /// How a horizon ended.
@@ -266,6 +278,8 @@ impl NmpcPlanner {
     /// Builds the horizon problem and its solver for `scenario`, the polygons of the
     /// plan's path and the reference. `x0` is the initial formation state.
     pub fn new(scenario: &Scenario, free: &FreeRegions, plan: &GlobalPlan, reference: ReferenceTrajectory, x0: &[f64]) -> Result<Self, NmpcError> {
+        scenario.check_key("regions", free.scenario_key)?;
+        scenario.check_key("plan", plan.scenario_key)?;
         let model = FormationModel::new(&scenario.team)?;
         let tc = scenario.planner.step_s;
         let s = scenario.nmpc.clone();
@@ -493,6 +507,7 @@ impl NmpcPlanner {
     /// centre, or with dynamic avoidance off, a slot is inactive) and returns the
     /// warm-start vector and the shift used. Public for tests and benches.
     pub fn prepare(&mut self, t: f64, x0: &[f64], obstacles: &[ObstacleEstimate]) -> Result<(Vec<f64>, usize), NmpcError> {
+        self.check_inputs(t, obstacles)?;
         self.problem.set_initial_state(x0)?;
         if let Some(index) = x0.iter().position(|v| !v.is_finite()) {
             return Err(SqpError::NonFiniteInput { what: "measured formation state X^0", index }.into());
@@ -577,6 +592,49 @@ impl NmpcPlanner {
         let z0 = self.problem.decision_vector(&guess)?;
         self.last_guess = guess;
         Ok((z0, shift))
+    }
+
+    /// The time and the obstacle estimates of a horizon, checked before anything uses
+    /// them: `t` finite and not before the last usable horizon's start; at most
+    /// [`HorizonProblem::dynamic_slots`] estimates (one more would be ignored: on a robot a
+    /// safety trap, so it is an error); every estimate finite, its position within the
+    /// scenario's coordinate range, its speed and radius within the ranges of
+    /// `dynamic_obstacles` (`crate::scenario::validate`).
+    fn check_inputs(&self, t: f64, obstacles: &[ObstacleEstimate]) -> Result<(), NmpcError> {
+        use crate::scenario::validate as ranges;
+        let input = |argument: String, message: String| NmpcError::Input { argument, message };
+        if !t.is_finite() {
+            return Err(input("t".into(), format!("expected a finite time (s), got {t}")));
+        }
+        if let Some(previous) = &self.previous {
+            if t < previous.t - 1e-9 {
+                return Err(input("t".into(), format!("{t} s is before the last horizon's start {} s: time does not run backwards", previous.t)));
+            }
+        }
+        let slots = self.problem.dynamic_slots();
+        if obstacles.len() > slots {
+            return Err(input(
+                "obstacles".into(),
+                format!(
+                    "{} obstacle estimates for {slots} slots (the scenario's dynamic_obstacles fix them): the extra ones would be ignored; give the scenario at least as many dynamic_obstacles as may be sensed at once",
+                    obstacles.len()
+                ),
+            ));
+        }
+        let range = |argument: String, r: &ranges::Range, v: f64| {
+            r.check(&argument, v).map_err(|e| match e {
+                crate::scenario::ScenarioError::InvalidValue { field, message } => input(field, message),
+                other => input(argument.clone(), other.to_string()),
+            })
+        };
+        for (d, o) in obstacles.iter().enumerate() {
+            for i in 0..2 {
+                range(format!("obstacles[{d}].position[{i}]"), &ranges::ESTIMATE_COORDINATE, o.position[i])?;
+                range(format!("obstacles[{d}].velocity[{i}]"), &ranges::DYNAMIC_SPEED, o.velocity[i])?;
+            }
+            range(format!("obstacles[{d}].radius"), &ranges::DYNAMIC_RADIUS, o.radius)?;
+        }
+        Ok(())
     }
 
     /// Re-timing of a team that fell behind (the recovery of [`Self::prepare`]). The

@@ -160,6 +160,10 @@ pub struct FreeRegions {
     pub route: route::DiscRoute,
     /// Wall time of the decomposition (seconds).
     pub elapsed_s: f64,
+    /// The [`Scenario::world_key`] of the scenario decomposed: the planners refuse these
+    /// regions with another scenario.
+    #[serde(skip)]
+    pub scenario_key: u64,
 }
 
 impl FreeRegions {
@@ -323,6 +327,7 @@ pub fn decompose(scenario: &Scenario) -> Result<FreeRegions, RegionError> {
         random_seeds_drawn: drawn,
         route,
         elapsed_s: started.elapsed().as_secs_f64(),
+        scenario_key: scenario.world_key(),
     })
 }
 

@@ -69,6 +69,17 @@ pub enum ScenarioError {
         /// The error, which names the field.
         source: Box<ScenarioError>,
     },
+    /// Objects computed for another scenario (regions, a plan) were passed with this one:
+    /// they would index regions or robots that do not exist here.
+    #[error("{what} computed for another scenario (identity {found:016x}, this scenario's {expected:016x}): compute them from this scenario")]
+    Mismatch {
+        /// `regions` or `plan`.
+        what: String,
+        /// The identity of this scenario's world ([`super::Scenario::world_key`]).
+        expected: u64,
+        /// The identity the object carries.
+        found: u64,
+    },
     /// The resolved scenario could not be written as YAML.
     #[error("cannot serialise scenario: {0}")]
     Serialize(String),
@@ -84,6 +95,7 @@ impl ScenarioError {
             }
             ScenarioError::Located { source, .. } => source.field(),
             ScenarioError::Team { .. } => Some("team"),
+            ScenarioError::Mismatch { what, .. } => Some(what),
             ScenarioError::Io { .. } | ScenarioError::Serialize(_) => None,
         }
     }

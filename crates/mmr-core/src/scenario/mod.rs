@@ -180,6 +180,30 @@ impl Scenario {
         }
     }
 
+    /// The identity of what the free regions and a global plan are computed from: the
+    /// world, the team, the region and planner settings and the random seed (not the task,
+    /// the dynamic obstacles, the NMPC settings or the name, so a replanning from where the
+    /// team is keeps its regions). [`crate::regions::FreeRegions`] and
+    /// [`crate::global_plan::GlobalPlan`] carry it; the planners refuse objects of another
+    /// scenario ([`ScenarioError::Mismatch`]). A 64-bit FNV-1a hash of their JSON form.
+    pub fn world_key(&self) -> u64 {
+        #[derive(Serialize)]
+        struct Key<'a>(&'a World, &'a TeamConfig, &'a RegionSettings, &'a PlannerSettings, u64);
+        let bytes = serde_json::to_vec(&Key(&self.world, &self.team, &self.regions, &self.planner, self.random_seed)).unwrap_or_default();
+        bytes.iter().fold(0xcbf2_9ce4_8422_2325_u64, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3))
+    }
+
+    /// Errors unless `key` (carried by `what`, `regions` or `plan`) is this scenario's
+    /// [`Self::world_key`].
+    pub fn check_key(&self, what: &str, key: u64) -> Result<(), ScenarioError> {
+        let expected = self.world_key();
+        if key == expected {
+            Ok(())
+        } else {
+            Err(ScenarioError::Mismatch { what: what.to_string(), expected, found: key })
+        }
+    }
+
     /// The scenario with every default filled in, as YAML.
     pub fn to_yaml(&self) -> Result<String, ScenarioError> {
         serde_yaml_ng::to_string(self).map_err(|e| ScenarioError::Serialize(e.to_string()))

@@ -69,15 +69,35 @@ impl<'a> CollisionChecker<'a> {
         for v in &vertices {
             st = st.min(v[0] - b[0]).min(b[2] - v[0]).min(v[1] - b[1]).min(b[3] - v[1]);
         }
-        let mut dy = f64::INFINITY;
-        for o in &self.scenario.dynamic_obstacles {
-            let c = o.position_at(t);
-            let ball = Ball::new(o.radius);
-            let iso = Isometry::new(Vector::new(c[0], c[1]), 0.0);
-            for p in &parts {
-                dy = dy.min(dist(p, &iso, &ball)?);
-            }
-        }
+        let dy = self.dynamic_distances_of(&parts, t)?.into_iter().fold(f64::INFINITY, f64::min);
         Ok(Margins { static_m: st, dynamic_m: dy })
+    }
+
+    /// Distance (m) of the real shapes of configuration `x` to each dynamic obstacle at
+    /// time `t` (s), in the scenario's order; `<= 0` where they overlap.
+    pub fn dynamic_distances(&self, model: &FormationModel, x: &[f64], t: f64) -> Result<Vec<f64>, SimulationError> {
+        let id = Isometry::identity();
+        let mut parts: Vec<(Isometry<f64>, Box<dyn Shape>)> = Vec::with_capacity(2 * model.n_robots() + 1);
+        parts.push((model.object_isometry(x)?, Box::new(model.object_shape().clone())));
+        for i in 0..model.n_robots() {
+            parts.push((model.base_isometry(x, i)?, Box::new(model.base_shape().clone())));
+            parts.push((id, Box::new(model.arm_segment_shape(x, i)?)));
+        }
+        self.dynamic_distances_of(&parts, t)
+    }
+
+    fn dynamic_distances_of(&self, parts: &[(Isometry<f64>, Box<dyn Shape>)], t: f64) -> Result<Vec<f64>, SimulationError> {
+        self.scenario
+            .dynamic_obstacles
+            .iter()
+            .map(|o| {
+                let c = o.position_at(t);
+                let ball = Ball::new(o.radius);
+                let iso = Isometry::new(Vector::new(c[0], c[1]), 0.0);
+                parts.iter().try_fold(f64::INFINITY, |d, p| {
+                    query::distance(&p.0, p.1.as_ref(), &iso, &ball).map(|q| d.min(q)).map_err(|e| SimulationError::Geometry(format!("{e:?}")))
+                })
+            })
+            .collect()
     }
 }

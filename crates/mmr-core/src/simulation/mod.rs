@@ -61,6 +61,11 @@ pub enum SimulationError {
     /// A collision query failed.
     #[error("collision check: {0}")]
     Geometry(String),
+    /// The input is bad: regions or a plan of another scenario, or a dynamic obstacle
+    /// that overlaps the start formation at `t = 0` (a run that would start in a
+    /// collision), naming the obstacle's field.
+    #[error(transparent)]
+    Scenario(#[from] crate::scenario::ScenarioError),
 }
 
 /// The state at one `Tc` instant and the input applied until the next one.
@@ -255,6 +260,19 @@ pub fn simulate_observed(
     let start = plan.nodes.first().ok_or_else(|| NmpcError::Plan("the plan has no start node".into()))?.configuration();
     let mut planner = NmpcPlanner::new(scenario, free, plan, reference.clone(), &start)?;
     let checker = CollisionChecker::new(scenario, &model)?;
+    for (d, distance) in checker.dynamic_distances(&model, &start, 0.0)?.into_iter().enumerate() {
+        if distance <= 0.0 {
+            let o = &scenario.dynamic_obstacles[d];
+            return Err(crate::scenario::ScenarioError::InvalidValue {
+                field: format!("dynamic_obstacles[{d}]"),
+                message: format!(
+                    "the circle at [{}, {}] of radius {} m overlaps the start formation at t = 0 (its real shapes, by {:.3} m): the run would start in a collision; move the obstacle or the start",
+                    o.position[0], o.position[1], o.radius, -distance
+                ),
+            }
+            .into());
+        }
+    }
     let world = fallback::StaticWorld::of(scenario, free);
     let tc = scenario.planner.step_s;
     let s = &scenario.nmpc;
