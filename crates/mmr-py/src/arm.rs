@@ -4,7 +4,7 @@
 //! joints into the arm's own joint commands and measured joint states back into RPR.
 
 use crate::convert::{array1, array_nd, vector};
-use crate::errors::formation_error;
+use crate::errors::{formation_error, input_error};
 use mmr_core::formation::{self as core, DEFAULT_EE_HEIGHT_M};
 use numpy::{PyArray1, PyArrayDyn};
 use pyo3::prelude::*;
@@ -21,11 +21,23 @@ pub struct ArmModel {
 #[pymethods]
 impl ArmModel {
     /// An arm with the given link lengths (m); `wrist_roll_fixed` (rad) locks joint 5
-    /// (then `q3` must be 0). Defaults are the paper's simulation arm.
+    /// (then `q3` must be 0). Defaults are the paper's simulation arm. Raises
+    /// `InputError` for a length outside `[0, 5]` m (`upper_arm` and `forearm` `> 0`: a
+    /// link of zero length has no elbow) or a non-finite `wrist_roll_fixed`.
     #[new]
     #[pyo3(signature = (base_height = 0.070, upper_arm = 0.100, forearm = 0.125, gripper = 0.120, wrist_roll_fixed = None))]
-    fn new(base_height: f64, upper_arm: f64, forearm: f64, gripper: f64, wrist_roll_fixed: Option<f64>) -> Self {
-        ArmModel { inner: core::ArmModel { base_height, upper_arm, forearm, gripper, wrist_roll_fixed } }
+    fn new(base_height: f64, upper_arm: f64, forearm: f64, gripper: f64, wrist_roll_fixed: Option<f64>) -> PyResult<Self> {
+        for (name, v, positive) in [("base_height", base_height, false), ("upper_arm", upper_arm, true), ("forearm", forearm, true), ("gripper", gripper, false)] {
+            let ok = v.is_finite() && (0.0..=5.0).contains(&v) && !(positive && v == 0.0);
+            if !ok {
+                let range = if positive { "(0, 5] m" } else { "[0, 5] m" };
+                return Err(input_error(name, format!("{v} is out of range: a link length must be in {range} (an arm of up to 5 m)")));
+            }
+        }
+        if let Some(w) = wrist_roll_fixed.filter(|w| !w.is_finite()) {
+            return Err(input_error("wrist_roll_fixed", format!("expected a finite angle (rad) or None, got {w}")));
+        }
+        Ok(ArmModel { inner: core::ArmModel { base_height, upper_arm, forearm, gripper, wrist_roll_fixed } })
     }
 
     /// The simulation arm (Table 1, all five joints active).

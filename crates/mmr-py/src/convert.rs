@@ -3,7 +3,7 @@
 //!
 //! Inputs: anything `numpy.asarray(x, dtype=float64)` accepts (float64 arrays pass through
 //! without a copy, lists and integer arrays are converted). A wrong shape, or a value numpy
-//! cannot turn into float64, raises `ValueError` naming the argument and the expected
+//! cannot turn into float64, raises `mmr.InputError` (a `ValueError`) naming the argument and the expected
 //! shape. Outputs are fresh float64 arrays (copies: changing them never changes the core
 //! objects).
 //!
@@ -13,6 +13,7 @@
 
 use numpy::ndarray::{Array1, ArrayD, IxDyn};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
+use crate::errors::input_error;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -62,14 +63,11 @@ pub fn shaped(obj: &Bound<'_, PyAny>, name: &str, expected: &[Dim]) -> PyResult<
             kwargs.set_item("dtype", "float64")?;
             let converted = py.import("numpy")?.call_method("asarray", (obj,), Some(&kwargs)).map_err(|e| {
                 let type_name = obj.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "object".to_string());
-                PyValueError::new_err(format!(
-                    "argument `{name}`: expected a float64 array of shape {want}, got a {type_name} numpy cannot convert: {}",
-                    e.value(py)
-                ))
+                input_error(name, format!("expected a float64 array of shape {want}, got a {type_name} numpy cannot convert: {}", e.value(py)))
             })?;
             converted
                 .downcast_into::<PyArrayDyn<f64>>()
-                .map_err(|_| PyValueError::new_err(format!("argument `{name}`: expected a float64 array of shape {want}")))?
+                .map_err(|_| input_error(name, format!("expected a float64 array of shape {want}")))?
         }
     };
     let shape = array.shape().to_vec();
@@ -79,12 +77,9 @@ pub fn shaped(obj: &Bound<'_, PyAny>, name: &str, expected: &[Dim]) -> PyResult<
             Dim::Any(_) => true,
         });
     if !fits {
-        return Err(PyValueError::new_err(format!(
-            "argument `{name}`: expected a float64 array of shape {want}, got shape {}",
-            shape_text(shape.iter().map(|d| d.to_string()))
-        )));
+        return Err(input_error(name, format!("expected a float64 array of shape {want}, got shape {}", shape_text(shape.iter().map(|d| d.to_string())))));
     }
-    let readonly = array.try_readonly().map_err(|e| PyValueError::new_err(format!("argument `{name}`: {e}")))?;
+    let readonly = array.try_readonly().map_err(|e| input_error(name, e))?;
     let values: Vec<f64> = readonly.as_array().iter().copied().collect();
     Ok((shape, values))
 }

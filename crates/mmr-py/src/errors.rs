@@ -9,13 +9,15 @@
 //! +-- FormationError            kind, field, robot
 //! +-- PlanningError             kind, reason, certificate
 //! +-- SolverError               kind, reason   (NMPC / SQP / simulation plant)
+//! +-- InputError (also a ValueError)  kind, argument
 //! ```
 //!
 //! `kind` is the core variant in snake case (`"parse"`, `"not_in_free_space"`, ...).
 //! Attributes that a variant does not know are `None`. A scenario whose team is invalid
 //! raises `ScenarioError(kind="team")` whose `__cause__` is the `FormationError`.
-//! Argument shapes and dtypes are checked before the core is called and raise `ValueError`
-//! ([`crate::convert`]).
+//! Arguments are checked before the core is called (shapes, dtypes, ranges, counts) and
+//! raise `InputError`, which is also a `ValueError` ([`crate::convert`]), naming the
+//! argument in `argument`.
 
 use crate::plan::NoPathCertificate;
 use mmr_core::formation::FormationError as CoreFormationError;
@@ -25,8 +27,10 @@ use mmr_core::simulation::SimulationError as CoreSimulationError;
 use mmr_core::sqp::SqpError as CoreSqpError;
 use mmr_core::regions::RegionError as CoreRegionError;
 use mmr_core::scenario::ScenarioError as CoreScenarioError;
-use pyo3::exceptions::PyException;
+use pyo3::exceptions::{PyException, PyValueError};
 use pyo3::prelude::*;
+use pyo3::sync::PyOnceLock;
+use pyo3::types::{PyDict, PyTuple, PyType};
 use pyo3::{create_exception, IntoPyObjectExt, PyTypeInfo};
 
 create_exception!(mmr, MmrError, PyException, "Base class of every error raised by the mmr core.");
@@ -51,10 +55,82 @@ create_exception!(
     "The online planner or the simulation rejected its input (`kind`: the SQP error variant, e.g. `dimension_mismatch`, `non_finite_input`, `qp_setup`, or `collision_check`; `reason`: the message). Never raised for a horizon that does not converge, which is a status."
 );
 
+/// `mmr.InputError(MmrError, ValueError)`, made at module initialisation (a class with two
+/// bases, which `create_exception!` cannot declare).
+static INPUT_ERROR: PyOnceLock<Py<PyType>> = PyOnceLock::new();
+
+fn input_error_type(py: Python<'_>) -> PyResult<&Bound<'_, PyType>> {
+    INPUT_ERROR
+        .get_or_try_init(py, || {
+            let bases = PyTuple::new(py, [MmrError::type_object(py).into_any(), PyValueError::type_object(py).into_any()])?;
+            let namespace = PyDict::new(py);
+            namespace.set_item("__module__", "mmr")?;
+            namespace.set_item(
+                "__doc__",
+                "An argument out of its range or of the wrong shape, type or count (`argument`: which one, e.g. `steps` or `obstacles[4].radius`). Also a `ValueError`.",
+            )?;
+            let class = py.import("builtins")?.getattr("type")?.call1(("InputError", bases, namespace))?;
+            Ok::<_, PyErr>(class.downcast_into::<PyType>()?.unbind())
+        })
+        .map(|t| t.bind(py))
+}
+
+/// An `mmr.InputError` for `argument` (kind `invalid_argument`): `argument `name`: message`.
+pub fn input_error(argument: &str, message: impl std::fmt::Display) -> PyErr {
+    Python::attach(|py| {
+        let text = format!("argument `{argument}`: {message}");
+        match input_error_type(py) {
+            Ok(class) => {
+                let err = PyErr::from_type(class.clone(), text);
+                let value = err.value(py);
+                let _ = value.setattr("kind", "invalid_argument");
+                let _ = value.setattr("argument", argument);
+                err
+            }
+            Err(e) => e,
+        }
+    })
+}
+
+/// A count argument (`steps`, ...): a Python int (not a bool) in `[min, max]`, read without
+/// overflowing (a `10**30` or `-1` is an `InputError` naming it, not an `OverflowError`).
+pub fn count_argument(value: &Bound<'_, PyAny>, argument: &str, min: usize, max: usize) -> PyResult<usize> {
+    use pyo3::types::{PyBool, PyInt};
+    if value.is_instance_of::<PyBool>() || !value.is_instance_of::<PyInt>() {
+        let type_name = value.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "object".into());
+        return Err(input_error(argument, format!("expected a whole number in [{min}, {max}], got a {type_name}")));
+    }
+    if value.lt(min)? || value.gt(max)? {
+        return Err(input_error(argument, format!("{value} is out of range: must be a whole number in [{min}, {max}]")));
+    }
+    value.extract::<usize>().map_err(|_| input_error(argument, format!("{value} is out of range: must be a whole number in [{min}, {max}]")))
+}
+
+/// A tolerance argument (m, rad or their rates): finite and `>= 0`.
+pub fn tolerance_argument(tolerance: f64, argument: &str) -> PyResult<f64> {
+    if tolerance.is_finite() && tolerance >= 0.0 {
+        Ok(tolerance)
+    } else {
+        Err(input_error(argument, format!("expected a finite tolerance >= 0, got {tolerance}")))
+    }
+}
+
+/// A time argument `t` (s): finite.
+pub fn time_argument(t: f64, argument: &str) -> PyResult<f64> {
+    if t.is_finite() {
+        Ok(t)
+    } else {
+        Err(input_error(argument, format!("expected a finite time (s), got {t}")))
+    }
+}
+
 /// Class-level defaults of the attributes (all `None`), so that they exist on every
 /// instance and on the classes themselves (what the stubs declare).
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
+    let input = input_error_type(py)?;
+    input.setattr("argument", py.None())?;
+    m.add("InputError", input)?;
     let classes: [(&str, Bound<'_, pyo3::types::PyType>, &[&str]); 6] = [
         ("MmrError", MmrError::type_object(py), &["kind"]),
         ("ScenarioError", ScenarioError::type_object(py), &["field", "line", "column", "origin"]),
@@ -110,6 +186,7 @@ pub fn scenario_error(py: Python<'_>, e: &CoreScenarioError) -> PyErr {
         CoreScenarioError::Team { .. } => "team",
         CoreScenarioError::NotInFreeSpace { .. } => "not_in_free_space",
         CoreScenarioError::Located { .. } => "located",
+        CoreScenarioError::Mismatch { .. } => "mismatch",
         CoreScenarioError::Serialize(_) => "serialize",
     };
     let err = raise::<ScenarioError>(
@@ -152,6 +229,7 @@ pub fn region_error(py: Python<'_>, e: &CoreRegionError) -> PyErr {
 pub fn planning_error(py: Python<'_>, e: &CorePlanError) -> PyErr {
     let (kind, reason, certificate) = match e {
         CorePlanError::Formation(f) => return formation_error(py, f),
+        CorePlanError::Scenario(s) => return scenario_error(py, s),
         CorePlanError::Solver(s) => ("solver", s.to_string(), None),
         CorePlanError::EndpointInfeasible { reason, .. } => {
             ("endpoint_infeasible", reason.clone(), None)
@@ -214,6 +292,8 @@ pub fn nmpc_error(py: Python<'_>, e: &CoreNmpcError) -> PyErr {
     match e {
         CoreNmpcError::Formation(f) => formation_error(py, f),
         CoreNmpcError::Sqp(s) => sqp_error(py, s),
+        CoreNmpcError::Scenario(s) => scenario_error(py, s),
+        CoreNmpcError::Input { argument, message } => input_error(argument, message),
         CoreNmpcError::Plan(reason) => raise::<PlanningError>(
             py,
             e.to_string(),
@@ -245,6 +325,7 @@ pub fn simulation_error(py: Python<'_>, e: &CoreSimulationError) -> PyErr {
     match e {
         CoreSimulationError::Nmpc(n) => nmpc_error(py, n),
         CoreSimulationError::Formation(f) => formation_error(py, f),
+        CoreSimulationError::Scenario(s) => scenario_error(py, s),
         CoreSimulationError::Geometry(reason) => raise::<SolverError>(
             py,
             e.to_string(),

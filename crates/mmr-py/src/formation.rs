@@ -184,14 +184,14 @@ impl FormationModel {
     /// Raises `FormationError` (kind `grasp_violated`) if a robot's grasp residual exceeds
     /// `tolerance`.
     fn check_grasp(&self, py: Python<'_>, pose: &Bound<'_, PyAny>, states: &Bound<'_, PyAny>, tolerance: f64) -> PyResult<()> {
-        self.inner.check_grasp(&self.x(pose, states)?, tolerance).map_err(|e| formation_error(py, &e))
+        self.inner.check_grasp(&self.x(pose, states)?, crate::errors::tolerance_argument(tolerance, "tolerance")?).map_err(|e| formation_error(py, &e))
     }
 
     /// Raises `FormationError` (kind `joint_limit_violated`) if an arm joint leaves its
     /// admissible box by more than `tolerance`.
     #[pyo3(signature = (pose, states, tolerance = 0.0))]
     fn check_joint_limits(&self, py: Python<'_>, pose: &Bound<'_, PyAny>, states: &Bound<'_, PyAny>, tolerance: f64) -> PyResult<()> {
-        self.inner.check_joint_limits(&self.x(pose, states)?, tolerance).map_err(|e| formation_error(py, &e))
+        self.inner.check_joint_limits(&self.x(pose, states)?, crate::errors::tolerance_argument(tolerance, "tolerance")?).map_err(|e| formation_error(py, &e))
     }
 
     /// Raises `FormationError` (kind `joint_limit_violated`) if a control in `controls`
@@ -201,7 +201,7 @@ impl FormationModel {
         let n = self.inner.n_robots();
         let u = rows::<{ FormationLayout::INPUT_DIM }>(controls, "controls", Dim::Fixed(n))?;
         let flat: Vec<f64> = u.iter().flatten().copied().collect();
-        self.inner.check_inputs(&flat, tolerance).map_err(|e| formation_error(py, &e))
+        self.inner.check_inputs(&flat, crate::errors::tolerance_argument(tolerance, "tolerance")?).map_err(|e| formation_error(py, &e))
     }
 
     /// End-effector positions, shape (n, 2) (m).

@@ -11,10 +11,12 @@
 //! `(position (2,), velocity (2,), radius)` tuples or of objects with `position`,
 //! `velocity` and `radius` attributes (e.g. `mmr.DynamicObstacle`); entry `d` fills the
 //! planner's obstacle slot `d` (the scenario's `dynamic_obstacles` fix the number of
-//! slots; extra entries are ignored, missing ones leave their slot inactive).
+//! slots; more entries than slots raise `mmr.InputError` (argument `obstacles`): an
+//! estimate is never dropped; missing ones leave their slot inactive). Counts (`steps`)
+//! and times (`t`) are checked before anything is allocated or solved.
 
 use crate::convert::{array1, array2, array_nd, vector};
-use crate::errors::{formation_error, nmpc_error, planning_error, sqp_error};
+use crate::errors::{count_argument, formation_error, input_error, nmpc_error, planning_error, sqp_error, time_argument};
 use crate::formation::configuration;
 use crate::plan::GlobalPlan;
 use crate::regions::FreeRegions;
@@ -27,7 +29,6 @@ use mmr_core::regions::FreeRegions as CoreFreeRegions;
 use mmr_core::scenario::Scenario as CoreScenario;
 use mmr_core::sqp::SqpError;
 use numpy::{PyArray1, PyArray2, PyArrayDyn};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PySequence, PyTuple};
 use std::sync::Arc;
@@ -36,7 +37,7 @@ use std::sync::Arc;
 pub fn obstacle_estimates(obstacles: &Bound<'_, PyAny>) -> PyResult<Vec<ObstacleEstimate>> {
     let seq = obstacles
         .downcast::<PySequence>()
-        .map_err(|_| PyValueError::new_err("argument `obstacles`: expected a sequence of (position (2,), velocity (2,), radius) or DynamicObstacle-like objects"))?;
+        .map_err(|_| input_error("obstacles", "expected a sequence of (position (2,), velocity (2,), radius) or DynamicObstacle-like objects"))?;
     let mut out = Vec::with_capacity(seq.len()?);
     for (d, item) in seq.try_iter()?.enumerate() {
         let item = item?;
@@ -44,14 +45,14 @@ pub fn obstacle_estimates(obstacles: &Bound<'_, PyAny>) -> PyResult<Vec<Obstacle
             (item.getattr("position")?, item.getattr("velocity")?, item.getattr("radius")?)
         } else {
             let tuple = item.downcast::<PyTuple>().map_err(|_| {
-                PyValueError::new_err(format!("argument `obstacles[{d}]`: expected (position (2,), velocity (2,), radius) or an object with those attributes"))
+                input_error(&format!("obstacles[{d}]"), "expected (position (2,), velocity (2,), radius) or an object with those attributes")
             })?;
             if tuple.len() != 3 {
-                return Err(PyValueError::new_err(format!("argument `obstacles[{d}]`: expected 3 items (position, velocity, radius), got {}", tuple.len())));
+                return Err(input_error(&format!("obstacles[{d}]"), format!("expected 3 items (position, velocity, radius), got {}", tuple.len())));
             }
             (tuple.get_item(0)?, tuple.get_item(1)?, tuple.get_item(2)?)
         };
-        let radius: f64 = radius.extract().map_err(|_| PyValueError::new_err(format!("argument `obstacles[{d}].radius`: expected a float")))?;
+        let radius: f64 = radius.extract().map_err(|_| input_error(&format!("obstacles[{d}].radius"), "expected a float"))?;
         out.push(ObstacleEstimate {
             position: vector::<2>(&position, &format!("obstacles[{d}].position"))?,
             velocity: vector::<2>(&velocity, &format!("obstacles[{d}].velocity"))?,
@@ -136,7 +137,7 @@ impl Nmpc {
                 Some(node) => node.configuration(),
                 None => return Err(nmpc_error(py, &core::NmpcError::Plan("the plan has no start node".into()))),
             },
-            _ => return Err(PyValueError::new_err("give both `pose` and `states`, or neither")),
+            _ => return Err(input_error("pose", "give both `pose` and `states`, or neither")),
         };
         let (s, free, p, reference) = (Arc::clone(&scenario.inner), Arc::clone(&regions.inner), Arc::clone(&plan.inner), (*plan.reference).clone());
         let planner = py.detach(move || NmpcPlanner::new(&s, &free, &p, reference, &x0)).map_err(|e| nmpc_error(py, &e))?;
@@ -177,11 +178,7 @@ impl Nmpc {
         if let Some(e) = non_finite_configuration(&x) {
             return Err(formation_error(py, &e));
         }
-        if !t.is_finite() {
-            return Err(PyValueError::new_err(format!(
-                "argument `t`: expected a finite time (s), got {t}"
-            )));
-        }
+        time_argument(t, "t")?;
         let (s, free) = (Arc::clone(&self.scenario), Arc::clone(&self.free));
         let result = py.detach(move || {
             let plan = global_plan::plan_from(&s, &free, &x).map_err(ReplanError::Plan)?;
@@ -214,6 +211,7 @@ impl Nmpc {
     #[pyo3(signature = (pose, states, obstacles = None, t = 0.0))]
     fn step(&mut self, py: Python<'_>, pose: &Bound<'_, PyAny>, states: &Bound<'_, PyAny>, obstacles: Option<&Bound<'_, PyAny>>, t: f64) -> PyResult<Horizon> {
         let x0 = configuration(pose, states, self.n)?;
+        time_argument(t, "t")?;
         let estimates = match obstacles {
             Some(o) => obstacle_estimates(o)?,
             None => Vec::new(),
@@ -239,14 +237,16 @@ impl Nmpc {
         pose: &Bound<'py, PyAny>,
         states: &Bound<'py, PyAny>,
         obstacles: Option<&Bound<'py, PyAny>>,
-        steps: Option<usize>,
+        steps: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Option<Trajectory<'py>>> {
         let x0 = configuration(pose, states, self.n)?;
+        time_argument(t, "t")?;
         let estimates = match obstacles {
             Some(o) => obstacle_estimates(o)?,
             None => Vec::new(),
         };
-        let steps = steps.unwrap_or_else(|| self.planner.execution_steps());
+        check_estimates(&estimates, self.obstacle_slots())?;
+        let steps = self.steps_argument(steps)?;
         match fallback::tail(self.planner.model(), &previous.inner, t, &x0, steps, self.tc, &estimates, self.d_safe_dyn) {
             Some(seq) => Ok(Some(trajectory(py, &seq, self.n)?)),
             None => Ok(None),
@@ -257,9 +257,9 @@ impl Nmpc {
     /// `execution_steps`), `(poses (steps+1, 3), states (steps+1, n, 6))`; its controls
     /// are zero.
     #[pyo3(signature = (pose, states, steps = None))]
-    fn stop<'py>(&self, py: Python<'py>, pose: &Bound<'py, PyAny>, states: &Bound<'py, PyAny>, steps: Option<usize>) -> PyResult<Trajectory<'py>> {
+    fn stop<'py>(&self, py: Python<'py>, pose: &Bound<'py, PyAny>, states: &Bound<'py, PyAny>, steps: Option<&Bound<'py, PyAny>>) -> PyResult<Trajectory<'py>> {
         let x0 = configuration(pose, states, self.n)?;
-        let steps = steps.unwrap_or_else(|| self.planner.execution_steps());
+        let steps = self.steps_argument(steps)?;
         trajectory(py, &fallback::stop(&x0, steps), self.n)
     }
 
@@ -281,7 +281,7 @@ impl Nmpc {
         pose: &Bound<'_, PyAny>,
         states: &Bound<'_, PyAny>,
         obstacles: Option<&Bound<'_, PyAny>>,
-        steps: Option<usize>,
+        steps: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Evasion> {
         let x0 = configuration(pose, states, self.n)?;
         if let Some(index) = x0.iter().position(|v| !v.is_finite()) {
@@ -293,11 +293,7 @@ impl Nmpc {
                 },
             ));
         }
-        if !t.is_finite() {
-            return Err(PyValueError::new_err(format!(
-                "argument `t`: expected a finite time (s), got {t}"
-            )));
-        }
+        time_argument(t, "t")?;
         let estimates = match obstacles {
             Some(o) => obstacle_estimates(o)?,
             None => Vec::new(),
@@ -313,7 +309,8 @@ impl Nmpc {
             let what = "obstacle estimate (position, velocity, radius)";
             return Err(sqp_error(py, &SqpError::NonFiniteInput { what, index }));
         }
-        let steps = steps.unwrap_or_else(|| self.planner.execution_steps());
+        check_estimates(&estimates, self.obstacle_slots())?;
+        let steps = self.steps_argument(steps)?;
         let (model, polygon) = (self.planner.model(), self.planner.current_polygon());
         let evasion = fallback::evade(
             model,
@@ -444,6 +441,41 @@ impl Nmpc {
     fn __repr__(&self) -> String {
         format!("Nmpc(n_robots={}, Tc={}, Te={}, Th={}, N_h={})", self.n, self.tc, self.te, self.th, self.planner.problem().steps())
     }
+}
+
+/// Most steps of a `stop`, `fallback_tail` or `evade` (what the simulation records at
+/// most, `crate::scenario::validate::SIMULATION_STEPS`): bounded before the states are
+/// allocated.
+pub const MAX_STEPS: usize = 100_000;
+
+impl Nmpc {
+    /// The `steps` argument: default `execution_steps`, else a whole number in
+    /// `[0, MAX_STEPS]`.
+    fn steps_argument(&self, steps: Option<&Bound<'_, PyAny>>) -> PyResult<usize> {
+        match steps {
+            None => Ok(self.planner.execution_steps()),
+            Some(s) if s.is_none() => Ok(self.planner.execution_steps()),
+            Some(s) => count_argument(s, "steps", 0, MAX_STEPS),
+        }
+    }
+}
+
+/// The estimates of a fallback: at most `slots` of them (as `Nmpc.step`), each finite with
+/// a radius within the scenario's range of `dynamic_obstacles[].radius`.
+fn check_estimates(estimates: &[ObstacleEstimate], slots: usize) -> PyResult<()> {
+    use mmr_core::scenario::validate::DYNAMIC_RADIUS;
+    if estimates.len() > slots {
+        return Err(input_error("obstacles", format!("{} obstacle estimates for {slots} slots (the scenario's dynamic_obstacles fix them): the extra ones would be ignored", estimates.len())));
+    }
+    for (d, o) in estimates.iter().enumerate() {
+        if let Err(e) = DYNAMIC_RADIUS.check(&format!("obstacles[{d}].radius"), o.radius) {
+            return Err(input_error(&format!("obstacles[{d}].radius"), e.to_string().split_once(": ").map(|(_, m)| m.to_string()).unwrap_or_default()));
+        }
+        if !o.position.iter().chain(&o.velocity).all(|v| v.is_finite()) {
+            return Err(input_error(&format!("obstacles[{d}]"), format!("position {:?} and velocity {:?} must be finite", o.position, o.velocity)));
+        }
+    }
+    Ok(())
 }
 
 /// One horizon's solution (`N = N_h` steps of `Tc`).

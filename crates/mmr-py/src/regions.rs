@@ -78,7 +78,7 @@ impl FreeRegions {
     /// Indices of the regions containing `point` (shape (2,)) within `tolerance` m.
     #[pyo3(signature = (point, tolerance = 0.0))]
     fn containing(&self, point: &Bound<'_, PyAny>, tolerance: f64) -> PyResult<Vec<usize>> {
-        Ok(self.inner.containing(vector::<2>(point, "point")?, tolerance))
+        Ok(self.inner.containing(vector::<2>(point, "point")?, crate::errors::tolerance_argument(tolerance, "tolerance")?))
     }
 
     /// The decomposition as plain Python data (the `regions.json` fields of the CLI).
@@ -170,7 +170,7 @@ impl FreeRegion {
     /// Whether `point` (shape (2,)) satisfies every face within `tolerance` m.
     #[pyo3(signature = (point, tolerance = 0.0))]
     fn contains(&self, point: &Bound<'_, PyAny>, tolerance: f64) -> PyResult<bool> {
-        Ok(self.inner.contains(vector::<2>(point, "point")?, tolerance))
+        Ok(self.inner.contains(vector::<2>(point, "point")?, crate::errors::tolerance_argument(tolerance, "tolerance")?))
     }
 
     /// Signed clearance of `point` (shape (2,)): the smallest `b_i - a_i . p` (m).

@@ -14,7 +14,8 @@ horizon ``fallback_tail`` or the :class:`Evasion` of ``evade``; ``replan`` from 
 team is), the closed-loop simulation :func:`run` / :func:`simulate` (a :class:`Simulation`
 log); hardware adapters and the receding-horizon runner live in :mod:`mmr.adapters`.
 
-Errors derive from :class:`MmrError`; bad argument shapes raise :class:`ValueError`.
+Errors derive from :class:`MmrError`; bad arguments (shapes, ranges, counts, NaN times)
+raise :class:`InputError`, which is also a :class:`ValueError`.
 """
 
 from ._mmr import (
@@ -39,6 +40,7 @@ from ._mmr import (
     Reference,
     RegionError,
     Scenario,
+    InputError,
     ScenarioError,
     Simulation,
     SolverError,
@@ -72,6 +74,7 @@ __all__ = [
     "Reference",
     "RegionError",
     "Scenario",
+    "InputError",
     "ScenarioError",
     "Simulation",
     "SolverError",

@@ -68,7 +68,8 @@ class ScenarioError(MmrError):
     """An invalid or unreadable scenario.
 
     ``kind``: ``io``, ``parse``, ``obstacle``, ``invalid_value``, ``team``,
-    ``not_in_free_space`` or ``serialize``. ``field``: the field path (e.g.
+    ``not_in_free_space``, ``mismatch`` (regions or a plan computed for another
+    scenario: ``field`` is ``regions`` or ``plan``) or ``serialize``. ``field``: the field path (e.g.
     ``world.obstacles[2]``); ``line``/``column``: 1-based position of the field in
     ``origin`` (the file name, or ``<string>``), when known. For ``kind == "team"`` the
     ``__cause__`` is the :class:`FormationError`."""
@@ -121,6 +122,14 @@ class SolverError(MmrError):
     converge is never an error but a :attr:`Horizon.status`."""
 
     reason: str | None
+
+class InputError(MmrError, ValueError):
+    """An argument out of its range or of the wrong shape, type or count.
+
+    ``kind`` is ``invalid_argument``; ``argument`` names it (``steps``, ``t``,
+    ``obstacles``, ``obstacles[4].radius``, ``pose``, ...). Also a :class:`ValueError`."""
+
+    argument: str | None
 
 # ---------------------------------------------------------------------------------------
 # Scenario
