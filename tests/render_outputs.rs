@@ -50,9 +50,11 @@ fn inputs() -> &'static (PathBuf, PathBuf) {
             "scenario": plan_value["scenario"],
             "regions": plan_value["regions"],
             "plan": plan_value,
+            "reference": plan_value["reference"],
             "steps": steps,
             "horizons": [{"t": 0.0, "solve_s": 0.01, "sqp_iterations": 3, "status": "fixture"}],
-            "outcome": "fixture",
+            // (the replay ends at the goal; render accepts only outcomes a run can have)
+            "outcome": "reached_goal",
             "summary": {},
         });
         let run_path = dir.join("run.json");

@@ -89,17 +89,24 @@ def test_bad_inputs(hw: tuple[mmr.Scenario, mmr.FreeRegions, mmr.GlobalPlan]) ->
     assert isinstance(info.value, mmr.MmrError)
 
 
-def test_unusable_plan_raises_planning_error(hw: tuple[mmr.Scenario, mmr.FreeRegions, mmr.GlobalPlan], case1: mmr.Scenario, case1_regions: mmr.FreeRegions) -> None:
-    # case 1's plan runs through region indices that hardware_2mmr's decomposition lacks
+def test_objects_of_another_scenario_are_refused(hw: tuple[mmr.Scenario, mmr.FreeRegions, mmr.GlobalPlan], case1: mmr.Scenario, case1_regions: mmr.FreeRegions) -> None:
+    # case 1's plan runs through region indices that hardware_2mmr's decomposition lacks:
+    # refused by the scenario identity the regions and the plan carry (it used to index
+    # past the regions)
     case1_plan = mmr.plan(case1, case1_regions)
-    scenario, regions, _ = hw
+    scenario, regions, plan = hw
     assert max(case1_plan.path_regions) >= len(regions)
-    with pytest.raises(mmr.PlanningError) as info:
-        mmr.Nmpc(case1, regions, case1_plan)
-    assert info.value.kind == "unusable_plan" and info.value.reason is not None and "does not exist" in info.value.reason
-    with pytest.raises(mmr.PlanningError) as info:
-        mmr.simulate(case1, regions, case1_plan)
-    assert info.value.kind == "unusable_plan"
+    for call in (lambda: mmr.Nmpc(case1, regions, case1_plan), lambda: mmr.simulate(case1, regions, case1_plan), lambda: mmr.plan(case1, regions)):
+        with pytest.raises(mmr.ScenarioError) as info:
+            call()
+        assert info.value.kind == "mismatch" and info.value.field == "regions", info.value
+        assert "computed for another scenario" in str(info.value)
+    with pytest.raises(mmr.ScenarioError) as info:
+        mmr.Nmpc(scenario, regions, case1_plan)
+    assert info.value.kind == "mismatch" and info.value.field == "plan"
+    with pytest.raises(mmr.ScenarioError) as info:
+        mmr.simulate(case1, case1_regions, plan)
+    assert info.value.kind == "mismatch" and info.value.field == "plan"
 
 
 def test_arm_model_round_trip() -> None:

@@ -1,9 +1,14 @@
 //! Reader types for `plan.json` (written by `mmr plan`) and `run.json` (written by
-//! `mmr run`). Tolerant: optional fields default, unknown fields are ignored, so the
-//! renderer keeps working while the writers grow new fields.
+//! `mmr run`). Unknown fields are ignored, so the renderer keeps working while the writers
+//! grow new fields; the fields it reads are checked as strictly as the scenario loader
+//! checks a scenario: the embedded scenario is validated, every coordinate lies in the
+//! scenario's coordinate range, a run has its `reference`, `horizons`, `summary` and an
+//! `outcome` the simulation can write, and its dynamic obstacles are the scenario's in
+//! number and radius at every step.
 
 use crate::error::{RenderError, Result};
 use mmr_core::geometry::Point2;
+use mmr_core::scenario::validate as ranges;
 use mmr_core::scenario::Scenario;
 use serde::de::DeserializeOwned;
 use serde::Deserialize;
@@ -189,9 +194,14 @@ impl Input {
             };
             let steps: Vec<Step> = typed(path, m.remove("steps").unwrap_or(Value::Null), "steps")?;
             let horizons: Vec<Horizon> = match m.remove("horizons") {
-                None | Some(Value::Null) => Vec::new(),
+                None | Some(Value::Null) => return Err(invalid(path, "missing field `horizons` (the run's horizon solves)".into())),
                 Some(h) => typed(path, h, "horizons")?,
             };
+            let reference: Vec<[f64; 4]> = match m.remove("reference") {
+                None | Some(Value::Null) => return Err(invalid(path, "missing field `reference` (the run's reference samples [t, x, y, psi])".into())),
+                Some(r) => typed(path, r, "reference")?,
+            };
+            check_reference(path, "reference", &reference)?;
             let run = RunFile {
                 scenario,
                 regions,
@@ -223,10 +233,41 @@ fn invalid(path: &Path, message: String) -> RenderError {
     RenderError::Invalid { path: PathBuf::from(path), message }
 }
 
+/// The outcomes `mmr run` writes (`mmr_core::simulation::Outcome`).
+pub const OUTCOMES: [&str; 4] = ["reached_goal", "collision", "stopped", "timeout"];
+
+/// `values` (x, y pairs at `xy`) of `field`: finite, coordinates within `range`.
+fn check_numbers(path: &Path, field: &str, values: &[f64], xy: &[usize], range: &ranges::Range) -> Result<()> {
+    for (i, &v) in values.iter().enumerate() {
+        if !v.is_finite() {
+            return Err(invalid(path, format!("field `{field}[{i}]`: {v} is not a finite number")));
+        }
+        if xy.contains(&i) {
+            range.check(&format!("{field}[{i}]"), v).map_err(|e| invalid(path, e.to_string()))?;
+        }
+    }
+    Ok(())
+}
+
+/// Reference samples `[t, x, y, psi]`: finite, in the coordinate range, time not going back.
+fn check_reference(path: &Path, field: &str, reference: &[[f64; 4]]) -> Result<()> {
+    for (k, r) in reference.iter().enumerate() {
+        check_numbers(path, &format!("{field}[{k}]"), r, &[1, 2], &ranges::COORDINATE)?;
+        if k > 0 && r[0] < reference[k - 1][0] {
+            return Err(invalid(path, format!("field `{field}[{k}][0]`: t = {} goes back in time (previous {})", r[0], reference[k - 1][0])));
+        }
+    }
+    Ok(())
+}
+
 fn check_plan(path: &Path, n: usize, plan: &PlanRecord, n_regions: usize) -> Result<()> {
     for (k, node) in plan.nodes.iter().enumerate() {
         if node.robots.len() != n {
             return Err(invalid(path, format!("plan node {k} has {} robots, the scenario's team has {n}", node.robots.len())));
+        }
+        check_numbers(path, &format!("plan.nodes[{k}].object"), &node.object, &[0, 1], &ranges::COORDINATE)?;
+        for (i, r) in node.robots.iter().enumerate() {
+            check_numbers(path, &format!("plan.nodes[{k}].robots[{i}]"), r, &[0, 1], &ranges::COORDINATE)?;
         }
     }
     if let Some(&k) = plan.path.iter().find(|&&k| k >= plan.nodes.len()) {
@@ -237,9 +278,7 @@ fn check_plan(path: &Path, n: usize, plan: &PlanRecord, n_regions: usize) -> Res
             return Err(invalid(path, format!("path_regions names region {k}, but there are only {n_regions} regions")));
         }
     }
-    if plan.reference.iter().flatten().any(|v| !v.is_finite()) {
-        return Err(invalid(path, "reference holds a non-finite value".into()));
-    }
+    check_reference(path, "reference", &plan.reference)?;
     Ok(())
 }
 
@@ -263,13 +302,37 @@ impl RunFile {
         if self.steps.is_empty() {
             return Err(invalid(path, "the run has no steps".into()));
         }
+        match self.outcome.as_str() {
+            Some(o) if OUTCOMES.contains(&o) => {}
+            _ => return Err(invalid(path, format!("field `outcome`: {} is not an outcome (one of {})", self.outcome, OUTCOMES.join(", ")))),
+        }
+        if !self.summary.is_object() {
+            return Err(invalid(path, format!("field `summary`: expected the run's summary (an object), got {}", if self.summary.is_null() { "nothing".to_string() } else { self.summary.to_string() })));
+        }
+        let dynamic = &self.scenario.dynamic_obstacles;
         for (k, s) in self.steps.iter().enumerate() {
             if s.robots.len() != n {
                 return Err(invalid(path, format!("steps[{k}] has {} robots, the scenario's team has {n}", s.robots.len())));
             }
-            let finite = s.t.is_finite() && s.object.iter().chain(s.robots.iter().flatten()).chain(s.dynamic_obstacles.iter().flatten()).all(|v| v.is_finite());
-            if !finite {
-                return Err(invalid(path, format!("steps[{k}] holds a non-finite value")));
+            if !s.t.is_finite() {
+                return Err(invalid(path, format!("field `steps[{k}].t`: {} is not a finite time", s.t)));
+            }
+            check_numbers(path, &format!("steps[{k}].object"), &s.object, &[0, 1], &ranges::COORDINATE)?;
+            for (i, r) in s.robots.iter().enumerate() {
+                check_numbers(path, &format!("steps[{k}].robots[{i}]"), r, &[0, 1], &ranges::COORDINATE)?;
+            }
+            if s.dynamic_obstacles.len() != dynamic.len() {
+                return Err(invalid(
+                    path,
+                    format!("field `steps[{k}].dynamic_obstacles`: {} obstacles, the scenario has {} (the count cannot change during a run)", s.dynamic_obstacles.len(), dynamic.len()),
+                ));
+            }
+            for (d, o) in s.dynamic_obstacles.iter().enumerate() {
+                let field = format!("steps[{k}].dynamic_obstacles[{d}]");
+                check_numbers(path, &field, o, &[0, 1], &ranges::ESTIMATE_COORDINATE)?;
+                if (o[2] - dynamic[d].radius).abs() > 1e-9 * dynamic[d].radius.max(1.0) {
+                    return Err(invalid(path, format!("field `{field}[2]`: radius {} m, the scenario's dynamic_obstacles[{d}].radius is {} m", o[2], dynamic[d].radius)));
+                }
             }
             if k > 0 && s.t < self.steps[k - 1].t {
                 return Err(invalid(path, format!("steps[{k}].t = {} goes back in time (previous {})", s.t, self.steps[k - 1].t)));

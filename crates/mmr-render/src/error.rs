@@ -30,6 +30,14 @@ pub enum RenderError {
         /// What is wrong.
         message: String,
     },
+    /// A command-line option of `mmr render` is out of range for its input.
+    #[error("{option}: {message}")]
+    Option {
+        /// The option, e.g. `--times`.
+        option: &'static str,
+        /// What is wrong, with the value.
+        message: String,
+    },
     /// An output file or directory could not be written.
     #[error("cannot write {path}: {message}")]
     Write {
@@ -53,7 +61,7 @@ impl RenderError {
     /// 1 for everything else.
     pub fn exit_code(&self) -> u8 {
         match self {
-            RenderError::Read { .. } | RenderError::Parse { .. } | RenderError::Invalid { .. } => 2,
+            RenderError::Read { .. } | RenderError::Parse { .. } | RenderError::Invalid { .. } | RenderError::Option { .. } => 2,
             RenderError::Write { .. } | RenderError::Raster { .. } => 1,
         }
     }

@@ -73,6 +73,17 @@ pub fn snapshot_times(scene: &Scene, requested: &[f64]) -> Vec<f64> {
     (0..4).map(|j| t0 + (t1 - t0) * j as f64 / 3.0).collect()
 }
 
+/// Errors unless every requested snapshot time lies in the scene's time span (a time
+/// outside it is not clamped to the nearest frame, it is refused: exit 2).
+pub fn check_times(scene: &Scene, requested: &[f64]) -> Result<()> {
+    let (t0, t1) = scene.time_span();
+    match requested.iter().find(|t| !(t.is_finite() && **t >= t0 - 1e-9 && **t <= t1 + 1e-9)) {
+        Some(t) => Err(RenderError::Option { option: "--times", message: format!("{} s is outside the input's time span [{t0}, {t1}] s", mmr_core::scenario::validate::show(*t)) }),
+        None => Ok(()),
+    }
+}
+
+
 /// File stem of the snapshot at time `t`: `snapshot_t012.3s`.
 pub fn snapshot_stem(t: f64) -> String {
     format!("snapshot_t{t:05.1}s")
@@ -81,6 +92,7 @@ pub fn snapshot_stem(t: f64) -> String {
 /// Writes every figure of a scene into `out`: snapshots, margins, base_pose, joints,
 /// ee_tracking, grasp_error (SVG + PNG each), run.gif, viewer.html.
 pub fn render_scene(scene: &Scene, out: &Path, opts: &RenderOptions) -> Result<Rendered> {
+    check_times(scene, &opts.times)?;
     std::fs::create_dir_all(out).map_err(|e| RenderError::write(out, e))?;
     let mut done = Rendered::default();
     let style = svg::SnapshotStyle::default();
