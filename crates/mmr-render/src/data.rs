@@ -201,6 +201,9 @@ impl Input {
                 None | Some(Value::Null) => return Err(invalid(path, "missing field `reference` (the run's reference samples [t, x, y, psi])".into())),
                 Some(r) => typed(path, r, "reference")?,
             };
+            if reference.is_empty() {
+                return Err(invalid(path, "field `reference`: the run has no reference samples".into()));
+            }
             check_reference(path, "reference", &reference)?;
             let run = RunFile {
                 scenario,
