@@ -55,7 +55,7 @@ def test_counts_are_bounded_before_allocating(world) -> None:  # type: ignore[no
     pose, states = start(plan)
     for steps in (10**12, 10**30, -1, 2.5, "3", True):
         with pytest.raises(mmr.InputError) as info:
-            nmpc.stop(pose, states, steps=steps)  # type: ignore[arg-type]
+            nmpc.stop(pose, states, steps=steps)
         assert info.value.argument == "steps" and "steps" in str(info.value), info.value
     previous = nmpc.step(pose, states, [], t=0.0)
     with pytest.raises(mmr.InputError) as info:
@@ -110,7 +110,7 @@ def test_obstacles_are_never_dropped(world) -> None:  # type: ignore[no-untyped-
 def test_arm_links_are_checked() -> None:
     for kwargs, argument in (({"upper_arm": -0.1}, "upper_arm"), ({"forearm": math.nan}, "forearm"), ({"gripper": 1e9}, "gripper"), ({"wrist_roll_fixed": math.inf}, "wrist_roll_fixed")):
         with pytest.raises(mmr.InputError) as info:
-            mmr.ArmModel(**kwargs)  # type: ignore[arg-type]
+            mmr.ArmModel(**kwargs)
         assert info.value.argument == argument
 
 

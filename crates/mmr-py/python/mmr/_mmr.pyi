@@ -27,6 +27,7 @@ __all__ = [
     "FreeRegions",
     "GlobalPlan",
     "Horizon",
+    "InputError",
     "MmrError",
     "Nmpc",
     "NoPathCertificate",
