@@ -158,10 +158,7 @@ fn values_beyond_physics_are_refused_with_their_range() {
         "1e308",
     );
     refused(
-        &GOOD.replace("[0, 0, 10, 10]", "[0, 0, 5000, 10]").replace(
-            "[4, 4], [6, 4], [6, 6], [4, 6]",
-            "[4, 4], [6, 4], [6, 6], [4, 6]",
-        ),
+        &GOOD.replace("[0, 0, 10, 10]", "[0, 0, 5000, 10]"),
         "world.bounds",
         "5000",
     );
