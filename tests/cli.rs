@@ -108,3 +108,33 @@ fn run_without_figures() {
     assert!(median >= 1.0 && text.contains(&format!("factorisations  median {median:.1} per horizon")), "{text}");
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// Values out of range, a dynamic obstacle on the start formation and snapshot times
+/// outside the input are exit 2 naming the field (or option) and the value.
+#[test]
+fn out_of_range_input_exits_2_naming_field_and_value() {
+    let dir = temp_dir("ranges");
+    std::fs::create_dir_all(&dir).unwrap();
+    let world = "world:\n  bounds: [0, 0, 10, 10]\n  obstacles:\n    - [[4, 4], [6, 4], [6, 6], [4, 6]]\ntask: {start: [1.5, 1.5, 0], goal: [8.5, 8.5, 0]}\n";
+    let run = |args: &[&str], text: &str| {
+        let file = dir.join("s.yaml");
+        std::fs::write(&file, text).unwrap();
+        let o = mmr().args(args).arg(&file).arg("--out").arg(dir.join("out")).arg("--no-render").output().unwrap();
+        (o.status.code(), String::from_utf8_lossy(&o.stderr).to_string())
+    };
+    let (code, err) = run(&["run"], &format!("{world}nmpc:\n  horizon_s: 1e308\n"));
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("nmpc.horizon_s") && err.contains("1e308") && err.contains("[0.01, 60] s"), "{err}");
+    let (code, err) = run(&["run"], &format!("{world}dynamic_obstacles:\n  - {{position: [1.6, 1.5], velocity: [0.1, 0], radius: 0.3}}\n"));
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("dynamic_obstacles[0]") && err.contains("overlaps the start formation"), "{err}");
+    let file = dir.join("s.yaml");
+    std::fs::write(&file, world).unwrap();
+    let o = mmr().arg("plan").arg(&file).arg("--out").arg(dir.join("plan")).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = mmr().arg("render").arg(dir.join("plan/plan.json")).args(["--no-gif", "--times", "1e308,-5", "--out"]).arg(dir.join("figures")).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("--times") && err.contains("1e308"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -123,6 +123,8 @@ pub fn render_run(run: &RunFile, origin: &Path, out: &Path, opts: &RenderOptions
 /// `opts.replay` also every run figure of that replay.
 pub fn render_plan(plan: &PlanFile, origin: &Path, out: &Path, opts: &RenderOptions) -> Result<Rendered> {
     let scene = Scene::from_plan_replay(plan, origin, 1)?;
+    // (checked here too: without --replay the times are not used, but never ignored when wrong)
+    check_times(&scene, &opts.times)?;
     std::fs::create_dir_all(out).map_err(|e| RenderError::write(out, e))?;
     if opts.replay {
         let mut done = render_scene(&scene, out, opts)?;
