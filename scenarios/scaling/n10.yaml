@@ -16,7 +16,9 @@ task:
   start: [1.2, 1.2, 0.0]
   goal: [6.8, 6.8, 0.0]
 dynamic_obstacles:
-  - position: [2.4, 1.0]
+  # case 1's obstacle and velocity, started 0.15 m further along x: at case 1's [2.4, 1.0]
+  # it would start 7 mm from the ten-robot start formation, inside d_safe_dyn (0.1 m)
+  - position: [2.55, 1.0]
     velocity: [0.045, 0.090]
     radius: 0.25
 team:
