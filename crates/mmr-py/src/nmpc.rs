@@ -288,9 +288,7 @@ impl Nmpc {
         previous_velocity: Option<[f64; 2]>,
     ) -> PyResult<Evasion> {
         if let Some(v) = previous_velocity.filter(|v| !v.iter().all(|c| c.is_finite())) {
-            return Err(PyValueError::new_err(format!(
-                "argument `previous_velocity`: expected a finite velocity (m/s), got {v:?}"
-            )));
+            return Err(input_error("previous_velocity", format!("expected a finite velocity (m/s), got {v:?}")));
         }
         let x0 = configuration(pose, states, self.n)?;
         if let Some(index) = x0.iter().position(|v| !v.is_finite()) {

@@ -116,6 +116,14 @@ def test_evade_an_obstacle_heading_at_the_formation(case1: mmr.Scenario, case1_r
     assert max(model.grasp_residual(evasion.poses[k], evasion.states[k]) for k in range(ne + 1)) < 1e-9
     # holding still lets it come within d_safe,dyn; the evasion keeps it further away
     assert evasion.hold_slack_m < 0.0 and evasion.dynamic_slack_m > evasion.hold_slack_m
+    # an escape under way that scores within a centimetre of the best is kept; one that
+    # runs into the obstacle is not
+    kept = nmpc.evade(0.0, start.pose, start.states, [(position, velocity, radius)], previous_velocity=(v[0], v[1]))
+    np.testing.assert_array_equal(kept.velocity, v)
+    towards = nmpc.evade(0.0, start.pose, start.states, [(position, velocity, radius)], previous_velocity=(0.3, 0.0))
+    assert not np.array_equal(towards.velocity, [0.3, 0.0]) and towards.dynamic_slack_m >= kept.dynamic_slack_m - 1e-2
+    with pytest.raises(mmr.InputError, match="previous_velocity"):
+        nmpc.evade(0.0, start.pose, start.states, [(position, velocity, radius)], previous_velocity=(np.nan, 0.0))
     held_poses, held_states = nmpc.stop(start.pose, start.states)
 
     def closest(poses: FloatArray, states: FloatArray) -> float:
