@@ -135,6 +135,40 @@ pub fn run_world(seed: u64, out: Option<&Path>, class: Option<&Path>) -> Result<
     Ok(())
 }
 
+/// `mmr warehouse SIDE [--shuffle SEED] [--out FILE]`: a generated warehouse hall
+/// ([`worlds::warehouse`]) as a scenario file.
+pub fn run_warehouse(side_m: f64, shuffle: Option<u64>, out: Option<&Path>) -> Result<(), Failure> {
+    let scenario = worlds::warehouse(side_m, shuffle).map_err(|e| Failure {
+        code: 2,
+        message: e.to_string(),
+    })?;
+    let yaml = scenario.to_yaml().map_err(|e| Failure {
+        code: 1,
+        message: e.to_string(),
+    })?;
+    let pattern = match shuffle {
+        Some(seed) => format!(" --shuffle {seed}"),
+        None => String::new(),
+    };
+    let text = format!(
+        "# mmr warehouse {side_m}{pattern}: {} shelves; run it with `mmr run FILE`\n{yaml}",
+        scenario.world.obstacles.len()
+    );
+    match out {
+        Some(path) => {
+            if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+                std::fs::create_dir_all(dir).map_err(|e| io_failure(dir, e))?;
+            }
+            write_text(path, &text)?;
+            say!("hall          {side_m} m x {side_m} m");
+            say!("shelves       {}", scenario.world.obstacles.len());
+            say!("wrote         {}", path.display());
+        }
+        None => say!("{}", text.trim_end()),
+    }
+    Ok(())
+}
+
 // ---- the independent check: exact distances of the real shapes, a code of its own ----
 
 type P2 = [f64; 2];

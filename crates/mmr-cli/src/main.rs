@@ -86,6 +86,19 @@ enum Command {
         #[arg(long)]
         class: Option<PathBuf>,
     },
+    /// A generated warehouse hall (mmr_core::worlds::warehouse) as a scenario file: 4 m x 1 m
+    /// shelves in rows, 2.4 m aisles and cross aisles, a free strip along the walls, start
+    /// and goal in opposite corners, the default team.
+    Warehouse {
+        /// Side of the square hall (m).
+        side: f64,
+        /// Randomize the shelf pattern with this seed (shelves missing, shorter, shifted).
+        #[arg(long)]
+        shuffle: Option<u64>,
+        /// Write the YAML here (default: print it).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Run the whole pipeline on the random worlds of a seed range, re-check every run on
     /// the real shapes independently, classify it; writes DIR/campaign.json and
     /// DIR/campaign.md and prints the table. Exit code 0 whatever the runs do.
@@ -423,6 +436,7 @@ fn main() -> ExitCode {
         Command::Plan { scenario, out } => run_plan(scenario, out).map(|()| 0),
         Command::Run { scenario, out, export_horizons, no_render } => run_run(scenario, out, *export_horizons, *no_render),
         Command::World { seed, out, class } => campaign::run_world(*seed, out.as_deref(), class.as_deref()).map(|()| 0),
+        Command::Warehouse { side, shuffle, out } => campaign::run_warehouse(*side, *shuffle, out.as_deref()).map(|()| 0),
         Command::Campaign { seeds, mode, out, keep_runs, class, workers } => {
             campaign::run_campaign(seeds, *mode, out, *keep_runs, class.as_deref(), *workers).map(|()| 0)
         }

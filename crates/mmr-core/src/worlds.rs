@@ -880,3 +880,100 @@ pub fn certify(scenario: &Scenario, grid_m: f64) -> Result<PathCertificate, Worl
         formation_width_m: width,
     })
 }
+
+/// Length of a warehouse shelf along its row (m).
+pub const SHELF_LENGTH_M: f64 = 4.0;
+/// Depth of a warehouse shelf across its row (m).
+pub const SHELF_DEPTH_M: f64 = 1.0;
+/// Width of the aisles between shelf rows, of the cross aisles between the shelves of a
+/// row and (at least) of the free strip along every wall (m).
+pub const AISLE_M: f64 = 2.4;
+/// Smallest hall side [`warehouse`] accepts (m): the wall strips and one shelf.
+pub const WAREHOUSE_MIN_SIDE_M: f64 = 2.0 * AISLE_M + SHELF_LENGTH_M;
+/// Largest hall side [`warehouse`] accepts (m).
+pub const WAREHOUSE_MAX_SIDE_M: f64 = 1000.0;
+
+/// A warehouse hall of `side_m` x `side_m` metres: shelves of [`SHELF_LENGTH_M`] x
+/// [`SHELF_DEPTH_M`] in rows along x, [`AISLE_M`] aisles between the rows and cross aisles
+/// of the same width between the shelves of a row, the pattern centred so that a free strip
+/// at least [`AISLE_M`] wide runs along every wall. The object starts in the bottom-left
+/// corner and goes to the top-right one (heading 0), the default five-robot team.
+///
+/// With `shuffle = Some(seed)` the pattern is randomized (reproducibly): every shelf slot
+/// holds a shelf with probability 0.8, of a length drawn from `[2, 4]` m, at a random
+/// place along its slot. The slots stay the same, so the aisles and the wall strips stay
+/// free either way.
+///
+/// A path certainly exists: the wall strips are obstacle-free and [`AISLE_M`] wide, and
+/// the formation's disc (the smallest disc about the object centre holding every circle
+/// with `d_safe`, plus the route grid's margin) is narrower for the default team; the start
+/// and goal lie in that strip. `Err` when `side_m` is not within
+/// [`WAREHOUSE_MIN_SIDE_M`]..=[`WAREHOUSE_MAX_SIDE_M`].
+pub fn warehouse(side_m: f64, shuffle: Option<u64>) -> Result<Scenario, WorldError> {
+    if !(side_m.is_finite() && (WAREHOUSE_MIN_SIDE_M..=WAREHOUSE_MAX_SIDE_M).contains(&side_m)) {
+        return Err(bad(
+            "side_m",
+            format!(
+                "a warehouse side must be within [{WAREHOUSE_MIN_SIDE_M}, {WAREHOUSE_MAX_SIDE_M}] m, got {side_m}"
+            ),
+        ));
+    }
+    let usable = side_m - 2.0 * AISLE_M;
+    let row_pitch = SHELF_DEPTH_M + AISLE_M;
+    let column_pitch = SHELF_LENGTH_M + AISLE_M;
+    let rows = ((usable + AISLE_M) / row_pitch).floor().max(0.0) as usize;
+    let columns = ((usable + AISLE_M) / column_pitch).floor().max(0.0) as usize;
+    // the pattern's extent, centred in the hall
+    let width = columns as f64 * column_pitch - AISLE_M;
+    let height = rows as f64 * row_pitch - AISLE_M;
+    let x0 = 0.5 * (side_m - width);
+    let y0 = 0.5 * (side_m - height);
+    let mut rng = shuffle.map(ChaCha8Rng::seed_from_u64);
+    let mut obstacles = Vec::with_capacity(rows * columns);
+    for r in 0..rows {
+        for c in 0..columns {
+            let (mut xa, mut xb) = (
+                x0 + c as f64 * column_pitch,
+                x0 + c as f64 * column_pitch + SHELF_LENGTH_M,
+            );
+            if let Some(rng) = rng.as_mut() {
+                if !rng.random_bool(0.8) {
+                    continue;
+                }
+                let length = uniform(rng, [2.0, SHELF_LENGTH_M]);
+                let shift = uniform(rng, [0.0, SHELF_LENGTH_M - length]);
+                xa += shift;
+                xb = xa + length;
+            }
+            let ya = y0 + r as f64 * row_pitch;
+            let yb = ya + SHELF_DEPTH_M;
+            let (xa, xb, ya, yb) = (round6(xa), round6(xb), round6(ya), round6(yb));
+            obstacles.push(vec![[xa, ya], [xb, ya], [xb, yb], [xa, yb]]);
+        }
+    }
+    let corner = 0.5 * AISLE_M;
+    let name = match shuffle {
+        Some(seed) => format!("warehouse_{side_m}m_shuffled_{seed}"),
+        None => format!("warehouse_{side_m}m"),
+    };
+    let scenario = Scenario {
+        name,
+        world: World {
+            bounds: [0.0, 0.0, side_m, side_m],
+            obstacles,
+        },
+        task: Task {
+            start: [corner, corner, 0.0],
+            goal: [round6(side_m - corner), round6(side_m - corner), 0.0],
+            goal_tolerance_m: 0.1,
+        },
+        dynamic_obstacles: Vec::new(),
+        team: TeamConfig::default(),
+        regions: Default::default(),
+        planner: Default::default(),
+        nmpc: Default::default(),
+        random_seed: shuffle.unwrap_or(7),
+    };
+    let yaml = scenario.to_yaml()?;
+    Ok(Scenario::from_yaml_str(&yaml, "warehouse")?)
+}
