@@ -885,18 +885,20 @@ pub fn certify(scenario: &Scenario, grid_m: f64) -> Result<PathCertificate, Worl
 pub const SHELF_LENGTH_M: f64 = 4.0;
 /// Depth of a warehouse shelf across its row (m).
 pub const SHELF_DEPTH_M: f64 = 1.0;
-/// Width of the aisles between shelf rows, of the cross aisles between the shelves of a
-/// row and (at least) of the free strip along every wall (m).
+/// Width of the aisles between shelf rows and of the cross aisles between the shelves of a
+/// row (m).
 pub const AISLE_M: f64 = 2.4;
+/// Smallest width of the free strip along every wall of a warehouse hall (m).
+pub const WALL_STRIP_M: f64 = 2.0;
 /// Smallest hall side [`warehouse`] accepts (m): the wall strips and one shelf.
-pub const WAREHOUSE_MIN_SIDE_M: f64 = 2.0 * AISLE_M + SHELF_LENGTH_M;
+pub const WAREHOUSE_MIN_SIDE_M: f64 = 2.0 * WALL_STRIP_M + SHELF_LENGTH_M;
 /// Largest hall side [`warehouse`] accepts (m).
 pub const WAREHOUSE_MAX_SIDE_M: f64 = 1000.0;
 
 /// A warehouse hall of `side_m` x `side_m` metres: shelves of [`SHELF_LENGTH_M`] x
 /// [`SHELF_DEPTH_M`] in rows along x, [`AISLE_M`] aisles between the rows and cross aisles
 /// of the same width between the shelves of a row, the pattern centred so that a free strip
-/// at least [`AISLE_M`] wide runs along every wall. The object starts in the bottom-left
+/// at least [`WALL_STRIP_M`] wide runs along every wall. The object starts in the bottom-left
 /// corner and goes to the top-right one (heading 0), the default five-robot team.
 ///
 /// With `shuffle = Some(seed)` the pattern is randomized (reproducibly): every shelf slot
@@ -904,10 +906,10 @@ pub const WAREHOUSE_MAX_SIDE_M: f64 = 1000.0;
 /// place along its slot. The slots stay the same, so the aisles and the wall strips stay
 /// free either way.
 ///
-/// A path certainly exists: the wall strips are obstacle-free and [`AISLE_M`] wide, and
+/// A path certainly exists: the wall strips are obstacle-free and [`WALL_STRIP_M`] wide, and
 /// the formation's disc (the smallest disc about the object centre holding every circle
 /// with `d_safe`, plus the route grid's margin) is narrower for the default team; the start
-/// and goal lie in that strip. `Err` when `side_m` is not within
+/// and goal lie in that strip, at its centre line in the corners. `Err` when `side_m` is not within
 /// [`WAREHOUSE_MIN_SIDE_M`]..=[`WAREHOUSE_MAX_SIDE_M`].
 pub fn warehouse(side_m: f64, shuffle: Option<u64>) -> Result<Scenario, WorldError> {
     if !(side_m.is_finite() && (WAREHOUSE_MIN_SIDE_M..=WAREHOUSE_MAX_SIDE_M).contains(&side_m)) {
@@ -918,7 +920,7 @@ pub fn warehouse(side_m: f64, shuffle: Option<u64>) -> Result<Scenario, WorldErr
             ),
         ));
     }
-    let usable = side_m - 2.0 * AISLE_M;
+    let usable = side_m - 2.0 * WALL_STRIP_M;
     let row_pitch = SHELF_DEPTH_M + AISLE_M;
     let column_pitch = SHELF_LENGTH_M + AISLE_M;
     let rows = ((usable + AISLE_M) / row_pitch).floor().max(0.0) as usize;
@@ -951,7 +953,7 @@ pub fn warehouse(side_m: f64, shuffle: Option<u64>) -> Result<Scenario, WorldErr
             obstacles.push(vec![[xa, ya], [xb, ya], [xb, yb], [xa, yb]]);
         }
     }
-    let corner = 0.5 * AISLE_M;
+    let corner = 0.5 * WALL_STRIP_M;
     let name = match shuffle {
         Some(seed) => format!("warehouse_{side_m}m_shuffled_{seed}"),
         None => format!("warehouse_{side_m}m"),
