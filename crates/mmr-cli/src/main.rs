@@ -249,6 +249,8 @@ struct PlanFile<'a> {
     path_length_m: f64,
     dropped: &'a [global_plan::DroppedIntersection],
     intersections: usize,
+    evaluated_intersections: usize,
+    edges_checked: usize,
     reference: Vec<[f64; 4]>,
     reference_length_m: f64,
     reference_duration_s: f64,
@@ -290,6 +292,8 @@ fn run_plan(scenario_path: &Path, out: &Path) -> Result<(), Failure> {
         path_length_m: plan.path_length_m,
         dropped: &plan.dropped,
         intersections: plan.intersections,
+        evaluated_intersections: plan.evaluated_intersections,
+        edges_checked: plan.edges_checked,
         reference: reference.samples.iter().map(|s| [s.t, s.position[0], s.position[1], s.psi]).collect(),
         reference_length_m: reference.length_m,
         reference_duration_s: reference.duration_s,
@@ -299,7 +303,10 @@ fn run_plan(scenario_path: &Path, out: &Path) -> Result<(), Failure> {
     write_text(&out.join("plan.svg"), &render::plan_svg(&scenario, &free, &plan, &reference))?;
     say!("scenario      {}", scenario_path.display());
     say!("regions       {} (coverage {:.1} %)", free.regions.len(), 100.0 * free.coverage);
-    say!("intersections {} ({} nodes, {} dropped)", plan.intersections, plan.nodes.len() - 2, plan.dropped.len());
+    say!(
+        "intersections {} ({} evaluated: {} nodes, {} dropped; {} edge checks)",
+        plan.intersections, plan.evaluated_intersections, plan.nodes.len() - 2, plan.dropped.len(), plan.edges_checked
+    );
     say!("path          {} nodes, {:.2} m (smoothed {:.2} m, {:.1} s at {:.2} m/s)", plan.path.len(), plan.path_length_m, reference.length_m, reference.duration_s, scenario.planner.operating_speed_mps);
     say!(
         "time          regions {:.1} ms, formations {:.1} ms, graph {:.1} ms, reference {:.1} ms, total {:.1} ms",

@@ -18,6 +18,7 @@ pub mod reference;
 pub mod regions;
 pub mod scenario;
 pub mod simulation;
+pub mod spatial;
 pub mod sqp;
 /// Random worlds from an integer seed, with a planner-independent path certificate.
 pub mod worlds;

@@ -18,15 +18,16 @@ use crate::geometry::{clip_by_half_plane, HalfPlane, Point2};
 use crate::regions::route::DiscRoute;
 use crate::regions::{FreeRegion, FreeRegions, SeedKind};
 use crate::scenario::Scenario;
+use crate::spatial::{aabb_of, BoxIndex};
 use crate::sqp::{HessianMode, QpSettings, SqpError, SqpSettings, SqpSolver, SqpStatus};
 use formation_pose::FormationPoseProblem;
 use serde::Serialize;
 use std::time::Instant;
 use thiserror::Error;
 
-/// Spacing of the samples along an edge at which the interpolated formation is checked (m
-/// of object travel; at least 8 samples per edge).
-pub const EDGE_SAMPLE_SPACING_M: f64 = 0.05;
+/// Most formations an edge check evaluates before it gives up on proving the edge inside
+/// its region (and rejects it).
+pub const EDGE_MAX_SAMPLES: usize = 512;
 
 /// Object headings tried at every intersection, spread over one symmetry sector.
 pub const HEADINGS_PER_INTERSECTION: usize = 4;
@@ -127,9 +128,10 @@ pub struct DroppedIntersection {
 /// Wall time of each stage (seconds).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
 pub struct PlanTimings {
-    /// Formation pose optimizations (all nodes).
+    /// Formation pose optimizations (the endpoints and every intersection the search
+    /// reached).
     pub formations_s: f64,
-    /// Edge checks and the shortest-path search.
+    /// Everything else: the intersections, edge checks and the search.
     pub graph_s: f64,
 }
 
@@ -148,6 +150,11 @@ pub struct GlobalPlan {
     pub dropped: Vec<DroppedIntersection>,
     /// Number of region pairs that intersect.
     pub intersections: usize,
+    /// How many of them the search optimised formations at (the others it never needed:
+    /// they passed the cheap checks but lie off the search's way).
+    pub evaluated_intersections: usize,
+    /// Edge checks done (one per node pair and shared region the search tried).
+    pub edges_checked: usize,
     /// Radius of the object's circumscribing circle `r_obj` (m), for the reference's
     /// clearance check.
     pub object_radius_m: f64,
@@ -191,6 +198,8 @@ struct Planner<'a> {
     reach: Vec<Vec<Point2>>,
     /// Largest distance between neighbouring grid offsets (m).
     reach_spacing: f64,
+    /// The regions' bounding boxes.
+    index: BoxIndex,
 }
 
 /// Base offsets `r_i + q2 [cos(gamma_i - q3), sin(gamma_i - q3)]` over a `q2 x q3` grid of
@@ -396,9 +405,19 @@ impl Planner<'_> {
             >= 3
     }
 
-    /// Regions that contain every circle of the formation `x` with `d_safe`.
+    /// Regions that contain every circle of the formation `x` with `d_safe`, in increasing
+    /// order (only the regions whose box overlaps the circles' box are tested: see
+    /// [`crate::spatial`]).
     fn member_of(&self, x: &[f64]) -> Vec<usize> {
-        (0..self.regions.len())
+        let l = self.model.layout();
+        let mut centres = vec![[x[l.px()], x[l.py()]]];
+        centres.extend((0..self.model.n_robots()).map(|i| [x[l.x(i)], x[l.y(i)]]));
+        let Some(b) = aabb_of(&centres) else {
+            return Vec::new();
+        };
+        self.index
+            .query(&b)
+            .into_iter()
             .filter(|&k| self.inside(x, &self.regions[k]))
             .collect()
     }
@@ -415,34 +434,88 @@ impl Planner<'_> {
         ok
     }
 
-    /// The grasp-consistent interpolation of an edge stays inside `region` (see module docs).
-    fn edge_stays_inside(
-        &self,
-        a: &[f64],
-        b: &[f64],
-        region: &FreeRegion,
-    ) -> Result<bool, PlanError> {
+    /// Clearance slacks of the formation of the edge `a -> b` at `t` in `[0, 1]`: for every
+    /// circle (object first, then the bases) and face of `faces`, `b_f - a_f . c - r - d`
+    /// (m; `>= -CLEARANCE_TOLERANCE_M` is inside).
+    fn edge_slacks(&self, a: &[f64], b: &[f64], t: f64, faces: &[HalfPlane], out: &mut Vec<f64>) -> Result<(), PlanError> {
         let l = self.model.layout();
         let n = self.model.n_robots();
-        let dist = (b[l.px()] - a[l.px()]).hypot(b[l.py()] - a[l.py()]);
-        let samples = ((dist / EDGE_SAMPLE_SPACING_M).ceil() as usize).max(8);
-        let mut arms = vec![[0.0; 3]; n];
-        // coarse to fine (the samples in bit-reversed order): an edge that leaves the
-        // region is found out after a few samples, not after all those before the exit
-        for k in coarse_to_fine(samples + 1) {
-            let t = k as f64 / samples as f64;
-            let lerp = |c: usize| a[c] + t * (b[c] - a[c]);
-            for (i, arm) in arms.iter_mut().enumerate() {
-                *arm = [lerp(l.q1(i)), lerp(l.q2(i)), lerp(l.q3(i))];
+        let d = self.scenario.planner.d_safe_m;
+        let lerp = |c: usize| a[c] + t * (b[c] - a[c]);
+        let arms: Vec<[f64; 3]> = (0..n).map(|i| [lerp(l.q1(i)), lerp(l.q2(i)), lerp(l.q3(i))]).collect();
+        let x = self.model.formation_from_object_pose([lerp(l.px()), lerp(l.py()), lerp(l.psi())], &arms)?;
+        out.clear();
+        let circles = std::iter::once(([x[l.px()], x[l.py()]], self.model.r_obj()))
+            .chain((0..n).map(|i| ([x[l.x(i)], x[l.y(i)]], self.model.r_base())));
+        for (c, r) in circles {
+            out.extend(faces.iter().map(|f| -f.violation(c) - r - d));
+        }
+        Ok(())
+    }
+
+    /// Whether the grasp-consistent interpolation of the edge `a -> b` (object pose and arm
+    /// joints linear in `t`) keeps every circle inside `region` with `d_safe`, proven, not
+    /// sampled (see the module docs): each circle centre `c_i(t)` has a bounded second
+    /// derivative `|c_i''| <= M_i` ([`Self::curvature_bounds`]), so on an interval
+    /// `[t0, t1]` every face slack `g(t) = b - a . c_i(t) - r` is at least its chord less
+    /// `M_i (t - t0) (t1 - t) / 2`. Intervals are halved (coarse to fine, so an exit is
+    /// found after few samples) until that bound certifies every one, a sample is outside
+    /// (`false`), or [`EDGE_MAX_SAMPLES`] samples did not settle it (`false`: the check
+    /// never accepts an edge it has not proven). A pure translation has `M_i = 0`: its two
+    /// end formations decide it, by convexity of the region.
+    fn edge_stays_inside(&self, a: &[f64], b: &[f64], region: &FreeRegion) -> Result<bool, PlanError> {
+        let faces: Vec<HalfPlane> = region.half_planes().collect();
+        let m_faces = faces.len();
+        let bounds = self.curvature_bounds(a, b);
+        let mut samples = 2usize;
+        let mut g0 = Vec::new();
+        let mut g1 = Vec::new();
+        self.edge_slacks(a, b, 0.0, &faces, &mut g0)?;
+        self.edge_slacks(a, b, 1.0, &faces, &mut g1)?;
+        if g0.iter().chain(&g1).any(|&g| g < -CLEARANCE_TOLERANCE_M) {
+            return Ok(false);
+        }
+        let mut queue = std::collections::VecDeque::from([(0.0, g0, 1.0, g1)]);
+        while let Some((t0, ga, t1, gb)) = queue.pop_front() {
+            let tau = t1 - t0;
+            let certified = ga.iter().zip(&gb).enumerate().all(|(k, (&u, &v))| {
+                chord_lower_bound(u, v, 0.5 * bounds[k / m_faces] * tau * tau) >= -CLEARANCE_TOLERANCE_M
+            });
+            if certified {
+                continue;
             }
-            let x = self
-                .model
-                .formation_from_object_pose([lerp(l.px()), lerp(l.py()), lerp(l.psi())], &arms)?;
-            if !self.inside(&x, region) {
+            if samples >= EDGE_MAX_SAMPLES {
                 return Ok(false);
             }
+            let tm = 0.5 * (t0 + t1);
+            let mut gm = Vec::new();
+            self.edge_slacks(a, b, tm, &faces, &mut gm)?;
+            samples += 1;
+            if gm.iter().any(|&g| g < -CLEARANCE_TOLERANCE_M) {
+                return Ok(false);
+            }
+            queue.push_back((t0, ga, tm, gm.clone()));
+            queue.push_back((tm, gm, t1, gb));
         }
         Ok(true)
+    }
+
+    /// Upper bounds `M_i` on `|c_i''(t)|` (m per unit `t`, squared) along the edge
+    /// `a -> b`, object circle first: its centre moves linearly (`M = 0`); base `i` sits at
+    /// `p + R(psi) g_i + q2 u(psi + gamma_i - q3)` (`u` the unit vector at that angle), so
+    /// with `omega = dpsi - dq3` its second derivative is at most
+    /// `dpsi^2 |g_i| + 2 |dq2| |omega| + max(q2) omega^2`.
+    fn curvature_bounds(&self, a: &[f64], b: &[f64]) -> Vec<f64> {
+        let l = self.model.layout();
+        let dpsi = b[l.psi()] - a[l.psi()];
+        let mut out = vec![0.0];
+        for (i, g) in self.model.config().object.grasps.iter().enumerate() {
+            let dq2 = b[l.q2(i)] - a[l.q2(i)];
+            let omega = dpsi - (b[l.q3(i)] - a[l.q3(i)]);
+            let q2max = a[l.q2(i)].abs().max(b[l.q2(i)].abs());
+            out.push(dpsi * dpsi * g.point[0].hypot(g.point[1]) + 2.0 * dq2.abs() * omega.abs() + q2max * omega * omega);
+        }
+        out
     }
 
     fn node(&self, x: Vec<f64>, regions: Vec<usize>, sqp_iterations: usize) -> PlanNode {
@@ -478,11 +551,7 @@ impl Planner<'_> {
                     .formation_from_object_pose([p[0], p[1], psi], &arms)
             })
             .collect::<Result<_, _>>()?;
-        let holding = |x: &[f64]| -> Vec<usize> {
-            (0..self.regions.len())
-                .filter(|&k| self.inside(x, &self.regions[k]))
-                .collect()
-        };
+        let holding = |x: &[f64]| -> Vec<usize> { self.member_of(x) };
         let mut out = Vec::new();
         let Some(first) = formations.first() else {
             return Ok(out);
@@ -514,7 +583,10 @@ impl Planner<'_> {
 
     fn endpoint(&self, which: &'static str, pose: [f64; 3]) -> Result<PlanNode, PlanError> {
         let mut reasons = Vec::new();
-        let candidates: Vec<usize> = (0..self.regions.len())
+        let candidates: Vec<usize> = self
+            .index
+            .query(&[pose[0], pose[1], pose[0], pose[1]])
+            .into_iter()
             .filter(|&k| {
                 self.regions[k].clearance([pose[0], pose[1]])
                     >= self.model.r_obj() + self.scenario.planner.d_safe_m
@@ -570,6 +642,18 @@ pub fn plan_from(scenario: &Scenario, free: &FreeRegions, x: &[f64]) -> Result<G
 }
 
 fn plan_with_start(scenario: &Scenario, free: &FreeRegions, start: Option<&[f64]>) -> Result<GlobalPlan, PlanError> {
+    plan_in_mode(scenario, free, start, SearchMode::Lazy)
+}
+
+/// [`plan`] with the graph searched in `mode`: [`SearchMode::Lazy`] is what [`plan`] does;
+/// [`SearchMode::Exhaustive`] optimises every intersection and checks every edge first,
+/// and finds a path of the same length (see [`SearchMode`]) at a cost that grows with the
+/// map. For tests and benches.
+pub fn plan_with_mode(scenario: &Scenario, free: &FreeRegions, mode: SearchMode) -> Result<GlobalPlan, PlanError> {
+    plan_in_mode(scenario, free, None, mode)
+}
+
+fn plan_in_mode(scenario: &Scenario, free: &FreeRegions, start: Option<&[f64]>, mode: SearchMode) -> Result<GlobalPlan, PlanError> {
     let started = Instant::now();
     let model = FormationModel::new(&scenario.team)?;
     // At most 12 iterations: feasible polygons converge in under 10 (Gauss-Newton, linear
@@ -596,6 +680,8 @@ fn plan_with_start(scenario: &Scenario, free: &FreeRegions, start: Option<&[f64]
         ..SqpSettings::default()
     };
     let (reach, reach_spacing) = reach_grid(&model, 9, 17);
+    let r = &free.regions;
+    let index = BoxIndex::new(r.iter().map(|g| aabb_of(&g.vertices)).collect(), 0.0);
     let planner = Planner {
         scenario,
         regions: &free.regions,
@@ -603,25 +689,26 @@ fn plan_with_start(scenario: &Scenario, free: &FreeRegions, start: Option<&[f64]
         settings,
         reach,
         reach_spacing,
+        index,
     };
 
     let min_formation_width = minimum_formation_width(&planner.model, scenario.planner.d_safe_m);
+    let endpoints_started = Instant::now();
     let start_node = match start.map(|x| (x, planner.member_of(x))) {
         Some((x, member_of)) if !member_of.is_empty() => planner.node(x.to_vec(), vec![member_of[0]], 0),
         _ => planner.endpoint("start", scenario.task.start)?,
     };
-    let mut nodes = vec![start_node, planner.endpoint("goal", scenario.task.goal)?];
+    let goal_node = planner.endpoint("goal", scenario.task.goal)?;
+    let endpoints_s = endpoints_started.elapsed().as_secs_f64();
     let mut dropped = Vec::new();
     let mut intersections = 0;
-    let r = &free.regions;
-    let mut jobs: Vec<([usize; 2], Vec<HalfPlane>, Point2)> = Vec::new();
+    let mut hubs: Vec<Hub> = Vec::new();
     // The corridor regions serve the second pass only (below): where the first finds a
-    // path they would add intersections and edges for nothing.
-    let first_pass: Vec<usize> = (0..r.len())
-        .filter(|&k| r[k].kind != SeedKind::Corridor)
-        .collect();
-    for (a, &i) in first_pass.iter().enumerate() {
-        for &j in &first_pass[a + 1..] {
+    // path they would add intersections and edges for nothing. Pairs come from the
+    // regions' boxes (the spatial index), not from all pairs.
+    for i in (0..r.len()).filter(|&k| r[k].kind != SeedKind::Corridor) {
+        let Some(bi) = planner.index.aabb(i) else { continue };
+        for j in planner.index.query(&bi).into_iter().filter(|&j| j > i && r[j].kind != SeedKind::Corridor) {
             let poly = intersection_vertices(&r[i], &r[j]);
             if poly.is_empty() {
                 continue;
@@ -663,85 +750,50 @@ fn plan_with_start(scenario: &Scenario, free: &FreeRegions, start: Option<&[f64]
                     .fold((0.0, 0.0), |(a, b), v| (a + v[0], b + v[1]));
                 [sx / k, sy / k]
             };
-            jobs.push(([i, j], faces, centre));
+            let shrunk: Vec<HalfPlane> = faces.iter().map(|f| HalfPlane { normal: f.normal, offset: f.offset - needed }).collect();
+            let big = scenario.world.bounds;
+            let pad = 1.0 + (big[2] - big[0]).max(big[3] - big[1]);
+            let centres = crate::geometry::vertices_of(&shrunk, [big[0] - pad, big[1] - pad, big[2] + pad, big[3] + pad]);
+            let centres = if centres.len() >= 3 { centres } else { poly.clone() };
+            hubs.push(Hub { regions: [i, j], faces, centre, polygon: poly, centres });
         }
     }
-    // The optimizations are independent: spread them over the available cores (scoped
-    // threads, results gathered in job order so the plan is deterministic).
-    let workers = std::thread::available_parallelism()
-        .map(|n| n.get())
-        .unwrap_or(1)
-        .clamp(1, jobs.len().max(1));
-    let mut outcomes: Vec<Option<OptimiseOutcome>> = (0..jobs.len()).map(|_| None).collect();
-    std::thread::scope(|scope| {
-        let planner = &planner;
-        let handles: Vec<_> = (0..workers)
-            .map(|w| {
-                let mine: Vec<(usize, &([usize; 2], Vec<HalfPlane>, Point2))> =
-                    jobs.iter().enumerate().skip(w).step_by(workers).collect();
-                scope.spawn(move || {
-                    mine.into_iter()
-                        .map(|(k, (_, faces, centre))| {
-                            (k, planner.optimise(faces.clone(), *centre, None))
-                        })
-                        .collect::<Vec<_>>()
-                })
-            })
-            .collect();
-        for h in handles {
-            if let Ok(results) = h.join() {
-                for (k, r) in results {
-                    outcomes[k] = Some(r);
-                }
+    // Per region, the hubs whose intersection overlaps it with positive area (the only
+    // ones whose formations can belong to it; see `Graph`).
+    let mut touching: Vec<Vec<usize>> = vec![Vec::new(); r.len()];
+    for (h, hub) in hubs.iter().enumerate() {
+        let poly = &hub.polygon;
+        let Some(b) = aabb_of(poly) else { continue };
+        for k in planner.index.query(&b) {
+            if hubs[h].regions.contains(&k) || !clip_to_region(poly, &r[k]).is_empty() {
+                touching[k].push(h);
             }
         }
-    });
-    for ((pair, _, _), outcome) in jobs.iter().zip(outcomes) {
-        let Some(outcome) = outcome else {
-            dropped.push(DroppedIntersection {
-                regions: *pair,
-                reason: "its optimization thread failed".into(),
-            });
-            continue;
-        };
-        match outcome? {
-            Ok(found) => nodes.extend(
-                found
-                    .into_iter()
-                    .map(|(x, it)| planner.node(x, pair.to_vec(), it)),
-            ),
-            Err(reason) => dropped.push(DroppedIntersection {
-                regions: *pair,
-                reason: format!("no formation fits: {reason}"),
-            }),
-        }
     }
-    let formations_s = started.elapsed().as_secs_f64();
-
-    // Graph: an edge where two nodes share a region and the edge check passes there.
-    let graph_started = Instant::now();
-    for node in &mut nodes {
-        node.member_of.retain(|&k| r[k].kind != SeedKind::Corridor);
-    }
-    let mut adjacency: Vec<Vec<(usize, f64, usize)>> = Vec::new();
-    connect(&planner, &nodes, &mut adjacency, r);
-    let mut search = dijkstra(&adjacency, 0, 1);
-    if search.is_none() && !free.route.points.is_empty() {
+    let mut graph = Graph::new(&planner, hubs, touching, dropped);
+    graph.add(start_node);
+    graph.add(goal_node);
+    let mut search = graph.search(mode, 0, 1)?;
+    if search.path.is_none() && !free.route.points.is_empty() {
         // Second pass: the formation's disc route. Nodes along it at nominal arms and the
         // start heading, one where the route leaves a polygon for the next, every one
         // inside both polygons by the route's construction (see `route_nodes`), joined to
         // each other by translations inside one convex polygon.
-        for node in &mut nodes {
-            node.member_of = planner.member_of(&node.configuration());
+        graph.include_corridors();
+        for node in planner.route_nodes(&free.route)? {
+            graph.add(node);
         }
-        nodes.extend(planner.route_nodes(&free.route)?);
-        connect(&planner, &nodes, &mut adjacency, r);
-        search = dijkstra(&adjacency, 0, 1);
+        search = graph.search(mode, 0, 1)?;
     }
-    let graph_s = graph_started.elapsed().as_secs_f64();
-    let Some((path, path_regions, path_length_m)) = search else {
+    let formations_s = endpoints_s + graph.formations_s;
+    let graph_s = (started.elapsed().as_secs_f64() - formations_s).max(0.0);
+    let Some((path, path_regions, path_length_m)) = search.path else {
+        // the goal's side too, for the reason (what the start's search closed is all it
+        // reaches)
+        let from_start = search.closed;
+        let from_goal = graph.search(mode, 1, 0)?.closed;
         let certificate = no_path_certificate(&free.route, min_formation_width);
-        let mut reason = no_path_reason(free, &nodes, &adjacency, &dropped);
+        let mut reason = no_path_reason(free, &graph.nodes, &from_start, &from_goal, &graph.dropped);
         if let Some(c) = &certificate {
             reason = format!(
                 "every route from the start to the goal passes within {:.3} m of an obstacle or the bounds (near [{:.2}, {:.2}]), and the formation is at least {:.3} m wide in every direction; {reason}",
@@ -750,18 +802,21 @@ fn plan_with_start(scenario: &Scenario, free: &FreeRegions, start: Option<&[f64]
         }
         return Err(PlanError::NoPath {
             reason,
-            dropped,
+            dropped: graph.dropped,
             certificate,
         });
     };
     let object_radius_m = planner.model.r_obj();
+    let evaluated_intersections = graph.hub_done.iter().filter(|&&d| d).count();
     Ok(GlobalPlan {
-        nodes,
+        nodes: graph.nodes,
         path,
         path_regions,
         path_length_m,
-        dropped,
+        dropped: graph.dropped,
         intersections,
+        evaluated_intersections,
+        edges_checked: graph.edges_checked,
         object_radius_m,
         timings: PlanTimings {
             formations_s,
@@ -770,53 +825,496 @@ fn plan_with_start(scenario: &Scenario, free: &FreeRegions, start: Option<&[f64]
     })
 }
 
-/// The indices `0..count` in coarse-to-fine order: both ends, then the points of ever
-/// finer dyadic subdivisions (each index once).
-fn coarse_to_fine(count: usize) -> impl Iterator<Item = usize> {
-    let last = count.saturating_sub(1);
-    let bits = usize::BITS - last.max(1).leading_zeros();
-    let span = 1usize << bits;
-    let ends = if count > 1 { vec![0, last] } else { vec![0] };
-    ends.into_iter()
-        .chain(
-            (1..span)
-                .map(move |k| k.reverse_bits() >> (usize::BITS - bits))
-                .map(move |k| (k * last) / span)
-                .filter(move |&k| k != 0 && k != last),
-        )
-        .scan(vec![false; count], |seen, k| {
-            Some((!std::mem::replace(&mut seen[k], true)).then_some(k))
-        })
-        .flatten()
+/// A lower bound on `|a - p| + |p - b|` over the points `p` of the convex polygon `poly`
+/// (counter-clockwise; m): `|a - b|` where the segment `a b` meets it, else the exact
+/// minimum over its edges (on an edge's line the sum is smallest where the segment from
+/// `a` to `b`, or to `b` mirrored in the line when both are on one side, crosses it; the
+/// sum is convex along the edge, so the clamped point is the edge's minimum), less a
+/// relative 1e-12 for rounding.
+pub fn detour_lower_bound(a: Point2, poly: &[Point2], b: Point2) -> f64 {
+    let direct = (a[0] - b[0]).hypot(a[1] - b[1]);
+    let n = poly.len();
+    if n < 3 {
+        return direct;
+    }
+    let inside = |p: Point2| (0..n).all(|k| crate::geometry::cross(sub(poly[(k + 1) % n], poly[k]), sub(p, poly[k])) >= 0.0);
+    if inside(a) || inside(b) {
+        return direct;
+    }
+    let mut best = f64::INFINITY;
+    for k in 0..n {
+        let (p0, p1) = (poly[k], poly[(k + 1) % n]);
+        let e = sub(p1, p0);
+        let len2 = e[0] * e[0] + e[1] * e[1];
+        if len2 <= 0.0 {
+            continue;
+        }
+        let len = len2.sqrt();
+        let nrm = [-e[1] / len, e[0] / len];
+        let (da, db) = (dot(sub(a, p0), nrm), dot(sub(b, p0), nrm));
+        // b mirrored into the other side of the line when a and b are on the same side
+        let bm = if da * db > 0.0 { [b[0] - 2.0 * db * nrm[0], b[1] - 2.0 * db * nrm[1]] } else { b };
+        let dbm = dot(sub(bm, p0), nrm);
+        let s = if (da - dbm).abs() > 1e-15 {
+            // the point of the segment a-bm on the line, as a parameter along the edge
+            let t = da / (da - dbm);
+            let q = [a[0] + t * (bm[0] - a[0]), a[1] + t * (bm[1] - a[1])];
+            (dot(sub(q, p0), e) / len2).clamp(0.0, 1.0)
+        } else {
+            // both on the line: the triangle inequality's bound is all we claim
+            return direct;
+        };
+        let p = [p0[0] + s * e[0], p0[1] + s * e[1]];
+        let sum = (a[0] - p[0]).hypot(a[1] - p[1]) + (p[0] - b[0]).hypot(p[1] - b[1]);
+        best = best.min(sum);
+    }
+    (best.max(direct)) * (1.0 - 1e-12)
 }
 
-/// Adds to `adjacency` every edge of a node not yet in it: an edge where two nodes share a
-/// region and the edge check passes there (nodes already in `adjacency` keep theirs).
-fn connect(
-    planner: &Planner<'_>,
-    nodes: &[PlanNode],
-    adjacency: &mut Vec<Vec<(usize, f64, usize)>>,
-    r: &[FreeRegion],
-) {
-    let old = adjacency.len();
-    let m = nodes.len();
-    adjacency.resize(m, Vec::new());
-    let configs: Vec<Vec<f64>> = nodes.iter().map(PlanNode::configuration).collect();
-    for v in old..m {
-        for u in 0..v {
-            let shared = nodes[u].member_of.iter().copied().find(|k| {
-                nodes[v].member_of.contains(k)
-                    && planner
-                        .edge_stays_inside(&configs[u], &configs[v], &r[*k])
-                        .unwrap_or(false)
+fn sub(a: Point2, b: Point2) -> Point2 {
+    [a[0] - b[0], a[1] - b[1]]
+}
+
+fn dot(a: Point2, b: Point2) -> f64 {
+    a[0] * b[0] + a[1] * b[1]
+}
+
+/// The part of `poly` inside `region` (empty when it has no positive area).
+fn clip_to_region(poly: &[Point2], region: &FreeRegion) -> Vec<Point2> {
+    let mut out = poly.to_vec();
+    for h in region.half_planes() {
+        out = clip_by_half_plane(&out, &h);
+        if out.len() < 3 {
+            return Vec::new();
+        }
+    }
+    if crate::geometry::polygon::signed_area(&out) <= 1e-9 {
+        return Vec::new();
+    }
+    out
+}
+
+/// How the graph is searched: lazily (the planner's way) or with every intersection
+/// optimised and every edge checked first (the reference it is tested against).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SearchMode {
+    /// A* from the start with the straight-line distance to the goal as heuristic; an
+    /// intersection's formations are optimised when the search first reaches a region it
+    /// overlaps, an edge is checked when the search takes it (lazy edge validation).
+    Lazy,
+    /// Every intersection optimised, every edge between two nodes sharing a region checked,
+    /// then Dijkstra: the same node set and edges, in full.
+    Exhaustive,
+}
+
+/// An intersection of two regions that passed the cheap checks, with its optimization data.
+struct Hub {
+    regions: [usize; 2],
+    faces: Vec<HalfPlane>,
+    centre: Point2,
+    /// The intersection polygon (counter-clockwise).
+    polygon: Vec<Point2>,
+    /// Where a node's object centre can be: the polygon shrunk by `r_obj + d_safe` (the
+    /// object circle is inside it with `d_safe`), or the polygon itself where the shrunk
+    /// one is degenerate.
+    centres: Vec<Point2>,
+}
+
+/// One entry of the A* open list: node `v` reached from `u` at cost `g`, priority `f`;
+/// or, with `hub` set, an intersection not optimised yet whose nodes cannot have a
+/// priority below `f` (then `v` and `u` are unused).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Open {
+    f: f64,
+    g: f64,
+    v: usize,
+    u: usize,
+    hub: Option<usize>,
+}
+
+impl Eq for Open {}
+
+impl PartialOrd for Open {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for Open {
+    // reversed: BinaryHeap is a max-heap, the smallest f comes first; among equal f the
+    // largest g (the entry furthest along, so ties follow one path), then v, u, hub
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        other
+            .f
+            .total_cmp(&self.f)
+            .then(self.g.total_cmp(&other.g))
+            .then(other.v.cmp(&self.v))
+            .then(other.u.cmp(&self.u))
+            .then(other.hub.cmp(&self.hub))
+    }
+}
+
+/// A search's result: the path `(nodes, region of each edge, length)` if one was found, and
+/// the nodes it closed (everything reachable from its start when there is no path).
+struct SearchOutcome {
+    path: Option<(Vec<usize>, Vec<usize>, f64)>,
+    closed: Vec<usize>,
+}
+
+/// The graph, built as far as a search needs it. Nodes are formations; two nodes are
+/// joined where they share a region and the edge check passes there.
+///
+/// **Why the lazy search finds the exhaustive graph's shortest path.** A node of the
+/// intersection `P_i ∩ P_j` has its object circle (radius `r_obj + d_safe > 0`) inside
+/// both, so it can belong to a region `P_k` only if `P_i ∩ P_j ∩ P_k` has positive area:
+/// those are the intersections listed in `touching[k]`. When the search expands a node it
+/// first optimises every intersection touching any region the node belongs to, so every
+/// node the exhaustive graph joins to it exists by then. Edge lengths are the object
+/// centres' distance, so the straight-line distance to the goal is a consistent
+/// heuristic, and checking an edge only when its entry leaves the open list (an edge is
+/// either of its length or absent) keeps A* exact: the first time a node is closed, it is
+/// at its shortest distance in the exhaustive graph.
+struct Graph<'p, 'a> {
+    planner: &'p Planner<'a>,
+    hubs: Vec<Hub>,
+    /// Per region, the hubs whose intersection overlaps it with positive area.
+    touching: Vec<Vec<usize>>,
+    hub_done: Vec<bool>,
+    nodes: Vec<PlanNode>,
+    configs: Vec<Vec<f64>>,
+    /// Per region, the nodes that belong to it.
+    by_region: Vec<Vec<usize>>,
+    /// Whether corridor regions count as regions of a node (the second pass).
+    corridors: bool,
+    dropped: Vec<DroppedIntersection>,
+    formations_s: f64,
+    edges_checked: usize,
+    /// Every edge the searches accepted: `(u, v, region)`.
+    accepted: Vec<(usize, usize, usize)>,
+}
+
+impl<'p, 'a> Graph<'p, 'a> {
+    fn new(planner: &'p Planner<'a>, hubs: Vec<Hub>, touching: Vec<Vec<usize>>, dropped: Vec<DroppedIntersection>) -> Self {
+        let r = planner.regions.len();
+        Graph {
+            planner,
+            hub_done: vec![false; hubs.len()],
+            hubs,
+            touching,
+            nodes: Vec::new(),
+            configs: Vec::new(),
+            by_region: vec![Vec::new(); r],
+            corridors: false,
+            dropped,
+            formations_s: 0.0,
+            edges_checked: 0,
+            accepted: Vec::new(),
+        }
+    }
+
+    fn keep_region(&self, k: usize) -> bool {
+        self.corridors || self.planner.regions[k].kind != SeedKind::Corridor
+    }
+
+    /// Adds a node (its `member_of` filtered to the pass's regions).
+    fn add(&mut self, mut node: PlanNode) -> usize {
+        let id = self.nodes.len();
+        let keep: Vec<usize> = node.member_of.iter().copied().filter(|&k| self.keep_region(k)).collect();
+        node.member_of = keep;
+        for &k in &node.member_of {
+            self.by_region[k].push(id);
+        }
+        self.configs.push(node.configuration());
+        self.nodes.push(node);
+        id
+    }
+
+    /// The second pass: corridor regions count, every node's regions recomputed.
+    fn include_corridors(&mut self) {
+        self.corridors = true;
+        self.by_region.iter_mut().for_each(Vec::clear);
+        for id in 0..self.nodes.len() {
+            let member_of = self.planner.member_of(&self.configs[id]);
+            for &k in &member_of {
+                self.by_region[k].push(id);
+            }
+            self.nodes[id].member_of = member_of;
+        }
+    }
+
+    /// Optimises the formations of the given hubs (in parallel over the cores, results
+    /// taken in hub order so the plan is deterministic) and adds their nodes.
+    fn optimise_hubs(&mut self, hubs: Vec<usize>) -> Result<(), PlanError> {
+        if hubs.is_empty() {
+            return Ok(());
+        }
+        let started = Instant::now();
+        let workers = std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+            .clamp(1, hubs.len());
+        let planner = self.planner;
+        let all = &self.hubs;
+        let mut outcomes: Vec<Option<OptimiseOutcome>> = (0..hubs.len()).map(|_| None).collect();
+        if workers == 1 {
+            for (slot, &h) in outcomes.iter_mut().zip(&hubs) {
+                *slot = Some(planner.optimise(all[h].faces.clone(), all[h].centre, None));
+            }
+        } else {
+            std::thread::scope(|scope| {
+                let handles: Vec<_> = (0..workers)
+                    .map(|w| {
+                        let mine: Vec<(usize, usize)> = hubs.iter().copied().enumerate().skip(w).step_by(workers).collect();
+                        scope.spawn(move || {
+                            mine.into_iter()
+                                .map(|(k, h)| (k, planner.optimise(all[h].faces.clone(), all[h].centre, None)))
+                                .collect::<Vec<_>>()
+                        })
+                    })
+                    .collect();
+                for handle in handles {
+                    if let Ok(results) = handle.join() {
+                        for (k, r) in results {
+                            outcomes[k] = Some(r);
+                        }
+                    }
+                }
             });
-            if let Some(k) = shared {
-                let w = (nodes[u].object[0] - nodes[v].object[0])
-                    .hypot(nodes[u].object[1] - nodes[v].object[1]);
-                adjacency[u].push((v, w, k));
-                adjacency[v].push((u, w, k));
+        }
+        for (&h, outcome) in hubs.iter().zip(outcomes) {
+            self.hub_done[h] = true;
+            let pair = self.hubs[h].regions;
+            match outcome {
+                None => self.dropped.push(DroppedIntersection { regions: pair, reason: "its optimization thread failed".into() }),
+                Some(outcome) => match outcome? {
+                    Ok(found) => {
+                        for (x, it) in found {
+                            let node = planner.node(x, pair.to_vec(), it);
+                            self.add(node);
+                        }
+                    }
+                    Err(reason) => self.dropped.push(DroppedIntersection { regions: pair, reason: format!("no formation fits: {reason}") }),
+                },
             }
         }
+        self.formations_s += started.elapsed().as_secs_f64();
+        Ok(())
+    }
+
+    fn distance(&self, u: usize, v: usize) -> f64 {
+        let (a, b) = (&self.nodes[u].object, &self.nodes[v].object);
+        (a[0] - b[0]).hypot(a[1] - b[1])
+    }
+
+    /// The region the edge `u -> v` runs in: the first region of `u` (in its `member_of`
+    /// order) that `v` also belongs to and in which the edge check passes.
+    fn check_edge(&mut self, u: usize, v: usize) -> Result<Option<usize>, PlanError> {
+        let shared: Vec<usize> = self.nodes[u].member_of.iter().copied().filter(|k| self.nodes[v].member_of.contains(k)).collect();
+        for k in shared {
+            self.edges_checked += 1;
+            if self.planner.edge_stays_inside(&self.configs[u], &self.configs[v], &self.planner.regions[k])? {
+                return Ok(Some(k));
+            }
+        }
+        Ok(None)
+    }
+
+    /// The nodes known so far that share a region with `u` (each once, in increasing
+    /// order).
+    fn neighbours(&mut self, u: usize) -> Result<Vec<usize>, PlanError> {
+        let regions = self.nodes[u].member_of.clone();
+        let mut out: Vec<usize> = regions.iter().flat_map(|&k| self.by_region[k].iter().copied()).filter(|&v| v != u).collect();
+        out.sort_unstable();
+        out.dedup();
+        Ok(out)
+    }
+
+    /// Lazy A* from `from` to `to` (see [`Graph`]). Expanding a node pushes its known
+    /// neighbours and, for every intersection touching one of its regions that is not
+    /// optimised yet, a placeholder whose priority is a lower bound on that of any of its
+    /// nodes through this node (`g` plus the shortest way from the node's object centre
+    /// through the intersection polygon to the goal, [`detour_lower_bound`]). An
+    /// intersection is optimised when its placeholder leaves the open list (with the other
+    /// placeholders right behind it, up to one per core, optimised in parallel), and its
+    /// new nodes are pushed from every closed node they share a region with. Every node's
+    /// entry is thus in the open list before any entry of higher priority leaves it, which
+    /// is all A*'s exactness needs.
+    fn astar(&mut self, from: usize, to: usize) -> Result<SearchOutcome, PlanError> {
+        let goal = self.nodes[to].object;
+        let goal_xy = [goal[0], goal[1]];
+        let h = |node: &PlanNode| (node.object[0] - goal[0]).hypot(node.object[1] - goal[1]);
+        let workers = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1).max(1);
+        let mut closed: Vec<Option<(usize, usize, f64)>> = Vec::new();
+        let mut order = Vec::new();
+        let mut open = std::collections::BinaryHeap::new();
+        open.push(Open { f: h(&self.nodes[from]), g: 0.0, v: from, u: usize::MAX, hub: None });
+        while let Some(entry) = open.pop() {
+            if let Some(first) = entry.hub {
+                if self.hub_done[first] {
+                    continue;
+                }
+                let mut batch = vec![first];
+                while batch.len() < workers {
+                    match open.peek() {
+                        Some(Open { hub: Some(next), .. }) => {
+                            let next = *next;
+                            open.pop();
+                            if !self.hub_done[next] && !batch.contains(&next) {
+                                batch.push(next);
+                            }
+                        }
+                        _ => break,
+                    }
+                }
+                let before = self.nodes.len();
+                self.optimise_hubs(batch)?;
+                closed.resize(self.nodes.len(), None);
+                for w in before..self.nodes.len() {
+                    let mut parents: Vec<usize> = self.nodes[w]
+                        .member_of
+                        .iter()
+                        .flat_map(|&k| self.by_region[k].iter().copied())
+                        .filter(|&c| closed[c].is_some())
+                        .collect();
+                    parents.sort_unstable();
+                    parents.dedup();
+                    for c in parents {
+                        let gw = closed[c].map_or(f64::INFINITY, |x| x.2) + self.distance(c, w);
+                        open.push(Open { f: gw + h(&self.nodes[w]), g: gw, v: w, u: c, hub: None });
+                    }
+                }
+                continue;
+            }
+            let Open { g, v, u, .. } = entry;
+            if closed.len() < self.nodes.len() {
+                closed.resize(self.nodes.len(), None);
+            }
+            if closed[v].is_some() {
+                continue;
+            }
+            let region = if u == usize::MAX {
+                usize::MAX
+            } else {
+                match self.check_edge(u, v)? {
+                    Some(k) => {
+                        self.accepted.push((u, v, k));
+                        k
+                    }
+                    None => continue,
+                }
+            };
+            closed[v] = Some((u, region, g));
+            order.push(v);
+            if v == to {
+                return Ok(SearchOutcome { path: Some(walk_back(&closed, to)), closed: order });
+            }
+            let at = [self.nodes[v].object[0], self.nodes[v].object[1]];
+            let mut pending: Vec<usize> = self.nodes[v]
+                .member_of
+                .iter()
+                .flat_map(|&k| self.touching[k].iter().copied())
+                .filter(|&hb| !self.hub_done[hb])
+                .collect();
+            pending.sort_unstable();
+            pending.dedup();
+            for hb in pending {
+                let f = g + detour_lower_bound(at, &self.hubs[hb].centres, goal_xy);
+                open.push(Open { f, g, v, u: v, hub: Some(hb) });
+            }
+            for w in self.neighbours(v)? {
+                if closed.get(w).is_some_and(|c| c.is_some()) {
+                    continue;
+                }
+                let gw = g + self.distance(v, w);
+                open.push(Open { f: gw + h(&self.nodes[w]), g: gw, v: w, u: v, hub: None });
+            }
+        }
+        Ok(SearchOutcome { path: None, closed: order })
+    }
+
+    /// Every hub optimised, every edge checked, then Dijkstra from `from` to `to`.
+    fn exhaustive(&mut self, from: usize, to: usize) -> Result<SearchOutcome, PlanError> {
+        let todo: Vec<usize> = (0..self.hubs.len()).filter(|&h| !self.hub_done[h]).collect();
+        self.optimise_hubs(todo)?;
+        let m = self.nodes.len();
+        let mut adjacency: Vec<Vec<(usize, f64, usize)>> = vec![Vec::new(); m];
+        for u in 0..m {
+            for v in self.neighbours(u)?.into_iter().filter(|&v| v > u) {
+                if let Some(k) = self.check_edge(u, v)? {
+                    let w = self.distance(u, v);
+                    adjacency[u].push((v, w, k));
+                    adjacency[v].push((u, w, k));
+                    self.accepted.push((u, v, k));
+                }
+            }
+        }
+        let mut closed: Vec<Option<(usize, usize, f64)>> = vec![None; m];
+        let mut order = Vec::new();
+        let mut open = std::collections::BinaryHeap::new();
+        open.push(Open { f: 0.0, g: 0.0, v: from, u: usize::MAX, hub: None });
+        while let Some(Open { g, v, u, .. }) = open.pop() {
+            if closed[v].is_some() {
+                continue;
+            }
+            let region = if u == usize::MAX {
+                usize::MAX
+            } else {
+                adjacency[u].iter().find(|e| e.0 == v).map_or(usize::MAX, |e| e.2)
+            };
+            closed[v] = Some((u, region, g));
+            order.push(v);
+            if v == to {
+                return Ok(SearchOutcome { path: Some(walk_back(&closed, to)), closed: order });
+            }
+            for &(w, len, _) in &adjacency[v] {
+                if closed[w].is_none() {
+                    open.push(Open { f: g + len, g: g + len, v: w, u: v, hub: None });
+                }
+            }
+        }
+        Ok(SearchOutcome { path: None, closed: order })
+    }
+
+    fn search(&mut self, mode: SearchMode, from: usize, to: usize) -> Result<SearchOutcome, PlanError> {
+        match mode {
+            SearchMode::Lazy => self.astar(from, to),
+            SearchMode::Exhaustive => self.exhaustive(from, to),
+        }
+    }
+}
+
+/// The path to `to` from the search's parents: `(nodes, region of each edge, length)`.
+fn walk_back(closed: &[Option<(usize, usize, f64)>], to: usize) -> (Vec<usize>, Vec<usize>, f64) {
+    let mut path = vec![to];
+    let mut regions = Vec::new();
+    let mut cur = to;
+    while let Some(Some((p, k, _))) = closed.get(cur) {
+        if *p == usize::MAX {
+            break;
+        }
+        path.push(*p);
+        regions.push(*k);
+        cur = *p;
+    }
+    path.reverse();
+    regions.reverse();
+    let length = closed.get(to).copied().flatten().map_or(0.0, |c| c.2);
+    (path, regions, length)
+}
+
+/// The smallest value on `s in [0, 1]` of `u + s (v - u) - k s (1 - s)` (`k >= 0`): the
+/// lower bound of a function with end values `u`, `v` whose second derivative is at most
+/// `2 k` in magnitude over the interval.
+fn chord_lower_bound(u: f64, v: f64, k: f64) -> f64 {
+    let ends = u.min(v);
+    if k <= 0.0 {
+        return ends;
+    }
+    let s = (k - (v - u)) / (2.0 * k);
+    if (0.0..=1.0).contains(&s) {
+        ends.min(u + s * (v - u) - k * s * (1.0 - s))
+    } else {
+        ends
     }
 }
 
@@ -938,72 +1436,34 @@ pub fn chebyshev_centre(poly: &[Point2]) -> (Point2, f64) {
     best
 }
 
-/// Shortest path by Dijkstra: `(nodes, region of each edge, length)`.
-fn dijkstra(
-    adjacency: &[Vec<(usize, f64, usize)>],
-    from: usize,
-    to: usize,
-) -> Option<(Vec<usize>, Vec<usize>, f64)> {
-    let m = adjacency.len();
-    let mut dist = vec![f64::INFINITY; m];
-    let mut prev: Vec<Option<(usize, usize)>> = vec![None; m];
-    let mut done = vec![false; m];
-    dist[from] = 0.0;
-    loop {
-        let u = (0..m)
-            .filter(|&u| !done[u] && dist[u].is_finite())
-            .min_by(|&a, &b| dist[a].total_cmp(&dist[b]))?;
-        if u == to {
-            break;
-        }
-        done[u] = true;
-        for &(v, w, k) in &adjacency[u] {
-            if dist[u] + w < dist[v] {
-                dist[v] = dist[u] + w;
-                prev[v] = Some((u, k));
-            }
-        }
-    }
-    let mut path = vec![to];
-    let mut regions = Vec::new();
-    let mut cur = to;
-    while let Some((p, k)) = prev[cur] {
-        path.push(p);
-        regions.push(k);
-        cur = p;
-    }
-    path.reverse();
-    regions.reverse();
-    Some((path, regions, dist[to]))
-}
-
 /// Names the narrow gaps (targeted regions) that got no node and would join the part of
 /// the graph reachable from the start to the part that reaches the goal: the doorway no
 /// formation fits through. Falls back to every node-less gap, then to a generic reason.
 fn no_path_reason(
     free: &FreeRegions,
     nodes: &[PlanNode],
-    adjacency: &[Vec<(usize, f64, usize)>],
+    reached_from_start: &[usize],
+    reached_from_goal: &[usize],
     dropped: &[DroppedIntersection],
 ) -> String {
-    let component = |from: usize| {
-        let mut seen = vec![false; nodes.len()];
-        let mut stack = vec![from];
-        while let Some(u) = stack.pop() {
-            if std::mem::replace(&mut seen[u], true) {
-                continue;
-            }
-            stack.extend(adjacency[u].iter().map(|e| e.0).filter(|&v| !seen[v]));
-        }
-        let mut regions: Vec<usize> = (0..nodes.len())
-            .filter(|&u| seen[u])
-            .flat_map(|u| nodes[u].member_of.iter().copied())
+    let component = |reached: &[usize]| {
+        let mut regions: Vec<usize> = reached
+            .iter()
+            .flat_map(|&u| nodes[u].member_of.iter().copied())
             .collect();
         regions.sort_unstable();
         regions.dedup();
         regions
     };
-    let (from_start, to_goal) = (component(0), component(1));
+    let (from_start, to_goal) = (component(reached_from_start), component(reached_from_goal));
+    let mut with_node = vec![false; free.regions.len()];
+    for n in nodes.iter().skip(2) {
+        for &k in &n.regions {
+            if let Some(w) = with_node.get_mut(k) {
+                *w = true;
+            }
+        }
+    }
     let touches = |k: usize, set: &[usize]| {
         set.iter().any(|&r| {
             r == k || !intersection_vertices(&free.regions[k], &free.regions[r]).is_empty()
@@ -1014,7 +1474,7 @@ fn no_path_reason(
     for seed in &free.targeted_seeds {
         let Some(k) = seed.region else { continue };
         if free.regions[k].kind != SeedKind::Targeted
-            || nodes.iter().skip(2).any(|n| n.regions.contains(&k))
+            || with_node[k]
         {
             continue;
         }
@@ -1045,27 +1505,23 @@ fn no_path_reason(
 
 #[cfg(test)]
 mod tests {
-    use super::coarse_to_fine;
+    use super::chord_lower_bound;
 
     #[test]
-    fn coarse_to_fine_visits_every_sample_once_ends_first() {
-        for count in [1, 2, 3, 9, 17, 64, 65, 200] {
-            let order: Vec<usize> = coarse_to_fine(count).collect();
-            let mut sorted = order.clone();
-            sorted.sort_unstable();
-            assert_eq!(
-                sorted,
-                (0..count).collect::<Vec<_>>(),
-                "count {count}: {order:?}"
-            );
-            if count > 2 {
-                assert_eq!(&order[..2], &[0, count - 1]);
-                // the third sample is the middle one
-                assert!(
-                    (order[2] as f64 - (count - 1) as f64 / 2.0).abs() <= 1.0,
-                    "count {count}: {order:?}"
-                );
+    fn chord_lower_bound_bounds_every_function_of_bounded_curvature() {
+        // g(s) = u + s (v - u) - k s (1 - s) itself attains the bound, and parabolas of
+        // smaller curvature stay above it
+        for (u, v, k) in [(0.0, 1.0, 0.2), (0.0, 0.0, 1.0), (1.0, -0.5, 3.0), (0.3, 0.3, 0.0), (0.0, 0.1, 10.0)] {
+            let bound = chord_lower_bound(u, v, k);
+            for c in [0.0, 0.5 * k, k] {
+                for j in 0..=1000 {
+                    let s = j as f64 / 1000.0;
+                    let g = u + s * (v - u) - c * s * (1.0 - s);
+                    assert!(g >= bound - 1e-12, "u {u} v {v} k {k} c {c} s {s}: {g} < {bound}");
+                }
             }
+            let attained = (0..=10000).map(|j| j as f64 / 1e4).map(|s| u + s * (v - u) - k * s * (1.0 - s)).fold(f64::INFINITY, f64::min);
+            assert!((attained - bound).abs() < 1e-6, "u {u} v {v} k {k}: {attained} vs {bound}");
         }
     }
 }

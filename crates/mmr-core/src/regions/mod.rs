@@ -155,6 +155,12 @@ pub struct FreeRegions {
     pub coverage: f64,
     /// How many random seeds were drawn.
     pub random_seeds_drawn: usize,
+    /// Whether the regions grown from the start and the goal are joined through the region
+    /// graph (regions linked where they overlap with positive area) before the corridor
+    /// step. Random seeds are drawn past `coverage_target` until they are, up to
+    /// `max_random_seeds` plus [`CONNECTING_SEEDS`] (drawing further sample points where
+    /// every one is covered); `false` where that budget ran out.
+    pub start_goal_joined: bool,
     /// The formation's disc route from the start to the goal object centre, and the
     /// bounds on the widest route's clearance (the global planner's no-path certificate).
     pub route: route::DiscRoute,
@@ -168,6 +174,52 @@ impl FreeRegions {
         (0..self.regions.len())
             .filter(|&i| self.regions[i].contains(p, tolerance))
             .collect()
+    }
+}
+
+/// Random seeds that may be drawn beyond `max_random_seeds` while the start's and the
+/// goal's regions are not yet joined.
+pub const CONNECTING_SEEDS: usize = 400;
+
+/// How many times the sample points may be extended (by another `coverage_samples` points
+/// of the same low-discrepancy sequence) while every sample is covered but the start's and
+/// the goal's regions are not joined.
+pub const CONNECTING_BATCHES: usize = 4;
+
+/// Connected components of the region graph (union-find), regions added one at a time;
+/// candidate overlaps come from the regions' boxes.
+#[derive(Debug, Default)]
+struct RegionComponents {
+    parent: Vec<usize>,
+    boxes: Vec<Option<crate::spatial::Aabb>>,
+}
+
+impl RegionComponents {
+    fn find(&mut self, mut k: usize) -> usize {
+        while self.parent[k] != k {
+            self.parent[k] = self.parent[self.parent[k]];
+            k = self.parent[k];
+        }
+        k
+    }
+
+    /// Adds region `k` (all before it added already) and joins it to those it overlaps.
+    fn add(&mut self, regions: &[FreeRegion], k: usize) {
+        self.parent.push(k);
+        let b = crate::spatial::aabb_of(&regions[k].vertices);
+        self.boxes.push(b);
+        let Some(b) = b else { return };
+        for j in 0..k {
+            let overlaps = self.boxes[j].is_some_and(|bj| crate::spatial::aabb_overlap(&b, &bj));
+            if overlaps && self.find(j) != self.find(k) && !crate::global_plan::intersection_vertices(&regions[j], &regions[k]).is_empty() {
+                let (rj, rk) = (self.find(j), self.find(k));
+                self.parent[rj] = rk;
+            }
+        }
+    }
+
+    fn joined(&mut self, a: usize, b: usize) -> bool {
+        self.find(a) == self.find(b)
     }
 }
 
@@ -279,7 +331,7 @@ pub fn decompose(scenario: &Scenario) -> Result<FreeRegions, RegionError> {
     }
 
     // Coverage bookkeeping on free sample points.
-    let samples: Vec<Point2> = halton_points(settings.coverage_samples, bounds)
+    let mut samples: Vec<Point2> = halton_points(settings.coverage_samples, bounds)
         .into_iter()
         .filter(|&p| in_obstacle(p).is_none())
         .collect();
@@ -288,14 +340,46 @@ pub fn decompose(scenario: &Scenario) -> Result<FreeRegions, RegionError> {
         .map(|&p| regions.iter().any(|r| r.contains(p, 0.0)))
         .collect();
     let mut covered_count = covered.iter().filter(|&&c| c).count();
-    let total = samples.len().max(1);
+    let original = samples.len();
+    let total = original.max(1);
     let mut drawn = 0;
-    while (covered_count as f64) / (total as f64) < settings.coverage_target
-        && drawn < settings.max_random_seeds
-    {
-        let uncovered: Vec<usize> = (0..samples.len()).filter(|&i| !covered[i]).collect();
-        if uncovered.is_empty() {
+    // The region graph's components (regions joined where they overlap with positive
+    // area), kept as regions are added: coverage goes on past the target until the start's
+    // and the goal's regions are in one component.
+    let start_region = regions.len() - 2;
+    let goal_region = regions.len() - 1;
+    let mut components = RegionComponents::default();
+    for k in 0..regions.len() {
+        components.add(&regions, k);
+    }
+    let mut batch = 1;
+    loop {
+        let joined = components.joined(start_region, goal_region);
+        let below_target = (covered_count as f64) / (total as f64) < settings.coverage_target;
+        let budget = if joined { settings.max_random_seeds } else { settings.max_random_seeds + CONNECTING_SEEDS };
+        if (joined && !below_target) || drawn >= budget {
             break;
+        }
+        let mut uncovered: Vec<usize> = (0..samples.len()).filter(|&i| !covered[i]).collect();
+        if uncovered.is_empty() {
+            if joined || batch >= CONNECTING_BATCHES {
+                break;
+            }
+            // every sample point is covered but the regions are not joined: the gap lies
+            // between the samples, so draw the next points of the same sequence
+            let more: Vec<Point2> = halton_points((batch + 1) * settings.coverage_samples, bounds)
+                .into_iter()
+                .skip(batch * settings.coverage_samples)
+                .filter(|&p| in_obstacle(p).is_none() && !regions.iter().any(|r| r.contains(p, 0.0)))
+                .collect();
+            batch += 1;
+            let first = samples.len();
+            samples.extend(more);
+            covered.resize(samples.len(), false);
+            uncovered = (first..samples.len()).collect();
+            if uncovered.is_empty() {
+                continue;
+            }
         }
         drawn += 1;
         let seed = samples[uncovered[rng.random_range(0..uncovered.len())]];
@@ -310,17 +394,22 @@ pub fn decompose(scenario: &Scenario) -> Result<FreeRegions, RegionError> {
         for &i in &uncovered {
             if region.contains(samples[i], 0.0) {
                 covered[i] = true;
-                covered_count += 1;
+                if i < original {
+                    covered_count += 1;
+                }
             }
         }
         regions.push(region);
+        components.add(&regions, regions.len() - 1);
     }
+    let start_goal_joined = components.joined(start_region, goal_region);
     let route = corridor(scenario, &obstacle_vertices, &mut regions, &mut workspace)?;
     Ok(FreeRegions {
         regions,
         targeted_seeds,
         coverage: covered_count as f64 / total as f64,
         random_seeds_drawn: drawn,
+        start_goal_joined,
         route,
         elapsed_s: started.elapsed().as_secs_f64(),
     })
