@@ -16,8 +16,20 @@ pub type Aabb = [f64; 4];
 /// The bounding box of a point set (`None` when it is empty or has a non-finite value).
 pub fn aabb_of(points: &[Point2]) -> Option<Aabb> {
     let b = points.iter().fold(
-        [f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY],
-        |b, p| [b[0].min(p[0]), b[1].min(p[1]), b[2].max(p[0]), b[3].max(p[1])],
+        [
+            f64::INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NEG_INFINITY,
+        ],
+        |b, p| {
+            [
+                b[0].min(p[0]),
+                b[1].min(p[1]),
+                b[2].max(p[0]),
+                b[3].max(p[1]),
+            ]
+        },
     );
     (b.iter().all(|v| v.is_finite()) && b[0] <= b[2] && b[1] <= b[3]).then_some(b)
 }
@@ -62,9 +74,21 @@ impl BoxIndex {
     pub fn new(boxes: Vec<Option<Aabb>>, min_cell_m: f64) -> Self {
         let valid: Vec<&Aabb> = boxes.iter().flatten().collect();
         let Some(all) = valid.iter().copied().copied().reduce(|a, b| {
-            [a[0].min(b[0]), a[1].min(b[1]), a[2].max(b[2]), a[3].max(b[3])]
+            [
+                a[0].min(b[0]),
+                a[1].min(b[1]),
+                a[2].max(b[2]),
+                a[3].max(b[3]),
+            ]
         }) else {
-            return BoxIndex { origin: [0.0, 0.0], cell_m: 1.0, nx: 1, ny: 1, cells: vec![Vec::new()], boxes };
+            return BoxIndex {
+                origin: [0.0, 0.0],
+                cell_m: 1.0,
+                nx: 1,
+                ny: 1,
+                cells: vec![Vec::new()],
+                boxes,
+            };
         };
         let mean = valid
             .iter()
@@ -78,7 +102,14 @@ impl BoxIndex {
             .max(1e-9);
         let nx = (((all[2] - all[0]) / cell_m).floor() as usize + 1).min(MAX_CELLS_PER_SIDE);
         let ny = (((all[3] - all[1]) / cell_m).floor() as usize + 1).min(MAX_CELLS_PER_SIDE);
-        let mut index = BoxIndex { origin: [all[0], all[1]], cell_m, nx, ny, cells: vec![Vec::new(); nx * ny], boxes: Vec::new() };
+        let mut index = BoxIndex {
+            origin: [all[0], all[1]],
+            cell_m,
+            nx,
+            ny,
+            cells: vec![Vec::new(); nx * ny],
+            boxes: Vec::new(),
+        };
         for (k, b) in boxes.iter().enumerate() {
             if let Some(b) = b {
                 let (i0, j0, i1, j1) = index.cell_range(b);
@@ -129,9 +160,12 @@ impl BoxIndex {
         let mut out = Vec::new();
         for j in j0..=j1 {
             for i in i0..=i1 {
-                out.extend(self.cells[j * self.nx + i].iter().copied().filter(|&k| {
-                    self.boxes[k].is_some_and(|kb| aabb_overlap(&kb, b))
-                }));
+                out.extend(
+                    self.cells[j * self.nx + i]
+                        .iter()
+                        .copied()
+                        .filter(|&k| self.boxes[k].is_some_and(|kb| aabb_overlap(&kb, b))),
+                );
             }
         }
         out.sort_unstable();
@@ -182,7 +216,12 @@ mod tests {
         for _ in 0..200 {
             let x = rng.random_range(-5.0..55.0);
             let y = rng.random_range(-5.0..55.0);
-            let q = [x, y, x + rng.random_range(0.0..8.0), y + rng.random_range(0.0..8.0)];
+            let q = [
+                x,
+                y,
+                x + rng.random_range(0.0..8.0),
+                y + rng.random_range(0.0..8.0),
+            ];
             let brute: Vec<usize> = (0..boxes.len())
                 .filter(|&k| boxes[k].is_some_and(|b| aabb_overlap(&b, &q)))
                 .collect();
