@@ -1,0 +1,154 @@
+#!/usr/bin/env python3
+"""Map-size study of the offline planner: `mmr plan` on generated warehouse halls.
+
+For every hall side (default 12, 20, 30, 40, 60, 100 m) and pattern (`fixed`: the regular
+shelf rows of `mmr warehouse SIDE`; `shuffled`: `mmr warehouse SIDE --shuffle SEED`, shelves
+missing, shorter and shifted), writes the hall with `mmr warehouse`, runs `mmr plan` on it
+`--runs` times and takes from its plan.json the median time of each stage (regions,
+formations, graph, total), the regions, the intersections (all, and those the lazy search
+optimised formations at) and the path length. Per pattern it then fits `time ~ N^p`
+(least squares in log-log, `benches/scaling.py`'s `power_exponent`) against the number of
+shelves N for every stage: p = 1 is growth in proportion to the map.
+
+Prints the tables as Markdown and, with `--write FILE`, puts them into FILE between the
+lines `<!-- warehouse:begin -->` and `<!-- warehouse:end -->` (appended when FILE has none;
+the benchmarks document is docs/benchmarks.md). Timings are of the machine it runs on.
+
+Usage: python3 benches/warehouse.py [--mmr target/release/mmr] [--runs 3]
+[--sides 12,20,30,40,60,100] [--shuffle 1] [--write docs/benchmarks.md]. The binary:
+`cargo build --release -p mmr-cli` (`MMR_CLI` overrides the default path). No third-party
+packages are needed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+BEGIN = "<!-- warehouse:begin -->"
+END = "<!-- warehouse:end -->"
+STAGES = ["regions_s", "formations_s", "graph_s", "total_s"]
+
+
+def scaling_module():
+    spec = importlib.util.spec_from_file_location("scaling", ROOT / "benches" / "scaling.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def run(cmd: list[str]) -> str:
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        sys.exit(f"error: `{' '.join(cmd)}` exited with {proc.returncode}:\n{proc.stdout}{proc.stderr}")
+    return proc.stdout
+
+
+def measure(mmr: str, generator: str, side: float, shuffle: int | None, runs: int, scratch: Path) -> dict:
+    """Medians of one hall's `mmr plan` runs."""
+    tag = f"{side:g}" + (f"_s{shuffle}" if shuffle is not None else "")
+    hall = scratch / f"hall_{tag}.yaml"
+    cmd = [generator, "warehouse", f"{side:g}", "--out", str(hall)]
+    if shuffle is not None:
+        cmd += ["--shuffle", str(shuffle)]
+    run(cmd)
+    plans = []
+    for r in range(runs):
+        out = scratch / f"plan_{tag}_{r}"
+        run([mmr, "plan", str(hall), "--out", str(out)])
+        plans.append(json.loads((out / "plan.json").read_text()))
+    first = plans[0]
+    row = {
+        "side": side,
+        "shelves": len(first["scenario"]["world"]["obstacles"]),
+        "regions": len(first["regions"]),
+        "intersections": first["intersections"],
+        "evaluated": first.get("evaluated_intersections", first["intersections"]),
+        "path_m": first["path_length_m"],
+    }
+    for stage in STAGES:
+        row[stage] = statistics.median(p["timings"][stage] for p in plans)
+    return row
+
+
+def ms(v: float) -> str:
+    return f"{1e3 * v:.0f} ms" if v < 10 else f"{v:.1f} s"
+
+
+def table(pattern: str, rows: list[dict], runs: int, power_exponent) -> str:
+    lines = [
+        f"**{pattern}** pattern, median of {runs} run(s) of `mmr plan` per hall:",
+        "",
+        "| side (m) | shelves | regions | intersections (evaluated) | path (m) | regions | formations | graph | total |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['side']:g} | {r['shelves']} | {r['regions']} | {r['intersections']} ({r['evaluated']}) | {r['path_m']:.1f} | "
+            + " | ".join(ms(r[s]) for s in STAGES)
+            + " |"
+        )
+    fit = [r for r in rows if r["shelves"] > 0]
+    if len(fit) >= 2:
+        ns = [r["shelves"] for r in fit]
+        exps = [power_exponent(ns, [max(r[s], 1e-6) for r in fit]) for s in STAGES]
+        lines.append(
+            "| growth exponent p (time ~ shelves^p) | | | | | " + " | ".join(f"p = {p:.2f}" for p in exps) + " |"
+        )
+    return "\n".join(lines)
+
+
+def write_section(path: Path, text: str) -> None:
+    body = f"{BEGIN}\n{text}\n{END}"
+    old = path.read_text() if path.exists() else ""
+    if BEGIN in old and END in old:
+        head, rest = old.split(BEGIN, 1)
+        _, tail = rest.split(END, 1)
+        new = head + body + tail
+    else:
+        new = (old.rstrip("\n") + "\n\n" if old else "") + body + "\n"
+    path.write_text(new)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--mmr", default=os.environ.get("MMR_CLI", str(ROOT / "target" / "release" / "mmr")))
+    ap.add_argument("--generator", help="the mmr binary that writes the halls (default: --mmr), to time an mmr without `mmr warehouse`")
+    ap.add_argument("--runs", type=int, default=3)
+    ap.add_argument("--sides", default="12,20,30,40,60,100")
+    ap.add_argument("--shuffle", type=int, default=1, help="seed of the shuffled pattern")
+    ap.add_argument("--write", type=Path, help="put the tables into this Markdown file")
+    args = ap.parse_args()
+    sides = [float(s) for s in args.sides.split(",") if s]
+    power_exponent = scaling_module().power_exponent
+    parts = []
+    with tempfile.TemporaryDirectory() as tmp:
+        scratch = Path(tmp)
+        for pattern, shuffle in [("fixed", None), ("shuffled", args.shuffle)]:
+            rows = [measure(args.mmr, args.generator or args.mmr, side, shuffle, args.runs, scratch) for side in sides]
+            name = pattern if shuffle is None else f"{pattern} (--shuffle {shuffle})"
+            parts.append(table(name, rows, args.runs, power_exponent))
+    text = (
+        "Generated by `python3 benches/warehouse.py"
+        + (f" --runs {args.runs}" if args.runs != 3 else "")
+        + (f" --sides {args.sides}" if args.sides != "12,20,30,40,60,100" else "")
+        + "`: the halls of `mmr warehouse SIDE`.\n\n"
+        + "\n\n".join(parts)
+    )
+    print(text)
+    if args.write:
+        write_section(args.write, text)
+        print(f"\nwrote {args.write}")
+
+
+if __name__ == "__main__":
+    main()
