@@ -86,6 +86,19 @@ enum Command {
         #[arg(long)]
         class: Option<PathBuf>,
     },
+    /// A generated warehouse hall (mmr_core::worlds::warehouse) as a scenario file: 4 m x 1 m
+    /// shelves in rows, 2.4 m aisles and cross aisles, a free strip along the walls, start
+    /// and goal in opposite corners, the default team.
+    Warehouse {
+        /// Side of the square hall (m).
+        side: f64,
+        /// Randomize the shelf pattern with this seed (shelves missing, shorter, shifted).
+        #[arg(long)]
+        shuffle: Option<u64>,
+        /// Write the YAML here (default: print it).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Run the whole pipeline on the random worlds of a seed range, re-check every run on
     /// the real shapes independently, classify it; writes DIR/campaign.json and
     /// DIR/campaign.md and prints the table. Exit code 0 whatever the runs do.
@@ -239,6 +252,8 @@ struct PlanFile<'a> {
     path_length_m: f64,
     dropped: &'a [global_plan::DroppedIntersection],
     intersections: usize,
+    evaluated_intersections: usize,
+    edges_checked: usize,
     reference: Vec<[f64; 4]>,
     reference_length_m: f64,
     reference_duration_s: f64,
@@ -280,6 +295,8 @@ fn run_plan(scenario_path: &Path, out: &Path) -> Result<(), Failure> {
         path_length_m: plan.path_length_m,
         dropped: &plan.dropped,
         intersections: plan.intersections,
+        evaluated_intersections: plan.evaluated_intersections,
+        edges_checked: plan.edges_checked,
         reference: reference.samples.iter().map(|s| [s.t, s.position[0], s.position[1], s.psi]).collect(),
         reference_length_m: reference.length_m,
         reference_duration_s: reference.duration_s,
@@ -289,7 +306,10 @@ fn run_plan(scenario_path: &Path, out: &Path) -> Result<(), Failure> {
     write_text(&out.join("plan.svg"), &render::plan_svg(&scenario, &free, &plan, &reference))?;
     say!("scenario      {}", scenario_path.display());
     say!("regions       {} (coverage {:.1} %)", free.regions.len(), 100.0 * free.coverage);
-    say!("intersections {} ({} nodes, {} dropped)", plan.intersections, plan.nodes.len() - 2, plan.dropped.len());
+    say!(
+        "intersections {} ({} evaluated: {} nodes, {} dropped; {} edge checks)",
+        plan.intersections, plan.evaluated_intersections, plan.nodes.len() - 2, plan.dropped.len(), plan.edges_checked
+    );
     say!("path          {} nodes, {:.2} m (smoothed {:.2} m, {:.1} s at {:.2} m/s)", plan.path.len(), plan.path_length_m, reference.length_m, reference.duration_s, scenario.planner.operating_speed_mps);
     say!(
         "time          regions {:.1} ms, formations {:.1} ms, graph {:.1} ms, reference {:.1} ms, total {:.1} ms",
@@ -432,6 +452,7 @@ fn main() -> ExitCode {
         Command::Plan { scenario, out } => run_plan(scenario, out).map(|()| 0),
         Command::Run { scenario, out, export_horizons, no_render } => run_run(scenario, out, *export_horizons, *no_render),
         Command::World { seed, out, class } => campaign::run_world(*seed, out.as_deref(), class.as_deref()).map(|()| 0),
+        Command::Warehouse { side, shuffle, out } => campaign::run_warehouse(*side, *shuffle, out.as_deref()).map(|()| 0),
         Command::Campaign { seeds, mode, out, keep_runs, class, workers } => {
             campaign::run_campaign(seeds, *mode, out, *keep_runs, class.as_deref(), *workers).map(|()| 0)
         }
