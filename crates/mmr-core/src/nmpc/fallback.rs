@@ -96,6 +96,9 @@ pub struct Evasion {
     /// The same for holding still: negative where something approaches within the
     /// look-ahead (then an evasion is preferable to executing an old plan's tail).
     pub hold_slack_m: f64,
+    /// Smallest clearance beyond `d_safe,dyn` of the chosen motion until one step after
+    /// the next replanning, capped at zero (m; zero: it stays clear until then).
+    pub next_replanning_slack_m: f64,
 }
 
 /// Speeds tried, as fractions of the largest the base velocity box allows per direction.
@@ -245,9 +248,9 @@ pub fn evade(model: &FormationModel, x0: &[f64], steps: usize, tc: f64, obstacle
             }
         }
     }
-    let (v, (_, _, _, dynamic_slack_m)) = best;
+    let (v, (next_replanning_slack_m, _, _, dynamic_slack_m)) = best;
     let states = (0..=steps).map(|k| translated(model, x0, v, k as f64 * tc)).collect();
-    Evasion { states, velocity: v, dynamic_slack_m, hold_slack_m: hold.3 }
+    Evasion { states, velocity: v, dynamic_slack_m, hold_slack_m: hold.3, next_replanning_slack_m }
 }
 
 /// `x` with the object and every base moved by `v t` (m).

@@ -363,13 +363,16 @@ pub fn simulate_observed(
             escape = None;
             // a plan kept clear of the moving obstacles over part of the horizon only (no
             // plan in the polygons keeps clear of their prediction over all of it) heads
-            // where they will be; where an escape keeps clear of them over the whole
-            // look-ahead, the escape is the safer of the two (a team squeezed by two
-            // obstacles was driven between them by such plans)
+            // where they will be, and nothing is known of it beyond its foresight; an
+            // escape that keeps `d_safe,dyn` until the next replanning and never touches
+            // them over the whole look-ahead (its circles, which contain the real shapes,
+            // stay apart) is the safer of the two (teams squeezed by two obstacles were
+            // driven between them by such plans)
+            let d_dyn = scenario.planner.d_safe_dyn_m;
             let evasion = sol
                 .dynamic_foresight_steps
-                .map(|_| fallback::evade(&model, &x, ne, tc, &estimates, &world, planner.current_polygon(), scenario.planner.d_safe_dyn_m, s.execution_s, s.horizon_s, None))
-                .filter(|e| e.dynamic_slack_m >= 0.0);
+                .map(|_| fallback::evade(&model, &x, ne, tc, &estimates, &world, planner.current_polygon(), d_dyn, s.execution_s, s.horizon_s, None))
+                .filter(|e| e.dynamic_slack_m >= 0.0 || (e.next_replanning_slack_m >= 0.0 && e.dynamic_slack_m > -d_dyn));
             match evasion {
                 Some(e) => {
                     planner.forget_plan();
