@@ -6,10 +6,13 @@
 //! [`scenario`] -> [`regions`] (targeted seeding + IRIS) -> [`global_plan`] ->
 //! [`mod@reference`] -> [`nmpc`] -> [`simulation`]. [`sqp`] is the nonlinear-program solver both
 //! optimizations use. [`formation`] is the kinematic model the planners share.
+//! [`estimation`] fuses noisy, delayed measurements of real robots into one grasp-consistent
+//! formation estimate and holds the grasp between replans.
 //! [`worlds`] draws random scenarios with a path certificate, for failure-rate campaigns.
 
 #![deny(missing_docs)]
 
+pub mod estimation;
 pub mod formation;
 pub mod geometry;
 pub mod global_plan;
