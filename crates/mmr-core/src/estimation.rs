@@ -387,6 +387,9 @@ fn cholesky_inverse(a: &[f64], m: usize) -> Option<Vec<f64>> {
     Some(inv)
 }
 
+/// A predicted team: mean and variance rows `[x, y, phi, q1, q2, q3]` (m, rad; m^2, rad^2).
+pub type Prediction = (Vec<[f64; 6]>, Vec<[f64; 6]>);
+
 /// One command as the filter remembers it.
 #[derive(Debug, Clone, PartialEq)]
 struct Command {
@@ -703,7 +706,7 @@ impl FormationFilter {
 
     /// The estimate at time `t >= ` [`Self::time`] (s) of the best hypothesis, propagated
     /// with the commands already sent (none after the last one): mean and variance rows.
-    pub fn predict(&self, t: f64) -> Result<(Vec<[f64; 6]>, Vec<[f64; 6]>), EstimationError> {
+    pub fn predict(&self, t: f64) -> Result<Prediction, EstimationError> {
         let h = self.best()?;
         if !t.is_finite() {
             return Err(EstimationError::NonFinite {
@@ -764,7 +767,10 @@ pub fn feedback_rates(
         });
     }
     for c in 0..6 {
-        if !(lower[c] <= upper[c]) {
+        if lower[c]
+            .partial_cmp(&upper[c])
+            .is_none_or(|o| o == std::cmp::Ordering::Greater)
+        {
             return Err(EstimationError::OutOfRange {
                 what: "rate limits (lower <= upper)",
                 bound: "ordered",
@@ -901,7 +907,7 @@ mod tests {
         let x = p.expand(&some_z(&p)).expect("expand");
         let n = p.n_robots();
         assert!(matches!(
-            p.project(&x[..1], &vec![[1e-3; 6]; 1], None),
+            p.project(&x[..1], &[[1e-3; 6]; 1], None),
             Err(EstimationError::DimensionMismatch { .. })
         ));
         assert!(matches!(
