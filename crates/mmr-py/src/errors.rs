@@ -333,3 +333,19 @@ pub fn simulation_error(py: Python<'_>, e: &CoreSimulationError) -> PyErr {
         ),
     }
 }
+
+/// Maps a core `EstimationError`: a bad argument (wrong length, not finite, out of range,
+/// a time going back) to `mmr.InputError` naming it; a filter without a measurement or a
+/// singular projection to `mmr.SolverError` (kind `not_initialised` / `singular`).
+pub fn estimation_error(py: Python<'_>, e: &mmr_core::estimation::EstimationError) -> PyErr {
+    use mmr_core::estimation::EstimationError as E;
+    match e {
+        E::DimensionMismatch { what, .. } | E::NonFinite { what } | E::OutOfRange { what, .. } | E::TimeReversed { what, .. } => {
+            input_error(what, e)
+        }
+        E::NotInitialised => {
+            raise::<SolverError>(py, e.to_string(), vec![("kind", some(py, Some("not_initialised"))), ("reason", some(py, Some(e.to_string())))])
+        }
+        E::Singular => raise::<SolverError>(py, e.to_string(), vec![("kind", some(py, Some("singular"))), ("reason", some(py, Some(e.to_string())))]),
+    }
+}

@@ -5,13 +5,15 @@
 //!
 //! One file per pipeline stage: [`scenario`], [`regions`], [`formation`] (with the arm
 //! mapping in [`arm`]), [`plan`], [`nmpc`] (online planner, horizons, fallback) and
-//! [`simulation`] (closed loop).
+//! [`simulation`] (closed loop); [`estimation`] for real robots (state estimation,
+//! formation feedback, true-state collision margins).
 
 #![deny(missing_docs)]
 
 pub mod arm;
 pub mod convert;
 pub mod errors;
+pub mod estimation;
 pub mod formation;
 pub mod nmpc;
 pub mod plan;
@@ -49,5 +51,8 @@ fn _mmr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<simulation::Simulation>()?;
     m.add_function(wrap_pyfunction!(simulation::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(simulation::run, m)?)?;
+    m.add_class::<estimation::FormationEstimator>()?;
+    m.add_function(wrap_pyfunction!(estimation::feedback_rates, m)?)?;
+    m.add_function(wrap_pyfunction!(estimation::collision_margins, m)?)?;
     Ok(())
 }

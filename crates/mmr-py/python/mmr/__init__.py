@@ -12,7 +12,9 @@ core type. Arrays are numpy float64, shapes are documented in ``_mmr.pyi``:
 The online planner is :class:`Nmpc` (one :class:`Horizon` per ``step``; after a failed
 horizon ``fallback_tail`` or the :class:`Evasion` of ``evade``; ``replan`` from where the
 team is), the closed-loop simulation :func:`run` / :func:`simulate` (a :class:`Simulation`
-log); hardware adapters and the receding-horizon runner live in :mod:`mmr.adapters`.
+log); hardware adapters and the receding-horizon runner live in :mod:`mmr.adapters`,
+with the state estimation of real robots (:class:`FormationEstimator`,
+:func:`feedback_rates`) and the true-state check :func:`collision_margins`.
 
 Errors derive from :class:`MmrError`; bad arguments (shapes, ranges, counts, NaN times)
 raise :class:`InputError`, which is also a :class:`ValueError`.
@@ -26,6 +28,7 @@ from ._mmr import (
     Ellipse,
     Evasion,
     FormationError,
+    FormationEstimator,
     FormationModel,
     FreeRegion,
     FreeRegions,
@@ -45,7 +48,9 @@ from ._mmr import (
     Simulation,
     SolverError,
     TargetedSeed,
+    collision_margins,
     decompose,
+    feedback_rates,
     plan,
     run,
     simulate,
@@ -60,6 +65,7 @@ __all__ = [
     "Ellipse",
     "Evasion",
     "FormationError",
+    "FormationEstimator",
     "FormationModel",
     "FreeRegion",
     "FreeRegions",
@@ -79,7 +85,9 @@ __all__ = [
     "Simulation",
     "SolverError",
     "TargetedSeed",
+    "collision_margins",
     "decompose",
+    "feedback_rates",
     "plan",
     "run",
     "simulate",

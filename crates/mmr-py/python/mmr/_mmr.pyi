@@ -1145,3 +1145,81 @@ class Simulation:
         """``steps``, ``horizons``, ``replans``, ``outcome``, ``summary`` as in run.json."""
 
     def __len__(self) -> int: ...
+
+# ---------------------------------------------------------------------------------------
+# State estimation and formation feedback on real robots
+# ---------------------------------------------------------------------------------------
+
+@final
+class FormationEstimator:
+    """The state estimator of a team: a Kalman filter bank of the robots' states
+    ``(n, 6)`` over command-delay hypotheses, with the commanded world-frame rates as the
+    process model, and the weighted least-squares projection of an estimate onto the
+    grasp constraints (Gauss-Newton in the NMPC's grasp-reduced coordinates
+    ``Z = [p_x, p_y, psi, q_11, q_12, q_13, ...]``)."""
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        measurement_std: _ArrayLike,
+        process_std: _ArrayLike,
+        delays: Sequence[float] = ...,
+        forgetting: float = 0.99,
+    ) -> None:
+        """``measurement_std (6,)`` and ``process_std (6,)`` (per square-root second) of
+        a robot row (m, rad; each ``> 0``); ``delays``: the command-delay hypotheses (s,
+        default ``[0.0]``); ``forgetting``: the per-measurement discount of their scores."""
+
+    @property
+    def n_robots(self) -> int:
+        """Number of robots n."""
+
+    @property
+    def initialised(self) -> bool:
+        """Whether a measurement has been fused."""
+
+    @property
+    def delay(self) -> float:
+        """The measured command delay (s): the hypothesis whose measurements surprised it
+        least. ``SolverError`` (kind ``not_initialised``) before the first measurement."""
+
+    @property
+    def time(self) -> float:
+        """The time of the last fused measurement (s)."""
+
+    def measure(self, t: float, states: _ArrayLike) -> None:
+        """Fuses the measured states ``(n, 6)`` taken at time ``t`` (s)."""
+
+    def command(self, t: float, rates: _ArrayLike, immediate: bool = False) -> None:
+        """Records the world-frame rates ``(n, 6)`` sent at ``t`` (s), held until the next
+        command; ``immediate``: a stop (effective at once, cancelling those in flight)."""
+
+    def predict(self, t: float) -> tuple[_FloatArray, _FloatArray]:
+        """The states predicted at ``t`` (s) with the commands already sent:
+        ``(mean (n, 6), variance (n, 6))``."""
+
+    def project(self, states: _ArrayLike, std: _ArrayLike, z0: Sequence[float] | None = None) -> tuple[_FloatArray, _FloatArray, _FloatArray]:
+        """The most likely grasp-consistent formation given ``states (n, 6)`` with
+        standard deviations ``std`` ((6,) or (n, 6)): ``(pose (3,), states (n, 6),
+        covariance of Z (3 + 3n, 3 + 3n))``; the states hold the grasp exactly."""
+
+    def estimate(self, t: float) -> tuple[_FloatArray, _FloatArray, _FloatArray]:
+        """The prediction at ``t`` (s) projected onto the grasp constraints, as
+        :meth:`project`."""
+
+def feedback_rates(
+    feedforward: _ArrayLike,
+    target: _ArrayLike,
+    predicted: _ArrayLike,
+    tau: float,
+    lower: _ArrayLike,
+    upper: _ArrayLike,
+) -> _FloatArray:
+    """``feedforward + (target - predicted) / tau`` clipped to ``[lower, upper]`` (rows
+    ``(n, 6)``, limits ``(6,)``; angle differences wrapped): within the limits, and with
+    ``tau`` no shorter than the control period it never overshoots the target."""
+
+def collision_margins(scenario: Scenario, pose: _ArrayLike, states: _ArrayLike, t: float) -> tuple[float, float]:
+    """Smallest distances (m) of the formation's real shapes at scenario time ``t`` (s):
+    ``(static_m, dynamic_m)`` to the static obstacles and world bounds, and to the
+    dynamic obstacles (infinite without any); ``<= 0`` is a collision."""

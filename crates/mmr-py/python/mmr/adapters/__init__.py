@@ -4,8 +4,10 @@
   in; body-frame base twists, RPR arm commands and stop out), see :mod:`.base` for the
   conventions.
 * :class:`Runner`: the online loop (plan every ``Te``, stream at the control period,
-  fallback, stale-measurement / lost-robot / watchdog stops).
-* :class:`SimulatedAdapter`: an in-process plant for tests and dry runs.
+  fallback, stale-measurement / lost-robot / watchdog stops), planning from a fused,
+  delay-compensated estimate with formation feedback between replans.
+* :class:`SimulatedAdapter`: an in-process plant for tests and dry runs (given its
+  scenario, it reports the truth: :class:`TruthSample`).
 * :mod:`mmr.adapters.ros2` (optional extra ``mmr[ros2]``): the ROS 2 adapter; import it
   explicitly, it needs ``rclpy``.
 """
@@ -18,15 +20,17 @@ from .base import (
     MonotonicClock,
     ObstacleEstimate,
     ScaledClock,
+    TruthSample,
     integrate_twist,
     object_pose_from_robots,
     world_to_body,
     wrap_pi,
 )
-from .runner import PlannerLike, RunLog, Runner, RunnerConfig
+from .runner import DEFAULT_MEASUREMENT_STD, PlannerLike, RunLog, Runner, RunnerConfig
 from .simulated import SimulatedAdapter
 
 __all__ = [
+    "DEFAULT_MEASUREMENT_STD",
     "Adapter",
     "Clock",
     "FakeClock",
@@ -39,6 +43,7 @@ __all__ = [
     "RunnerConfig",
     "ScaledClock",
     "SimulatedAdapter",
+    "TruthSample",
     "integrate_twist",
     "object_pose_from_robots",
     "world_to_body",

@@ -103,8 +103,33 @@ class ObstacleEstimate:
     radius: float
 
 
+@dataclass(frozen=True)
+class TruthSample:
+    """What a simulated team knows and a real one does not: ``states (n, 6)`` the true
+    robot states, ``grasp_error`` the max-norm grasp residual of the true states at the
+    object pose fitted to them (m / rad, what the grippers feel), ``margins`` the true
+    clearances ``(static_m, dynamic_m)`` of the real shapes to the static obstacles and
+    world bounds and to the dynamic obstacles (m; ``<= 0`` is a collision)."""
+
+    t: float
+    states: FloatArray
+    grasp_error: float
+    margins: tuple[float, float]
+
+
 class Adapter(ABC):
     """The runner's view of a team of MMRs (real or simulated)."""
+
+    @property
+    def measurement_std(self) -> FloatArray | None:
+        """Standard deviations ``(6,)`` of a measured robot row (m, rad) if the adapter
+        knows them (the runner's estimator uses them), else ``None`` (the default)."""
+        return None
+
+    def truth(self) -> TruthSample | None:
+        """The true team now, where the adapter knows it (a simulation); ``None`` (the
+        default) on real robots."""
+        return None
 
     @property
     @abstractmethod

@@ -25,19 +25,42 @@ behind the clock by the accumulated latency rather than the plan being compresse
 
 Measured angles (``phi``, ``q1``, ``q3``) are unwrapped next to the previous measurement,
 since the planner's grasp constraints are not wrapped.
+
+State estimation (on by default, :attr:`RunnerConfig.estimate`), with
+:class:`mmr.FormationEstimator`:
+
+* every measurement is fused by a Kalman filter of the robots' states whose process model
+  is the commands sent (so measurement noise is averaged out instead of being executed);
+* the command delay is measured: the filter runs one hypothesis per candidate delay
+  (:attr:`RunnerConfig.delays_s`) and takes the one its measurements surprise least;
+* delay compensation: the plan starts from the state predicted, with the commands already
+  sent, at the time its first command takes effect (``now + delay``), projected onto the
+  grasp constraints (the most likely grasp-consistent formation: the NMPC starts from a
+  formation that holds the grasp exactly); obstacle estimates are advanced by the delay
+  at their velocity;
+* formation feedback: at every control period each robot's rates are the plan's plus a
+  correction of its predicted state toward its target in the plan
+  (:func:`mmr.feedback_rates`, time constant :attr:`RunnerConfig.feedback_tau_s`), within
+  the rate limits of the team; the plan's targets hold the grasp, so each robot's own
+  deviation from it (which the plan cannot see) is driven out between replans.
+
+With an adapter that knows the truth (:meth:`~mmr.adapters.Adapter.truth`, e.g. a
+:class:`~mmr.adapters.SimulatedAdapter` given its scenario) the log records the true grasp
+error and the true clearances at every tick.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from collections.abc import Sequence
 from typing import Any, Protocol
 
 import numpy as np
 import numpy.typing as npt
 
-from .. import Scenario
-from .base import Adapter, Clock, FloatArray, MonotonicClock, object_pose_from_robots, world_to_body, wrap_pi
+from .. import FormationEstimator, FormationModel, Scenario, feedback_rates
+from .base import Adapter, ObstacleEstimate, Clock, FloatArray, MonotonicClock, object_pose_from_robots, world_to_body, wrap_pi
 
 _ANGLES = [2, 3, 5]
 
@@ -110,6 +133,29 @@ class RunnerConfig:
     horizons, the same time); default the scenario's."""
     goal_tolerance_m: float | None = None
     """Arrival tolerance of the object centre (m); default the scenario's."""
+    estimate: bool = True
+    """Plan from the fused, grasp-consistent estimate (see the module docs); ``False``:
+    from the raw measurement, open loop between replans (no feedback, no delay
+    compensation)."""
+    measurement_std: Sequence[float] | None = None
+    """Measurement standard deviations of a robot row ``[x, y, phi, q1, q2, q3]`` (m,
+    rad); default the adapter's :attr:`~mmr.adapters.Adapter.measurement_std`, else
+    ``DEFAULT_MEASUREMENT_STD``. Entries are raised to at least ``1e-4``."""
+    process_std: Sequence[float] = (1e-3, 1e-3, 1e-3, 1e-3, 1e-3, 1e-3)
+    """How far the robots may stray from their commands, per square-root second
+    (m/sqrt(s), rad/sqrt(s))."""
+    delays_s: Sequence[float] | None = None
+    """Candidate command delays (s) the filter measures among; default 0 to 0.3 s in
+    steps of 10 ms; one value fixes the delay."""
+    compensate_delay: bool = True
+    """Plan and correct from the state predicted at the time the commands take effect."""
+    feedback_tau_s: float | None = 0.3
+    """Time constant of the formation feedback (s, at least the control period);
+    ``None``: no feedback."""
+
+
+DEFAULT_MEASUREMENT_STD = (5e-3, 5e-3, 5e-3, 5e-3, 5e-3, 5e-3)
+"""Measurement standard deviations used when neither the config nor the adapter gives any."""
 
 
 @dataclass
@@ -133,7 +179,27 @@ class RunLog:
     """Commanded body twists, shape (K, n, 3) (zero rows after the end)."""
     horizons: list[dict[str, Any]] = field(default_factory=list)
     """Per horizon: ``t``, ``status``, ``executed`` (``plan``/``tail``/``stop``),
-    ``iterations``, ``solve_s``."""
+    ``iterations``, ``solve_s``, and with estimation ``delay_s`` (the measured delay
+    it compensated)."""
+    estimated_poses: FloatArray = field(default_factory=lambda: np.zeros((0, 3)))
+    """Fused object poses at the ticks, shape (K, 3) (empty without estimation)."""
+    estimated_states: FloatArray = field(default_factory=lambda: np.zeros((0, 0, 6)))
+    """Fused grasp-consistent robot states at the ticks, shape (K, n, 6) (empty without
+    estimation)."""
+    delays: FloatArray = field(default_factory=lambda: np.zeros(0))
+    """The measured command delay at the ticks (s), shape (K,) (empty without estimation)."""
+    true_grasp_errors: FloatArray = field(default_factory=lambda: np.zeros(0))
+    """The adapter's true grasp error at the ticks (max-norm, m / rad), shape (K,) (NaN
+    where the adapter does not know the truth)."""
+    true_margins: FloatArray = field(default_factory=lambda: np.zeros((0, 2)))
+    """The adapter's true clearances at the ticks ``[static_m, dynamic_m]`` (m), shape
+    (K, 2) (NaN where unknown); ``<= 0`` is a collision."""
+
+    @property
+    def collisions(self) -> int:
+        """Ticks at which the true states touched an obstacle or the world bounds."""
+        m = self.true_margins
+        return int(np.sum(np.any(m <= 0.0, axis=1))) if len(m) else 0
 
 
 class Runner:
@@ -178,6 +244,20 @@ class Runner:
         self._te = float(nmpc["execution_s"])
         self._goal = np.asarray(scenario.goal, dtype=np.float64)
         self._tolerance = scenario.goal_tolerance_m if c.goal_tolerance_m is None else float(c.goal_tolerance_m)
+        bounds = FormationModel(scenario).input_bounds
+        self._rate_lo, self._rate_hi = np.ascontiguousarray(bounds[:, 0]), np.ascontiguousarray(bounds[:, 1])
+        if c.feedback_tau_s is not None and not c.feedback_tau_s >= self._dc - 1e-12:
+            raise ValueError(f"feedback_tau_s must be at least the control period {self._dc} s, got {c.feedback_tau_s}")
+
+    def _estimator(self) -> FormationEstimator:
+        """A fresh estimator with the configured (or the adapter's) noise model."""
+        c = self.config
+        std = c.measurement_std if c.measurement_std is not None else self.adapter.measurement_std
+        sigma = np.maximum(np.broadcast_to(np.asarray(DEFAULT_MEASUREMENT_STD if std is None else std, dtype=np.float64), (6,)), 1e-4)
+        delays = [0.01 * k for k in range(31)] if c.delays_s is None else [float(d) for d in c.delays_s]
+        if not c.compensate_delay:
+            delays = [0.0]
+        return FormationEstimator(self.scenario, sigma, np.asarray(c.process_std, dtype=np.float64), delays)
 
     def _unwrap(self, states: FloatArray, reference: FloatArray | None) -> FloatArray:
         x = np.array(states, dtype=np.float64)
@@ -193,6 +273,9 @@ class Runner:
         ne = self.planner.execution_steps
         tc = self.planner.tc
         per_horizon = ne * self._per_tc
+        use_estimate = self.config.estimate
+        tau = self.config.feedback_tau_s if use_estimate else None
+        estimator = self._estimator() if use_estimate else None
         # the failure budget in horizons: `max_failed_horizons` periods Te in either mode
         failed_limit = self._max_failed * max(1, int(round(self._te / tc)) // max(ne, 1))
         log_t: list[float] = []
@@ -200,6 +283,11 @@ class Runner:
         log_states: list[FloatArray] = []
         log_residual: list[float] = []
         log_twist: list[FloatArray] = []
+        log_est_pose: list[FloatArray] = []
+        log_est_states: list[FloatArray] = []
+        log_delay: list[float] = []
+        log_true_error: list[float] = []
+        log_margins: list[tuple[float, float]] = []
         horizons: list[dict[str, Any]] = []
         reference = None if initial_states is None else np.asarray(initial_states, dtype=np.float64).reshape(n, 6)
         psi = float(self.scenario.start[2])
@@ -209,6 +297,12 @@ class Runner:
         seq: FloatArray = np.zeros((ne + 1, n, 6))
         outcome, reason = "timeout", f"time limit {self._limit:.1f} s"
         k = 0
+
+        def stop() -> None:
+            self.adapter.stop()
+            if estimator is not None and estimator.initialised:
+                estimator.command(max(self.clock.now(), estimator.time), np.zeros((n, 6)), True)
+
         try:
             while True:
                 self.clock.sleep_until(start + k * self._dc)
@@ -231,27 +325,53 @@ class Runner:
                 log_pose.append(pose)
                 log_states.append(states)
                 log_residual.append(self.planner.grasp_residual(pose, states))
-                if math.hypot(pose[0] - self._goal[0], pose[1] - self._goal[1]) <= self._tolerance:
+                truth = self.adapter.truth()
+                log_true_error.append(math.nan if truth is None else truth.grasp_error)
+                log_margins.append((math.nan, math.nan) if truth is None else truth.margins)
+                # the formation the planner and the feedback start from: at the time the
+                # next command takes effect (now + delay) with estimation, else measured
+                delay = 0.0
+                predicted = states
+                plan_pose, plan_states = pose, states
+                centre = pose
+                if estimator is not None:
+                    if not estimator.initialised or m.t > estimator.time:
+                        estimator.measure(m.t, states)
+                    delay = estimator.delay if self.config.compensate_delay else 0.0
+                    est_pose, est_states, _ = estimator.estimate(now)
+                    log_est_pose.append(est_pose)
+                    log_est_states.append(est_states)
+                    log_delay.append(delay)
+                    centre = est_pose
+                    mean, var = estimator.predict(now + delay)
+                    predicted = mean
+                    plan_pose, plan_states, _ = estimator.project(mean, np.sqrt(var))
+                if math.hypot(centre[0] - self._goal[0], centre[1] - self._goal[1]) <= self._tolerance:
                     outcome, reason = "reached_goal", f"object centre within {self._tolerance} m of the goal at t = {t:.2f} s"
                     break
                 if t >= self._limit - 1e-9:
                     break
                 if k % per_horizon == 0:
                     obstacles = self.adapter.read_obstacles()
+                    if delay > 0.0:
+                        obstacles = [ObstacleEstimate(position=np.asarray(o.position) + delay * np.asarray(o.velocity), velocity=o.velocity, radius=o.radius) for o in obstacles]
                     previous = self.planner.previous
-                    h = self.planner.step(pose, states, obstacles, t)
+                    h = self.planner.step(plan_pose, plan_states, obstacles, t)
                     if h.usable:
                         failed = 0
                         seq, executed = np.asarray(h.states)[: ne + 1], "plan"
                     else:
                         failed += 1
-                        tail = None if previous is None else self.planner.fallback_tail(previous, t, pose, states, obstacles, ne)
+                        tail = None if previous is None else self.planner.fallback_tail(previous, t, plan_pose, plan_states, obstacles, ne)
                         if tail is not None:
                             seq, executed = np.asarray(tail[1]), "tail"
                         else:
-                            seq, executed = np.broadcast_to(states, (ne + 1, n, 6)).copy(), "stop"
-                            self.adapter.stop()
-                    horizons.append({"t": t, "status": h.status, "executed": executed, "iterations": h.iterations, "solve_s": h.solve_s})
+                            seq, executed = np.broadcast_to(plan_states, (ne + 1, n, 6)).copy(), "stop"
+                            stop()
+                    record = {"t": t, "status": h.status, "executed": executed, "iterations": h.iterations, "solve_s": h.solve_s}
+                    if estimator is not None:
+                        record["delay_s"] = delay
+                    horizons.append(record)
                     if failed >= failed_limit:
                         outcome, reason = "stopped", f"{failed} consecutive failed horizons at t = {t:.2f} s"
                         break
@@ -267,15 +387,24 @@ class Runner:
                     start += late
                 j, sub = divmod(k % per_horizon, self._per_tc)
                 u = (seq[j + 1] - seq[j]) / tc
-                twist = world_to_body(u[:, :3], states[:, 2], self._dc)
-                target = seq[j][:, 3:] + (sub + 1) / self._per_tc * (seq[j + 1][:, 3:] - seq[j][:, 3:])
+                if tau is not None:
+                    # the plan's state when this command takes effect, corrected toward
+                    target = seq[j] + sub / self._per_tc * (seq[j + 1] - seq[j])
+                    u = feedback_rates(u, target, predicted, tau, self._rate_lo, self._rate_hi)
+                twist = world_to_body(u[:, :3], predicted[:, 2], self._dc)
+                if tau is not None:
+                    arm_target = predicted[:, 3:] + u[:, 3:] * self._dc
+                else:
+                    arm_target = seq[j][:, 3:] + (sub + 1) / self._per_tc * (seq[j + 1][:, 3:] - seq[j][:, 3:])
                 self.adapter.send_base_twists(twist)
-                self.adapter.send_arm_commands(target, u[:, 3:], self._dc)
+                self.adapter.send_arm_commands(arm_target, u[:, 3:], self._dc)
                 last_command = self.clock.now()
+                if estimator is not None:
+                    estimator.command(max(last_command, estimator.time), u)
                 log_twist.append(twist)
                 k += 1
         finally:
-            self.adapter.stop()
+            stop()
         while len(log_twist) < len(log_t):
             log_twist.append(np.zeros((n, 3)))
         return RunLog(
@@ -287,4 +416,9 @@ class Runner:
             grasp_residuals=np.asarray(log_residual, dtype=np.float64),
             twists=np.asarray(log_twist[: len(log_t)], dtype=np.float64).reshape(-1, n, 3),
             horizons=horizons,
+            estimated_poses=np.asarray(log_est_pose, dtype=np.float64).reshape(-1, 3),
+            estimated_states=np.asarray(log_est_states, dtype=np.float64).reshape(-1, n, 6),
+            delays=np.asarray(log_delay, dtype=np.float64),
+            true_grasp_errors=np.asarray(log_true_error, dtype=np.float64),
+            true_margins=np.asarray(log_margins, dtype=np.float64).reshape(-1, 2),
         )

@@ -12,8 +12,8 @@ from collections.abc import Sequence
 import numpy as np
 import numpy.typing as npt
 
-from .. import DynamicObstacle
-from .base import Adapter, Clock, FloatArray, FormationMeasurement, ObstacleEstimate, integrate_twist
+from .. import DynamicObstacle, FormationModel, Scenario, collision_margins
+from .base import Adapter, Clock, FloatArray, FormationMeasurement, ObstacleEstimate, TruthSample, integrate_twist, object_pose_from_robots
 
 
 class SimulatedAdapter(Adapter):
@@ -29,6 +29,10 @@ class SimulatedAdapter(Adapter):
       the bases stop (``None``: never).
     * ``obstacles``: dynamic obstacles moving by their true motion from ``t_origin``
       (reported at the current time with their true velocity).
+    * ``scenario``: given, :meth:`truth` reports the true grasp error and the true
+      clearances (:func:`mmr.collision_margins` of the real shapes against the static
+      obstacles, the world bounds and the scenario's dynamic obstacles at the time since
+      ``t_origin``).
     """
 
     def __init__(
@@ -42,6 +46,7 @@ class SimulatedAdapter(Adapter):
         seed: int = 0,
         command_timeout_s: float | None = None,
         t_origin: float | None = None,
+        scenario: Scenario | None = None,
     ) -> None:
         """A team at ``initial_states (n, 6)`` on ``clock``."""
         self._clock = clock
@@ -54,6 +59,10 @@ class SimulatedAdapter(Adapter):
         self._timeout = command_timeout_s
         self._t = clock.now()
         self._t0 = self._t if t_origin is None else float(t_origin)
+        self._scenario = scenario
+        self._grasps = None if scenario is None else scenario.to_dict()["team"]["object"]["grasps"]
+        self._model = None if scenario is None else FormationModel(scenario)
+        self._psi = 0.0 if scenario is None else float(scenario.start[2])
         self._twist = np.zeros((self._n, 3))
         self._joint_rate = np.zeros((self._n, 3))
         self._last_command = self._t
@@ -103,6 +112,23 @@ class SimulatedAdapter(Adapter):
         """The true robot states ``(n, 6)`` now (no noise)."""
         self._sync()
         return self._x.copy()
+
+    @property
+    def measurement_std(self) -> FloatArray:
+        """The measurement noise ``noise_std`` ``(6,)`` (m, rad)."""
+        return self._noise.copy()
+
+    def truth(self) -> TruthSample | None:
+        """The true team now (``None`` without ``scenario``)."""
+        t = self._sync()
+        if self._scenario is None or self._grasps is None or self._model is None:
+            return None
+        x = self._x.copy()
+        pose = object_pose_from_robots(self._grasps, x, self._psi)
+        self._psi = float(pose[2])
+        error = self._model.grasp_residual(pose, x)
+        margins = collision_margins(self._scenario, pose, x, t - self._t0)
+        return TruthSample(t=t, states=x, grasp_error=error, margins=margins)
 
     # -- fault injection ----------------------------------------------------------------
     def freeze_measurements(self) -> None:
