@@ -726,22 +726,33 @@ impl FormationFilter {
     }
 }
 
-/// The rates of one control period: `feedforward + (target - predicted) / tau`, clipped
-/// to `[lower, upper]` per component (all `n` rows `[x, y, phi, q1, q2, q3]`, rates in the
-/// world frame; angle differences wrapped). `predicted` is the state when the command
-/// takes effect, `target` the plan's (grasp-consistent) state at that time, `tau >= dt`
-/// the time constant (s): held for `dt`, the correction moves the state by the fraction
-/// `dt / tau <= 1` of its error, so it never overshoots; the result is within the limits.
+/// The rates of one control period: `feedforward + shrink(target - predicted) / tau`,
+/// clipped to `[lower, upper]` per component (all `n` rows `[x, y, phi, q1, q2, q3]`,
+/// rates in the world frame; angle differences wrapped). `predicted` is the estimated
+/// state when the command takes effect, `target` the plan's (grasp-consistent) state at
+/// that time, `tau >= dt` the time constant (s). `deadband` (`n` rows, each `>= 0`, e.g.
+/// twice the estimate's standard deviation) is the part of an error the estimate does
+/// not resolve: `shrink(e) = sign(e) max(|e| - deadband, 0)`, so an uncertain estimate
+/// (the first measurements) commands no correction of its own noise. Held for `dt`, the
+/// correction moves the state by at most the fraction `dt / tau <= 1` of its error, so it
+/// never overshoots; the result is within the limits.
 pub fn feedback_rates(
     feedforward: &[[f64; 6]],
     target: &[[f64; 6]],
     predicted: &[[f64; 6]],
+    deadband: &[[f64; 6]],
     tau: f64,
     lower: &[f64; 6],
     upper: &[f64; 6],
 ) -> Result<Vec<[f64; 6]>, EstimationError> {
     let n = feedforward.len();
-    for (what, rows) in [("target", target), ("predicted", predicted)] {
+    let inputs = [
+        ("feedforward", feedforward),
+        ("target", target),
+        ("predicted", predicted),
+        ("deadband", deadband),
+    ];
+    for (what, rows) in inputs {
         if rows.len() != n {
             return Err(EstimationError::DimensionMismatch {
                 what,
@@ -749,15 +760,16 @@ pub fn feedback_rates(
                 got: rows.len(),
             });
         }
-    }
-    for (what, rows) in [
-        ("feedforward", feedforward),
-        ("target", target),
-        ("predicted", predicted),
-    ] {
         for r in rows {
             check_finite(what, r)?;
         }
+    }
+    if let Some(&b) = deadband.iter().flatten().find(|b| **b < 0.0) {
+        return Err(EstimationError::OutOfRange {
+            what: "deadband",
+            bound: ">= 0",
+            value: b,
+        });
     }
     if !(tau.is_finite() && tau > 0.0) {
         return Err(EstimationError::OutOfRange {
@@ -780,14 +792,15 @@ pub fn feedback_rates(
     }
     Ok(feedforward
         .iter()
-        .zip(target.iter().zip(predicted))
-        .map(|(f, (g, p))| {
+        .zip(target.iter().zip(predicted).zip(deadband))
+        .map(|(f, ((g, p), b))| {
             let mut u = [0.0; 6];
             for c in 0..6 {
                 let mut e = g[c] - p[c];
                 if ANGLES.contains(&c) {
                     e = wrap(e);
                 }
+                let e = e.signum() * (e.abs() - b[c]).max(0.0);
                 u[c] = (f[c] + e / tau).clamp(lower[c], upper[c]);
             }
             u
@@ -1007,8 +1020,13 @@ mod tests {
             let target: Vec<[f64; 6]> = vec![std::array::from_fn(|_| rng.random_range(-0.5..0.5))];
             let predicted: Vec<[f64; 6]> =
                 vec![std::array::from_fn(|_| rng.random_range(-0.5..0.5))];
-            let u = feedback_rates(&ff, &target, &predicted, 2.0 * dt, &lower, &upper)
+            let band: Vec<[f64; 6]> = vec![std::array::from_fn(|_| rng.random_range(0.0..0.1))];
+            let u = feedback_rates(&ff, &target, &predicted, &band, 2.0 * dt, &lower, &upper)
                 .expect("feedback");
+            // no error beyond the deadband: the feed-forward alone
+            let held = feedback_rates(&ff, &predicted, &predicted, &band, 2.0 * dt, &lower, &upper)
+                .expect("feedback");
+            assert_eq!(held, ff);
             for c in 0..6 {
                 assert!(u[0][c] >= lower[c] && u[0][c] <= upper[c]);
                 // relative to the feed-forward motion, the correction never passes the target

@@ -13,7 +13,11 @@ use numpy::{PyArray1, PyArray2, PyArrayDyn};
 use pyo3::prelude::*;
 
 /// `(pose (3,), states (n, 6), covariance (3 + 3n, 3 + 3n))` of a projection.
-type ProjectionTuple<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArrayDyn<f64>>);
+type ProjectionTuple<'py> = (
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArrayDyn<f64>>,
+);
 
 /// Standard deviations given as one `(6,)` row for every robot or as `(n, 6)` rows.
 fn std_rows(obj: &Bound<'_, PyAny>, name: &str, n: usize) -> PyResult<Vec<[f64; 6]>> {
@@ -35,7 +39,11 @@ pub struct FormationEstimator {
 
 fn projection_tuple<'py>(py: Python<'py>, p: &core::Projection) -> PyResult<ProjectionTuple<'py>> {
     let m = p.z.len();
-    Ok((array1(py, &p.pose), array2(py, &p.states)?, array_nd(py, &[m, m], p.covariance.clone())?))
+    Ok((
+        array1(py, &p.pose),
+        array2(py, &p.states)?,
+        array_nd(py, &[m, m], p.covariance.clone())?,
+    ))
 }
 
 #[pymethods]
@@ -54,15 +62,20 @@ impl FormationEstimator {
         delays: Vec<f64>,
         forgetting: f64,
     ) -> PyResult<Self> {
-        let model = FormationModel::new(&scenario.inner.team).map_err(|e| crate::errors::formation_error(py, &e))?;
+        let model = FormationModel::new(&scenario.inner.team)
+            .map_err(|e| crate::errors::formation_error(py, &e))?;
         let settings = FilterSettings {
             measurement_std: vector::<6>(measurement_std, "measurement_std")?,
             process_std: vector::<6>(process_std, "process_std")?,
             delays,
             forgetting,
         };
-        let filter = FormationFilter::new(model.n_robots(), settings).map_err(|e| estimation_error(py, &e))?;
-        Ok(FormationEstimator { projection: GraspProjection::new(&model), filter })
+        let filter = FormationFilter::new(model.n_robots(), settings)
+            .map_err(|e| estimation_error(py, &e))?;
+        Ok(FormationEstimator {
+            projection: GraspProjection::new(&model),
+            filter,
+        })
     }
 
     /// Number of robots n.
@@ -94,22 +107,39 @@ impl FormationEstimator {
     /// than the last measurement).
     fn measure(&mut self, py: Python<'_>, t: f64, states: &Bound<'_, PyAny>) -> PyResult<()> {
         let x = rows::<6>(states, "states", Dim::Fixed(self.filter.n_robots()))?;
-        self.filter.measure(t, &x).map_err(|e| estimation_error(py, &e))
+        self.filter
+            .measure(t, &x)
+            .map_err(|e| estimation_error(py, &e))
     }
 
     /// Records the world-frame rates `rates (n, 6)` `[vx, vy, omega, q1_dot, q2_dot,
     /// q3_dot]` sent at time `t` (s), held until the next command; `immediate` marks a
     /// stop (effective at once, cancelling the commands in flight).
     #[pyo3(signature = (t, rates, immediate = false))]
-    fn command(&mut self, py: Python<'_>, t: f64, rates: &Bound<'_, PyAny>, immediate: bool) -> PyResult<()> {
+    fn command(
+        &mut self,
+        py: Python<'_>,
+        t: f64,
+        rates: &Bound<'_, PyAny>,
+        immediate: bool,
+    ) -> PyResult<()> {
         let u = rows::<6>(rates, "rates", Dim::Fixed(self.filter.n_robots()))?;
-        self.filter.command(t, &u, immediate).map_err(|e| estimation_error(py, &e))
+        self.filter
+            .command(t, &u, immediate)
+            .map_err(|e| estimation_error(py, &e))
     }
 
     /// The robot states predicted at time `t` (s, not before the last measurement) with
     /// the commands already sent: `(mean (n, 6), variance (n, 6))`.
-    fn predict<'py>(&self, py: Python<'py>, t: f64) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
-        let (mean, var) = self.filter.predict(t).map_err(|e| estimation_error(py, &e))?;
+    fn predict<'py>(
+        &self,
+        py: Python<'py>,
+        t: f64,
+    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
+        let (mean, var) = self
+            .filter
+            .predict(t)
+            .map_err(|e| estimation_error(py, &e))?;
         Ok((array2(py, &mean)?, array2(py, &var)?))
     }
 
@@ -118,20 +148,35 @@ impl FormationEstimator {
     /// from `z0` (3 + 3n, default the end-effector fit): `(pose (3,), states (n, 6),
     /// covariance of Z (3 + 3n, 3 + 3n))`; the states hold the grasp exactly.
     #[pyo3(signature = (states, std, z0 = None))]
-    fn project<'py>(&self, py: Python<'py>, states: &Bound<'py, PyAny>, std: &Bound<'py, PyAny>, z0: Option<Vec<f64>>) -> PyResult<ProjectionTuple<'py>> {
+    fn project<'py>(
+        &self,
+        py: Python<'py>,
+        states: &Bound<'py, PyAny>,
+        std: &Bound<'py, PyAny>,
+        z0: Option<Vec<f64>>,
+    ) -> PyResult<ProjectionTuple<'py>> {
         let n = self.filter.n_robots();
         let x = rows::<6>(states, "states", Dim::Fixed(n))?;
         let s = std_rows(std, "std", n)?;
-        let p = self.projection.project(&x, &s, z0.as_deref()).map_err(|e| estimation_error(py, &e))?;
+        let p = self
+            .projection
+            .project(&x, &s, z0.as_deref())
+            .map_err(|e| estimation_error(py, &e))?;
         projection_tuple(py, &p)
     }
 
     /// The fused formation at time `t` (s): the prediction at `t` projected onto the
     /// grasp constraints with its own standard deviations; as :meth:`project`.
     fn estimate<'py>(&self, py: Python<'py>, t: f64) -> PyResult<ProjectionTuple<'py>> {
-        let (mean, var) = self.filter.predict(t).map_err(|e| estimation_error(py, &e))?;
+        let (mean, var) = self
+            .filter
+            .predict(t)
+            .map_err(|e| estimation_error(py, &e))?;
         let std: Vec<[f64; 6]> = var.iter().map(|v| v.map(f64::sqrt)).collect();
-        let p = self.projection.project(&mean, &std, None).map_err(|e| estimation_error(py, &e))?;
+        let p = self
+            .projection
+            .project(&mean, &std, None)
+            .map_err(|e| estimation_error(py, &e))?;
         projection_tuple(py, &p)
     }
 
@@ -140,17 +185,21 @@ impl FormationEstimator {
     }
 }
 
-/// The rates of one control period: `feedforward + (target - predicted) / tau`, clipped
-/// to `[lower, upper]` per component (`(n, 6)` rows, `lower` and `upper` `(6,)`, e.g. the
-/// rows of `FormationModel.input_bounds()`; angle differences wrapped). With `tau` no
-/// shorter than the control period the correction never overshoots the target; the
-/// result is always within the limits.
+/// The rates of one control period: `feedforward + shrink(target - predicted) / tau`,
+/// clipped to `[lower, upper]` per component (`(n, 6)` rows, `lower` and `upper` `(6,)`,
+/// e.g. the columns of `FormationModel.input_bounds`; angle differences wrapped), where
+/// `shrink(e) = sign(e) max(|e| - deadband, 0)` with `deadband` `(6,)` or `(n, 6)` (each
+/// `>= 0`, e.g. twice the estimate's standard deviation). With `tau` no shorter than the
+/// control period the correction never overshoots the target; the result is always
+/// within the limits.
 #[pyfunction]
+#[allow(clippy::too_many_arguments)]
 pub fn feedback_rates<'py>(
     py: Python<'py>,
     feedforward: &Bound<'py, PyAny>,
     target: &Bound<'py, PyAny>,
     predicted: &Bound<'py, PyAny>,
+    deadband: &Bound<'py, PyAny>,
     tau: f64,
     lower: &Bound<'py, PyAny>,
     upper: &Bound<'py, PyAny>,
@@ -158,9 +207,11 @@ pub fn feedback_rates<'py>(
     let f = rows::<6>(feedforward, "feedforward", Dim::Any("n"))?;
     let g = rows::<6>(target, "target", Dim::Fixed(f.len()))?;
     let p = rows::<6>(predicted, "predicted", Dim::Fixed(f.len()))?;
+    let b = std_rows(deadband, "deadband", f.len())?;
     let lo = vector::<6>(lower, "lower")?;
     let hi = vector::<6>(upper, "upper")?;
-    let u = core::feedback_rates(&f, &g, &p, tau, &lo, &hi).map_err(|e| estimation_error(py, &e))?;
+    let u = core::feedback_rates(&f, &g, &p, &b, tau, &lo, &hi)
+        .map_err(|e| estimation_error(py, &e))?;
     array2(py, &u)
 }
 
@@ -169,13 +220,26 @@ pub fn feedback_rates<'py>(
 /// scenario time `t` (s): `(static_m, dynamic_m)`, to the static obstacles and the world
 /// bounds, and to the dynamic obstacles (infinite without any); `<= 0` is a collision.
 #[pyfunction]
-pub fn collision_margins(py: Python<'_>, scenario: &Scenario, pose: &Bound<'_, PyAny>, states: &Bound<'_, PyAny>, t: f64) -> PyResult<(f64, f64)> {
+pub fn collision_margins(
+    py: Python<'_>,
+    scenario: &Scenario,
+    pose: &Bound<'_, PyAny>,
+    states: &Bound<'_, PyAny>,
+    t: f64,
+) -> PyResult<(f64, f64)> {
     if !t.is_finite() {
-        return Err(input_error("t", format!("expected a finite time (s), got {t}")));
+        return Err(input_error(
+            "t",
+            format!("expected a finite time (s), got {t}"),
+        ));
     }
-    let model = FormationModel::new(&scenario.inner.team).map_err(|e| crate::errors::formation_error(py, &e))?;
+    let model = FormationModel::new(&scenario.inner.team)
+        .map_err(|e| crate::errors::formation_error(py, &e))?;
     let x = configuration(pose, states, model.n_robots())?;
-    let checker = CollisionChecker::new(&scenario.inner, &model).map_err(|e| simulation_error(py, &e))?;
-    let m = checker.margins(&model, &x, t).map_err(|e| simulation_error(py, &e))?;
+    let checker =
+        CollisionChecker::new(&scenario.inner, &model).map_err(|e| simulation_error(py, &e))?;
+    let m = checker
+        .margins(&model, &x, t)
+        .map_err(|e| simulation_error(py, &e))?;
     Ok((m.static_m, m.dynamic_m))
 }

@@ -1211,13 +1211,16 @@ def feedback_rates(
     feedforward: _ArrayLike,
     target: _ArrayLike,
     predicted: _ArrayLike,
+    deadband: _ArrayLike,
     tau: float,
     lower: _ArrayLike,
     upper: _ArrayLike,
 ) -> _FloatArray:
-    """``feedforward + (target - predicted) / tau`` clipped to ``[lower, upper]`` (rows
-    ``(n, 6)``, limits ``(6,)``; angle differences wrapped): within the limits, and with
-    ``tau`` no shorter than the control period it never overshoots the target."""
+    """``feedforward + shrink(target - predicted) / tau`` clipped to ``[lower, upper]``
+    (rows ``(n, 6)``, limits ``(6,)``; angle differences wrapped), ``shrink(e) = sign(e)
+    max(|e| - deadband, 0)`` (``deadband`` (6,) or (n, 6), each ``>= 0``, e.g. twice the
+    estimate's standard deviation): within the limits, and with ``tau`` no shorter than
+    the control period it never overshoots the target."""
 
 def collision_margins(scenario: Scenario, pose: _ArrayLike, states: _ArrayLike, t: float) -> tuple[float, float]:
     """Smallest distances (m) of the formation's real shapes at scenario time ``t`` (s):

@@ -141,7 +141,7 @@ class RunnerConfig:
     """Measurement standard deviations of a robot row ``[x, y, phi, q1, q2, q3]`` (m,
     rad); default the adapter's :attr:`~mmr.adapters.Adapter.measurement_std`, else
     ``DEFAULT_MEASUREMENT_STD``. Entries are raised to at least ``1e-4``."""
-    process_std: Sequence[float] = (1e-3, 1e-3, 1e-3, 1e-3, 1e-3, 1e-3)
+    process_std: Sequence[float] = (3e-4, 3e-4, 3e-4, 3e-4, 3e-4, 3e-4)
     """How far the robots may stray from their commands, per square-root second
     (m/sqrt(s), rad/sqrt(s))."""
     delays_s: Sequence[float] | None = None
@@ -152,6 +152,9 @@ class RunnerConfig:
     feedback_tau_s: float | None = 0.3
     """Time constant of the formation feedback (s, at least the control period);
     ``None``: no feedback."""
+    feedback_deadband: float = 2.0
+    """The feedback leaves uncorrected the part of each error within this many of the
+    estimate's standard deviations (what the estimate does not resolve)."""
 
 
 DEFAULT_MEASUREMENT_STD = (5e-3, 5e-3, 5e-3, 5e-3, 5e-3, 5e-3)
@@ -332,6 +335,7 @@ class Runner:
                 # next command takes effect (now + delay) with estimation, else measured
                 delay = 0.0
                 predicted = states
+                predicted_std = np.zeros((n, 6))
                 plan_pose, plan_states = pose, states
                 centre = pose
                 if estimator is not None:
@@ -345,6 +349,7 @@ class Runner:
                     centre = est_pose
                     mean, var = estimator.predict(now + delay)
                     predicted = mean
+                    predicted_std = np.sqrt(var)
                     plan_pose, plan_states, _ = estimator.project(mean, np.sqrt(var))
                 if math.hypot(centre[0] - self._goal[0], centre[1] - self._goal[1]) <= self._tolerance:
                     outcome, reason = "reached_goal", f"object centre within {self._tolerance} m of the goal at t = {t:.2f} s"
@@ -390,7 +395,7 @@ class Runner:
                 if tau is not None:
                     # the plan's state when this command takes effect, corrected toward
                     target = seq[j] + sub / self._per_tc * (seq[j + 1] - seq[j])
-                    u = feedback_rates(u, target, predicted, tau, self._rate_lo, self._rate_hi)
+                    u = feedback_rates(u, target, predicted, self.config.feedback_deadband * predicted_std, tau, self._rate_lo, self._rate_hi)
                 twist = world_to_body(u[:, :3], predicted[:, 2], self._dc)
                 if tau is not None:
                     arm_target = predicted[:, 3:] + u[:, 3:] * self._dc
