@@ -10,7 +10,9 @@ noise/delay level it prints one Markdown table row: the outcomes over the seeds,
 largest true grasp error over all ticks of all runs (max-norm of the grasp residual of the
 true states at the object pose fitted to them), the ticks whose true shapes touched an
 obstacle or the world bounds (:func:`mmr.collision_margins`), and the delay the runner
-measured (median over the runs of the delay at the end of the run).
+measured (median over the runs of the delay at the end of the run). With estimation the
+team first settles (``RunnerConfig.settle_s``); the scenario's time 0, when its dynamic
+obstacles are where the scenario puts them, is the end of the settling.
 
 Usage: .venv/bin/python benches/hardware_noise.py [--seeds 10] [--baseline]
 [--scenarios case1 case2 ...] [--levels 0.005:0.05 0.01:0.1] [--out FILE]
@@ -40,8 +42,10 @@ LEVELS = ["0.005:0.05", "0.01:0.1"]
 def run_one(scenario: mmr.Scenario, regions: mmr.FreeRegions, plan: mmr.GlobalPlan, noise: float, delay: float, seed: int, baseline: bool) -> dict[str, object]:
     """One run; its outcome, true grasp error max (m / rad), collision ticks and measured delay."""
     clock = FakeClock()
-    adapter = SimulatedAdapter(clock, plan.nodes[0].states, scenario.dynamic_obstacles, delay_s=delay, noise_std=noise, seed=seed, scenario=scenario)
     config = RunnerConfig(estimate=not baseline)
+    # the scenario's time 0 (its obstacles' start) is when planning starts, after settling
+    origin = 0.0 if baseline else config.settle_s
+    adapter = SimulatedAdapter(clock, plan.nodes[0].states, scenario.dynamic_obstacles, delay_s=delay, noise_std=noise, seed=seed, t_origin=origin, scenario=scenario)
     runner = Runner(scenario, mmr.Nmpc(scenario, regions, plan), adapter, clock, config, reference_duration_s=plan.reference.duration_s)
     log = runner.run(plan.nodes[0].states)
     return {

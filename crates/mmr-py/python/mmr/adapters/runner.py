@@ -152,6 +152,11 @@ class RunnerConfig:
     feedback_tau_s: float | None = 0.3
     """Time constant of the formation feedback (s, at least the control period);
     ``None``: no feedback."""
+    settle_s: float = 1.0
+    """With estimation: the team holds still this long before the first plan, so that the
+    first estimate averages ``settle_s / control_period_s`` measurements (a single noisy
+    measurement would otherwise be planned from and corrected toward). The planner's
+    time starts at the end of it (the settling ticks are logged at negative times)."""
     feedback_deadband: float = 2.0
     """The feedback leaves uncorrected the part of each error within this many of the
     estimate's standard deviations (what the estimate does not resolve)."""
@@ -281,6 +286,7 @@ class Runner:
         estimator = self._estimator() if use_estimate else None
         # the failure budget in horizons: `max_failed_horizons` periods Te in either mode
         failed_limit = self._max_failed * max(1, int(round(self._te / tc)) // max(ne, 1))
+        settle = int(round(self.config.settle_s / self._dc)) if estimator is not None else 0
         log_t: list[float] = []
         log_pose: list[FloatArray] = []
         log_states: list[FloatArray] = []
@@ -310,7 +316,7 @@ class Runner:
             while True:
                 self.clock.sleep_until(start + k * self._dc)
                 now = self.clock.now()
-                t = k * self._dc
+                t = (k - settle) * self._dc
                 m = self.adapter.read_state()
                 if m is None or now - m.t > self.config.stale_after_s:
                     age = "none yet" if m is None else f"{now - m.t:.3f} s old"
@@ -351,12 +357,21 @@ class Runner:
                     predicted = mean
                     predicted_std = np.sqrt(var)
                     plan_pose, plan_states, _ = estimator.project(mean, np.sqrt(var))
+                if k < settle and estimator is not None:
+                    # settling: hold still (zero rates, arms where they are)
+                    self.adapter.send_base_twists(np.zeros((n, 3)))
+                    self.adapter.send_arm_commands(predicted[:, 3:], np.zeros((n, 3)), self._dc)
+                    last_command = self.clock.now()
+                    estimator.command(max(last_command, estimator.time), np.zeros((n, 6)))
+                    log_twist.append(np.zeros((n, 3)))
+                    k += 1
+                    continue
                 if math.hypot(centre[0] - self._goal[0], centre[1] - self._goal[1]) <= self._tolerance:
                     outcome, reason = "reached_goal", f"object centre within {self._tolerance} m of the goal at t = {t:.2f} s"
                     break
                 if t >= self._limit - 1e-9:
                     break
-                if k % per_horizon == 0:
+                if (k - settle) % per_horizon == 0:
                     obstacles = self.adapter.read_obstacles()
                     if delay > 0.0:
                         obstacles = [ObstacleEstimate(position=np.asarray(o.position) + delay * np.asarray(o.velocity), velocity=o.velocity, radius=o.radius) for o in obstacles]
@@ -390,7 +405,7 @@ class Runner:
                     # instead of catching up with compressed periods, which would make
                     # position-controlled arms outrun velocity-controlled bases.
                     start += late
-                j, sub = divmod(k % per_horizon, self._per_tc)
+                j, sub = divmod((k - settle) % per_horizon, self._per_tc)
                 u = (seq[j + 1] - seq[j]) / tc
                 if tau is not None:
                     # the plan's state when this command takes effect, corrected toward
