@@ -71,7 +71,8 @@ def test_object_pose_from_robots(hw: Setup) -> None:
 def test_runner_reaches_the_goal_with_the_grasp_kept(hw: Setup) -> None:
     scenario, regions, plan = hw
     started = time.perf_counter()
-    log, adapter, clock = drive(hw)
+    # no settling, so that the planner's time is the plant's from the first tick
+    log, adapter, clock = drive(hw, config=RunnerConfig(settle_s=0.0))
     elapsed = time.perf_counter() - started
     print(f"hardware_2mmr via the runner: {elapsed:.2f} s wall, {log.t[-1]:.2f} s run, {len(log.horizons)} horizons")
     assert log.outcome == "reached_goal", log.reason
@@ -116,7 +117,8 @@ def test_stale_measurement_stops(hw: Setup) -> None:
     adapter.read_state = read_state  # type: ignore[method-assign]
     log = Runner(scenario, nmpc, adapter, clock, RunnerConfig(stale_after_s=0.4)).run()
     assert log.outcome == "stale_measurement", log.reason
-    assert 3.0 < log.t[-1] + 0.25 <= 3.75
+    # planner time = clock time - settle_s
+    assert 3.0 < log.t[-1] + RunnerConfig().settle_s + 0.25 <= 3.75
     # stopped: the bases do not move any more
     x = adapter.true_states
     clock.advance(5.0)
@@ -184,7 +186,7 @@ def test_failed_horizons_follow_the_fallback(hw: Setup) -> None:
     # the first horizon (t = 0, 24 steps) still covers 2..4 s and 4..6 s, not 6..8 s
     assert executed == [(0.0, "converged", "plan"), (2.0, "failed", "tail"), (4.0, "failed", "tail"), (6.0, "failed", "stop"), (8.0, "converged", "plan")]
     # the stop held the team still for Te; the tails moved it along the first plan
-    k6, k8 = int(6.0 / 0.25), int(8.0 / 0.25)
+    k6, k8 = (int(np.searchsorted(log.t, t)) for t in (6.0, 8.0))
     np.testing.assert_allclose(log.states[k6:k8 + 1], np.broadcast_to(log.states[k6], log.states[k6:k8 + 1].shape), atol=1e-12)
     assert np.all(log.twists[k6:k8] == 0.0) and np.any(log.twists[:k6] != 0.0)
     assert log.outcome == "reached_goal", log.reason
