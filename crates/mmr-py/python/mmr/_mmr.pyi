@@ -22,6 +22,7 @@ __all__ = [
     "Ellipse",
     "Evasion",
     "FormationError",
+    "FormationEstimator",
     "FormationModel",
     "FreeRegion",
     "FreeRegions",
@@ -41,7 +42,9 @@ __all__ = [
     "Simulation",
     "SolverError",
     "TargetedSeed",
+    "collision_margins",
     "decompose",
+    "feedback_rates",
     "plan",
     "run",
     "simulate",
@@ -1158,14 +1161,14 @@ class FormationEstimator:
     grasp constraints (Gauss-Newton in the NMPC's grasp-reduced coordinates
     ``Z = [p_x, p_y, psi, q_11, q_12, q_13, ...]``)."""
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         scenario: Scenario,
         measurement_std: _ArrayLike,
         process_std: _ArrayLike,
         delays: Sequence[float] = ...,
         forgetting: float = 0.99,
-    ) -> None:
+    ) -> FormationEstimator:
         """``measurement_std (6,)`` and ``process_std (6,)`` (per square-root second) of
         a robot row (m, rad; each ``> 0``); ``delays``: the command-delay hypotheses (s,
         default ``[0.0]``); ``forgetting``: the per-measurement discount of their scores."""
