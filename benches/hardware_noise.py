@@ -24,14 +24,14 @@ it); no other third-party packages.
 from __future__ import annotations
 
 import argparse
+import math
 import statistics
 import sys
 import time
 from pathlib import Path
 
-import numpy as np
-
 import mmr
+import numpy as np
 from mmr.adapters import FakeClock, Runner, RunnerConfig, SimulatedAdapter
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -89,7 +89,7 @@ def main() -> int:
             error = max(float(str(r["error"])) for r in runs)
             collisions = sum(int(str(r["collisions"])) for r in runs)
             delays = [float(str(r["delay"])) for r in runs]
-            measured = "-" if all(d != d for d in delays) else f"{statistics.median(delays) * 1e3:.0f} ms"
+            measured = "-" if all(math.isnan(d) for d in delays) else f"{statistics.median(delays) * 1e3:.0f} ms"
             row = f"| {name} | {noise * 1e3:g} mm, {noise * 1e3:g} mrad / {delay * 1e3:g} ms | {counts} | {error * 1e3:.1f} mm | {collisions} | {measured} |"
             lines.append(row)
             print(row, flush=True)

@@ -4,13 +4,11 @@ the runner under noise and delay (properties, no timings)."""
 
 import math
 
+import mmr
 import numpy as np
 import pytest
-
-import mmr
-from mmr.adapters import FakeClock, Runner, RunLog, RunnerConfig, SimulatedAdapter
-
 from conftest import SCENARIOS
+from mmr.adapters import FakeClock, RunLog, Runner, RunnerConfig, SimulatedAdapter
 
 Setup = tuple[mmr.Scenario, mmr.FreeRegions, mmr.GlobalPlan]
 

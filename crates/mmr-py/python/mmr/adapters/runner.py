@@ -286,7 +286,7 @@ class Runner:
         estimator = self._estimator() if use_estimate else None
         # the failure budget in horizons: `max_failed_horizons` periods Te in either mode
         failed_limit = self._max_failed * max(1, int(round(self._te / tc)) // max(ne, 1))
-        settle = int(round(self.config.settle_s / self._dc)) if estimator is not None else 0
+        settle = round(self.config.settle_s / self._dc) if estimator is not None else 0
         log_t: list[float] = []
         log_pose: list[FloatArray] = []
         log_states: list[FloatArray] = []
