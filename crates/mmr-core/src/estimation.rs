@@ -808,6 +808,138 @@ pub fn feedback_rates(
         .collect())
 }
 
+/// A constant-velocity Kalman filter of moving obstacles' centres from positions only
+/// (per axis: state `[p, v]`, white-noise acceleration of spectral density
+/// `acceleration_std^2`, position noise `position_std^2`). The velocity estimate and the
+/// position standard deviation are what an adapter that sees positions only can give the
+/// planner (the runner widens each obstacle's radius by a multiple of that deviation).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ObstacleFilter {
+    position_std: f64,
+    acceleration_std: f64,
+    initial_speed_std: f64,
+    t: Option<f64>,
+    /// Per obstacle and axis: `[p, v]` and the covariance `[[pp, pv], [pv, vv]]`.
+    tracks: Vec<[([f64; 2], [f64; 3]); 2]>,
+}
+
+/// One obstacle estimate of an [`ObstacleFilter`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ObstacleTrack {
+    /// Centre (m).
+    pub position: [f64; 2],
+    /// Velocity (m/s).
+    pub velocity: [f64; 2],
+    /// Standard deviation of the centre, the larger of the two axes (m).
+    pub position_std: f64,
+    /// Standard deviation of the velocity, the larger of the two axes (m/s).
+    pub velocity_std: f64,
+}
+
+impl ObstacleFilter {
+    /// A filter with position noise `position_std` (m, `> 0`), acceleration noise
+    /// `acceleration_std` (m/s^1.5, `> 0`) and the prior standard deviation of a new
+    /// obstacle's velocity `initial_speed_std` (m/s, `> 0`).
+    pub fn new(
+        position_std: f64,
+        acceleration_std: f64,
+        initial_speed_std: f64,
+    ) -> Result<Self, EstimationError> {
+        for (what, v) in [
+            ("position_std", position_std),
+            ("acceleration_std", acceleration_std),
+            ("initial_speed_std", initial_speed_std),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(EstimationError::OutOfRange {
+                    what,
+                    bound: "finite and > 0",
+                    value: v,
+                });
+            }
+        }
+        Ok(ObstacleFilter {
+            position_std,
+            acceleration_std,
+            initial_speed_std,
+            t: None,
+            tracks: Vec::new(),
+        })
+    }
+
+    /// Fuses the measured centres `positions` (one per obstacle, the same count every
+    /// time) taken at time `t` (s, not earlier than the last).
+    pub fn measure(&mut self, t: f64, positions: &[[f64; 2]]) -> Result<(), EstimationError> {
+        if !t.is_finite() {
+            return Err(EstimationError::NonFinite {
+                what: "obstacle measurement time",
+            });
+        }
+        for p in positions {
+            check_finite("obstacle positions", p)?;
+        }
+        let r = self.position_std * self.position_std;
+        let Some(t0) = self.t else {
+            let v0 = self.initial_speed_std * self.initial_speed_std;
+            self.tracks = positions
+                .iter()
+                .map(|p| [([p[0], 0.0], [r, 0.0, v0]), ([p[1], 0.0], [r, 0.0, v0])])
+                .collect();
+            self.t = Some(t);
+            return Ok(());
+        };
+        if positions.len() != self.tracks.len() {
+            return Err(EstimationError::DimensionMismatch {
+                what: "obstacle positions",
+                expected: self.tracks.len(),
+                got: positions.len(),
+            });
+        }
+        if t < t0 {
+            return Err(EstimationError::TimeReversed {
+                what: "obstacle measurement",
+                t,
+                filter_t: t0,
+            });
+        }
+        let dt = t - t0;
+        let q = self.acceleration_std * self.acceleration_std;
+        for (track, p) in self.tracks.iter_mut().zip(positions) {
+            for (axis, z) in track.iter_mut().zip(p) {
+                let ([x, v], [pp, pv, vv]) = *axis;
+                // predict
+                let (x, v) = (x + v * dt, v);
+                let pp = pp + 2.0 * dt * pv + dt * dt * vv + q * dt * dt * dt / 3.0;
+                let pv = pv + dt * vv + q * dt * dt / 2.0;
+                let vv = vv + q * dt;
+                // update with the position
+                let s = pp + r;
+                let (kp, kv) = (pp / s, pv / s);
+                let innovation = z - x;
+                *axis = (
+                    [x + kp * innovation, v + kv * innovation],
+                    [(1.0 - kp) * pp, (1.0 - kp) * pv, vv - kv * pv],
+                );
+            }
+        }
+        self.t = Some(t);
+        Ok(())
+    }
+
+    /// The estimates at the time of the last measurement (empty before the first).
+    pub fn tracks(&self) -> Vec<ObstacleTrack> {
+        self.tracks
+            .iter()
+            .map(|[a, b]| ObstacleTrack {
+                position: [a.0[0], b.0[0]],
+                velocity: [a.0[1], b.0[1]],
+                position_std: a.1[0].max(b.1[0]).sqrt(),
+                velocity_std: a.1[2].max(b.1[2]).sqrt(),
+            })
+            .collect()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1039,5 +1171,35 @@ mod tests {
                 assert!(corr * e >= -1e-15 && corr.abs() <= e.abs() + 1e-15);
             }
         }
+    }
+    #[test]
+    fn obstacle_filter_estimates_the_velocity_from_positions() {
+        let mut f = ObstacleFilter::new(0.02, 0.05, 1.0).expect("filter");
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        let (p0, v) = ([3.3, 3.9], [-0.06, -0.05]);
+        for k in 0..200 {
+            let t = 0.1 * k as f64;
+            let z = [
+                p0[0] + v[0] * t + 0.02 * gauss(&mut rng),
+                p0[1] + v[1] * t + 0.02 * gauss(&mut rng),
+            ];
+            f.measure(t, &[z]).expect("measure");
+        }
+        let track = f.tracks()[0];
+        for a in 0..2 {
+            assert!(
+                (track.velocity[a] - v[a]).abs() < 3.0 * track.velocity_std + 1e-3,
+                "{track:?}"
+            );
+            assert!(
+                (track.position[a] - (p0[a] + v[a] * 19.9)).abs() < 3.0 * track.position_std + 1e-3
+            );
+        }
+        assert!(
+            track.velocity_std < 0.05 && track.position_std < 0.02,
+            "{track:?}"
+        );
+        assert!(f.measure(1.0, &[[0.0, 0.0]]).is_err());
+        assert!(f.measure(30.0, &[[0.0, 0.0], [1.0, 1.0]]).is_err());
     }
 }

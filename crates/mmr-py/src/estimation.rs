@@ -6,11 +6,17 @@ use crate::convert::{array1, array2, array_nd, rows, vector, Dim};
 use crate::errors::{estimation_error, input_error, simulation_error};
 use crate::formation::configuration;
 use crate::scenario::Scenario;
-use mmr_core::estimation::{self as core, FilterSettings, FormationFilter, GraspProjection};
+use mmr_core::estimation::{
+    self as core, FilterSettings, FormationFilter, GraspProjection,
+    ObstacleFilter as CoreObstacleFilter,
+};
 use mmr_core::formation::FormationModel;
 use mmr_core::simulation::CollisionChecker;
 use numpy::{PyArray1, PyArray2, PyArrayDyn};
 use pyo3::prelude::*;
+
+/// `(mean (n, 6), variance (n, 6))` of a prediction.
+type PredictionTuple<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>);
 
 /// `(pose (3,), states (n, 6), covariance (3 + 3n, 3 + 3n))` of a projection.
 type ProjectionTuple<'py> = (
@@ -131,11 +137,7 @@ impl FormationEstimator {
 
     /// The robot states predicted at time `t` (s, not before the last measurement) with
     /// the commands already sent: `(mean (n, 6), variance (n, 6))`.
-    fn predict<'py>(
-        &self,
-        py: Python<'py>,
-        t: f64,
-    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
+    fn predict<'py>(&self, py: Python<'py>, t: f64) -> PyResult<PredictionTuple<'py>> {
         let (mean, var) = self
             .filter
             .predict(t)
@@ -242,4 +244,69 @@ pub fn collision_margins(
         .margins(&model, &x, t)
         .map_err(|e| simulation_error(py, &e))?;
     Ok((m.static_m, m.dynamic_m))
+}
+
+/// A constant-velocity Kalman filter of moving obstacles from their positions only
+/// (`mmr_core::estimation::ObstacleFilter`).
+#[pyclass(module = "mmr", name = "ObstacleFilter")]
+#[derive(Debug, Clone)]
+pub struct ObstacleFilter {
+    inner: CoreObstacleFilter,
+}
+
+#[pymethods]
+impl ObstacleFilter {
+    /// Position noise `position_std` (m), acceleration noise `acceleration_std`
+    /// (m/s^1.5) and the prior velocity deviation of a new obstacle `initial_speed_std`
+    /// (m/s), each `> 0`.
+    #[new]
+    #[pyo3(signature = (position_std, acceleration_std = 0.05, initial_speed_std = 1.0))]
+    fn new(
+        py: Python<'_>,
+        position_std: f64,
+        acceleration_std: f64,
+        initial_speed_std: f64,
+    ) -> PyResult<Self> {
+        CoreObstacleFilter::new(position_std, acceleration_std, initial_speed_std)
+            .map(|inner| ObstacleFilter { inner })
+            .map_err(|e| estimation_error(py, &e))
+    }
+
+    /// Fuses the measured centres `positions (m, 2)` (the same obstacles in the same
+    /// order every time) taken at time `t` (s).
+    fn measure(&mut self, py: Python<'_>, t: f64, positions: &Bound<'_, PyAny>) -> PyResult<()> {
+        let p = rows::<2>(positions, "positions", Dim::Any("m"))?;
+        self.inner
+            .measure(t, &p)
+            .map_err(|e| estimation_error(py, &e))
+    }
+
+    /// `(positions (m, 2), velocities (m, 2), position_std (m,), velocity_std (m,))` at
+    /// the last measurement (m, m/s; the deviations the larger of the two axes).
+    #[allow(clippy::type_complexity)]
+    fn estimates<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(
+        Bound<'py, PyArray2<f64>>,
+        Bound<'py, PyArray2<f64>>,
+        Bound<'py, PyArray1<f64>>,
+        Bound<'py, PyArray1<f64>>,
+    )> {
+        let tracks = self.inner.tracks();
+        let positions: Vec<[f64; 2]> = tracks.iter().map(|t| t.position).collect();
+        let velocities: Vec<[f64; 2]> = tracks.iter().map(|t| t.velocity).collect();
+        let ps: Vec<f64> = tracks.iter().map(|t| t.position_std).collect();
+        let vs: Vec<f64> = tracks.iter().map(|t| t.velocity_std).collect();
+        Ok((
+            array2(py, &positions)?,
+            array2(py, &velocities)?,
+            array1(py, &ps),
+            array1(py, &vs),
+        ))
+    }
+
+    fn __repr__(&self) -> String {
+        format!("ObstacleFilter(obstacles={})", self.inner.tracks().len())
+    }
 }

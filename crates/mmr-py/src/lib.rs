@@ -52,6 +52,7 @@ fn _mmr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulation::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(simulation::run, m)?)?;
     m.add_class::<estimation::FormationEstimator>()?;
+    m.add_class::<estimation::ObstacleFilter>()?;
     m.add_function(wrap_pyfunction!(estimation::feedback_rates, m)?)?;
     m.add_function(wrap_pyfunction!(estimation::collision_margins, m)?)?;
     Ok(())

@@ -167,3 +167,30 @@ def test_noisy_delayed_run_keeps_the_true_grasp(hw: Setup) -> None:
         # planning from the raw measurement open loop: the noise is executed
         assert np.max(baseline.true_grasp_errors) > 2.0 * np.max(log.true_grasp_errors)
         assert len(baseline.estimated_poses) == 0
+
+
+def test_obstacle_velocity_from_noisy_positions(hw: Setup) -> None:
+    scenario, _, plan = hw
+    clock = FakeClock()
+    adapter = SimulatedAdapter(clock, plan.nodes[0].states, scenario.dynamic_obstacles, seed=4, obstacle_noise_std=0.02, obstacle_velocity=False)
+    assert np.all(np.isnan(adapter.read_obstacles()[0].velocity))
+    f = mmr.ObstacleFilter(0.02)
+    truth = np.asarray(scenario.dynamic_obstacles[0].velocity)
+    for k in range(200):
+        clock.sleep_until(0.1 * k)
+        f.measure(clock.now(), np.array([o.position for o in adapter.read_obstacles()]))
+    _, velocities, position_std, velocity_std = f.estimates()
+    assert np.all(np.abs(velocities[0] - truth) < 3.0 * velocity_std[0] + 1e-3)
+    assert position_std[0] < 0.02 and velocity_std[0] < 0.05
+    with pytest.raises(mmr.InputError):
+        f.measure(0.0, np.zeros((1, 2)))
+    with pytest.raises(mmr.InputError):
+        mmr.ObstacleFilter(0.0)
+    # the runner on positions only: the estimated velocities keep the team clear
+    regions = hw[1]
+    clock = FakeClock()
+    config = RunnerConfig(estimate_obstacle_velocity=True)
+    adapter = SimulatedAdapter(clock, plan.nodes[0].states, scenario.dynamic_obstacles, delay_s=0.05, noise_std=5e-3, seed=1, t_origin=config.settle_s, scenario=scenario, obstacle_noise_std=0.02, obstacle_velocity=False)
+    log = Runner(scenario, mmr.Nmpc(scenario, regions, plan), adapter, clock, config, reference_duration_s=plan.reference.duration_s).run(plan.nodes[0].states)
+    assert log.outcome == "reached_goal", log.reason
+    assert log.collisions == 0 and np.max(log.true_grasp_errors) < 5e-3

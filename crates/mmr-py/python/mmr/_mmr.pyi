@@ -33,6 +33,7 @@ __all__ = [
     "Nmpc",
     "NoPathCertificate",
     "ObstacleEdge",
+    "ObstacleFilter",
     "PlanNode",
     "PlanningError",
     "Reference",
@@ -1229,3 +1230,19 @@ def collision_margins(scenario: Scenario, pose: _ArrayLike, states: _ArrayLike, 
     """Smallest distances (m) of the formation's real shapes at scenario time ``t`` (s):
     ``(static_m, dynamic_m)`` to the static obstacles and world bounds, and to the
     dynamic obstacles (infinite without any); ``<= 0`` is a collision."""
+
+@final
+class ObstacleFilter:
+    """A constant-velocity Kalman filter of moving obstacles from their positions only
+    (per axis ``[p, v]``, white-noise acceleration)."""
+
+    def __new__(cls, position_std: float, acceleration_std: float = 0.05, initial_speed_std: float = 1.0) -> ObstacleFilter:
+        """Position noise (m), acceleration noise (m/s^1.5), prior velocity deviation of
+        a new obstacle (m/s); each ``> 0``."""
+
+    def measure(self, t: float, positions: _ArrayLike) -> None:
+        """Fuses the measured centres ``(m, 2)`` (same obstacles, same order) taken at ``t`` (s)."""
+
+    def estimates(self) -> tuple[_FloatArray, _FloatArray, _FloatArray, _FloatArray]:
+        """``(positions (m, 2), velocities (m, 2), position_std (m,), velocity_std (m,))``
+        at the last measurement."""

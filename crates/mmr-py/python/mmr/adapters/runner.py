@@ -38,6 +38,9 @@ State estimation (on by default, :attr:`RunnerConfig.estimate`), with
   grasp constraints (the most likely grasp-consistent formation: the NMPC starts from a
   formation that holds the grasp exactly); obstacle estimates are advanced by the delay
   at their velocity;
+* obstacle velocities from positions (:attr:`RunnerConfig.estimate_obstacle_velocity`,
+  off by default): a constant-velocity Kalman filter of the positions, each radius widened
+  by a multiple of the filtered position's standard deviation;
 * formation feedback: at every control period each robot's rates are the plan's plus a
   correction of its predicted state toward its target in the plan
   (:func:`mmr.feedback_rates`, time constant :attr:`RunnerConfig.feedback_tau_s`), within
@@ -59,7 +62,7 @@ from typing import Any, Protocol
 import numpy as np
 import numpy.typing as npt
 
-from .. import FormationEstimator, FormationModel, Scenario, feedback_rates
+from .. import FormationEstimator, FormationModel, ObstacleFilter, Scenario, feedback_rates
 from .base import Adapter, ObstacleEstimate, Clock, FloatArray, MonotonicClock, object_pose_from_robots, world_to_body, wrap_pi
 
 _ANGLES = [2, 3, 5]
@@ -157,6 +160,15 @@ class RunnerConfig:
     first estimate averages ``settle_s / control_period_s`` measurements (a single noisy
     measurement would otherwise be planned from and corrected toward). The planner's
     time starts at the end of it (the settling ticks are logged at negative times)."""
+    estimate_obstacle_velocity: bool = False
+    """For adapters that see obstacle positions only: the obstacles' velocities (and
+    positions) come from a constant-velocity Kalman filter (:class:`mmr.ObstacleFilter`)
+    of the positions read at every tick, and each radius is widened by
+    ``obstacle_widening`` standard deviations of the filtered position."""
+    obstacle_position_std: float = 0.02
+    """Position noise of the obstacle estimates (m), for that filter."""
+    obstacle_widening: float = 2.0
+    """Radius widening in standard deviations of the filtered obstacle position."""
     feedback_deadband: float = 2.0
     """The feedback leaves uncorrected the part of each error within this many of the
     estimate's standard deviations (what the estimate does not resolve)."""
@@ -287,6 +299,7 @@ class Runner:
         # the failure budget in horizons: `max_failed_horizons` periods Te in either mode
         failed_limit = self._max_failed * max(1, int(round(self._te / tc)) // max(ne, 1))
         settle = round(self.config.settle_s / self._dc) if estimator is not None else 0
+        obstacle_filter = ObstacleFilter(self.config.obstacle_position_std) if self.config.estimate_obstacle_velocity else None
         log_t: list[float] = []
         log_pose: list[FloatArray] = []
         log_states: list[FloatArray] = []
@@ -334,6 +347,10 @@ class Runner:
                 log_pose.append(pose)
                 log_states.append(states)
                 log_residual.append(self.planner.grasp_residual(pose, states))
+                if obstacle_filter is not None:
+                    seen = self.adapter.read_obstacles()
+                    if seen:
+                        obstacle_filter.measure(now, np.array([o.position for o in seen], dtype=np.float64).reshape(-1, 2))
                 truth = self.adapter.truth()
                 log_true_error.append(math.nan if truth is None else truth.grasp_error)
                 log_margins.append((math.nan, math.nan) if truth is None else truth.margins)
@@ -373,6 +390,10 @@ class Runner:
                     break
                 if (k - settle) % per_horizon == 0:
                     obstacles = self.adapter.read_obstacles()
+                    if obstacle_filter is not None and obstacles:
+                        positions, velocities, sigma, _ = obstacle_filter.estimates()
+                        widen = self.config.obstacle_widening
+                        obstacles = [ObstacleEstimate(position=positions[i], velocity=velocities[i], radius=o.radius + widen * float(sigma[i])) for i, o in enumerate(obstacles)]
                     if delay > 0.0:
                         obstacles = [ObstacleEstimate(position=np.asarray(o.position) + delay * np.asarray(o.velocity), velocity=o.velocity, radius=o.radius) for o in obstacles]
                     previous = self.planner.previous

@@ -29,6 +29,9 @@ class SimulatedAdapter(Adapter):
       the bases stop (``None``: never).
     * ``obstacles``: dynamic obstacles moving by their true motion from ``t_origin``
       (reported at the current time with their true velocity).
+    * ``obstacle_noise_std``: Gaussian noise (m) on the reported obstacle positions;
+      ``obstacle_velocity=False``: positions only (velocities reported as NaN, for the
+      runner's :attr:`~mmr.adapters.RunnerConfig.estimate_obstacle_velocity`).
     * ``scenario``: given, :meth:`truth` reports the true grasp error and the true
       clearances (:func:`mmr.collision_margins` of the real shapes against the static
       obstacles, the world bounds and the scenario's dynamic obstacles at the time since
@@ -47,6 +50,8 @@ class SimulatedAdapter(Adapter):
         command_timeout_s: float | None = None,
         t_origin: float | None = None,
         scenario: Scenario | None = None,
+        obstacle_noise_std: float = 0.0,
+        obstacle_velocity: bool = True,
     ) -> None:
         """A team at ``initial_states (n, 6)`` on ``clock``."""
         self._clock = clock
@@ -60,6 +65,8 @@ class SimulatedAdapter(Adapter):
         self._t = clock.now()
         self._t0 = self._t if t_origin is None else float(t_origin)
         self._scenario = scenario
+        self._obstacle_noise = float(obstacle_noise_std)
+        self._obstacle_velocity = bool(obstacle_velocity)
         self._grasps = None if scenario is None else scenario.to_dict()["team"]["object"]["grasps"]
         self._model = None if scenario is None else FormationModel(scenario)
         self._psi = 0.0 if scenario is None else float(scenario.start[2])
@@ -162,9 +169,17 @@ class SimulatedAdapter(Adapter):
         return m
 
     def read_obstacles(self) -> list[ObstacleEstimate]:
-        """The true obstacles at the current time."""
+        """The obstacles at the current time: their true motion, with ``obstacle_noise_std``
+        on the positions and NaN velocities when ``obstacle_velocity`` is off."""
         t = self._sync() - self._t0
-        return [ObstacleEstimate(position=o.position_at(t), velocity=o.velocity_at(t), radius=o.radius) for o in self._obstacles]
+        out = []
+        for o in self._obstacles:
+            position = np.asarray(o.position_at(t), dtype=np.float64)
+            if self._obstacle_noise > 0.0:
+                position = position + self._rng.normal(0.0, 1.0, 2) * self._obstacle_noise
+            velocity = np.asarray(o.velocity_at(t), dtype=np.float64) if self._obstacle_velocity else np.full(2, np.nan)
+            out.append(ObstacleEstimate(position=position, velocity=velocity, radius=o.radius))
+        return out
 
     def send_base_twists(self, twists: FloatArray) -> None:
         """Queues body twists ``(n, 3)`` (effective after ``delay_s``)."""
