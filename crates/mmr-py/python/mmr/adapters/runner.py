@@ -40,7 +40,7 @@ State estimation (on by default, :attr:`RunnerConfig.estimate`), with
   at their velocity;
 * obstacle velocities from positions (:attr:`RunnerConfig.estimate_obstacle_velocity`,
   off by default): a constant-velocity Kalman filter of the positions, each radius widened
-  by a multiple of the filtered position's standard deviation;
+  by a multiple of the standard deviation of the centre predicted ``Te`` ahead;
 * formation feedback: at every control period each robot's rates are the plan's plus a
   correction of its predicted state toward its target in the plan
   (:func:`mmr.feedback_rates`, time constant :attr:`RunnerConfig.feedback_tau_s`), within
@@ -164,11 +164,12 @@ class RunnerConfig:
     """For adapters that see obstacle positions only: the obstacles' velocities (and
     positions) come from a constant-velocity Kalman filter (:class:`mmr.ObstacleFilter`)
     of the positions read at every tick, and each radius is widened by
-    ``obstacle_widening`` standard deviations of the filtered position."""
+    ``obstacle_widening`` standard deviations of the centre predicted ``Te`` ahead
+    (``sqrt(sigma_p^2 + (sigma_v Te)^2)``: until the next replan refreshes it)."""
     obstacle_position_std: float = 0.02
     """Position noise of the obstacle estimates (m), for that filter."""
     obstacle_widening: float = 2.0
-    """Radius widening in standard deviations of the filtered obstacle position."""
+    """Radius widening in standard deviations of the predicted obstacle centre."""
     feedback_deadband: float = 2.0
     """The feedback leaves uncorrected the part of each error within this many of the
     estimate's standard deviations (what the estimate does not resolve)."""
@@ -391,9 +392,15 @@ class Runner:
                 if (k - settle) % per_horizon == 0:
                     obstacles = self.adapter.read_obstacles()
                     if obstacle_filter is not None and obstacles:
-                        positions, velocities, sigma, _ = obstacle_filter.estimates()
+                        positions, velocities, sigma_p, sigma_v = obstacle_filter.estimates()
+                        # the deviation of the predicted centre over the executed part of
+                        # the plan (Te, until the next replan refreshes the estimate)
+                        sigma = np.sqrt(sigma_p**2 + (sigma_v * self._te) ** 2)
                         widen = self.config.obstacle_widening
-                        obstacles = [ObstacleEstimate(position=positions[i], velocity=velocities[i], radius=o.radius + widen * float(sigma[i])) for i, o in enumerate(obstacles)]
+                        obstacles = [
+                            ObstacleEstimate(position=positions[i], velocity=velocities[i], radius=o.radius + widen * float(sigma[i]))
+                            for i, o in enumerate(obstacles)
+                        ]
                     if delay > 0.0:
                         obstacles = [ObstacleEstimate(position=np.asarray(o.position) + delay * np.asarray(o.velocity), velocity=o.velocity, radius=o.radius) for o in obstacles]
                     previous = self.planner.previous
