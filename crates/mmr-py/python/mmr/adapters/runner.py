@@ -269,6 +269,8 @@ class Runner:
         self._rate_lo, self._rate_hi = np.ascontiguousarray(bounds[:, 0]), np.ascontiguousarray(bounds[:, 1])
         if c.feedback_tau_s is not None and not c.feedback_tau_s >= self._dc - 1e-12:
             raise ValueError(f"feedback_tau_s must be at least the control period {self._dc} s, got {c.feedback_tau_s}")
+        if not (math.isfinite(c.settle_s) and c.settle_s >= 0.0):
+            raise ValueError(f"settle_s must be finite and >= 0, got {c.settle_s}")
 
     def _estimator(self) -> FormationEstimator:
         """A fresh estimator with the configured (or the adapter's) noise model."""
