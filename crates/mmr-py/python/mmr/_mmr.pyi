@@ -22,6 +22,7 @@ __all__ = [
     "Ellipse",
     "Evasion",
     "FormationError",
+    "FormationEstimator",
     "FormationModel",
     "FreeRegion",
     "FreeRegions",
@@ -32,6 +33,7 @@ __all__ = [
     "Nmpc",
     "NoPathCertificate",
     "ObstacleEdge",
+    "ObstacleFilter",
     "PlanNode",
     "PlanningError",
     "Reference",
@@ -41,7 +43,9 @@ __all__ = [
     "Simulation",
     "SolverError",
     "TargetedSeed",
+    "collision_margins",
     "decompose",
+    "feedback_rates",
     "plan",
     "run",
     "simulate",
@@ -1145,3 +1149,100 @@ class Simulation:
         """``steps``, ``horizons``, ``replans``, ``outcome``, ``summary`` as in run.json."""
 
     def __len__(self) -> int: ...
+
+# ---------------------------------------------------------------------------------------
+# State estimation and formation feedback on real robots
+# ---------------------------------------------------------------------------------------
+
+@final
+class FormationEstimator:
+    """The state estimator of a team: a Kalman filter bank of the robots' states
+    ``(n, 6)`` over command-delay hypotheses, with the commanded world-frame rates as the
+    process model, and the weighted least-squares projection of an estimate onto the
+    grasp constraints (Gauss-Newton in the NMPC's grasp-reduced coordinates
+    ``Z = [p_x, p_y, psi, q_11, q_12, q_13, ...]``)."""
+
+    def __new__(
+        cls,
+        scenario: Scenario,
+        measurement_std: _ArrayLike,
+        process_std: _ArrayLike,
+        delays: Sequence[float] = ...,
+        forgetting: float = 0.99,
+    ) -> FormationEstimator:
+        """``measurement_std (6,)`` and ``process_std (6,)`` (per square-root second) of
+        a robot row (m, rad; each ``> 0``); ``delays``: the command-delay hypotheses (s,
+        default ``[0.0]``); ``forgetting``: the per-measurement discount of their scores."""
+
+    @property
+    def n_robots(self) -> int:
+        """Number of robots n."""
+
+    @property
+    def initialised(self) -> bool:
+        """Whether a measurement has been fused."""
+
+    @property
+    def delay(self) -> float:
+        """The measured command delay (s): the hypothesis whose measurements surprised it
+        least. ``SolverError`` (kind ``not_initialised``) before the first measurement."""
+
+    @property
+    def time(self) -> float:
+        """The time of the last fused measurement (s)."""
+
+    def measure(self, t: float, states: _ArrayLike) -> None:
+        """Fuses the measured states ``(n, 6)`` taken at time ``t`` (s)."""
+
+    def command(self, t: float, rates: _ArrayLike, immediate: bool = False) -> None:
+        """Records the world-frame rates ``(n, 6)`` sent at ``t`` (s), held until the next
+        command; ``immediate``: a stop (effective at once, cancelling those in flight)."""
+
+    def predict(self, t: float) -> tuple[_FloatArray, _FloatArray]:
+        """The states predicted at ``t`` (s) with the commands already sent:
+        ``(mean (n, 6), variance (n, 6))``."""
+
+    def project(self, states: _ArrayLike, std: _ArrayLike, z0: Sequence[float] | None = None) -> tuple[_FloatArray, _FloatArray, _FloatArray]:
+        """The most likely grasp-consistent formation given ``states (n, 6)`` with
+        standard deviations ``std`` ((6,) or (n, 6)): ``(pose (3,), states (n, 6),
+        covariance of Z (3 + 3n, 3 + 3n))``; the states hold the grasp exactly."""
+
+    def estimate(self, t: float) -> tuple[_FloatArray, _FloatArray, _FloatArray]:
+        """The prediction at ``t`` (s) projected onto the grasp constraints, as
+        :meth:`project`."""
+
+def feedback_rates(
+    feedforward: _ArrayLike,
+    target: _ArrayLike,
+    predicted: _ArrayLike,
+    deadband: _ArrayLike,
+    tau: float,
+    lower: _ArrayLike,
+    upper: _ArrayLike,
+) -> _FloatArray:
+    """``feedforward + shrink(target - predicted) / tau`` clipped to ``[lower, upper]``
+    (rows ``(n, 6)``, limits ``(6,)``; angle differences wrapped), ``shrink(e) = sign(e)
+    max(|e| - deadband, 0)`` (``deadband`` (6,) or (n, 6), each ``>= 0``, e.g. twice the
+    estimate's standard deviation): within the limits, and with ``tau`` no shorter than
+    the control period it never overshoots the target."""
+
+def collision_margins(scenario: Scenario, pose: _ArrayLike, states: _ArrayLike, t: float) -> tuple[float, float]:
+    """Smallest distances (m) of the formation's real shapes at scenario time ``t`` (s):
+    ``(static_m, dynamic_m)`` to the static obstacles and world bounds, and to the
+    dynamic obstacles (infinite without any); ``<= 0`` is a collision."""
+
+@final
+class ObstacleFilter:
+    """A constant-velocity Kalman filter of moving obstacles from their positions only
+    (per axis ``[p, v]``, white-noise acceleration)."""
+
+    def __new__(cls, position_std: float, acceleration_std: float = 0.05, initial_speed_std: float = 1.0) -> ObstacleFilter:
+        """Position noise (m), acceleration noise (m/s^1.5), prior velocity deviation of
+        a new obstacle (m/s); each ``> 0``."""
+
+    def measure(self, t: float, positions: _ArrayLike) -> None:
+        """Fuses the measured centres ``(m, 2)`` (same obstacles, same order) taken at ``t`` (s)."""
+
+    def estimates(self) -> tuple[_FloatArray, _FloatArray, _FloatArray, _FloatArray]:
+        """``(positions (m, 2), velocities (m, 2), position_std (m,), velocity_std (m,))``
+        at the last measurement."""
