@@ -265,8 +265,14 @@ class Runner:
         self._te = float(nmpc["execution_s"])
         self._goal = np.asarray(scenario.goal, dtype=np.float64)
         self._tolerance = scenario.goal_tolerance_m if c.goal_tolerance_m is None else float(c.goal_tolerance_m)
-        bounds = FormationModel(scenario).input_bounds
+        model = FormationModel(scenario)
+        bounds = model.input_bounds
         self._rate_lo, self._rate_hi = np.ascontiguousarray(bounds[:, 0]), np.ascontiguousarray(bounds[:, 1])
+        # the arms' physical joint limits (q1, q2, q3): every arm target is kept within
+        # them (a fixed joint, such as the hardware arm's wrist roll, at its one value;
+        # an estimate carries noise of its own that must not reach the joints)
+        joints = model.joint_limits
+        self._joint_lo, self._joint_hi = np.ascontiguousarray(joints[:, 0]), np.ascontiguousarray(joints[:, 1])
         if c.feedback_tau_s is not None and not c.feedback_tau_s >= self._dc - 1e-12:
             raise ValueError(f"feedback_tau_s must be at least the control period {self._dc} s, got {c.feedback_tau_s}")
         if not (math.isfinite(c.settle_s) and c.settle_s >= 0.0):
@@ -380,7 +386,7 @@ class Runner:
                 if k < settle and estimator is not None:
                     # settling: hold still (zero rates, arms where they are)
                     self.adapter.send_base_twists(np.zeros((n, 3)))
-                    self.adapter.send_arm_commands(predicted[:, 3:], np.zeros((n, 3)), self._dc)
+                    self.adapter.send_arm_commands(np.clip(predicted[:, 3:], self._joint_lo, self._joint_hi), np.zeros((n, 3)), self._dc)
                     last_command = self.clock.now()
                     estimator.command(max(last_command, estimator.time), np.zeros((n, 6)))
                     log_twist.append(np.zeros((n, 3)))
@@ -447,7 +453,7 @@ class Runner:
                 else:
                     arm_target = seq[j][:, 3:] + (sub + 1) / self._per_tc * (seq[j + 1][:, 3:] - seq[j][:, 3:])
                 self.adapter.send_base_twists(twist)
-                self.adapter.send_arm_commands(arm_target, u[:, 3:], self._dc)
+                self.adapter.send_arm_commands(np.clip(arm_target, self._joint_lo, self._joint_hi), u[:, 3:], self._dc)
                 last_command = self.clock.now()
                 if estimator is not None:
                     estimator.command(max(last_command, estimator.time), u)
