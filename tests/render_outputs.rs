@@ -45,11 +45,14 @@ fn inputs() -> &'static (PathBuf, PathBuf) {
                 json!({"t": f.t, "object": &f.x[..3], "robots": robots, "controls": vec![vec![0.0; 6]; n], "dynamic_obstacles": f.dynamic})
             })
             .collect();
+        // as `mmr run` writes it: the plan without its reference, which is top-level
+        let mut plan_record = plan_value.clone();
+        plan_record.as_object_mut().unwrap().remove("reference");
         let run = json!({
             "fixture": "renderer test fixture: kinematic replay of the case-1 reference, NOT a planner result",
             "scenario": plan_value["scenario"],
             "regions": plan_value["regions"],
-            "plan": plan_value,
+            "plan": plan_record,
             "reference": plan_value["reference"],
             "steps": steps,
             "horizons": [{"t": 0.0, "solve_s": 0.01, "sqp_iterations": 3, "status": "fixture"}],
@@ -100,6 +103,11 @@ fn run_snapshots_are_valid_pngs_and_svgs_with_the_scene() {
         assert_eq!(svg.matches(r#"class="dynamic-obstacle""#).count(), 1);
         assert!(svg.matches(r#"class="prediction""#).count() >= 2, "predicted obstacle states");
         assert!(svg.contains(r#"class="region""#) && svg.contains(r#"class="reference""#) && svg.contains("static margin"));
+        // the reference is drawn: its polyline has the run's samples (one every Tc over
+        // about a minute), not an empty point list
+        let line = svg.lines().find(|l| l.contains(r#"class="reference""#)).unwrap();
+        let points = line.split(r#"points=""#).nth(1).and_then(|r| r.split('"').next()).unwrap_or("");
+        assert!(points.split_whitespace().count() > 100, "reference polyline with {} points", points.split_whitespace().count());
         // 8 m world at 100 px/m + 2 * 20 px margin, plus the 34 px caption band.
         check_png(&out.join(format!("snapshot_t{t}s.png")), 840, 874);
     }

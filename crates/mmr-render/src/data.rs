@@ -205,6 +205,11 @@ impl Input {
                 return Err(invalid(path, "field `reference`: the run has no reference samples".into()));
             }
             check_reference(path, "reference", &reference)?;
+            // the reference the run tracked is run.json's top-level `reference` (its `plan`
+            // holds the nodes and the path): the figures draw it from the plan record
+            let mut plan = plan;
+            plan.reference_duration_s = reference.last().map_or(0.0, |r| r[0]);
+            plan.reference = reference;
             let run = RunFile {
                 scenario,
                 regions,
