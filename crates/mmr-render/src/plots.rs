@@ -51,10 +51,37 @@ fn nice_ticks(lo: f64, hi: f64, n: usize) -> Vec<f64> {
     out
 }
 
-fn fmt_tick(v: f64) -> String {
-    let s = format!("{v:.3}");
-    let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s == "-0" { "0".into() } else { s.into() }
+/// A tick label with as many digits as the tick spacing `step` needs to tell neighbouring
+/// ticks apart (one beyond the step's first significant digit, for steps of 2.5 x 10^k),
+/// in scientific notation for spacings below 1e-3 or values from 1e6 (a grasp error of
+/// 1e-11 mm reads `2e-11`, not `0`).
+fn fmt_tick(v: f64, step: f64) -> String {
+    let step = if step.is_finite() && step > 0.0 { step } else { 1.0 };
+    if v == 0.0 || v.abs() < 1e-9 * step {
+        return "0".into();
+    }
+    let trim = |m: &str| -> String {
+        if m.contains('.') { m.trim_end_matches('0').trim_end_matches('.').to_string() } else { m.to_string() }
+    };
+    let step_exp = step.log10().floor();
+    if step < 1e-3 || v.abs() >= 1e6 {
+        let digits = ((v.abs().log10().floor() - step_exp + 1.0).max(0.0) as usize).min(8);
+        let s = format!("{v:.digits$e}");
+        let (mantissa, exponent) = s.split_once('e').unwrap_or((&s, "0"));
+        format!("{}e{exponent}", trim(mantissa))
+    } else {
+        let decimals = ((1.0 - step_exp).max(0.0) as usize).min(8);
+        let s = trim(&format!("{v:.decimals$}"));
+        if s == "-0" { "0".into() } else { s }
+    }
+}
+
+/// The spacing of evenly spaced ticks (1 for fewer than two).
+fn tick_step(ticks: &[f64]) -> f64 {
+    match ticks {
+        [a, b, ..] => b - a,
+        _ => 1.0,
+    }
 }
 
 /// Stacked panels sharing the time axis; `title` on top. Width 900 px, 230 px a panel.
@@ -76,8 +103,10 @@ pub fn panels_svg(title: &str, panels: &[Panel], xlabel: &str) -> String {
         if !lo.is_finite() {
             (lo, hi) = (0.0, 1.0);
         }
-        if hi - lo < 1e-9 {
-            let m = lo.abs().max(1e-3) * 0.1;
+        // a constant series: a band of 10 % of its value about it (of 1e-3 about zero);
+        // a varying one keeps its own scale however small (grasp errors of 1e-11 mm)
+        if !(hi - lo > 1e-12 * lo.abs().max(hi.abs())) {
+            let m = if lo == 0.0 { 1e-3 } else { lo.abs() * 0.1 };
             lo -= m;
             hi += m;
         }
@@ -87,13 +116,17 @@ pub fn panels_svg(title: &str, panels: &[Panel], xlabel: &str) -> String {
         let ys = |v: f64| y0 + pih - (v - lo) / (hi - lo) * pih;
         let _ = writeln!(s, r##"<g class="panel"><rect x="{left}" y="{y0:.1}" width="{pw:.1}" height="{pih:.1}" fill="none" stroke="#444"/>"##);
         let _ = writeln!(s, r#"<text x="{left}" y="{:.1}" font-size="14">{}</text>"#, y0 - 4.0, escape(&panel.title));
-        for v in nice_ticks(lo, hi, 5) {
+        let y_ticks = nice_ticks(lo, hi, 5);
+        let y_step = tick_step(&y_ticks);
+        for v in y_ticks {
             let y = ys(v);
-            let _ = writeln!(s, r##"<line x1="{left}" y1="{y:.1}" x2="{:.1}" y2="{y:.1}" stroke="#ddd"/><text x="{:.1}" y="{:.1}" font-size="11" text-anchor="end">{}</text>"##, left + pw, left - 6.0, y + 4.0, fmt_tick(v));
+            let _ = writeln!(s, r##"<line x1="{left}" y1="{y:.1}" x2="{:.1}" y2="{y:.1}" stroke="#ddd"/><text x="{:.1}" y="{:.1}" font-size="11" text-anchor="end">{}</text>"##, left + pw, left - 6.0, y + 4.0, fmt_tick(v, y_step));
         }
-        for t in nice_ticks(t0, t1, 8) {
+        let t_ticks = nice_ticks(t0, t1, 8);
+        let t_step = tick_step(&t_ticks);
+        for t in t_ticks {
             let x = xs(t);
-            let _ = writeln!(s, r##"<line x1="{x:.1}" y1="{y0:.1}" x2="{x:.1}" y2="{:.1}" stroke="#eee"/><text x="{x:.1}" y="{:.1}" font-size="11" text-anchor="middle">{}</text>"##, y0 + pih, y0 + pih + 15.0, fmt_tick(t));
+            let _ = writeln!(s, r##"<line x1="{x:.1}" y1="{y0:.1}" x2="{x:.1}" y2="{:.1}" stroke="#eee"/><text x="{x:.1}" y="{:.1}" font-size="11" text-anchor="middle">{}</text>"##, y0 + pih, y0 + pih + 15.0, fmt_tick(t, t_step));
         }
         let _ = writeln!(s, r#"<text transform="translate({:.1},{:.1}) rotate(-90)" font-size="12" text-anchor="middle">{}</text>"#, 22.0, y0 + pih / 2.0, escape(&panel.ylabel));
         if pi + 1 == panels.len() {
@@ -225,4 +258,32 @@ pub fn grasp_error_svg(scene: &Scene) -> String {
         Panel { title: "grasp constraint residual (max-norm)".into(), ylabel: "residual (mm | mrad)".into(), series: vec![residual] },
     ];
     panels_svg(&caption(scene, "Grasp error"), &panels, "time (s)")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Over ranges from 1e-11 to 1e4 wide (grasp errors in mm, margins in m, times in s),
+    /// neighbouring tick labels differ and only a zero tick reads `0`.
+    #[test]
+    fn tick_labels_tell_neighbouring_ticks_apart() {
+        let ranges = [(1.0e-11, 9.0e-11), (-2.0e-11, 3.0e-11), (0.05, 0.053), (0.0, 1.0), (0.0, 65.0), (0.0, 250.0), (-0.6, 0.6), (0.192, 0.220), (1.0e5, 4.0e6), (3.0e-4, 4.0e-4)];
+        for (lo, hi) in ranges {
+            for n in [5, 8] {
+                let ticks = nice_ticks(lo, hi, n);
+                assert!(ticks.len() >= 2, "{lo}..{hi}: {ticks:?}");
+                let step = tick_step(&ticks);
+                let labels: Vec<String> = ticks.iter().map(|&v| fmt_tick(v, step)).collect();
+                for w in labels.windows(2) {
+                    assert_ne!(w[0], w[1], "{lo}..{hi} ({n} ticks): {labels:?}");
+                }
+                for (v, l) in ticks.iter().zip(&labels) {
+                    assert_eq!(l == "0", *v == 0.0, "{lo}..{hi}: tick {v} labelled {l}");
+                    let back: f64 = l.parse().unwrap_or_else(|_| panic!("label {l} is not a number"));
+                    assert!((back - v).abs() <= 0.5 * step, "{lo}..{hi}: tick {v} labelled {l}");
+                }
+            }
+        }
+    }
 }
