@@ -86,7 +86,7 @@ use crate::sqp::status::{IterationRecord, KktResiduals, Multipliers, SqpError, S
 /// Smallest start slack and multiplier (the banded QP solver's warm-start margin).
 const START_MARGIN: f64 = 1e-2;
 /// Complementarity `s z` a start gives the rows and bounds far from active (`mmr run` on
-/// the open-floor scenarios: median Newton iterations per horizon 9 at commit bc100ae,
+/// the open-floor scenarios: median Newton iterations per horizon 9
 /// with a fixed floor of `START_MARGIN` on the multipliers, and 3 to 4 with this; 1e-4
 /// and 1e-6 cost more iterations in the case-1 map in scratch runs).
 const START_PRODUCT: f64 = 1e-5;
