@@ -217,12 +217,18 @@ fn limited_steps_are_within_the_input_limits_and_hold_the_grasp() {
             }
         }
         assert!(checked > 10, "too few strides beyond the limits: {checked}");
-        // a start off the grasp manifold (a measured state): scaled in formation coordinates
+        // a start off the grasp manifold (a measured state) by 0.1 m: even no reduced
+        // motion from it is beyond the base limit (0.4 m/s in one Tc), so the step is
+        // scaled in formation coordinates, and ends within the limits
         let mut off = a.clone();
-        off[3] += 1e-3;
+        off[model.layout().x(0)] += 0.1;
+        assert!(p.step_input_excess(&off, &p.expand(&za).unwrap()) > 0.0);
         let zb: Vec<f64> = za.iter().map(|v| v + 0.3).collect();
         let b = p.expand(&zb).unwrap();
         let (c, lambda) = p.limit_step(&off, &b).unwrap();
-        assert!(lambda > 0.0 && lambda < 1.0 && p.step_input_excess(&off, &c) <= 0.0);
+        assert!(lambda > 0.0 && lambda < 1.0, "lambda {lambda}");
+        assert!(p.step_input_excess(&off, &c) <= 0.0);
+        let scaled: Vec<f64> = off.iter().zip(&b).map(|(s, e)| s + lambda * (e - s)).collect();
+        assert!(c.iter().zip(&scaled).skip(3).all(|(x, y)| (x - y).abs() < 1e-12), "the robots' entries are the scaled step");
     }
 }

@@ -563,7 +563,7 @@ impl NmpcPlanner {
         // full SQP solves (`nlp_solver: sqp`): a new region gets the plan's transition shape
         // in the warm start (rti iterations keep iterating on the previous plan, which a
         // reshaped start would break). The interior point starts from the plain shifted
-        // plan: from reshaped starts it converged to worse local minima (commit c8e1a6b,
+        // plan: from reshaped starts it converged to worse local minima (on
         // case 1 at t = 36 s: cost 10.6 where IPOPT finds 0.98, `mmr run --export-horizons`
         // and `benches/casadi_compare.py`), from plain ones to IPOPT's (below, README).
         // A recovering team ([`Self::retime`]) gets the transition
@@ -934,19 +934,8 @@ impl NmpcPlanner {
     /// `execution_steps` of the plan `z`) over their limits, as a fraction of each limit
     /// (0 when all are within).
     fn input_excess(&self, z: &[f64]) -> f64 {
-        let (lo, hi) = self.problem.model().config().robot.input_bounds();
-        let n = self.problem.model().n_robots();
-        let mut excess: f64 = 0.0;
-        for u in self.problem.controls(z).iter().take(self.execution_steps) {
-            for i in 0..n {
-                for k in 0..6 {
-                    let v = u[6 * i + k];
-                    let over = if v > hi[k] { (v - hi[k]) / hi[k].abs().max(1e-12) } else if v < lo[k] { (lo[k] - v) / lo[k].abs().max(1e-12) } else { 0.0 };
-                    excess = excess.max(if over.is_nan() { f64::INFINITY } else { over });
-                }
-            }
-        }
-        excess
+        let states = self.problem.states(z);
+        states.windows(2).take(self.execution_steps).map(|w| self.problem.step_input_excess(&w[0], &w[1])).fold(0.0, f64::max)
     }
 
     /// One solve of the horizon problem from `z0`: one SQP iteration in `rti` mode, else by
@@ -963,11 +952,11 @@ impl NmpcPlanner {
     /// skipped and the retry follows at once; a switch that fails again right after a
     /// hold-back ([`AfterFailure::HoldBackAgain`]) gets the SQP first, whose elastic mode
     /// may repair it. Why: on the 19 scenarios of `scenarios/*.yaml` and
-    /// `scenarios/scaling/*.yaml` at commit 643b4f1, 27 horizons ran the SQP after such an
+    /// `scenarios/scaling/*.yaml` without the rule, 27 horizons ran the SQP after such an
     /// end, at 76 to 162 QP iterations each, and 26 of those SQP runs failed too. The one
     /// that did not, scaling/n6 at t = 18 s, stopped at a feasible point that made the
     /// switch; skipping the SQP there too kept n6's next polygon back for 5 more horizons.
-    /// With the rule the plans of all 19 are the same as at that commit (statuses, regions,
+    /// With the rule the plans of all 19 are the same as without it (statuses, regions,
     /// margins and times to goal in run.json) at 18 % fewer banded factorisations in all.
     /// When the SQP from a feasible interior-point iterate does not converge either, the
     /// better of the two feasible points (lower cost) is returned, or the interior point's

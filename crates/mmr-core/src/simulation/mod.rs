@@ -374,11 +374,7 @@ pub fn simulate_observed(
                 .map(|_| fallback::evade(&model, &x, ne, tc, &estimates, &world, planner.current_polygon(), d_dyn, s.execution_s, s.horizon_s, None))
                 .filter(|e| e.dynamic_slack_m >= 0.0 || (e.next_replanning_slack_m >= 0.0 && e.dynamic_slack_m > -d_dyn));
             match evasion {
-                Some(e) => {
-                    planner.forget_plan();
-                    escape = (e.velocity != [0.0, 0.0]).then_some(e.velocity);
-                    (e.states, if e.velocity != [0.0, 0.0] { "evade" } else { "stop" })
-                }
+                Some(e) => execute_evasion(&mut planner, &mut escape, e),
                 None => (sol.states[..=ne.min(sol.states.len() - 1)].to_vec(), "plan"),
             }
         } else {
@@ -389,11 +385,7 @@ pub fn simulate_observed(
             let tail = if evasion.hold_slack_m < 0.0 { None } else { previous.as_ref().and_then(|p| fallback::tail(&model, p, t, &x, ne, tc, &estimates, scenario.planner.d_safe_dyn_m)) };
             match tail {
                 Some(tail) => (tail, "tail"),
-                None => {
-                    planner.forget_plan();
-                    escape = (evasion.velocity != [0.0, 0.0]).then_some(evasion.velocity);
-                    (evasion.states, if evasion.velocity != [0.0, 0.0] { "evade" } else { "stop" })
-                }
+                None => execute_evasion(&mut planner, &mut escape, evasion),
             }
         };
         // every executed input within its limit (a plan's executed steps already are)
@@ -462,6 +454,16 @@ pub fn simulate_observed(
     let mut summary = summarize(outcome, &steps, &horizons, t, goal_dist(&x));
     summary.replans = replans.len();
     Ok(SimulationResult { outcome, steps, horizons, replans, summary })
+}
+
+/// What executing an evasion means for the loop: the planner's warm start no longer
+/// matches the motion (it is dropped), the escape velocity is remembered for the next
+/// evasion while horizons keep failing, and the states and their `executed` label.
+fn execute_evasion(planner: &mut NmpcPlanner, escape: &mut Option<[f64; 2]>, e: fallback::Evasion) -> (Vec<Vec<f64>>, &'static str) {
+    planner.forget_plan();
+    let moving = e.velocity != [0.0, 0.0];
+    *escape = moving.then_some(e.velocity);
+    (e.states, if moving { "evade" } else { "stop" })
 }
 
 /// Median of `values` (sorted in place; 0 when empty).
