@@ -15,21 +15,37 @@ fn offline(s: &Scenario) -> f64 {
         Ok(p) => p,
         Err(e) => panic!("{e}"),
     };
-    let waypoints: Vec<[f64; 2]> = plan.path.iter().map(|&k| [plan.nodes[k].object[0], plan.nodes[k].object[1]]).collect();
+    let waypoints: Vec<[f64; 2]> = plan
+        .path
+        .iter()
+        .map(|&k| [plan.nodes[k].object[0], plan.nodes[k].object[1]])
+        .collect();
     let headings: Vec<f64> = plan.path.iter().map(|&k| plan.nodes[k].object[2]).collect();
-    let r = reference::build(&waypoints, &headings, &free.regions, plan.object_radius_m + s.planner.d_safe_m, s.planner.operating_speed_mps, s.planner.step_s);
+    let r = reference::build(
+        &waypoints,
+        &headings,
+        &free.regions,
+        plan.object_radius_m + s.planner.d_safe_m,
+        s.planner.operating_speed_mps,
+        s.planner.step_s,
+    );
     r.length_m
 }
 
 fn bench(c: &mut Criterion) {
-    let s = match Scenario::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/case1.yaml")) {
+    let s = match Scenario::from_file(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/case1.yaml"
+    )) {
         Ok(s) => s,
         Err(e) => panic!("{e}"),
     };
     eprintln!("case1 smoothed path length {:.3} m", offline(&s));
     let mut g = c.benchmark_group("offline");
     g.sample_size(10);
-    g.bench_function("case1_regions_plan_reference", |b| b.iter(|| offline(black_box(&s))));
+    g.bench_function("case1_regions_plan_reference", |b| {
+        b.iter(|| offline(black_box(&s)))
+    });
     g.finish();
 }
 

@@ -46,27 +46,51 @@ fn offline_file(file: &str) -> Offline {
     let free = regions::decompose(&scenario).unwrap_or_else(|e| panic!("{e}"));
     let plan = global_plan::plan(&scenario, &free).unwrap_or_else(|e| panic!("{e}"));
     let reference = reference::for_plan(&scenario, &free, &plan);
-    Offline { scenario, free, plan, reference }
+    Offline {
+        scenario,
+        free,
+        plan,
+        reference,
+    }
 }
 
 /// The methods of the converged horizons, with their bench-name prefixes.
-const METHODS: [(NmpcNlpSolver, &str); 2] = [(NmpcNlpSolver::InteriorPoint, "interior_point"), (NmpcNlpSolver::Sqp, "sqp")];
+const METHODS: [(NmpcNlpSolver, &str); 2] = [
+    (NmpcNlpSolver::InteriorPoint, "interior_point"),
+    (NmpcNlpSolver::Sqp, "sqp"),
+];
 
 fn with_method(o: &Offline, method: NmpcNlpSolver) -> Offline {
     let mut scenario = o.scenario.clone();
     scenario.nmpc.nlp_solver = method;
-    Offline { scenario, free: o.free.clone(), plan: o.plan.clone(), reference: o.reference.clone() }
+    Offline {
+        scenario,
+        free: o.free.clone(),
+        plan: o.plan.clone(),
+        reference: o.reference.clone(),
+    }
 }
 
 fn estimates(o: &Offline, t: f64) -> Vec<ObstacleEstimate> {
-    o.scenario.dynamic_obstacles.iter().map(|d| ObstacleEstimate { position: d.position_at(t), velocity: d.velocity_at(t), radius: d.radius }).collect()
+    o.scenario
+        .dynamic_obstacles
+        .iter()
+        .map(|d| ObstacleEstimate {
+            position: d.position_at(t),
+            velocity: d.velocity_at(t),
+            radius: d.radius,
+        })
+        .collect()
 }
 
 /// A planner that has solved the first horizon, and the state after executing `Te` of it.
 fn after_first_horizon(o: &Offline) -> (NmpcPlanner, Vec<f64>, f64) {
     let x0 = o.plan.nodes[0].configuration();
-    let mut p = NmpcPlanner::new(&o.scenario, &o.free, &o.plan, o.reference.clone(), &x0).unwrap_or_else(|e| panic!("{e}"));
-    let sol = p.plan(0.0, &x0, &estimates(o, 0.0)).unwrap_or_else(|e| panic!("{e}"));
+    let mut p = NmpcPlanner::new(&o.scenario, &o.free, &o.plan, o.reference.clone(), &x0)
+        .unwrap_or_else(|e| panic!("{e}"));
+    let sol = p
+        .plan(0.0, &x0, &estimates(o, 0.0))
+        .unwrap_or_else(|e| panic!("{e}"));
     let ne = p.execution_steps();
     let te = ne as f64 * o.scenario.planner.step_s;
     (p, sol.states[ne.min(sol.states.len() - 1)].clone(), te)
@@ -77,7 +101,9 @@ fn after_first_horizon(o: &Offline) -> (NmpcPlanner, Vec<f64>, f64) {
 /// convergence), and the state one `Tc` later: the next horizon is a single iteration.
 fn after_two_rti_horizons(o: &Offline) -> (NmpcPlanner, Vec<f64>, f64) {
     let (mut p, x, t) = after_first_horizon(o);
-    let sol = p.plan(t, &x, &estimates(o, t)).unwrap_or_else(|e| panic!("{e}"));
+    let sol = p
+        .plan(t, &x, &estimates(o, t))
+        .unwrap_or_else(|e| panic!("{e}"));
     let tc = o.scenario.planner.step_s;
     (p, sol.states[1].clone(), t + tc)
 }
@@ -86,7 +112,11 @@ fn after_two_rti_horizons(o: &Offline) -> (NmpcPlanner, Vec<f64>, f64) {
 /// horizon's steady state.
 fn warm_horizon(g: &mut BenchmarkGroup<'_, WallTime>, id: String, o: &Offline) {
     g.bench_function(id, |b| {
-        b.iter_batched(|| after_first_horizon(o), |(mut p, x, t)| p.plan(t, &x, &estimates(o, t)).map(|s| s.sqp_iterations), BatchSize::PerIteration)
+        b.iter_batched(
+            || after_first_horizon(o),
+            |(mut p, x, t)| p.plan(t, &x, &estimates(o, t)).map(|s| s.sqp_iterations),
+            BatchSize::PerIteration,
+        )
     });
 }
 
@@ -99,8 +129,20 @@ fn bench(c: &mut Criterion) {
         let case1 = with_method(&case1_default, method);
         g.bench_function(format!("{name}/first_horizon_cold"), |b| {
             b.iter_batched(
-                || NmpcPlanner::new(&case1.scenario, &case1.free, &case1.plan, case1.reference.clone(), &x0).unwrap_or_else(|e| panic!("{e}")),
-                |mut p| p.plan(0.0, &x0, &estimates(&case1, 0.0)).map(|s| s.sqp_iterations),
+                || {
+                    NmpcPlanner::new(
+                        &case1.scenario,
+                        &case1.free,
+                        &case1.plan,
+                        case1.reference.clone(),
+                        &x0,
+                    )
+                    .unwrap_or_else(|e| panic!("{e}"))
+                },
+                |mut p| {
+                    p.plan(0.0, &x0, &estimates(&case1, 0.0))
+                        .map(|s| s.sqp_iterations)
+                },
                 BatchSize::PerIteration,
             )
         });
@@ -109,14 +151,25 @@ fn bench(c: &mut Criterion) {
     // the same horizon by the SQP with Clarabel as the QP solver (nmpc.qp_solver: clarabel)
     let mut case1_clarabel = with_method(&case1_default, NmpcNlpSolver::Sqp);
     case1_clarabel.scenario.nmpc.qp_solver = mmr_core::nmpc::NmpcQpSolver::Clarabel;
-    warm_horizon(&mut g, "sqp/second_horizon_warm_clarabel".to_string(), &case1_clarabel);
+    warm_horizon(
+        &mut g,
+        "sqp/second_horizon_warm_clarabel".to_string(),
+        &case1_clarabel,
+    );
     g.finish();
 
     let mut g = c.benchmark_group("nmpc_warm_horizon_by_team_size");
     g.sample_size(10);
     for n in [2usize, 3, 4, 5] {
-        let object = if n == 2 { ObjectConfig::plate(0.5, 0.3, 0.5) } else { ObjectConfig::regular_polygon(n, 0.35) };
-        let team = TeamConfig { object, ..TeamConfig::default() };
+        let object = if n == 2 {
+            ObjectConfig::plate(0.5, 0.3, 0.5)
+        } else {
+            ObjectConfig::regular_polygon(n, 0.35)
+        };
+        let team = TeamConfig {
+            object,
+            ..TeamConfig::default()
+        };
         let o = offline(Some(team));
         for (method, name) in METHODS {
             let o = with_method(&o, method);
@@ -148,15 +201,23 @@ fn bench(c: &mut Criterion) {
     // rti: one QP per replanning; the third horizon (a single iteration)
     let mut g = c.benchmark_group("nmpc_rti_horizon");
     g.sample_size(20);
-    for (name, o) in [("case1_n5", offline(None)), ("hardware_n2", offline_file("hardware_2mmr.yaml"))] {
+    for (name, o) in [
+        ("case1_n5", offline(None)),
+        ("hardware_n2", offline_file("hardware_2mmr.yaml")),
+    ] {
         let mut o = o;
         o.scenario.nmpc.mode = mmr_core::nmpc::NmpcMode::Rti;
         g.bench_function(name, |b| {
             b.iter_batched(
                 || after_two_rti_horizons(&o),
                 |(mut p, x, t)| {
-                    let s = p.plan(t, &x, &estimates(&o, t)).unwrap_or_else(|e| panic!("{e}"));
-                    assert_eq!(s.sqp_iterations, 1, "{name}: the benchmarked rti horizon should be one iteration");
+                    let s = p
+                        .plan(t, &x, &estimates(&o, t))
+                        .unwrap_or_else(|e| panic!("{e}"));
+                    assert_eq!(
+                        s.sqp_iterations, 1,
+                        "{name}: the benchmarked rti horizon should be one iteration"
+                    );
                     s.sqp_iterations
                 },
                 BatchSize::PerIteration,

@@ -8,7 +8,10 @@ use mmr_core::scenario::Scenario;
 use std::hint::black_box;
 
 fn case1() -> Scenario {
-    match Scenario::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/case1.yaml")) {
+    match Scenario::from_file(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/case1.yaml"
+    )) {
         Ok(s) => s,
         Err(e) => panic!("{e}"),
     }
@@ -20,9 +23,21 @@ fn bench(c: &mut Criterion) {
     let vertices: Vec<&[Point2]> = obstacles.iter().map(|o| o.vertices()).collect();
     let mut ws = iris::IrisWorkspace::default();
     let free = decompose(&scenario).unwrap_or_else(|e| panic!("{e}"));
-    eprintln!("case1: {} regions, coverage {:.3}", free.regions.len(), free.coverage);
+    eprintln!(
+        "case1: {} regions, coverage {:.3}",
+        free.regions.len(),
+        free.coverage
+    );
     c.bench_function("iris_region_case1_door", |b| {
-        b.iter(|| iris::inflate(black_box([[3.0, 3.0], [3.0, 3.0]]), &vertices, scenario.world.bounds, &scenario.regions.iris, &mut ws))
+        b.iter(|| {
+            iris::inflate(
+                black_box([[3.0, 3.0], [3.0, 3.0]]),
+                &vertices,
+                scenario.world.bounds,
+                &scenario.regions.iris,
+                &mut ws,
+            )
+        })
     });
     let per_region: Vec<Point2> = free.regions.iter().map(|r| r.seed).collect();
     // The median over the regions of each region's median inflation time (criterion below
@@ -33,7 +48,13 @@ fn bench(c: &mut Criterion) {
             let mut t: Vec<f64> = (0..41)
                 .map(|_| {
                     let start = std::time::Instant::now();
-                    let _ = black_box(iris::inflate([*s, *s], &vertices, scenario.world.bounds, &scenario.regions.iris, &mut ws));
+                    let _ = black_box(iris::inflate(
+                        [*s, *s],
+                        &vertices,
+                        scenario.world.bounds,
+                        &scenario.regions.iris,
+                        &mut ws,
+                    ));
                     start.elapsed().as_secs_f64()
                 })
                 .collect();
@@ -51,11 +72,19 @@ fn bench(c: &mut Criterion) {
     c.bench_function("iris_all_case1_seeds_per_call", |b| {
         b.iter(|| {
             for s in &per_region {
-                let _ = black_box(iris::inflate([*s, *s], &vertices, scenario.world.bounds, &scenario.regions.iris, &mut ws));
+                let _ = black_box(iris::inflate(
+                    [*s, *s],
+                    &vertices,
+                    scenario.world.bounds,
+                    &scenario.regions.iris,
+                    &mut ws,
+                ));
             }
         })
     });
-    c.bench_function("decompose_case1", |b| b.iter(|| decompose(black_box(&scenario))));
+    c.bench_function("decompose_case1", |b| {
+        b.iter(|| decompose(black_box(&scenario)))
+    });
 }
 
 criterion_group!(benches, bench);

@@ -15,8 +15,13 @@ fn hs(c: &mut Criterion) {
         let mut solver = SqpSolver::new(&p, SqpSettings::default()).unwrap();
         let res = solver.solve(&p, &p.x0).unwrap();
         assert_eq!(res.status, SqpStatus::Converged);
-        eprintln!("{}: {} iterations, {} QPs, f = {:.10}", p.name, res.iterations, res.qp_solves, res.objective);
-        group.bench_function(p.name, |b| b.iter(|| black_box(solver.solve(&p, &p.x0).unwrap().iterations)));
+        eprintln!(
+            "{}: {} iterations, {} QPs, f = {:.10}",
+            p.name, res.iterations, res.qp_solves, res.objective
+        );
+        group.bench_function(p.name, |b| {
+            b.iter(|| black_box(solver.solve(&p, &p.x0).unwrap().iterations))
+        });
     }
     group.finish();
 }
@@ -34,7 +39,14 @@ fn nmpc(c: &mut Criterion) {
     let x0 = p.start();
     // SQP_VERBOSE=1 prints the iterations of the setup solves
     let verbose = std::env::var("SQP_VERBOSE").is_ok();
-    let mut solver = SqpSolver::new(&p, SqpSettings { verbose, ..Default::default() }).unwrap();
+    let mut solver = SqpSolver::new(
+        &p,
+        SqpSettings {
+            verbose,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     let res = solver.solve(&p, &x0).unwrap();
     eprintln!(
         "nmpc cold: {:?}, {} iterations, {} QPs ({} QP iterations), f = {:.6}, {:?}",
@@ -42,7 +54,9 @@ fn nmpc(c: &mut Criterion) {
     );
     assert_eq!(res.status, SqpStatus::Converged);
     solver.settings_mut().verbose = false;
-    group.bench_function("cold_start", |b| b.iter(|| black_box(solver.solve(&p, &x0).unwrap().iterations)));
+    group.bench_function("cold_start", |b| {
+        b.iter(|| black_box(solver.solve(&p, &x0).unwrap().iterations))
+    });
     solver.settings_mut().verbose = verbose;
 
     // receding horizon: plant at predicted stage-1 state, reference moved on, shifted warm start
@@ -57,9 +71,16 @@ fn nmpc(c: &mut Criterion) {
     let res2 = solver.solve_warm(&p2, &xs, &ms).unwrap();
     eprintln!(
         "nmpc warm (shifted): {:?}, {} iterations, {} QPs ({} QP iterations), rebuilds {}, {:?}",
-        res2.status, res2.iterations, res2.qp_solves, res2.qp_iterations, res2.qp_rebuilds, res2.solve_time
+        res2.status,
+        res2.iterations,
+        res2.qp_solves,
+        res2.qp_iterations,
+        res2.qp_rebuilds,
+        res2.solve_time
     );
-    group.bench_function("warm_shifted", |b| b.iter(|| black_box(solver.solve_warm(&p2, &xs, &ms).unwrap().iterations)));
+    group.bench_function("warm_shifted", |b| {
+        b.iter(|| black_box(solver.solve_warm(&p2, &xs, &ms).unwrap().iterations))
+    });
     group.finish();
 }
 

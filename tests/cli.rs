@@ -19,15 +19,23 @@ fn temp_dir(tag: &str) -> std::path::PathBuf {
 #[test]
 fn regions_writes_json_and_svg() {
     let out = temp_dir("regions");
-    let o = mmr().args(["regions", &scenario("case1.yaml"), "--out"]).arg(&out).output().unwrap();
+    let o = mmr()
+        .args(["regions", &scenario("case1.yaml"), "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("regions.json")).unwrap()).unwrap();
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("regions.json")).unwrap()).unwrap();
     let regions = json["regions"].as_array().unwrap();
     assert!(!regions.is_empty());
     for key in ["seed", "kind", "A", "b", "vertices", "area_m2"] {
         assert!(regions[0].get(key).is_some(), "regions[0] lacks {key}");
     }
-    assert!(json["scenario"]["planner"]["d_safe_m"].as_f64() == Some(0.05), "scenario defaults not filled in");
+    assert!(
+        json["scenario"]["planner"]["d_safe_m"].as_f64() == Some(0.05),
+        "scenario defaults not filled in"
+    );
     assert!(json["coverage"].as_f64().unwrap() >= 0.95);
     let svg = std::fs::read_to_string(out.join("regions.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.matches("<polygon").count() > regions.len());
@@ -40,11 +48,23 @@ fn bad_scenario_exits_2_with_the_field() {
     std::fs::create_dir_all(&dir).unwrap();
     let bad = dir.join("bad.yaml");
     std::fs::write(&bad, "world:\n  bounds: [0, 0, 10, 10]\n  obstacles:\n    - [[1, 1], [2, 1]]\ntask: {start: [5, 5, 0], goal: [8, 8, 0]}\n").unwrap();
-    let o = mmr().arg("regions").arg(&bad).arg("--out").arg(dir.join("out")).output().unwrap();
+    let o = mmr()
+        .arg("regions")
+        .arg(&bad)
+        .arg("--out")
+        .arg(dir.join("out"))
+        .output()
+        .unwrap();
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("world.obstacles[0]") && err.contains(":4:"), "{err}");
-    let o = mmr().args(["regions", "no/such/file.yaml"]).output().unwrap();
+    assert!(
+        err.contains("world.obstacles[0]") && err.contains(":4:"),
+        "{err}"
+    );
+    let o = mmr()
+        .args(["regions", "no/such/file.yaml"])
+        .output()
+        .unwrap();
     assert_eq!(o.status.code(), Some(2));
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -52,9 +72,14 @@ fn bad_scenario_exits_2_with_the_field() {
 #[test]
 fn plan_writes_nodes_path_and_reference() {
     let out = temp_dir("plan");
-    let o = mmr().args(["plan", &scenario("case1.yaml"), "--out"]).arg(&out).output().unwrap();
+    let o = mmr()
+        .args(["plan", &scenario("case1.yaml"), "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("plan.json")).unwrap()).unwrap();
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("plan.json")).unwrap()).unwrap();
     let nodes = json["nodes"].as_array().unwrap();
     let path = json["path"].as_array().unwrap();
     assert!(path.len() >= 3 && path[0] == 0 && path[path.len() - 1] == 1);
@@ -67,7 +92,9 @@ fn plan_writes_nodes_path_and_reference() {
     assert!(reference.len() > 10 && reference[0].as_array().unwrap().len() == 4);
     assert!(json["path_length_m"].as_f64().unwrap() > 8.0);
     assert!(!json["regions"].as_array().unwrap().is_empty());
-    assert!(std::fs::read_to_string(out.join("plan.svg")).unwrap().contains("<polyline"));
+    assert!(std::fs::read_to_string(out.join("plan.svg"))
+        .unwrap()
+        .contains("<polyline"));
     let _ = std::fs::remove_dir_all(&out);
 }
 
@@ -87,7 +114,11 @@ fn a_closed_stdout_is_not_a_panic() {
     drop(child.stdout.take());
     let o = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(o.status.success() && !err.contains("panicked"), "status {:?}: {err}", o.status);
+    assert!(
+        o.status.success() && !err.contains("panicked"),
+        "status {:?}: {err}",
+        o.status
+    );
     assert!(out.join("plan.json").exists(), "plan.json not written");
     let _ = std::fs::remove_dir_all(&out);
 }
@@ -97,15 +128,39 @@ fn a_closed_stdout_is_not_a_panic() {
 #[test]
 fn run_without_figures() {
     let out = temp_dir("no-render");
-    let o = mmr().args(["run", &scenario("hardware_2mmr.yaml"), "--no-render", "--out"]).arg(&out).output().unwrap();
+    let o = mmr()
+        .args([
+            "run",
+            &scenario("hardware_2mmr.yaml"),
+            "--no-render",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
     let text = String::from_utf8_lossy(&o.stdout);
-    assert!(o.status.success(), "{text}\n{}", String::from_utf8_lossy(&o.stderr));
-    assert!(out.join("run.json").exists() && out.join("robot_0.csv").exists() && out.join("robot_1.csv").exists());
-    assert!(!out.join("run.gif").exists() && !out.join("viewer.html").exists(), "figures written with --no-render");
+    assert!(
+        o.status.success(),
+        "{text}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(
+        out.join("run.json").exists()
+            && out.join("robot_0.csv").exists()
+            && out.join("robot_1.csv").exists()
+    );
+    assert!(
+        !out.join("run.gif").exists() && !out.join("viewer.html").exists(),
+        "figures written with --no-render"
+    );
     assert!(!text.contains("rendered"), "{text}");
-    let run: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+    let run: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
     let median = run["summary"]["factorisations_median"].as_f64().unwrap();
-    assert!(median >= 1.0 && text.contains(&format!("factorisations  median {median:.1} per horizon")), "{text}");
+    assert!(
+        median >= 1.0 && text.contains(&format!("factorisations  median {median:.1} per horizon")),
+        "{text}"
+    );
     let _ = std::fs::remove_dir_all(&out);
 }
 
@@ -119,20 +174,48 @@ fn out_of_range_input_exits_2_naming_field_and_value() {
     let run = |args: &[&str], text: &str| {
         let file = dir.join("s.yaml");
         std::fs::write(&file, text).unwrap();
-        let o = mmr().args(args).arg(&file).arg("--out").arg(dir.join("out")).arg("--no-render").output().unwrap();
-        (o.status.code(), String::from_utf8_lossy(&o.stderr).to_string())
+        let o = mmr()
+            .args(args)
+            .arg(&file)
+            .arg("--out")
+            .arg(dir.join("out"))
+            .arg("--no-render")
+            .output()
+            .unwrap();
+        (
+            o.status.code(),
+            String::from_utf8_lossy(&o.stderr).to_string(),
+        )
     };
     let (code, err) = run(&["run"], &format!("{world}nmpc:\n  horizon_s: 1e308\n"));
     assert_eq!(code, Some(2), "{err}");
-    assert!(err.contains("nmpc.horizon_s") && err.contains("1e308") && err.contains("[0.01, 60] s"), "{err}");
+    assert!(
+        err.contains("nmpc.horizon_s") && err.contains("1e308") && err.contains("[0.01, 60] s"),
+        "{err}"
+    );
     let (code, err) = run(&["run"], &format!("{world}dynamic_obstacles:\n  - {{position: [1.6, 1.5], velocity: [0.1, 0], radius: 0.3}}\n"));
     assert_eq!(code, Some(2), "{err}");
-    assert!(err.contains("dynamic_obstacles[0]") && err.contains("overlaps the start formation"), "{err}");
+    assert!(
+        err.contains("dynamic_obstacles[0]") && err.contains("overlaps the start formation"),
+        "{err}"
+    );
     let file = dir.join("s.yaml");
     std::fs::write(&file, world).unwrap();
-    let o = mmr().arg("plan").arg(&file).arg("--out").arg(dir.join("plan")).output().unwrap();
+    let o = mmr()
+        .arg("plan")
+        .arg(&file)
+        .arg("--out")
+        .arg(dir.join("plan"))
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let o = mmr().arg("render").arg(dir.join("plan/plan.json")).args(["--no-gif", "--times", "1e308,-5", "--out"]).arg(dir.join("figures")).output().unwrap();
+    let o = mmr()
+        .arg("render")
+        .arg(dir.join("plan/plan.json"))
+        .args(["--no-gif", "--times", "1e308,-5", "--out"])
+        .arg(dir.join("figures"))
+        .output()
+        .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("--times") && err.contains("1e308"), "{err}");

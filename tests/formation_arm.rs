@@ -25,12 +25,19 @@ fn dh_chain_matches_closed_form() {
         let th = q[1] + q[2] + q[3];
         let a = [th.sin() * q[0].cos(), th.sin() * q[0].sin(), -th.cos()];
         let p = pos(&t);
-        let w = [rho * q[0].cos() + 0.12 * a[0], rho * q[0].sin() + 0.12 * a[1], zw + 0.12 * a[2]];
+        let w = [
+            rho * q[0].cos() + 0.12 * a[0],
+            rho * q[0].sin() + 0.12 * a[1],
+            zw + 0.12 * a[2],
+        ];
         for k in 0..3 {
             assert!((p[k] - w[k]).abs() < 1e-12, "{p:?} vs {w:?}");
         }
     }
-    assert!(matches!(chain.forward(&[0.0; 4]), Err(FormationError::DimensionMismatch { .. })));
+    assert!(matches!(
+        chain.forward(&[0.0; 4]),
+        Err(FormationError::DimensionMismatch { .. })
+    ));
 }
 
 #[test]
@@ -70,8 +77,14 @@ fn rpr_round_trips() {
         let qf = arm.from_rpr(q1, q2, q3, height).unwrap();
         assert!(qf[2] <= 0.0, "elbow-up branch");
         let r = arm.to_rpr(&qf);
-        assert!((wrap_pi(r.q1 - q1)).abs() < 1e-9 && (r.q2 - q2).abs() < 1e-9, "{r:?}");
-        assert!((wrap_pi(r.q3 - q3)).abs() < 1e-9 && (r.height - height).abs() < 1e-9, "{r:?}");
+        assert!(
+            (wrap_pi(r.q1 - q1)).abs() < 1e-9 && (r.q2 - q2).abs() < 1e-9,
+            "{r:?}"
+        );
+        assert!(
+            (wrap_pi(r.q3 - q3)).abs() < 1e-9 && (r.height - height).abs() < 1e-9,
+            "{r:?}"
+        );
         // q_f -> rpr -> q_f gives the same EE pose (top-down q_f from the inverse, then
         // perturbed along the elbow-up family: re-solving reproduces the pose).
         let t0 = arm.forward(&qf);
@@ -83,7 +96,13 @@ fn rpr_round_trips() {
     for _ in 0..500 {
         let q2f = rng.random_range(-0.5..1.5);
         let q3f = rng.random_range(-2.5..-0.05);
-        let qf = [rng.random_range(-3.0..3.0), q2f, q3f, -(q2f + q3f), rng.random_range(-3.0..3.0)];
+        let qf = [
+            rng.random_range(-3.0..3.0),
+            q2f,
+            q3f,
+            -(q2f + q3f),
+            rng.random_range(-3.0..3.0),
+        ];
         let r = arm.to_rpr(&qf);
         if r.q2 < 1e-3 {
             continue;
@@ -98,16 +117,31 @@ fn rpr_round_trips() {
 fn out_of_reach_and_hardware_variant() {
     let arm = ArmModel::paper_sim();
     let h = DEFAULT_EE_HEIGHT_M;
-    assert!(matches!(arm.from_rpr(0.0, 0.3, 0.0, h), Err(FormationError::OutOfReach { .. })));
-    assert!(matches!(arm.from_rpr(0.0, 0.01, 0.0, h), Err(FormationError::OutOfReach { .. })));
-    assert!(matches!(arm.from_rpr(0.0, 0.1, 0.0, 0.5), Err(FormationError::OutOfReach { .. })));
-    assert!(matches!(arm.from_rpr(f64::NAN, 0.1, 0.0, h), Err(FormationError::NonFinite { .. })));
+    assert!(matches!(
+        arm.from_rpr(0.0, 0.3, 0.0, h),
+        Err(FormationError::OutOfReach { .. })
+    ));
+    assert!(matches!(
+        arm.from_rpr(0.0, 0.01, 0.0, h),
+        Err(FormationError::OutOfReach { .. })
+    ));
+    assert!(matches!(
+        arm.from_rpr(0.0, 0.1, 0.0, 0.5),
+        Err(FormationError::OutOfReach { .. })
+    ));
+    assert!(matches!(
+        arm.from_rpr(f64::NAN, 0.1, 0.0, h),
+        Err(FormationError::NonFinite { .. })
+    ));
     let hw = ArmModel::hardware();
     assert_eq!(hw.dh_chain().dof(), 4);
     let qf = hw.from_rpr(0.3, 0.2, 0.0, h).unwrap();
     let r = hw.to_rpr(&qf);
     assert!((r.q1 - 0.3).abs() < 1e-12 && (r.q2 - 0.2).abs() < 1e-12 && r.q3.abs() < 1e-12);
-    assert!(matches!(hw.from_rpr(0.3, 0.2, 0.1, h), Err(FormationError::YawNotReachable { .. })));
+    assert!(matches!(
+        hw.from_rpr(0.3, 0.2, 0.1, h),
+        Err(FormationError::YawNotReachable { .. })
+    ));
     // Joint 5 is ignored by the hardware arm.
     let mut qf2 = qf;
     qf2[4] = 1.0;

@@ -11,7 +11,10 @@ fn team(n: usize) -> TeamConfig {
     if n == 2 {
         TeamConfig::plate_with_sim_robots()
     } else {
-        TeamConfig { object: ObjectConfig::regular_polygon(n, 0.30), ..Default::default() }
+        TeamConfig {
+            object: ObjectConfig::regular_polygon(n, 0.30),
+            ..Default::default()
+        }
     }
 }
 
@@ -76,14 +79,19 @@ fn limits_table_and_empty_cases() {
         );
         for i in 0..n {
             let b = m.admissible_box(i).unwrap();
-            assert!((b.q3.upper - q3).abs() < 2e-4 && (b.q3.lower + q3).abs() < 2e-4, "n={n}: {b:?}");
+            assert!(
+                (b.q3.upper - q3).abs() < 2e-4 && (b.q3.lower + q3).abs() < 2e-4,
+                "n={n}: {b:?}"
+            );
             assert!((b.q2.lower - q2).abs() < 2e-4, "n={n}: {b:?}");
             assert!((b.q2.upper - 0.22).abs() < 1e-12);
         }
     }
     for n in [9, 10] {
         match FormationModel::new(&team(n)) {
-            Err(FormationError::SelfCollisionInfeasible { n_robots, .. }) => assert_eq!(n_robots, n),
+            Err(FormationError::SelfCollisionInfeasible { n_robots, .. }) => {
+                assert_eq!(n_robots, n)
+            }
             other => panic!("n={n}: expected infeasible, got {other:?}"),
         }
     }
@@ -104,10 +112,15 @@ fn paper_formula_matches_generalised_cone_at_q2max_and_is_unsafe_below() {
         let q1 = -PI + 2.0 * PI * k as f64 / 360.0;
         let mut arms = vec![[0.0, 0.21, 0.0]; 5];
         arms[0] = [q1, b.q2.lower, 0.5 * (pu + s.cone_q3.upper)];
-        let x = m.formation_from_object_pose([0.0, 0.0, 0.3], &arms).unwrap();
+        let x = m
+            .formation_from_object_pose([0.0, 0.0, 0.3], &arms)
+            .unwrap();
         found |= violations(&m, &x).2;
     }
-    assert!(found, "the paper's limit evaluated at q2max should be unsafe at q2min");
+    assert!(
+        found,
+        "the paper's limit evaluated at q2max should be unsafe at q2min"
+    );
     // The generalised formula reproduces the paper's expression when k is taken at q2max:
     // for a triangle |r| sin(beta) = 0.26 > r_v, so q2max binds and both agree.
     let m3 = FormationModel::new(&team(3)).unwrap();
@@ -122,18 +135,29 @@ fn sampled_admissible_formations_are_collision_free() {
     for n in 2..=8 {
         let m = FormationModel::new(&team(n)).unwrap();
         for _ in 0..400 {
-            let pose = [rng.random_range(-5.0..5.0), rng.random_range(-5.0..5.0), rng.random_range(-PI..PI)];
+            let pose = [
+                rng.random_range(-5.0..5.0),
+                rng.random_range(-5.0..5.0),
+                rng.random_range(-PI..PI),
+            ];
             let arms: Vec<[f64; 3]> = (0..n)
                 .map(|i| {
                     let b = m.admissible_box(i).unwrap();
-                    [sample_in(&mut rng, b.q1), sample_in(&mut rng, b.q2), sample_in(&mut rng, b.q3)]
+                    [
+                        sample_in(&mut rng, b.q1),
+                        sample_in(&mut rng, b.q2),
+                        sample_in(&mut rng, b.q3),
+                    ]
                 })
                 .collect();
             let x = m.formation_from_object_pose(pose, &arms).unwrap();
             m.check_grasp(&x, 1e-9).unwrap();
             m.check_joint_limits(&x, 1e-12).unwrap();
             let (bases, object, cone) = violations(&m, &x);
-            assert!(!bases && !object && !cone, "n={n} X={x:?}: bases {bases} object {object} cone {cone}");
+            assert!(
+                !bases && !object && !cone,
+                "n={n} X={x:?}: bases {bases} object {object} cone {cone}"
+            );
         }
     }
 }
@@ -161,11 +185,16 @@ fn just_outside_the_limits_collisions_become_possible() {
                     })
                     .collect();
                 arms[0] = [q1, q2, q3];
-                let x = m.formation_from_object_pose([1.0, -2.0, 0.7], &arms).unwrap();
+                let x = m
+                    .formation_from_object_pose([1.0, -2.0, 0.7], &arms)
+                    .unwrap();
                 let (bases, object, cone) = violations(&m, &x);
                 hit |= bases || object || cone;
             }
-            assert!(hit, "n={n}: probe q2={q2} q3={q3} never collided; limits are not tight");
+            assert!(
+                hit,
+                "n={n}: probe q2={q2} q3={q3} never collided; limits are not tight"
+            );
         }
     }
 }
@@ -193,12 +222,24 @@ fn cone_matrix_matches_paper_definition() {
 
 #[test]
 fn margin_shrinks_limits_and_large_margin_is_an_error() {
-    let base = FormationModel::new(&team(5)).unwrap().admissible_box(0).unwrap();
-    let t = TeamConfig { self_collision_margin_m: 0.01, ..team(5) };
+    let base = FormationModel::new(&team(5))
+        .unwrap()
+        .admissible_box(0)
+        .unwrap();
+    let t = TeamConfig {
+        self_collision_margin_m: 0.01,
+        ..team(5)
+    };
     let b = FormationModel::new(&t).unwrap().admissible_box(0).unwrap();
     assert!(b.q3.width() < base.q3.width() && b.q2.lower > base.q2.lower);
-    let t = TeamConfig { self_collision_margin_m: 0.05, ..team(5) };
-    assert!(matches!(FormationModel::new(&t), Err(FormationError::SelfCollisionInfeasible { .. })));
+    let t = TeamConfig {
+        self_collision_margin_m: 0.05,
+        ..team(5)
+    };
+    assert!(matches!(
+        FormationModel::new(&t),
+        Err(FormationError::SelfCollisionInfeasible { .. })
+    ));
 }
 
 #[test]
@@ -217,7 +258,9 @@ fn hardware_team_and_single_robot() {
                 [sample_in(&mut rng, b.q1), sample_in(&mut rng, b.q2), 0.0]
             })
             .collect();
-        let x = m.formation_from_object_pose([0.0, 0.0, rng.random_range(-PI..PI)], &arms).unwrap();
+        let x = m
+            .formation_from_object_pose([0.0, 0.0, rng.random_range(-PI..PI)], &arms)
+            .unwrap();
         assert_eq!(violations(&m, &x), (false, false, false));
     }
     // One robot: no cone, only the object bound.
@@ -228,8 +271,14 @@ fn hardware_team_and_single_robot() {
     assert!(s.cone.is_none() && s.paper_alpha_bar.is_none());
     for _ in 0..200 {
         let b = m.admissible_box(0).unwrap();
-        let arms = [[sample_in(&mut rng, b.q1), sample_in(&mut rng, b.q2), sample_in(&mut rng, b.q3)]];
-        let x = m.formation_from_object_pose([0.0, 0.0, 0.0], &arms).unwrap();
+        let arms = [[
+            sample_in(&mut rng, b.q1),
+            sample_in(&mut rng, b.q2),
+            sample_in(&mut rng, b.q3),
+        ]];
+        let x = m
+            .formation_from_object_pose([0.0, 0.0, 0.0], &arms)
+            .unwrap();
         assert_eq!(violations(&m, &x), (false, false, false));
     }
 }

@@ -49,16 +49,29 @@ fn validation_errors_name_field_and_value() {
     let d = TeamConfig::default();
 
     let mut t = d.clone();
-    t.robot.footprint = vec![[-0.1, -0.1], [0.1, -0.1], [0.0, -0.05], [0.1, 0.1], [-0.1, 0.1]];
-    assert!(matches!(err(&t), FormationError::NonConvex { ref field, .. } if field == "robot.footprint"));
+    t.robot.footprint = vec![
+        [-0.1, -0.1],
+        [0.1, -0.1],
+        [0.0, -0.05],
+        [0.1, 0.1],
+        [-0.1, 0.1],
+    ];
+    assert!(
+        matches!(err(&t), FormationError::NonConvex { ref field, .. } if field == "robot.footprint")
+    );
 
     let mut t = d.clone();
     t.object.vertices = vec![[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]];
-    assert!(matches!(err(&t), FormationError::Degenerate { ref field, .. } if field == "object.vertices"));
+    assert!(
+        matches!(err(&t), FormationError::Degenerate { ref field, .. } if field == "object.vertices")
+    );
 
     let mut t = d.clone();
     t.object.vertices.truncate(2);
-    assert!(matches!(err(&t), FormationError::TooFewVertices { count: 2, .. }));
+    assert!(matches!(
+        err(&t),
+        FormationError::TooFewVertices { count: 2, .. }
+    ));
 
     let mut t = d.clone();
     t.robot.footprint = vec![[0.1, 0.1], [0.3, 0.1], [0.3, 0.3], [0.1, 0.3]];
@@ -67,7 +80,11 @@ fn validation_errors_name_field_and_value() {
     let mut t = d.clone();
     t.robot.q3 = Limits::new(0.5, -0.5);
     match err(&t) {
-        FormationError::InvalidLimits { field, lower, upper } => {
+        FormationError::InvalidLimits {
+            field,
+            lower,
+            upper,
+        } => {
             assert_eq!(field, "robot.q3");
             assert_eq!((lower, upper), (0.5, -0.5));
         }
@@ -77,7 +94,9 @@ fn validation_errors_name_field_and_value() {
     let mut t = d.clone();
     t.robot.base_velocity.omega.upper = f64::NAN;
     match err(&t) {
-        FormationError::NonFinite { field, .. } => assert_eq!(field, "robot.base_velocity.omega.upper"),
+        FormationError::NonFinite { field, .. } => {
+            assert_eq!(field, "robot.base_velocity.omega.upper")
+        }
         e => panic!("{e}"),
     }
 
@@ -87,7 +106,10 @@ fn validation_errors_name_field_and_value() {
 
     let mut t = d.clone();
     t.object.grasps[2].point = [2.0, 2.0];
-    assert!(matches!(err(&t), FormationError::GraspOffObject { robot: 2, .. }));
+    assert!(matches!(
+        err(&t),
+        FormationError::GraspOffObject { robot: 2, .. }
+    ));
 
     let mut t = d.clone();
     t.object.grasps.swap(1, 3);
@@ -106,7 +128,10 @@ fn validation_errors_name_field_and_value() {
     assert!(matches!(err(&t), FormationError::OutOfRange { .. }));
 
     // A regular "2-gon" is a degenerate polygon; two robots use the plate instead.
-    let t = TeamConfig { object: ObjectConfig::regular_polygon(2, 0.3), ..d.clone() };
+    let t = TeamConfig {
+        object: ObjectConfig::regular_polygon(2, 0.3),
+        ..d.clone()
+    };
     assert!(matches!(err(&t), FormationError::TooFewVertices { .. }));
 
     // Clockwise polygons are accepted (normalised to CCW by the model).
@@ -120,7 +145,10 @@ fn validation_errors_name_field_and_value() {
     let mut t = d;
     t.robot.q1 = Limits::new(1.0, 0.0);
     let msg = err(&t).to_string();
-    assert!(msg.contains("robot.q1") && msg.contains('1') && msg.contains('0'), "{msg}");
+    assert!(
+        msg.contains("robot.q1") && msg.contains('1') && msg.contains('0'),
+        "{msg}"
+    );
 }
 
 #[test]
@@ -130,10 +158,16 @@ fn layout_indices() {
     assert_eq!(l.range(), 10..31);
     assert_eq!((l.px(), l.py(), l.psi()), (10, 11, 12));
     assert_eq!(l.robot(2), 25);
-    assert_eq!([l.x(1), l.y(1), l.phi(1), l.q1(1), l.q2(1), l.q3(1)], [19, 20, 21, 22, 23, 24]);
+    assert_eq!(
+        [l.x(1), l.y(1), l.phi(1), l.q1(1), l.q2(1), l.q3(1)],
+        [19, 20, 21, 22, 23, 24]
+    );
     assert_eq!(l.state(1, RobotState::Q2), 23);
     let v: Vec<f64> = (0..31).map(f64::from).collect();
-    assert_eq!(l.robot_states(&v, 1).unwrap(), [19.0, 20.0, 21.0, 22.0, 23.0, 24.0]);
+    assert_eq!(
+        l.robot_states(&v, 1).unwrap(),
+        [19.0, 20.0, 21.0, 22.0, 23.0, 24.0]
+    );
     assert_eq!(l.object_pose(&v).unwrap(), [10.0, 11.0, 12.0]);
     assert!(l.robot_states(&v, 3).is_none() && l.robot_states(&v[..25], 2).is_none());
     assert_eq!(l.input_len(), 18);
@@ -144,16 +178,37 @@ fn layout_indices() {
 fn joint_and_input_checks() {
     let m = FormationModel::new(&TeamConfig::default()).unwrap();
     let b = m.admissible_box(0).unwrap();
-    let x = m.formation_from_object_pose([0.0; 3], &[[0.0, 0.21, 0.0]; 5]).unwrap();
+    let x = m
+        .formation_from_object_pose([0.0; 3], &[[0.0, 0.21, 0.0]; 5])
+        .unwrap();
     m.check_joint_limits(&x, 0.0).unwrap();
-    let x = m.formation_from_object_pose([0.0; 3], &[[0.0, 0.21, b.q3.upper + 0.01]; 5]).unwrap();
-    assert!(matches!(m.check_joint_limits(&x, 0.0), Err(FormationError::JointLimitViolated { robot: 0, joint: "q3", .. })));
+    let x = m
+        .formation_from_object_pose([0.0; 3], &[[0.0, 0.21, b.q3.upper + 0.01]; 5])
+        .unwrap();
+    assert!(matches!(
+        m.check_joint_limits(&x, 0.0),
+        Err(FormationError::JointLimitViolated {
+            robot: 0,
+            joint: "q3",
+            ..
+        })
+    ));
     m.check_physical_joint_limits(&x, 0.0).unwrap();
     let mut u = vec![0.0; 30];
     m.check_inputs(&u, 0.0).unwrap();
     u[6 + 4] = 0.2;
-    assert!(matches!(m.check_inputs(&u, 0.0), Err(FormationError::JointLimitViolated { robot: 1, joint: "u.q2dot", .. })));
-    assert!(matches!(m.check_inputs(&u[..5], 0.0), Err(FormationError::DimensionMismatch { .. })));
+    assert!(matches!(
+        m.check_inputs(&u, 0.0),
+        Err(FormationError::JointLimitViolated {
+            robot: 1,
+            joint: "u.q2dot",
+            ..
+        })
+    ));
+    assert!(matches!(
+        m.check_inputs(&u[..5], 0.0),
+        Err(FormationError::DimensionMismatch { .. })
+    ));
     assert_eq!(m.admissible_boxes().len(), 5);
     let (lo, hi) = b.bounds();
     assert_eq!(lo, [b.q1.lower, b.q2.lower, b.q3.lower]);

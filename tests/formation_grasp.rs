@@ -11,7 +11,11 @@ fn random_vec(rng: &mut ChaCha8Rng, len: usize) -> Vec<f64> {
 }
 
 fn constraints(n: usize, offset: usize) -> GraspConstraints {
-    let obj = if n == 2 { ObjectConfig::hardware_plate() } else { ObjectConfig::regular_polygon(n, 0.3) };
+    let obj = if n == 2 {
+        ObjectConfig::hardware_plate()
+    } else {
+        ObjectConfig::regular_polygon(n, 0.3)
+    };
     GraspConstraints::new(FormationLayout::with_offset(n, offset), obj.grasps).unwrap()
 }
 
@@ -36,7 +40,11 @@ fn jacobian_matches_central_differences() {
                 let (gp, gm) = (g.values(&vp).unwrap(), g.values(&vm).unwrap());
                 for r in 0..g.n_constraints() {
                     let fd = (gp[r] - gm[r]) / (2.0 * h);
-                    assert!((fd - dense[r][c]).abs() < 1e-7, "n={n} r={r} c={c}: fd {fd} vs {}", dense[r][c]);
+                    assert!(
+                        (fd - dense[r][c]).abs() < 1e-7,
+                        "n={n} r={r} c={c}: fd {fd} vs {}",
+                        dense[r][c]
+                    );
                     if dense[r][c] == 0.0 && fd.abs() > 1e-9 {
                         assert!(pat.contains(&(r, c)), "missing pattern entry ({r},{c})");
                     }
@@ -88,7 +96,11 @@ fn hessian_matches_central_differences_of_the_jacobian() {
                 let (gp, gm) = (grad(&vp), grad(&vm));
                 for r in 0..total {
                     let fd = (gp[r] - gm[r]) / (2.0 * h);
-                    assert!((fd - dense[r][c]).abs() < 1e-6, "n={n} ({r},{c}): fd {fd} vs {}", dense[r][c]);
+                    assert!(
+                        (fd - dense[r][c]).abs() < 1e-6,
+                        "n={n} ({r},{c}): fd {fd} vs {}",
+                        dense[r][c]
+                    );
                 }
             }
         }
@@ -100,9 +112,20 @@ fn formation_from_object_pose_satisfies_grasp_exactly() {
     let mut rng = ChaCha8Rng::seed_from_u64(3);
     let m = FormationModel::new(&TeamConfig::default()).unwrap();
     for _ in 0..200 {
-        let pose = [rng.random_range(-10.0..10.0), rng.random_range(-10.0..10.0), rng.random_range(-7.0..7.0)];
-        let arms: Vec<[f64; 3]> =
-            (0..5).map(|_| [rng.random_range(-3.0..3.0), rng.random_range(0.0..0.3), rng.random_range(-1.5..1.5)]).collect();
+        let pose = [
+            rng.random_range(-10.0..10.0),
+            rng.random_range(-10.0..10.0),
+            rng.random_range(-7.0..7.0),
+        ];
+        let arms: Vec<[f64; 3]> = (0..5)
+            .map(|_| {
+                [
+                    rng.random_range(-3.0..3.0),
+                    rng.random_range(0.0..0.3),
+                    rng.random_range(-1.5..1.5),
+                ]
+            })
+            .collect();
         let x = m.formation_from_object_pose(pose, &arms).unwrap();
         assert!(m.grasp_residual(&x).unwrap() < 1e-12);
         m.check_grasp(&x, 1e-12).unwrap();
@@ -119,16 +142,26 @@ fn formation_from_object_pose_satisfies_grasp_exactly() {
         }
     }
     // A perturbed configuration is reported with the robot index.
-    let mut x = m.formation_from_object_pose([0.0; 3], &[[0.0, 0.2, 0.0]; 5]).unwrap();
+    let mut x = m
+        .formation_from_object_pose([0.0; 3], &[[0.0, 0.2, 0.0]; 5])
+        .unwrap();
     let l = m.layout();
     x[l.q3(3)] += 0.01;
     match m.check_grasp(&x, 1e-6) {
-        Err(FormationError::GraspViolated { robot, residual, .. }) => {
+        Err(FormationError::GraspViolated {
+            robot, residual, ..
+        }) => {
             assert_eq!(robot, 3);
             assert!((residual - 0.01).abs() < 1e-12);
         }
         other => panic!("{other:?}"),
     }
-    assert!(matches!(m.formation_from_object_pose([0.0; 3], &[[0.0; 3]; 4]), Err(FormationError::CountMismatch { .. })));
-    assert!(matches!(m.grasp_residual(&x[..10]), Err(FormationError::DimensionMismatch { .. })));
+    assert!(matches!(
+        m.formation_from_object_pose([0.0; 3], &[[0.0; 3]; 4]),
+        Err(FormationError::CountMismatch { .. })
+    ));
+    assert!(matches!(
+        m.grasp_residual(&x[..10]),
+        Err(FormationError::DimensionMismatch { .. })
+    ));
 }

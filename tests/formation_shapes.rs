@@ -10,10 +10,23 @@ use rand_chacha::ChaCha8Rng;
 fn random_x(m: &FormationModel, rng: &mut ChaCha8Rng) -> Vec<f64> {
     let n = m.n_robots();
     let arms: Vec<[f64; 3]> = (0..n)
-        .map(|_| [rng.random_range(-3.0..3.0), rng.random_range(0.03..0.22), rng.random_range(-1.5..1.5)])
+        .map(|_| {
+            [
+                rng.random_range(-3.0..3.0),
+                rng.random_range(0.03..0.22),
+                rng.random_range(-1.5..1.5),
+            ]
+        })
         .collect();
-    m.formation_from_object_pose([rng.random_range(-4.0..4.0), rng.random_range(-4.0..4.0), rng.random_range(-3.0..3.0)], &arms)
-        .unwrap()
+    m.formation_from_object_pose(
+        [
+            rng.random_range(-4.0..4.0),
+            rng.random_range(-4.0..4.0),
+            rng.random_range(-3.0..3.0),
+        ],
+        &arms,
+    )
+    .unwrap()
 }
 
 #[test]
@@ -69,7 +82,10 @@ fn parry_shapes_agree_with_point_lists() {
         let oiso = m.object_isometry(&x).unwrap();
         let p = parry2d_f64::math::Point::new(x[0] + 0.1, x[1]);
         use parry2d_f64::query::PointQuery;
-        assert_eq!(ow.contains_point(&id, &p), m.object_shape().contains_point(&oiso, &p));
+        assert_eq!(
+            ow.contains_point(&id, &p),
+            m.object_shape().contains_point(&oiso, &p)
+        );
     }
 }
 
@@ -108,7 +124,10 @@ fn arm_centre_jacobian_and_hessian_match_finite_differences() {
             let (mut vp, mut vm) = (v.clone(), v.clone());
             vp[c] += h;
             vm[c] -= h;
-            let (pp, pm) = (m.arm_circle(&vp, i).unwrap().centre, m.arm_circle(&vm, i).unwrap().centre);
+            let (pp, pm) = (
+                m.arm_circle(&vp, i).unwrap().centre,
+                m.arm_circle(&vm, i).unwrap().centre,
+            );
             for k in 0..2 {
                 let fd = (pp[k] - pm[k]) / (2.0 * h);
                 assert!((fd - dense[c][k]).abs() < 1e-7);
@@ -120,9 +139,18 @@ fn arm_centre_jacobian_and_hessian_match_finite_differences() {
             }
         }
         // Base and object centres: constant Jacobians.
-        assert_eq!(m.base_centre_jacobian(i), vec![(m.layout().x(i), [1.0, 0.0]), (m.layout().y(i), [0.0, 1.0])]);
-        assert_eq!(m.object_centre_jacobian(), vec![(2, [1.0, 0.0]), (3, [0.0, 1.0])]);
+        assert_eq!(
+            m.base_centre_jacobian(i),
+            vec![(m.layout().x(i), [1.0, 0.0]), (m.layout().y(i), [0.0, 1.0])]
+        );
+        assert_eq!(
+            m.object_centre_jacobian(),
+            vec![(2, [1.0, 0.0]), (3, [0.0, 1.0])]
+        );
     }
-    assert!(matches!(m.arm_circle(&[0.0; 5], 0), Err(FormationError::DimensionMismatch { .. })));
+    assert!(matches!(
+        m.arm_circle(&[0.0; 5], 0),
+        Err(FormationError::DimensionMismatch { .. })
+    ));
     assert!(m.arm_circle(&vec![0.0; total], 7).is_err());
 }

@@ -264,7 +264,10 @@ fn generated_worlds_get_a_path_wherever_the_formation_disc_passes() {
                 // every path node, route nodes included, is a formation that holds the grasp
                 for &k in &p.path {
                     let r = model.grasp_residual(&p.nodes[k].configuration()).unwrap();
-                    assert!(r < 1e-9, "seed {seed}: path node {k} has grasp residual {r}");
+                    assert!(
+                        r < 1e-9,
+                        "seed {seed}: path node {k} has grasp residual {r}"
+                    );
                 }
             }
             (PathCertificate::Exists { .. }, Err(e)) => {

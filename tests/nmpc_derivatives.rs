@@ -12,22 +12,48 @@ fn problem(team: &TeamConfig) -> (HorizonProblem, Vec<f64>) {
     let model = FormationModel::new(team).unwrap();
     let n = model.n_robots();
     let arms = vec![[0.1, 0.2, 0.05]; n];
-    let x0 = model.formation_from_object_pose([1.0, 2.0, 0.3], &arms).unwrap();
+    let x0 = model
+        .formation_from_object_pose([1.0, 2.0, 0.3], &arms)
+        .unwrap();
     let nh = 4;
-    let weights = Weights { input: [0.05, 0.05, 0.25, 2.5, 2.5, 2.5], tracking: [0.01, 0.01], terminal: 1e3 };
-    let mut p = HorizonProblem::new(model.clone(), nh, 0.25, 4, 2, 0.05, 0.1, weights, &x0).unwrap();
-    p.set_reference(&[[1.1, 2.0], [1.2, 2.1], [1.3, 2.1], [1.4, 2.2]]).unwrap();
+    let weights = Weights {
+        input: [0.05, 0.05, 0.25, 2.5, 2.5, 2.5],
+        tracking: [0.01, 0.01],
+        terminal: 1e3,
+    };
+    let mut p =
+        HorizonProblem::new(model.clone(), nh, 0.25, 4, 2, 0.05, 0.1, weights, &x0).unwrap();
+    p.set_reference(&[[1.1, 2.0], [1.2, 2.1], [1.3, 2.1], [1.4, 2.2]])
+        .unwrap();
     for k in 1..=nh {
-        p.set_polygon(k, &[([1.0, 0.0], 4.0), ([0.0, 1.0], 4.0), ([-0.6, -0.8], 1.0)]).unwrap();
+        p.set_polygon(
+            k,
+            &[([1.0, 0.0], 4.0), ([0.0, 1.0], 4.0), ([-0.6, -0.8], 1.0)],
+        )
+        .unwrap();
     }
     // one active obstacle close by, one inactive slot
-    let circles: Vec<PredictedCircle> = (1..=nh).map(|k| PredictedCircle { centre: [1.6 + 0.05 * k as f64, 2.3], radius: 0.25 }).collect();
+    let circles: Vec<PredictedCircle> = (1..=nh)
+        .map(|k| PredictedCircle {
+            centre: [1.6 + 0.05 * k as f64, 2.3],
+            radius: 0.25,
+        })
+        .collect();
     p.set_dynamic(0, Some(&circles)).unwrap();
     p.set_dynamic(1, None).unwrap();
     // a point off the start, with varied joints, so every term is non-trivial
     let mut z = Vec::new();
     for k in 1..=nh {
-        let x = model.formation_from_object_pose([1.0 + 0.05 * k as f64, 2.0 + 0.02 * k as f64, 0.3 + 0.04 * k as f64], &vec![[0.15, 0.21, 0.1]; n]).unwrap();
+        let x = model
+            .formation_from_object_pose(
+                [
+                    1.0 + 0.05 * k as f64,
+                    2.0 + 0.02 * k as f64,
+                    0.3 + 0.04 * k as f64,
+                ],
+                &vec![[0.15, 0.21, 0.1]; n],
+            )
+            .unwrap();
         let mut zk = p.reduce(&x).unwrap();
         for (j, v) in zk.iter_mut().enumerate() {
             *v += 1e-3 * ((j * 7 + k * 3) % 11) as f64;
@@ -43,14 +69,26 @@ fn nmpc_derivatives_match_finite_differences() {
         let (p, z) = problem(&team);
         let m = p.num_inequalities();
         let mu: Vec<f64> = (0..m).map(|i| 0.5 + (i % 5) as f64 * 0.3).collect();
-        let settings = DerivativeCheckSettings { mu: Some(mu), tolerance: 1e-5, ..Default::default() };
+        let settings = DerivativeCheckSettings {
+            mu: Some(mu),
+            tolerance: 1e-5,
+            ..Default::default()
+        };
         let report = check_derivatives(&p, &z, &settings).unwrap();
         assert!(report.passed(), "{report:#?}");
-        assert!(report.gradient.checked && report.inequality_jacobian.checked && report.residual_jacobian.checked && report.hessian.checked);
+        assert!(
+            report.gradient.checked
+                && report.inequality_jacobian.checked
+                && report.residual_jacobian.checked
+                && report.hessian.checked
+        );
         // the obstacle rows are active and really depend on the arm joints
         let mut h = vec![0.0; p.num_inequalities()];
         p.inequalities(&z, &mut h);
-        assert!(h.iter().any(|v| *v > 0.0), "the test point should violate some obstacle row");
+        assert!(
+            h.iter().any(|v| *v > 0.0),
+            "the test point should violate some obstacle row"
+        );
     }
 }
 
@@ -98,10 +136,21 @@ fn objective_is_the_paper_cost() {
         }
     }
     for k in 1..=p.steps() {
-        let e = [states[k][0] - p.reference()[k - 1][0], states[k][1] - p.reference()[k - 1][1]];
-        f += if k == p.steps() { w.terminal * (e[0] * e[0] + e[1] * e[1]) } else { w.tracking[0] * e[0] * e[0] + w.tracking[1] * e[1] * e[1] };
+        let e = [
+            states[k][0] - p.reference()[k - 1][0],
+            states[k][1] - p.reference()[k - 1][1],
+        ];
+        f += if k == p.steps() {
+            w.terminal * (e[0] * e[0] + e[1] * e[1])
+        } else {
+            w.tracking[0] * e[0] * e[0] + w.tracking[1] * e[1] * e[1]
+        };
     }
-    assert!((p.objective(&z) - f).abs() <= 1e-10 * f.abs().max(1.0), "{} vs {f}", p.objective(&z));
+    assert!(
+        (p.objective(&z) - f).abs() <= 1e-10 * f.abs().max(1.0),
+        "{} vs {f}",
+        p.objective(&z)
+    );
 }
 
 /// The clearance back-off tightens exactly the obstacle rows, by exactly its value per
@@ -127,7 +176,13 @@ fn backoff_tightens_the_obstacle_rows_by_its_value() {
     for i in ra..ra + rb {
         let k = (i - ra) / per_step;
         let expected = if h0[i] == -1.0 { 0.0 } else { delta[k] };
-        assert!((h1[i] - h0[i] - expected).abs() < 1e-12, "static row {i} (step {}): {} -> {}", k + 1, h0[i], h1[i]);
+        assert!(
+            (h1[i] - h0[i] - expected).abs() < 1e-12,
+            "static row {i} (step {}): {} -> {}",
+            k + 1,
+            h0[i],
+            h1[i]
+        );
     }
     // slot 0 is sensed: its rows for step k hold (r + d)^2 - dist^2
     let rows_per = 2 * n + 1;
@@ -135,17 +190,35 @@ fn backoff_tightens_the_obstacle_rows_by_its_value() {
         for j in 0..rows_per {
             let i = ra + rb + k * rows_per + j;
             let dist2_plus = h0[i]; // (r + d)^2 - dist^2
-            // circle j: base j < n, the object j = n, arm j - n - 1 > n
-            let r = if j < n { p.model().r_base() } else if j == n { p.model().r_obj() } else { p.model().r_arm() };
+                                    // circle j: base j < n, the object j = n, arm j - n - 1 > n
+            let r = if j < n {
+                p.model().r_base()
+            } else if j == n {
+                p.model().r_obj()
+            } else {
+                p.model().r_arm()
+            };
             let rs = 0.25 + r + p.d_safe_dyn();
             let expected = (rs + eps[k]).powi(2) - rs * rs;
-            assert!((h1[i] - dist2_plus - expected).abs() < 1e-12, "dynamic row {i} (step {}): {} -> {}", k + 1, h0[i], h1[i]);
+            assert!(
+                (h1[i] - dist2_plus - expected).abs() < 1e-12,
+                "dynamic row {i} (step {}): {} -> {}",
+                k + 1,
+                h0[i],
+                h1[i]
+            );
         }
     }
     assert!(p.set_backoff(&delta[..3], &eps).is_err());
-    let e = p.set_backoff(&[0.0, -0.01, 0.0, 0.0], &eps).unwrap_err().to_string();
+    let e = p
+        .set_backoff(&[0.0, -0.01, 0.0, 0.0], &eps)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("static clearance back-off of step 2"), "{e}");
-    let e = p.set_backoff(&delta, &[0.0, 0.0, f64::NAN, 0.0]).unwrap_err().to_string();
+    let e = p
+        .set_backoff(&delta, &[0.0, 0.0, f64::NAN, 0.0])
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("dynamic clearance back-off of step 3"), "{e}");
 }
 
@@ -158,21 +231,35 @@ fn active_set_marks_rows_and_bounds_at_their_limits() {
         let (mut lower, mut upper) = (vec![0.0; nv], vec![0.0; nv]);
         p.variable_bounds(&mut lower, &mut upper);
         let free: Vec<usize> = (0..nv).filter(|&j| lower[j] < upper[j]).collect();
-        let finite: Vec<usize> = free.iter().copied().filter(|&j| lower[j] > -1e19 && upper[j] < 1e19).collect();
+        let finite: Vec<usize> = free
+            .iter()
+            .copied()
+            .filter(|&j| lower[j] > -1e19 && upper[j] < 1e19)
+            .collect();
         assert!(finite.len() >= 2, "the test needs two bounded variables");
         // start strictly inside every bound
         for &j in &free {
             z[j] = z[j].clamp(lower[j] + 10.0 * tol, upper[j] - 10.0 * tol);
         }
         let active = p.active_set(&z, tol);
-        assert_eq!(active.len(), m + 2 * free.len(), "rows, then a lower and an upper flag per free variable");
+        assert_eq!(
+            active.len(),
+            m + 2 * free.len(),
+            "rows, then a lower and an upper flag per free variable"
+        );
         let mut h = vec![0.0; m];
         p.inequalities(&z, &mut h);
         for (i, &v) in h.iter().enumerate() {
             assert_eq!(active[i], v >= -tol, "row {i}: h = {v}");
         }
-        assert!(active[..m].iter().any(|&a| a), "the violated obstacle rows are active");
-        assert!(active[m..].iter().all(|&a| !a), "no bound is active inside the bounds");
+        assert!(
+            active[..m].iter().any(|&a| a),
+            "the violated obstacle rows are active"
+        );
+        assert!(
+            active[m..].iter().all(|&a| !a),
+            "no bound is active inside the bounds"
+        );
         // one variable onto its lower bound, another within the tolerance of its upper one
         let (a, b) = (finite[0], finite[finite.len() / 2]);
         z[a] = lower[a];
@@ -182,7 +269,13 @@ fn active_set_marks_rows_and_bounds_at_their_limits() {
         let kb = free.iter().position(|&j| j == b).unwrap();
         for (k, &flag) in moved[m..].iter().enumerate() {
             let expected = (k == 2 * ka) || (k == 2 * kb + 1);
-            assert_eq!(flag, expected, "bound flag {k} (variable {}, {})", free[k / 2], if k % 2 == 0 { "lower" } else { "upper" });
+            assert_eq!(
+                flag,
+                expected,
+                "bound flag {k} (variable {}, {})",
+                free[k / 2],
+                if k % 2 == 0 { "lower" } else { "upper" }
+            );
         }
     }
 }
@@ -196,24 +289,48 @@ fn limited_steps_are_within_the_input_limits_and_hold_the_grasp() {
         let (p, _) = problem(&team);
         let model = FormationModel::new(&team).unwrap();
         let n = model.n_robots();
-        let a = model.formation_from_object_pose([1.0, 2.0, 0.3], &vec![[0.1, 0.2, 0.05]; n]).unwrap();
+        let a = model
+            .formation_from_object_pose([1.0, 2.0, 0.3], &vec![[0.1, 0.2, 0.05]; n])
+            .unwrap();
         let za = p.reduce(&a).unwrap();
         let mut checked = 0;
         for trial in 0..40 {
             // strides from well within to several times beyond the limits
             let scale = 0.005 * (1.0 + trial as f64);
-            let zb: Vec<f64> = za.iter().enumerate().map(|(j, v)| v + scale * (((j * 13 + trial * 7) % 9) as f64 - 4.0) / 4.0).collect();
+            let zb: Vec<f64> = za
+                .iter()
+                .enumerate()
+                .map(|(j, v)| v + scale * (((j * 13 + trial * 7) % 9) as f64 - 4.0) / 4.0)
+                .collect();
             let b = p.expand(&zb).unwrap();
             let (c, lambda) = p.limit_step(&a, &b).unwrap();
-            assert!(p.step_input_excess(&a, &c) <= 0.0, "trial {trial}: inputs beyond the limits after limiting");
-            assert!(model.grasp_residual(&c).unwrap() < 1e-9, "trial {trial}: grasp residual {}", model.grasp_residual(&c).unwrap());
+            assert!(
+                p.step_input_excess(&a, &c) <= 0.0,
+                "trial {trial}: inputs beyond the limits after limiting"
+            );
+            assert!(
+                model.grasp_residual(&c).unwrap() < 1e-9,
+                "trial {trial}: grasp residual {}",
+                model.grasp_residual(&c).unwrap()
+            );
             if p.step_input_excess(&a, &b) <= 0.0 {
-                assert_eq!((lambda, c.clone()), (1.0, b.clone()), "a step within the limits is kept");
+                assert_eq!(
+                    (lambda, c.clone()),
+                    (1.0, b.clone()),
+                    "a step within the limits is kept"
+                );
             } else {
                 checked += 1;
                 assert!(lambda < 1.0);
-                let more: Vec<f64> = za.iter().zip(&zb).map(|(p0, q)| p0 + (lambda + 1e-6) * (q - p0)).collect();
-                assert!(p.step_input_excess(&a, &p.expand(&more).unwrap()) > 0.0, "trial {trial}: lambda {lambda} is not the largest");
+                let more: Vec<f64> = za
+                    .iter()
+                    .zip(&zb)
+                    .map(|(p0, q)| p0 + (lambda + 1e-6) * (q - p0))
+                    .collect();
+                assert!(
+                    p.step_input_excess(&a, &p.expand(&more).unwrap()) > 0.0,
+                    "trial {trial}: lambda {lambda} is not the largest"
+                );
             }
         }
         assert!(checked > 10, "too few strides beyond the limits: {checked}");
@@ -228,7 +345,17 @@ fn limited_steps_are_within_the_input_limits_and_hold_the_grasp() {
         let (c, lambda) = p.limit_step(&off, &b).unwrap();
         assert!(lambda > 0.0 && lambda < 1.0, "lambda {lambda}");
         assert!(p.step_input_excess(&off, &c) <= 0.0);
-        let scaled: Vec<f64> = off.iter().zip(&b).map(|(s, e)| s + lambda * (e - s)).collect();
-        assert!(c.iter().zip(&scaled).skip(3).all(|(x, y)| (x - y).abs() < 1e-12), "the robots' entries are the scaled step");
+        let scaled: Vec<f64> = off
+            .iter()
+            .zip(&b)
+            .map(|(s, e)| s + lambda * (e - s))
+            .collect();
+        assert!(
+            c.iter()
+                .zip(&scaled)
+                .skip(3)
+                .all(|(x, y)| (x - y).abs() < 1e-12),
+            "the robots' entries are the scaled step"
+        );
     }
 }

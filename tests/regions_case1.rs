@@ -5,7 +5,11 @@ use mmr_core::regions::{decompose, SeedKind};
 use mmr_core::scenario::Scenario;
 
 fn case1() -> Scenario {
-    Scenario::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/case1.yaml")).unwrap()
+    Scenario::from_file(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/case1.yaml"
+    ))
+    .unwrap()
 }
 
 #[test]
@@ -18,19 +22,33 @@ fn both_doorways_are_covered_by_targeted_regions() {
         let covering: Vec<usize> = (0..free.regions.len())
             .filter(|&k| {
                 let r = &free.regions[k];
-                r.kind == SeedKind::Targeted && (0..=20).all(|i| {
-                    let t = i as f64 / 20.0;
-                    r.contains([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])], 2.0 * mmr_core::regions::TARGETED_SEGMENT_INSET_M)
-                })
+                r.kind == SeedKind::Targeted
+                    && (0..=20).all(|i| {
+                        let t = i as f64 / 20.0;
+                        r.contains(
+                            [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])],
+                            2.0 * mmr_core::regions::TARGETED_SEGMENT_INSET_M,
+                        )
+                    })
             })
             .collect();
-        assert!(!covering.is_empty(), "no targeted region contains the door {a:?}-{b:?}");
+        assert!(
+            !covering.is_empty(),
+            "no targeted region contains the door {a:?}-{b:?}"
+        );
     }
     assert!(free.coverage >= scenario.regions.coverage_target);
     // The seeds of Algorithm 1 are sorted by edge length and the door gaps are among them.
-    let lengths: Vec<f64> = free.targeted_seeds.iter().map(|s| s.edge.length_m).collect();
+    let lengths: Vec<f64> = free
+        .targeted_seeds
+        .iter()
+        .map(|s| s.edge.length_m)
+        .collect();
     assert!(lengths.windows(2).all(|w| w[0] <= w[1]));
-    assert!(lengths.iter().any(|l| (l - 1.5).abs() < 1e-9) && lengths.iter().any(|l| (l - 1.85).abs() < 1e-9));
+    assert!(
+        lengths.iter().any(|l| (l - 1.5).abs() < 1e-9)
+            && lengths.iter().any(|l| (l - 1.85).abs() < 1e-9)
+    );
 }
 
 #[test]

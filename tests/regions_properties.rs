@@ -10,26 +10,46 @@ use proptest::prelude::*;
 
 /// A convex obstacle: the hull of a few points around a centre.
 fn obstacle() -> impl Strategy<Value = Vec<Point2>> {
-    (0.5..9.5f64, 0.5..9.5f64, 0.15..1.2f64, 0.15..1.2f64, 0.0..std::f64::consts::PI, 3usize..7).prop_map(|(cx, cy, rx, ry, rot, n)| {
-        (0..n)
-            .map(|k| {
-                let a = 2.0 * std::f64::consts::PI * k as f64 / n as f64;
-                let (x, y) = (rx * a.cos(), ry * a.sin());
-                let (s, c) = rot.sin_cos();
-                [(cx + c * x - s * y).clamp(0.0, 10.0), (cy + s * x + c * y).clamp(0.0, 10.0)]
-            })
-            .collect()
-    })
+    (
+        0.5..9.5f64,
+        0.5..9.5f64,
+        0.15..1.2f64,
+        0.15..1.2f64,
+        0.0..std::f64::consts::PI,
+        3usize..7,
+    )
+        .prop_map(|(cx, cy, rx, ry, rot, n)| {
+            (0..n)
+                .map(|k| {
+                    let a = 2.0 * std::f64::consts::PI * k as f64 / n as f64;
+                    let (x, y) = (rx * a.cos(), ry * a.sin());
+                    let (s, c) = rot.sin_cos();
+                    [
+                        (cx + c * x - s * y).clamp(0.0, 10.0),
+                        (cy + s * x + c * y).clamp(0.0, 10.0),
+                    ]
+                })
+                .collect()
+        })
 }
 
 fn free_point(obstacles: &[ConvexPolygon], from: Point2, step: Point2) -> Option<Point2> {
-    (0..200).map(|k| [from[0] + step[0] * k as f64, from[1] + step[1] * k as f64]).find(|&p| {
-        p[0] > 0.0 && p[0] < 10.0 && p[1] > 0.0 && p[1] < 10.0 && obstacles.iter().all(|o| o.distance_to_point(p) > 1e-6)
-    })
+    (0..200)
+        .map(|k| [from[0] + step[0] * k as f64, from[1] + step[1] * k as f64])
+        .find(|&p| {
+            p[0] > 0.0
+                && p[0] < 10.0
+                && p[1] > 0.0
+                && p[1] < 10.0
+                && obstacles.iter().all(|o| o.distance_to_point(p) > 1e-6)
+        })
 }
 
 fn scenario_for(obstacles: Vec<Vec<Point2>>, seed: u64) -> Option<Scenario> {
-    let polys: Vec<ConvexPolygon> = obstacles.iter().filter_map(|o| ConvexPolygon::new(o).ok()).collect();
+    let polys: Vec<ConvexPolygon> = obstacles
+        .iter()
+        .filter_map(|o| ConvexPolygon::new(o).ok())
+        .collect();
     if polys.len() != obstacles.len() {
         return None;
     }
@@ -37,8 +57,15 @@ fn scenario_for(obstacles: Vec<Vec<Point2>>, seed: u64) -> Option<Scenario> {
     let g = free_point(&polys, [9.95, 9.95], [-0.049, -0.031])?;
     let text = format!("world: {{bounds: [0, 0, 10, 10]}}\ntask: {{start: [{}, {}, 0], goal: [{}, {}, 0]}}\nrandom_seed: {seed}\n", s[0], s[1], g[0], g[1]);
     let mut scenario = Scenario::from_yaml_str(&text, "<test>").ok()?;
-    scenario.world = World { bounds: [0.0, 0.0, 10.0, 10.0], obstacles };
-    scenario.task = Task { start: [s[0], s[1], 0.0], goal: [g[0], g[1], 0.0], goal_tolerance_m: 0.1 };
+    scenario.world = World {
+        bounds: [0.0, 0.0, 10.0, 10.0],
+        obstacles,
+    };
+    scenario.task = Task {
+        start: [s[0], s[1], 0.0],
+        goal: [g[0], g[1], 0.0],
+        goal_tolerance_m: 0.1,
+    };
     scenario.regions.max_random_seeds = 12;
     scenario.validate().ok()?;
     Some(scenario)
@@ -46,25 +73,45 @@ fn scenario_for(obstacles: Vec<Vec<Point2>>, seed: u64) -> Option<Scenario> {
 
 fn check_region(r: &FreeRegion, obstacles: &[ConvexPolygon]) -> Result<(), TestCaseError> {
     // Convex and bounded: a valid convex polygon inside the world bounds.
-    let poly = ConvexPolygon::new(&r.vertices).map_err(|e| TestCaseError::fail(format!("region not convex: {e}")))?;
+    let poly = ConvexPolygon::new(&r.vertices)
+        .map_err(|e| TestCaseError::fail(format!("region not convex: {e}")))?;
     for v in poly.vertices() {
-        prop_assert!(v[0] >= -1e-9 && v[0] <= 10.0 + 1e-9 && v[1] >= -1e-9 && v[1] <= 10.0 + 1e-9, "vertex {v:?} outside bounds");
+        prop_assert!(
+            v[0] >= -1e-9 && v[0] <= 10.0 + 1e-9 && v[1] >= -1e-9 && v[1] <= 10.0 + 1e-9,
+            "vertex {v:?} outside bounds"
+        );
     }
     prop_assert!((poly.area() - r.area_m2).abs() < 1e-9 * (1.0 + r.area_m2));
     // Contains its seed.
-    prop_assert!(r.contains(r.seed, 1e-9), "seed {:?} outside its region", r.seed);
+    prop_assert!(
+        r.contains(r.seed, 1e-9),
+        "seed {:?} outside its region",
+        r.seed
+    );
     prop_assert!(poly.contains(r.seed, 1e-9));
     // The ellipse lies inside: its support value on every face is within the offset.
     for h in r.half_planes() {
-        prop_assert!(r.ellipse.support(h.normal) <= h.offset + 1e-6, "ellipse crosses a face by {}", r.ellipse.support(h.normal) - h.offset);
+        prop_assert!(
+            r.ellipse.support(h.normal) <= h.offset + 1e-6,
+            "ellipse crosses a face by {}",
+            r.ellipse.support(h.normal) - h.offset
+        );
     }
     // Its interior meets no obstacle (parry's contact: penetration below 1e-7 m).
-    let shape = poly.to_parry().ok_or_else(|| TestCaseError::fail("parry rejected region"))?;
+    let shape = poly
+        .to_parry()
+        .ok_or_else(|| TestCaseError::fail("parry rejected region"))?;
     let id = Isometry::identity();
     for (i, o) in obstacles.iter().enumerate() {
-        let os = o.to_parry().ok_or_else(|| TestCaseError::fail("parry rejected obstacle"))?;
+        let os = o
+            .to_parry()
+            .ok_or_else(|| TestCaseError::fail("parry rejected obstacle"))?;
         if let Ok(Some(c)) = query::contact(&id, &shape, &id, &os, 0.0) {
-            prop_assert!(c.dist > -1e-7, "region overlaps obstacle {i} by {} m", -c.dist);
+            prop_assert!(
+                c.dist > -1e-7,
+                "region overlaps obstacle {i} by {} m",
+                -c.dist
+            );
         }
     }
     Ok(())

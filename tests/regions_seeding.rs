@@ -11,20 +11,30 @@ fn rect(x0: f64, y0: f64, x1: f64, y1: f64) -> ConvexPolygon {
 
 /// Three boxes on a line: gaps 0.5 (0-1) and 1.0 (1-2); 0-2 is 2.5 apart.
 fn three_boxes() -> Vec<ConvexPolygon> {
-    vec![rect(0.0, 0.0, 1.0, 1.0), rect(1.5, 0.0, 2.5, 1.0), rect(3.5, 0.0, 4.5, 1.0)]
+    vec![
+        rect(0.0, 0.0, 1.0, 1.0),
+        rect(1.5, 0.0, 2.5, 1.0),
+        rect(3.5, 0.0, 4.5, 1.0),
+    ]
 }
 
 #[test]
 fn closest_pairs_are_exact_and_centred_on_parallel_faces() {
     let edges = closest_pairs(&three_boxes());
     let lengths: Vec<f64> = edges.iter().map(|e| e.length_m).collect();
-    assert_eq!(edges.iter().map(|e| e.obstacles).collect::<Vec<_>>(), vec![[0, 1], [0, 2], [1, 2]]);
+    assert_eq!(
+        edges.iter().map(|e| e.obstacles).collect::<Vec<_>>(),
+        vec![[0, 1], [0, 2], [1, 2]]
+    );
     for (l, want) in lengths.iter().zip([0.5, 2.5, 1.0]) {
         assert!((l - want).abs() < 1e-9, "length {l} != {want}");
     }
     // Parallel faces: the pair sits in the middle of the faces (y = 0.5).
     for e in &edges {
-        assert!((e.points[0][1] - 0.5).abs() < 1e-9 && (e.points[1][1] - 0.5).abs() < 1e-9, "{e:?}");
+        assert!(
+            (e.points[0][1] - 0.5).abs() < 1e-9 && (e.points[1][1] - 0.5).abs() < 1e-9,
+            "{e:?}"
+        );
     }
     assert!((edges[0].midpoint()[0] - 1.25).abs() < 1e-9);
 }
@@ -41,7 +51,10 @@ fn algorithm_2_grows_from_the_shortest_edge() {
     assert_eq!(pairs, vec![[0, 1], [0, 2], [1, 2]]);
     let seeds = targeted_seeds(&obstacles, &mut rng);
     let order: Vec<f64> = seeds.iter().map(|(_, e)| e.length_m).collect();
-    assert!(order.windows(2).all(|w| w[0] <= w[1]), "seeds not sorted by edge length: {order:?}");
+    assert!(
+        order.windows(2).all(|w| w[0] <= w[1]),
+        "seeds not sorted by edge length: {order:?}"
+    );
     assert!((seeds[0].0[0] - 1.25).abs() < 1e-9 && (seeds[1].0[0] - 3.0).abs() < 1e-9);
 }
 
@@ -65,8 +78,14 @@ fn algorithm_2_draws_unconnected_obstacles_reproducibly() {
     let b = connect_static_obstacles(5, &edges, &mut ChaCha8Rng::seed_from_u64(11));
     assert_eq!(a, b);
     for o in 0..5 {
-        assert!(a.iter().any(|e| e.obstacles.contains(&o)), "obstacle {o} not connected: {a:?}");
+        assert!(
+            a.iter().any(|e| e.obstacles.contains(&o)),
+            "obstacle {o} not connected: {a:?}"
+        );
     }
     assert_eq!(a[0].obstacles, [0, 1]);
-    assert!(a.iter().any(|e| e.obstacles == [3, 4]), "the far pair's 0.3 m gap must be an edge: {a:?}");
+    assert!(
+        a.iter().any(|e| e.obstacles == [3, 4]),
+        "the far pair's 0.3 m gap must be an edge: {a:?}"
+    );
 }

@@ -70,7 +70,13 @@ fn rendered_run() -> &'static PathBuf {
     static OUT: OnceLock<PathBuf> = OnceLock::new();
     OUT.get_or_init(|| {
         let out = temp_dir("run");
-        let o = mmr().arg("render").arg(&inputs().1).args(["--times", "0,20,40", "--out"]).arg(&out).output().unwrap();
+        let o = mmr()
+            .arg("render")
+            .arg(&inputs().1)
+            .args(["--times", "0,20,40", "--out"])
+            .arg(&out)
+            .output()
+            .unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         out
     })
@@ -79,15 +85,37 @@ fn rendered_run() -> &'static PathBuf {
 /// Decodes a PNG, checks its size and that it is not blank (luminance variance).
 fn check_png(path: &Path, width: u32, height: u32) {
     let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{} is not a PNG", path.display());
+    assert_eq!(
+        &bytes[..8],
+        b"\x89PNG\r\n\x1a\n",
+        "{} is not a PNG",
+        path.display()
+    );
     let pm = Pixmap::decode_png(&bytes).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    assert_eq!((pm.width(), pm.height()), (width, height), "{}", path.display());
-    let lum: Vec<f64> = pm.pixels().iter().map(|p| (p.red() as f64 + p.green() as f64 + p.blue() as f64) / 3.0).collect();
+    assert_eq!(
+        (pm.width(), pm.height()),
+        (width, height),
+        "{}",
+        path.display()
+    );
+    let lum: Vec<f64> = pm
+        .pixels()
+        .iter()
+        .map(|p| (p.red() as f64 + p.green() as f64 + p.blue() as f64) / 3.0)
+        .collect();
     let mean = lum.iter().sum::<f64>() / lum.len() as f64;
     let var = lum.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / lum.len() as f64;
-    assert!(var > 50.0, "{} looks blank (variance {var:.1})", path.display());
+    assert!(
+        var > 50.0,
+        "{} looks blank (variance {var:.1})",
+        path.display()
+    );
     let dark = lum.iter().filter(|v| **v < 128.0).count();
-    assert!(dark > 500, "{} has almost nothing drawn ({dark} dark pixels)", path.display());
+    assert!(
+        dark > 500,
+        "{} has almost nothing drawn ({dark} dark pixels)",
+        path.display()
+    );
 }
 
 #[test]
@@ -96,18 +124,40 @@ fn run_snapshots_are_valid_pngs_and_svgs_with_the_scene() {
     for t in ["000.0", "020.0", "040.0"] {
         let svg = std::fs::read_to_string(out.join(format!("snapshot_t{t}s.svg"))).unwrap();
         assert!(svg.starts_with("<svg"));
-        assert_eq!(svg.matches(r#"class="obstacle""#).count(), 7, "case 1 has 7 static obstacles");
+        assert_eq!(
+            svg.matches(r#"class="obstacle""#).count(),
+            7,
+            "case 1 has 7 static obstacles"
+        );
         assert_eq!(svg.matches(r#"class="base""#).count(), 5, "five bases");
         assert_eq!(svg.matches(r#"class="arm""#).count(), 5, "five arms");
         assert_eq!(svg.matches(r#"class="object""#).count(), 1);
         assert_eq!(svg.matches(r#"class="dynamic-obstacle""#).count(), 1);
-        assert!(svg.matches(r#"class="prediction""#).count() >= 2, "predicted obstacle states");
-        assert!(svg.contains(r#"class="region""#) && svg.contains(r#"class="reference""#) && svg.contains("static margin"));
+        assert!(
+            svg.matches(r#"class="prediction""#).count() >= 2,
+            "predicted obstacle states"
+        );
+        assert!(
+            svg.contains(r#"class="region""#)
+                && svg.contains(r#"class="reference""#)
+                && svg.contains("static margin")
+        );
         // the reference is drawn: its polyline has the run's samples (one every Tc over
         // about a minute), not an empty point list
-        let line = svg.lines().find(|l| l.contains(r#"class="reference""#)).unwrap();
-        let points = line.split(r#"points=""#).nth(1).and_then(|r| r.split('"').next()).unwrap_or("");
-        assert!(points.split_whitespace().count() > 100, "reference polyline with {} points", points.split_whitespace().count());
+        let line = svg
+            .lines()
+            .find(|l| l.contains(r#"class="reference""#))
+            .unwrap();
+        let points = line
+            .split(r#"points=""#)
+            .nth(1)
+            .and_then(|r| r.split('"').next())
+            .unwrap_or("");
+        assert!(
+            points.split_whitespace().count() > 100,
+            "reference polyline with {} points",
+            points.split_whitespace().count()
+        );
         // 8 m world at 100 px/m + 2 * 20 px margin, plus the 34 px caption band.
         check_png(&out.join(format!("snapshot_t{t}s.png")), 840, 874);
     }
@@ -116,12 +166,26 @@ fn run_snapshots_are_valid_pngs_and_svgs_with_the_scene() {
 #[test]
 fn plots_are_valid_pngs_and_svgs() {
     let out = rendered_run();
-    for (stem, panels, needle) in [("margins", 1, "d_safe_dyn"), ("base_pose", 3, "base heading"), ("joints", 3, "q2 (prismatic reach)"), ("ee_tracking", 3, "EE tracking error"), ("grasp_error", 2, "EE distance error")] {
+    for (stem, panels, needle) in [
+        ("margins", 1, "d_safe_dyn"),
+        ("base_pose", 3, "base heading"),
+        ("joints", 3, "q2 (prismatic reach)"),
+        ("ee_tracking", 3, "EE tracking error"),
+        ("grasp_error", 2, "EE distance error"),
+    ] {
         let svg = std::fs::read_to_string(out.join(format!("{stem}.svg"))).unwrap();
-        assert_eq!(svg.matches(r#"<g class="panel">"#).count(), panels, "{stem}");
+        assert_eq!(
+            svg.matches(r#"<g class="panel">"#).count(),
+            panels,
+            "{stem}"
+        );
         assert!(svg.contains(needle), "{stem} lacks {needle}");
         assert!(svg.matches(r#"class="series""#).count() >= 2, "{stem}");
-        check_png(&out.join(format!("{stem}.png")), 900, 70 + 230 * panels as u32);
+        check_png(
+            &out.join(format!("{stem}.png")),
+            900,
+            70 + 230 * panels as u32,
+        );
     }
 }
 
@@ -144,19 +208,47 @@ fn gif_has_many_frames_of_one_size() {
 #[test]
 fn viewer_embeds_the_frames_and_has_the_controls() {
     let html = std::fs::read_to_string(rendered_run().join("viewer.html")).unwrap();
-    for id in ["slider", "play", "speed", "readout", "readout-static", "readout-dynamic", "toggle-regions", "toggle-predictions", "toggle-arm-circles", "margin-chart", "hover-readout", "scene"] {
+    for id in [
+        "slider",
+        "play",
+        "speed",
+        "readout",
+        "readout-static",
+        "readout-dynamic",
+        "toggle-regions",
+        "toggle-predictions",
+        "toggle-arm-circles",
+        "margin-chart",
+        "hover-readout",
+        "scene",
+    ] {
         assert!(html.contains(&format!("id=\"{id}\"")), "viewer lacks #{id}");
     }
-    assert!(html.contains(r#"id: "formation""#), "the script creates #formation");
-    let outside_links = html.matches("http").count() - html.matches("http://www.w3.org/2000/svg").count();
-    assert_eq!(outside_links, 0, "the viewer must not reference the network");
-    assert!(!html.contains("<script src") && !html.contains("<link"), "the viewer must be self-contained");
-    let start = html.find(r#"<script type="application/json" id="run-data">"#).unwrap();
+    assert!(
+        html.contains(r#"id: "formation""#),
+        "the script creates #formation"
+    );
+    let outside_links =
+        html.matches("http").count() - html.matches("http://www.w3.org/2000/svg").count();
+    assert_eq!(
+        outside_links, 0,
+        "the viewer must not reference the network"
+    );
+    assert!(
+        !html.contains("<script src") && !html.contains("<link"),
+        "the viewer must be self-contained"
+    );
+    let start = html
+        .find(r#"<script type="application/json" id="run-data">"#)
+        .unwrap();
     let body = &html[start..];
     let json_text = &body[body.find('>').unwrap() + 1..body.find("</script>").unwrap()];
     let data: Value = serde_json::from_str(&json_text.replace("<\\/", "</")).unwrap();
     let run: Value = serde_json::from_str(&std::fs::read_to_string(&inputs().1).unwrap()).unwrap();
-    assert_eq!(data["frames"].as_array().unwrap().len(), run["steps"].as_array().unwrap().len());
+    assert_eq!(
+        data["frames"].as_array().unwrap().len(),
+        run["steps"].as_array().unwrap().len()
+    );
     assert_eq!(data["kind"], "run");
     assert!(data["frames"][0]["static_margin"].as_f64().unwrap() > 0.0);
 }
@@ -164,11 +256,19 @@ fn viewer_embeds_the_frames_and_has_the_controls() {
 #[test]
 fn replay_satisfies_the_grasp_constraints() {
     let (plan_path, _) = inputs();
-    let mmr_render::Input::Plan(plan) = mmr_render::Input::from_file(plan_path).unwrap() else { panic!() };
+    let mmr_render::Input::Plan(plan) = mmr_render::Input::from_file(plan_path).unwrap() else {
+        panic!()
+    };
     let scene = mmr_render::Scene::from_plan_replay(&plan, plan_path, 1).unwrap();
     assert_eq!(scene.frames.len(), plan.plan.reference.len());
     for f in &scene.frames {
-        assert!(f.grasp_residual < 1e-9 && f.grasp_error() < 1e-9, "t = {}: {} {}", f.t, f.grasp_residual, f.grasp_error());
+        assert!(
+            f.grasp_residual < 1e-9 && f.grasp_error() < 1e-9,
+            "t = {}: {} {}",
+            f.t,
+            f.grasp_residual,
+            f.grasp_error()
+        );
         assert!(f.static_margin.is_finite() && f.dynamic_margin.is_some());
     }
 }
@@ -176,23 +276,41 @@ fn replay_satisfies_the_grasp_constraints() {
 #[test]
 fn plan_input_writes_the_plan_snapshot_and_viewer() {
     let out = temp_dir("plan");
-    let o = mmr().arg("render").arg(&inputs().0).arg("--out").arg(&out).output().unwrap();
+    let o = mmr()
+        .arg("render")
+        .arg(&inputs().0)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let svg = std::fs::read_to_string(out.join("plan_snapshot.svg")).unwrap();
     assert!(svg.contains(r#"class="path""#) && svg.contains(r#"class="reference""#));
     check_png(&out.join("plan_snapshot.png"), 840, 840);
     let html = std::fs::read_to_string(out.join("viewer.html")).unwrap();
     assert!(html.contains("plan-replay") && html.contains("reference replay, not a simulation"));
-    assert!(!out.join("run.gif").exists(), "the GIF is written only with --replay");
+    assert!(
+        !out.join("run.gif").exists(),
+        "the GIF is written only with --replay"
+    );
     let _ = std::fs::remove_dir_all(&out);
 }
 
 fn expect_exit_2(input: &Path, needle: &str) {
     let out = temp_dir("bad-out");
-    let o = mmr().arg("render").arg(input).arg("--out").arg(&out).output().unwrap();
+    let o = mmr()
+        .arg("render")
+        .arg(input)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{stderr}");
-    assert!(stderr.contains(&input.display().to_string()) && stderr.contains(needle), "{stderr}");
+    assert!(
+        stderr.contains(&input.display().to_string()) && stderr.contains(needle),
+        "{stderr}"
+    );
 }
 
 #[test]
@@ -205,7 +323,8 @@ fn bad_inputs_exit_2_with_the_path_and_the_problem() {
     let p = dir.join("neither.json");
     std::fs::write(&p, "{\"x\": 1}").unwrap();
     expect_exit_2(&p, "neither a run.json");
-    let mut run: Value = serde_json::from_str(&std::fs::read_to_string(&inputs().1).unwrap()).unwrap();
+    let mut run: Value =
+        serde_json::from_str(&std::fs::read_to_string(&inputs().1).unwrap()).unwrap();
     run["steps"][3]["robots"].as_array_mut().unwrap().pop();
     let p = dir.join("short.json");
     std::fs::write(&p, run.to_string()).unwrap();

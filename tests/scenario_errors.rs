@@ -23,7 +23,9 @@ fn err(text: &str) -> ScenarioError {
 
 fn located(e: &ScenarioError) -> (usize, usize) {
     match e {
-        ScenarioError::Located { line, column, .. } | ScenarioError::Parse { line, column, .. } => (*line, *column),
+        ScenarioError::Located { line, column, .. } | ScenarioError::Parse { line, column, .. } => {
+            (*line, *column)
+        }
         other => panic!("error carries no location: {other:?}"),
     }
 }
@@ -44,7 +46,12 @@ fn minimal_scenario_gets_the_paper_defaults() {
 fn unknown_field_names_path_line_and_column() {
     let e = err(&GOOD.replace("  goal: [9, 9, 0]", "  goal: [9, 9, 0]\n  speed: 3"));
     match &e {
-        ScenarioError::Parse { path, line, message, .. } => {
+        ScenarioError::Parse {
+            path,
+            line,
+            message,
+            ..
+        } => {
             assert_eq!(path, "task.speed");
             assert_eq!(*line, 8);
             assert!(message.contains("speed"), "{message}");
@@ -52,86 +59,169 @@ fn unknown_field_names_path_line_and_column() {
         other => panic!("{other:?}"),
     }
     let e = err(&format!("{GOOD}regions:\n  iris:\n    max_iters: 3\n"));
-    assert!(matches!(&e, ScenarioError::Parse { path, .. } if path == "regions.iris.max_iters"), "{e}");
+    assert!(
+        matches!(&e, ScenarioError::Parse { path, .. } if path == "regions.iris.max_iters"),
+        "{e}"
+    );
 }
 
 #[test]
 fn wrong_type_and_missing_field() {
     let e = err(&GOOD.replace("start: [1, 1, 0]", "start: [1, 1]"));
-    assert!(matches!(&e, ScenarioError::Parse { path, .. } if path == "task.start"), "{e}");
+    assert!(
+        matches!(&e, ScenarioError::Parse { path, .. } if path == "task.start"),
+        "{e}"
+    );
     let e = err("world:\n  bounds: [0, 0, 1, 1]\n");
     assert!(e.to_string().contains("task"), "{e}");
 }
 
 #[test]
 fn non_convex_obstacle() {
-    let e = err(&GOOD.replace("[[4, 4], [6, 4], [6, 6], [4, 6]]", "[[4, 4], [6, 4], [5, 5], [6, 6], [4, 6]]"));
-    assert!(matches!(e.inner(), ScenarioError::Obstacle { field, source: PolygonError::NonConvex { .. } } if field == "world.obstacles[0]"), "{e}");
+    let e = err(&GOOD.replace(
+        "[[4, 4], [6, 4], [6, 6], [4, 6]]",
+        "[[4, 4], [6, 4], [5, 5], [6, 6], [4, 6]]",
+    ));
+    assert!(
+        matches!(e.inner(), ScenarioError::Obstacle { field, source: PolygonError::NonConvex { .. } } if field == "world.obstacles[0]"),
+        "{e}"
+    );
     assert_eq!(located(&e), (4, 7));
     assert!(e.to_string().starts_with("bad.yaml:4:7:"), "{e}");
 }
 
 #[test]
 fn degenerate_obstacle() {
-    let e = err(&GOOD.replace("[[4, 4], [6, 4], [6, 6], [4, 6]]", "[[4, 4], [5, 4], [6, 4]]"));
-    assert!(matches!(e.inner(), ScenarioError::Obstacle { source: PolygonError::Degenerate { .. }, .. }), "{e}");
+    let e = err(&GOOD.replace(
+        "[[4, 4], [6, 4], [6, 6], [4, 6]]",
+        "[[4, 4], [5, 4], [6, 4]]",
+    ));
+    assert!(
+        matches!(
+            e.inner(),
+            ScenarioError::Obstacle {
+                source: PolygonError::Degenerate { .. },
+                ..
+            }
+        ),
+        "{e}"
+    );
     let e = err(&GOOD.replace("[[4, 4], [6, 4], [6, 6], [4, 6]]", "[[4, 4], [6, 4]]"));
-    assert!(matches!(e.inner(), ScenarioError::Obstacle { source: PolygonError::TooFewVertices(2), .. }), "{e}");
+    assert!(
+        matches!(
+            e.inner(),
+            ScenarioError::Obstacle {
+                source: PolygonError::TooFewVertices(2),
+                ..
+            }
+        ),
+        "{e}"
+    );
 }
 
 #[test]
 fn obstacle_outside_bounds() {
     let e = err(&GOOD.replace("[6, 6], [4, 6]", "[6, 11], [4, 6]"));
-    assert!(matches!(e.inner(), ScenarioError::InvalidValue { field, message } if field == "world.obstacles[0]" && message.contains("outside")), "{e}");
+    assert!(
+        matches!(e.inner(), ScenarioError::InvalidValue { field, message } if field == "world.obstacles[0]" && message.contains("outside")),
+        "{e}"
+    );
 }
 
 #[test]
 fn start_or_goal_inside_an_obstacle() {
     let e = err(&GOOD.replace("start: [1, 1, 0]", "start: [5, 5, 0]"));
-    assert!(matches!(e.inner(), ScenarioError::NotInFreeSpace { field, message } if field == "task.start" && message.contains("obstacles[0]")), "{e}");
+    assert!(
+        matches!(e.inner(), ScenarioError::NotInFreeSpace { field, message } if field == "task.start" && message.contains("obstacles[0]")),
+        "{e}"
+    );
     assert_eq!(located(&e).0, 6);
     let e = err(&GOOD.replace("goal: [9, 9, 0]", "goal: [19, 9, 0]"));
-    assert!(matches!(e.inner(), ScenarioError::NotInFreeSpace { field, .. } if field == "task.goal"), "{e}");
+    assert!(
+        matches!(e.inner(), ScenarioError::NotInFreeSpace { field, .. } if field == "task.goal"),
+        "{e}"
+    );
 }
 
 #[test]
 fn negative_radius_and_nan() {
-    let dynamic = format!("{GOOD}dynamic_obstacles:\n  - {{position: [3, 5], velocity: [0.1, 0], radius: -0.2}}\n");
+    let dynamic = format!(
+        "{GOOD}dynamic_obstacles:\n  - {{position: [3, 5], velocity: [0.1, 0], radius: -0.2}}\n"
+    );
     let e = err(&dynamic);
-    assert!(matches!(e.inner(), ScenarioError::InvalidValue { field, .. } if field == "dynamic_obstacles[0].radius"), "{e}");
+    assert!(
+        matches!(e.inner(), ScenarioError::InvalidValue { field, .. } if field == "dynamic_obstacles[0].radius"),
+        "{e}"
+    );
     assert_eq!(located(&e).0, 9);
     let e = err(&GOOD.replace("goal: [9, 9, 0]", "goal: [9, .nan, 0]"));
-    assert!(matches!(e.inner(), ScenarioError::InvalidValue { field, .. } if field == "task.goal[1]"), "{e}");
+    assert!(
+        matches!(e.inner(), ScenarioError::InvalidValue { field, .. } if field == "task.goal[1]"),
+        "{e}"
+    );
     let e = err(&GOOD.replace("[6, 6], [4, 6]", "[6, .inf], [4, 6]"));
-    assert!(matches!(e.inner(), ScenarioError::Obstacle { source: PolygonError::NonFinite { index: 2, .. }, .. }), "{e}");
+    assert!(
+        matches!(
+            e.inner(),
+            ScenarioError::Obstacle {
+                source: PolygonError::NonFinite { index: 2, .. },
+                ..
+            }
+        ),
+        "{e}"
+    );
 }
 
 /// The scenario `GOOD` plus `extra` is rejected as an invalid value of `field`.
 fn invalid_value(extra: &str, field: &str) -> ScenarioError {
     let e = err(&format!("{GOOD}{extra}"));
-    assert!(matches!(e.inner(), ScenarioError::InvalidValue { field: f, .. } if f == field), "{extra:?}: {e}");
+    assert!(
+        matches!(e.inner(), ScenarioError::InvalidValue { field: f, .. } if f == field),
+        "{extra:?}: {e}"
+    );
     e
 }
 
 #[test]
 fn bad_settings() {
-    invalid_value("regions:\n  coverage_target: 1.5\n", "regions.coverage_target");
-    invalid_value("planner:\n  operating_speed_mps: 0\n", "planner.operating_speed_mps");
+    invalid_value(
+        "regions:\n  coverage_target: 1.5\n",
+        "regions.coverage_target",
+    );
+    invalid_value(
+        "planner:\n  operating_speed_mps: 0\n",
+        "planner.operating_speed_mps",
+    );
     invalid_value("nmpc:\n  rti_backoff_m: -0.01\n", "nmpc.rti_backoff_m");
     for bad in ["0", "0.5", ".nan"] {
-        invalid_value(&format!("nmpc:\n  qp_tolerance: {bad}\n"), "nmpc.qp_tolerance");
+        invalid_value(
+            &format!("nmpc:\n  qp_tolerance: {bad}\n"),
+            "nmpc.qp_tolerance",
+        );
     }
-    invalid_value("nmpc:\n  max_interior_point_iterations: 0\n", "nmpc.max_interior_point_iterations");
+    invalid_value(
+        "nmpc:\n  max_interior_point_iterations: 0\n",
+        "nmpc.max_interior_point_iterations",
+    );
     // the interior-point method runs on the banded normal equations
     let e = invalid_value("nmpc:\n  qp_solver: clarabel\n", "nmpc.nlp_solver");
     assert!(e.to_string().contains("qp_solver: banded"), "{e}");
     let e = err(&format!("{GOOD}nmpc:\n  nlp_solver: newton\n"));
-    assert!(e.to_string().contains("interior_point") && e.to_string().contains("sqp"), "the error should list the variants: {e}");
+    assert!(
+        e.to_string().contains("interior_point") && e.to_string().contains("sqp"),
+        "the error should list the variants: {e}"
+    );
     let e = err(&GOOD.replace("bounds: [0, 0, 10, 10]", "bounds: [10, 0, 0, 10]"));
-    assert!(matches!(e.inner(), ScenarioError::InvalidValue { field, .. } if field == "world.bounds"), "{e}");
+    assert!(
+        matches!(e.inner(), ScenarioError::InvalidValue { field, .. } if field == "world.bounds"),
+        "{e}"
+    );
 }
 
 #[test]
 fn missing_file_is_an_io_error() {
-    assert!(matches!(Scenario::from_file("does/not/exist.yaml"), Err(ScenarioError::Io { .. })));
+    assert!(matches!(
+        Scenario::from_file("does/not/exist.yaml"),
+        Err(ScenarioError::Io { .. })
+    ));
 }

@@ -19,13 +19,20 @@ use std::sync::{Mutex, OnceLock};
 const STATIC_TOLERANCE_M: f64 = 5e-3;
 
 fn scenario(name: &str) -> Scenario {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenarios").join(name);
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenarios")
+        .join(name);
     Scenario::from_file(path).unwrap()
 }
 
 /// Case 1's free regions, global plan and start state, for the tests that plan single
 /// horizons with their own planners.
-fn case1_planning() -> (Scenario, mmr_core::regions::FreeRegions, mmr_core::global_plan::GlobalPlan, Vec<f64>) {
+fn case1_planning() -> (
+    Scenario,
+    mmr_core::regions::FreeRegions,
+    mmr_core::global_plan::GlobalPlan,
+    Vec<f64>,
+) {
     let s = scenario("case1.yaml");
     let free = regions::decompose(&s).unwrap();
     let plan = global_plan::plan(&s, &free).unwrap();
@@ -35,7 +42,14 @@ fn case1_planning() -> (Scenario, mmr_core::regions::FreeRegions, mmr_core::glob
 
 /// The true dynamic obstacles at `t`, as an exact estimate.
 fn obstacles(s: &Scenario, t: f64) -> Vec<ObstacleEstimate> {
-    s.dynamic_obstacles.iter().map(|d| ObstacleEstimate { position: d.position_at(t), velocity: d.velocity_at(t), radius: d.radius }).collect()
+    s.dynamic_obstacles
+        .iter()
+        .map(|d| ObstacleEstimate {
+            position: d.position_at(t),
+            velocity: d.velocity_at(t),
+            radius: d.radius,
+        })
+        .collect()
 }
 
 /// Median (the mean of the two middle values for an even count), computed here
@@ -59,16 +73,31 @@ fn converged_run(file: &str) -> SimulationResult {
         return r.clone();
     }
     let r = run(&scenario(file));
-    runs.lock().unwrap().entry(file.to_string()).or_insert(r).clone()
+    runs.lock()
+        .unwrap()
+        .entry(file.to_string())
+        .or_insert(r)
+        .clone()
 }
 
 fn run(s: &Scenario) -> SimulationResult {
     let free = regions::decompose(s).unwrap();
     let plan = global_plan::plan(s, &free).unwrap();
     let model = FormationModel::new(&s.team).unwrap();
-    let wp: Vec<[f64; 2]> = plan.path.iter().map(|&k| [plan.nodes[k].object[0], plan.nodes[k].object[1]]).collect();
+    let wp: Vec<[f64; 2]> = plan
+        .path
+        .iter()
+        .map(|&k| [plan.nodes[k].object[0], plan.nodes[k].object[1]])
+        .collect();
     let hd: Vec<f64> = plan.path.iter().map(|&k| plan.nodes[k].object[2]).collect();
-    let r = reference::build(&wp, &hd, &free.regions, model.r_obj() + s.planner.d_safe_m, s.planner.operating_speed_mps, s.planner.step_s);
+    let r = reference::build(
+        &wp,
+        &hd,
+        &free.regions,
+        model.r_obj() + s.planner.d_safe_m,
+        s.planner.operating_speed_mps,
+        s.planner.step_s,
+    );
     simulate(s, &free, &plan, &r).unwrap()
 }
 
@@ -82,9 +111,23 @@ fn check_success(s: &Scenario, r: &SimulationResult) {
     assert_eq!(r.outcome, Outcome::ReachedGoal, "{:#?}", r.summary);
     let model = FormationModel::new(&s.team).unwrap();
     for st in &r.steps {
-        assert!(st.static_margin_m >= s.planner.d_safe_m - STATIC_TOLERANCE_M, "static margin {} at t = {}", st.static_margin_m, st.t);
-        assert!(st.dynamic_margin_m > 0.0, "dynamic collision at t = {}", st.t);
-        assert!(st.grasp_residual < 1e-4, "grasp residual {} at t = {}", st.grasp_residual, st.t);
+        assert!(
+            st.static_margin_m >= s.planner.d_safe_m - STATIC_TOLERANCE_M,
+            "static margin {} at t = {}",
+            st.static_margin_m,
+            st.t
+        );
+        assert!(
+            st.dynamic_margin_m > 0.0,
+            "dynamic collision at t = {}",
+            st.t
+        );
+        assert!(
+            st.grasp_residual < 1e-4,
+            "grasp residual {} at t = {}",
+            st.grasp_residual,
+            st.t
+        );
         let mut x = st.object.to_vec();
         let mut u = Vec::new();
         for (q, c) in st.robots.iter().zip(&st.controls) {
@@ -104,7 +147,12 @@ fn reaches_goal_and_avoidance_bites(file: &str) {
     let mut off = s.clone();
     off.nmpc.dynamic_avoidance = false;
     let r = run(&off);
-    assert_eq!(r.outcome, Outcome::Collision, "{file} without avoidance: {:#?}", r.summary);
+    assert_eq!(
+        r.outcome,
+        Outcome::Collision,
+        "{file} without avoidance: {:#?}",
+        r.summary
+    );
 }
 
 #[test]
@@ -140,17 +188,34 @@ fn case2_failed_switches_are_held_back() {
     let s = scenario("case2.yaml");
     let r = converged_run("case2.yaml");
     check_success(&s, &r);
-    assert!(r.horizons.iter().any(|h| h.switches_held), "case 2 no longer exercises the hold-back: {:#?}", r.summary);
     assert!(
-        r.horizons.windows(2).any(|w| w[0].switches_held && w[1].switches_held),
+        r.horizons.iter().any(|h| h.switches_held),
+        "case 2 no longer exercises the hold-back: {:#?}",
+        r.summary
+    );
+    assert!(
+        r.horizons
+            .windows(2)
+            .any(|w| w[0].switches_held && w[1].switches_held),
         "case 2 no longer holds back two horizons in a row: {:#?}",
         r.summary
     );
     for (i, h) in r.horizons.iter().enumerate() {
-        assert!(h.status.usable(), "horizon at t = {} failed ({})", h.t, h.sqp_status);
+        assert!(
+            h.status.usable(),
+            "horizon at t = {} failed ({})",
+            h.t,
+            h.sqp_status
+        );
         if h.switches_held && i > 0 {
             let before = &r.horizons[i - 1];
-            assert!(h.regions[1] <= before.regions[1], "held horizon at t = {} advanced to region {} (previous {})", h.t, h.regions[1], before.regions[1]);
+            assert!(
+                h.regions[1] <= before.regions[1],
+                "held horizon at t = {} advanced to region {} (previous {})",
+                h.t,
+                h.regions[1],
+                before.regions[1]
+            );
         }
         let after_held = i > 0 && r.horizons[i - 1].switches_held;
         if h.switches_held && !after_held {
@@ -163,7 +228,11 @@ fn case2_failed_switches_are_held_back() {
             );
         }
         if h.switches_held && after_held {
-            assert!(h.sqp_fallback, "held horizon at t = {} right after a hold-back did not try the SQP", h.t);
+            assert!(
+                h.sqp_fallback,
+                "held horizon at t = {} right after a hold-back did not try the SQP",
+                h.t
+            );
         }
     }
 }
@@ -198,7 +267,14 @@ fn rti_reaches_goal_and_avoidance_bites(file: &str) -> SimulationResult {
         for u in &st.controls {
             for k in 0..6 {
                 let slack = 1e-3 * hi[k].abs().max(lo[k].abs());
-                assert!(u[k] <= hi[k] + slack && u[k] >= lo[k] - slack, "t = {}: input {k} = {} beyond [{}, {}]", st.t, u[k], lo[k], hi[k]);
+                assert!(
+                    u[k] <= hi[k] + slack && u[k] >= lo[k] - slack,
+                    "t = {}: input {k} = {} beyond [{}, {}]",
+                    st.t,
+                    u[k],
+                    lo[k],
+                    hi[k]
+                );
             }
         }
     }
@@ -218,7 +294,11 @@ fn rti_reaches_goal_and_avoidance_bites(file: &str) -> SimulationResult {
     }
     let mut off = s.clone();
     off.nmpc.dynamic_avoidance = false;
-    assert_eq!(run(&off).outcome, Outcome::Collision, "{file} (rti) without avoidance");
+    assert_eq!(
+        run(&off).outcome,
+        Outcome::Collision,
+        "{file} (rti) without avoidance"
+    );
     r
 }
 
@@ -230,8 +310,18 @@ fn rti_margins_at_least_converged(file: &str) {
     let rti = rti_reaches_goal_and_avoidance_bites(file);
     let converged = converged_run(file);
     let (r, c) = (&rti.summary, &converged.summary);
-    assert!(r.min_static_margin_m >= c.min_static_margin_m - 1e-6, "{file}: rti static margin {} < converged {}", r.min_static_margin_m, c.min_static_margin_m);
-    assert!(r.min_dynamic_margin_m >= c.min_dynamic_margin_m - 1e-6, "{file}: rti dynamic margin {} < converged {}", r.min_dynamic_margin_m, c.min_dynamic_margin_m);
+    assert!(
+        r.min_static_margin_m >= c.min_static_margin_m - 1e-6,
+        "{file}: rti static margin {} < converged {}",
+        r.min_static_margin_m,
+        c.min_static_margin_m
+    );
+    assert!(
+        r.min_dynamic_margin_m >= c.min_dynamic_margin_m - 1e-6,
+        "{file}: rti dynamic margin {} < converged {}",
+        r.min_dynamic_margin_m,
+        c.min_dynamic_margin_m
+    );
 }
 
 #[test]
@@ -309,7 +399,11 @@ fn banded_and_clarabel_qp_solvers_give_the_same_closed_loop() {
 fn converged_open_floor_team_passes_the_pillar() {
     let result = converged_run("scaling/open_n3.yaml");
     check_success(&scenario("scaling/open_n3.yaml"), &result);
-    let failed = result.horizons.iter().filter(|h| h.status == HorizonStatus::Failed).count();
+    let failed = result
+        .horizons
+        .iter()
+        .filter(|h| h.status == HorizonStatus::Failed)
+        .count();
     assert_eq!(failed, 0, "failed horizons");
 }
 
@@ -343,17 +437,33 @@ fn open_floor_iteration_counts_do_not_grow_with_the_team() {
     let counts = |file: &str, solver: NmpcNlpSolver| {
         let mut s = scenario(file);
         s.nmpc.nlp_solver = solver;
-        let r = if solver == NmpcNlpSolver::InteriorPoint { converged_run(file) } else { run(&s) };
+        let r = if solver == NmpcNlpSolver::InteriorPoint {
+            converged_run(file)
+        } else {
+            run(&s)
+        };
         check_success(&s, &r);
-        (median(r.horizons.iter().map(|h| h.sqp_iterations).collect()), median(r.horizons.iter().map(|h| h.qp_iterations).collect()))
+        (
+            median(r.horizons.iter().map(|h| h.sqp_iterations).collect()),
+            median(r.horizons.iter().map(|h| h.qp_iterations).collect()),
+        )
     };
     let (_, ipm2) = counts("scaling/open_n2.yaml", NmpcNlpSolver::InteriorPoint);
     let (_, ipm10) = counts("scaling/open_n10.yaml", NmpcNlpSolver::InteriorPoint);
-    assert!(ipm10 <= ipm2 + 2, "median interior-point iterations: n = 10 {ipm10}, n = 2 {ipm2}");
+    assert!(
+        ipm10 <= ipm2 + 2,
+        "median interior-point iterations: n = 10 {ipm10}, n = 2 {ipm2}"
+    );
     let (sqp2, qp2) = counts("scaling/open_n2.yaml", NmpcNlpSolver::Sqp);
     let (sqp10, qp10) = counts("scaling/open_n10.yaml", NmpcNlpSolver::Sqp);
-    assert!(sqp10 <= sqp2, "median SQP iterations: n = 10 {sqp10}, n = 2 {sqp2}");
-    assert!(4 * qp10 <= 5 * qp2, "median QP interior-point iterations: n = 10 {qp10}, n = 2 {qp2}");
+    assert!(
+        sqp10 <= sqp2,
+        "median SQP iterations: n = 10 {sqp10}, n = 2 {sqp2}"
+    );
+    assert!(
+        4 * qp10 <= 5 * qp2,
+        "median QP interior-point iterations: n = 10 {qp10}, n = 2 {qp2}"
+    );
 }
 
 /// The interior-point method and the SQP find the same optimum of a horizon: case 1's
@@ -371,18 +481,49 @@ fn interior_point_and_sqp_find_the_same_horizon_optimum() {
         let first = planner.plan(0.0, &x0, &obstacles(&sc, 0.0)).unwrap();
         let ne = planner.execution_steps();
         let te = ne as f64 * sc.planner.step_s;
-        let second = planner.plan(te, &first.states[ne], &obstacles(&sc, te)).unwrap();
+        let second = planner
+            .plan(te, &first.states[ne], &obstacles(&sc, te))
+            .unwrap();
         [first, second]
     };
-    let (ipm, sqp) = (plans(NmpcNlpSolver::InteriorPoint), plans(NmpcNlpSolver::Sqp));
+    let (ipm, sqp) = (
+        plans(NmpcNlpSolver::InteriorPoint),
+        plans(NmpcNlpSolver::Sqp),
+    );
     for (k, (a, b)) in ipm.iter().zip(&sqp).enumerate() {
-        assert_eq!(a.status, HorizonStatus::Converged, "horizon {k}: interior point {:?}", a.sqp_status);
-        assert_eq!(b.status, HorizonStatus::Converged, "horizon {k}: SQP {:?}", b.sqp_status);
-        assert!(!a.sqp_fallback && a.qp_iterations == a.sqp_iterations, "horizon {k}: the SQP had to take over");
-        assert!(a.infeasibility <= 1e-8, "horizon {k}: violation {}", a.infeasibility);
+        assert_eq!(
+            a.status,
+            HorizonStatus::Converged,
+            "horizon {k}: interior point {:?}",
+            a.sqp_status
+        );
+        assert_eq!(
+            b.status,
+            HorizonStatus::Converged,
+            "horizon {k}: SQP {:?}",
+            b.sqp_status
+        );
+        assert!(
+            !a.sqp_fallback && a.qp_iterations == a.sqp_iterations,
+            "horizon {k}: the SQP had to take over"
+        );
+        assert!(
+            a.infeasibility <= 1e-8,
+            "horizon {k}: violation {}",
+            a.infeasibility
+        );
         let gap = (a.objective - b.objective).abs() / b.objective.abs().max(1.0);
-        assert!(gap <= 1e-5, "horizon {k}: objectives {} (interior point) vs {} (SQP)", a.objective, b.objective);
-        let dev = a.states.iter().zip(&b.states).fold(0.0f64, |m, (p, q)| m.max((p[0] - q[0]).hypot(p[1] - q[1])));
+        assert!(
+            gap <= 1e-5,
+            "horizon {k}: objectives {} (interior point) vs {} (SQP)",
+            a.objective,
+            b.objective
+        );
+        let dev = a
+            .states
+            .iter()
+            .zip(&b.states)
+            .fold(0.0f64, |m, (p, q)| m.max((p[0] - q[0]).hypot(p[1] - q[1])));
         assert!(dev <= 1e-3, "horizon {k}: object paths differ by {dev} m");
     }
 }
@@ -398,9 +539,22 @@ fn rti_held_switches_are_retried_once_per_te() {
     let r = run(&s);
     check_success(&s, &r);
     let per_te = s.nmpc.lookahead_steps(s.planner.step_s);
-    let held: Vec<usize> = r.horizons.iter().enumerate().filter(|(_, h)| h.switches_held).map(|(i, _)| i).collect();
+    let held: Vec<usize> = r
+        .horizons
+        .iter()
+        .enumerate()
+        .filter(|(_, h)| h.switches_held)
+        .map(|(i, _)| i)
+        .collect();
     for w in held.windows(2) {
-        assert!(w[1] - w[0] > per_te, "held horizons {} and {} (t = {} s, {} s)", w[0], w[1], r.horizons[w[0]].t, r.horizons[w[1]].t);
+        assert!(
+            w[1] - w[0] > per_te,
+            "held horizons {} and {} (t = {} s, {} s)",
+            w[0],
+            w[1],
+            r.horizons[w[0]].t,
+            r.horizons[w[1]].t
+        );
     }
 }
 
@@ -420,12 +574,25 @@ fn case1_new_polygon_horizons_are_solved_by_the_interior_point() {
             by_sqp += usize::from(h.sqp_fallback);
         }
     }
-    assert!(switched >= 2, "case 1 passes at least two polygon switches, saw {switched}");
-    assert!(2 * by_sqp < switched, "{by_sqp} of {switched} new-polygon horizons needed the SQP");
+    assert!(
+        switched >= 2,
+        "case 1 passes at least two polygon switches, saw {switched}"
+    );
+    assert!(
+        2 * by_sqp < switched,
+        "{by_sqp} of {switched} new-polygon horizons needed the SQP"
+    );
     let fallbacks = r.horizons.iter().filter(|h| h.sqp_fallback).count();
     assert!(fallbacks <= 2, "{fallbacks} horizons needed the SQP");
-    let interior = r.horizons.iter().filter(|h| !h.sqp_fallback && h.qp_iterations == h.sqp_iterations && h.sqp_iterations > 0).count();
-    assert!(interior + fallbacks == r.horizons.len(), "every other horizon is solved by the interior point alone");
+    let interior = r
+        .horizons
+        .iter()
+        .filter(|h| !h.sqp_fallback && h.qp_iterations == h.sqp_iterations && h.sqp_iterations > 0)
+        .count();
+    assert!(
+        interior + fallbacks == r.horizons.len(),
+        "every other horizon is solved by the interior point alone"
+    );
 }
 
 /// The summary's factorisation figures are the medians of the horizon records (the
@@ -435,14 +602,36 @@ fn case1_new_polygon_horizons_are_solved_by_the_interior_point() {
 fn case1_summary_separates_iterations_from_their_cost() {
     let r = converged_run("case1.yaml");
     let s = &r.summary;
-    assert_eq!(s.factorisations_median, median(r.horizons.iter().map(|h| h.qp_iterations as f64).collect()));
-    let per = median(r.horizons.iter().filter(|h| h.qp_iterations > 0).map(|h| h.solve_s / h.qp_iterations as f64).collect());
-    assert!((s.solve_per_factorisation_median_s - per).abs() <= 1e-15, "{} vs {per}", s.solve_per_factorisation_median_s);
-    assert!(s.solve_per_factorisation_median_s > 0.0 && s.solve_per_factorisation_median_s <= s.solve_max_s);
+    assert_eq!(
+        s.factorisations_median,
+        median(r.horizons.iter().map(|h| h.qp_iterations as f64).collect())
+    );
+    let per = median(
+        r.horizons
+            .iter()
+            .filter(|h| h.qp_iterations > 0)
+            .map(|h| h.solve_s / h.qp_iterations as f64)
+            .collect(),
+    );
+    assert!(
+        (s.solve_per_factorisation_median_s - per).abs() <= 1e-15,
+        "{} vs {per}",
+        s.solve_per_factorisation_median_s
+    );
+    assert!(
+        s.solve_per_factorisation_median_s > 0.0
+            && s.solve_per_factorisation_median_s <= s.solve_max_s
+    );
     // the team passes two doors at about d_safe: some horizons plan contacts, and some
     // solves change the active set of their warm start
-    assert!(r.horizons.iter().any(|h| h.active_constraints > 0), "no horizon with a contact");
-    assert!(r.horizons.iter().any(|h| h.active_set_changes > 0), "no horizon changed its active set");
+    assert!(
+        r.horizons.iter().any(|h| h.active_constraints > 0),
+        "no horizon with a contact"
+    );
+    assert!(
+        r.horizons.iter().any(|h| h.active_set_changes > 0),
+        "no horizon changed its active set"
+    );
 }
 
 /// The NMPC centres the interior point's shifted warm start
@@ -455,8 +644,17 @@ fn scaling_n10_centred_warm_starts_keep_the_newton_iterations_low() {
     let s = scenario("scaling/n10.yaml");
     let r = converged_run("scaling/n10.yaml");
     check_success(&s, &r);
-    let its: Vec<f64> = r.horizons.iter().filter(|h| !h.sqp_fallback).map(|h| h.sqp_iterations as f64).collect();
-    assert!(its.len() >= 20, "only {} horizons solved by the interior point alone", its.len());
+    let its: Vec<f64> = r
+        .horizons
+        .iter()
+        .filter(|h| !h.sqp_fallback)
+        .map(|h| h.sqp_iterations as f64)
+        .collect();
+    assert!(
+        its.len() >= 20,
+        "only {} horizons solved by the interior point alone",
+        its.len()
+    );
     let m = median(its.clone());
     assert!(m <= 16.0, "median Newton iterations {m} ({its:?})");
 }
@@ -480,20 +678,47 @@ fn the_sqp_finishes_a_feasible_interior_point_iterate() {
         let _ = planner_b.plan(0.0, &x0, &obstacles(&sc, 0.0)).unwrap();
         let ne = planner.execution_steps();
         let te = ne as f64 * sc.planner.step_s;
-        planner_b.plan(te, &first.states[ne], &obstacles(&sc, te)).unwrap()
+        planner_b
+            .plan(te, &first.states[ne], &obstacles(&sc, te))
+            .unwrap()
     };
     let sqp = second(NmpcNlpSolver::Sqp, 60);
-    assert_eq!(sqp.status, HorizonStatus::Converged, "SQP alone: {:?}", sqp.sqp_status);
+    assert_eq!(
+        sqp.status,
+        HorizonStatus::Converged,
+        "SQP alone: {:?}",
+        sqp.sqp_status
+    );
     for cut in [5, 7] {
         let a = second(NmpcNlpSolver::InteriorPoint, cut);
-        assert_eq!(a.status, HorizonStatus::Converged, "cut at {cut}: {:?}", a.sqp_status);
+        assert_eq!(
+            a.status,
+            HorizonStatus::Converged,
+            "cut at {cut}: {:?}",
+            a.sqp_status
+        );
         assert!(a.sqp_fallback, "cut at {cut}: the interior point converged");
-        assert!(a.sqp_from_interior_point, "cut at {cut}: the SQP did not start from the interior point's iterate");
+        assert!(
+            a.sqp_from_interior_point,
+            "cut at {cut}: the SQP did not start from the interior point's iterate"
+        );
         // the SQP's QP iterations after the cut (one per banded factorisation)
         let after = a.qp_iterations - cut;
-        eprintln!("cut at {cut}: {after} QP iterations after it, {} from the shifted plan", sqp.qp_iterations);
-        assert!(5 * after <= 4 * sqp.qp_iterations, "cut at {cut}: {after} QP iterations after it, {} from the shifted plan", sqp.qp_iterations);
+        eprintln!(
+            "cut at {cut}: {after} QP iterations after it, {} from the shifted plan",
+            sqp.qp_iterations
+        );
+        assert!(
+            5 * after <= 4 * sqp.qp_iterations,
+            "cut at {cut}: {after} QP iterations after it, {} from the shifted plan",
+            sqp.qp_iterations
+        );
         let gap = (a.objective - sqp.objective).abs() / sqp.objective.abs().max(1.0);
-        assert!(gap <= 1e-6, "cut at {cut}: objectives {} vs {}", a.objective, sqp.objective);
+        assert!(
+            gap <= 1e-6,
+            "cut at {cut}: objectives {} vs {}",
+            a.objective,
+            sqp.objective
+        );
     }
 }

@@ -5,8 +5,8 @@
 mod common;
 
 use mmr_core::sqp::{
-    check_derivatives, DerivativeCheckSettings, HessianMode, NlpMethod, NlpProblem, PatternEntry, QpSettings, QpSolver,
-    SqpError, SqpResult, SqpSettings, SqpSolver, SqpStatus,
+    check_derivatives, DerivativeCheckSettings, HessianMode, NlpMethod, NlpProblem, PatternEntry,
+    QpSettings, QpSolver, SqpError, SqpResult, SqpSettings, SqpSolver, SqpStatus,
 };
 
 /// Deterministic pseudo-random numbers in [-1, 1) (64-bit LCG).
@@ -14,7 +14,10 @@ struct Lcg(u64);
 
 impl Lcg {
     fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
     }
 }
@@ -82,7 +85,11 @@ impl Stages {
     /// The same problem with each stage's variables eliminated in reverse order.
     fn reversed_within_stages(mut self) -> Self {
         let b = self.b;
-        self.order = Some((0..self.stages).flat_map(|k| (0..b).rev().map(move |j| k * b + j)).collect());
+        self.order = Some(
+            (0..self.stages)
+                .flat_map(|k| (0..b).rev().map(move |j| k * b + j))
+                .collect(),
+        );
         self
     }
 
@@ -103,7 +110,13 @@ impl NlpProblem for Stages {
         self.n()
     }
     fn num_inequalities(&self) -> usize {
-        self.rows.len() + self.rate_rows() + if self.radius.is_some() { self.stages } else { 0 }
+        self.rows.len()
+            + self.rate_rows()
+            + if self.radius.is_some() {
+                self.stages
+            } else {
+                0
+            }
     }
     fn variable_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
         lower.copy_from_slice(&self.lower);
@@ -136,7 +149,12 @@ impl NlpProblem for Stages {
         let b = self.b;
         let mut r = 0;
         for (k, a, c) in &self.rows {
-            h[r] = a.iter().zip(&x[k * b..(k + 1) * b]).map(|(a, x)| a * x).sum::<f64>() - c;
+            h[r] = a
+                .iter()
+                .zip(&x[k * b..(k + 1) * b])
+                .map(|(a, x)| a * x)
+                .sum::<f64>()
+                - c;
             r += 1;
         }
         for i in 0..x.len() - b {
@@ -220,7 +238,15 @@ impl NlpProblem for Stages {
 
 fn settings(solver: QpSolver) -> SqpSettings {
     let verbose = std::env::var("SQP_VERBOSE").is_ok();
-    SqpSettings { qp: QpSettings { solver, verbose, ..QpSettings::default() }, verbose, ..SqpSettings::default() }
+    SqpSettings {
+        qp: QpSettings {
+            solver,
+            verbose,
+            ..QpSettings::default()
+        },
+        verbose,
+        ..SqpSettings::default()
+    }
 }
 
 fn solve<P: NlpProblem>(p: &P, x0: &[f64], s: SqpSettings) -> SqpResult {
@@ -234,34 +260,77 @@ fn max_violation<P: NlpProblem>(p: &P, x: &[f64]) -> f64 {
     let (mut lo, mut up) = (vec![0.0; x.len()], vec![0.0; x.len()]);
     p.variable_bounds(&mut lo, &mut up);
     let rows = h.iter().fold(0.0f64, |m, v| m.max(*v));
-    let bounds = x.iter().zip(lo.iter().zip(&up)).fold(0.0f64, |m, (x, (l, u))| m.max(l - x).max(x - u));
+    let bounds = x
+        .iter()
+        .zip(lo.iter().zip(&up))
+        .fold(0.0f64, |m, (x, (l, u))| m.max(l - x).max(x - u));
     rows.max(bounds)
 }
 
 fn compare(p: &Stages, label: &str) {
     let x0 = vec![0.25; p.n()];
-    let probe: Vec<f64> = (0..p.n()).map(|i| 0.3 * ((i * 7 % 11) as f64 / 11.0 - 0.5)).collect();
-    let rep = check_derivatives(p, &probe, &DerivativeCheckSettings::default()).expect("derivative check");
-    assert!(rep.passed(), "{label}: the test problem's derivatives are wrong: {rep:#?}");
+    let probe: Vec<f64> = (0..p.n())
+        .map(|i| 0.3 * ((i * 7 % 11) as f64 / 11.0 - 0.5))
+        .collect();
+    let rep = check_derivatives(p, &probe, &DerivativeCheckSettings::default())
+        .expect("derivative check");
+    assert!(
+        rep.passed(),
+        "{label}: the test problem's derivatives are wrong: {rep:#?}"
+    );
     let a = solve(p, &x0, settings(QpSolver::Clarabel));
     let b = solve(p, &x0, settings(QpSolver::Banded));
-    assert_eq!(a.status, SqpStatus::Converged, "{label}: Clarabel {:?}", a.status);
-    assert_eq!(b.status, SqpStatus::Converged, "{label}: banded {:?}", b.status);
+    assert_eq!(
+        a.status,
+        SqpStatus::Converged,
+        "{label}: Clarabel {:?}",
+        a.status
+    );
+    assert_eq!(
+        b.status,
+        SqpStatus::Converged,
+        "{label}: banded {:?}",
+        b.status
+    );
     let active = {
         let mut h = vec![0.0; p.num_inequalities()];
         p.inequalities(&b.x, &mut h);
         h.iter().filter(|v| **v > -1e-6).count()
     };
-    assert!(active >= 5, "{label}: the test problem should have active rows, has {active}");
-    assert!(max_violation(p, &b.x) <= 1e-8, "{label}: banded solution violates by {}", max_violation(p, &b.x));
-    assert!(b.x[0] == 0.25, "{label}: the fixed variable moved to {}", b.x[0]);
-    let dx = a.x.iter().zip(&b.x).fold(0.0f64, |m, (u, v)| m.max((u - v).abs()));
+    assert!(
+        active >= 5,
+        "{label}: the test problem should have active rows, has {active}"
+    );
+    assert!(
+        max_violation(p, &b.x) <= 1e-8,
+        "{label}: banded solution violates by {}",
+        max_violation(p, &b.x)
+    );
+    assert!(
+        b.x[0] == 0.25,
+        "{label}: the fixed variable moved to {}",
+        b.x[0]
+    );
+    let dx =
+        a.x.iter()
+            .zip(&b.x)
+            .fold(0.0f64, |m, (u, v)| m.max((u - v).abs()));
     assert!(dx <= 1e-5, "{label}: solutions differ by {dx:e}");
     let df = (a.objective - b.objective).abs() / a.objective.abs().max(1.0);
-    assert!(df <= 1e-8, "{label}: objectives {} vs {}", a.objective, b.objective);
+    assert!(
+        df <= 1e-8,
+        "{label}: objectives {} vs {}",
+        a.objective,
+        b.objective
+    );
     // (the multipliers themselves need not agree: the active rows of these random
     // problems can be degenerate; `Converged` already checks each solver's KKT conditions)
-    let dm = a.multipliers.ineq.iter().zip(&b.multipliers.ineq).fold(0.0f64, |m, (u, v)| m.max((u - v).abs()));
+    let dm = a
+        .multipliers
+        .ineq
+        .iter()
+        .zip(&b.multipliers.ineq)
+        .fold(0.0f64, |m, (u, v)| m.max((u - v).abs()));
     eprintln!("{label}: {active} active rows, |dx| {dx:.1e}, |df| {df:.1e}, |dmu| {dm:.1e}, banded {} QPs", b.qp_solves);
 }
 
@@ -282,16 +351,31 @@ fn stage_nlps_match_clarabel() {
 #[test]
 fn an_elimination_order_changes_nothing_but_the_factorisation() {
     for seed in [2, 5] {
-        compare(&Stages::new(seed, 20, 4, false).reversed_within_stages(), &format!("reordered QP seed {seed}"));
+        compare(
+            &Stages::new(seed, 20, 4, false).reversed_within_stages(),
+            &format!("reordered QP seed {seed}"),
+        );
     }
-    compare(&Stages::new(12, 16, 5, true).reversed_within_stages(), "reordered NLP seed 12");
+    compare(
+        &Stages::new(12, 16, 5, true).reversed_within_stages(),
+        "reordered NLP seed 12",
+    );
     // and the same iterates as without it, up to round-off
-    let (plain, reordered) = (Stages::new(13, 16, 5, true), Stages::new(13, 16, 5, true).reversed_within_stages());
+    let (plain, reordered) = (
+        Stages::new(13, 16, 5, true),
+        Stages::new(13, 16, 5, true).reversed_within_stages(),
+    );
     let x0 = vec![0.25; plain.n()];
     let a = solve(&plain, &x0, settings(QpSolver::Banded));
     let b = solve(&reordered, &x0, settings(QpSolver::Banded));
-    assert_eq!(a.iterations, b.iterations, "the order changed the SQP's path");
-    let dx = a.x.iter().zip(&b.x).fold(0.0f64, |m, (u, v)| m.max((u - v).abs()));
+    assert_eq!(
+        a.iterations, b.iterations,
+        "the order changed the SQP's path"
+    );
+    let dx =
+        a.x.iter()
+            .zip(&b.x)
+            .fold(0.0f64, |m, (u, v)| m.max((u - v).abs()));
     assert!(dx <= 1e-8, "the order moved the solution by {dx:e}");
 }
 
@@ -299,15 +383,24 @@ fn an_elimination_order_changes_nothing_but_the_factorisation() {
 fn an_invalid_elimination_order_is_rejected() {
     let cases: [(Vec<usize>, &str); 3] = [
         ((0..79).collect(), "79 entries"),
-        ((0..80).map(|i| if i == 7 { 3 } else { i }).collect(), "variable 3 appears twice"),
-        ((0..80).map(|i| if i == 0 { 80 } else { i }).collect(), "entry 0 is variable 80"),
+        (
+            (0..80).map(|i| if i == 7 { 3 } else { i }).collect(),
+            "variable 3 appears twice",
+        ),
+        (
+            (0..80).map(|i| if i == 0 { 80 } else { i }).collect(),
+            "entry 0 is variable 80",
+        ),
     ];
     for (order, expected) in cases {
         let mut p = Stages::new(1, 20, 4, false);
         p.order = Some(order);
         match SqpSolver::new(&p, settings(QpSolver::Banded)) {
             Err(e @ SqpError::InvalidEliminationOrder { n: 80, .. }) => {
-                assert!(e.to_string().contains(expected), "{e} should say {expected}")
+                assert!(
+                    e.to_string().contains(expected),
+                    "{e} should say {expected}"
+                )
             }
             other => panic!("expected InvalidEliminationOrder, got {:?}", other.err()),
         }
@@ -320,7 +413,13 @@ fn hock_schittkowski_inequality_problems_with_the_banded_solver() {
         let res = solve(&p, &p.x0, settings(QpSolver::Banded));
         assert_eq!(res.status, SqpStatus::Converged, "{}", p.name);
         let err = (res.objective - p.fstar).abs() / p.fstar.abs().max(1.0);
-        assert!(err <= 1e-6, "{}: f = {} vs f* = {}", p.name, res.objective, p.fstar);
+        assert!(
+            err <= 1e-6,
+            "{}: f = {} vs f* = {}",
+            p.name,
+            res.objective,
+            p.fstar
+        );
     }
 }
 
@@ -366,15 +465,30 @@ fn infeasible_problem_is_reported_like_clarabel() {
     let x0 = [0.3, -0.2];
     let a = solve(&Contradiction, &x0, settings(QpSolver::Clarabel));
     let b = solve(&Contradiction, &x0, settings(QpSolver::Banded));
-    assert_eq!(a.status, SqpStatus::LocallyInfeasible, "Clarabel: {:?}", a.status);
-    assert_eq!(b.status, SqpStatus::LocallyInfeasible, "banded: {:?}", b.status);
+    assert_eq!(
+        a.status,
+        SqpStatus::LocallyInfeasible,
+        "Clarabel: {:?}",
+        a.status
+    );
+    assert_eq!(
+        b.status,
+        SqpStatus::LocallyInfeasible,
+        "banded: {:?}",
+        b.status
+    );
     // both end at a least-infeasible point: the two rows' violations sum to their minimum
     let viol = |x: &[f64]| {
         let mut h = [0.0; 2];
         Contradiction.inequalities(x, &mut h);
         h[0].max(0.0) + h[1].max(0.0)
     };
-    assert!((viol(&a.x) - viol(&b.x)).abs() <= 1e-4, "violations {} vs {}", viol(&a.x), viol(&b.x));
+    assert!(
+        (viol(&a.x) - viol(&b.x)).abs() <= 1e-4,
+        "violations {} vs {}",
+        viol(&a.x),
+        viol(&b.x)
+    );
 }
 
 /// `x <= -1` and `x >= 1` with a nonlinear objective: every linearisation is infeasible,
@@ -423,10 +537,29 @@ impl NlpProblem for LinearContradiction {
 fn leading_elastic_budget_stops_an_infeasible_solve_early() {
     let x0 = [5.0, 0.0];
     for solver in [QpSolver::Clarabel, QpSolver::Banded] {
-        let full = solve(&LinearContradiction, &x0, SqpSettings { record_history: true, ..settings(solver) });
+        let full = solve(
+            &LinearContradiction,
+            &x0,
+            SqpSettings {
+                record_history: true,
+                ..settings(solver)
+            },
+        );
         assert_eq!(full.status, SqpStatus::LocallyInfeasible, "{solver:?}");
-        assert!(!full.history.is_empty() && full.history.iter().all(|r| r.elastic), "{solver:?}: {:?}", full.history);
-        let cut = solve(&LinearContradiction, &x0, SqpSettings { record_history: true, max_leading_elastic_iterations: 1, ..settings(solver) });
+        assert!(
+            !full.history.is_empty() && full.history.iter().all(|r| r.elastic),
+            "{solver:?}: {:?}",
+            full.history
+        );
+        let cut = solve(
+            &LinearContradiction,
+            &x0,
+            SqpSettings {
+                record_history: true,
+                max_leading_elastic_iterations: 1,
+                ..settings(solver)
+            },
+        );
         assert_eq!(cut.status, SqpStatus::MaxIterations, "{solver:?}");
         assert_eq!(cut.iterations, 1, "{solver:?}");
         assert!(cut.history[0].elastic);
@@ -434,10 +567,25 @@ fn leading_elastic_budget_stops_an_infeasible_solve_early() {
     let p = Stages::new(3, 12, 4, false);
     let x0 = vec![0.25; p.n()];
     let a = solve(&p, &x0, settings(QpSolver::Banded));
-    let b = solve(&p, &x0, SqpSettings { max_leading_elastic_iterations: 1, ..settings(QpSolver::Banded) });
+    let b = solve(
+        &p,
+        &x0,
+        SqpSettings {
+            max_leading_elastic_iterations: 1,
+            ..settings(QpSolver::Banded)
+        },
+    );
     assert_eq!((a.status, a.iterations), (b.status, b.iterations));
-    match SqpSolver::new(&p, SqpSettings { max_leading_elastic_iterations: 0, ..settings(QpSolver::Banded) }) {
-        Err(SqpError::InvalidSettings { name, .. }) => assert_eq!(name, "max_leading_elastic_iterations"),
+    match SqpSolver::new(
+        &p,
+        SqpSettings {
+            max_leading_elastic_iterations: 0,
+            ..settings(QpSolver::Banded)
+        },
+    ) {
+        Err(SqpError::InvalidSettings { name, .. }) => {
+            assert_eq!(name, "max_leading_elastic_iterations")
+        }
         other => panic!("expected InvalidSettings, got {:?}", other.err()),
     }
 }
@@ -445,7 +593,8 @@ fn leading_elastic_budget_stops_an_infeasible_solve_early() {
 #[test]
 fn equality_constraints_are_rejected_with_a_named_setting() {
     let p = common::hs7();
-    let err = SqpSolver::new(&p, settings(QpSolver::Banded)).and_then(|mut s| s.solve(&p, &p.x0).map(|_| ()));
+    let err = SqpSolver::new(&p, settings(QpSolver::Banded))
+        .and_then(|mut s| s.solve(&p, &p.x0).map(|_| ()));
     match err {
         Err(SqpError::InvalidSettings { name, .. }) => assert_eq!(name, "qp.solver"),
         other => panic!("expected InvalidSettings for qp.solver, got {other:?}"),
@@ -507,15 +656,25 @@ fn a_too_wide_band_is_rejected_and_clarabel_solves_it() {
     assert_eq!(res.status, SqpStatus::Converged);
     assert!((res.x[0] - 0.5).abs() < 1e-6 && (res.x[7999] - 0.5).abs() < 1e-6);
     // eliminating variable 7999 right after variable 0 makes the band one wide
-    let ordered = WideRow { order: Some([0, 7999].into_iter().chain(1..7999).collect()) };
+    let ordered = WideRow {
+        order: Some([0, 7999].into_iter().chain(1..7999).collect()),
+    };
     let res = solve(&ordered, &x0, settings(QpSolver::Banded));
     assert_eq!(res.status, SqpStatus::Converged);
-    assert!((res.x[0] - 0.5).abs() < 1e-6 && (res.x[7999] - 0.5).abs() < 1e-6, "x0 {} x7999 {}", res.x[0], res.x[7999]);
+    assert!(
+        (res.x[0] - 0.5).abs() < 1e-6 && (res.x[7999] - 0.5).abs() < 1e-6,
+        "x0 {} x7999 {}",
+        res.x[0],
+        res.x[7999]
+    );
     assert!(res.x[1..7999].iter().all(|v| v.abs() < 1e-9));
 }
 
 fn interior_point_settings() -> SqpSettings {
-    SqpSettings { method: NlpMethod::InteriorPoint, ..settings(QpSolver::Banded) }
+    SqpSettings {
+        method: NlpMethod::InteriorPoint,
+        ..settings(QpSolver::Banded)
+    }
 }
 
 /// The interior-point method on the NLP (`NlpMethod::InteriorPoint`) converges to the
@@ -523,20 +682,58 @@ fn interior_point_settings() -> SqpSettings {
 /// satisfied and the fixed variable in place, one factorisation per Newton iteration.
 #[test]
 fn the_interior_point_method_finds_the_sqp_solutions() {
-    let problems = [(Stages::new(3, 20, 4, false), "QP seed 3"), (Stages::new(6, 20, 4, false), "QP seed 6"), (Stages::new(11, 16, 5, true), "NLP seed 11"), (Stages::new(14, 16, 5, true), "NLP seed 14")];
+    let problems = [
+        (Stages::new(3, 20, 4, false), "QP seed 3"),
+        (Stages::new(6, 20, 4, false), "QP seed 6"),
+        (Stages::new(11, 16, 5, true), "NLP seed 11"),
+        (Stages::new(14, 16, 5, true), "NLP seed 14"),
+    ];
     for (p, label) in problems {
         let x0 = vec![0.25; p.n()];
         let sqp = solve(&p, &x0, settings(QpSolver::Banded));
         let ipm = solve(&p, &x0, interior_point_settings());
-        assert_eq!(sqp.status, SqpStatus::Converged, "{label}: SQP {:?}", sqp.status);
-        assert_eq!(ipm.status, SqpStatus::Converged, "{label}: interior point {:?}", ipm.status);
-        assert!(max_violation(&p, &ipm.x) <= 1e-8, "{label}: violation {}", max_violation(&p, &ipm.x));
-        assert!(ipm.x[0] == 0.25, "{label}: the fixed variable moved to {}", ipm.x[0]);
-        let dx = sqp.x.iter().zip(&ipm.x).fold(0.0f64, |m, (u, v)| m.max((u - v).abs()));
+        assert_eq!(
+            sqp.status,
+            SqpStatus::Converged,
+            "{label}: SQP {:?}",
+            sqp.status
+        );
+        assert_eq!(
+            ipm.status,
+            SqpStatus::Converged,
+            "{label}: interior point {:?}",
+            ipm.status
+        );
+        assert!(
+            max_violation(&p, &ipm.x) <= 1e-8,
+            "{label}: violation {}",
+            max_violation(&p, &ipm.x)
+        );
+        assert!(
+            ipm.x[0] == 0.25,
+            "{label}: the fixed variable moved to {}",
+            ipm.x[0]
+        );
+        let dx = sqp
+            .x
+            .iter()
+            .zip(&ipm.x)
+            .fold(0.0f64, |m, (u, v)| m.max((u - v).abs()));
         let df = (sqp.objective - ipm.objective).abs() / sqp.objective.abs().max(1.0);
-        assert!(dx <= 1e-5 && df <= 1e-8, "{label}: |dx| {dx:e}, objectives {} vs {}", sqp.objective, ipm.objective);
-        assert_eq!(ipm.qp_iterations, ipm.iterations, "{label}: one factorisation per Newton iteration");
-        eprintln!("{label}: interior point {} iterations, SQP {} QP iterations", ipm.iterations, sqp.qp_iterations);
+        assert!(
+            dx <= 1e-5 && df <= 1e-8,
+            "{label}: |dx| {dx:e}, objectives {} vs {}",
+            sqp.objective,
+            ipm.objective
+        );
+        assert_eq!(
+            ipm.qp_iterations, ipm.iterations,
+            "{label}: one factorisation per Newton iteration"
+        );
+        eprintln!(
+            "{label}: interior point {} iterations, SQP {} QP iterations",
+            ipm.iterations, sqp.qp_iterations
+        );
     }
 }
 
@@ -546,7 +743,13 @@ fn hock_schittkowski_inequality_problems_with_the_interior_point_method() {
         let res = solve(&p, &p.x0, interior_point_settings());
         assert_eq!(res.status, SqpStatus::Converged, "{}", p.name);
         let err = (res.objective - p.fstar).abs() / p.fstar.abs().max(1.0);
-        assert!(err <= 1e-6, "{}: f = {} vs f* = {}", p.name, res.objective, p.fstar);
+        assert!(
+            err <= 1e-6,
+            "{}: f = {} vs f* = {}",
+            p.name,
+            res.objective,
+            p.fstar
+        );
     }
 }
 
@@ -558,11 +761,22 @@ fn the_interior_point_method_restarts_at_its_solution() {
     let mut solver = SqpSolver::new(&p, interior_point_settings()).expect("solver");
     let first = solver.solve(&p, &vec![0.25; p.n()]).expect("solve");
     assert_eq!(first.status, SqpStatus::Converged);
-    let again = solver.solve_warm(&p, &first.x, &first.multipliers).expect("solve");
+    let again = solver
+        .solve_warm(&p, &first.x, &first.multipliers)
+        .expect("solve");
     assert_eq!(again.status, SqpStatus::Converged);
-    assert!(again.iterations <= 3, "{} iterations from the solution", again.iterations);
+    assert!(
+        again.iterations <= 3,
+        "{} iterations from the solution",
+        again.iterations
+    );
     let df = (again.objective - first.objective).abs() / first.objective.abs().max(1.0);
-    assert!(df <= 1e-8, "objective moved from {} to {}", first.objective, again.objective);
+    assert!(
+        df <= 1e-8,
+        "objective moved from {} to {}",
+        first.objective,
+        again.objective
+    );
 }
 
 /// `interior_point_centred_warm_start`: a warm start from the solution and multipliers
@@ -571,25 +785,57 @@ fn the_interior_point_method_restarts_at_its_solution() {
 /// and a cold start is left as it is.
 #[test]
 fn a_centred_warm_start_converges_to_the_same_solution() {
-    let centred = SqpSettings { interior_point_centred_warm_start: true, ..interior_point_settings() };
+    let centred = SqpSettings {
+        interior_point_centred_warm_start: true,
+        ..interior_point_settings()
+    };
     for (seed, nearby) in [(12, 13), (11, 14)] {
-        let (p, q) = (Stages::new(seed, 16, 5, true), Stages::new(nearby, 16, 5, true));
+        let (p, q) = (
+            Stages::new(seed, 16, 5, true),
+            Stages::new(nearby, 16, 5, true),
+        );
         let x0 = vec![0.25; p.n()];
         let previous = solve(&q, &x0, interior_point_settings());
         let cold = solve(&p, &x0, interior_point_settings());
         assert_eq!(cold.status, SqpStatus::Converged);
         let cold_centred = solve(&p, &x0, centred.clone());
-        assert_eq!((cold_centred.iterations, cold_centred.x.clone()), (cold.iterations, cold.x.clone()), "seed {seed}: the cold start changed");
+        assert_eq!(
+            (cold_centred.iterations, cold_centred.x.clone()),
+            (cold.iterations, cold.x.clone()),
+            "seed {seed}: the cold start changed"
+        );
         for s in [interior_point_settings(), centred.clone()] {
-            let label = if s.interior_point_centred_warm_start { "centred" } else { "plain" };
+            let label = if s.interior_point_centred_warm_start {
+                "centred"
+            } else {
+                "plain"
+            };
             let mut solver = SqpSolver::new(&p, s).expect("solver");
-            let warm = solver.solve_warm(&p, &previous.x, &previous.multipliers).expect("solve");
+            let warm = solver
+                .solve_warm(&p, &previous.x, &previous.multipliers)
+                .expect("solve");
             assert_eq!(warm.status, SqpStatus::Converged, "seed {seed}, {label}");
-            assert!(max_violation(&p, &warm.x) <= 1e-8, "seed {seed}, {label}: violation {}", max_violation(&p, &warm.x));
-            let dx = cold.x.iter().zip(&warm.x).fold(0.0f64, |m, (u, v)| m.max((u - v).abs()));
+            assert!(
+                max_violation(&p, &warm.x) <= 1e-8,
+                "seed {seed}, {label}: violation {}",
+                max_violation(&p, &warm.x)
+            );
+            let dx = cold
+                .x
+                .iter()
+                .zip(&warm.x)
+                .fold(0.0f64, |m, (u, v)| m.max((u - v).abs()));
             let df = (cold.objective - warm.objective).abs() / cold.objective.abs().max(1.0);
-            assert!(dx <= 1e-5 && df <= 1e-8, "seed {seed}, {label}: |dx| {dx:e}, objectives {} vs {}", cold.objective, warm.objective);
-            eprintln!("seed {seed}, {label}: {} iterations from the nearby solution (cold {})", warm.iterations, cold.iterations);
+            assert!(
+                dx <= 1e-5 && df <= 1e-8,
+                "seed {seed}, {label}: |dx| {dx:e}, objectives {} vs {}",
+                cold.objective,
+                warm.objective
+            );
+            eprintln!(
+                "seed {seed}, {label}: {} iterations from the nearby solution (cold {})",
+                warm.iterations, cold.iterations
+            );
         }
     }
 }
@@ -601,7 +847,11 @@ fn the_interior_point_method_does_not_pretend_on_an_infeasible_problem() {
         let r = solve(&Contradiction, &x0, interior_point_settings());
         assert_ne!(r.status, SqpStatus::Converged, "from {x0:?}");
         assert!(r.x.iter().all(|v| v.is_finite()), "from {x0:?}: {:?}", r.x);
-        assert!(r.residuals.feasibility > 1e-3, "from {x0:?}: violation {}", r.residuals.feasibility);
+        assert!(
+            r.residuals.feasibility > 1e-3,
+            "from {x0:?}: violation {}",
+            r.residuals.feasibility
+        );
     }
 }
 
@@ -612,13 +862,27 @@ fn the_interior_point_method_rejects_settings_it_cannot_use() {
     let p = Stages::new(1, 6, 3, false);
     let x0 = vec![0.25; p.n()];
     let cases = [
-        (SqpSettings { method: NlpMethod::InteriorPoint, ..settings(QpSolver::Clarabel) }, "QpSolver::Banded"),
-        (SqpSettings { hessian: HessianMode::DampedBfgs, ..interior_point_settings() }, "BFGS"),
+        (
+            SqpSettings {
+                method: NlpMethod::InteriorPoint,
+                ..settings(QpSolver::Clarabel)
+            },
+            "QpSolver::Banded",
+        ),
+        (
+            SqpSettings {
+                hessian: HessianMode::DampedBfgs,
+                ..interior_point_settings()
+            },
+            "BFGS",
+        ),
     ];
     for (s, expected) in cases {
         let mut solver = SqpSolver::new(&p, s).expect("solver");
         match solver.solve(&p, &x0) {
-            Err(e @ SqpError::InvalidSettings { name: "method", .. }) => assert!(e.to_string().contains(expected), "{e}"),
+            Err(e @ SqpError::InvalidSettings { name: "method", .. }) => {
+                assert!(e.to_string().contains(expected), "{e}")
+            }
             other => panic!("expected InvalidSettings for method, got {other:?}"),
         }
     }
@@ -632,7 +896,14 @@ fn the_interior_point_method_rejects_settings_it_cannot_use() {
 #[test]
 fn a_stalled_infeasible_start_is_given_up_when_asked() {
     let x0 = [0.3, -0.2];
-    let stalled = solve(&Contradiction, &x0, SqpSettings { interior_point_stall_iterations: 2, ..interior_point_settings() });
+    let stalled = solve(
+        &Contradiction,
+        &x0,
+        SqpSettings {
+            interior_point_stall_iterations: 2,
+            ..interior_point_settings()
+        },
+    );
     assert_eq!(stalled.status, SqpStatus::NoFeasibilityProgress);
     assert_eq!(stalled.iterations, 2);
     let full = solve(&Contradiction, &x0, interior_point_settings());
@@ -641,6 +912,13 @@ fn a_stalled_infeasible_start_is_given_up_when_asked() {
     let p = Stages::new(11, 16, 5, true);
     let x0 = vec![0.25; p.n()];
     assert_eq!(max_violation(&p, &x0), 0.0);
-    let r = solve(&p, &x0, SqpSettings { interior_point_stall_iterations: 1, ..interior_point_settings() });
+    let r = solve(
+        &p,
+        &x0,
+        SqpSettings {
+            interior_point_stall_iterations: 1,
+            ..interior_point_settings()
+        },
+    );
     assert_eq!(r.status, SqpStatus::Converged);
 }

@@ -13,11 +13,21 @@ use mmr_core::simulation::{simulate, Outcome};
 use mmr_core::worlds::{generate, PathCertificate, WorldClass};
 
 fn open_world() -> StaticWorld {
-    StaticWorld { obstacles: Vec::new(), bounds: [0.0, 0.0, 10.0, 10.0], d_safe_m: 0.05, regions: vec![box_faces(0.0, 0.0, 10.0, 10.0)] }
+    StaticWorld {
+        obstacles: Vec::new(),
+        bounds: [0.0, 0.0, 10.0, 10.0],
+        d_safe_m: 0.05,
+        regions: vec![box_faces(0.0, 0.0, 10.0, 10.0)],
+    }
 }
 
 fn box_faces(x0: f64, y0: f64, x1: f64, y1: f64) -> Vec<Face> {
-    vec![([1.0, 0.0], x1), ([-1.0, 0.0], -x0), ([0.0, 1.0], y1), ([0.0, -1.0], -y0)]
+    vec![
+        ([1.0, 0.0], x1),
+        ([-1.0, 0.0], -x0),
+        ([0.0, 1.0], y1),
+        ([0.0, -1.0], -y0),
+    ]
 }
 
 fn formation(model: &FormationModel, pose: [f64; 3]) -> Vec<f64> {
@@ -28,7 +38,13 @@ fn formation(model: &FormationModel, pose: [f64; 3]) -> Vec<f64> {
 /// Every circle pair's smallest distance over the executed steps and a holding still after
 /// them, obstacles at constant velocity, sampled finely (an independent check of the
 /// evasion's own closed-form figure).
-fn sampled_clearance(model: &FormationModel, states: &[Vec<f64>], tc: f64, o: &ObstacleEstimate, horizon: f64) -> f64 {
+fn sampled_clearance(
+    model: &FormationModel,
+    states: &[Vec<f64>],
+    tc: f64,
+    o: &ObstacleEstimate,
+    horizon: f64,
+) -> f64 {
     let n = model.n_robots();
     let last = states.len() - 1;
     let mut best = f64::INFINITY;
@@ -36,9 +52,24 @@ fn sampled_clearance(model: &FormationModel, states: &[Vec<f64>], tc: f64, o: &O
     for s in 0..=samples {
         let t = s as f64 * 0.01;
         let k = ((t / tc).floor() as usize).min(last);
-        let w = if k < last { (t - k as f64 * tc) / tc } else { 0.0 };
-        let x: Vec<f64> = if k < last { states[k].iter().zip(&states[k + 1]).map(|(a, b)| a + w * (b - a)).collect() } else { states[last].clone() };
-        let p = [o.position[0] + o.velocity[0] * t, o.position[1] + o.velocity[1] * t];
+        let w = if k < last {
+            (t - k as f64 * tc) / tc
+        } else {
+            0.0
+        };
+        let x: Vec<f64> = if k < last {
+            states[k]
+                .iter()
+                .zip(&states[k + 1])
+                .map(|(a, b)| a + w * (b - a))
+                .collect()
+        } else {
+            states[last].clone()
+        };
+        let p = [
+            o.position[0] + o.velocity[0] * t,
+            o.position[1] + o.velocity[1] * t,
+        ];
         let mut circles = vec![model.object_circle(&x).unwrap()];
         for i in 0..n {
             circles.push(model.base_circle(&x, i).unwrap());
@@ -56,8 +87,27 @@ fn the_stop_holds_still_where_nothing_approaches() {
     let model = FormationModel::new(&TeamConfig::default()).unwrap();
     let x0 = formation(&model, [5.0, 5.0, 0.3]);
     // no obstacle, and one far away moving away
-    for obstacles in [vec![], vec![ObstacleEstimate { position: [9.5, 9.5], velocity: [0.05, 0.05], radius: 0.2 }]] {
-        let e = evade(&model, &x0, 8, 0.25, &obstacles, &open_world(), &box_faces(0.0, 0.0, 10.0, 10.0), 0.1, 2.0, 6.0, None);
+    for obstacles in [
+        vec![],
+        vec![ObstacleEstimate {
+            position: [9.5, 9.5],
+            velocity: [0.05, 0.05],
+            radius: 0.2,
+        }],
+    ] {
+        let e = evade(
+            &model,
+            &x0,
+            8,
+            0.25,
+            &obstacles,
+            &open_world(),
+            &box_faces(0.0, 0.0, 10.0, 10.0),
+            0.1,
+            2.0,
+            6.0,
+            None,
+        );
         assert_eq!(e.velocity, [0.0, 0.0]);
         assert!(e.states.iter().all(|x| x == &x0));
         assert!(e.hold_slack_m >= 0.0);
@@ -72,7 +122,11 @@ fn the_stop_translates_away_from_an_obstacle_heading_at_the_formation() {
     let window = steps as f64 * tc + tc;
     // the obstacle comes straight up at the formation, placed (by bisection) so that
     // holding still loses 5 cm of d_safe,dyn before the next replanning
-    let at = |y: f64| ObstacleEstimate { position: [5.0, y], velocity: [0.0, 0.12], radius: 0.3 };
+    let at = |y: f64| ObstacleEstimate {
+        position: [5.0, y],
+        velocity: [0.0, 0.12],
+        radius: 0.3,
+    };
     let hold = vec![x0.clone(); steps + 1];
     let (mut lo, mut hi) = (0.0, 5.0);
     for _ in 0..60 {
@@ -84,13 +138,32 @@ fn the_stop_translates_away_from_an_obstacle_heading_at_the_formation() {
         }
     }
     let o = at(lo);
-    let e = evade(&model, &x0, steps, tc, &[o], &open_world(), &box_faces(0.0, 0.0, 10.0, 10.0), d_dyn, 2.0, look, None);
-    assert!(e.hold_slack_m < 0.0, "holding still should be predicted to come too close");
+    let e = evade(
+        &model,
+        &x0,
+        steps,
+        tc,
+        &[o],
+        &open_world(),
+        &box_faces(0.0, 0.0, 10.0, 10.0),
+        d_dyn,
+        2.0,
+        look,
+        None,
+    );
+    assert!(
+        e.hold_slack_m < 0.0,
+        "holding still should be predicted to come too close"
+    );
     assert_ne!(e.velocity, [0.0, 0.0]);
     // inside every base's velocity box
     let (lo, hi) = model.config().robot.input_bounds();
     for c in 0..2 {
-        assert!(e.velocity[c] >= lo[c] - 1e-12 && e.velocity[c] <= hi[c] + 1e-12, "{:?}", e.velocity);
+        assert!(
+            e.velocity[c] >= lo[c] - 1e-12 && e.velocity[c] <= hi[c] + 1e-12,
+            "{:?}",
+            e.velocity
+        );
     }
     // a rigid translation: every base keeps its offset from the object centre, the
     // headings and arm joints are held, the grasp holds exactly
@@ -111,7 +184,10 @@ fn the_stop_translates_away_from_an_obstacle_heading_at_the_formation() {
     // does not, checked by sampling
     let moved = sampled_clearance(&model, &e.states, tc, &o, window);
     let held = sampled_clearance(&model, &hold, tc, &o, window);
-    assert!(moved >= d_dyn - 1e-9 && held < d_dyn, "clearance escaping {moved}, holding {held}");
+    assert!(
+        moved >= d_dyn - 1e-9 && held < d_dyn,
+        "clearance escaping {moved}, holding {held}"
+    );
 }
 
 #[test]
@@ -122,8 +198,17 @@ fn the_stop_does_not_escape_through_a_static_obstacle() {
     let mut world = open_world();
     let arms_reach = global_plan::formation_pose::disc_radius(&model, &x0, 0.0).unwrap();
     let wall_x = 5.0 - arms_reach - 0.08;
-    world.obstacles.push(vec![[wall_x - 0.2, 0.5], [wall_x, 0.5], [wall_x, 9.5], [wall_x - 0.2, 9.5]]);
-    let o = ObstacleEstimate { position: [7.6, 5.0], velocity: [-0.12, 0.0], radius: 0.3 };
+    world.obstacles.push(vec![
+        [wall_x - 0.2, 0.5],
+        [wall_x, 0.5],
+        [wall_x, 9.5],
+        [wall_x - 0.2, 9.5],
+    ]);
+    let o = ObstacleEstimate {
+        position: [7.6, 5.0],
+        velocity: [-0.12, 0.0],
+        radius: 0.3,
+    };
     let e = evade(&model, &x0, 8, 0.25, &[o], &world, &[], 0.1, 2.0, 6.0, None);
     let refs: Vec<&[[f64; 2]]> = world.obstacles.iter().map(|w| w.as_slice()).collect();
     for x in &e.states {
@@ -134,11 +219,19 @@ fn the_stop_does_not_escape_through_a_static_obstacle() {
             circles.push(model.arm_circle(x, i).unwrap());
         }
         for c in circles {
-            let clear = mmr_core::regions::route::point_clearance(c.centre, &refs, world.bounds) - c.radius;
-            assert!(clear >= world.d_safe_m - 1e-9, "a circle comes {clear} m from the wall");
+            let clear =
+                mmr_core::regions::route::point_clearance(c.centre, &refs, world.bounds) - c.radius;
+            assert!(
+                clear >= world.d_safe_m - 1e-9,
+                "a circle comes {clear} m from the wall"
+            );
         }
     }
-    assert!(e.velocity[0] <= 1e-12, "escaped towards the wall: {:?}", e.velocity);
+    assert!(
+        e.velocity[0] <= 1e-12,
+        "escaped towards the wall: {:?}",
+        e.velocity
+    );
 }
 
 /// Closed-loop runs on generated worlds: wherever a disc holding the formation passes
@@ -155,18 +248,40 @@ fn generated_worlds_with_a_disc_route_reach_the_goal_without_collision() {
         let plan = match global_plan::plan(s, &free) {
             Ok(p) => p,
             Err(e) => {
-                assert!(!matches!(world.certificate, PathCertificate::Exists { .. }), "seed {seed}: {e}");
+                assert!(
+                    !matches!(world.certificate, PathCertificate::Exists { .. }),
+                    "seed {seed}: {e}"
+                );
                 continue;
             }
         };
         let r = reference::for_plan(s, &free, &plan);
         let result = simulate(s, &free, &plan, &r).unwrap();
-        assert_ne!(result.outcome, Outcome::Collision, "seed {seed}: collision at {} s", result.summary.final_time_s);
+        assert_ne!(
+            result.outcome,
+            Outcome::Collision,
+            "seed {seed}: collision at {} s",
+            result.summary.final_time_s
+        );
         if matches!(world.certificate, PathCertificate::Exists { .. }) {
-            assert_eq!(result.outcome, Outcome::ReachedGoal, "seed {seed}: {:?}, replans {:?}", result.outcome, result.replans);
+            assert_eq!(
+                result.outcome,
+                Outcome::ReachedGoal,
+                "seed {seed}: {:?}, replans {:?}",
+                result.outcome,
+                result.replans
+            );
             // d_safe and d_safe,dyn hold at every sub-step within a millimetre
-            assert!(result.summary.min_static_margin_m >= s.planner.d_safe_m - 1e-3, "seed {seed}: static {}", result.summary.min_static_margin_m);
-            assert!(result.summary.min_dynamic_margin_m >= s.planner.d_safe_dyn_m - 1e-3, "seed {seed}: dynamic {}", result.summary.min_dynamic_margin_m);
+            assert!(
+                result.summary.min_static_margin_m >= s.planner.d_safe_m - 1e-3,
+                "seed {seed}: static {}",
+                result.summary.min_static_margin_m
+            );
+            assert!(
+                result.summary.min_dynamic_margin_m >= s.planner.d_safe_dyn_m - 1e-3,
+                "seed {seed}: dynamic {}",
+                result.summary.min_dynamic_margin_m
+            );
             reached += 1;
         }
     }

@@ -43,7 +43,12 @@ impl Nmpc {
             x_init,
             ref_shift: 0.0,
             speed: 1.0,
-            obstacles: vec![(2.5, 0.3, 0.35), (3.5, -0.8, 0.3), (4.5, 1.0, 0.3), (5.0, 0.0, 0.25)],
+            obstacles: vec![
+                (2.5, 0.3, 0.35),
+                (3.5, -0.8, 0.3),
+                (4.5, 1.0, 0.3),
+                (5.0, 0.0, 0.25),
+            ],
             d_min: 0.6 * chord,
             d_max: 1.6 * chord,
             lat_max: 1.5,
@@ -86,7 +91,11 @@ impl Nmpc {
 
     /// Receding-horizon warm start: stage `k + 1` of the previous solution becomes stage `k`
     /// (the last stage is repeated, its control zeroed); multipliers shifted alike.
-    pub fn shift(&self, x: &[f64], m: &mmr_core::sqp::Multipliers) -> (Vec<f64>, mmr_core::sqp::Multipliers) {
+    pub fn shift(
+        &self,
+        x: &[f64],
+        m: &mmr_core::sqp::Multipliers,
+    ) -> (Vec<f64>, mmr_core::sqp::Multipliers) {
         let sl = self.stage_len();
         let n = x.len();
         let mut xs = x.to_vec();
@@ -125,7 +134,11 @@ impl Nmpc {
     }
 
     fn weights(&self, k: usize) -> f64 {
-        if k == self.n_stages { 10.0 } else { 1.0 }
+        if k == self.n_stages {
+            10.0
+        } else {
+            1.0
+        }
     }
 }
 
@@ -181,7 +194,8 @@ impl NlpProblem for Nmpc {
         for k in 1..=self.n_stages {
             let w = self.weights(k);
             for r in 0..self.robots {
-                g[self.ix(k, r, 0)] = w * (x[self.ix(k, r, 0)] - (self.x_init[NX * r] + self.ref_x(k)));
+                g[self.ix(k, r, 0)] =
+                    w * (x[self.ix(k, r, 0)] - (self.x_init[NX * r] + self.ref_x(k)));
                 g[self.ix(k, r, 1)] = w * (x[self.ix(k, r, 1)] - self.x_init[NX * r + 1]);
             }
         }
@@ -200,7 +214,12 @@ impl NlpProblem for Nmpc {
         let dt = self.dt;
         for k in 0..self.n_stages {
             for r in 0..self.robots {
-                let (px, py, th, v) = (x[self.ix(k, r, 0)], x[self.ix(k, r, 1)], x[self.ix(k, r, 2)], x[self.ix(k, r, 3)]);
+                let (px, py, th, v) = (
+                    x[self.ix(k, r, 0)],
+                    x[self.ix(k, r, 1)],
+                    x[self.ix(k, r, 2)],
+                    x[self.ix(k, r, 3)],
+                );
                 let (a, om) = (x[self.iu(k, r, 0)], x[self.iu(k, r, 1)]);
                 let row = (k + 1) * nxs + NX * r;
                 c[row] = x[self.ix(k + 1, r, 0)] - px - dt * v * th.cos();
@@ -217,10 +236,28 @@ impl NlpProblem for Nmpc {
             for r in 0..self.robots {
                 let row = (k + 1) * nxs + NX * r;
                 // px: next px, px, θ, v
-                p.extend_from_slice(&[(row, self.ix(k + 1, r, 0)), (row, self.ix(k, r, 0)), (row, self.ix(k, r, 2)), (row, self.ix(k, r, 3))]);
-                p.extend_from_slice(&[(row + 1, self.ix(k + 1, r, 1)), (row + 1, self.ix(k, r, 1)), (row + 1, self.ix(k, r, 2)), (row + 1, self.ix(k, r, 3))]);
-                p.extend_from_slice(&[(row + 2, self.ix(k + 1, r, 2)), (row + 2, self.ix(k, r, 2)), (row + 2, self.iu(k, r, 1))]);
-                p.extend_from_slice(&[(row + 3, self.ix(k + 1, r, 3)), (row + 3, self.ix(k, r, 3)), (row + 3, self.iu(k, r, 0))]);
+                p.extend_from_slice(&[
+                    (row, self.ix(k + 1, r, 0)),
+                    (row, self.ix(k, r, 0)),
+                    (row, self.ix(k, r, 2)),
+                    (row, self.ix(k, r, 3)),
+                ]);
+                p.extend_from_slice(&[
+                    (row + 1, self.ix(k + 1, r, 1)),
+                    (row + 1, self.ix(k, r, 1)),
+                    (row + 1, self.ix(k, r, 2)),
+                    (row + 1, self.ix(k, r, 3)),
+                ]);
+                p.extend_from_slice(&[
+                    (row + 2, self.ix(k + 1, r, 2)),
+                    (row + 2, self.ix(k, r, 2)),
+                    (row + 2, self.iu(k, r, 1)),
+                ]);
+                p.extend_from_slice(&[
+                    (row + 3, self.ix(k + 1, r, 3)),
+                    (row + 3, self.ix(k, r, 3)),
+                    (row + 3, self.iu(k, r, 0)),
+                ]);
             }
         }
         p
@@ -234,10 +271,20 @@ impl NlpProblem for Nmpc {
             for r in 0..self.robots {
                 let (th, vel) = (x[self.ix(k, r, 2)], x[self.ix(k, r, 3)]);
                 let vals = [
-                    1.0, -1.0, dt * vel * th.sin(), -dt * th.cos(),
-                    1.0, -1.0, -dt * vel * th.cos(), -dt * th.sin(),
-                    1.0, -1.0, -dt,
-                    1.0, -1.0, -dt,
+                    1.0,
+                    -1.0,
+                    dt * vel * th.sin(),
+                    -dt * th.cos(),
+                    1.0,
+                    -1.0,
+                    -dt * vel * th.cos(),
+                    -dt * th.sin(),
+                    1.0,
+                    -1.0,
+                    -dt,
+                    1.0,
+                    -1.0,
+                    -dt,
                 ];
                 v[i..i + 14].copy_from_slice(&vals);
                 i += 14;
@@ -257,7 +304,8 @@ impl NlpProblem for Nmpc {
             }
             for r in 0..rr {
                 let s = (r + 1) % rr;
-                let d2 = (x[self.ix(k, r, 0)] - x[self.ix(k, s, 0)]).powi(2) + (x[self.ix(k, r, 1)] - x[self.ix(k, s, 1)]).powi(2);
+                let d2 = (x[self.ix(k, r, 0)] - x[self.ix(k, s, 0)]).powi(2)
+                    + (x[self.ix(k, r, 1)] - x[self.ix(k, s, 1)]).powi(2);
                 h[i] = d2 - self.d_max * self.d_max;
                 h[i + 1] = self.d_min * self.d_min - d2;
                 i += 2;
@@ -286,7 +334,12 @@ impl NlpProblem for Nmpc {
             for r in 0..rr {
                 let s = (r + 1) % rr;
                 for row in [i, i + 1] {
-                    p.extend_from_slice(&[(row, self.ix(k, r, 0)), (row, self.ix(k, s, 0)), (row, self.ix(k, r, 1)), (row, self.ix(k, s, 1))]);
+                    p.extend_from_slice(&[
+                        (row, self.ix(k, r, 0)),
+                        (row, self.ix(k, s, 0)),
+                        (row, self.ix(k, r, 1)),
+                        (row, self.ix(k, s, 1)),
+                    ]);
                 }
                 i += 2;
             }
@@ -317,7 +370,12 @@ impl NlpProblem for Nmpc {
                 let dx = x[self.ix(k, r, 0)] - x[self.ix(k, s, 0)];
                 let dy = x[self.ix(k, r, 1)] - x[self.ix(k, s, 1)];
                 for sign in [1.0, -1.0] {
-                    v[i..i + 4].copy_from_slice(&[sign * 2.0 * dx, -sign * 2.0 * dx, sign * 2.0 * dy, -sign * 2.0 * dy]);
+                    v[i..i + 4].copy_from_slice(&[
+                        sign * 2.0 * dx,
+                        -sign * 2.0 * dx,
+                        sign * 2.0 * dy,
+                        -sign * 2.0 * dy,
+                    ]);
                     i += 4;
                 }
             }

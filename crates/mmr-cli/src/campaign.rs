@@ -522,8 +522,15 @@ fn run_job(job: &Job, class: &WorldClass, keep: Option<&Path>) -> RunRecord {
             rec.plan_s = Some(offline_started.elapsed().as_secs_f64());
             // certified: the planner's own error proves it (a certificate against a world
             // the generator proved passable would be a planner bug: a failure)
-            let proven = matches!(e, PlanError::NoPath { certificate: Some(_), .. });
-            rec.verdict = if proven && !matches!(world.certificate, PathCertificate::Exists { .. }) {
+            let proven = matches!(
+                e,
+                PlanError::NoPath {
+                    certificate: Some(_),
+                    ..
+                }
+            );
+            rec.verdict = if proven && !matches!(world.certificate, PathCertificate::Exists { .. })
+            {
                 Verdict::NoPathCertified
             } else {
                 Verdict::NoPath
@@ -734,7 +741,10 @@ pub fn run_campaign(
     workers: Option<usize>,
 ) -> Result<(), Failure> {
     if workers == Some(0) {
-        return Err(Failure { code: 2, message: "--workers: must be at least 1 (got 0)".into() });
+        return Err(Failure {
+            code: 2,
+            message: "--workers: must be at least 1 (got 0)".into(),
+        });
     }
     let range = parse_seeds(seeds)?;
     let class = read_class(class)?;
@@ -749,7 +759,11 @@ pub fn run_campaign(
         .flat_map(|seed| modes.iter().map(move |&mode| Job { seed, mode }))
         .collect();
     let workers = workers
-        .unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1))
+        .unwrap_or_else(|| {
+            std::thread::available_parallelism()
+                .map(|n| n.get())
+                .unwrap_or(1)
+        })
         .clamp(1, jobs.len().max(1));
     let started = Instant::now();
     let next = AtomicUsize::new(0);

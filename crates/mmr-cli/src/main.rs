@@ -4,15 +4,14 @@ mod render;
 
 use clap::{Parser, Subcommand};
 use mmr_core::global_plan::{self, GlobalPlan, PlanError};
+use mmr_core::nmpc::export;
 use mmr_core::reference::{self, ReferenceTrajectory};
 use mmr_core::regions::{self, RegionError};
 use mmr_core::scenario::{Scenario, ScenarioError};
-use mmr_core::nmpc::export;
 use mmr_core::simulation;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-
 
 /// `println!` that keeps going when stdout is closed (`mmr run | head`): the run still
 /// writes its files, and nothing panics on the broken pipe.
@@ -27,7 +26,11 @@ macro_rules! say {
 mod campaign;
 
 #[derive(Parser)]
-#[command(name = "mmr", version, about = "Kinodynamic motion planning for teams of mobile manipulators carrying one object")]
+#[command(
+    name = "mmr",
+    version,
+    about = "Kinodynamic motion planning for teams of mobile manipulators carrying one object"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -159,7 +162,10 @@ struct Failure {
 
 impl From<ScenarioError> for Failure {
     fn from(e: ScenarioError) -> Self {
-        Failure { code: 2, message: e.to_string() }
+        Failure {
+            code: 2,
+            message: e.to_string(),
+        }
     }
 }
 
@@ -167,7 +173,10 @@ impl From<RegionError> for Failure {
     fn from(e: RegionError) -> Self {
         match e {
             RegionError::Scenario(s) => s.into(),
-            other => Failure { code: 1, message: other.to_string() },
+            other => Failure {
+                code: 1,
+                message: other.to_string(),
+            },
         }
     }
 }
@@ -176,26 +185,52 @@ impl From<PlanError> for Failure {
     fn from(e: PlanError) -> Self {
         match e {
             PlanError::Scenario(s) => s.into(),
-            other => Failure { code: 1, message: other.to_string() },
+            other => Failure {
+                code: 1,
+                message: other.to_string(),
+            },
         }
     }
 }
 
 impl From<render::RenderError> for Failure {
     fn from(e: render::RenderError) -> Self {
-        Failure { code: e.exit_code(), message: e.to_string() }
+        Failure {
+            code: e.exit_code(),
+            message: e.to_string(),
+        }
     }
 }
 
-fn run_render(input: &Path, out: &Path, times: &[f64], no_gif: bool, replay: bool, gif_size: f64, gif_frames: usize) -> Result<(), Failure> {
+fn run_render(
+    input: &Path,
+    out: &Path,
+    times: &[f64],
+    no_gif: bool,
+    replay: bool,
+    gif_size: f64,
+    gif_frames: usize,
+) -> Result<(), Failure> {
     if !(gif_size.is_finite() && (32.0..=4000.0).contains(&gif_size)) || gif_frames < 2 {
         return Err(Failure { code: 2, message: format!("--gif-size must be within 32..4000 px (got {gif_size}) and --gif-frames at least 2 (got {gif_frames})") });
     }
     if let Some(t) = times.iter().find(|t| !t.is_finite()) {
-        return Err(Failure { code: 2, message: format!("--times: {t} is not a finite time") });
+        return Err(Failure {
+            code: 2,
+            message: format!("--times: {t} is not a finite time"),
+        });
     }
-    let gif_options = render::animation::GifOptions { size_px: gif_size, max_frames: gif_frames, ..Default::default() };
-    let opts = render::RenderOptions { times: times.to_vec(), gif: !no_gif, replay, gif_options };
+    let gif_options = render::animation::GifOptions {
+        size_px: gif_size,
+        max_frames: gif_frames,
+        ..Default::default()
+    };
+    let opts = render::RenderOptions {
+        times: times.to_vec(),
+        gif: !no_gif,
+        replay,
+        gif_options,
+    };
     let done = render::render_file(input, out, &opts)?;
     say!("input         {}", input.display());
     for f in &done.files {
@@ -205,7 +240,10 @@ fn run_render(input: &Path, out: &Path, times: &[f64], no_gif: bool, replay: boo
 }
 
 fn io_failure(path: &Path, e: impl std::fmt::Display) -> Failure {
-    Failure { code: 1, message: format!("cannot write {}: {e}", path.display()) }
+    Failure {
+        code: 1,
+        message: format!("cannot write {}: {e}", path.display()),
+    }
 }
 
 fn write_json(path: &Path, value: &impl Serialize) -> Result<(), Failure> {
@@ -228,16 +266,51 @@ fn run_regions(scenario_path: &Path, out: &Path) -> Result<(), Failure> {
     let scenario = Scenario::from_file(scenario_path)?;
     let free = regions::decompose(&scenario)?;
     std::fs::create_dir_all(out).map_err(|e| io_failure(out, e))?;
-    write_json(&out.join("regions.json"), &RegionsFile { scenario: &scenario, regions: &free })?;
-    write_text(&out.join("regions.svg"), &render::regions_svg(&scenario, &free))?;
-    let targeted = free.regions.iter().filter(|r| r.kind == regions::SeedKind::Targeted).count();
-    let skipped = free.targeted_seeds.iter().filter(|s| s.skipped.is_some()).count();
+    write_json(
+        &out.join("regions.json"),
+        &RegionsFile {
+            scenario: &scenario,
+            regions: &free,
+        },
+    )?;
+    write_text(
+        &out.join("regions.svg"),
+        &render::regions_svg(&scenario, &free),
+    )?;
+    let targeted = free
+        .regions
+        .iter()
+        .filter(|r| r.kind == regions::SeedKind::Targeted)
+        .count();
+    let skipped = free
+        .targeted_seeds
+        .iter()
+        .filter(|s| s.skipped.is_some())
+        .count();
     say!("scenario      {}", scenario_path.display());
-    say!("regions       {} ({} targeted, {} random)", free.regions.len(), targeted, free.regions.len() - targeted);
-    say!("seeds         {} targeted ({} skipped), {} random drawn", free.targeted_seeds.len(), skipped, free.random_seeds_drawn);
-    say!("coverage      {:.1} % of the free area (target {:.1} %)", 100.0 * free.coverage, 100.0 * scenario.regions.coverage_target);
+    say!(
+        "regions       {} ({} targeted, {} random)",
+        free.regions.len(),
+        targeted,
+        free.regions.len() - targeted
+    );
+    say!(
+        "seeds         {} targeted ({} skipped), {} random drawn",
+        free.targeted_seeds.len(),
+        skipped,
+        free.random_seeds_drawn
+    );
+    say!(
+        "coverage      {:.1} % of the free area (target {:.1} %)",
+        100.0 * free.coverage,
+        100.0 * scenario.regions.coverage_target
+    );
     say!("time          {:.2} ms", 1e3 * free.elapsed_s);
-    say!("wrote         {}, {}", out.join("regions.json").display(), out.join("regions.svg").display());
+    say!(
+        "wrote         {}, {}",
+        out.join("regions.json").display(),
+        out.join("regions.svg").display()
+    );
     Ok(())
 }
 
@@ -270,7 +343,9 @@ struct Timings {
 }
 
 /// The offline stage: regions, plan, reference.
-pub(crate) fn offline(scenario: &Scenario) -> Result<(regions::FreeRegions, GlobalPlan, ReferenceTrajectory, f64), Failure> {
+pub(crate) fn offline(
+    scenario: &Scenario,
+) -> Result<(regions::FreeRegions, GlobalPlan, ReferenceTrajectory, f64), Failure> {
     let free = regions::decompose(scenario)?;
     let plan = global_plan::plan(scenario, &free)?;
     let t = std::time::Instant::now();
@@ -284,7 +359,13 @@ fn run_plan(scenario_path: &Path, out: &Path) -> Result<(), Failure> {
     let (free, plan, reference, reference_s) = offline(&scenario)?;
     let total_s = started.elapsed().as_secs_f64();
     std::fs::create_dir_all(out).map_err(|e| io_failure(out, e))?;
-    let timings = Timings { regions_s: free.elapsed_s, formations_s: plan.timings.formations_s, graph_s: plan.timings.graph_s, reference_s, total_s };
+    let timings = Timings {
+        regions_s: free.elapsed_s,
+        formations_s: plan.timings.formations_s,
+        graph_s: plan.timings.graph_s,
+        reference_s,
+        total_s,
+    };
     let file = PlanFile {
         scenario: &scenario,
         regions: &free.regions,
@@ -297,25 +378,51 @@ fn run_plan(scenario_path: &Path, out: &Path) -> Result<(), Failure> {
         intersections: plan.intersections,
         evaluated_intersections: plan.evaluated_intersections,
         edges_checked: plan.edges_checked,
-        reference: reference.samples.iter().map(|s| [s.t, s.position[0], s.position[1], s.psi]).collect(),
+        reference: reference
+            .samples
+            .iter()
+            .map(|s| [s.t, s.position[0], s.position[1], s.psi])
+            .collect(),
         reference_length_m: reference.length_m,
         reference_duration_s: reference.duration_s,
         timings,
     };
     write_json(&out.join("plan.json"), &file)?;
-    write_text(&out.join("plan.svg"), &render::plan_svg(&scenario, &free, &plan, &reference))?;
+    write_text(
+        &out.join("plan.svg"),
+        &render::plan_svg(&scenario, &free, &plan, &reference),
+    )?;
     say!("scenario      {}", scenario_path.display());
-    say!("regions       {} (coverage {:.1} %)", free.regions.len(), 100.0 * free.coverage);
+    say!(
+        "regions       {} (coverage {:.1} %)",
+        free.regions.len(),
+        100.0 * free.coverage
+    );
     say!(
         "intersections {} ({} evaluated: {} nodes, {} dropped; {} edge checks)",
-        plan.intersections, plan.evaluated_intersections, plan.nodes.len() - 2, plan.dropped.len(), plan.edges_checked
+        plan.intersections,
+        plan.evaluated_intersections,
+        plan.nodes.len() - 2,
+        plan.dropped.len(),
+        plan.edges_checked
     );
-    say!("path          {} nodes, {:.2} m (smoothed {:.2} m, {:.1} s at {:.2} m/s)", plan.path.len(), plan.path_length_m, reference.length_m, reference.duration_s, scenario.planner.operating_speed_mps);
+    say!(
+        "path          {} nodes, {:.2} m (smoothed {:.2} m, {:.1} s at {:.2} m/s)",
+        plan.path.len(),
+        plan.path_length_m,
+        reference.length_m,
+        reference.duration_s,
+        scenario.planner.operating_speed_mps
+    );
     say!(
         "time          regions {:.1} ms, formations {:.1} ms, graph {:.1} ms, reference {:.1} ms, total {:.1} ms",
         1e3 * timings.regions_s, 1e3 * timings.formations_s, 1e3 * timings.graph_s, 1e3 * timings.reference_s, 1e3 * total_s
     );
-    say!("wrote         {}, {}", out.join("plan.json").display(), out.join("plan.svg").display());
+    say!(
+        "wrote         {}, {}",
+        out.join("plan.json").display(),
+        out.join("plan.svg").display()
+    );
     Ok(())
 }
 
@@ -325,8 +432,13 @@ impl From<mmr_core::simulation::SimulationError> for Failure {
         use mmr_core::simulation::SimulationError;
         match e {
             // bad input: a dynamic obstacle on the start formation, objects of another scenario
-            SimulationError::Scenario(s) | SimulationError::Nmpc(NmpcError::Scenario(s)) => s.into(),
-            other => Failure { code: 1, message: other.to_string() },
+            SimulationError::Scenario(s) | SimulationError::Nmpc(NmpcError::Scenario(s)) => {
+                s.into()
+            }
+            other => Failure {
+                code: 1,
+                message: other.to_string(),
+            },
         }
     }
 }
@@ -355,35 +467,66 @@ struct RunPlan<'a> {
 fn robot_csv(result: &simulation::SimulationResult, i: usize) -> String {
     let mut s = String::from("t,x,y,phi,q1,q2,q3,vx,vy,omega,q1dot,q2dot,q3dot\n");
     for st in &result.steps {
-        let (q, u) = (st.robots.get(i).copied().unwrap_or_default(), st.controls.get(i).copied().unwrap_or_default());
-        let cells: Vec<String> = std::iter::once(st.t).chain(q).chain(u).map(|v| format!("{v:.6}")).collect();
+        let (q, u) = (
+            st.robots.get(i).copied().unwrap_or_default(),
+            st.controls.get(i).copied().unwrap_or_default(),
+        );
+        let cells: Vec<String> = std::iter::once(st.t)
+            .chain(q)
+            .chain(u)
+            .map(|v| format!("{v:.6}"))
+            .collect();
         s.push_str(&cells.join(","));
         s.push('\n');
     }
     s
 }
 
-fn run_run(scenario_path: &Path, out: &Path, export_horizons: bool, no_render: bool) -> Result<u8, Failure> {
+fn run_run(
+    scenario_path: &Path,
+    out: &Path,
+    export_horizons: bool,
+    no_render: bool,
+) -> Result<u8, Failure> {
     let scenario = Scenario::from_file(scenario_path)?;
     let (free, plan, reference, _) = offline(&scenario)?;
     let mut exported = Vec::new();
     let mut team = None;
-    let result = simulation::simulate_observed(&scenario, &free, &plan, &reference, &mut |planner, solution| {
-        if export_horizons {
-            team.get_or_insert_with(|| export::TeamExport::of(planner.problem()));
-            exported.push(planner.export(solution));
-        }
-    })?;
+    let result = simulation::simulate_observed(
+        &scenario,
+        &free,
+        &plan,
+        &reference,
+        &mut |planner, solution| {
+            if export_horizons {
+                team.get_or_insert_with(|| export::TeamExport::of(planner.problem()));
+                exported.push(planner.export(solution));
+            }
+        },
+    )?;
     std::fs::create_dir_all(out).map_err(|e| io_failure(out, e))?;
     if let Some(team) = team {
-        let file = export::HorizonExportFile { format: export::FORMAT.to_string(), team, horizons: exported };
+        let file = export::HorizonExportFile {
+            format: export::FORMAT.to_string(),
+            team,
+            horizons: exported,
+        };
         write_json(&out.join("horizons.json"), &file)?;
     }
     let file = RunFile {
         scenario: &scenario,
         regions: &free.regions,
-        plan: RunPlan { nodes: &plan.nodes, path: &plan.path, path_regions: &plan.path_regions, path_length_m: plan.path_length_m },
-        reference: reference.samples.iter().map(|s| [s.t, s.position[0], s.position[1], s.psi]).collect(),
+        plan: RunPlan {
+            nodes: &plan.nodes,
+            path: &plan.path,
+            path_regions: &plan.path_regions,
+            path_length_m: plan.path_length_m,
+        },
+        reference: reference
+            .samples
+            .iter()
+            .map(|s| [s.t, s.position[0], s.position[1], s.psi])
+            .collect(),
         steps: &result.steps,
         horizons: &result.horizons,
         replans: &result.replans,
@@ -397,16 +540,33 @@ fn run_run(scenario_path: &Path, out: &Path, export_horizons: bool, no_render: b
     }
     let s = &result.summary;
     say!("scenario        {}", scenario_path.display());
-    say!("path            {} nodes, reference {:.2} m, {:.1} s", plan.path.len(), reference.length_m, reference.duration_s);
+    say!(
+        "path            {} nodes, reference {:.2} m, {:.1} s",
+        plan.path.len(),
+        reference.length_m,
+        reference.duration_s
+    );
     say!(
         "horizons        {} ({} converged, {} feasible, {} failed; {} with switches held)",
-        s.horizons, s.status_counts[0], s.status_counts[1], s.status_counts[2], s.switches_held
+        s.horizons,
+        s.status_counts[0],
+        s.status_counts[1],
+        s.status_counts[2],
+        s.switches_held
     );
     say!(
         "solve time      min {:.1} ms, mean {:.1} ms, median {:.1} ms, max {:.1} ms, SD {:.1} ms",
-        1e3 * s.solve_min_s, 1e3 * s.solve_mean_s, 1e3 * s.solve_median_s, 1e3 * s.solve_max_s, 1e3 * s.solve_sd_s
+        1e3 * s.solve_min_s,
+        1e3 * s.solve_mean_s,
+        1e3 * s.solve_median_s,
+        1e3 * s.solve_max_s,
+        1e3 * s.solve_sd_s
     );
-    say!("iterations      mean {:.1}, max {} (interior-point Newton plus SQP)", s.sqp_iterations_mean, s.sqp_iterations_max);
+    say!(
+        "iterations      mean {:.1}, max {} (interior-point Newton plus SQP)",
+        s.sqp_iterations_mean,
+        s.sqp_iterations_max
+    );
     say!(
         "factorisations  median {:.1} per horizon, {:.3} ms each (median per horizon)",
         s.factorisations_median,
@@ -414,28 +574,65 @@ fn run_run(scenario_path: &Path, out: &Path, export_horizons: bool, no_render: b
     );
     match s.time_to_goal_s {
         Some(t) => say!("time to goal    {t:.2} s"),
-        None => say!("time to goal    - (ended at {:.2} s, {:.3} m from the goal)", s.final_time_s, s.final_goal_distance_m),
+        None => say!(
+            "time to goal    - (ended at {:.2} s, {:.3} m from the goal)",
+            s.final_time_s,
+            s.final_goal_distance_m
+        ),
     }
-    say!("static margin   {:.4} m (min, real shapes; d_safe {:.3} m)", s.min_static_margin_m, scenario.planner.d_safe_m);
-    say!("dynamic margin  {:.4} m (min, real shapes; d_safe,dyn {:.3} m)", s.min_dynamic_margin_m, scenario.planner.d_safe_dyn_m);
+    say!(
+        "static margin   {:.4} m (min, real shapes; d_safe {:.3} m)",
+        s.min_static_margin_m,
+        scenario.planner.d_safe_m
+    );
+    say!(
+        "dynamic margin  {:.4} m (min, real shapes; d_safe,dyn {:.3} m)",
+        s.min_dynamic_margin_m,
+        scenario.planner.d_safe_dyn_m
+    );
     say!("grasp error     {:.2e} (max)", s.max_grasp_residual);
     if !result.replans.is_empty() {
         let list: Vec<String> = result
             .replans
             .iter()
             .map(|r| {
-                let reason = serde_json::to_value(r.reason).ok().and_then(|v| v.as_str().map(str::to_string)).unwrap_or_default();
-                format!("t = {:.2} s {reason}{}", r.t, if r.error.is_some() { " (no new plan)" } else { "" })
+                let reason = serde_json::to_value(r.reason)
+                    .ok()
+                    .and_then(|v| v.as_str().map(str::to_string))
+                    .unwrap_or_default();
+                format!(
+                    "t = {:.2} s {reason}{}",
+                    r.t,
+                    if r.error.is_some() {
+                        " (no new plan)"
+                    } else {
+                        ""
+                    }
+                )
             })
             .collect();
-        say!("replans         {}: {}", result.replans.len(), list.join(", "));
+        say!(
+            "replans         {}: {}",
+            result.replans.len(),
+            list.join(", ")
+        );
     }
-    let outcome = serde_json::to_value(result.outcome).ok().and_then(|v| v.as_str().map(str::to_string)).unwrap_or_default();
+    let outcome = serde_json::to_value(result.outcome)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_string))
+        .unwrap_or_default();
     say!("outcome         {outcome}");
-    say!("wrote           {}, robot_<i>.csv", out.join("run.json").display());
+    say!(
+        "wrote           {}, robot_<i>.csv",
+        out.join("run.json").display()
+    );
     if !no_render {
         let rendered = render::render_file(&out.join("run.json"), out, &Default::default())?;
-        say!("rendered        {} files (snapshots, plots, run.gif, viewer.html) in {}", rendered.files.len(), out.display());
+        say!(
+            "rendered        {} files (snapshots, plots, run.gif, viewer.html) in {}",
+            rendered.files.len(),
+            out.display()
+        );
     }
     Ok(match result.outcome {
         simulation::Outcome::ReachedGoal => 0,
@@ -450,15 +647,36 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Regions { scenario, out } => run_regions(scenario, out).map(|()| 0),
         Command::Plan { scenario, out } => run_plan(scenario, out).map(|()| 0),
-        Command::Run { scenario, out, export_horizons, no_render } => run_run(scenario, out, *export_horizons, *no_render),
-        Command::World { seed, out, class } => campaign::run_world(*seed, out.as_deref(), class.as_deref()).map(|()| 0),
-        Command::Warehouse { side, shuffle, out } => campaign::run_warehouse(*side, *shuffle, out.as_deref()).map(|()| 0),
-        Command::Campaign { seeds, mode, out, keep_runs, class, workers } => {
-            campaign::run_campaign(seeds, *mode, out, *keep_runs, class.as_deref(), *workers).map(|()| 0)
+        Command::Run {
+            scenario,
+            out,
+            export_horizons,
+            no_render,
+        } => run_run(scenario, out, *export_horizons, *no_render),
+        Command::World { seed, out, class } => {
+            campaign::run_world(*seed, out.as_deref(), class.as_deref()).map(|()| 0)
         }
-        Command::Render { input, out, times, no_gif, replay, gif_size, gif_frames } => {
-            run_render(input, out, times, *no_gif, *replay, *gif_size, *gif_frames).map(|()| 0)
+        Command::Warehouse { side, shuffle, out } => {
+            campaign::run_warehouse(*side, *shuffle, out.as_deref()).map(|()| 0)
         }
+        Command::Campaign {
+            seeds,
+            mode,
+            out,
+            keep_runs,
+            class,
+            workers,
+        } => campaign::run_campaign(seeds, *mode, out, *keep_runs, class.as_deref(), *workers)
+            .map(|()| 0),
+        Command::Render {
+            input,
+            out,
+            times,
+            no_gif,
+            replay,
+            gif_size,
+            gif_frames,
+        } => run_render(input, out, times, *no_gif, *replay, *gif_size, *gif_frames).map(|()| 0),
     };
     match result {
         Ok(code) => ExitCode::from(code),

@@ -53,7 +53,12 @@ impl ReferenceTrajectory {
     /// ends outside `[0, duration]`.
     pub fn at(&self, t: f64) -> ReferenceSample {
         let Some(first) = self.samples.first() else {
-            return ReferenceSample { t, position: [0.0, 0.0], psi: 0.0, c: 0.0 };
+            return ReferenceSample {
+                t,
+                position: [0.0, 0.0],
+                psi: 0.0,
+                c: 0.0,
+            };
         };
         if self.samples.len() == 1 || t <= first.t {
             return ReferenceSample { t, ..*first };
@@ -64,7 +69,10 @@ impl ReferenceTrajectory {
         let w = ((t - a.t) / span).clamp(0.0, 1.0);
         ReferenceSample {
             t,
-            position: [a.position[0] + w * (b.position[0] - a.position[0]), a.position[1] + w * (b.position[1] - a.position[1])],
+            position: [
+                a.position[0] + w * (b.position[0] - a.position[0]),
+                a.position[1] + w * (b.position[1] - a.position[1]),
+            ],
             psi: a.psi + w * (b.psi - a.psi),
             c: a.c + w * (b.c - a.c),
         }
@@ -73,8 +81,16 @@ impl ReferenceTrajectory {
 
 /// The reference of a global plan: its path's object centres and headings, the clearance
 /// `r_obj + d_safe`, `v_op` and `Tc` from the scenario.
-pub fn for_plan(scenario: &crate::scenario::Scenario, free: &crate::regions::FreeRegions, plan: &crate::global_plan::GlobalPlan) -> ReferenceTrajectory {
-    let waypoints: Vec<Point2> = plan.path.iter().map(|&k| [plan.nodes[k].object[0], plan.nodes[k].object[1]]).collect();
+pub fn for_plan(
+    scenario: &crate::scenario::Scenario,
+    free: &crate::regions::FreeRegions,
+    plan: &crate::global_plan::GlobalPlan,
+) -> ReferenceTrajectory {
+    let waypoints: Vec<Point2> = plan
+        .path
+        .iter()
+        .map(|&k| [plan.nodes[k].object[0], plan.nodes[k].object[1]])
+        .collect();
     let headings: Vec<f64> = plan.path.iter().map(|&k| plan.nodes[k].object[2]).collect();
     build(
         &waypoints,
@@ -98,20 +114,36 @@ fn bezier(p: [Point2; 4], s: f64) -> Point2 {
 /// Builds the reference through `waypoints` (object centres) with `headings` (rad) at them,
 /// keeping the object circle of radius `clearance_m` inside the `regions`; `speed_mps` is
 /// `v_op` and `step_s` is `Tc`.
-pub fn build(waypoints: &[Point2], headings: &[f64], regions: &[FreeRegion], clearance_m: f64, speed_mps: f64, step_s: f64) -> ReferenceTrajectory {
+pub fn build(
+    waypoints: &[Point2],
+    headings: &[f64],
+    regions: &[FreeRegion],
+    clearance_m: f64,
+    speed_mps: f64,
+    step_s: f64,
+) -> ReferenceTrajectory {
     let held = |p: Point2| regions.iter().any(|r| r.clearance(p) >= clearance_m - 1e-9);
     // Dense polyline of the smoothed path, with the heading carried along.
     let mut dense: Vec<(Point2, f64)> = Vec::new();
     let mut straight_corners = Vec::new();
     let m = waypoints.len();
     if m == 0 {
-        return ReferenceTrajectory { samples: Vec::new(), length_m: 0.0, duration_s: 0.0, step_s, straight_corners };
+        return ReferenceTrajectory {
+            samples: Vec::new(),
+            length_m: 0.0,
+            duration_s: 0.0,
+            step_s,
+            straight_corners,
+        };
     }
     let lerp = |a: Point2, b: Point2, t: f64| [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
     dense.push((waypoints[0], headings[0]));
     for k in 1..m.saturating_sub(1) {
         let (a, p, b) = (waypoints[k - 1], waypoints[k], waypoints[k + 1]);
-        let (l_in, l_out) = ((p[0] - a[0]).hypot(p[1] - a[1]), (b[0] - p[0]).hypot(b[1] - p[1]));
+        let (l_in, l_out) = (
+            (p[0] - a[0]).hypot(p[1] - a[1]),
+            (b[0] - p[0]).hypot(b[1] - p[1]),
+        );
         let d = (0.5 * l_in).min(0.5 * l_out).min(MAX_CORNER_CUT_M);
         if d <= 1e-9 {
             dense.push((p, headings[k]));
@@ -119,14 +151,25 @@ pub fn build(waypoints: &[Point2], headings: &[f64], regions: &[FreeRegion], cle
         }
         let start = lerp(p, a, d / l_in);
         let end = lerp(p, b, d / l_out);
-        let ctrl = [start, lerp(start, p, 2.0 / 3.0), lerp(end, p, 2.0 / 3.0), end];
-        let curve: Vec<Point2> = (0..=CURVE_POINTS).map(|i| bezier(ctrl, i as f64 / CURVE_POINTS as f64)).collect();
+        let ctrl = [
+            start,
+            lerp(start, p, 2.0 / 3.0),
+            lerp(end, p, 2.0 / 3.0),
+            end,
+        ];
+        let curve: Vec<Point2> = (0..=CURVE_POINTS)
+            .map(|i| bezier(ctrl, i as f64 / CURVE_POINTS as f64))
+            .collect();
         if curve.iter().all(|&q| held(q)) {
             let h_start = headings[k - 1] + (1.0 - d / l_in) * (headings[k] - headings[k - 1]);
             let h_end = headings[k] + (d / l_out) * (headings[k + 1] - headings[k]);
             for (i, q) in curve.into_iter().enumerate() {
                 let s = i as f64 / CURVE_POINTS as f64;
-                let h = if s < 0.5 { h_start + 2.0 * s * (headings[k] - h_start) } else { headings[k] + (2.0 * s - 1.0) * (h_end - headings[k]) };
+                let h = if s < 0.5 {
+                    h_start + 2.0 * s * (headings[k] - h_start)
+                } else {
+                    headings[k] + (2.0 * s - 1.0) * (h_end - headings[k])
+                };
                 dense.push((q, h));
             }
         } else {
@@ -140,7 +183,8 @@ pub fn build(waypoints: &[Point2], headings: &[f64], regions: &[FreeRegion], cle
     // Arc length table.
     let mut s = vec![0.0; dense.len()];
     for i in 1..dense.len() {
-        s[i] = s[i - 1] + (dense[i].0[0] - dense[i - 1].0[0]).hypot(dense[i].0[1] - dense[i - 1].0[1]);
+        s[i] =
+            s[i - 1] + (dense[i].0[0] - dense[i - 1].0[0]).hypot(dense[i].0[1] - dense[i - 1].0[1]);
     }
     let length_m = *s.last().unwrap_or(&0.0);
     let duration_s = length_m / speed_mps;
@@ -158,10 +202,24 @@ pub fn build(waypoints: &[Point2], headings: &[f64], regions: &[FreeRegion], cle
         } else {
             let span = (s[j + 1] - s[j]).max(1e-15);
             let w = ((arc - s[j]) / span).clamp(0.0, 1.0);
-            (lerp(dense[j].0, dense[j + 1].0, w), dense[j].1 + w * (dense[j + 1].1 - dense[j].1))
+            (
+                lerp(dense[j].0, dense[j + 1].0, w),
+                dense[j].1 + w * (dense[j + 1].1 - dense[j].1),
+            )
         };
         let c = if length_m > 0.0 { arc / length_m } else { 1.0 };
-        samples.push(ReferenceSample { t: k as f64 * step_s, position: p, psi: h, c });
+        samples.push(ReferenceSample {
+            t: k as f64 * step_s,
+            position: p,
+            psi: h,
+            c,
+        });
     }
-    ReferenceTrajectory { samples, length_m, duration_s, step_s, straight_corners }
+    ReferenceTrajectory {
+        samples,
+        length_m,
+        duration_s,
+        step_s,
+        straight_corners,
+    }
 }

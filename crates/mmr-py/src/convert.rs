@@ -11,9 +11,9 @@
 //! `states (T, n, 6)`, `controls (T, n, 6)`) use [`shaped`] with [`Dim::Any`] for `T` and
 //! [`array_nd`] for their outputs.
 
+use crate::errors::input_error;
 use numpy::ndarray::{Array1, ArrayD, IxDyn};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
-use crate::errors::input_error;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -53,7 +53,11 @@ pub fn expected_text(expected: &[Dim]) -> String {
 
 /// Reads `obj` as a float64 array of the `expected` shape; returns its shape and its
 /// values in row-major (C) order. Errors are `ValueError`s naming `name`.
-pub fn shaped(obj: &Bound<'_, PyAny>, name: &str, expected: &[Dim]) -> PyResult<(Vec<usize>, Vec<f64>)> {
+pub fn shaped(
+    obj: &Bound<'_, PyAny>,
+    name: &str,
+    expected: &[Dim],
+) -> PyResult<(Vec<usize>, Vec<f64>)> {
     let py = obj.py();
     let want = expected_text(expected);
     let array: Bound<'_, PyArrayDyn<f64>> = match obj.downcast::<PyArrayDyn<f64>>() {
@@ -65,9 +69,9 @@ pub fn shaped(obj: &Bound<'_, PyAny>, name: &str, expected: &[Dim]) -> PyResult<
                 let type_name = obj.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "object".to_string());
                 input_error(name, format!("expected a float64 array of shape {want}, got a {type_name} numpy cannot convert: {}", e.value(py)))
             })?;
-            converted
-                .downcast_into::<PyArrayDyn<f64>>()
-                .map_err(|_| input_error(name, format!("expected a float64 array of shape {want}")))?
+            converted.downcast_into::<PyArrayDyn<f64>>().map_err(|_| {
+                input_error(name, format!("expected a float64 array of shape {want}"))
+            })?
         }
     };
     let shape = array.shape().to_vec();
@@ -77,7 +81,13 @@ pub fn shaped(obj: &Bound<'_, PyAny>, name: &str, expected: &[Dim]) -> PyResult<
             Dim::Any(_) => true,
         });
     if !fits {
-        return Err(input_error(name, format!("expected a float64 array of shape {want}, got shape {}", shape_text(shape.iter().map(|d| d.to_string())))));
+        return Err(input_error(
+            name,
+            format!(
+                "expected a float64 array of shape {want}, got shape {}",
+                shape_text(shape.iter().map(|d| d.to_string()))
+            ),
+        ));
     }
     let readonly = array.try_readonly().map_err(|e| input_error(name, e))?;
     let values: Vec<f64> = readonly.as_array().iter().copied().collect();
@@ -93,7 +103,11 @@ pub fn vector<const N: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f
 }
 
 /// Rows of `N` values (shape `(rows, N)`); `rows` is the expected row count if fixed.
-pub fn rows<const N: usize>(obj: &Bound<'_, PyAny>, name: &str, rows: Dim) -> PyResult<Vec<[f64; N]>> {
+pub fn rows<const N: usize>(
+    obj: &Bound<'_, PyAny>,
+    name: &str,
+    rows: Dim,
+) -> PyResult<Vec<[f64; N]>> {
     let (_, values) = shaped(obj, name, &[rows, Dim::Fixed(N)])?;
     Ok(values
         .chunks_exact(N)
@@ -111,7 +125,10 @@ pub fn array1<'py>(py: Python<'py>, values: &[f64]) -> Bound<'py, PyArray1<f64>>
 }
 
 /// A `(len, N)` float64 array from rows (shape `(0, N)` when empty).
-pub fn array2<'py, const N: usize>(py: Python<'py>, rows: &[[f64; N]]) -> PyResult<Bound<'py, PyArray2<f64>>> {
+pub fn array2<'py, const N: usize>(
+    py: Python<'py>,
+    rows: &[[f64; N]],
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let flat: Vec<f64> = rows.iter().flatten().copied().collect();
     let array = numpy::ndarray::Array2::from_shape_vec((rows.len(), N), flat)
         .map_err(|e| PyValueError::new_err(format!("internal shape error: {e}")))?;
@@ -120,13 +137,22 @@ pub fn array2<'py, const N: usize>(py: Python<'py>, rows: &[[f64; N]]) -> PyResu
 
 /// A float64 array of any `shape` from row-major `values` (`values.len()` must be the
 /// product of `shape`).
-pub fn array_nd<'py>(py: Python<'py>, shape: &[usize], values: Vec<f64>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-    let array = ArrayD::from_shape_vec(IxDyn(shape), values).map_err(|e| PyValueError::new_err(format!("internal shape error: {e}")))?;
+pub fn array_nd<'py>(
+    py: Python<'py>,
+    shape: &[usize],
+    values: Vec<f64>,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let array = ArrayD::from_shape_vec(IxDyn(shape), values)
+        .map_err(|e| PyValueError::new_err(format!("internal shape error: {e}")))?;
     Ok(array.into_pyarray(py))
 }
 
 /// A serialisable core value as plain Python data (dicts, lists, floats) through JSON.
-pub fn to_python_data<'py>(py: Python<'py>, value: &impl serde::Serialize) -> PyResult<Bound<'py, PyAny>> {
-    let text = serde_json::to_string(value).map_err(|e| PyValueError::new_err(format!("cannot serialise to JSON: {e}")))?;
+pub fn to_python_data<'py>(
+    py: Python<'py>,
+    value: &impl serde::Serialize,
+) -> PyResult<Bound<'py, PyAny>> {
+    let text = serde_json::to_string(value)
+        .map_err(|e| PyValueError::new_err(format!("cannot serialise to JSON: {e}")))?;
     py.import("json")?.call_method1("loads", (text,))
 }

@@ -23,25 +23,40 @@ use crate::plan::NoPathCertificate;
 use mmr_core::formation::FormationError as CoreFormationError;
 use mmr_core::global_plan::PlanError as CorePlanError;
 use mmr_core::nmpc::NmpcError as CoreNmpcError;
-use mmr_core::simulation::SimulationError as CoreSimulationError;
-use mmr_core::sqp::SqpError as CoreSqpError;
 use mmr_core::regions::RegionError as CoreRegionError;
 use mmr_core::scenario::ScenarioError as CoreScenarioError;
+use mmr_core::simulation::SimulationError as CoreSimulationError;
+use mmr_core::sqp::SqpError as CoreSqpError;
 use pyo3::exceptions::{PyException, PyValueError};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyTuple, PyType};
 use pyo3::{create_exception, IntoPyObjectExt, PyTypeInfo};
 
-create_exception!(mmr, MmrError, PyException, "Base class of every error raised by the mmr core.");
+create_exception!(
+    mmr,
+    MmrError,
+    PyException,
+    "Base class of every error raised by the mmr core."
+);
 create_exception!(
     mmr,
     ScenarioError,
     MmrError,
     "An invalid or unreadable scenario. `field` names the offending field path, `line` and `column` (1-based) locate it in `origin` when known."
 );
-create_exception!(mmr, RegionError, MmrError, "The free-space decomposition failed (`point`: where, `status`: solver status).");
-create_exception!(mmr, FormationError, MmrError, "An invalid team or formation input (`field` and `robot` when known).");
+create_exception!(
+    mmr,
+    RegionError,
+    MmrError,
+    "The free-space decomposition failed (`point`: where, `status`: solver status)."
+);
+create_exception!(
+    mmr,
+    FormationError,
+    MmrError,
+    "An invalid team or formation input (`field` and `robot` when known)."
+);
 create_exception!(
     mmr,
     PlanningError,
@@ -94,16 +109,36 @@ pub fn input_error(argument: &str, message: impl std::fmt::Display) -> PyErr {
 
 /// A count argument (`steps`, ...): a Python int (not a bool) in `[min, max]`, read without
 /// overflowing (a `10**30` or `-1` is an `InputError` naming it, not an `OverflowError`).
-pub fn count_argument(value: &Bound<'_, PyAny>, argument: &str, min: usize, max: usize) -> PyResult<usize> {
+pub fn count_argument(
+    value: &Bound<'_, PyAny>,
+    argument: &str,
+    min: usize,
+    max: usize,
+) -> PyResult<usize> {
     use pyo3::types::{PyBool, PyInt};
     if value.is_instance_of::<PyBool>() || !value.is_instance_of::<PyInt>() {
-        let type_name = value.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "object".into());
-        return Err(input_error(argument, format!("expected a whole number in [{min}, {max}], got a {type_name}")));
+        let type_name = value
+            .get_type()
+            .name()
+            .map(|n| n.to_string())
+            .unwrap_or_else(|_| "object".into());
+        return Err(input_error(
+            argument,
+            format!("expected a whole number in [{min}, {max}], got a {type_name}"),
+        ));
     }
     if value.lt(min)? || value.gt(max)? {
-        return Err(input_error(argument, format!("{value} is out of range: must be a whole number in [{min}, {max}]")));
+        return Err(input_error(
+            argument,
+            format!("{value} is out of range: must be a whole number in [{min}, {max}]"),
+        ));
     }
-    value.extract::<usize>().map_err(|_| input_error(argument, format!("{value} is out of range: must be a whole number in [{min}, {max}]")))
+    value.extract::<usize>().map_err(|_| {
+        input_error(
+            argument,
+            format!("{value} is out of range: must be a whole number in [{min}, {max}]"),
+        )
+    })
 }
 
 /// A tolerance argument (m, rad or their rates): finite and `>= 0`.
@@ -111,7 +146,10 @@ pub fn tolerance_argument(tolerance: f64, argument: &str) -> PyResult<f64> {
     if tolerance.is_finite() && tolerance >= 0.0 {
         Ok(tolerance)
     } else {
-        Err(input_error(argument, format!("expected a finite tolerance >= 0, got {tolerance}")))
+        Err(input_error(
+            argument,
+            format!("expected a finite tolerance >= 0, got {tolerance}"),
+        ))
     }
 }
 
@@ -120,7 +158,10 @@ pub fn time_argument(t: f64, argument: &str) -> PyResult<f64> {
     if t.is_finite() {
         Ok(t)
     } else {
-        Err(input_error(argument, format!("expected a finite time (s), got {t}")))
+        Err(input_error(
+            argument,
+            format!("expected a finite time (s), got {t}"),
+        ))
     }
 }
 
@@ -133,10 +174,26 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("InputError", input)?;
     let classes: [(&str, Bound<'_, pyo3::types::PyType>, &[&str]); 6] = [
         ("MmrError", MmrError::type_object(py), &["kind"]),
-        ("ScenarioError", ScenarioError::type_object(py), &["field", "line", "column", "origin"]),
-        ("RegionError", RegionError::type_object(py), &["point", "status"]),
-        ("FormationError", FormationError::type_object(py), &["field", "robot"]),
-        ("PlanningError", PlanningError::type_object(py), &["reason", "certificate"]),
+        (
+            "ScenarioError",
+            ScenarioError::type_object(py),
+            &["field", "line", "column", "origin"],
+        ),
+        (
+            "RegionError",
+            RegionError::type_object(py),
+            &["point", "status"],
+        ),
+        (
+            "FormationError",
+            FormationError::type_object(py),
+            &["field", "robot"],
+        ),
+        (
+            "PlanningError",
+            PlanningError::type_object(py),
+            &["reason", "certificate"],
+        ),
         ("SolverError", SolverError::type_object(py), &["reason"]),
     ];
     for (name, class, attributes) in classes {
@@ -149,7 +206,11 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
 }
 
 /// An exception of class `T` with message `message` and the given instance attributes.
-fn raise<T: PyTypeInfo>(py: Python<'_>, message: String, attributes: Vec<(&str, Py<PyAny>)>) -> PyErr {
+fn raise<T: PyTypeInfo>(
+    py: Python<'_>,
+    message: String,
+    attributes: Vec<(&str, Py<PyAny>)>,
+) -> PyErr {
     let err = PyErr::new::<T, _>(message);
     let value = err.value(py);
     for (name, attribute) in attributes {
@@ -170,10 +231,22 @@ fn some<'py, T: IntoPyObjectExt<'py>>(py: Python<'py>, value: Option<T>) -> Py<P
 /// Maps a core `ScenarioError` to `mmr.ScenarioError`.
 pub fn scenario_error(py: Python<'_>, e: &CoreScenarioError) -> PyErr {
     let (origin, line, column) = match e {
-        CoreScenarioError::Located { origin, line, column, .. } => (Some(origin.clone()), Some(*line), Some(*column)),
-        CoreScenarioError::Parse { origin, line, column, .. } => {
-            (Some(origin.clone()), (*line > 0).then_some(*line), (*column > 0).then_some(*column))
-        }
+        CoreScenarioError::Located {
+            origin,
+            line,
+            column,
+            ..
+        } => (Some(origin.clone()), Some(*line), Some(*column)),
+        CoreScenarioError::Parse {
+            origin,
+            line,
+            column,
+            ..
+        } => (
+            Some(origin.clone()),
+            (*line > 0).then_some(*line),
+            (*column > 0).then_some(*column),
+        ),
         CoreScenarioError::Io { path, .. } => (Some(path.clone()), None, None),
         _ => (None, None, None),
     };
@@ -220,7 +293,11 @@ pub fn region_error(py: Python<'_>, e: &CoreRegionError) -> PyErr {
     raise::<RegionError>(
         py,
         e.to_string(),
-        vec![("kind", some(py, Some(kind))), ("point", some(py, Some(point))), ("status", some(py, status))],
+        vec![
+            ("kind", some(py, Some(kind))),
+            ("point", some(py, Some(point))),
+            ("status", some(py, status)),
+        ],
     )
 }
 
@@ -269,19 +346,37 @@ pub fn formation_error(py: Python<'_>, e: &CoreFormationError) -> PyErr {
         F::NoRobots => ("no_robots", Some("object.grasps".to_string()), None),
         F::CountMismatch { what, .. } => ("count_mismatch", Some(what.to_string()), None),
         F::DimensionMismatch { what, .. } => ("dimension_mismatch", Some(what.to_string()), None),
-        F::GraspOffObject { robot, .. } => ("grasp_off_object", Some(format!("object.grasps[{robot}].point")), Some(*robot)),
-        F::GraspOrder { robot, .. } => ("grasp_order", Some(format!("object.grasps[{robot}]")), Some(*robot)),
+        F::GraspOffObject { robot, .. } => (
+            "grasp_off_object",
+            Some(format!("object.grasps[{robot}].point")),
+            Some(*robot),
+        ),
+        F::GraspOrder { robot, .. } => (
+            "grasp_order",
+            Some(format!("object.grasps[{robot}]")),
+            Some(*robot),
+        ),
         F::InfeasibleQ2Range { .. } => ("infeasible_q2_range", Some("robot.q2".to_string()), None),
-        F::SelfCollisionInfeasible { robot, .. } => ("self_collision_infeasible", None, Some(*robot)),
+        F::SelfCollisionInfeasible { robot, .. } => {
+            ("self_collision_infeasible", None, Some(*robot))
+        }
         F::GraspViolated { robot, .. } => ("grasp_violated", None, Some(*robot)),
-        F::JointLimitViolated { robot, joint, .. } => ("joint_limit_violated", Some(joint.to_string()), Some(*robot)),
+        F::JointLimitViolated { robot, joint, .. } => (
+            "joint_limit_violated",
+            Some(joint.to_string()),
+            Some(*robot),
+        ),
         F::OutOfReach { .. } => ("out_of_reach", Some("arm".to_string()), None),
         F::YawNotReachable { .. } => ("yaw_not_reachable", Some("arm".to_string()), None),
     };
     raise::<FormationError>(
         py,
         e.to_string(),
-        vec![("kind", some(py, Some(kind))), ("field", some(py, field)), ("robot", some(py, robot))],
+        vec![
+            ("kind", some(py, Some(kind))),
+            ("field", some(py, field)),
+            ("robot", some(py, robot)),
+        ],
     )
 }
 
@@ -297,7 +392,10 @@ pub fn nmpc_error(py: Python<'_>, e: &CoreNmpcError) -> PyErr {
         CoreNmpcError::Plan(reason) => raise::<PlanningError>(
             py,
             e.to_string(),
-            vec![("kind", some(py, Some("unusable_plan"))), ("reason", some(py, Some(reason.clone())))],
+            vec![
+                ("kind", some(py, Some("unusable_plan"))),
+                ("reason", some(py, Some(reason.clone()))),
+            ],
         ),
     }
 }
@@ -316,7 +414,14 @@ pub fn sqp_error(py: Python<'_>, e: &CoreSqpError) -> PyErr {
         S::InvalidEliminationOrder { .. } => "invalid_elimination_order",
         S::QpSetup(_) => "qp_setup",
     };
-    raise::<SolverError>(py, format!("SQP: {e}"), vec![("kind", some(py, Some(kind))), ("reason", some(py, Some(e.to_string())))])
+    raise::<SolverError>(
+        py,
+        format!("SQP: {e}"),
+        vec![
+            ("kind", some(py, Some(kind))),
+            ("reason", some(py, Some(e.to_string()))),
+        ],
+    )
 }
 
 /// Maps a core `SimulationError`: `Nmpc` as [`nmpc_error`], `Formation` to
@@ -329,7 +434,10 @@ pub fn simulation_error(py: Python<'_>, e: &CoreSimulationError) -> PyErr {
         CoreSimulationError::Geometry(reason) => raise::<SolverError>(
             py,
             e.to_string(),
-            vec![("kind", some(py, Some("collision_check"))), ("reason", some(py, Some(reason.clone())))],
+            vec![
+                ("kind", some(py, Some("collision_check"))),
+                ("reason", some(py, Some(reason.clone()))),
+            ],
         ),
     }
 }
@@ -340,12 +448,25 @@ pub fn simulation_error(py: Python<'_>, e: &CoreSimulationError) -> PyErr {
 pub fn estimation_error(py: Python<'_>, e: &mmr_core::estimation::EstimationError) -> PyErr {
     use mmr_core::estimation::EstimationError as E;
     match e {
-        E::DimensionMismatch { what, .. } | E::NonFinite { what } | E::OutOfRange { what, .. } | E::TimeReversed { what, .. } => {
-            input_error(what, e)
-        }
-        E::NotInitialised => {
-            raise::<SolverError>(py, e.to_string(), vec![("kind", some(py, Some("not_initialised"))), ("reason", some(py, Some(e.to_string())))])
-        }
-        E::Singular => raise::<SolverError>(py, e.to_string(), vec![("kind", some(py, Some("singular"))), ("reason", some(py, Some(e.to_string())))]),
+        E::DimensionMismatch { what, .. }
+        | E::NonFinite { what }
+        | E::OutOfRange { what, .. }
+        | E::TimeReversed { what, .. } => input_error(what, e),
+        E::NotInitialised => raise::<SolverError>(
+            py,
+            e.to_string(),
+            vec![
+                ("kind", some(py, Some("not_initialised"))),
+                ("reason", some(py, Some(e.to_string()))),
+            ],
+        ),
+        E::Singular => raise::<SolverError>(
+            py,
+            e.to_string(),
+            vec![
+                ("kind", some(py, Some("singular"))),
+                ("reason", some(py, Some(e.to_string()))),
+            ],
+        ),
     }
 }

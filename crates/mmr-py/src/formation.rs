@@ -13,7 +13,11 @@ use numpy::{PyArray1, PyArray2, PyArrayDyn};
 use pyo3::prelude::*;
 
 /// Reads `pose` (3,) and `states` (n, 6) into the core's flat `X` (length `3 + 6 n`).
-pub fn configuration(pose: &Bound<'_, PyAny>, states: &Bound<'_, PyAny>, n_robots: usize) -> PyResult<Vec<f64>> {
+pub fn configuration(
+    pose: &Bound<'_, PyAny>,
+    states: &Bound<'_, PyAny>,
+    n_robots: usize,
+) -> PyResult<Vec<f64>> {
     let pose = vector::<3>(pose, "pose")?;
     let states = rows::<{ FormationLayout::ROBOT_DIM }>(states, "states", Dim::Fixed(n_robots))?;
     let mut x = Vec::with_capacity(FormationLayout::new(n_robots).len());
@@ -66,7 +70,10 @@ impl FormationModel {
         py: Python<'py>,
         f: impl Fn(usize) -> Result<[f64; 2], core::FormationError>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let points = (0..self.inner.n_robots()).map(&f).collect::<Result<Vec<_>, _>>().map_err(|e| formation_error(py, &e))?;
+        let points = (0..self.inner.n_robots())
+            .map(&f)
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| formation_error(py, &e))?;
         array2(py, &points)
     }
 }
@@ -76,7 +83,9 @@ impl FormationModel {
     /// Builds the model of `scenario`'s team (validated, self-collision limits derived).
     #[new]
     fn new(py: Python<'_>, scenario: &Scenario) -> PyResult<Self> {
-        core::FormationModel::new(&scenario.inner.team).map(|inner| FormationModel { inner }).map_err(|e| formation_error(py, &e))
+        core::FormationModel::new(&scenario.inner.team)
+            .map(|inner| FormationModel { inner })
+            .map_err(|e| formation_error(py, &e))
     }
 
     /// Number of robots n.
@@ -138,7 +147,11 @@ impl FormationModel {
     #[getter]
     fn admissible_boxes<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let boxes = self.inner.admissible_boxes();
-        let values = boxes.iter().flat_map(|b| [b.q1, b.q2, b.q3]).flat_map(|l| [l.lower, l.upper]).collect();
+        let values = boxes
+            .iter()
+            .flat_map(|b| [b.q1, b.q2, b.q3])
+            .flat_map(|l| [l.lower, l.upper])
+            .collect();
         array_nd(py, &[boxes.len(), 3, 2], values)
     }
 
@@ -172,96 +185,188 @@ impl FormationModel {
         let n = self.inner.n_robots();
         let pose = vector::<3>(pose, "pose")?;
         let joints = rows::<3>(joints, "joints", Dim::Fixed(n))?;
-        let x = self.inner.formation_from_object_pose(pose, &joints).map_err(|e| formation_error(py, &e))?;
+        let x = self
+            .inner
+            .formation_from_object_pose(pose, &joints)
+            .map_err(|e| formation_error(py, &e))?;
         split_configuration(py, &x)
     }
 
     /// Max-norm of the grasp constraint residual (m / rad).
-    fn grasp_residual(&self, py: Python<'_>, pose: &Bound<'_, PyAny>, states: &Bound<'_, PyAny>) -> PyResult<f64> {
-        self.inner.grasp_residual(&self.x(pose, states)?).map_err(|e| formation_error(py, &e))
+    fn grasp_residual(
+        &self,
+        py: Python<'_>,
+        pose: &Bound<'_, PyAny>,
+        states: &Bound<'_, PyAny>,
+    ) -> PyResult<f64> {
+        self.inner
+            .grasp_residual(&self.x(pose, states)?)
+            .map_err(|e| formation_error(py, &e))
     }
 
     /// Raises `FormationError` (kind `grasp_violated`) if a robot's grasp residual exceeds
     /// `tolerance`.
-    fn check_grasp(&self, py: Python<'_>, pose: &Bound<'_, PyAny>, states: &Bound<'_, PyAny>, tolerance: f64) -> PyResult<()> {
-        self.inner.check_grasp(&self.x(pose, states)?, crate::errors::tolerance_argument(tolerance, "tolerance")?).map_err(|e| formation_error(py, &e))
+    fn check_grasp(
+        &self,
+        py: Python<'_>,
+        pose: &Bound<'_, PyAny>,
+        states: &Bound<'_, PyAny>,
+        tolerance: f64,
+    ) -> PyResult<()> {
+        self.inner
+            .check_grasp(
+                &self.x(pose, states)?,
+                crate::errors::tolerance_argument(tolerance, "tolerance")?,
+            )
+            .map_err(|e| formation_error(py, &e))
     }
 
     /// Raises `FormationError` (kind `joint_limit_violated`) if an arm joint leaves its
     /// admissible box by more than `tolerance`.
     #[pyo3(signature = (pose, states, tolerance = 0.0))]
-    fn check_joint_limits(&self, py: Python<'_>, pose: &Bound<'_, PyAny>, states: &Bound<'_, PyAny>, tolerance: f64) -> PyResult<()> {
-        self.inner.check_joint_limits(&self.x(pose, states)?, crate::errors::tolerance_argument(tolerance, "tolerance")?).map_err(|e| formation_error(py, &e))
+    fn check_joint_limits(
+        &self,
+        py: Python<'_>,
+        pose: &Bound<'_, PyAny>,
+        states: &Bound<'_, PyAny>,
+        tolerance: f64,
+    ) -> PyResult<()> {
+        self.inner
+            .check_joint_limits(
+                &self.x(pose, states)?,
+                crate::errors::tolerance_argument(tolerance, "tolerance")?,
+            )
+            .map_err(|e| formation_error(py, &e))
     }
 
     /// Raises `FormationError` (kind `joint_limit_violated`) if a control in `controls`
     /// (n, 6) leaves its bounds by more than `tolerance`.
     #[pyo3(signature = (controls, tolerance = 0.0))]
-    fn check_inputs(&self, py: Python<'_>, controls: &Bound<'_, PyAny>, tolerance: f64) -> PyResult<()> {
+    fn check_inputs(
+        &self,
+        py: Python<'_>,
+        controls: &Bound<'_, PyAny>,
+        tolerance: f64,
+    ) -> PyResult<()> {
         let n = self.inner.n_robots();
         let u = rows::<{ FormationLayout::INPUT_DIM }>(controls, "controls", Dim::Fixed(n))?;
         let flat: Vec<f64> = u.iter().flatten().copied().collect();
-        self.inner.check_inputs(&flat, crate::errors::tolerance_argument(tolerance, "tolerance")?).map_err(|e| formation_error(py, &e))
+        self.inner
+            .check_inputs(
+                &flat,
+                crate::errors::tolerance_argument(tolerance, "tolerance")?,
+            )
+            .map_err(|e| formation_error(py, &e))
     }
 
     /// End-effector positions, shape (n, 2) (m).
-    fn ee_positions<'py>(&self, py: Python<'py>, pose: &Bound<'py, PyAny>, states: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn ee_positions<'py>(
+        &self,
+        py: Python<'py>,
+        pose: &Bound<'py, PyAny>,
+        states: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let x = self.x(pose, states)?;
         self.per_robot(py, |i| self.inner.ee_position(&x, i))
     }
 
     /// Base footprints in the world frame, shape (n, k, 2) (m).
-    fn base_footprints<'py>(&self, py: Python<'py>, pose: &Bound<'py, PyAny>, states: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn base_footprints<'py>(
+        &self,
+        py: Python<'py>,
+        pose: &Bound<'py, PyAny>,
+        states: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let x = self.x(pose, states)?;
         let n = self.inner.n_robots();
         let k = self.inner.footprint().len();
         let mut values = Vec::with_capacity(n * k * 2);
         for i in 0..n {
-            let polygon = self.inner.base_footprint_world(&x, i).map_err(|e| formation_error(py, &e))?;
+            let polygon = self
+                .inner
+                .base_footprint_world(&x, i)
+                .map_err(|e| formation_error(py, &e))?;
             values.extend(polygon.iter().flatten());
         }
         array_nd(py, &[n, k, 2], values)
     }
 
     /// Object polygon in the world frame at `pose` (3,), shape (k, 2) (m).
-    fn object_polygon_world<'py>(&self, py: Python<'py>, pose: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let polygon = self.inner.object_polygon_world(&self.pose_only(pose)?).map_err(|e| formation_error(py, &e))?;
+    fn object_polygon_world<'py>(
+        &self,
+        py: Python<'py>,
+        pose: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let polygon = self
+            .inner
+            .object_polygon_world(&self.pose_only(pose)?)
+            .map_err(|e| formation_error(py, &e))?;
         array2(py, &polygon)
     }
 
     /// Arm segments (mount, EE) of every robot, shape (n, 2, 2) (m).
-    fn arm_segments<'py>(&self, py: Python<'py>, pose: &Bound<'py, PyAny>, states: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn arm_segments<'py>(
+        &self,
+        py: Python<'py>,
+        pose: &Bound<'py, PyAny>,
+        states: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let x = self.x(pose, states)?;
         let n = self.inner.n_robots();
         let mut values = Vec::with_capacity(n * 4);
         for i in 0..n {
-            let (a, b) = self.inner.arm_segment(&x, i).map_err(|e| formation_error(py, &e))?;
+            let (a, b) = self
+                .inner
+                .arm_segment(&x, i)
+                .map_err(|e| formation_error(py, &e))?;
             values.extend([a[0], a[1], b[0], b[1]]);
         }
         array_nd(py, &[n, 2, 2], values)
     }
 
     /// Base collision circles: `(centres (n, 2), radius r_base)` (m).
-    fn base_circles<'py>(&self, py: Python<'py>, pose: &Bound<'py, PyAny>, states: &Bound<'py, PyAny>) -> PyResult<(Bound<'py, PyArray2<f64>>, f64)> {
+    fn base_circles<'py>(
+        &self,
+        py: Python<'py>,
+        pose: &Bound<'py, PyAny>,
+        states: &Bound<'py, PyAny>,
+    ) -> PyResult<(Bound<'py, PyArray2<f64>>, f64)> {
         let x = self.x(pose, states)?;
         let centres = self.per_robot(py, |i| self.inner.base_circle(&x, i).map(|c| c.centre))?;
         Ok((centres, self.inner.r_base()))
     }
 
     /// Arm collision circles: `(centres (n, 2), radius r_arm)` (m).
-    fn arm_circles<'py>(&self, py: Python<'py>, pose: &Bound<'py, PyAny>, states: &Bound<'py, PyAny>) -> PyResult<(Bound<'py, PyArray2<f64>>, f64)> {
+    fn arm_circles<'py>(
+        &self,
+        py: Python<'py>,
+        pose: &Bound<'py, PyAny>,
+        states: &Bound<'py, PyAny>,
+    ) -> PyResult<(Bound<'py, PyArray2<f64>>, f64)> {
         let x = self.x(pose, states)?;
         let centres = self.per_robot(py, |i| self.inner.arm_circle(&x, i).map(|c| c.centre))?;
         Ok((centres, self.inner.r_arm()))
     }
 
     /// Object collision circle at `pose` (3,): `(centre (2,), radius r_obj)` (m).
-    fn object_circle<'py>(&self, py: Python<'py>, pose: &Bound<'py, PyAny>) -> PyResult<(Bound<'py, PyArray1<f64>>, f64)> {
-        let circle = self.inner.object_circle(&self.pose_only(pose)?).map_err(|e| formation_error(py, &e))?;
+    fn object_circle<'py>(
+        &self,
+        py: Python<'py>,
+        pose: &Bound<'py, PyAny>,
+    ) -> PyResult<(Bound<'py, PyArray1<f64>>, f64)> {
+        let circle = self
+            .inner
+            .object_circle(&self.pose_only(pose)?)
+            .map_err(|e| formation_error(py, &e))?;
         Ok((array1(py, &circle.centre), circle.radius))
     }
 
     fn __repr__(&self) -> String {
-        format!("FormationModel(n_robots={}, r_base={:.4}, r_obj={:.4})", self.inner.n_robots(), self.inner.r_base(), self.inner.r_obj())
+        format!(
+            "FormationModel(n_robots={}, r_base={:.4}, r_obj={:.4})",
+            self.inner.n_robots(),
+            self.inner.r_base(),
+            self.inner.r_obj()
+        )
     }
 }

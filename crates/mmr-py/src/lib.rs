@@ -44,7 +44,10 @@ fn _mmr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<plan::NoPathCertificate>()?;
     m.add_function(wrap_pyfunction!(plan::plan, m)?)?;
     m.add_class::<arm::ArmModel>()?;
-    m.add("DEFAULT_EE_HEIGHT_M", mmr_core::formation::DEFAULT_EE_HEIGHT_M)?;
+    m.add(
+        "DEFAULT_EE_HEIGHT_M",
+        mmr_core::formation::DEFAULT_EE_HEIGHT_M,
+    )?;
     m.add_class::<nmpc::Nmpc>()?;
     m.add_class::<nmpc::Horizon>()?;
     m.add_class::<nmpc::Evasion>()?;

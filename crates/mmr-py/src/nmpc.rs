@@ -16,7 +16,10 @@
 //! and times (`t`) are checked before anything is allocated or solved.
 
 use crate::convert::{array1, array2, array_nd, vector};
-use crate::errors::{count_argument, formation_error, input_error, nmpc_error, planning_error, sqp_error, time_argument};
+use crate::errors::{
+    count_argument, formation_error, input_error, nmpc_error, planning_error, sqp_error,
+    time_argument,
+};
 use crate::formation::configuration;
 use crate::plan::GlobalPlan;
 use crate::regions::FreeRegions;
@@ -42,17 +45,29 @@ pub fn obstacle_estimates(obstacles: &Bound<'_, PyAny>) -> PyResult<Vec<Obstacle
     for (d, item) in seq.try_iter()?.enumerate() {
         let item = item?;
         let (position, velocity, radius) = if item.hasattr("position")? {
-            (item.getattr("position")?, item.getattr("velocity")?, item.getattr("radius")?)
+            (
+                item.getattr("position")?,
+                item.getattr("velocity")?,
+                item.getattr("radius")?,
+            )
         } else {
             let tuple = item.downcast::<PyTuple>().map_err(|_| {
                 input_error(&format!("obstacles[{d}]"), "expected (position (2,), velocity (2,), radius) or an object with those attributes")
             })?;
             if tuple.len() != 3 {
-                return Err(input_error(&format!("obstacles[{d}]"), format!("expected 3 items (position, velocity, radius), got {}", tuple.len())));
+                return Err(input_error(
+                    &format!("obstacles[{d}]"),
+                    format!(
+                        "expected 3 items (position, velocity, radius), got {}",
+                        tuple.len()
+                    ),
+                ));
             }
             (tuple.get_item(0)?, tuple.get_item(1)?, tuple.get_item(2)?)
         };
-        let radius: f64 = radius.extract().map_err(|_| input_error(&format!("obstacles[{d}].radius"), "expected a float"))?;
+        let radius: f64 = radius
+            .extract()
+            .map_err(|_| input_error(&format!("obstacles[{d}].radius"), "expected a float"))?;
         out.push(ObstacleEstimate {
             position: vector::<2>(&position, &format!("obstacles[{d}].position"))?,
             velocity: vector::<2>(&velocity, &format!("obstacles[{d}].velocity"))?,
@@ -69,8 +84,14 @@ pub type Trajectory<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArrayDyn<f64
 pub fn trajectory<'py>(py: Python<'py>, xs: &[Vec<f64>], n: usize) -> PyResult<Trajectory<'py>> {
     let o = FormationLayout::OBJECT_DIM;
     let poses: Vec<[f64; 3]> = xs.iter().map(|x| [x[0], x[1], x[2]]).collect();
-    let states: Vec<f64> = xs.iter().flat_map(|x| x[o..o + FormationLayout::ROBOT_DIM * n].iter().copied()).collect();
-    Ok((array2(py, &poses)?, array_nd(py, &[xs.len(), n, FormationLayout::ROBOT_DIM], states)?))
+    let states: Vec<f64> = xs
+        .iter()
+        .flat_map(|x| x[o..o + FormationLayout::ROBOT_DIM * n].iter().copied())
+        .collect();
+    Ok((
+        array2(py, &poses)?,
+        array_nd(py, &[xs.len(), n, FormationLayout::ROBOT_DIM], states)?,
+    ))
 }
 
 /// The first non-finite value of a formation configuration `X`, named as the argument
@@ -135,12 +156,29 @@ impl Nmpc {
             (Some(p), Some(s)) => configuration(p, s, n)?,
             (None, None) => match plan.inner.nodes.first() {
                 Some(node) => node.configuration(),
-                None => return Err(nmpc_error(py, &core::NmpcError::Plan("the plan has no start node".into()))),
+                None => {
+                    return Err(nmpc_error(
+                        py,
+                        &core::NmpcError::Plan("the plan has no start node".into()),
+                    ))
+                }
             },
-            _ => return Err(input_error("pose", "give both `pose` and `states`, or neither")),
+            _ => {
+                return Err(input_error(
+                    "pose",
+                    "give both `pose` and `states`, or neither",
+                ))
+            }
         };
-        let (s, free, p, reference) = (Arc::clone(&scenario.inner), Arc::clone(&regions.inner), Arc::clone(&plan.inner), (*plan.reference).clone());
-        let planner = py.detach(move || NmpcPlanner::new(&s, &free, &p, reference, &x0)).map_err(|e| nmpc_error(py, &e))?;
+        let (s, free, p, reference) = (
+            Arc::clone(&scenario.inner),
+            Arc::clone(&regions.inner),
+            Arc::clone(&plan.inner),
+            (*plan.reference).clone(),
+        );
+        let planner = py
+            .detach(move || NmpcPlanner::new(&s, &free, &p, reference, &x0))
+            .map_err(|e| nmpc_error(py, &e))?;
         let settings = &scenario.inner.nmpc;
         let world = fallback::StaticWorld::of(&scenario.inner, &regions.inner);
         Ok(Nmpc {
@@ -209,7 +247,14 @@ impl Nmpc {
     /// `states (n, 6)` and the obstacle estimates. A non-converged horizon is a `status`
     /// (`"feasible"` or `"failed"`), not an exception. Releases the GIL.
     #[pyo3(signature = (pose, states, obstacles = None, t = 0.0))]
-    fn step(&mut self, py: Python<'_>, pose: &Bound<'_, PyAny>, states: &Bound<'_, PyAny>, obstacles: Option<&Bound<'_, PyAny>>, t: f64) -> PyResult<Horizon> {
+    fn step(
+        &mut self,
+        py: Python<'_>,
+        pose: &Bound<'_, PyAny>,
+        states: &Bound<'_, PyAny>,
+        obstacles: Option<&Bound<'_, PyAny>>,
+        t: f64,
+    ) -> PyResult<Horizon> {
         let x0 = configuration(pose, states, self.n)?;
         time_argument(t, "t")?;
         let estimates = match obstacles {
@@ -217,8 +262,14 @@ impl Nmpc {
             None => Vec::new(),
         };
         let planner = &mut self.planner;
-        let solution = py.detach(move || planner.plan(t, &x0, &estimates)).map_err(|e| nmpc_error(py, &e))?;
-        Ok(Horizon { inner: Arc::new(solution), n: self.n, tc: self.tc })
+        let solution = py
+            .detach(move || planner.plan(t, &x0, &estimates))
+            .map_err(|e| nmpc_error(py, &e))?;
+        Ok(Horizon {
+            inner: Arc::new(solution),
+            n: self.n,
+            tc: self.tc,
+        })
     }
 
     /// The fallback after a failed horizon: the still-valid tail of `previous` (the last
@@ -247,7 +298,16 @@ impl Nmpc {
         };
         check_estimates(&estimates, self.obstacle_slots())?;
         let steps = self.steps_argument(steps)?;
-        match fallback::tail(self.planner.model(), &previous.inner, t, &x0, steps, self.tc, &estimates, self.d_safe_dyn) {
+        match fallback::tail(
+            self.planner.model(),
+            &previous.inner,
+            t,
+            &x0,
+            steps,
+            self.tc,
+            &estimates,
+            self.d_safe_dyn,
+        ) {
             Some(seq) => Ok(Some(trajectory(py, &seq, self.n)?)),
             None => Ok(None),
         }
@@ -257,7 +317,13 @@ impl Nmpc {
     /// `execution_steps`), `(poses (steps+1, 3), states (steps+1, n, 6))`; its controls
     /// are zero.
     #[pyo3(signature = (pose, states, steps = None))]
-    fn stop<'py>(&self, py: Python<'py>, pose: &Bound<'py, PyAny>, states: &Bound<'py, PyAny>, steps: Option<&Bound<'py, PyAny>>) -> PyResult<Trajectory<'py>> {
+    fn stop<'py>(
+        &self,
+        py: Python<'py>,
+        pose: &Bound<'py, PyAny>,
+        states: &Bound<'py, PyAny>,
+        steps: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Trajectory<'py>> {
         let x0 = configuration(pose, states, self.n)?;
         let steps = self.steps_argument(steps)?;
         trajectory(py, &fallback::stop(&x0, steps), self.n)
@@ -288,7 +354,10 @@ impl Nmpc {
         previous_velocity: Option<[f64; 2]>,
     ) -> PyResult<Evasion> {
         if let Some(v) = previous_velocity.filter(|v| !v.iter().all(|c| c.is_finite())) {
-            return Err(input_error("previous_velocity", format!("expected a finite velocity (m/s), got {v:?}")));
+            return Err(input_error(
+                "previous_velocity",
+                format!("expected a finite velocity (m/s), got {v:?}"),
+            ));
         }
         let x0 = configuration(pose, states, self.n)?;
         if let Some(index) = x0.iter().position(|v| !v.is_finite()) {
@@ -388,7 +457,11 @@ impl Nmpc {
     /// The last usable horizon (the warm start of the next one), or `None`.
     #[getter]
     fn previous(&self) -> Option<Horizon> {
-        self.planner.previous().map(|p| Horizon { inner: Arc::new(p.clone()), n: self.n, tc: self.tc })
+        self.planner.previous().map(|p| Horizon {
+            inner: Arc::new(p.clone()),
+            n: self.n,
+            tc: self.tc,
+        })
     }
 
     /// Number of robots n.
@@ -441,13 +514,28 @@ impl Nmpc {
 
     /// Max-norm grasp residual of `pose (3,)` + `states (n, 6)` under this planner's
     /// formation model (m / rad).
-    fn grasp_residual(&self, py: Python<'_>, pose: &Bound<'_, PyAny>, states: &Bound<'_, PyAny>) -> PyResult<f64> {
+    fn grasp_residual(
+        &self,
+        py: Python<'_>,
+        pose: &Bound<'_, PyAny>,
+        states: &Bound<'_, PyAny>,
+    ) -> PyResult<f64> {
         let x = configuration(pose, states, self.n)?;
-        self.planner.model().grasp_residual(&x).map_err(|e| formation_error(py, &e))
+        self.planner
+            .model()
+            .grasp_residual(&x)
+            .map_err(|e| formation_error(py, &e))
     }
 
     fn __repr__(&self) -> String {
-        format!("Nmpc(n_robots={}, Tc={}, Te={}, Th={}, N_h={})", self.n, self.tc, self.te, self.th, self.planner.problem().steps())
+        format!(
+            "Nmpc(n_robots={}, Tc={}, Te={}, Th={}, N_h={})",
+            self.n,
+            self.tc,
+            self.te,
+            self.th,
+            self.planner.problem().steps()
+        )
     }
 }
 
@@ -477,10 +565,22 @@ fn check_estimates(estimates: &[ObstacleEstimate], slots: usize) -> PyResult<()>
     }
     for (d, o) in estimates.iter().enumerate() {
         if let Err(e) = DYNAMIC_RADIUS.check(&format!("obstacles[{d}].radius"), o.radius) {
-            return Err(input_error(&format!("obstacles[{d}].radius"), e.to_string().split_once(": ").map(|(_, m)| m.to_string()).unwrap_or_default()));
+            return Err(input_error(
+                &format!("obstacles[{d}].radius"),
+                e.to_string()
+                    .split_once(": ")
+                    .map(|(_, m)| m.to_string())
+                    .unwrap_or_default(),
+            ));
         }
         if !o.position.iter().chain(&o.velocity).all(|v| v.is_finite()) {
-            return Err(input_error(&format!("obstacles[{d}]"), format!("position {:?} and velocity {:?} must be finite", o.position, o.velocity)));
+            return Err(input_error(
+                &format!("obstacles[{d}]"),
+                format!(
+                    "position {:?} and velocity {:?} must be finite",
+                    o.position, o.velocity
+                ),
+            ));
         }
     }
     Ok(())
@@ -530,7 +630,9 @@ impl Horizon {
     /// Times of the states `t0 + k Tc`, shape (N+1,) (s).
     #[getter]
     fn t<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let t: Vec<f64> = (0..self.inner.states.len()).map(|k| self.inner.t + k as f64 * self.tc).collect();
+        let t: Vec<f64> = (0..self.inner.states.len())
+            .map(|k| self.inner.t + k as f64 * self.tc)
+            .collect();
         array1(py, &t)
     }
 
@@ -551,7 +653,15 @@ impl Horizon {
     #[getter]
     fn controls<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let values: Vec<f64> = self.inner.controls.iter().flatten().copied().collect();
-        array_nd(py, &[self.inner.controls.len(), self.n, FormationLayout::INPUT_DIM], values)
+        array_nd(
+            py,
+            &[
+                self.inner.controls.len(),
+                self.n,
+                FormationLayout::INPUT_DIM,
+            ],
+            values,
+        )
     }
 
     /// Path-region index (into `GlobalPlan.path_regions`) constraining each step 1..N.
@@ -642,7 +752,14 @@ impl Horizon {
     }
 
     fn __repr__(&self) -> String {
-        format!("Horizon(t0={}, status={:?}, {} steps, {} iterations, {:.1} ms)", self.inner.t, self.status(), self.inner.controls.len(), self.inner.sqp_iterations, 1e3 * self.inner.solve_s)
+        format!(
+            "Horizon(t0={}, status={:?}, {} steps, {} iterations, {:.1} ms)",
+            self.inner.t,
+            self.status(),
+            self.inner.controls.len(),
+            self.inner.sqp_iterations,
+            1e3 * self.inner.solve_s
+        )
     }
 }
 

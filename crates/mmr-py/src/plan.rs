@@ -34,7 +34,11 @@ pub struct GlobalPlan {
 impl GlobalPlan {
     /// Same as `mmr.plan(scenario, regions)`. Releases the GIL while it runs.
     #[staticmethod]
-    pub fn compute(py: Python<'_>, scenario: &Scenario, regions: &FreeRegions) -> PyResult<GlobalPlan> {
+    pub fn compute(
+        py: Python<'_>,
+        scenario: &Scenario,
+        regions: &FreeRegions,
+    ) -> PyResult<GlobalPlan> {
         let (scenario, free) = (Arc::clone(&scenario.inner), Arc::clone(&regions.inner));
         let result = py.detach(move || {
             core::plan(&scenario, &free).map(|p| {
@@ -43,7 +47,10 @@ impl GlobalPlan {
             })
         });
         match result {
-            Ok((p, r)) => Ok(GlobalPlan { inner: Arc::new(p), reference: Arc::new(r) }),
+            Ok((p, r)) => Ok(GlobalPlan {
+                inner: Arc::new(p),
+                reference: Arc::new(r),
+            }),
             Err(e) => Err(planning_error(py, &e)),
         }
     }
@@ -51,7 +58,11 @@ impl GlobalPlan {
     /// Every feasible formation: node 0 is the start, node 1 the goal.
     #[getter]
     fn nodes(&self) -> Vec<PlanNode> {
-        self.inner.nodes.iter().map(|n| PlanNode { inner: n.clone() }).collect()
+        self.inner
+            .nodes
+            .iter()
+            .map(|n| PlanNode { inner: n.clone() })
+            .collect()
     }
 
     /// Node indices of the shortest path, start to goal.
@@ -75,14 +86,23 @@ impl GlobalPlan {
     /// Object centres of the path nodes, shape (P, 2).
     #[getter]
     fn waypoints<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let pts: Vec<[f64; 2]> = self.inner.path.iter().map(|&k| [self.inner.nodes[k].object[0], self.inner.nodes[k].object[1]]).collect();
+        let pts: Vec<[f64; 2]> = self
+            .inner
+            .path
+            .iter()
+            .map(|&k| [self.inner.nodes[k].object[0], self.inner.nodes[k].object[1]])
+            .collect();
         array2(py, &pts)
     }
 
     /// `(regions (i, j), reason)` for every intersection without a node.
     #[getter]
     fn dropped(&self) -> Vec<((usize, usize), String)> {
-        self.inner.dropped.iter().map(|d| ((d.regions[0], d.regions[1]), d.reason.clone())).collect()
+        self.inner
+            .dropped
+            .iter()
+            .map(|d| ((d.regions[0], d.regions[1]), d.reason.clone()))
+            .collect()
     }
 
     /// Number of overlapping region pairs.
@@ -94,7 +114,9 @@ impl GlobalPlan {
     /// The reference trajectory of the path.
     #[getter]
     fn reference(&self) -> Reference {
-        Reference { inner: Arc::clone(&self.reference) }
+        Reference {
+            inner: Arc::clone(&self.reference),
+        }
     }
 
     /// The plan as plain Python data (the node, path and timing fields of plan.json).
@@ -107,7 +129,12 @@ impl GlobalPlan {
     }
 
     fn __repr__(&self) -> String {
-        format!("GlobalPlan({} nodes, path of {} nodes, {:.3} m)", self.inner.nodes.len(), self.inner.path.len(), self.inner.path_length_m)
+        format!(
+            "GlobalPlan({} nodes, path of {} nodes, {:.3} m)",
+            self.inner.nodes.len(),
+            self.inner.path.len(),
+            self.inner.path_length_m
+        )
     }
 }
 
@@ -164,25 +191,42 @@ impl Reference {
     /// Sample times (s), shape (T,).
     #[getter]
     fn t<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        array1(py, &self.inner.samples.iter().map(|s| s.t).collect::<Vec<_>>())
+        array1(
+            py,
+            &self.inner.samples.iter().map(|s| s.t).collect::<Vec<_>>(),
+        )
     }
 
     /// Object centre positions (m), shape (T, 2).
     #[getter]
     fn positions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        array2(py, &self.inner.samples.iter().map(|s| s.position).collect::<Vec<_>>())
+        array2(
+            py,
+            &self
+                .inner
+                .samples
+                .iter()
+                .map(|s| s.position)
+                .collect::<Vec<_>>(),
+        )
     }
 
     /// Object headings (rad), shape (T,).
     #[getter]
     fn psi<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        array1(py, &self.inner.samples.iter().map(|s| s.psi).collect::<Vec<_>>())
+        array1(
+            py,
+            &self.inner.samples.iter().map(|s| s.psi).collect::<Vec<_>>(),
+        )
     }
 
     /// Normalised path parameter `c_t` in [0, 1], shape (T,).
     #[getter]
     fn c<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        array1(py, &self.inner.samples.iter().map(|s| s.c).collect::<Vec<_>>())
+        array1(
+            py,
+            &self.inner.samples.iter().map(|s| s.c).collect::<Vec<_>>(),
+        )
     }
 
     /// Length of the smoothed path (m).

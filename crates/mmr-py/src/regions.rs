@@ -32,19 +32,29 @@ impl FreeRegions {
     pub fn compute(py: Python<'_>, scenario: &Scenario) -> PyResult<FreeRegions> {
         let scenario = Arc::clone(&scenario.inner);
         let result = py.detach(move || core::decompose(&scenario));
-        result.map(|r| FreeRegions { inner: Arc::new(r) }).map_err(|e| region_error(py, &e))
+        result
+            .map(|r| FreeRegions { inner: Arc::new(r) })
+            .map_err(|e| region_error(py, &e))
     }
 
     /// The regions: targeted ones first (in seed order), then random ones.
     #[getter]
     fn regions(&self) -> Vec<FreeRegion> {
-        self.inner.regions.iter().map(|r| FreeRegion { inner: r.clone() }).collect()
+        self.inner
+            .regions
+            .iter()
+            .map(|r| FreeRegion { inner: r.clone() })
+            .collect()
     }
 
     /// Every targeted seed of Algorithm 1 with its fate.
     #[getter]
     fn targeted_seeds(&self) -> Vec<TargetedSeed> {
-        self.inner.targeted_seeds.iter().map(|s| TargetedSeed { inner: s.clone() }).collect()
+        self.inner
+            .targeted_seeds
+            .iter()
+            .map(|s| TargetedSeed { inner: s.clone() })
+            .collect()
     }
 
     /// Estimated fraction of the free area covered by the regions.
@@ -78,7 +88,10 @@ impl FreeRegions {
     /// Indices of the regions containing `point` (shape (2,)) within `tolerance` m.
     #[pyo3(signature = (point, tolerance = 0.0))]
     fn containing(&self, point: &Bound<'_, PyAny>, tolerance: f64) -> PyResult<Vec<usize>> {
-        Ok(self.inner.containing(vector::<2>(point, "point")?, crate::errors::tolerance_argument(tolerance, "tolerance")?))
+        Ok(self.inner.containing(
+            vector::<2>(point, "point")?,
+            crate::errors::tolerance_argument(tolerance, "tolerance")?,
+        ))
     }
 
     /// The decomposition as plain Python data (the `regions.json` fields of the CLI).
@@ -94,13 +107,21 @@ impl FreeRegions {
         let n = self.inner.regions.len() as isize;
         let i = if index < 0 { index + n } else { index };
         if i < 0 || i >= n {
-            return Err(pyo3::exceptions::PyIndexError::new_err(format!("region index {index} out of range for {n} regions")));
+            return Err(pyo3::exceptions::PyIndexError::new_err(format!(
+                "region index {index} out of range for {n} regions"
+            )));
         }
-        Ok(FreeRegion { inner: self.inner.regions[i as usize].clone() })
+        Ok(FreeRegion {
+            inner: self.inner.regions[i as usize].clone(),
+        })
     }
 
     fn __repr__(&self) -> String {
-        format!("FreeRegions(regions={}, coverage={:.3})", self.inner.regions.len(), self.inner.coverage)
+        format!(
+            "FreeRegions(regions={}, coverage={:.3})",
+            self.inner.regions.len(),
+            self.inner.coverage
+        )
     }
 }
 
@@ -158,7 +179,9 @@ impl FreeRegion {
     /// The maximum-area inscribed ellipse found by IRIS.
     #[getter]
     fn ellipse(&self) -> Ellipse {
-        Ellipse { inner: self.inner.ellipse }
+        Ellipse {
+            inner: self.inner.ellipse,
+        }
     }
 
     /// IRIS iterations used.
@@ -170,7 +193,10 @@ impl FreeRegion {
     /// Whether `point` (shape (2,)) satisfies every face within `tolerance` m.
     #[pyo3(signature = (point, tolerance = 0.0))]
     fn contains(&self, point: &Bound<'_, PyAny>, tolerance: f64) -> PyResult<bool> {
-        Ok(self.inner.contains(vector::<2>(point, "point")?, crate::errors::tolerance_argument(tolerance, "tolerance")?))
+        Ok(self.inner.contains(
+            vector::<2>(point, "point")?,
+            crate::errors::tolerance_argument(tolerance, "tolerance")?,
+        ))
     }
 
     /// Signed clearance of `point` (shape (2,)): the smallest `b_i - a_i . p` (m).
@@ -179,7 +205,12 @@ impl FreeRegion {
     }
 
     fn __repr__(&self) -> String {
-        format!("FreeRegion(kind={:?}, faces={}, area_m2={:.4})", self.kind(), self.inner.normals.len(), self.inner.area_m2)
+        format!(
+            "FreeRegion(kind={:?}, faces={}, area_m2={:.4})",
+            self.kind(),
+            self.inner.normals.len(),
+            self.inner.area_m2
+        )
     }
 }
 
@@ -211,7 +242,10 @@ impl Ellipse {
     }
 
     fn __repr__(&self) -> String {
-        format!("Ellipse(C={:?}, d={:?})", self.inner.shape, self.inner.center)
+        format!(
+            "Ellipse(C={:?}, d={:?})",
+            self.inner.shape, self.inner.center
+        )
     }
 }
 
@@ -239,7 +273,9 @@ impl TargetedSeed {
     /// The connecting edge it is the midpoint of.
     #[getter]
     fn edge(&self) -> ObstacleEdge {
-        ObstacleEdge { inner: self.inner.edge }
+        ObstacleEdge {
+            inner: self.inner.edge,
+        }
     }
 
     /// Index of the region grown from it, or None if it was skipped.
@@ -255,7 +291,10 @@ impl TargetedSeed {
     }
 
     fn __repr__(&self) -> String {
-        format!("TargetedSeed(rank={}, point={:?}, region={:?})", self.inner.rank, self.inner.point, self.inner.region)
+        format!(
+            "TargetedSeed(rank={}, point={:?}, region={:?})",
+            self.inner.rank, self.inner.point, self.inner.region
+        )
     }
 }
 
@@ -293,7 +332,10 @@ impl ObstacleEdge {
     }
 
     fn __repr__(&self) -> String {
-        format!("ObstacleEdge(obstacles={:?}, length_m={})", self.inner.obstacles, self.inner.length_m)
+        format!(
+            "ObstacleEdge(obstacles={:?}, length_m={})",
+            self.inner.obstacles, self.inner.length_m
+        )
     }
 }
 

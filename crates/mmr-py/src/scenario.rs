@@ -24,15 +24,20 @@ impl Scenario {
     #[staticmethod]
     fn from_file(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
         let scenario = core::Scenario::from_file(&path).map_err(|e| scenario_error(py, &e))?;
-        Ok(Scenario { inner: Arc::new(scenario) })
+        Ok(Scenario {
+            inner: Arc::new(scenario),
+        })
     }
 
     /// Parses and validates YAML text; `origin` names the source in error messages.
     #[staticmethod]
     #[pyo3(signature = (text, origin = "<string>"))]
     fn from_yaml(py: Python<'_>, text: &str, origin: &str) -> PyResult<Self> {
-        let scenario = core::Scenario::from_yaml_str(text, origin).map_err(|e| scenario_error(py, &e))?;
-        Ok(Scenario { inner: Arc::new(scenario) })
+        let scenario =
+            core::Scenario::from_yaml_str(text, origin).map_err(|e| scenario_error(py, &e))?;
+        Ok(Scenario {
+            inner: Arc::new(scenario),
+        })
     }
 
     /// The resolved scenario (defaults filled in) as YAML text.
@@ -60,7 +65,13 @@ impl Scenario {
     /// Static convex obstacles as written (either winding), each an (m, 2) array (m).
     #[getter]
     fn obstacles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
-        let arrays = self.inner.world.obstacles.iter().map(|o| array2(py, o)).collect::<PyResult<Vec<_>>>()?;
+        let arrays = self
+            .inner
+            .world
+            .obstacles
+            .iter()
+            .map(|o| array2(py, o))
+            .collect::<PyResult<Vec<_>>>()?;
         PyList::new(py, arrays)
     }
 
@@ -85,7 +96,11 @@ impl Scenario {
     /// Moving obstacles (possibly empty).
     #[getter]
     fn dynamic_obstacles(&self) -> Vec<DynamicObstacle> {
-        self.inner.dynamic_obstacles.iter().map(|d| DynamicObstacle { inner: d.clone() }).collect()
+        self.inner
+            .dynamic_obstacles
+            .iter()
+            .map(|d| DynamicObstacle { inner: d.clone() })
+            .collect()
     }
 
     /// Number of robots (= grasps of the object).
@@ -180,6 +195,9 @@ impl DynamicObstacle {
 
     fn __repr__(&self) -> String {
         let d = &self.inner;
-        format!("DynamicObstacle(position={:?}, velocity={:?}, radius={})", d.position, d.velocity, d.radius)
+        format!(
+            "DynamicObstacle(position={:?}, velocity={:?}, radius={})",
+            d.position, d.velocity, d.radius
+        )
     }
 }

@@ -17,7 +17,12 @@ use std::sync::Arc;
 /// collision checks). A planning failure is an `outcome`, not an exception. Releases the
 /// GIL.
 #[pyfunction]
-pub fn simulate(py: Python<'_>, scenario: &Scenario, regions: &FreeRegions, plan: &GlobalPlan) -> PyResult<Simulation> {
+pub fn simulate(
+    py: Python<'_>,
+    scenario: &Scenario,
+    regions: &FreeRegions,
+    plan: &GlobalPlan,
+) -> PyResult<Simulation> {
     Simulation::compute(py, scenario, regions, plan)
 }
 
@@ -26,11 +31,21 @@ pub fn simulate(py: Python<'_>, scenario: &Scenario, regions: &FreeRegions, plan
 #[pyfunction]
 pub fn run(py: Python<'_>, scenario: &Scenario) -> PyResult<Simulation> {
     let s = Arc::clone(&scenario.inner);
-    let free = py.detach(|| regions::decompose(&s)).map_err(|e| region_error(py, &e))?;
-    let plan = py.detach(|| global_plan::plan(&s, &free)).map_err(|e| planning_error(py, &e))?;
+    let free = py
+        .detach(|| regions::decompose(&s))
+        .map_err(|e| region_error(py, &e))?;
+    let plan = py
+        .detach(|| global_plan::plan(&s, &free))
+        .map_err(|e| planning_error(py, &e))?;
     let reference = reference::for_plan(&s, &free, &plan);
-    let result = py.detach(|| core::simulate(&s, &free, &plan, &reference)).map_err(|e| simulation_error(py, &e))?;
-    Ok(Simulation::new(result, s.team.n_robots(), s.dynamic_obstacles.len()))
+    let result = py
+        .detach(|| core::simulate(&s, &free, &plan, &reference))
+        .map_err(|e| simulation_error(py, &e))?;
+    Ok(Simulation::new(
+        result,
+        s.team.n_robots(),
+        s.dynamic_obstacles.len(),
+    ))
 }
 
 /// The log of a closed-loop run, one row per `Tc` instant (T rows; the last row is the
@@ -45,7 +60,11 @@ pub struct Simulation {
 
 impl Simulation {
     fn new(result: SimulationResult, n: usize, m: usize) -> Self {
-        Simulation { inner: Arc::new(result), n, m }
+        Simulation {
+            inner: Arc::new(result),
+            n,
+            m,
+        }
     }
 
     fn column(&self, f: impl Fn(&core::Step) -> f64) -> Vec<f64> {
@@ -57,10 +76,26 @@ impl Simulation {
 impl Simulation {
     /// Same as `mmr.simulate(scenario, regions, plan)`. Releases the GIL while it runs.
     #[staticmethod]
-    pub fn compute(py: Python<'_>, scenario: &Scenario, regions: &FreeRegions, plan: &GlobalPlan) -> PyResult<Simulation> {
-        let (s, free, p, r) = (Arc::clone(&scenario.inner), Arc::clone(&regions.inner), Arc::clone(&plan.inner), Arc::clone(&plan.reference));
-        let result = py.detach(|| core::simulate(&s, &free, &p, &r)).map_err(|e| simulation_error(py, &e))?;
-        Ok(Simulation::new(result, s.team.n_robots(), s.dynamic_obstacles.len()))
+    pub fn compute(
+        py: Python<'_>,
+        scenario: &Scenario,
+        regions: &FreeRegions,
+        plan: &GlobalPlan,
+    ) -> PyResult<Simulation> {
+        let (s, free, p, r) = (
+            Arc::clone(&scenario.inner),
+            Arc::clone(&regions.inner),
+            Arc::clone(&plan.inner),
+            Arc::clone(&plan.reference),
+        );
+        let result = py
+            .detach(|| core::simulate(&s, &free, &p, &r))
+            .map_err(|e| simulation_error(py, &e))?;
+        Ok(Simulation::new(
+            result,
+            s.team.n_robots(),
+            s.dynamic_obstacles.len(),
+        ))
     }
 
     /// Why the run ended: `"reached_goal"`, `"collision"`, `"stopped"` or `"timeout"`.
@@ -83,13 +118,26 @@ impl Simulation {
     /// Object poses `[x, y, psi]`, shape (T, 3).
     #[getter]
     fn poses<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        array2(py, &self.inner.steps.iter().map(|s| s.object).collect::<Vec<_>>())
+        array2(
+            py,
+            &self
+                .inner
+                .steps
+                .iter()
+                .map(|s| s.object)
+                .collect::<Vec<_>>(),
+        )
     }
 
     /// Robot states, shape (T, n, 6), rows `[x, y, phi, q1, q2, q3]`.
     #[getter]
     fn states<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let values = self.inner.steps.iter().flat_map(|s| s.robots.iter().flatten().copied()).collect();
+        let values = self
+            .inner
+            .steps
+            .iter()
+            .flat_map(|s| s.robots.iter().flatten().copied())
+            .collect();
         array_nd(py, &[self.inner.steps.len(), self.n, 6], values)
     }
 
@@ -97,14 +145,24 @@ impl Simulation {
     /// q2dot, q3dot]` (world frame; zero in the last row).
     #[getter]
     fn controls<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let values = self.inner.steps.iter().flat_map(|s| s.controls.iter().flatten().copied()).collect();
+        let values = self
+            .inner
+            .steps
+            .iter()
+            .flat_map(|s| s.controls.iter().flatten().copied())
+            .collect();
         array_nd(py, &[self.inner.steps.len(), self.n, 6], values)
     }
 
     /// True dynamic obstacles `[x, y, r]`, shape (T, m, 3).
     #[getter]
     fn dynamic_obstacles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let values = self.inner.steps.iter().flat_map(|s| s.dynamic_obstacles.iter().flatten().copied()).collect();
+        let values = self
+            .inner
+            .steps
+            .iter()
+            .flat_map(|s| s.dynamic_obstacles.iter().flatten().copied())
+            .collect();
         array_nd(py, &[self.inner.steps.len(), self.m, 3], values)
     }
 
@@ -170,6 +228,11 @@ impl Simulation {
     }
 
     fn __repr__(&self) -> String {
-        format!("Simulation(outcome={:?}, {} steps, {} horizons)", self.outcome(), self.inner.steps.len(), self.inner.horizons.len())
+        format!(
+            "Simulation(outcome={:?}, {} steps, {} horizons)",
+            self.outcome(),
+            self.inner.steps.len(),
+            self.inner.horizons.len()
+        )
     }
 }

@@ -51,12 +51,18 @@ pub struct Frame {
 impl Frame {
     /// Largest absolute EE-distance error over the pairs (m).
     pub fn grasp_error(&self) -> f64 {
-        self.grasp_pair_error.iter().fold(0.0f64, |m, v| m.max(v.abs()))
+        self.grasp_pair_error
+            .iter()
+            .fold(0.0f64, |m, v| m.max(v.abs()))
     }
 
     /// Predicted obstacle circles at `t + tau` (constant velocity).
     pub fn predicted(&self, tau: f64) -> Vec<[f64; 3]> {
-        self.dynamic.iter().zip(&self.dynamic_velocity).map(|(o, v)| [o[0] + v[0] * tau, o[1] + v[1] * tau, o[2]]).collect()
+        self.dynamic
+            .iter()
+            .zip(&self.dynamic_velocity)
+            .map(|(o, v)| [o[0] + v[0] * tau, o[1] + v[1] * tau, o[2]])
+            .collect()
     }
 }
 
@@ -90,7 +96,10 @@ pub struct Scene {
 }
 
 fn model_of(scenario: &Scenario, origin: &Path) -> Result<FormationModel> {
-    FormationModel::new(&scenario.team).map_err(|e| RenderError::Invalid { path: origin.to_path_buf(), message: format!("scenario.team: {e}") })
+    FormationModel::new(&scenario.team).map_err(|e| RenderError::Invalid {
+        path: origin.to_path_buf(),
+        message: format!("scenario.team: {e}"),
+    })
 }
 
 fn parry_polygon(v: &[Point2]) -> Option<ConvexPolygon> {
@@ -112,11 +121,24 @@ struct Obstacles {
 
 fn min_distance(shapes: &[Box<dyn Shape>], other: &dyn Shape, at: &Isometry<f64>) -> f64 {
     let id = Isometry::identity();
-    shapes.iter().filter_map(|s| query::distance(&id, s.as_ref(), at, other).ok()).fold(f64::INFINITY, f64::min)
+    shapes
+        .iter()
+        .filter_map(|s| query::distance(&id, s.as_ref(), at, other).ok())
+        .fold(f64::INFINITY, f64::min)
 }
 
-fn frame_of(model: &FormationModel, obstacles: &Obstacles, t: f64, x: Vec<f64>, dynamic: Vec<[f64; 3]>, origin: &Path) -> Result<Frame> {
-    let bad = |e: mmr_core::formation::FormationError| RenderError::Invalid { path: origin.to_path_buf(), message: format!("formation at t = {t} s: {e}") };
+fn frame_of(
+    model: &FormationModel,
+    obstacles: &Obstacles,
+    t: f64,
+    x: Vec<f64>,
+    dynamic: Vec<[f64; 3]>,
+    origin: &Path,
+) -> Result<Frame> {
+    let bad = |e: mmr_core::formation::FormationError| RenderError::Invalid {
+        path: origin.to_path_buf(),
+        message: format!("formation at t = {t} s: {e}"),
+    };
     let n = model.n_robots();
     let object = model.object_polygon_world(&x).map_err(bad)?;
     let mut bases = Vec::with_capacity(n);
@@ -139,10 +161,17 @@ fn frame_of(model: &FormationModel, obstacles: &Obstacles, t: f64, x: Vec<f64>, 
         }
     }
     for [a, b] in &arms {
-        shapes.push(Box::new(Segment::new(Point::new(a[0], a[1]), Point::new(b[0], b[1]))));
+        shapes.push(Box::new(Segment::new(
+            Point::new(a[0], a[1]),
+            Point::new(b[0], b[1]),
+        )));
     }
     let id = Isometry::identity();
-    let static_margin = obstacles.statics.iter().map(|o| min_distance(&shapes, o, &id)).fold(f64::INFINITY, f64::min);
+    let static_margin = obstacles
+        .statics
+        .iter()
+        .map(|o| min_distance(&shapes, o, &id))
+        .fold(f64::INFINITY, f64::min);
     let dynamic_margin = dynamic
         .iter()
         .map(|o| {
@@ -164,29 +193,68 @@ fn frame_of(model: &FormationModel, obstacles: &Obstacles, t: f64, x: Vec<f64>, 
         Vec::new()
     };
     let grasp_residual = model.grasp_residual(&x).map_err(bad)?;
-    Ok(Frame { t, x, object, bases, arms, arm_circles, ee, dynamic_velocity: vec![[0.0, 0.0]; dynamic.len()], dynamic, static_margin, dynamic_margin, grasp_pair_error, grasp_residual })
+    Ok(Frame {
+        t,
+        x,
+        object,
+        bases,
+        arms,
+        arm_circles,
+        ee,
+        dynamic_velocity: vec![[0.0, 0.0]; dynamic.len()],
+        dynamic,
+        static_margin,
+        dynamic_margin,
+        grasp_pair_error,
+        grasp_residual,
+    })
 }
 
 fn obstacles_of(scenario: &Scenario) -> Obstacles {
-    Obstacles { statics: scenario.world.obstacles.iter().filter_map(|o| parry_polygon(o)).collect() }
+    Obstacles {
+        statics: scenario
+            .world
+            .obstacles
+            .iter()
+            .filter_map(|o| parry_polygon(o))
+            .collect(),
+    }
 }
 
 /// Velocities by finite differences of consecutive steps (forward, backward at the end).
 fn estimate_velocities(frames: &mut [Frame]) {
     let n = frames.len();
     for k in 0..n {
-        let (a, b) = if k + 1 < n { (k, k + 1) } else if k > 0 { (k - 1, k) } else { continue };
+        let (a, b) = if k + 1 < n {
+            (k, k + 1)
+        } else if k > 0 {
+            (k - 1, k)
+        } else {
+            continue;
+        };
         let dt = frames[b].t - frames[a].t;
         if dt <= 0.0 || frames[a].dynamic.len() != frames[b].dynamic.len() {
             continue;
         }
-        let v: Vec<Point2> = frames[a].dynamic.iter().zip(&frames[b].dynamic).map(|(p, q)| [(q[0] - p[0]) / dt, (q[1] - p[1]) / dt]).collect();
+        let v: Vec<Point2> = frames[a]
+            .dynamic
+            .iter()
+            .zip(&frames[b].dynamic)
+            .map(|(p, q)| [(q[0] - p[0]) / dt, (q[1] - p[1]) / dt])
+            .collect();
         frames[k].dynamic_velocity = v;
     }
 }
 
-fn regions_with_path(regions: &[crate::data::RegionRecord], plan: &PlanRecord) -> Vec<(Vec<Point2>, bool)> {
-    regions.iter().enumerate().map(|(k, r)| (r.vertices.clone(), plan.path_regions.contains(&k))).collect()
+fn regions_with_path(
+    regions: &[crate::data::RegionRecord],
+    plan: &PlanRecord,
+) -> Vec<(Vec<Point2>, bool)> {
+    regions
+        .iter()
+        .enumerate()
+        .map(|(k, r)| (r.vertices.clone(), plan.path_regions.contains(&k)))
+        .collect()
 }
 
 impl Scene {
@@ -197,7 +265,16 @@ impl Scene {
         let mut frames = run
             .steps
             .iter()
-            .map(|s: &Step| frame_of(&model, &obstacles, s.t, flatten(s.object, &s.robots), s.dynamic_obstacles.clone(), origin))
+            .map(|s: &Step| {
+                frame_of(
+                    &model,
+                    &obstacles,
+                    s.t,
+                    flatten(s.object, &s.robots),
+                    s.dynamic_obstacles.clone(),
+                    origin,
+                )
+            })
             .collect::<Result<Vec<_>>>()?;
         estimate_velocities(&mut frames);
         Ok(Scene {
@@ -230,7 +307,9 @@ impl Scene {
         }
         let mut ref_s = vec![0.0];
         for w in p.reference.windows(2) {
-            ref_s.push(ref_s.last().copied().unwrap_or(0.0) + (w[1][1] - w[0][1]).hypot(w[1][2] - w[0][2]));
+            ref_s.push(
+                ref_s.last().copied().unwrap_or(0.0) + (w[1][1] - w[0][1]).hypot(w[1][2] - w[0][2]),
+            );
         }
         let node_total = node_s.last().copied().unwrap_or(0.0);
         let ref_total = ref_s.last().copied().unwrap_or(0.0);
@@ -241,22 +320,56 @@ impl Scene {
             if k % stride != 0 && k != last {
                 continue;
             }
-            let s = if ref_total > 0.0 { ref_s[k] / ref_total * node_total } else { 0.0 };
-            let seg = node_s.windows(2).position(|w| s <= w[1]).unwrap_or(node_s.len().saturating_sub(2));
+            let s = if ref_total > 0.0 {
+                ref_s[k] / ref_total * node_total
+            } else {
+                0.0
+            };
+            let seg = node_s
+                .windows(2)
+                .position(|w| s <= w[1])
+                .unwrap_or(node_s.len().saturating_sub(2));
             let arms: Vec<[f64; 3]> = match (nodes.get(seg), nodes.get(seg + 1)) {
                 (Some(a), Some(b)) => {
                     let len = node_s[seg + 1] - node_s[seg];
-                    let f = if len > 0.0 { ((s - node_s[seg]) / len).clamp(0.0, 1.0) } else { 0.0 };
-                    a.robots.iter().zip(&b.robots).map(|(ra, rb)| [0, 1, 2].map(|j| ra[3 + j] + f * (rb[3 + j] - ra[3 + j]))).collect()
+                    let f = if len > 0.0 {
+                        ((s - node_s[seg]) / len).clamp(0.0, 1.0)
+                    } else {
+                        0.0
+                    };
+                    a.robots
+                        .iter()
+                        .zip(&b.robots)
+                        .map(|(ra, rb)| [0, 1, 2].map(|j| ra[3 + j] + f * (rb[3 + j] - ra[3 + j])))
+                        .collect()
                 }
                 (Some(a), None) => a.robots.iter().map(|q| [q[3], q[4], q[5]]).collect(),
-                _ => return Err(RenderError::Invalid { path: origin.to_path_buf(), message: "the plan has an empty path".into() }),
+                _ => {
+                    return Err(RenderError::Invalid {
+                        path: origin.to_path_buf(),
+                        message: "the plan has an empty path".into(),
+                    })
+                }
             };
             let x = model
                 .formation_from_object_pose([r[1], r[2], r[3]], &arms)
-                .map_err(|e| RenderError::Invalid { path: origin.to_path_buf(), message: format!("replay at t = {} s: {e}", r[0]) })?;
+                .map_err(|e| RenderError::Invalid {
+                    path: origin.to_path_buf(),
+                    message: format!("replay at t = {} s: {e}", r[0]),
+                })?;
             let t = r[0];
-            let dynamic = plan.scenario.dynamic_obstacles.iter().map(|o| [o.position[0] + o.velocity[0] * t, o.position[1] + o.velocity[1] * t, o.radius]).collect();
+            let dynamic = plan
+                .scenario
+                .dynamic_obstacles
+                .iter()
+                .map(|o| {
+                    [
+                        o.position[0] + o.velocity[0] * t,
+                        o.position[1] + o.velocity[1] * t,
+                        o.radius,
+                    ]
+                })
+                .collect();
             frames.push(frame_of(&model, &obstacles, t, x, dynamic, origin)?);
         }
         estimate_velocities(&mut frames);
@@ -280,7 +393,11 @@ impl Scene {
         if k >= self.frames.len() {
             return self.frames.len() - 1;
         }
-        if (self.frames[k].t - t).abs() < (t - self.frames[k - 1].t).abs() { k } else { k - 1 }
+        if (self.frames[k].t - t).abs() < (t - self.frames[k - 1].t).abs() {
+            k
+        } else {
+            k - 1
+        }
     }
 
     /// The reference object pose `[x, y, psi]` at time `t` (linear interpolation of the
@@ -297,13 +414,20 @@ impl Scene {
             return Some([l[1], l[2], l[3]]);
         };
         let a = r[k - 1];
-        let f = if b[0] > a[0] { (t - a[0]) / (b[0] - a[0]) } else { 0.0 };
+        let f = if b[0] > a[0] {
+            (t - a[0]) / (b[0] - a[0])
+        } else {
+            0.0
+        };
         Some([0, 1, 2].map(|j| a[j + 1] + f * (b[j + 1] - a[j + 1])))
     }
 
     /// Time of the first and last frame (s).
     pub fn time_span(&self) -> (f64, f64) {
-        (self.frames.first().map_or(0.0, |f| f.t), self.frames.last().map_or(0.0, |f| f.t))
+        (
+            self.frames.first().map_or(0.0, |f| f.t),
+            self.frames.last().map_or(0.0, |f| f.t),
+        )
     }
 
     /// Number of robots.

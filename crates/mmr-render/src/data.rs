@@ -137,7 +137,10 @@ fn typed<T: DeserializeOwned>(path: &Path, value: Value, field: &str) -> Result<
         } else {
             format!("{field}.{at}")
         };
-        RenderError::Parse { path: path.to_path_buf(), message: format!("field `{at}`: {}", e.into_inner()) }
+        RenderError::Parse {
+            path: path.to_path_buf(),
+            message: format!("field `{at}`: {}", e.into_inner()),
+        }
     })
 }
 
@@ -155,9 +158,15 @@ fn regions_of(path: &Path, v: Option<Value>) -> Result<Vec<RegionRecord>> {
 }
 
 fn scenario_of(path: &Path, v: Option<Value>) -> Result<Scenario> {
-    let v = v.ok_or_else(|| RenderError::Parse { path: path.to_path_buf(), message: "missing field `scenario`".into() })?;
+    let v = v.ok_or_else(|| RenderError::Parse {
+        path: path.to_path_buf(),
+        message: "missing field `scenario`".into(),
+    })?;
     let s: Scenario = typed(path, v, "scenario")?;
-    s.validate().map_err(|e| RenderError::Invalid { path: path.to_path_buf(), message: format!("scenario: {e}") })?;
+    s.validate().map_err(|e| RenderError::Invalid {
+        path: path.to_path_buf(),
+        message: format!("scenario: {e}"),
+    })?;
     Ok(s)
 }
 
@@ -166,13 +175,19 @@ impl Input {
     /// or `nodes` a plan.
     pub fn from_file(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|source| RenderError::Read { path: path.to_path_buf(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|source| RenderError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
         Self::from_json_str(&text, path)
     }
 
     /// Parses JSON text; `origin` names it in errors.
     pub fn from_json_str(text: &str, origin: &Path) -> Result<Self> {
-        let value: Value = serde_json::from_str(text).map_err(|e| RenderError::Parse { path: origin.to_path_buf(), message: format!("not valid JSON: {e}") })?;
+        let value: Value = serde_json::from_str(text).map_err(|e| RenderError::Parse {
+            path: origin.to_path_buf(),
+            message: format!("not valid JSON: {e}"),
+        })?;
         Self::from_value(value, origin)
     }
 
@@ -180,13 +195,21 @@ impl Input {
     pub fn from_value(value: Value, origin: &Path) -> Result<Self> {
         let path = origin;
         let Value::Object(mut m) = value else {
-            return Err(RenderError::Parse { path: path.to_path_buf(), message: "expected a JSON object (a plan.json or run.json)".into() });
+            return Err(RenderError::Parse {
+                path: path.to_path_buf(),
+                message: "expected a JSON object (a plan.json or run.json)".into(),
+            });
         };
         if m.contains_key("steps") {
             let scenario = scenario_of(path, m.remove("scenario"))?;
             let mut plan_value = m.remove("plan");
             // Regions may sit at the top level or inside `plan`.
-            let regions_value = m.remove("regions").or_else(|| plan_value.as_mut().and_then(|p| p.as_object_mut()).and_then(|p| p.remove("regions")));
+            let regions_value = m.remove("regions").or_else(|| {
+                plan_value
+                    .as_mut()
+                    .and_then(|p| p.as_object_mut())
+                    .and_then(|p| p.remove("regions"))
+            });
             let regions = regions_of(path, regions_value)?;
             let plan: PlanRecord = match plan_value {
                 None | Some(Value::Null) => PlanRecord::default(),
@@ -194,15 +217,28 @@ impl Input {
             };
             let steps: Vec<Step> = typed(path, m.remove("steps").unwrap_or(Value::Null), "steps")?;
             let horizons: Vec<Horizon> = match m.remove("horizons") {
-                None | Some(Value::Null) => return Err(invalid(path, "missing field `horizons` (the run's horizon solves)".into())),
+                None | Some(Value::Null) => {
+                    return Err(invalid(
+                        path,
+                        "missing field `horizons` (the run's horizon solves)".into(),
+                    ))
+                }
                 Some(h) => typed(path, h, "horizons")?,
             };
-            let reference: Vec<[f64; 4]> = match m.remove("reference") {
-                None | Some(Value::Null) => return Err(invalid(path, "missing field `reference` (the run's reference samples [t, x, y, psi])".into())),
-                Some(r) => typed(path, r, "reference")?,
-            };
+            let reference: Vec<[f64; 4]> =
+                match m.remove("reference") {
+                    None | Some(Value::Null) => return Err(invalid(
+                        path,
+                        "missing field `reference` (the run's reference samples [t, x, y, psi])"
+                            .into(),
+                    )),
+                    Some(r) => typed(path, r, "reference")?,
+                };
             if reference.is_empty() {
-                return Err(invalid(path, "field `reference`: the run has no reference samples".into()));
+                return Err(invalid(
+                    path,
+                    "field `reference`: the run has no reference samples".into(),
+                ));
             }
             check_reference(path, "reference", &reference)?;
             // the reference the run tracked is run.json's top-level `reference` (its `plan`
@@ -225,7 +261,11 @@ impl Input {
             let scenario = scenario_of(path, m.remove("scenario"))?;
             let regions = regions_of(path, m.remove("regions"))?;
             let plan: PlanRecord = typed(path, Value::Object(m), "")?;
-            let file = PlanFile { scenario, regions, plan };
+            let file = PlanFile {
+                scenario,
+                regions,
+                plan,
+            };
             file.check(path)?;
             Ok(Input::Plan(file))
         } else {
@@ -238,20 +278,34 @@ impl Input {
 }
 
 fn invalid(path: &Path, message: String) -> RenderError {
-    RenderError::Invalid { path: PathBuf::from(path), message }
+    RenderError::Invalid {
+        path: PathBuf::from(path),
+        message,
+    }
 }
 
 /// The outcomes `mmr run` writes (`mmr_core::simulation::Outcome`).
 pub const OUTCOMES: [&str; 4] = ["reached_goal", "collision", "stopped", "timeout"];
 
 /// `values` (x, y pairs at `xy`) of `field`: finite, coordinates within `range`.
-fn check_numbers(path: &Path, field: &str, values: &[f64], xy: &[usize], range: &ranges::Range) -> Result<()> {
+fn check_numbers(
+    path: &Path,
+    field: &str,
+    values: &[f64],
+    xy: &[usize],
+    range: &ranges::Range,
+) -> Result<()> {
     for (i, &v) in values.iter().enumerate() {
         if !v.is_finite() {
-            return Err(invalid(path, format!("field `{field}[{i}]`: {v} is not a finite number")));
+            return Err(invalid(
+                path,
+                format!("field `{field}[{i}]`: {v} is not a finite number"),
+            ));
         }
         if xy.contains(&i) {
-            range.check(&format!("{field}[{i}]"), v).map_err(|e| invalid(path, e.to_string()))?;
+            range
+                .check(&format!("{field}[{i}]"), v)
+                .map_err(|e| invalid(path, e.to_string()))?;
         }
     }
     Ok(())
@@ -260,9 +314,22 @@ fn check_numbers(path: &Path, field: &str, values: &[f64], xy: &[usize], range: 
 /// Reference samples `[t, x, y, psi]`: finite, in the coordinate range, time not going back.
 fn check_reference(path: &Path, field: &str, reference: &[[f64; 4]]) -> Result<()> {
     for (k, r) in reference.iter().enumerate() {
-        check_numbers(path, &format!("{field}[{k}]"), r, &[1, 2], &ranges::COORDINATE)?;
+        check_numbers(
+            path,
+            &format!("{field}[{k}]"),
+            r,
+            &[1, 2],
+            &ranges::COORDINATE,
+        )?;
         if k > 0 && r[0] < reference[k - 1][0] {
-            return Err(invalid(path, format!("field `{field}[{k}][0]`: t = {} goes back in time (previous {})", r[0], reference[k - 1][0])));
+            return Err(invalid(
+                path,
+                format!(
+                    "field `{field}[{k}][0]`: t = {} goes back in time (previous {})",
+                    r[0],
+                    reference[k - 1][0]
+                ),
+            ));
         }
     }
     Ok(())
@@ -271,19 +338,46 @@ fn check_reference(path: &Path, field: &str, reference: &[[f64; 4]]) -> Result<(
 fn check_plan(path: &Path, n: usize, plan: &PlanRecord, n_regions: usize) -> Result<()> {
     for (k, node) in plan.nodes.iter().enumerate() {
         if node.robots.len() != n {
-            return Err(invalid(path, format!("plan node {k} has {} robots, the scenario's team has {n}", node.robots.len())));
+            return Err(invalid(
+                path,
+                format!(
+                    "plan node {k} has {} robots, the scenario's team has {n}",
+                    node.robots.len()
+                ),
+            ));
         }
-        check_numbers(path, &format!("plan.nodes[{k}].object"), &node.object, &[0, 1], &ranges::COORDINATE)?;
+        check_numbers(
+            path,
+            &format!("plan.nodes[{k}].object"),
+            &node.object,
+            &[0, 1],
+            &ranges::COORDINATE,
+        )?;
         for (i, r) in node.robots.iter().enumerate() {
-            check_numbers(path, &format!("plan.nodes[{k}].robots[{i}]"), r, &[0, 1], &ranges::COORDINATE)?;
+            check_numbers(
+                path,
+                &format!("plan.nodes[{k}].robots[{i}]"),
+                r,
+                &[0, 1],
+                &ranges::COORDINATE,
+            )?;
         }
     }
     if let Some(&k) = plan.path.iter().find(|&&k| k >= plan.nodes.len()) {
-        return Err(invalid(path, format!("path names node {k}, but there are only {} nodes", plan.nodes.len())));
+        return Err(invalid(
+            path,
+            format!(
+                "path names node {k}, but there are only {} nodes",
+                plan.nodes.len()
+            ),
+        ));
     }
     if n_regions > 0 {
         if let Some(&k) = plan.path_regions.iter().find(|&&k| k >= n_regions) {
-            return Err(invalid(path, format!("path_regions names region {k}, but there are only {n_regions} regions")));
+            return Err(invalid(
+                path,
+                format!("path_regions names region {k}, but there are only {n_regions} regions"),
+            ));
         }
     }
     check_reference(path, "reference", &plan.reference)?;
@@ -292,7 +386,12 @@ fn check_plan(path: &Path, n: usize, plan: &PlanRecord, n_regions: usize) -> Res
 
 impl PlanFile {
     fn check(&self, path: &Path) -> Result<()> {
-        check_plan(path, self.scenario.team.n_robots(), &self.plan, self.regions.len())?;
+        check_plan(
+            path,
+            self.scenario.team.n_robots(),
+            &self.plan,
+            self.regions.len(),
+        )?;
         if self.plan.reference.is_empty() {
             return Err(invalid(path, "the plan has no reference samples".into()));
         }
@@ -312,22 +411,62 @@ impl RunFile {
         }
         match self.outcome.as_str() {
             Some(o) if OUTCOMES.contains(&o) => {}
-            _ => return Err(invalid(path, format!("field `outcome`: {} is not an outcome (one of {})", self.outcome, OUTCOMES.join(", ")))),
+            _ => {
+                return Err(invalid(
+                    path,
+                    format!(
+                        "field `outcome`: {} is not an outcome (one of {})",
+                        self.outcome,
+                        OUTCOMES.join(", ")
+                    ),
+                ))
+            }
         }
         if !self.summary.is_object() {
-            return Err(invalid(path, format!("field `summary`: expected the run's summary (an object), got {}", if self.summary.is_null() { "nothing".to_string() } else { self.summary.to_string() })));
+            return Err(invalid(
+                path,
+                format!(
+                    "field `summary`: expected the run's summary (an object), got {}",
+                    if self.summary.is_null() {
+                        "nothing".to_string()
+                    } else {
+                        self.summary.to_string()
+                    }
+                ),
+            ));
         }
         let dynamic = &self.scenario.dynamic_obstacles;
         for (k, s) in self.steps.iter().enumerate() {
             if s.robots.len() != n {
-                return Err(invalid(path, format!("steps[{k}] has {} robots, the scenario's team has {n}", s.robots.len())));
+                return Err(invalid(
+                    path,
+                    format!(
+                        "steps[{k}] has {} robots, the scenario's team has {n}",
+                        s.robots.len()
+                    ),
+                ));
             }
             if !s.t.is_finite() {
-                return Err(invalid(path, format!("field `steps[{k}].t`: {} is not a finite time", s.t)));
+                return Err(invalid(
+                    path,
+                    format!("field `steps[{k}].t`: {} is not a finite time", s.t),
+                ));
             }
-            check_numbers(path, &format!("steps[{k}].object"), &s.object, &[0, 1], &ranges::COORDINATE)?;
+            check_numbers(
+                path,
+                &format!("steps[{k}].object"),
+                &s.object,
+                &[0, 1],
+                &ranges::COORDINATE,
+            )?;
             for (i, r) in s.robots.iter().enumerate() {
-                check_numbers(path, &format!("steps[{k}].robots[{i}]"), r, &[0, 1], &ranges::COORDINATE)?;
+                check_numbers(
+                    path,
+                    &format!("steps[{k}].robots[{i}]"),
+                    r,
+                    &[0, 1],
+                    &ranges::COORDINATE,
+                )?;
             }
             if s.dynamic_obstacles.len() != dynamic.len() {
                 return Err(invalid(
@@ -343,7 +482,14 @@ impl RunFile {
                 }
             }
             if k > 0 && s.t < self.steps[k - 1].t {
-                return Err(invalid(path, format!("steps[{k}].t = {} goes back in time (previous {})", s.t, self.steps[k - 1].t)));
+                return Err(invalid(
+                    path,
+                    format!(
+                        "steps[{k}].t = {} goes back in time (previous {})",
+                        s.t,
+                        self.steps[k - 1].t
+                    ),
+                ));
             }
         }
         Ok(())

@@ -61,13 +61,19 @@ impl RenderError {
     /// 1 for everything else.
     pub fn exit_code(&self) -> u8 {
         match self {
-            RenderError::Read { .. } | RenderError::Parse { .. } | RenderError::Invalid { .. } | RenderError::Option { .. } => 2,
+            RenderError::Read { .. }
+            | RenderError::Parse { .. }
+            | RenderError::Invalid { .. }
+            | RenderError::Option { .. } => 2,
             RenderError::Write { .. } | RenderError::Raster { .. } => 1,
         }
     }
 
     pub(crate) fn write(path: &std::path::Path, e: impl std::fmt::Display) -> Self {
-        RenderError::Write { path: path.to_path_buf(), message: e.to_string() }
+        RenderError::Write {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        }
     }
 }
 

@@ -10,11 +10,19 @@ use crate::analysis::{Scene, Source};
 use serde_json::{json, Value};
 
 fn r4(v: f64) -> Value {
-    if v.is_finite() { json!((v * 1e4).round() / 1e4) } else { Value::Null }
+    if v.is_finite() {
+        json!((v * 1e4).round() / 1e4)
+    } else {
+        Value::Null
+    }
 }
 
 fn r6(v: f64) -> Value {
-    if v.is_finite() { json!((v * 1e6).round() / 1e6) } else { Value::Null }
+    if v.is_finite() {
+        json!((v * 1e6).round() / 1e6)
+    } else {
+        Value::Null
+    }
 }
 
 fn pts(v: &[[f64; 2]]) -> Value {
@@ -22,7 +30,11 @@ fn pts(v: &[[f64; 2]]) -> Value {
 }
 
 fn circles(v: &[[f64; 3]]) -> Value {
-    Value::Array(v.iter().map(|c| json!([r4(c[0]), r4(c[1]), r4(c[2])])).collect())
+    Value::Array(
+        v.iter()
+            .map(|c| json!([r4(c[0]), r4(c[1]), r4(c[2])]))
+            .collect(),
+    )
 }
 
 /// The JSON the viewer embeds (also handy for tests): world, regions, reference and per
@@ -33,7 +45,9 @@ pub fn viewer_data(scene: &Scene) -> Value {
         .frames
         .iter()
         .map(|f| {
-            let predictions: Vec<Value> = (1..=steps).map(|j| circles(&f.predicted(scene.horizon_s * j as f64 / steps as f64))).collect();
+            let predictions: Vec<Value> = (1..=steps)
+                .map(|j| circles(&f.predicted(scene.horizon_s * j as f64 / steps as f64)))
+                .collect();
             json!({
                 "t": r4(f.t),
                 "object": pts(&f.object),
@@ -73,7 +87,12 @@ pub fn viewer_html(scene: &Scene) -> String {
     let data = viewer_data(scene).to_string().replace("</", "<\\/");
     let title = match scene.source {
         Source::Run => format!("mmr run — {}", scene.scenario.name),
-        Source::PlanReplay => format!("mmr plan — {} (reference replay, not a simulation)", scene.scenario.name),
+        Source::PlanReplay => format!(
+            "mmr plan — {} (reference replay, not a simulation)",
+            scene.scenario.name
+        ),
     };
-    TEMPLATE.replace("__TITLE__", &crate::svg::escape(&title)).replacen("__DATA__", &data, 1)
+    TEMPLATE
+        .replace("__TITLE__", &crate::svg::escape(&title))
+        .replacen("__DATA__", &data, 1)
 }

@@ -18,9 +18,9 @@ pub mod svg;
 pub use analysis::{Frame, Scene, Source};
 pub use data::{Input, PlanFile, RunFile};
 pub use error::{RenderError, Result};
-pub use svg::{draw_formation, plan_svg, regions_svg, Canvas};
 /// The rasteriser, re-exported so users (and tests) can decode or draw PNGs with the same version.
 pub use resvg;
+pub use svg::{draw_formation, plan_svg, regions_svg, Canvas};
 
 use std::path::{Path, PathBuf};
 
@@ -40,7 +40,12 @@ pub struct RenderOptions {
 
 impl Default for RenderOptions {
     fn default() -> Self {
-        Self { times: Vec::new(), gif: true, gif_options: animation::GifOptions::default(), replay: false }
+        Self {
+            times: Vec::new(),
+            gif: true,
+            gif_options: animation::GifOptions::default(),
+            replay: false,
+        }
     }
 }
 
@@ -77,12 +82,20 @@ pub fn snapshot_times(scene: &Scene, requested: &[f64]) -> Vec<f64> {
 /// outside it is not clamped to the nearest frame, it is refused: exit 2).
 pub fn check_times(scene: &Scene, requested: &[f64]) -> Result<()> {
     let (t0, t1) = scene.time_span();
-    match requested.iter().find(|t| !(t.is_finite() && **t >= t0 - 1e-9 && **t <= t1 + 1e-9)) {
-        Some(t) => Err(RenderError::Option { option: "--times", message: format!("{} s is outside the input's time span [{t0}, {t1}] s", mmr_core::scenario::validate::show(*t)) }),
+    match requested
+        .iter()
+        .find(|t| !(t.is_finite() && **t >= t0 - 1e-9 && **t <= t1 + 1e-9))
+    {
+        Some(t) => Err(RenderError::Option {
+            option: "--times",
+            message: format!(
+                "{} s is outside the input's time span [{t0}, {t1}] s",
+                mmr_core::scenario::validate::show(*t)
+            ),
+        }),
         None => Ok(()),
     }
 }
-
 
 /// File stem of the snapshot at time `t`: `snapshot_t012.3s`.
 pub fn snapshot_stem(t: f64) -> String {
@@ -98,42 +111,92 @@ pub fn render_scene(scene: &Scene, out: &Path, opts: &RenderOptions) -> Result<R
     let style = svg::SnapshotStyle::default();
     for t in snapshot_times(scene, &opts.times) {
         let k = scene.frame_at(t);
-        svg_and_png(out, &snapshot_stem(scene.frames[k].t), &svg::snapshot_svg(scene, k, &style), &mut done)?;
+        svg_and_png(
+            out,
+            &snapshot_stem(scene.frames[k].t),
+            &svg::snapshot_svg(scene, k, &style),
+            &mut done,
+        )?;
     }
     svg_and_png(out, "margins", &plots::margins_svg(scene), &mut done)?;
     svg_and_png(out, "base_pose", &plots::base_pose_svg(scene), &mut done)?;
     svg_and_png(out, "joints", &plots::joints_svg(scene), &mut done)?;
-    svg_and_png(out, "ee_tracking", &plots::ee_tracking_svg(scene), &mut done)?;
-    svg_and_png(out, "grasp_error", &plots::grasp_error_svg(scene), &mut done)?;
+    svg_and_png(
+        out,
+        "ee_tracking",
+        &plots::ee_tracking_svg(scene),
+        &mut done,
+    )?;
+    svg_and_png(
+        out,
+        "grasp_error",
+        &plots::grasp_error_svg(scene),
+        &mut done,
+    )?;
     if opts.gif {
-        write(out, "run.gif", &animation::gif_bytes(scene, &opts.gif_options)?, &mut done)?;
+        write(
+            out,
+            "run.gif",
+            &animation::gif_bytes(scene, &opts.gif_options)?,
+            &mut done,
+        )?;
     }
-    write(out, "viewer.html", html::viewer_html(scene).as_bytes(), &mut done)?;
+    write(
+        out,
+        "viewer.html",
+        html::viewer_html(scene).as_bytes(),
+        &mut done,
+    )?;
     Ok(done)
 }
 
 /// Renders a parsed run into `out` (see [`render_scene`] for the files). `origin` names
 /// the run in error messages (e.g. the path of its run.json).
-pub fn render_run(run: &RunFile, origin: &Path, out: &Path, opts: &RenderOptions) -> Result<Rendered> {
+pub fn render_run(
+    run: &RunFile,
+    origin: &Path,
+    out: &Path,
+    opts: &RenderOptions,
+) -> Result<Rendered> {
     render_scene(&Scene::from_run(run, origin)?, out, opts)
 }
 
 /// Renders a plan into `out`: `plan_snapshot.svg/png` (like Fig. 6) and `viewer.html`
 /// animating the reference with interpolated, grasp-consistent formations; with
 /// `opts.replay` also every run figure of that replay.
-pub fn render_plan(plan: &PlanFile, origin: &Path, out: &Path, opts: &RenderOptions) -> Result<Rendered> {
+pub fn render_plan(
+    plan: &PlanFile,
+    origin: &Path,
+    out: &Path,
+    opts: &RenderOptions,
+) -> Result<Rendered> {
     let scene = Scene::from_plan_replay(plan, origin, 1)?;
     // (checked here too: without --replay the times are not used, but never ignored when wrong)
     check_times(&scene, &opts.times)?;
     std::fs::create_dir_all(out).map_err(|e| RenderError::write(out, e))?;
     if opts.replay {
         let mut done = render_scene(&scene, out, opts)?;
-        svg_and_png(out, "plan_snapshot", &svg::plan_snapshot_svg(&scene), &mut done)?;
+        svg_and_png(
+            out,
+            "plan_snapshot",
+            &svg::plan_snapshot_svg(&scene),
+            &mut done,
+        )?;
         return Ok(done);
     }
     let mut done = Rendered::default();
-    svg_and_png(out, "plan_snapshot", &svg::plan_snapshot_svg(&scene), &mut done)?;
-    write(out, "viewer.html", html::viewer_html(&scene).as_bytes(), &mut done)?;
+    svg_and_png(
+        out,
+        "plan_snapshot",
+        &svg::plan_snapshot_svg(&scene),
+        &mut done,
+    )?;
+    write(
+        out,
+        "viewer.html",
+        html::viewer_html(&scene).as_bytes(),
+        &mut done,
+    )?;
     Ok(done)
 }
 

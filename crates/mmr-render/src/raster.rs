@@ -11,22 +11,47 @@ fn options() -> &'static usvg::Options<'static> {
         let mut db = usvg::fontdb::Database::new();
         db.load_system_fonts();
         db.set_sans_serif_family("DejaVu Sans");
-        usvg::Options { fontdb: Arc::new(db), ..Default::default() }
+        usvg::Options {
+            fontdb: Arc::new(db),
+            ..Default::default()
+        }
     })
 }
 
 /// Rasterises `svg` at `scale` (1.0: its own pixel size) onto a pixmap.
 pub fn pixmap(svg: &str, scale: f32, what: &str) -> Result<tiny_skia::Pixmap> {
-    let raster = |message: String| RenderError::Raster { what: what.to_string(), message };
+    let raster = |message: String| RenderError::Raster {
+        what: what.to_string(),
+        message,
+    };
     let tree = usvg::Tree::from_str(svg, options()).map_err(|e| raster(e.to_string()))?;
-    let size = tree.size().to_int_size().scale_by(scale).ok_or_else(|| raster("empty image".into()))?;
-    let mut pixmap = tiny_skia::Pixmap::new(size.width(), size.height()).ok_or_else(|| raster(format!("cannot allocate {}x{} pixels", size.width(), size.height())))?;
+    let size = tree
+        .size()
+        .to_int_size()
+        .scale_by(scale)
+        .ok_or_else(|| raster("empty image".into()))?;
+    let mut pixmap = tiny_skia::Pixmap::new(size.width(), size.height()).ok_or_else(|| {
+        raster(format!(
+            "cannot allocate {}x{} pixels",
+            size.width(),
+            size.height()
+        ))
+    })?;
     pixmap.fill(tiny_skia::Color::WHITE);
-    resvg::render(&tree, tiny_skia::Transform::from_scale(scale, scale), &mut pixmap.as_mut());
+    resvg::render(
+        &tree,
+        tiny_skia::Transform::from_scale(scale, scale),
+        &mut pixmap.as_mut(),
+    );
     Ok(pixmap)
 }
 
 /// Rasterises `svg` at `scale` and encodes it as PNG.
 pub fn png(svg: &str, scale: f32, what: &str) -> Result<Vec<u8>> {
-    pixmap(svg, scale, what)?.encode_png().map_err(|e| RenderError::Raster { what: what.to_string(), message: e.to_string() })
+    pixmap(svg, scale, what)?
+        .encode_png()
+        .map_err(|e| RenderError::Raster {
+            what: what.to_string(),
+            message: e.to_string(),
+        })
 }

@@ -25,7 +25,12 @@ impl Canvas {
     /// A canvas whose longer world side is `size_px`.
     pub fn with_size(bounds: [f64; 4], size_px: f64) -> Self {
         let span = (bounds[2] - bounds[0]).max(bounds[3] - bounds[1]).max(1e-9);
-        Self { bounds, scale: size_px / span, extra_height: 0.0, body: String::new() }
+        Self {
+            bounds,
+            scale: size_px / span,
+            extra_height: 0.0,
+            body: String::new(),
+        }
     }
 
     /// Pixels per metre.
@@ -35,7 +40,10 @@ impl Canvas {
 
     /// World point to pixel coordinates.
     pub fn px(&self, p: Point2) -> (f64, f64) {
-        ((p[0] - self.bounds[0]) * self.scale + 20.0, (self.bounds[3] - p[1]) * self.scale + 20.0)
+        (
+            (p[0] - self.bounds[0]) * self.scale + 20.0,
+            (self.bounds[3] - p[1]) * self.scale + 20.0,
+        )
     }
 
     /// A closed polygon with SVG attributes `style`.
@@ -62,7 +70,10 @@ impl Canvas {
     /// A circle of radius `r_px` pixels.
     pub fn circle(&mut self, c: Point2, r_px: f64, style: &str) {
         let (x, y) = self.px(c);
-        let _ = writeln!(self.body, r#"<circle cx="{x:.2}" cy="{y:.2}" r="{r_px:.2}" {style}/>"#);
+        let _ = writeln!(
+            self.body,
+            r#"<circle cx="{x:.2}" cy="{y:.2}" r="{r_px:.2}" {style}/>"#
+        );
     }
 
     /// A circle of radius `r_m` metres.
@@ -73,7 +84,13 @@ impl Canvas {
     /// Text at a world point, shifted by `dx` px right and up (`s` is XML-escaped).
     pub fn text(&mut self, p: Point2, dx: f64, s: &str, style: &str) {
         let (x, y) = self.px(p);
-        let _ = writeln!(self.body, r#"<text x="{:.2}" y="{:.2}" {style}>{}</text>"#, x + dx, y - dx, escape(s));
+        let _ = writeln!(
+            self.body,
+            r#"<text x="{:.2}" y="{:.2}" {style}>{}</text>"#,
+            x + dx,
+            y - dx,
+            escape(s)
+        );
     }
 
     /// Text at pixel coordinates below the world (in the caption band of
@@ -103,14 +120,22 @@ impl Canvas {
 
 /// XML-escapes text content.
 pub fn escape(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
 }
 
 fn draw_bounds_and_obstacles(c: &mut Canvas, scenario: &Scenario) {
     let b = scenario.world.bounds;
-    c.polygon(&[[b[0], b[1]], [b[2], b[1]], [b[2], b[3]], [b[0], b[3]]], r#"class="bounds" fill="none" stroke="black" stroke-width="2""#);
+    c.polygon(
+        &[[b[0], b[1]], [b[2], b[1]], [b[2], b[3]], [b[0], b[3]]],
+        r#"class="bounds" fill="none" stroke="black" stroke-width="2""#,
+    );
     for o in &scenario.world.obstacles {
-        c.polygon(o, r##"class="obstacle" fill="#888" stroke="#444" stroke-width="1""##);
+        c.polygon(
+            o,
+            r##"class="obstacle" fill="#888" stroke="#444" stroke-width="1""##,
+        );
     }
 }
 
@@ -130,8 +155,10 @@ fn draw_world(c: &mut Canvas, scenario: &Scenario) {
     draw_start_goal(c, scenario, true);
 }
 
-const PATH_REGION: &str = r##"class="region" fill="#2da44e" fill-opacity="0.16" stroke="#1a7f37" stroke-width="1.2""##;
-const OTHER_REGION: &str = r##"class="region" fill="none" stroke="#0969da" stroke-opacity="0.35" stroke-width="0.8""##;
+const PATH_REGION: &str =
+    r##"class="region" fill="#2da44e" fill-opacity="0.16" stroke="#1a7f37" stroke-width="1.2""##;
+const OTHER_REGION: &str =
+    r##"class="region" fill="none" stroke="#0969da" stroke-opacity="0.35" stroke-width="0.8""##;
 
 /// Bounds, obstacles, regions (targeted in green, random in blue) and the numbered targeted
 /// seeds (hollow when skipped), like the paper's Figs. 4 and 5.
@@ -139,16 +166,29 @@ pub fn regions_svg(scenario: &Scenario, free: &FreeRegions) -> String {
     let mut c = Canvas::new(scenario.world.bounds);
     for r in &free.regions {
         let style = match r.kind {
-            SeedKind::Targeted => r##"fill="#2da44e" fill-opacity="0.18" stroke="#1a7f37" stroke-width="1.5""##,
-            SeedKind::Random | SeedKind::Endpoint | SeedKind::Corridor => r##"fill="#0969da" fill-opacity="0.10" stroke="#0969da" stroke-width="1""##,
+            SeedKind::Targeted => {
+                r##"fill="#2da44e" fill-opacity="0.18" stroke="#1a7f37" stroke-width="1.5""##
+            }
+            SeedKind::Random | SeedKind::Endpoint | SeedKind::Corridor => {
+                r##"fill="#0969da" fill-opacity="0.10" stroke="#0969da" stroke-width="1""##
+            }
         };
         c.polygon(&r.vertices, style);
     }
     draw_world(&mut c, scenario);
     for s in &free.targeted_seeds {
-        let style = if s.region.is_some() { r##"fill="#9a6700""## } else { r##"fill="white" stroke="#9a6700" stroke-width="1.5""## };
+        let style = if s.region.is_some() {
+            r##"fill="#9a6700""##
+        } else {
+            r##"fill="white" stroke="#9a6700" stroke-width="1.5""##
+        };
         c.circle(s.point, 4.0, style);
-        c.text(s.point, 5.0, &s.rank.to_string(), r##"font-size="12" fill="#9a6700""##);
+        c.text(
+            s.point,
+            5.0,
+            &s.rank.to_string(),
+            r##"font-size="12" fill="#9a6700""##,
+        );
     }
     for r in free.regions.iter().filter(|r| r.kind == SeedKind::Random) {
         c.circle(r.seed, 2.5, r##"fill="#0969da""##);
@@ -158,13 +198,38 @@ pub fn regions_svg(scenario: &Scenario, free: &FreeRegions) -> String {
 
 /// Regions around the path, the path, the reference and the formation at each path node,
 /// like the paper's Fig. 6.
-pub fn plan_svg(scenario: &Scenario, free: &FreeRegions, plan: &mmr_core::global_plan::GlobalPlan, reference: &mmr_core::reference::ReferenceTrajectory) -> String {
-    let regions: Vec<(Vec<Point2>, bool)> = free.regions.iter().enumerate().map(|(k, r)| (r.vertices.clone(), plan.path_regions.contains(&k))).collect();
-    let path: Vec<Point2> = plan.path.iter().map(|&k| [plan.nodes[k].object[0], plan.nodes[k].object[1]]).collect();
+pub fn plan_svg(
+    scenario: &Scenario,
+    free: &FreeRegions,
+    plan: &mmr_core::global_plan::GlobalPlan,
+    reference: &mmr_core::reference::ReferenceTrajectory,
+) -> String {
+    let regions: Vec<(Vec<Point2>, bool)> = free
+        .regions
+        .iter()
+        .enumerate()
+        .map(|(k, r)| (r.vertices.clone(), plan.path_regions.contains(&k)))
+        .collect();
+    let path: Vec<Point2> = plan
+        .path
+        .iter()
+        .map(|&k| [plan.nodes[k].object[0], plan.nodes[k].object[1]])
+        .collect();
     let reference_points: Vec<Point2> = reference.samples.iter().map(|s| s.position).collect();
-    let configurations: Vec<Vec<f64>> = plan.path.iter().map(|&k| plan.nodes[k].configuration()).collect();
+    let configurations: Vec<Vec<f64>> = plan
+        .path
+        .iter()
+        .map(|&k| plan.nodes[k].configuration())
+        .collect();
     let model = mmr_core::formation::FormationModel::new(&scenario.team).ok();
-    plan_figure(scenario, &regions, &path, &reference_points, model.as_ref(), &configurations)
+    plan_figure(
+        scenario,
+        &regions,
+        &path,
+        &reference_points,
+        model.as_ref(),
+        &configurations,
+    )
 }
 
 /// The plan figure from its parts (shared by `plan_svg` and the plan.json renderer).
@@ -181,7 +246,10 @@ pub(crate) fn plan_figure(
         c.polygon(v, if *on_path { PATH_REGION } else { OTHER_REGION });
     }
     draw_world(&mut c, scenario);
-    c.polyline(path, r##"class="path" fill="none" stroke="black" stroke-width="2""##);
+    c.polyline(
+        path,
+        r##"class="path" fill="none" stroke="black" stroke-width="2""##,
+    );
     c.polyline(reference, r##"class="reference" fill="none" stroke="#cf222e" stroke-width="1.5" stroke-dasharray="6 3""##);
     if let Some(model) = model {
         for x in configurations {
@@ -194,11 +262,17 @@ pub(crate) fn plan_figure(
 /// Bases, arms and the object of one formation configuration.
 pub fn draw_formation(c: &mut Canvas, model: &mmr_core::formation::FormationModel, x: &[f64]) {
     if let Ok(obj) = model.object_polygon_world(x) {
-        c.polygon(&obj, r##"fill="#54aeff" fill-opacity="0.6" stroke="#0550ae" stroke-width="1""##);
+        c.polygon(
+            &obj,
+            r##"fill="#54aeff" fill-opacity="0.6" stroke="#0550ae" stroke-width="1""##,
+        );
     }
     for i in 0..model.n_robots() {
         if let Ok(base) = model.base_footprint_world(x, i) {
-            c.polygon(&base, r##"fill="#4ac26b" fill-opacity="0.7" stroke="#116329" stroke-width="1""##);
+            c.polygon(
+                &base,
+                r##"fill="#4ac26b" fill-opacity="0.7" stroke="#116329" stroke-width="1""##,
+            );
         }
         if let Ok((a, b)) = model.arm_segment(x, i) {
             c.polyline(&[a, b], r##"stroke="#cf222e" stroke-width="2""##);
@@ -208,12 +282,21 @@ pub fn draw_formation(c: &mut Canvas, model: &mmr_core::formation::FormationMode
 
 fn draw_frame_formation(c: &mut Canvas, f: &Frame, arm_circles: bool) {
     c.raw(r#"<g class="formation">"#);
-    c.polygon(&f.object, r##"class="object" fill="#54aeff" fill-opacity="0.7" stroke="#0550ae" stroke-width="1""##);
+    c.polygon(
+        &f.object,
+        r##"class="object" fill="#54aeff" fill-opacity="0.7" stroke="#0550ae" stroke-width="1""##,
+    );
     for b in &f.bases {
-        c.polygon(b, r##"class="base" fill="#4ac26b" fill-opacity="0.8" stroke="#116329" stroke-width="1""##);
+        c.polygon(
+            b,
+            r##"class="base" fill="#4ac26b" fill-opacity="0.8" stroke="#116329" stroke-width="1""##,
+        );
     }
     for a in &f.arms {
-        c.polyline(a, r##"class="arm" stroke="#cf222e" stroke-width="2.5" stroke-linecap="round""##);
+        c.polyline(
+            a,
+            r##"class="arm" stroke="#cf222e" stroke-width="2.5" stroke-linecap="round""##,
+        );
     }
     if arm_circles {
         for a in &f.arm_circles {
@@ -240,7 +323,13 @@ pub struct SnapshotStyle {
 
 impl Default for SnapshotStyle {
     fn default() -> Self {
-        Self { size_px: 800.0, regions: true, predictions: true, arm_circles: false, caption: true }
+        Self {
+            size_px: 800.0,
+            regions: true,
+            predictions: true,
+            arm_circles: false,
+            caption: true,
+        }
     }
 }
 
@@ -249,7 +338,12 @@ impl Default for SnapshotStyle {
 /// obstacles now (solid) and predicted over the horizon (lighter), the formation.
 pub fn snapshot_svg(scene: &Scene, k: usize, style: &SnapshotStyle) -> String {
     let mut c = Canvas::with_size(scene.scenario.world.bounds, style.size_px);
-    let Some(f) = scene.frames.get(k.min(scene.frames.len().saturating_sub(1))) else { return c.finish() };
+    let Some(f) = scene
+        .frames
+        .get(k.min(scene.frames.len().saturating_sub(1)))
+    else {
+        return c.finish();
+    };
     if style.regions {
         for (v, on_path) in &scene.regions {
             if *on_path {
@@ -260,8 +354,14 @@ pub fn snapshot_svg(scene: &Scene, k: usize, style: &SnapshotStyle) -> String {
     draw_bounds_and_obstacles(&mut c, &scene.scenario);
     let reference: Vec<Point2> = scene.plan.reference.iter().map(|r| [r[1], r[2]]).collect();
     c.polyline(&reference, r##"class="reference" fill="none" stroke="#cf222e" stroke-width="1.5" stroke-dasharray="6 3""##);
-    let travelled: Vec<Point2> = scene.frames[..=k.min(scene.frames.len() - 1)].iter().map(|f| [f.x[0], f.x[1]]).collect();
-    c.polyline(&travelled, r##"class="travelled" fill="none" stroke="#0550ae" stroke-width="2""##);
+    let travelled: Vec<Point2> = scene.frames[..=k.min(scene.frames.len() - 1)]
+        .iter()
+        .map(|f| [f.x[0], f.x[1]])
+        .collect();
+    c.polyline(
+        &travelled,
+        r##"class="travelled" fill="none" stroke="#0550ae" stroke-width="2""##,
+    );
     draw_start_goal(&mut c, &scene.scenario, false);
     if style.predictions {
         let steps = 4;
@@ -274,18 +374,31 @@ pub fn snapshot_svg(scene: &Scene, k: usize, style: &SnapshotStyle) -> String {
         }
     }
     for o in &f.dynamic {
-        c.circle_m([o[0], o[1]], o[2], r##"class="dynamic-obstacle" fill="#bf8700" stroke="#6e4b00" stroke-width="1.5""##);
+        c.circle_m(
+            [o[0], o[1]],
+            o[2],
+            r##"class="dynamic-obstacle" fill="#bf8700" stroke="#6e4b00" stroke-width="1.5""##,
+        );
     }
     draw_frame_formation(&mut c, f, style.arm_circles);
     if style.caption {
         let y = c.caption_band(34.0);
-        let dm = f.dynamic_margin.map_or("none".to_string(), |d| format!("{d:.3} m"));
+        let dm = f
+            .dynamic_margin
+            .map_or("none".to_string(), |d| format!("{d:.3} m"));
         let kind = match scene.source {
             Source::Run => "",
             Source::PlanReplay => "  (reference replay, not a simulation)",
         };
-        let text = format!("t = {:.1} s · static margin {:.3} m · dynamic margin {dm}{kind}", f.t, f.static_margin);
-        c.raw(&format!(r#"<text class="caption" x="20" y="{:.1}" font-size="16">{}</text>"#, y + 4.0, escape(&text)));
+        let text = format!(
+            "t = {:.1} s · static margin {:.3} m · dynamic margin {dm}{kind}",
+            f.t, f.static_margin
+        );
+        c.raw(&format!(
+            r#"<text class="caption" x="20" y="{:.1}" font-size="16">{}</text>"#,
+            y + 4.0,
+            escape(&text)
+        ));
     }
     c.finish()
 }
@@ -293,7 +406,12 @@ pub fn snapshot_svg(scene: &Scene, k: usize, style: &SnapshotStyle) -> String {
 /// The plan figure (like Fig. 6) of a scene built from a plan.
 pub fn plan_snapshot_svg(scene: &Scene) -> String {
     let p = &scene.plan;
-    let path: Vec<Point2> = p.path.iter().filter_map(|&k| p.nodes.get(k)).map(|n| [n.object[0], n.object[1]]).collect();
+    let path: Vec<Point2> = p
+        .path
+        .iter()
+        .filter_map(|&k| p.nodes.get(k))
+        .map(|n| [n.object[0], n.object[1]])
+        .collect();
     let reference: Vec<Point2> = p.reference.iter().map(|r| [r[1], r[2]]).collect();
     let configurations: Vec<Vec<f64>> = p
         .path
@@ -305,5 +423,12 @@ pub fn plan_snapshot_svg(scene: &Scene) -> String {
             x
         })
         .collect();
-    plan_figure(&scene.scenario, &scene.regions, &path, &reference, Some(&scene.model), &configurations)
+    plan_figure(
+        &scene.scenario,
+        &scene.regions,
+        &path,
+        &reference,
+        Some(&scene.model),
+        &configurations,
+    )
 }

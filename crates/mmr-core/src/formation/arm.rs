@@ -111,7 +111,12 @@ impl DhChain {
     /// gripper row). Kept to document why it cannot be used literally (module docs).
     pub fn table1_as_printed() -> Self {
         use std::f64::consts::PI;
-        let r = |d: f64, a: f64, alpha: f64| DhRow { d, a, alpha, fixed_theta: None };
+        let r = |d: f64, a: f64, alpha: f64| DhRow {
+            d,
+            a,
+            alpha,
+            fixed_theta: None,
+        };
         DhChain {
             rows: vec![
                 r(0.070, 0.0, 0.0),
@@ -119,7 +124,12 @@ impl DhChain {
                 r(0.100, 0.0, -PI),
                 r(0.125, 0.0, PI),
                 r(0.0, 0.120, -0.5 * PI),
-                DhRow { d: 0.0, a: 0.0, alpha: 0.0, fixed_theta: Some(0.0) },
+                DhRow {
+                    d: 0.0,
+                    a: 0.0,
+                    alpha: 0.0,
+                    fixed_theta: Some(0.0),
+                },
             ],
         }
     }
@@ -198,21 +208,34 @@ impl ArmModel {
     /// Hardware arm: joint 5 fixed (at 0), gripper `d = 0.120` ("Hardware Validation").
     /// Its RPR `q3` is always 0.
     pub fn hardware() -> Self {
-        ArmModel { wrist_roll_fixed: Some(0.0), ..Self::paper_sim() }
+        ArmModel {
+            wrist_roll_fixed: Some(0.0),
+            ..Self::paper_sim()
+        }
     }
 
     /// Standard DH rows of this arm (table in the module docs). With joint 5 fixed the
     /// J5 row becomes a fixed row (the gripper with `d = 0.120`), so the chain has 4 DOF.
     pub fn dh_chain(&self) -> DhChain {
         use std::f64::consts::FRAC_PI_2;
-        let r = |d: f64, a: f64, alpha: f64| DhRow { d, a, alpha, fixed_theta: None };
+        let r = |d: f64, a: f64, alpha: f64| DhRow {
+            d,
+            a,
+            alpha,
+            fixed_theta: None,
+        };
         DhChain {
             rows: vec![
                 r(self.base_height, 0.0, FRAC_PI_2),
                 r(0.0, self.upper_arm, 0.0),
                 r(0.0, self.forearm, 0.0),
                 r(0.0, 0.0, FRAC_PI_2),
-                DhRow { d: self.gripper, a: 0.0, alpha: 0.0, fixed_theta: self.wrist_roll_fixed },
+                DhRow {
+                    d: self.gripper,
+                    a: 0.0,
+                    alpha: 0.0,
+                    fixed_theta: self.wrist_roll_fixed,
+                },
             ],
         }
     }
@@ -234,9 +257,18 @@ impl ArmModel {
     pub fn to_rpr(&self, qf: &[f64; 5]) -> RprJoints {
         let t = self.forward(qf);
         let (x, y, z) = (t[(0, 3)], t[(1, 3)], t[(2, 3)]);
-        let q1 = if x == 0.0 && y == 0.0 { 0.0 } else { y.atan2(x) };
+        let q1 = if x == 0.0 && y == 0.0 {
+            0.0
+        } else {
+            y.atan2(x)
+        };
         let yaw = t[(1, 0)].atan2(t[(0, 0)]);
-        RprJoints { q1, q2: x.hypot(y), q3: wrap_pi(yaw - q1), height: z }
+        RprJoints {
+            q1,
+            q2: x.hypot(y),
+            q3: wrap_pi(yaw - q1),
+            height: z,
+        }
     }
 
     /// Height of the wrist centre above the shoulder for a top-down EE at `height` (m).
@@ -251,7 +283,12 @@ impl ArmModel {
         let lmax = self.upper_arm + self.forearm;
         let lmin = (self.upper_arm - self.forearm).abs();
         if !dz.is_finite() || dz.abs() > lmax {
-            return Err(FormationError::OutOfReach { reach: 0.0, height, min: 0.0, max: 0.0 });
+            return Err(FormationError::OutOfReach {
+                reach: 0.0,
+                height,
+                min: 0.0,
+                max: 0.0,
+            });
         }
         let max = (lmax * lmax - dz * dz).max(0.0).sqrt();
         let min = (lmin * lmin - dz * dz).max(0.0).sqrt();
@@ -269,16 +306,30 @@ impl ArmModel {
     /// and the elbow-up branch (`q_f3 <= 0`). Errors with
     /// [`FormationError::OutOfReach`] if `q2` is outside [`Self::reach_at_height`], or
     /// [`FormationError::YawNotReachable`] for the hardware arm when `q3 != 0`.
-    pub fn from_rpr(&self, q1: f64, q2: f64, q3: f64, height: f64) -> Result<[f64; 5], FormationError> {
+    pub fn from_rpr(
+        &self,
+        q1: f64,
+        q2: f64,
+        q3: f64,
+        height: f64,
+    ) -> Result<[f64; 5], FormationError> {
         for (field, v) in [("q1", q1), ("q2", q2), ("q3", q3), ("height", height)] {
             if !v.is_finite() {
-                return Err(FormationError::NonFinite { field: format!("arm.{field}"), value: v });
+                return Err(FormationError::NonFinite {
+                    field: format!("arm.{field}"),
+                    value: v,
+                });
             }
         }
         let (min, max) = self.reach_at_height(height)?;
         const TOL: f64 = 1e-12;
         if q2 < min - TOL || q2 > max + TOL || q2 < 0.0 {
-            return Err(FormationError::OutOfReach { reach: q2, height, min, max });
+            return Err(FormationError::OutOfReach {
+                reach: q2,
+                height,
+                min,
+                max,
+            });
         }
         let qf5 = match self.wrist_roll_fixed {
             None => -q3,

@@ -91,7 +91,10 @@ impl Cone {
 
     /// The cone rotated into the world frame for object yaw `psi` (rad).
     pub fn rotated(&self, psi: f64) -> Cone {
-        Cone { a_cw: rot(psi, self.a_cw), a_ccw: rot(psi, self.a_ccw) }
+        Cone {
+            a_cw: rot(psi, self.a_cw),
+            a_ccw: rot(psi, self.a_ccw),
+        }
     }
 
     /// `E_i (x - apex)` (m); `x` is inside the cone iff both entries are `<= 0`.
@@ -147,7 +150,10 @@ pub fn cones(team: &TeamConfig) -> Result<Vec<Option<Cone>>, FormationError> {
             let gprev = gaps[(i + n - 1) % n];
             let a = dirs[i] - 0.5 * gprev;
             let b = dirs[i] + 0.5 * gaps[i];
-            Some(Cone { a_cw: [a.cos(), a.sin()], a_ccw: [b.cos(), b.sin()] })
+            Some(Cone {
+                a_cw: [a.cos(), a.sin()],
+                a_ccw: [b.cos(), b.sin()],
+            })
         })
         .collect())
 }
@@ -175,14 +181,28 @@ fn intersect_arc(pieces: &[(f64, f64)], m: f64, w: f64) -> Vec<(f64, f64)> {
 /// Picks the piece containing `pref` (or nearest to it, preferring wider pieces).
 fn pick(pieces: &[(f64, f64)], pref: f64) -> Option<(f64, f64)> {
     pieces.iter().copied().min_by(|x, y| {
-        let dx = if pref < x.0 { x.0 - pref } else if pref > x.1 { pref - x.1 } else { 0.0 };
-        let dy = if pref < y.0 { y.0 - pref } else if pref > y.1 { pref - y.1 } else { 0.0 };
+        let dx = if pref < x.0 {
+            x.0 - pref
+        } else if pref > x.1 {
+            pref - x.1
+        } else {
+            0.0
+        };
+        let dy = if pref < y.0 {
+            y.0 - pref
+        } else if pref > y.1 {
+            pref - y.1
+        } else {
+            0.0
+        };
         dx.total_cmp(&dy).then((y.1 - y.0).total_cmp(&(x.1 - x.0)))
     })
 }
 
 /// Self-collision limits of every robot of a validated team (see module docs).
-pub fn self_collision_limits(team: &TeamConfig) -> Result<Vec<SelfCollisionLimits>, FormationError> {
+pub fn self_collision_limits(
+    team: &TeamConfig,
+) -> Result<Vec<SelfCollisionLimits>, FormationError> {
     team.validate()?;
     let robot = &team.robot;
     let n = team.n_robots();
@@ -224,13 +244,26 @@ pub fn self_collision_limits(team: &TeamConfig) -> Result<Vec<SelfCollisionLimit
         memo.push((key, i));
         // Preferred q3: base radially outward of its grasp.
         let q3_radial = geometry_wrap_near(gamma - dirs[i], 0.5 * (plo + phi));
-        let (beta1, beta2) = if n >= 2 { (0.5 * gaps[(i + n - 1) % n], 0.5 * gaps[i]) } else { (PI, PI) };
+        let (beta1, beta2) = if n >= 2 {
+            (0.5 * gaps[(i + n - 1) % n], 0.5 * gaps[i])
+        } else {
+            (PI, PI)
+        };
         let lines: Vec<Line> = match cones[i] {
             Some(c) => {
                 let n1 = perp(c.a_cw);
                 let p2 = perp(c.a_ccw);
                 let n2 = [-p2[0], -p2[1]];
-                vec![Line { n: n1, nu: n1[1].atan2(n1[0]) }, Line { n: n2, nu: n2[1].atan2(n2[0]) }]
+                vec![
+                    Line {
+                        n: n1,
+                        nu: n1[1].atan2(n1[0]),
+                    },
+                    Line {
+                        n: n2,
+                        nu: n2[1].atan2(n2[0]),
+                    },
+                ]
             }
             None => Vec::new(),
         };
@@ -268,7 +301,9 @@ pub fn self_collision_limits(team: &TeamConfig) -> Result<Vec<SelfCollisionLimit
         let q2_lo_over = |lo: f64, hi: f64| -> f64 {
             let k0 = (((lo - plo) / step) - 0.5).floor().max(0.0) as usize;
             let k1 = ((((hi - plo) / step) + 0.5).ceil().max(0.0) as usize).min(GRID - 1);
-            tstar[k0.min(GRID - 1)..=k1].iter().fold(0.0, |m, &t| m.max(t))
+            tstar[k0.min(GRID - 1)..=k1]
+                .iter()
+                .fold(0.0, |m, &t| m.max(t))
         };
         // Admissible q3 interval for q2 in [s, q2max]: the cone interval intersected with
         // the connected run of grid points (around the cone interval's preferred point)
@@ -291,8 +326,16 @@ pub fn self_collision_limits(team: &TeamConfig) -> Result<Vec<SelfCollisionLimit
             while kb + 1 < GRID && tstar[kb + 1] <= s {
                 kb += 1;
             }
-            let olo = if ka == 0 { plo } else { plo + (ka as f64 - 0.5) * step };
-            let ohi = if kb + 1 == GRID { phi } else { plo + (kb as f64 + 0.5) * step };
+            let olo = if ka == 0 {
+                plo
+            } else {
+                plo + (ka as f64 - 0.5) * step
+            };
+            let ohi = if kb + 1 == GRID {
+                phi
+            } else {
+                plo + (kb as f64 + 0.5) * step
+            };
             let (lo, hi) = (clo.max(olo), chi.min(ohi));
             (lo <= hi).then_some((lo, hi))
         };
@@ -331,15 +374,16 @@ pub fn self_collision_limits(team: &TeamConfig) -> Result<Vec<SelfCollisionLimit
             }
         }
         let Some((_, s)) = best else {
-            let reason = if !lines.is_empty() && cone_interval(q2max, (plo, phi), q3_radial).is_none() {
-                "the base disk of radius r_v does not fit inside the cone at any q3 \
+            let reason =
+                if !lines.is_empty() && cone_interval(q2max, (plo, phi), q3_radial).is_none() {
+                    "the base disk of radius r_v does not fit inside the cone at any q3 \
                  (cone too narrow for this robot count / object size)"
-                    .to_string()
-            } else {
-                "no reach q2 <= q2max keeps the base disk of radius r_v off the object \
+                        .to_string()
+                } else {
+                    "no reach q2 <= q2max keeps the base disk of radius r_v off the object \
                  inside the cone"
-                    .to_string()
-            };
+                        .to_string()
+                };
             return Err(err(i, reason));
         };
         let Some((lo, hi)) = final_q3(s) else {
@@ -352,8 +396,16 @@ pub fn self_collision_limits(team: &TeamConfig) -> Result<Vec<SelfCollisionLimit
             let c = cone_interval(s, (q3_radial - PI, q3_radial + PI), q3_radial);
             let (a, b) = c.unwrap_or((lo, hi));
             Limits::new(
-                if a <= q3_radial - PI + 1e-12 { f64::NEG_INFINITY } else { a },
-                if b >= q3_radial + PI - 1e-12 { f64::INFINITY } else { b },
+                if a <= q3_radial - PI + 1e-12 {
+                    f64::NEG_INFINITY
+                } else {
+                    a
+                },
+                if b >= q3_radial + PI - 1e-12 {
+                    f64::INFINITY
+                } else {
+                    b
+                },
             )
         };
         out.push(SelfCollisionLimits {
@@ -374,17 +426,32 @@ pub fn self_collision_limits(team: &TeamConfig) -> Result<Vec<SelfCollisionLimit
 /// A rotation-invariant fingerprint (rounded to 1e-9) of everything the limits of one
 /// robot depend on: the object polygon, the grasp and the cone, all seen in the frame of
 /// the grasp direction `dir`.
-fn situation_key(obj: &[[f64; 2]], r: [f64; 2], gamma: f64, dir: f64, cone: Option<&Cone>, rn: f64) -> Vec<i64> {
+fn situation_key(
+    obj: &[[f64; 2]],
+    r: [f64; 2],
+    gamma: f64,
+    dir: f64,
+    cone: Option<&Cone>,
+    rn: f64,
+) -> Vec<i64> {
     let (sn, cs) = (-dir).sin_cos();
     let rot = |v: [f64; 2]| [cs * v[0] - sn * v[1], sn * v[0] + cs * v[1]];
     let q = |x: f64| (x * 1e9).round() as i64;
-    let mut verts: Vec<(i64, i64)> = obj.iter().map(|&v| {
-        let w = rot(v);
-        (q(w[0]), q(w[1]))
-    }).collect();
+    let mut verts: Vec<(i64, i64)> = obj
+        .iter()
+        .map(|&v| {
+            let w = rot(v);
+            (q(w[0]), q(w[1]))
+        })
+        .collect();
     verts.sort_unstable();
     let rr = rot(r);
-    let mut key = vec![q(rn), q(rr[0]), q(rr[1]), q(geometry_wrap_near(gamma - dir, 0.0))];
+    let mut key = vec![
+        q(rn),
+        q(rr[0]),
+        q(rr[1]),
+        q(geometry_wrap_near(gamma - dir, 0.0)),
+    ];
     match cone {
         Some(c) => {
             for a in [c.a_cw, c.a_ccw] {
@@ -467,7 +534,10 @@ mod tests {
     /// precision, never below it, `None` exactly where `tmax` does not clear.
     #[test]
     fn min_clear_reach_matches_a_bisection_on_the_distance() {
-        let pentagon: Vec<[f64; 2]> = (0..5).map(|k| std::f64::consts::TAU * k as f64 / 5.0).map(|a| [0.35 * a.cos(), 0.35 * a.sin()]).collect();
+        let pentagon: Vec<[f64; 2]> = (0..5)
+            .map(|k| std::f64::consts::TAU * k as f64 / 5.0)
+            .map(|a| [0.35 * a.cos(), 0.35 * a.sin()])
+            .collect();
         let plate = vec![[-0.25, -0.15], [0.25, -0.15], [0.25, 0.15], [-0.25, 0.15]];
         let mut compared = 0;
         for poly in [pentagon, plate] {
@@ -479,11 +549,19 @@ mod tests {
                     for k in 0..72 {
                         let dir = std::f64::consts::TAU * k as f64 / 72.0;
                         let d = [dir.cos(), dir.sin()];
-                        let dist = |t: f64| geometry::point_polygon_distance([r[0] + t * d[0], r[1] + t * d[1]], &poly);
+                        let dist = |t: f64| {
+                            geometry::point_polygon_distance(
+                                [r[0] + t * d[0], r[1] + t * d[1]],
+                                &poly,
+                            )
+                        };
                         let (rho, tmax) = (0.19, 0.6);
                         let exact = min_clear_reach(r, dir, &poly, rho, tmax);
                         if dist(tmax) < rho {
-                            assert!(exact.is_none(), "edge {i} f {f} dir {k}: {exact:?} although tmax does not clear");
+                            assert!(
+                                exact.is_none(),
+                                "edge {i} f {f} dir {k}: {exact:?} although tmax does not clear"
+                            );
                             continue;
                         }
                         let (mut lo, mut hi) = (0.0, tmax);
@@ -495,8 +573,13 @@ mod tests {
                                 lo = mid;
                             }
                         }
-                        let t = exact.unwrap_or_else(|| panic!("edge {i} f {f} dir {k}: None although tmax clears"));
-                        assert!((t - hi).abs() < 1e-9 && dist(t) >= rho - 1e-12, "edge {i} f {f} dir {k}: exact {t}, bisection {hi}");
+                        let t = exact.unwrap_or_else(|| {
+                            panic!("edge {i} f {f} dir {k}: None although tmax clears")
+                        });
+                        assert!(
+                            (t - hi).abs() < 1e-9 && dist(t) >= rho - 1e-12,
+                            "edge {i} f {f} dir {k}: exact {t}, bisection {hi}"
+                        );
                         compared += 1;
                     }
                 }

@@ -26,7 +26,10 @@ impl Limits {
     }
     /// Symmetric `[-m, m]`.
     pub const fn symmetric(m: f64) -> Self {
-        Limits { lower: -m, upper: m }
+        Limits {
+            lower: -m,
+            upper: m,
+        }
     }
     /// Whether `v` lies in the interval (inclusive, with absolute tolerance `tol`).
     pub fn contains(&self, v: f64, tol: f64) -> bool {
@@ -88,9 +91,15 @@ impl ObjectConfig {
             })
             .collect();
         let grasps = (0..n)
-            .map(|k| GraspConfig { point: verts[k], angle: TAU * k as f64 / n as f64 })
+            .map(|k| GraspConfig {
+                point: verts[k],
+                angle: TAU * k as f64 / n as f64,
+            })
             .collect();
-        ObjectConfig { vertices: verts, grasps }
+        ObjectConfig {
+            vertices: verts,
+            grasps,
+        }
     }
 
     /// Rectangular plate `length_m x width_m` (m, length along object x) for the two-MMR
@@ -103,8 +112,14 @@ impl ObjectConfig {
         ObjectConfig {
             vertices: vec![[-hl, -hw], [hl, -hw], [hl, hw], [-hl, hw]],
             grasps: vec![
-                GraspConfig { point: [hs, 0.0], angle: 0.0 },
-                GraspConfig { point: [-hs, 0.0], angle: PI },
+                GraspConfig {
+                    point: [hs, 0.0],
+                    angle: 0.0,
+                },
+                GraspConfig {
+                    point: [-hs, 0.0],
+                    angle: PI,
+                },
             ],
         }
     }
@@ -175,7 +190,9 @@ impl Default for RobotConfig {
     /// the Table 1 arm at the default EE height ([`ArmModel::default_q2_limits`],
     /// `[0.030, 0.220]` m).
     fn default() -> Self {
-        let (q2lo, q2hi) = ArmModel::paper_sim().default_q2_limits().unwrap_or((0.030, 0.220));
+        let (q2lo, q2hi) = ArmModel::paper_sim()
+            .default_q2_limits()
+            .unwrap_or((0.030, 0.220));
         RobotConfig {
             footprint: vec![[-0.15, -0.12], [0.15, -0.12], [0.15, 0.12], [-0.15, 0.12]],
             q1: Limits::symmetric(PI),
@@ -225,13 +242,23 @@ impl TeamConfig {
     /// is the default one except `q3 = [0, 0]`: the hardware arm has joint 5 fixed
     /// ([`ArmModel::hardware`]), so its EE yaw relative to the arm is always 0.
     pub fn hardware() -> Self {
-        let robot = RobotConfig { q3: Limits::new(0.0, 0.0), ..RobotConfig::default() };
-        TeamConfig { object: ObjectConfig::hardware_plate(), robot, self_collision_margin_m: 0.0 }
+        let robot = RobotConfig {
+            q3: Limits::new(0.0, 0.0),
+            ..RobotConfig::default()
+        };
+        TeamConfig {
+            object: ObjectConfig::hardware_plate(),
+            robot,
+            self_collision_margin_m: 0.0,
+        }
     }
 
     /// The hardware plate carried by two robots with the *simulation* arm (free q3).
     pub fn plate_with_sim_robots() -> Self {
-        TeamConfig { object: ObjectConfig::hardware_plate(), ..Default::default() }
+        TeamConfig {
+            object: ObjectConfig::hardware_plate(),
+            ..Default::default()
+        }
     }
 
     /// Number of robots (= number of grasps).
@@ -294,7 +321,10 @@ impl TeamConfig {
             finite(&format!("object.grasps[{i}].angle"), g.angle)?;
             let d = geometry::point_polygon_distance(g.point, &obj);
             if d > 1e-9 {
-                return Err(FormationError::GraspOffObject { robot: i, distance: d });
+                return Err(FormationError::GraspOffObject {
+                    robot: i,
+                    distance: d,
+                });
             }
             if g.point[0].hypot(g.point[1]) < 1e-9 {
                 return Err(FormationError::GraspOrder {
@@ -328,7 +358,11 @@ impl TeamRange {
         if v >= self.0 && v <= self.1 {
             return Ok(());
         }
-        Err(FormationError::OutOfRange { field: field.to_string(), value: v, expected: format!("must be in [{}, {}] {}", self.0, self.1, self.2) })
+        Err(FormationError::OutOfRange {
+            field: field.to_string(),
+            value: v,
+            expected: format!("must be in [{}, {}] {}", self.0, self.1, self.2),
+        })
     }
 }
 
@@ -337,7 +371,11 @@ const FOOTPRINT: TeamRange = TeamRange(-5.0, 5.0, "m (a base up to 10 m across)"
 /// Object vertex coordinates (m): an object up to 20 m across.
 const OBJECT: TeamRange = TeamRange(-10.0, 10.0, "m (an object up to 20 m across)");
 /// Polygon area (m^2): below a square millimetre a polygon is a point.
-const AREA: TeamRange = TeamRange(1e-6, 400.0, "m^2 (from a square millimetre to a 20 m square)");
+const AREA: TeamRange = TeamRange(
+    1e-6,
+    400.0,
+    "m^2 (from a square millimetre to a 20 m square)",
+);
 /// Revolute joint limits and grasp angles (rad): two turns either way at most.
 const ANGLE: TeamRange = TeamRange(-2.0 * TAU, 2.0 * TAU, "rad (two turns either way)");
 /// Prismatic reach q2 (m): an arm of up to 5 m.
@@ -358,9 +396,16 @@ impl TeamConfig {
     /// `scenarios/README.md`), and its counts.
     fn check_ranges(&self) -> Result<(), FormationError> {
         let r = &self.robot;
-        for (name, poly, range) in [("robot.footprint", &r.footprint, &FOOTPRINT), ("object.vertices", &self.object.vertices, &OBJECT)] {
+        for (name, poly, range) in [
+            ("robot.footprint", &r.footprint, &FOOTPRINT),
+            ("object.vertices", &self.object.vertices, &OBJECT),
+        ] {
             if poly.len() > MAX_VERTICES {
-                return Err(FormationError::OutOfRange { field: name.into(), value: poly.len() as f64, expected: format!("at most {MAX_VERTICES} vertices") });
+                return Err(FormationError::OutOfRange {
+                    field: name.into(),
+                    value: poly.len() as f64,
+                    expected: format!("at most {MAX_VERTICES} vertices"),
+                });
             }
             for (k, v) in poly.iter().enumerate() {
                 range.check(&format!("{name}[{k}][0]"), v[0])?;
@@ -378,7 +423,11 @@ impl TeamConfig {
         for (i, g) in self.object.grasps.iter().enumerate() {
             ANGLE.check(&format!("object.grasps[{i}].angle"), g.angle)?;
         }
-        for (name, l, range) in [("robot.q1", r.q1, &ANGLE), ("robot.q2", r.q2, &REACH), ("robot.q3", r.q3, &ANGLE)] {
+        for (name, l, range) in [
+            ("robot.q1", r.q1, &ANGLE),
+            ("robot.q2", r.q2, &REACH),
+            ("robot.q3", r.q3, &ANGLE),
+        ] {
             range.check(&format!("{name}.lower"), l.lower)?;
             range.check(&format!("{name}.upper"), l.upper)?;
         }
@@ -404,6 +453,9 @@ pub(crate) fn finite(field: &str, v: f64) -> Result<(), FormationError> {
     if v.is_finite() {
         Ok(())
     } else {
-        Err(FormationError::NonFinite { field: field.to_string(), value: v })
+        Err(FormationError::NonFinite {
+            field: field.to_string(),
+            value: v,
+        })
     }
 }

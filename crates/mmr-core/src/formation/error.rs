@@ -94,7 +94,9 @@ pub enum FormationError {
         got: usize,
     },
     /// A grasp point that is not on (or inside) the object polygon.
-    #[error("object.grasps[{robot}].point: grasp point is {distance} m outside the object polygon")]
+    #[error(
+        "object.grasps[{robot}].point: grasp point is {distance} m outside the object polygon"
+    )]
     GraspOffObject {
         /// Robot / grasp index.
         robot: usize,
@@ -170,9 +172,7 @@ pub enum FormationError {
         upper: f64,
     },
     /// The requested end-effector position is out of reach of the 5-joint arm.
-    #[error(
-        "arm: horizontal reach {reach} m at EE height {height} m is outside [{min}, {max}] m"
-    )]
+    #[error("arm: horizontal reach {reach} m at EE height {height} m is outside [{min}, {max}] m")]
     OutOfReach {
         /// Requested horizontal distance q2 (m).
         reach: f64,

@@ -41,21 +41,34 @@ fn cross(o: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
 
 /// Checks that `p` is a finite, strictly convex, simple polygon of positive area that
 /// contains the origin strictly inside (`what` names the origin in errors).
-pub(crate) fn validate_polygon(field: &str, p: &[[f64; 2]], what: &'static str) -> Result<(), FormationError> {
+pub(crate) fn validate_polygon(
+    field: &str,
+    p: &[[f64; 2]],
+    what: &'static str,
+) -> Result<(), FormationError> {
     for (k, v) in p.iter().enumerate() {
         for (j, c) in v.iter().enumerate() {
             if !c.is_finite() {
-                return Err(FormationError::NonFinite { field: format!("{field}[{k}][{j}]"), value: *c });
+                return Err(FormationError::NonFinite {
+                    field: format!("{field}[{k}][{j}]"),
+                    value: *c,
+                });
             }
         }
     }
     if p.len() < 3 {
-        return Err(FormationError::TooFewVertices { field: field.into(), count: p.len() });
+        return Err(FormationError::TooFewVertices {
+            field: field.into(),
+            count: p.len(),
+        });
     }
     let area = signed_area(p);
     let scale = max_norm(p).max(1e-300);
     if area.abs() <= 1e-9 * scale * scale || area.abs() < 1e-12 {
-        return Err(FormationError::Degenerate { field: field.into(), area });
+        return Err(FormationError::Degenerate {
+            field: field.into(),
+            area,
+        });
     }
     let q = ccw(p);
     let n = q.len();
@@ -68,20 +81,32 @@ pub(crate) fn validate_polygon(field: &str, p: &[[f64; 2]], what: &'static str) 
         let l1 = e1[0].hypot(e1[1]);
         let l2 = e2[0].hypot(e2[1]);
         if l1 <= 1e-12 * scale || l2 <= 1e-12 * scale {
-            return Err(FormationError::Degenerate { field: field.into(), area });
+            return Err(FormationError::Degenerate {
+                field: field.into(),
+                area,
+            });
         }
         let cr = cross(a, b, c) / (l1 * l2);
         if cr <= 1e-9 {
-            return Err(FormationError::NonConvex { field: field.into(), vertex: (i + 1) % n });
+            return Err(FormationError::NonConvex {
+                field: field.into(),
+                vertex: (i + 1) % n,
+            });
         }
         turning += (e1[0] * e2[1] - e1[1] * e2[0]).atan2(e1[0] * e2[0] + e1[1] * e2[1]);
     }
     if (turning - TAU).abs() > 1e-6 {
-        return Err(FormationError::NonConvex { field: field.into(), vertex: 0 });
+        return Err(FormationError::NonConvex {
+            field: field.into(),
+            vertex: 0,
+        });
     }
     for i in 0..n {
         if cross(q[i], q[(i + 1) % n], [0.0, 0.0]) <= 1e-12 * scale * scale {
-            return Err(FormationError::OriginOutside { field: field.into(), what });
+            return Err(FormationError::OriginOutside {
+                field: field.into(),
+                what,
+            });
         }
     }
     Ok(())
@@ -100,7 +125,11 @@ pub(crate) fn point_polygon_distance(x: [f64; 2], p: &[[f64; 2]]) -> f64 {
         let ab = [b[0] - a[0], b[1] - a[1]];
         let ax = [x[0] - a[0], x[1] - a[1]];
         let l2 = ab[0] * ab[0] + ab[1] * ab[1];
-        let t = if l2 > 0.0 { ((ax[0] * ab[0] + ax[1] * ab[1]) / l2).clamp(0.0, 1.0) } else { 0.0 };
+        let t = if l2 > 0.0 {
+            ((ax[0] * ab[0] + ax[1] * ab[1]) / l2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
         let d = (ax[0] - t * ab[0]).hypot(ax[1] - t * ab[1]);
         best = best.min(d);
     }
@@ -117,7 +146,10 @@ pub(crate) fn point_polygon_distance(x: [f64; 2], p: &[[f64; 2]]) -> f64 {
 /// single robot the only gap is `2 pi` (no cones are built).
 pub(crate) fn grasp_gaps(grasps: &[GraspConfig]) -> Result<(Vec<f64>, Vec<f64>), FormationError> {
     let n = grasps.len();
-    let dirs: Vec<f64> = grasps.iter().map(|g| g.point[1].atan2(g.point[0])).collect();
+    let dirs: Vec<f64> = grasps
+        .iter()
+        .map(|g| g.point[1].atan2(g.point[0]))
+        .collect();
     if n == 1 {
         return Ok((dirs, vec![TAU]));
     }

@@ -81,7 +81,14 @@ impl GraspConstraints {
         let (px, py, psi) = (v[l.px()], v[l.py()], v[l.psi()]);
         let (sp, cp) = psi.sin_cos();
         for (i, g) in self.grasps.iter().enumerate() {
-            let (xi, yi, phi, q1, q2, q3) = (v[l.x(i)], v[l.y(i)], v[l.phi(i)], v[l.q1(i)], v[l.q2(i)], v[l.q3(i)]);
+            let (xi, yi, phi, q1, q2, q3) = (
+                v[l.x(i)],
+                v[l.y(i)],
+                v[l.phi(i)],
+                v[l.q1(i)],
+                v[l.q2(i)],
+                v[l.q3(i)],
+            );
             let (st, ct) = (phi + q1).sin_cos();
             let [rx, ry] = g.point;
             out[3 * i] = xi + q2 * ct - px - (cp * rx - sp * ry);
@@ -138,7 +145,11 @@ impl GraspConstraints {
         self.check_len(v)?;
         let nnz = GRASP_JAC_NNZ_PER_ROBOT * self.grasps.len();
         if out.len() != nnz {
-            return Err(FormationError::DimensionMismatch { what: "grasp Jacobian output", expected: nnz, got: out.len() });
+            return Err(FormationError::DimensionMismatch {
+                what: "grasp Jacobian output",
+                expected: nnz,
+                got: out.len(),
+            });
         }
         let l = &self.layout;
         let (sp, cp) = v[l.psi()].sin_cos();
@@ -173,7 +184,12 @@ impl GraspConstraints {
     pub fn jacobian_triplets(&self, v: &[f64]) -> Result<Vec<(usize, usize, f64)>, FormationError> {
         let mut vals = vec![0.0; GRASP_JAC_NNZ_PER_ROBOT * self.grasps.len()];
         self.jacobian_values_into(v, &mut vals)?;
-        Ok(self.jacobian_pattern().into_iter().zip(vals).map(|((r, c), x)| (r, c, x)).collect())
+        Ok(self
+            .jacobian_pattern()
+            .into_iter()
+            .zip(vals)
+            .map(|((r, c), x)| (r, c, x))
+            .collect())
     }
 
     /// Fixed lower-triangle (`row >= col`) pattern of the Hessian of
@@ -197,7 +213,12 @@ impl GraspConstraints {
 
     /// Hessian values of `sum_k lambda_k g_k` (`lambda.len() == 3 n`) in the order of
     /// [`Self::hessian_pattern`], written to `out`.
-    pub fn hessian_values_into(&self, v: &[f64], lambda: &[f64], out: &mut [f64]) -> Result<(), FormationError> {
+    pub fn hessian_values_into(
+        &self,
+        v: &[f64],
+        lambda: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), FormationError> {
         self.check_len(v)?;
         if lambda.len() != self.n_constraints() {
             return Err(FormationError::DimensionMismatch {
@@ -208,7 +229,11 @@ impl GraspConstraints {
         }
         let nnz = 1 + 5 * self.grasps.len();
         if out.len() != nnz {
-            return Err(FormationError::DimensionMismatch { what: "grasp Hessian output", expected: nnz, got: out.len() });
+            return Err(FormationError::DimensionMismatch {
+                what: "grasp Hessian output",
+                expected: nnz,
+                got: out.len(),
+            });
         }
         let l = &self.layout;
         let (sp, cp) = v[l.psi()].sin_cos();
@@ -229,9 +254,18 @@ impl GraspConstraints {
     }
 
     /// Hessian of `sum_k lambda_k g_k` as lower-triangle `(row, col, value)` triplets.
-    pub fn hessian_triplets(&self, v: &[f64], lambda: &[f64]) -> Result<Vec<(usize, usize, f64)>, FormationError> {
+    pub fn hessian_triplets(
+        &self,
+        v: &[f64],
+        lambda: &[f64],
+    ) -> Result<Vec<(usize, usize, f64)>, FormationError> {
         let mut vals = vec![0.0; 1 + 5 * self.grasps.len()];
         self.hessian_values_into(v, lambda, &mut vals)?;
-        Ok(self.hessian_pattern().into_iter().zip(vals).map(|((r, c), x)| (r, c, x)).collect())
+        Ok(self
+            .hessian_pattern()
+            .into_iter()
+            .zip(vals)
+            .map(|((r, c), x)| (r, c, x))
+            .collect())
     }
 }

@@ -41,7 +41,10 @@ impl FormationLayout {
 
     /// Layout of a stand-alone `X` (offset 0).
     pub const fn new(n_robots: usize) -> Self {
-        FormationLayout { n_robots, offset: 0 }
+        FormationLayout {
+            n_robots,
+            offset: 0,
+        }
     }
     /// Layout of `X` starting at `offset` inside a bigger vector.
     pub const fn with_offset(n_robots: usize, offset: usize) -> Self {

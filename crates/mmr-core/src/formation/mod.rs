@@ -16,8 +16,8 @@
 //! admissible joint boxes and the constraint/geometry functions.
 
 pub mod arm;
-pub mod config;
 pub mod cone;
+pub mod config;
 pub mod error;
 mod geometry;
 pub mod grasp;
@@ -25,8 +25,10 @@ pub mod layout;
 pub mod shapes;
 
 pub use arm::{ArmModel, DhChain, DhRow, RprJoints, DEFAULT_EE_HEIGHT_M, REACH_MARGIN_M};
-pub use config::{ArmRateLimits, BaseVelocityLimits, GraspConfig, Limits, ObjectConfig, RobotConfig, TeamConfig};
 pub use cone::{Cone, SelfCollisionLimits};
+pub use config::{
+    ArmRateLimits, BaseVelocityLimits, GraspConfig, Limits, ObjectConfig, RobotConfig, TeamConfig,
+};
 pub use error::FormationError;
 pub use geometry::rot;
 pub use grasp::GraspConstraints;
@@ -52,7 +54,10 @@ pub struct JointBox {
 impl JointBox {
     /// As `(lower, upper)` arrays `[q1, q2, q3]`.
     pub fn bounds(&self) -> ([f64; 3], [f64; 3]) {
-        ([self.q1.lower, self.q2.lower, self.q3.lower], [self.q1.upper, self.q2.upper, self.q3.upper])
+        (
+            [self.q1.lower, self.q2.lower, self.q3.lower],
+            [self.q1.upper, self.q2.upper, self.q3.upper],
+        )
     }
 }
 
@@ -82,7 +87,9 @@ const LIMIT_CACHE_TEAMS: usize = 8;
 /// (the bulk of [`FormationModel::new`], some 15 ms for the default team) is a pure
 /// function of the team, and every stage of the pipeline builds the model of the same
 /// team (regions, global plan, online planner, simulation).
-fn cached_self_collision_limits(team: &TeamConfig) -> Result<Vec<SelfCollisionLimits>, FormationError> {
+fn cached_self_collision_limits(
+    team: &TeamConfig,
+) -> Result<Vec<SelfCollisionLimits>, FormationError> {
     use std::sync::{Mutex, OnceLock};
     static CACHE: OnceLock<Mutex<Vec<(TeamConfig, Vec<SelfCollisionLimits>)>>> = OnceLock::new();
     let cache = CACHE.get_or_init(|| Mutex::new(Vec::new()));
@@ -120,13 +127,28 @@ impl FormationModel {
         let footprint = geometry::ccw(&team.robot.footprint);
         let object = geometry::ccw(&team.object.vertices);
         let pts = |v: &[[f64; 2]]| v.iter().map(|p| Point::new(p[0], p[1])).collect::<Vec<_>>();
-        let footprint_shape = ConvexPolygon::from_convex_polyline(pts(&footprint))
-            .ok_or(FormationError::Degenerate { field: "robot.footprint".into(), area: geometry::signed_area(&footprint) })?;
-        let object_shape = ConvexPolygon::from_convex_polyline(pts(&object))
-            .ok_or(FormationError::Degenerate { field: "object.vertices".into(), area: geometry::signed_area(&object) })?;
+        let footprint_shape = ConvexPolygon::from_convex_polyline(pts(&footprint)).ok_or(
+            FormationError::Degenerate {
+                field: "robot.footprint".into(),
+                area: geometry::signed_area(&footprint),
+            },
+        )?;
+        let object_shape = ConvexPolygon::from_convex_polyline(pts(&object)).ok_or(
+            FormationError::Degenerate {
+                field: "object.vertices".into(),
+                area: geometry::signed_area(&object),
+            },
+        )?;
         let r_base = geometry::max_norm(&footprint);
         let q2max = team.robot.q2.upper;
-        let boxes = limits.iter().map(|l| JointBox { q1: team.robot.q1, q2: l.q2, q3: l.q3 }).collect();
+        let boxes = limits
+            .iter()
+            .map(|l| JointBox {
+                q1: team.robot.q1,
+                q2: l.q2,
+                q3: l.q3,
+            })
+            .collect();
         let grasp = GraspConstraints::new(layout, team.object.grasps.clone())?;
         Ok(FormationModel {
             team: team.clone(),
@@ -211,7 +233,11 @@ impl FormationModel {
     pub(crate) fn check_x(&self, x: &[f64]) -> Result<(), FormationError> {
         let need = self.layout.offset + self.layout.len();
         if x.len() < need {
-            return Err(FormationError::DimensionMismatch { what: "formation configuration X", expected: need, got: x.len() });
+            return Err(FormationError::DimensionMismatch {
+                what: "formation configuration X",
+                expected: need,
+                got: x.len(),
+            });
         }
         Ok(())
     }
@@ -221,10 +247,18 @@ impl FormationModel {
     /// exactly: `p_ee,i = p + R(psi) r_i`, base at
     /// `p_ee,i + q2 [cos(psi + gamma_i - q3), sin(psi + gamma_i - q3)]`,
     /// `phi_i = psi + gamma_i + pi - q1 - q3` (not wrapped). Used for initial guesses.
-    pub fn formation_from_object_pose(&self, pose: [f64; 3], arms: &[[f64; 3]]) -> Result<Vec<f64>, FormationError> {
+    pub fn formation_from_object_pose(
+        &self,
+        pose: [f64; 3],
+        arms: &[[f64; 3]],
+    ) -> Result<Vec<f64>, FormationError> {
         let n = self.n_robots();
         if arms.len() != n {
-            return Err(FormationError::CountMismatch { what: "per-robot [q1, q2, q3]", expected: n, got: arms.len() });
+            return Err(FormationError::CountMismatch {
+                what: "per-robot [q1, q2, q3]",
+                expected: n,
+                got: arms.len(),
+            });
         }
         // (the field name is formatted only for the error: this runs per edge sample)
         for (k, v) in pose.iter().enumerate().filter(|(_, v)| !v.is_finite()) {
@@ -260,22 +294,43 @@ impl FormationModel {
     pub fn check_grasp(&self, x: &[f64], tol: f64) -> Result<(), FormationError> {
         let g = self.grasp.values(x)?;
         for i in 0..self.n_robots() {
-            let r = g[3 * i..3 * i + 3].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let r = g[3 * i..3 * i + 3]
+                .iter()
+                .fold(0.0f64, |m, v| m.max(v.abs()));
             if r.is_nan() || r > tol {
-                return Err(FormationError::GraspViolated { robot: i, residual: r, tolerance: tol });
+                return Err(FormationError::GraspViolated {
+                    robot: i,
+                    residual: r,
+                    tolerance: tol,
+                });
             }
         }
         Ok(())
     }
 
-    fn check_box(&self, x: &[f64], tol: f64, boxes: &dyn Fn(usize) -> JointBox) -> Result<(), FormationError> {
+    fn check_box(
+        &self,
+        x: &[f64],
+        tol: f64,
+        boxes: &dyn Fn(usize) -> JointBox,
+    ) -> Result<(), FormationError> {
         self.check_x(x)?;
         let l = &self.layout;
         for i in 0..self.n_robots() {
             let b = boxes(i);
-            for (name, lim, v) in [("q1", b.q1, x[l.q1(i)]), ("q2", b.q2, x[l.q2(i)]), ("q3", b.q3, x[l.q3(i)])] {
+            for (name, lim, v) in [
+                ("q1", b.q1, x[l.q1(i)]),
+                ("q2", b.q2, x[l.q2(i)]),
+                ("q3", b.q3, x[l.q3(i)]),
+            ] {
                 if !lim.contains(v, tol) {
-                    return Err(FormationError::JointLimitViolated { robot: i, joint: name, value: v, lower: lim.lower, upper: lim.upper });
+                    return Err(FormationError::JointLimitViolated {
+                        robot: i,
+                        joint: name,
+                        value: v,
+                        lower: lim.lower,
+                        upper: lim.upper,
+                    });
                 }
             }
         }
@@ -291,7 +346,11 @@ impl FormationModel {
     /// Checks every robot's arm joints against the physical limits only (Eqn. jsl).
     pub fn check_physical_joint_limits(&self, x: &[f64], tol: f64) -> Result<(), FormationError> {
         let r = &self.team.robot;
-        let b = JointBox { q1: r.q1, q2: r.q2, q3: r.q3 };
+        let b = JointBox {
+            q1: r.q1,
+            q2: r.q2,
+            q3: r.q3,
+        };
         self.check_box(x, tol, &|_| b)
     }
 
@@ -300,7 +359,11 @@ impl FormationModel {
     pub fn check_inputs(&self, u: &[f64], tol: f64) -> Result<(), FormationError> {
         let n = self.n_robots();
         if u.len() != 6 * n {
-            return Err(FormationError::DimensionMismatch { what: "input vector u", expected: 6 * n, got: u.len() });
+            return Err(FormationError::DimensionMismatch {
+                what: "input vector u",
+                expected: 6 * n,
+                got: u.len(),
+            });
         }
         let (lo, hi) = self.team.robot.input_bounds();
         const NAMES: [&str; 6] = ["u.vx", "u.vy", "u.omega", "u.q1dot", "u.q2dot", "u.q3dot"];
@@ -308,7 +371,13 @@ impl FormationModel {
             for k in 0..6 {
                 let v = u[6 * i + k];
                 if !Limits::new(lo[k], hi[k]).contains(v, tol) {
-                    return Err(FormationError::JointLimitViolated { robot: i, joint: NAMES[k], value: v, lower: lo[k], upper: hi[k] });
+                    return Err(FormationError::JointLimitViolated {
+                        robot: i,
+                        joint: NAMES[k],
+                        value: v,
+                        lower: lo[k],
+                        upper: hi[k],
+                    });
                 }
             }
         }

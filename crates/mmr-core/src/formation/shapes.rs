@@ -33,32 +33,54 @@ fn to_pts(v: &[[f64; 2]]) -> Vec<Point<f64>> {
 impl FormationModel {
     fn robot(&self, x: &[f64], i: usize) -> Result<[f64; 6], FormationError> {
         self.check_x(x)?;
-        self.layout.robot_states(x, i).ok_or(FormationError::CountMismatch {
-            what: "robot index (must be below the robot count)",
-            expected: self.n_robots(),
-            got: i,
-        })
+        self.layout
+            .robot_states(x, i)
+            .ok_or(FormationError::CountMismatch {
+                what: "robot index (must be below the robot count)",
+                expected: self.n_robots(),
+                got: i,
+            })
     }
 
     fn pose(&self, x: &[f64]) -> Result<[f64; 3], FormationError> {
         self.check_x(x)?;
-        self.layout.object_pose(x).ok_or(FormationError::DimensionMismatch {
-            what: "formation configuration X",
-            expected: self.layout.offset + self.layout.len(),
-            got: x.len(),
-        })
+        self.layout
+            .object_pose(x)
+            .ok_or(FormationError::DimensionMismatch {
+                what: "formation configuration X",
+                expected: self.layout.offset + self.layout.len(),
+                got: x.len(),
+            })
     }
 
     /// Base footprint of robot `i` in the world frame (CCW vertices, m).
-    pub fn base_footprint_world(&self, x: &[f64], i: usize) -> Result<Vec<[f64; 2]>, FormationError> {
+    pub fn base_footprint_world(
+        &self,
+        x: &[f64],
+        i: usize,
+    ) -> Result<Vec<[f64; 2]>, FormationError> {
         let s = self.robot(x, i)?;
-        Ok(self.footprint.iter().map(|v| { let w = rot(s[2], *v); [s[0] + w[0], s[1] + w[1]] }).collect())
+        Ok(self
+            .footprint
+            .iter()
+            .map(|v| {
+                let w = rot(s[2], *v);
+                [s[0] + w[0], s[1] + w[1]]
+            })
+            .collect())
     }
 
     /// Object polygon in the world frame (CCW vertices, m).
     pub fn object_polygon_world(&self, x: &[f64]) -> Result<Vec<[f64; 2]>, FormationError> {
         let p = self.pose(x)?;
-        Ok(self.object.iter().map(|v| { let w = rot(p[2], *v); [p[0] + w[0], p[1] + w[1]] }).collect())
+        Ok(self
+            .object
+            .iter()
+            .map(|v| {
+                let w = rot(p[2], *v);
+                [p[0] + w[0], p[1] + w[1]]
+            })
+            .collect())
     }
 
     /// End-effector position `p_ee,i = p_i + q2 [cos(phi + q1), sin(phi + q1)]` (m).
@@ -123,20 +145,29 @@ impl FormationModel {
     /// Base circle of robot `i`: centre `p_i`, radius `r_base` (Eqn. StaticObstacleConstr).
     pub fn base_circle(&self, x: &[f64], i: usize) -> Result<Circle, FormationError> {
         let s = self.robot(x, i)?;
-        Ok(Circle { centre: [s[0], s[1]], radius: self.r_base })
+        Ok(Circle {
+            centre: [s[0], s[1]],
+            radius: self.r_base,
+        })
     }
 
     /// Object circle: centre `p` (CoM), radius `r_obj` (Eqn. StaticObstacleConstr).
     pub fn object_circle(&self, x: &[f64]) -> Result<Circle, FormationError> {
         let p = self.pose(x)?;
-        Ok(Circle { centre: [p[0], p[1]], radius: self.r_obj })
+        Ok(Circle {
+            centre: [p[0], p[1]],
+            radius: self.r_obj,
+        })
     }
 
     /// Arm circle of robot `i` ("Dynamic Obstacle Avoidance"): centre
     /// `p_arm,i = p_i + 0.5 (1 + r_base / q2max) (p_ee,i - p_i)`, radius
     /// `r_arm = 0.5 (q2max - r_base)` (see [`FormationModel::r_arm`]).
     pub fn arm_circle(&self, x: &[f64], i: usize) -> Result<Circle, FormationError> {
-        Ok(Circle { centre: self.arm_point(x, i, self.arm_shift)?, radius: self.r_arm })
+        Ok(Circle {
+            centre: self.arm_point(x, i, self.arm_shift)?,
+            radius: self.r_arm,
+        })
     }
 
     /// Point `p_i + f (p_ee,i - p_i)` on the arm (m); `f = 1` is the EE,
@@ -161,7 +192,12 @@ impl FormationModel {
 
     /// Jacobian of the arm point with fraction `f` (see [`Self::arm_point`]), fixed
     /// order `x_i, y_i, phi_i, q_i1, q_i2`.
-    pub fn arm_point_jacobian(&self, x: &[f64], i: usize, f: f64) -> Result<PointJacobian, FormationError> {
+    pub fn arm_point_jacobian(
+        &self,
+        x: &[f64],
+        i: usize,
+        f: f64,
+    ) -> Result<PointJacobian, FormationError> {
         let s = self.robot(x, i)?;
         let l = &self.layout;
         let (st, ct) = (s[2] + s[3]).sin_cos();
@@ -176,14 +212,24 @@ impl FormationModel {
     }
 
     /// Jacobian of the arm-circle centre (order `x_i, y_i, phi_i, q_i1, q_i2`).
-    pub fn arm_centre_jacobian(&self, x: &[f64], i: usize) -> Result<PointJacobian, FormationError> {
+    pub fn arm_centre_jacobian(
+        &self,
+        x: &[f64],
+        i: usize,
+    ) -> Result<PointJacobian, FormationError> {
         self.arm_point_jacobian(x, i, self.arm_shift)
     }
 
     /// Lower-triangle Hessian of `w . arm_point(f)` (weights `w` per coordinate), fixed
     /// pattern `(phi,phi), (q1,phi), (q1,q1), (q2,phi), (q2,q1)` of robot `i`
     /// (the same pattern as the grasp Hessian's robot block).
-    pub fn arm_point_hessian(&self, x: &[f64], i: usize, f: f64, w: [f64; 2]) -> Result<HessianTriplets, FormationError> {
+    pub fn arm_point_hessian(
+        &self,
+        x: &[f64],
+        i: usize,
+        f: f64,
+        w: [f64; 2],
+    ) -> Result<HessianTriplets, FormationError> {
         let s = self.robot(x, i)?;
         let l = &self.layout;
         let (st, ct) = (s[2] + s[3]).sin_cos();
@@ -199,7 +245,12 @@ impl FormationModel {
     }
 
     /// Lower-triangle Hessian of `w . p_arm,i` (pattern of [`Self::arm_point_hessian`]).
-    pub fn arm_centre_hessian(&self, x: &[f64], i: usize, w: [f64; 2]) -> Result<HessianTriplets, FormationError> {
+    pub fn arm_centre_hessian(
+        &self,
+        x: &[f64],
+        i: usize,
+        w: [f64; 2],
+    ) -> Result<HessianTriplets, FormationError> {
         self.arm_point_hessian(x, i, self.arm_shift, w)
     }
 }

@@ -20,7 +20,10 @@ impl HalfPlane {
         if !(len.is_finite() && len > 0.0 && offset.is_finite()) {
             return None;
         }
-        Some(Self { normal: [normal[0] / len, normal[1] / len], offset: offset / len })
+        Some(Self {
+            normal: [normal[0] / len, normal[1] / len],
+            offset: offset / len,
+        })
     }
 
     /// Signed distance of `p` beyond the line (positive outside), metres.
@@ -67,7 +70,10 @@ pub fn vertices_of(half_planes: &[HalfPlane], bounds: [f64; 4]) -> Vec<Point2> {
     }
     let mut merged: Vec<Point2> = Vec::with_capacity(poly.len());
     for p in poly {
-        if merged.last().is_none_or(|q: &Point2| (q[0] - p[0]).hypot(q[1] - p[1]) > 1e-12) {
+        if merged
+            .last()
+            .is_none_or(|q: &Point2| (q[0] - p[0]).hypot(q[1] - p[1]) > 1e-12)
+        {
             merged.push(p);
         }
     }

@@ -4,7 +4,10 @@
 pub mod halfspace;
 pub mod polygon;
 
-pub use halfspace::{clip_by_half_plane, closest_points, convex_polygons_intersect, half_planes_of, vertices_of, HalfPlane};
+pub use halfspace::{
+    clip_by_half_plane, closest_points, convex_polygons_intersect, half_planes_of, vertices_of,
+    HalfPlane,
+};
 pub use polygon::{ConvexPolygon, PolygonError};
 
 /// A point or vector in the plane, `[x, y]` in metres.

@@ -55,13 +55,20 @@ impl ConvexPolygon {
         }
         for (index, v) in vertices.iter().enumerate() {
             if !v[0].is_finite() || !v[1].is_finite() {
-                return Err(PolygonError::NonFinite { index, x: v[0], y: v[1] });
+                return Err(PolygonError::NonFinite {
+                    index,
+                    x: v[0],
+                    y: v[1],
+                });
             }
         }
         let area = signed_area(vertices);
         let scale = bounding_scale(vertices);
         if area.abs() <= GEOMETRY_EPS * scale * scale {
-            return Err(PolygonError::Degenerate { area_m2: area, index: 0 });
+            return Err(PolygonError::Degenerate {
+                area_m2: area,
+                index: 0,
+            });
         }
         let mut ccw: Vec<Point2> = vertices.to_vec();
         if area < 0.0 {
@@ -79,7 +86,10 @@ impl ConvexPolygon {
             let l1 = (e1[0] * e1[0] + e1[1] * e1[1]).sqrt();
             let l2 = (e2[0] * e2[0] + e2[1] * e2[1]).sqrt();
             if l1 <= GEOMETRY_EPS * scale || l2 <= GEOMETRY_EPS * scale {
-                return Err(PolygonError::Degenerate { area_m2: area.abs(), index: i });
+                return Err(PolygonError::Degenerate {
+                    area_m2: area.abs(),
+                    index: i,
+                });
             }
             let c = cross(e1, e2) / (l1 * l2);
             if c < -1e-9 {
@@ -93,7 +103,10 @@ impl ConvexPolygon {
             }
         }
         if kept.len() < 3 {
-            return Err(PolygonError::Degenerate { area_m2: area.abs(), index: 0 });
+            return Err(PolygonError::Degenerate {
+                area_m2: area.abs(),
+                index: 0,
+            });
         }
         // The total turning of a simple convex polygon is exactly 2*pi; a star-shaped
         // self-intersecting list turns 4*pi or more while every corner still turns left.
@@ -126,7 +139,10 @@ impl ConvexPolygon {
     /// Vertex average (metres); inside the polygon because it is convex.
     pub fn centroid_of_vertices(&self) -> Point2 {
         let n = self.vertices.len() as f64;
-        let (sx, sy) = self.vertices.iter().fold((0.0, 0.0), |(sx, sy), v| (sx + v[0], sy + v[1]));
+        let (sx, sy) = self
+            .vertices
+            .iter()
+            .fold((0.0, 0.0), |(sx, sy), v| (sx + v[0], sy + v[1]));
         [sx / n, sy / n]
     }
 
@@ -170,15 +186,30 @@ impl ConvexPolygon {
     /// Axis-aligned bounding box `[xmin, ymin, xmax, ymax]` (metres).
     pub fn bounding_box(&self) -> [f64; 4] {
         self.vertices.iter().fold(
-            [f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY],
-            |b, v| [b[0].min(v[0]), b[1].min(v[1]), b[2].max(v[0]), b[3].max(v[1])],
+            [
+                f64::INFINITY,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                f64::NEG_INFINITY,
+            ],
+            |b, v| {
+                [
+                    b[0].min(v[0]),
+                    b[1].min(v[1]),
+                    b[2].max(v[0]),
+                    b[3].max(v[1]),
+                ]
+            },
         )
     }
 
     /// The same polygon as a parry shape, for independent collision checks.
     pub fn to_parry(&self) -> Option<parry2d_f64::shape::ConvexPolygon> {
-        let pts: Vec<parry2d_f64::math::Point<f64>> =
-            self.vertices.iter().map(|v| parry2d_f64::math::Point::new(v[0], v[1])).collect();
+        let pts: Vec<parry2d_f64::math::Point<f64>> = self
+            .vertices
+            .iter()
+            .map(|v| parry2d_f64::math::Point::new(v[0], v[1]))
+            .collect();
         parry2d_f64::shape::ConvexPolygon::from_convex_polyline(pts)
     }
 }
@@ -232,17 +263,29 @@ mod tests {
     #[test]
     fn rejects_reflex_star_and_degenerate() {
         let reflex = [[0.0, 0.0], [2.0, 0.0], [1.0, 0.5], [2.0, 2.0], [0.0, 2.0]];
-        assert!(matches!(ConvexPolygon::new(&reflex), Err(PolygonError::NonConvex { .. })));
+        assert!(matches!(
+            ConvexPolygon::new(&reflex),
+            Err(PolygonError::NonConvex { .. })
+        ));
         let star: Vec<Point2> = (0..5)
             .map(|k| {
                 let a = k as f64 * 4.0 * std::f64::consts::PI / 5.0;
                 [a.cos(), a.sin()]
             })
             .collect();
-        assert!(matches!(ConvexPolygon::new(&star), Err(PolygonError::NonConvex { .. })));
+        assert!(matches!(
+            ConvexPolygon::new(&star),
+            Err(PolygonError::NonConvex { .. })
+        ));
         let line = [[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]];
-        assert!(matches!(ConvexPolygon::new(&line), Err(PolygonError::Degenerate { .. })));
+        assert!(matches!(
+            ConvexPolygon::new(&line),
+            Err(PolygonError::Degenerate { .. })
+        ));
         let nan = [[0.0, 0.0], [f64::NAN, 0.0], [0.0, 1.0]];
-        assert!(matches!(ConvexPolygon::new(&nan), Err(PolygonError::NonFinite { index: 1, .. })));
+        assert!(matches!(
+            ConvexPolygon::new(&nan),
+            Err(PolygonError::NonFinite { index: 1, .. })
+        ));
     }
 }

@@ -270,10 +270,18 @@ impl Planner<'_> {
         // free, started at the grid heading that came nearest to feasible (intersections),
         // or the arms started folded in and stretched out (start, goal)
         let first: Vec<Attempt> = match fixed {
-            Some(pose) => vec![Attempt { psi: pose[2], heading: None, arms: nominal.clone() }],
+            Some(pose) => vec![Attempt {
+                psi: pose[2],
+                heading: None,
+                arms: nominal.clone(),
+            }],
             None => (0..HEADINGS_PER_INTERSECTION)
                 .map(|k| s[2] + sector * k as f64 / HEADINGS_PER_INTERSECTION as f64)
-                .map(|psi| Attempt { psi, heading: Some(psi), arms: nominal.clone() })
+                .map(|psi| Attempt {
+                    psi,
+                    heading: Some(psi),
+                    arms: nominal.clone(),
+                })
                 .collect(),
         };
         let mut found: Vec<(Vec<f64>, usize)> = Vec::new();
@@ -285,7 +293,15 @@ impl Planner<'_> {
                 reasons.push(format!("heading {:.3} rad: the formation cannot fit at this heading (relaxation empty)", attempt.psi));
                 continue;
             }
-            let violation = self.attempt(&faces, centre, fixed, attempt, &mut solver, &mut found, &mut reasons)?;
+            let violation = self.attempt(
+                &faces,
+                centre,
+                fixed,
+                attempt,
+                &mut solver,
+                &mut found,
+                &mut reasons,
+            )?;
             if nearest.is_none_or(|(v, _)| violation < v) {
                 nearest = Some((violation, attempt.psi));
             }
@@ -307,12 +323,31 @@ impl Planner<'_> {
                         acc
                     })
                     .into_iter()
-                    .map(|arms| Attempt { psi: pose[2], heading: None, arms })
+                    .map(|arms| Attempt {
+                        psi: pose[2],
+                        heading: None,
+                        arms,
+                    })
                     .collect(),
-                None => nearest.map(|(_, psi)| Attempt { psi, heading: None, arms: nominal.clone() }).into_iter().collect(),
+                None => nearest
+                    .map(|(_, psi)| Attempt {
+                        psi,
+                        heading: None,
+                        arms: nominal.clone(),
+                    })
+                    .into_iter()
+                    .collect(),
             };
             for attempt in &more {
-                self.attempt(&faces, centre, fixed, attempt, &mut solver, &mut found, &mut reasons)?;
+                self.attempt(
+                    &faces,
+                    centre,
+                    fixed,
+                    attempt,
+                    &mut solver,
+                    &mut found,
+                    &mut reasons,
+                )?;
                 if !found.is_empty() {
                     break;
                 }
@@ -343,7 +378,16 @@ impl Planner<'_> {
         let g = self.scenario.task.goal;
         let l = self.model.layout();
         let psi = attempt.psi;
-        let problem = FormationPoseProblem::new(&self.model, faces.to_vec(), [s[0], s[1]], [g[0], g[1]], psi, self.scenario.planner.d_safe_m, fixed, attempt.heading);
+        let problem = FormationPoseProblem::new(
+            &self.model,
+            faces.to_vec(),
+            [s[0], s[1]],
+            [g[0], g[1]],
+            psi,
+            self.scenario.planner.d_safe_m,
+            fixed,
+            attempt.heading,
+        );
         let pose = fixed.unwrap_or([centre[0], centre[1], psi]);
         let x0 = self.model.formation_from_object_pose(pose, &attempt.arms)?;
         // One solver (and Clarabel workspace) per polygon: the headings change only
@@ -356,20 +400,31 @@ impl Planner<'_> {
         // A formation is a valid node once it is feasible; optimality only shortens the
         // path. So an iterate that stopped short of the KKT tolerances (iteration cap, no
         // merit decrease) with every constraint and joint limit met is kept too.
-        let feasible_stop = matches!(result.status, SqpStatus::MaxIterations | SqpStatus::LineSearchFailed | SqpStatus::StepTooSmall)
-            && result.residuals.feasibility <= self.settings.tol_feasibility
+        let feasible_stop = matches!(
+            result.status,
+            SqpStatus::MaxIterations | SqpStatus::LineSearchFailed | SqpStatus::StepTooSmall
+        ) && result.residuals.feasibility <= self.settings.tol_feasibility
             && self.model.check_joint_limits(&result.x, 1e-9).is_ok();
         let what = match attempt.heading {
             Some(_) => format!("heading {psi:.3} rad"),
             None if fixed.is_none() => format!("heading free from {psi:.3} rad"),
-            None => format!("arms from q2 = {:.3} m", attempt.arms.first().map_or(0.0, |q| q[1])),
+            None => format!(
+                "arms from q2 = {:.3} m",
+                attempt.arms.first().map_or(0.0, |q| q[1])
+            ),
         };
         if result.status == SqpStatus::Converged || feasible_stop {
-            if !found.iter().any(|(x, _)| (x[l.psi()] - result.x[l.psi()]).abs() < DISTINCT_HEADING_RAD) {
+            if !found
+                .iter()
+                .any(|(x, _)| (x[l.psi()] - result.x[l.psi()]).abs() < DISTINCT_HEADING_RAD)
+            {
                 found.push((result.x, result.iterations));
             }
         } else {
-            reasons.push(format!("{what}: {:?} after {} iterations (violation {:.2e} m)", result.status, result.iterations, result.residuals.feasibility));
+            reasons.push(format!(
+                "{what}: {:?} after {} iterations (violation {:.2e} m)",
+                result.status, result.iterations, result.residuals.feasibility
+            ));
         }
         Ok(result.residuals.feasibility)
     }
@@ -444,13 +499,24 @@ impl Planner<'_> {
     /// Clearance slacks of the formation of the edge `a -> b` at `t` in `[0, 1]`: for every
     /// circle (object first, then the bases) and face of `faces`, `b_f - a_f . c - r - d`
     /// (m; `>= -CLEARANCE_TOLERANCE_M` is inside).
-    fn edge_slacks(&self, a: &[f64], b: &[f64], t: f64, faces: &[HalfPlane], out: &mut Vec<f64>) -> Result<(), PlanError> {
+    fn edge_slacks(
+        &self,
+        a: &[f64],
+        b: &[f64],
+        t: f64,
+        faces: &[HalfPlane],
+        out: &mut Vec<f64>,
+    ) -> Result<(), PlanError> {
         let l = self.model.layout();
         let n = self.model.n_robots();
         let d = self.scenario.planner.d_safe_m;
         let lerp = |c: usize| a[c] + t * (b[c] - a[c]);
-        let arms: Vec<[f64; 3]> = (0..n).map(|i| [lerp(l.q1(i)), lerp(l.q2(i)), lerp(l.q3(i))]).collect();
-        let x = self.model.formation_from_object_pose([lerp(l.px()), lerp(l.py()), lerp(l.psi())], &arms)?;
+        let arms: Vec<[f64; 3]> = (0..n)
+            .map(|i| [lerp(l.q1(i)), lerp(l.q2(i)), lerp(l.q3(i))])
+            .collect();
+        let x = self
+            .model
+            .formation_from_object_pose([lerp(l.px()), lerp(l.py()), lerp(l.psi())], &arms)?;
         out.clear();
         let circles = std::iter::once(([x[l.px()], x[l.py()]], self.model.r_obj()))
             .chain((0..n).map(|i| ([x[l.x(i)], x[l.y(i)]], self.model.r_base())));
@@ -470,7 +536,12 @@ impl Planner<'_> {
     /// (`false`), or [`EDGE_MAX_SAMPLES`] samples did not settle it (`false`: the check
     /// never accepts an edge it has not proven). A pure translation has `M_i = 0`: its two
     /// end formations decide it, by convexity of the region.
-    fn edge_stays_inside(&self, a: &[f64], b: &[f64], region: &FreeRegion) -> Result<bool, PlanError> {
+    fn edge_stays_inside(
+        &self,
+        a: &[f64],
+        b: &[f64],
+        region: &FreeRegion,
+    ) -> Result<bool, PlanError> {
         let faces: Vec<HalfPlane> = region.half_planes().collect();
         let m_faces = faces.len();
         let bounds = self.curvature_bounds(a, b);
@@ -486,7 +557,8 @@ impl Planner<'_> {
         while let Some((t0, ga, t1, gb)) = queue.pop_front() {
             let tau = t1 - t0;
             let certified = ga.iter().zip(&gb).enumerate().all(|(k, (&u, &v))| {
-                chord_lower_bound(u, v, 0.5 * bounds[k / m_faces] * tau * tau) >= -CLEARANCE_TOLERANCE_M
+                chord_lower_bound(u, v, 0.5 * bounds[k / m_faces] * tau * tau)
+                    >= -CLEARANCE_TOLERANCE_M
             });
             if certified {
                 continue;
@@ -520,7 +592,11 @@ impl Planner<'_> {
             let dq2 = b[l.q2(i)] - a[l.q2(i)];
             let omega = dpsi - (b[l.q3(i)] - a[l.q3(i)]);
             let q2max = a[l.q2(i)].abs().max(b[l.q2(i)].abs());
-            out.push(dpsi * dpsi * g.point[0].hypot(g.point[1]) + 2.0 * dq2.abs() * omega.abs() + q2max * omega * omega);
+            out.push(
+                dpsi * dpsi * g.point[0].hypot(g.point[1])
+                    + 2.0 * dq2.abs() * omega.abs()
+                    + q2max * omega * omega,
+            );
         }
         out
     }
@@ -636,20 +712,31 @@ pub fn plan(scenario: &Scenario, free: &FreeRegions) -> Result<GlobalPlan, PlanE
 /// its object pose (the arms re-optimised), as for a start pose. Errors as [`plan`]; a
 /// configuration of the wrong length or with a non-finite value is
 /// [`PlanError::Formation`].
-pub fn plan_from(scenario: &Scenario, free: &FreeRegions, x: &[f64]) -> Result<GlobalPlan, PlanError> {
+pub fn plan_from(
+    scenario: &Scenario,
+    free: &FreeRegions,
+    x: &[f64],
+) -> Result<GlobalPlan, PlanError> {
     scenario.check_key("regions", free.scenario_key)?;
     let model = FormationModel::new(&scenario.team)?;
     // (the length, and a NaN anywhere through the grasp residual)
     model.check_grasp(x, f64::INFINITY)?;
     if let Some(index) = x.iter().position(|v| !v.is_finite()) {
-        return Err(PlanError::Formation(FormationError::NonFinite { field: format!("replanning state X[{index}]"), value: x[index] }));
+        return Err(PlanError::Formation(FormationError::NonFinite {
+            field: format!("replanning state X[{index}]"),
+            value: x[index],
+        }));
     }
     let mut from = scenario.clone();
     from.task.start = [x[0], x[1], x[2]];
     plan_with_start(&from, free, Some(x))
 }
 
-fn plan_with_start(scenario: &Scenario, free: &FreeRegions, start: Option<&[f64]>) -> Result<GlobalPlan, PlanError> {
+fn plan_with_start(
+    scenario: &Scenario,
+    free: &FreeRegions,
+    start: Option<&[f64]>,
+) -> Result<GlobalPlan, PlanError> {
     plan_in_mode(scenario, free, start, SearchMode::Lazy)
 }
 
@@ -657,11 +744,20 @@ fn plan_with_start(scenario: &Scenario, free: &FreeRegions, start: Option<&[f64]
 /// [`SearchMode::Exhaustive`] optimises every intersection and checks every edge first,
 /// and finds a path of the same length (see [`SearchMode`]) at a cost that grows with the
 /// map. For tests and benches.
-pub fn plan_with_mode(scenario: &Scenario, free: &FreeRegions, mode: SearchMode) -> Result<GlobalPlan, PlanError> {
+pub fn plan_with_mode(
+    scenario: &Scenario,
+    free: &FreeRegions,
+    mode: SearchMode,
+) -> Result<GlobalPlan, PlanError> {
     plan_in_mode(scenario, free, None, mode)
 }
 
-fn plan_in_mode(scenario: &Scenario, free: &FreeRegions, start: Option<&[f64]>, mode: SearchMode) -> Result<GlobalPlan, PlanError> {
+fn plan_in_mode(
+    scenario: &Scenario,
+    free: &FreeRegions,
+    start: Option<&[f64]>,
+    mode: SearchMode,
+) -> Result<GlobalPlan, PlanError> {
     scenario.check_key("regions", free.scenario_key)?;
     let started = Instant::now();
     let model = FormationModel::new(&scenario.team)?;
@@ -704,7 +800,9 @@ fn plan_in_mode(scenario: &Scenario, free: &FreeRegions, start: Option<&[f64]>, 
     let min_formation_width = minimum_formation_width(&planner.model, scenario.planner.d_safe_m);
     let endpoints_started = Instant::now();
     let start_node = match start.map(|x| (x, planner.member_of(x))) {
-        Some((x, member_of)) if !member_of.is_empty() => planner.node(x.to_vec(), vec![member_of[0]], 0),
+        Some((x, member_of)) if !member_of.is_empty() => {
+            planner.node(x.to_vec(), vec![member_of[0]], 0)
+        }
         _ => planner.endpoint("start", scenario.task.start)?,
     };
     let goal_node = planner.endpoint("goal", scenario.task.goal)?;
@@ -716,8 +814,15 @@ fn plan_in_mode(scenario: &Scenario, free: &FreeRegions, start: Option<&[f64]>, 
     // path they would add intersections and edges for nothing. Pairs come from the
     // regions' boxes (the spatial index), not from all pairs.
     for i in (0..r.len()).filter(|&k| r[k].kind != SeedKind::Corridor) {
-        let Some(bi) = planner.index.aabb(i) else { continue };
-        for j in planner.index.query(&bi).into_iter().filter(|&j| j > i && r[j].kind != SeedKind::Corridor) {
+        let Some(bi) = planner.index.aabb(i) else {
+            continue;
+        };
+        for j in planner
+            .index
+            .query(&bi)
+            .into_iter()
+            .filter(|&j| j > i && r[j].kind != SeedKind::Corridor)
+        {
             let poly = intersection_vertices(&r[i], &r[j]);
             if poly.is_empty() {
                 continue;
@@ -759,12 +864,31 @@ fn plan_in_mode(scenario: &Scenario, free: &FreeRegions, start: Option<&[f64]>, 
                     .fold((0.0, 0.0), |(a, b), v| (a + v[0], b + v[1]));
                 [sx / k, sy / k]
             };
-            let shrunk: Vec<HalfPlane> = faces.iter().map(|f| HalfPlane { normal: f.normal, offset: f.offset - needed }).collect();
+            let shrunk: Vec<HalfPlane> = faces
+                .iter()
+                .map(|f| HalfPlane {
+                    normal: f.normal,
+                    offset: f.offset - needed,
+                })
+                .collect();
             let big = scenario.world.bounds;
             let pad = 1.0 + (big[2] - big[0]).max(big[3] - big[1]);
-            let centres = crate::geometry::vertices_of(&shrunk, [big[0] - pad, big[1] - pad, big[2] + pad, big[3] + pad]);
-            let centres = if centres.len() >= 3 { centres } else { poly.clone() };
-            hubs.push(Hub { regions: [i, j], faces, centre, polygon: poly, centres });
+            let centres = crate::geometry::vertices_of(
+                &shrunk,
+                [big[0] - pad, big[1] - pad, big[2] + pad, big[3] + pad],
+            );
+            let centres = if centres.len() >= 3 {
+                centres
+            } else {
+                poly.clone()
+            };
+            hubs.push(Hub {
+                regions: [i, j],
+                faces,
+                centre,
+                polygon: poly,
+                centres,
+            });
         }
     }
     // Per region, the hubs whose intersection overlaps it with positive area (the only
@@ -802,7 +926,8 @@ fn plan_in_mode(scenario: &Scenario, free: &FreeRegions, start: Option<&[f64]>, 
         let from_start = search.closed;
         let from_goal = graph.search(mode, 1, 0)?.closed;
         let certificate = no_path_certificate(&free.route, min_formation_width);
-        let mut reason = no_path_reason(free, &graph.nodes, &from_start, &from_goal, &graph.dropped);
+        let mut reason =
+            no_path_reason(free, &graph.nodes, &from_start, &from_goal, &graph.dropped);
         if let Some(c) = &certificate {
             reason = format!(
                 "every route from the start to the goal passes within {:.3} m of an obstacle or the bounds (near [{:.2}, {:.2}]), and the formation is at least {:.3} m wide in every direction; {reason}",
@@ -847,7 +972,11 @@ pub fn detour_lower_bound(a: Point2, poly: &[Point2], b: Point2) -> f64 {
     if n < 3 {
         return direct;
     }
-    let inside = |p: Point2| (0..n).all(|k| crate::geometry::cross(sub(poly[(k + 1) % n], poly[k]), sub(p, poly[k])) >= 0.0);
+    let inside = |p: Point2| {
+        (0..n).all(|k| {
+            crate::geometry::cross(sub(poly[(k + 1) % n], poly[k]), sub(p, poly[k])) >= 0.0
+        })
+    };
     if inside(a) || inside(b) {
         return direct;
     }
@@ -863,7 +992,11 @@ pub fn detour_lower_bound(a: Point2, poly: &[Point2], b: Point2) -> f64 {
         let nrm = [-e[1] / len, e[0] / len];
         let (da, db) = (dot(sub(a, p0), nrm), dot(sub(b, p0), nrm));
         // b mirrored into the other side of the line when a and b are on the same side
-        let bm = if da * db > 0.0 { [b[0] - 2.0 * db * nrm[0], b[1] - 2.0 * db * nrm[1]] } else { b };
+        let bm = if da * db > 0.0 {
+            [b[0] - 2.0 * db * nrm[0], b[1] - 2.0 * db * nrm[1]]
+        } else {
+            b
+        };
         let dbm = dot(sub(bm, p0), nrm);
         let s = if (da - dbm).abs() > 1e-15 {
             // the point of the segment a-bm on the line, as a parameter along the edge
@@ -1004,7 +1137,12 @@ struct Graph<'p, 'a> {
 }
 
 impl<'p, 'a> Graph<'p, 'a> {
-    fn new(planner: &'p Planner<'a>, hubs: Vec<Hub>, touching: Vec<Vec<usize>>, dropped: Vec<DroppedIntersection>) -> Self {
+    fn new(
+        planner: &'p Planner<'a>,
+        hubs: Vec<Hub>,
+        touching: Vec<Vec<usize>>,
+        dropped: Vec<DroppedIntersection>,
+    ) -> Self {
         let r = planner.regions.len();
         Graph {
             planner,
@@ -1029,7 +1167,12 @@ impl<'p, 'a> Graph<'p, 'a> {
     /// Adds a node (its `member_of` filtered to the pass's regions).
     fn add(&mut self, mut node: PlanNode) -> usize {
         let id = self.nodes.len();
-        let keep: Vec<usize> = node.member_of.iter().copied().filter(|&k| self.keep_region(k)).collect();
+        let keep: Vec<usize> = node
+            .member_of
+            .iter()
+            .copied()
+            .filter(|&k| self.keep_region(k))
+            .collect();
         node.member_of = keep;
         for &k in &node.member_of {
             self.by_region[k].push(id);
@@ -1074,10 +1217,21 @@ impl<'p, 'a> Graph<'p, 'a> {
             std::thread::scope(|scope| {
                 let handles: Vec<_> = (0..workers)
                     .map(|w| {
-                        let mine: Vec<(usize, usize)> = hubs.iter().copied().enumerate().skip(w).step_by(workers).collect();
+                        let mine: Vec<(usize, usize)> = hubs
+                            .iter()
+                            .copied()
+                            .enumerate()
+                            .skip(w)
+                            .step_by(workers)
+                            .collect();
                         scope.spawn(move || {
                             mine.into_iter()
-                                .map(|(k, h)| (k, planner.optimise(all[h].faces.clone(), all[h].centre, None)))
+                                .map(|(k, h)| {
+                                    (
+                                        k,
+                                        planner.optimise(all[h].faces.clone(), all[h].centre, None),
+                                    )
+                                })
                                 .collect::<Vec<_>>()
                         })
                     })
@@ -1095,7 +1249,10 @@ impl<'p, 'a> Graph<'p, 'a> {
             self.hub_done[h] = true;
             let pair = self.hubs[h].regions;
             match outcome {
-                None => self.dropped.push(DroppedIntersection { regions: pair, reason: "its optimization thread failed".into() }),
+                None => self.dropped.push(DroppedIntersection {
+                    regions: pair,
+                    reason: "its optimization thread failed".into(),
+                }),
                 Some(outcome) => match outcome? {
                     Ok(found) => {
                         for (x, it) in found {
@@ -1103,7 +1260,10 @@ impl<'p, 'a> Graph<'p, 'a> {
                             self.add(node);
                         }
                     }
-                    Err(reason) => self.dropped.push(DroppedIntersection { regions: pair, reason: format!("no formation fits: {reason}") }),
+                    Err(reason) => self.dropped.push(DroppedIntersection {
+                        regions: pair,
+                        reason: format!("no formation fits: {reason}"),
+                    }),
                 },
             }
         }
@@ -1119,10 +1279,19 @@ impl<'p, 'a> Graph<'p, 'a> {
     /// The region the edge `u -> v` runs in: the first region of `u` (in its `member_of`
     /// order) that `v` also belongs to and in which the edge check passes.
     fn check_edge(&mut self, u: usize, v: usize) -> Result<Option<usize>, PlanError> {
-        let shared: Vec<usize> = self.nodes[u].member_of.iter().copied().filter(|k| self.nodes[v].member_of.contains(k)).collect();
+        let shared: Vec<usize> = self.nodes[u]
+            .member_of
+            .iter()
+            .copied()
+            .filter(|k| self.nodes[v].member_of.contains(k))
+            .collect();
         for k in shared {
             self.edges_checked += 1;
-            if self.planner.edge_stays_inside(&self.configs[u], &self.configs[v], &self.planner.regions[k])? {
+            if self.planner.edge_stays_inside(
+                &self.configs[u],
+                &self.configs[v],
+                &self.planner.regions[k],
+            )? {
                 return Ok(Some(k));
             }
         }
@@ -1133,7 +1302,11 @@ impl<'p, 'a> Graph<'p, 'a> {
     /// order).
     fn neighbours(&mut self, u: usize) -> Result<Vec<usize>, PlanError> {
         let regions = self.nodes[u].member_of.clone();
-        let mut out: Vec<usize> = regions.iter().flat_map(|&k| self.by_region[k].iter().copied()).filter(|&v| v != u).collect();
+        let mut out: Vec<usize> = regions
+            .iter()
+            .flat_map(|&k| self.by_region[k].iter().copied())
+            .filter(|&v| v != u)
+            .collect();
         out.sort_unstable();
         out.dedup();
         Ok(out)
@@ -1153,11 +1326,20 @@ impl<'p, 'a> Graph<'p, 'a> {
         let goal = self.nodes[to].object;
         let goal_xy = [goal[0], goal[1]];
         let h = |node: &PlanNode| (node.object[0] - goal[0]).hypot(node.object[1] - goal[1]);
-        let workers = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1).max(1);
+        let workers = std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+            .max(1);
         let mut closed: Vec<Option<(usize, usize, f64)>> = Vec::new();
         let mut order = Vec::new();
         let mut open = std::collections::BinaryHeap::new();
-        open.push(Open { f: h(&self.nodes[from]), g: 0.0, v: from, u: usize::MAX, hub: None });
+        open.push(Open {
+            f: h(&self.nodes[from]),
+            g: 0.0,
+            v: from,
+            u: usize::MAX,
+            hub: None,
+        });
         while let Some(entry) = open.pop() {
             if let Some(first) = entry.hub {
                 if self.hub_done[first] {
@@ -1166,7 +1348,9 @@ impl<'p, 'a> Graph<'p, 'a> {
                 let mut batch = vec![first];
                 while batch.len() < workers {
                     match open.peek() {
-                        Some(Open { hub: Some(next), .. }) => {
+                        Some(Open {
+                            hub: Some(next), ..
+                        }) => {
                             let next = *next;
                             open.pop();
                             if !self.hub_done[next] && !batch.contains(&next) {
@@ -1190,7 +1374,13 @@ impl<'p, 'a> Graph<'p, 'a> {
                     parents.dedup();
                     for c in parents {
                         let gw = closed[c].map_or(f64::INFINITY, |x| x.2) + self.distance(c, w);
-                        open.push(Open { f: gw + h(&self.nodes[w]), g: gw, v: w, u: c, hub: None });
+                        open.push(Open {
+                            f: gw + h(&self.nodes[w]),
+                            g: gw,
+                            v: w,
+                            u: c,
+                            hub: None,
+                        });
                     }
                 }
                 continue;
@@ -1216,7 +1406,10 @@ impl<'p, 'a> Graph<'p, 'a> {
             closed[v] = Some((u, region, g));
             order.push(v);
             if v == to {
-                return Ok(SearchOutcome { path: Some(walk_back(&closed, to)), closed: order });
+                return Ok(SearchOutcome {
+                    path: Some(walk_back(&closed, to)),
+                    closed: order,
+                });
             }
             let at = [self.nodes[v].object[0], self.nodes[v].object[1]];
             let mut pending: Vec<usize> = self.nodes[v]
@@ -1229,22 +1422,39 @@ impl<'p, 'a> Graph<'p, 'a> {
             pending.dedup();
             for hb in pending {
                 let f = g + detour_lower_bound(at, &self.hubs[hb].centres, goal_xy);
-                open.push(Open { f, g, v, u: v, hub: Some(hb) });
+                open.push(Open {
+                    f,
+                    g,
+                    v,
+                    u: v,
+                    hub: Some(hb),
+                });
             }
             for w in self.neighbours(v)? {
                 if closed.get(w).is_some_and(|c| c.is_some()) {
                     continue;
                 }
                 let gw = g + self.distance(v, w);
-                open.push(Open { f: gw + h(&self.nodes[w]), g: gw, v: w, u: v, hub: None });
+                open.push(Open {
+                    f: gw + h(&self.nodes[w]),
+                    g: gw,
+                    v: w,
+                    u: v,
+                    hub: None,
+                });
             }
         }
-        Ok(SearchOutcome { path: None, closed: order })
+        Ok(SearchOutcome {
+            path: None,
+            closed: order,
+        })
     }
 
     /// Every hub optimised, every edge checked, then Dijkstra from `from` to `to`.
     fn exhaustive(&mut self, from: usize, to: usize) -> Result<SearchOutcome, PlanError> {
-        let todo: Vec<usize> = (0..self.hubs.len()).filter(|&h| !self.hub_done[h]).collect();
+        let todo: Vec<usize> = (0..self.hubs.len())
+            .filter(|&h| !self.hub_done[h])
+            .collect();
         self.optimise_hubs(todo)?;
         let m = self.nodes.len();
         let mut adjacency: Vec<Vec<(usize, f64, usize)>> = vec![Vec::new(); m];
@@ -1261,7 +1471,13 @@ impl<'p, 'a> Graph<'p, 'a> {
         let mut closed: Vec<Option<(usize, usize, f64)>> = vec![None; m];
         let mut order = Vec::new();
         let mut open = std::collections::BinaryHeap::new();
-        open.push(Open { f: 0.0, g: 0.0, v: from, u: usize::MAX, hub: None });
+        open.push(Open {
+            f: 0.0,
+            g: 0.0,
+            v: from,
+            u: usize::MAX,
+            hub: None,
+        });
         while let Some(Open { g, v, u, .. }) = open.pop() {
             if closed[v].is_some() {
                 continue;
@@ -1269,23 +1485,43 @@ impl<'p, 'a> Graph<'p, 'a> {
             let region = if u == usize::MAX {
                 usize::MAX
             } else {
-                adjacency[u].iter().find(|e| e.0 == v).map_or(usize::MAX, |e| e.2)
+                adjacency[u]
+                    .iter()
+                    .find(|e| e.0 == v)
+                    .map_or(usize::MAX, |e| e.2)
             };
             closed[v] = Some((u, region, g));
             order.push(v);
             if v == to {
-                return Ok(SearchOutcome { path: Some(walk_back(&closed, to)), closed: order });
+                return Ok(SearchOutcome {
+                    path: Some(walk_back(&closed, to)),
+                    closed: order,
+                });
             }
             for &(w, len, _) in &adjacency[v] {
                 if closed[w].is_none() {
-                    open.push(Open { f: g + len, g: g + len, v: w, u: v, hub: None });
+                    open.push(Open {
+                        f: g + len,
+                        g: g + len,
+                        v: w,
+                        u: v,
+                        hub: None,
+                    });
                 }
             }
         }
-        Ok(SearchOutcome { path: None, closed: order })
+        Ok(SearchOutcome {
+            path: None,
+            closed: order,
+        })
     }
 
-    fn search(&mut self, mode: SearchMode, from: usize, to: usize) -> Result<SearchOutcome, PlanError> {
+    fn search(
+        &mut self,
+        mode: SearchMode,
+        from: usize,
+        to: usize,
+    ) -> Result<SearchOutcome, PlanError> {
         match mode {
             SearchMode::Lazy => self.astar(from, to),
             SearchMode::Exhaustive => self.exhaustive(from, to),
@@ -1483,9 +1719,7 @@ fn no_path_reason(
     let mut others = Vec::new();
     for seed in &free.targeted_seeds {
         let Some(k) = seed.region else { continue };
-        if free.regions[k].kind != SeedKind::Targeted
-            || with_node[k]
-        {
+        if free.regions[k].kind != SeedKind::Targeted || with_node[k] {
             continue;
         }
         let tried = dropped.iter().filter(|d| d.regions.contains(&k)).count();
@@ -1521,17 +1755,32 @@ mod tests {
     fn chord_lower_bound_bounds_every_function_of_bounded_curvature() {
         // g(s) = u + s (v - u) - k s (1 - s) itself attains the bound, and parabolas of
         // smaller curvature stay above it
-        for (u, v, k) in [(0.0, 1.0, 0.2), (0.0, 0.0, 1.0), (1.0, -0.5, 3.0), (0.3, 0.3, 0.0), (0.0, 0.1, 10.0)] {
+        for (u, v, k) in [
+            (0.0, 1.0, 0.2),
+            (0.0, 0.0, 1.0),
+            (1.0, -0.5, 3.0),
+            (0.3, 0.3, 0.0),
+            (0.0, 0.1, 10.0),
+        ] {
             let bound = chord_lower_bound(u, v, k);
             for c in [0.0, 0.5 * k, k] {
                 for j in 0..=1000 {
                     let s = j as f64 / 1000.0;
                     let g = u + s * (v - u) - c * s * (1.0 - s);
-                    assert!(g >= bound - 1e-12, "u {u} v {v} k {k} c {c} s {s}: {g} < {bound}");
+                    assert!(
+                        g >= bound - 1e-12,
+                        "u {u} v {v} k {k} c {c} s {s}: {g} < {bound}"
+                    );
                 }
             }
-            let attained = (0..=10000).map(|j| j as f64 / 1e4).map(|s| u + s * (v - u) - k * s * (1.0 - s)).fold(f64::INFINITY, f64::min);
-            assert!((attained - bound).abs() < 1e-6, "u {u} v {v} k {k}: {attained} vs {bound}");
+            let attained = (0..=10000)
+                .map(|j| j as f64 / 1e4)
+                .map(|s| u + s * (v - u) - k * s * (1.0 - s))
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                (attained - bound).abs() < 1e-6,
+                "u {u} v {v} k {k}: {attained} vs {bound}"
+            );
         }
     }
 }

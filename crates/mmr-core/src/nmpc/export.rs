@@ -136,7 +136,16 @@ impl TeamExport {
         let boxes = model.admissible_boxes();
         TeamExport {
             n: model.n_robots(),
-            grasps: model.config().object.grasps.iter().map(|g| GraspExport { r: g.point, gamma: g.angle }).collect(),
+            grasps: model
+                .config()
+                .object
+                .grasps
+                .iter()
+                .map(|g| GraspExport {
+                    r: g.point,
+                    gamma: g.angle,
+                })
+                .collect(),
             r_base: model.r_base(),
             r_obj: model.r_obj(),
             r_arm: model.r_arm(),
@@ -161,12 +170,30 @@ impl HorizonExport {
             d_safe_dyn: problem.d_safe_dyn(),
             backoff_static: problem.backoff().0.to_vec(),
             backoff_dynamic: problem.backoff().1.to_vec(),
-            weights: WeightsExport { input: w.input, tracking: w.tracking, terminal: w.terminal },
+            weights: WeightsExport {
+                input: w.input,
+                tracking: w.tracking,
+                terminal: w.terminal,
+            },
             x0: problem.initial_state().to_vec(),
             reference: problem.reference().to_vec(),
-            faces: (1..=problem.steps()).map(|k| problem.polygon(k).iter().map(|(a, b)| [a[0], a[1], *b]).collect()).collect(),
+            faces: (1..=problem.steps())
+                .map(|k| {
+                    problem
+                        .polygon(k)
+                        .iter()
+                        .map(|(a, b)| [a[0], a[1], *b])
+                        .collect()
+                })
+                .collect(),
             dynamic: (0..problem.dynamic_slots())
-                .filter_map(|d| problem.dynamic(d).map(|c| c.iter().map(|p| [p.centre[0], p.centre[1], p.radius]).collect()))
+                .filter_map(|d| {
+                    problem.dynamic(d).map(|c| {
+                        c.iter()
+                            .map(|p| [p.centre[0], p.centre[1], p.radius])
+                            .collect()
+                    })
+                })
                 .collect(),
             initial_guess: guess.to_vec(),
             mmr: SolutionExport {

@@ -22,7 +22,16 @@ use crate::regions::route::point_clearance;
 /// among the conditions of the module docs, every circle keeps `d_safe_dyn` (m) from
 /// every predicted obstacle circle at the tail's steps (the clearance the plan itself
 /// kept to the obstacles as they were predicted then).
-pub fn tail(model: &FormationModel, previous: &HorizonSolution, t: f64, x0: &[f64], steps: usize, tc: f64, obstacles: &[ObstacleEstimate], d_safe_dyn: f64) -> Option<Vec<Vec<f64>>> {
+pub fn tail(
+    model: &FormationModel,
+    previous: &HorizonSolution,
+    t: f64,
+    x0: &[f64],
+    steps: usize,
+    tc: f64,
+    obstacles: &[ObstacleEstimate],
+    d_safe_dyn: f64,
+) -> Option<Vec<Vec<f64>>> {
     let r = (t - previous.t) / tc;
     if r < -1e-6 || (r - r.round()).abs() > 1e-6 {
         return None;
@@ -39,7 +48,10 @@ pub fn tail(model: &FormationModel, previous: &HorizonSolution, t: f64, x0: &[f6
     for (k, x) in seq.iter().enumerate() {
         let dt = k as f64 * tc;
         for o in obstacles {
-            let p = [o.position[0] + o.velocity[0] * dt, o.position[1] + o.velocity[1] * dt];
+            let p = [
+                o.position[0] + o.velocity[0] * dt,
+                o.position[1] + o.velocity[1] * dt,
+            ];
             if circles_overlap(model, x, p, o.radius + d_safe_dyn) {
                 return None;
             }
@@ -54,7 +66,9 @@ pub fn stop(x0: &[f64], steps: usize) -> Vec<Vec<f64>> {
 }
 
 fn circles_overlap(model: &FormationModel, x: &[f64], p: [f64; 2], r: f64) -> bool {
-    formation_circles(model, x).iter().any(|c| (c.centre[0] - p[0]).hypot(c.centre[1] - p[1]) < c.radius + r)
+    formation_circles(model, x)
+        .iter()
+        .any(|c| (c.centre[0] - p[0]).hypot(c.centre[1] - p[1]) < c.radius + r)
 }
 
 /// The static world the evasive stop keeps clear of: the obstacle polygons
@@ -75,9 +89,27 @@ pub struct StaticWorld {
 impl StaticWorld {
     /// The static world of a (validated) scenario and its free regions.
     pub fn of(scenario: &crate::scenario::Scenario, free: &crate::regions::FreeRegions) -> Self {
-        let obstacles = scenario.obstacle_polygons().map(|o| o.iter().map(|p| p.vertices().to_vec()).collect()).unwrap_or_default();
-        let regions = free.regions.iter().map(|r| r.normals.iter().copied().zip(r.offsets.iter().copied()).collect()).collect();
-        StaticWorld { obstacles, bounds: scenario.world.bounds, d_safe_m: scenario.planner.d_safe_m, regions }
+        let obstacles = scenario
+            .obstacle_polygons()
+            .map(|o| o.iter().map(|p| p.vertices().to_vec()).collect())
+            .unwrap_or_default();
+        let regions = free
+            .regions
+            .iter()
+            .map(|r| {
+                r.normals
+                    .iter()
+                    .copied()
+                    .zip(r.offsets.iter().copied())
+                    .collect()
+            })
+            .collect();
+        StaticWorld {
+            obstacles,
+            bounds: scenario.world.bounds,
+            d_safe_m: scenario.planner.d_safe_m,
+            regions,
+        }
     }
 }
 
@@ -140,7 +172,19 @@ const EVASION_STATIC_TOLERANCE_M: f64 = 1e-9;
 /// are exact minima over time (both move linearly on each piece), and so are the static
 /// ones (segment to polygon distances).
 #[allow(clippy::too_many_arguments)]
-pub fn evade(model: &FormationModel, x0: &[f64], steps: usize, tc: f64, obstacles: &[ObstacleEstimate], world: &StaticWorld, polygon: &[Face], d_safe_dyn: f64, hold_s: f64, lookahead_s: f64, previous: Option<Point2>) -> Evasion {
+pub fn evade(
+    model: &FormationModel,
+    x0: &[f64],
+    steps: usize,
+    tc: f64,
+    obstacles: &[ObstacleEstimate],
+    world: &StaticWorld,
+    polygon: &[Face],
+    d_safe_dyn: f64,
+    hold_s: f64,
+    lookahead_s: f64,
+    previous: Option<Point2>,
+) -> Evasion {
     let circles = formation_circles(model, x0);
     // the escape is judged as held for `hold_s` (at least the executed steps): in `rti`
     // mode one step is executed per decision, but a decision good for one step only
@@ -156,10 +200,16 @@ pub fn evade(model: &FormationModel, x0: &[f64], steps: usize, tc: f64, obstacle
     };
     let in_region = |v: Point2| -> bool {
         let end = translated(model, x0, v, move_s);
-        world.regions.iter().any(|faces| super::polygons::fits(model, &end, faces, world.d_safe_m, false))
+        world
+            .regions
+            .iter()
+            .any(|faces| super::polygons::fits(model, &end, faces, world.d_safe_m, false))
     };
     let refs: Vec<&[Point2]> = world.obstacles.iter().map(|o| o.as_slice()).collect();
-    let now: Vec<f64> = circles.iter().map(|c| point_clearance(c.centre, &refs, world.bounds) - c.radius).collect();
+    let now: Vec<f64> = circles
+        .iter()
+        .map(|c| point_clearance(c.centre, &refs, world.bounds) - c.radius)
+        .collect();
     // how long the escape at `v` may go on before the static world stops it (bisection to
     // a hundredth of the look-ahead): an escape into a corner is worth only its way there
     let escape_s = |v: Point2| -> f64 {
@@ -182,7 +232,11 @@ pub fn evade(model: &FormationModel, x0: &[f64], steps: usize, tc: f64, obstacle
     // look-ahead, the escape held at its velocity as far as the static world lets it)
     let score = |v: Point2| {
         let soon = dynamic_slack(&circles, v, move_s, move_s + tc, obstacles, d_safe_dyn).min(0.0);
-        let far = if v == [0.0, 0.0] { dynamic_slack(&circles, v, 0.0, horizon, obstacles, d_safe_dyn) } else { dynamic_slack(&circles, v, escape_s(v), horizon, obstacles, d_safe_dyn) };
+        let far = if v == [0.0, 0.0] {
+            dynamic_slack(&circles, v, 0.0, horizon, obstacles, d_safe_dyn)
+        } else {
+            dynamic_slack(&circles, v, escape_s(v), horizon, obstacles, d_safe_dyn)
+        };
         (soon, in_polygon(v), in_region(v), far)
     };
     let hold = score([0.0, 0.0]);
@@ -190,7 +244,9 @@ pub fn evade(model: &FormationModel, x0: &[f64], steps: usize, tc: f64, obstacle
         if a.0 > b.0 + 1e-3 {
             return true;
         }
-        a.0 >= b.0 - 1e-12 && (a.1, a.2) >= (b.1, b.2) && ((a.1, a.2) != (b.1, b.2) || a.3 > b.3 + 1e-3)
+        a.0 >= b.0 - 1e-12
+            && (a.1, a.2) >= (b.1, b.2)
+            && ((a.1, a.2) != (b.1, b.2) || a.3 > b.3 + 1e-3)
     };
     let mut best = ([0.0, 0.0], hold);
     // every candidate scored, for the ranking where none stays clear until the next
@@ -202,7 +258,15 @@ pub fn evade(model: &FormationModel, x0: &[f64], steps: usize, tc: f64, obstacle
             let a = std::f64::consts::TAU * k as f64 / EVASION_DIRECTIONS as f64;
             let d = [a.cos(), a.sin()];
             // the largest speed along d inside the box [lo, hi] of (vx, vy)
-            let reach = |c: usize| if d[c] > 1e-12 { hi[c] / d[c] } else if d[c] < -1e-12 { lo[c] / d[c] } else { f64::INFINITY };
+            let reach = |c: usize| {
+                if d[c] > 1e-12 {
+                    hi[c] / d[c]
+                } else if d[c] < -1e-12 {
+                    lo[c] / d[c]
+                } else {
+                    f64::INFINITY
+                }
+            };
             let top = reach(0).min(reach(1)).max(0.0);
             for f in EVASION_SPEEDS {
                 let v = [f * top * d[0], f * top * d[1]];
@@ -226,7 +290,9 @@ pub fn evade(model: &FormationModel, x0: &[f64], steps: usize, tc: f64, obstacle
     // and the free regions next
     let squeeze = best.1 .0 < 0.0;
     if squeeze {
-        let far_better = |a: (f64, bool, bool, f64), b: (f64, bool, bool, f64)| a.3 > b.3 + 1e-3 || (a.3 >= b.3 - 1e-3 && (a.1, a.2) > (b.1, b.2));
+        let far_better = |a: (f64, bool, bool, f64), b: (f64, bool, bool, f64)| {
+            a.3 > b.3 + 1e-3 || (a.3 >= b.3 - 1e-3 && (a.1, a.2) > (b.1, b.2))
+        };
         let mut escape = scored[0];
         for c in &scored[1..] {
             if far_better(c.1, escape.1) {
@@ -238,26 +304,44 @@ pub fn evade(model: &FormationModel, x0: &[f64], steps: usize, tc: f64, obstacle
     // an escape under way is kept while it stays about as good as the best (within a
     // centimetre of clearance): decisions taken every step that switch between escapes
     // of nearly equal worth (two obstacles closing in) go nowhere
-    if let Some(vp) = previous.filter(|v| *v != [0.0, 0.0] && *v != best.0 && v.iter().all(|c| c.is_finite())) {
+    if let Some(vp) =
+        previous.filter(|v| *v != [0.0, 0.0] && *v != best.0 && v.iter().all(|c| c.is_finite()))
+    {
         if statically_clear(&circles, &now, vp, move_s, &refs, world) {
             let kept = score(vp);
             let close = |a: f64, b: f64| a >= b - 1e-2;
-            let as_good = if squeeze { close(kept.3, best.1 .3) } else { close(kept.0, best.1 .0) && (kept.1, kept.2) >= (best.1 .1, best.1 .2) && close(kept.3, best.1 .3) };
+            let as_good = if squeeze {
+                close(kept.3, best.1 .3)
+            } else {
+                close(kept.0, best.1 .0)
+                    && (kept.1, kept.2) >= (best.1 .1, best.1 .2)
+                    && close(kept.3, best.1 .3)
+            };
             if as_good {
                 best = (vp, kept);
             }
         }
     }
     let (v, (next_replanning_slack_m, _, _, dynamic_slack_m)) = best;
-    let states = (0..=steps).map(|k| translated(model, x0, v, k as f64 * tc)).collect();
-    Evasion { states, velocity: v, dynamic_slack_m, hold_slack_m: hold.3, next_replanning_slack_m }
+    let states = (0..=steps)
+        .map(|k| translated(model, x0, v, k as f64 * tc))
+        .collect();
+    Evasion {
+        states,
+        velocity: v,
+        dynamic_slack_m,
+        hold_slack_m: hold.3,
+        next_replanning_slack_m,
+    }
 }
 
 /// `x` with the object and every base moved by `v t` (m).
 fn translated(model: &FormationModel, x: &[f64], v: Point2, t: f64) -> Vec<f64> {
     let l = model.layout();
     let mut y = x.to_vec();
-    for (cx, cy) in std::iter::once((l.px(), l.py())).chain((0..model.n_robots()).map(|i| (l.x(i), l.y(i)))) {
+    for (cx, cy) in
+        std::iter::once((l.px(), l.py())).chain((0..model.n_robots()).map(|i| (l.x(i), l.y(i))))
+    {
         y[cx] += v[0] * t;
         y[cy] += v[1] * t;
     }
@@ -289,21 +373,39 @@ fn formation_circles(model: &FormationModel, x: &[f64]) -> Vec<Circle> {
 /// position `r + w t` (m).
 fn closest_over(r: Point2, w: Point2, duration: f64) -> f64 {
     let ww = w[0] * w[0] + w[1] * w[1];
-    let t = if ww > 0.0 { (-(r[0] * w[0] + r[1] * w[1]) / ww).clamp(0.0, duration) } else { 0.0 };
+    let t = if ww > 0.0 {
+        (-(r[0] * w[0] + r[1] * w[1]) / ww).clamp(0.0, duration)
+    } else {
+        0.0
+    };
     (r[0] + w[0] * t).hypot(r[1] + w[1] * t)
 }
 
 /// Smallest clearance beyond `d_safe_dyn` of the circles translating at `v` for `move_s`
 /// and then holding, to the obstacles at constant velocity, over `[0, horizon]` (m;
 /// `horizon >= move_s`).
-fn dynamic_slack(circles: &[Circle], v: Point2, move_s: f64, horizon: f64, obstacles: &[ObstacleEstimate], d_safe_dyn: f64) -> f64 {
+fn dynamic_slack(
+    circles: &[Circle],
+    v: Point2,
+    move_s: f64,
+    horizon: f64,
+    obstacles: &[ObstacleEstimate],
+    d_safe_dyn: f64,
+) -> f64 {
     let mut slack = f64::INFINITY;
     for o in obstacles {
         for c in circles {
             let r0 = [c.centre[0] - o.position[0], c.centre[1] - o.position[1]];
             let moving = closest_over(r0, [v[0] - o.velocity[0], v[1] - o.velocity[1]], move_s);
-            let r1 = [r0[0] + (v[0] - o.velocity[0]) * move_s, r0[1] + (v[1] - o.velocity[1]) * move_s];
-            let holding = closest_over(r1, [-o.velocity[0], -o.velocity[1]], (horizon - move_s).max(0.0));
+            let r1 = [
+                r0[0] + (v[0] - o.velocity[0]) * move_s,
+                r0[1] + (v[1] - o.velocity[1]) * move_s,
+            ];
+            let holding = closest_over(
+                r1,
+                [-o.velocity[0], -o.velocity[1]],
+                (horizon - move_s).max(0.0),
+            );
             slack = slack.min(moving.min(holding) - c.radius - o.radius - d_safe_dyn);
         }
     }
@@ -315,14 +417,29 @@ fn dynamic_slack(circles: &[Circle], v: Point2, move_s: f64, horizon: f64, obsta
 /// less, exactly: a translating centre sweeps a segment, whose distance to a convex
 /// obstacle is the smallest over the motion, and its distance to a side of the bounds is
 /// smallest at an end.
-fn statically_clear(circles: &[Circle], now: &[f64], v: Point2, move_s: f64, obstacles: &[&[Point2]], world: &StaticWorld) -> bool {
+fn statically_clear(
+    circles: &[Circle],
+    now: &[f64],
+    v: Point2,
+    move_s: f64,
+    obstacles: &[&[Point2]],
+    world: &StaticWorld,
+) -> bool {
     let b = world.bounds;
     circles.iter().zip(now).all(|(c, &c0)| {
         let need = world.d_safe_m.min(c0) - EVASION_STATIC_TOLERANCE_M;
         let end = [c.centre[0] + v[0] * move_s, c.centre[1] + v[1] * move_s];
-        let walls = |p: Point2| (p[0] - b[0]).min(b[2] - p[0]).min(p[1] - b[1]).min(b[3] - p[1]);
+        let walls = |p: Point2| {
+            (p[0] - b[0])
+                .min(b[2] - p[0])
+                .min(p[1] - b[1])
+                .min(b[3] - p[1])
+        };
         let segment = [c.centre, end];
         walls(c.centre).min(walls(end)) - c.radius >= need
-            && obstacles.iter().all(|o| !convex_polygons_intersect(o, &segment) && closest_points(&segment, o).2 - c.radius >= need)
+            && obstacles.iter().all(|o| {
+                !convex_polygons_intersect(o, &segment)
+                    && closest_points(&segment, o).2 - c.radius >= need
+            })
     })
 }

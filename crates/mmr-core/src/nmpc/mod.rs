@@ -41,7 +41,10 @@ use crate::global_plan::GlobalPlan;
 use crate::reference::ReferenceTrajectory;
 use crate::regions::FreeRegions;
 use crate::scenario::Scenario;
-use crate::sqp::{HessianMode, Multipliers, NlpMethod, NlpProblem, QpSettings, QpSolver, SqpError, SqpResult, SqpSettings, SqpSolver, SqpStatus};
+use crate::sqp::{
+    HessianMode, Multipliers, NlpMethod, NlpProblem, QpSettings, QpSolver, SqpError, SqpResult,
+    SqpSettings, SqpSolver, SqpStatus,
+};
 use serde::Serialize;
 use std::time::Instant;
 
@@ -282,7 +285,13 @@ pub struct NmpcPlanner {
 impl NmpcPlanner {
     /// Builds the horizon problem and its solver for `scenario`, the polygons of the
     /// plan's path and the reference. `x0` is the initial formation state.
-    pub fn new(scenario: &Scenario, free: &FreeRegions, plan: &GlobalPlan, reference: ReferenceTrajectory, x0: &[f64]) -> Result<Self, NmpcError> {
+    pub fn new(
+        scenario: &Scenario,
+        free: &FreeRegions,
+        plan: &GlobalPlan,
+        reference: ReferenceTrajectory,
+        x0: &[f64],
+    ) -> Result<Self, NmpcError> {
         scenario.check_key("regions", free.scenario_key)?;
         scenario.check_key("plan", plan.scenario_key)?;
         let model = FormationModel::new(&scenario.team)?;
@@ -296,18 +305,51 @@ impl NmpcPlanner {
         let mut regions = Vec::with_capacity(chain.len());
         for &j in &chain {
             let r = plan.path_regions[j];
-            let region = free.regions.get(r).ok_or_else(|| NmpcError::Plan(format!("path region {r} does not exist")))?;
-            regions.push(region.normals.iter().copied().zip(region.offsets.iter().copied()).collect::<Vec<Face>>());
+            let region = free
+                .regions
+                .get(r)
+                .ok_or_else(|| NmpcError::Plan(format!("path region {r} does not exist")))?;
+            regions.push(
+                region
+                    .normals
+                    .iter()
+                    .copied()
+                    .zip(region.offsets.iter().copied())
+                    .collect::<Vec<Face>>(),
+            );
         }
         let fmax = regions.iter().map(Vec::len).max().unwrap_or(0);
-        let weights = Weights { input: s.weight_input, tracking: s.weight_tracking, terminal: s.weight_terminal };
+        let weights = Weights {
+            input: s.weight_input,
+            tracking: s.weight_tracking,
+            terminal: s.weight_terminal,
+        };
         // rti back-off: the static one capped by the goal formation's slack in its polygon
-        let goal_slack = match (plan.path.last().and_then(|&k| plan.nodes.get(k)), regions.last()) {
-            (Some(goal), Some(faces)) => polygons::slack(&model, &goal.configuration(), faces, scenario.planner.d_safe_m).max(0.0),
+        let goal_slack = match (
+            plan.path.last().and_then(|&k| plan.nodes.get(k)),
+            regions.last(),
+        ) {
+            (Some(goal), Some(faces)) => polygons::slack(
+                &model,
+                &goal.configuration(),
+                faces,
+                scenario.planner.d_safe_m,
+            )
+            .max(0.0),
             _ => 0.0,
         };
         let (static_full, dynamic_full) = (s.rti_backoff_m.min(goal_slack), s.rti_backoff_m);
-        let mut problem = HorizonProblem::new(model, nh, tc, fmax, scenario.dynamic_obstacles.len(), scenario.planner.d_safe_m, scenario.planner.d_safe_dyn_m, weights, x0)?;
+        let mut problem = HorizonProblem::new(
+            model,
+            nh,
+            tc,
+            fmax,
+            scenario.dynamic_obstacles.len(),
+            scenario.planner.d_safe_m,
+            scenario.planner.d_safe_dyn_m,
+            weights,
+            x0,
+        )?;
         let ramp = |full: f64| (1..=nh).map(|k| s.backoff_at(k, full)).collect::<Vec<_>>();
         problem.set_backoff(&ramp(static_full), &ramp(dynamic_full))?;
         // the polygon rule tests fits with the full static back-off (the clearance of the
@@ -316,7 +358,11 @@ impl NmpcPlanner {
         // the node between chain entries m - 1 and m ends path edge chain[m - 1]
         let mut transition_shapes = vec![None; regions.len()];
         for (m, shape) in transition_shapes.iter_mut().enumerate().skip(1) {
-            if let Some(node) = plan.path.get(chain[m - 1] + 1).and_then(|&k| plan.nodes.get(k)) {
+            if let Some(node) = plan
+                .path
+                .get(chain[m - 1] + 1)
+                .and_then(|&k| plan.nodes.get(k))
+            {
                 // [psi, q_11, ..., q_n3]: the reduced step without the object position
                 *shape = Some(problem.reduce(&node.configuration())?.split_off(2));
             }
@@ -334,7 +380,9 @@ impl NmpcPlanner {
             // the shifted warm start is badly centred (stale multipliers meet large slacks):
             // the interior point centres it (see the setting for the measured effect)
             interior_point_centred_warm_start: true,
-            hessian: HessianMode::GaussNewton { constraint_curvature: false },
+            hessian: HessianMode::GaussNewton {
+                constraint_curvature: false,
+            },
             augmented_convexification: false,
             trust_gauss_newton: true,
             // an infeasible horizon should fail fast (the fallback takes over): fewer
@@ -359,12 +407,19 @@ impl NmpcPlanner {
         let solver = SqpSolver::new(&problem, settings)?;
         let progress = polygons::progress(problem.model(), x0, &regions, 0, d_safe);
         let (lo, hi) = scenario.team.robot.input_bounds();
-        let base_speed_max_mps = lo[0].abs().max(hi[0].abs()).hypot(lo[1].abs().max(hi[1].abs()));
+        let base_speed_max_mps = lo[0]
+            .abs()
+            .max(hi[0].abs())
+            .hypot(lo[1].abs().max(hi[1].abs()));
         let m = problem.model();
         let smallest_circle_m = m.r_base().min(m.r_arm()).min(m.r_obj());
         let mut transitions = vec![None; regions.len()];
         for (m, transition) in transitions.iter_mut().enumerate().skip(1) {
-            if let Some(node) = plan.path.get(chain[m - 1] + 1).and_then(|&k| plan.nodes.get(k)) {
+            if let Some(node) = plan
+                .path
+                .get(chain[m - 1] + 1)
+                .and_then(|&k| plan.nodes.get(k))
+            {
                 let p = [node.object[0], node.object[1]];
                 let nearest = reference.samples.iter().min_by(|a, b| {
                     let da = (a.position[0] - p[0]).hypot(a.position[1] - p[1]);
@@ -435,7 +490,10 @@ impl NmpcPlanner {
     /// The faces of the polygon at the current progress index (the one the measured
     /// formation was last wholly inside), as `(unit normal, offset)`.
     pub fn current_polygon(&self) -> &[Face] {
-        self.regions.get(self.progress).map(Vec::as_slice).unwrap_or(&[])
+        self.regions
+            .get(self.progress)
+            .map(Vec::as_slice)
+            .unwrap_or(&[])
     }
 
     /// The reference is read at `t - offset` from now on (s): a planner built for a new
@@ -475,11 +533,17 @@ impl NmpcPlanner {
     /// mode `nmpc.rti_feasibility_tolerance`).
     pub fn holds(&self, x: &[f64]) -> bool {
         let tolerance = match self.settings.mode {
-            NmpcMode::Rti => self.settings.rti_feasibility_tolerance.max(FEASIBLE_TOLERANCE),
+            NmpcMode::Rti => self
+                .settings
+                .rti_feasibility_tolerance
+                .max(FEASIBLE_TOLERANCE),
             NmpcMode::Converged => FEASIBLE_TOLERANCE,
         };
         let d_safe = self.problem.d_safe() - tolerance;
-        self.regions.iter().skip(self.progress).any(|faces| polygons::fits(self.problem.model(), x, faces, d_safe, false))
+        self.regions
+            .iter()
+            .skip(self.progress)
+            .any(|faces| polygons::fits(self.problem.model(), x, faces, d_safe, false))
     }
 
     /// Drops the last usable plan as a warm start: the executed motion has left it (an
@@ -501,7 +565,12 @@ impl NmpcPlanner {
             let r = ((t - p.t) / self.tc).round();
             if r >= 0.0 && (r as usize) < nh {
                 let s = r as usize;
-                return ((1..=nh).map(|k| p.states[(k + s).min(nh)].clone()).collect(), s);
+                return (
+                    (1..=nh)
+                        .map(|k| p.states[(k + s).min(nh)].clone())
+                        .collect(),
+                    s,
+                );
             }
         }
         (vec![x0.to_vec(); nh], 0)
@@ -511,17 +580,39 @@ impl NmpcPlanner {
     /// obstacles (`obstacles[d]` is slot `d`; beyond `sensing_range_m` from the object
     /// centre, or with dynamic avoidance off, a slot is inactive) and returns the
     /// warm-start vector and the shift used. Public for tests and benches.
-    pub fn prepare(&mut self, t: f64, x0: &[f64], obstacles: &[ObstacleEstimate]) -> Result<(Vec<f64>, usize), NmpcError> {
+    pub fn prepare(
+        &mut self,
+        t: f64,
+        x0: &[f64],
+        obstacles: &[ObstacleEstimate],
+    ) -> Result<(Vec<f64>, usize), NmpcError> {
         self.check_inputs(t, obstacles)?;
         self.problem.set_initial_state(x0)?;
         if let Some(index) = x0.iter().position(|v| !v.is_finite()) {
-            return Err(SqpError::NonFiniteInput { what: "measured formation state X^0", index }.into());
+            return Err(SqpError::NonFiniteInput {
+                what: "measured formation state X^0",
+                index,
+            }
+            .into());
         }
         let nh = self.problem.steps();
         let (guess, shift) = self.guess(t, x0);
-        self.progress = polygons::progress(self.problem.model(), x0, &self.regions, self.progress, self.d_safe);
+        self.progress = polygons::progress(
+            self.problem.model(),
+            x0,
+            &self.regions,
+            self.progress,
+            self.d_safe,
+        );
         self.retime(t, x0);
-        let mut assigned = polygons::assign(self.problem.model(), &guess, &self.regions, self.progress, self.switch_step, self.d_safe);
+        let mut assigned = polygons::assign(
+            self.problem.model(),
+            &guess,
+            &self.regions,
+            self.progress,
+            self.switch_step,
+            self.d_safe,
+        );
         // never below the previous plan's region for the same instant (rule 2): the warm
         // start is that plan's state there, which met it
         if !self.previous_regions.is_empty() {
@@ -534,8 +625,17 @@ impl NmpcPlanner {
         // rule 4 (rti): a last step that has stayed behind the reference for more than Te
         if self.settings.mode == NmpcMode::Rti {
             if let Some(last) = assigned.last_mut() {
-                let reference_last = self.reference.at(t - self.reference_offset_s + nh as f64 * self.tc).position;
-                let behind = polygons::behind(self.problem.model(), &self.regions, *last, reference_last, self.d_safe);
+                let reference_last = self
+                    .reference
+                    .at(t - self.reference_offset_s + nh as f64 * self.tc)
+                    .position;
+                let behind = polygons::behind(
+                    self.problem.model(),
+                    &self.regions,
+                    *last,
+                    reference_last,
+                    self.d_safe,
+                );
                 self.behind_horizons = if behind { self.behind_horizons + 1 } else { 0 };
                 if self.behind_horizons > self.settings.lookahead_steps(self.tc) {
                     // asked once per Te: a failed attempt is held back (rule 3) and tried
@@ -547,7 +647,11 @@ impl NmpcPlanner {
         }
         // the hold-back retry of a failed full solve caps every step at the previous plan's
         // region
-        let held: Vec<usize> = assigned.iter().enumerate().map(|(k, &j)| j.min(self.previous_region(k, shift))).collect();
+        let held: Vec<usize> = assigned
+            .iter()
+            .enumerate()
+            .map(|(k, &j)| j.min(self.previous_region(k, shift)))
+            .collect();
         // rti: after a held-back full solve the next Te of horizons keep the previous plan's
         // regions (one failing full solve per Te, not one per Tc)
         if self.settings.mode == NmpcMode::Rti && self.hold_cooldown > 0 {
@@ -556,8 +660,13 @@ impl NmpcPlanner {
         }
         // rti: the horizon that first reaches a further region is solved to convergence
         // (one iteration cannot reshape the formation for a door)
-        let furthest_before = self.previous_regions.last().copied().unwrap_or(self.progress);
-        self.converge_now = self.settings.mode == NmpcMode::Rti && assigned.last().is_some_and(|&j| j > furthest_before);
+        let furthest_before = self
+            .previous_regions
+            .last()
+            .copied()
+            .unwrap_or(self.progress);
+        self.converge_now = self.settings.mode == NmpcMode::Rti
+            && assigned.last().is_some_and(|&j| j > furthest_before);
         let full = self.settings.mode == NmpcMode::Converged || self.converge_now;
         self.held = (full && held != assigned).then(|| (held, guess.clone()));
         // full SQP solves (`nlp_solver: sqp`): a new region gets the plan's transition shape
@@ -569,8 +678,13 @@ impl NmpcPlanner {
         // A recovering team ([`Self::retime`]) gets the transition
         // shape with either method: it is stalled before the next polygon because its
         // formation's shape does not fit there, which the plain shifted plan keeps
-        let reshape = full && (self.settings.nlp_solver == NmpcNlpSolver::Sqp || self.recovering.is_some());
-        let guess = if reshape { self.shape_guess(guess, &assigned, shift)? } else { guess };
+        let reshape =
+            full && (self.settings.nlp_solver == NmpcNlpSolver::Sqp || self.recovering.is_some());
+        let guess = if reshape {
+            self.shape_guess(guess, &assigned, shift)?
+        } else {
+            guess
+        };
         for (k, &j) in assigned.iter().enumerate() {
             self.problem.set_polygon(k + 1, &self.regions[j])?;
         }
@@ -579,11 +693,18 @@ impl NmpcPlanner {
         let centre = [x0[0], x0[1]];
         for d in 0..self.problem.dynamic_slots() {
             match obstacles.get(d) {
-                Some(o) if self.settings.dynamic_avoidance && o.sensed_from(centre, self.settings.sensing_range_m) => {
+                Some(o)
+                    if self.settings.dynamic_avoidance
+                        && o.sensed_from(centre, self.settings.sensing_range_m) =>
+                {
                     // the rows hold at the steps: the radius grows by what the clearance
                     // may lose between two of them ([`obstacles::substep_margin`])
-                    let step_m = (self.base_speed_max_mps + o.velocity[0].hypot(o.velocity[1])) * self.tc;
-                    let grow = obstacles::substep_margin(o.radius + self.smallest_circle_m + self.problem.d_safe_dyn(), step_m);
+                    let step_m =
+                        (self.base_speed_max_mps + o.velocity[0].hypot(o.velocity[1])) * self.tc;
+                    let grow = obstacles::substep_margin(
+                        o.radius + self.smallest_circle_m + self.problem.d_safe_dyn(),
+                        step_m,
+                    );
                     let mut circles = o.predict(nh, self.tc);
                     for c in &mut circles {
                         c.radius += grow;
@@ -609,7 +730,10 @@ impl NmpcPlanner {
         use crate::scenario::validate as ranges;
         let input = |argument: String, message: String| NmpcError::Input { argument, message };
         if !t.is_finite() {
-            return Err(input("t".into(), format!("expected a finite time (s), got {t}")));
+            return Err(input(
+                "t".into(),
+                format!("expected a finite time (s), got {t}"),
+            ));
         }
         if let Some(previous) = &self.previous {
             if t < previous.t - 1e-9 {
@@ -628,16 +752,30 @@ impl NmpcPlanner {
         }
         let range = |argument: String, r: &ranges::Range, v: f64| {
             r.check(&argument, v).map_err(|e| match e {
-                crate::scenario::ScenarioError::InvalidValue { field, message } => input(field, message),
+                crate::scenario::ScenarioError::InvalidValue { field, message } => {
+                    input(field, message)
+                }
                 other => input(argument.clone(), other.to_string()),
             })
         };
         for (d, o) in obstacles.iter().enumerate() {
             for i in 0..2 {
-                range(format!("obstacles[{d}].position[{i}]"), &ranges::ESTIMATE_COORDINATE, o.position[i])?;
-                range(format!("obstacles[{d}].velocity[{i}]"), &ranges::DYNAMIC_SPEED, o.velocity[i])?;
+                range(
+                    format!("obstacles[{d}].position[{i}]"),
+                    &ranges::ESTIMATE_COORDINATE,
+                    o.position[i],
+                )?;
+                range(
+                    format!("obstacles[{d}].velocity[{i}]"),
+                    &ranges::DYNAMIC_SPEED,
+                    o.velocity[i],
+                )?;
             }
-            range(format!("obstacles[{d}].radius"), &ranges::DYNAMIC_RADIUS, o.radius)?;
+            range(
+                format!("obstacles[{d}].radius"),
+                &ranges::DYNAMIC_RADIUS,
+                o.radius,
+            )?;
         }
         Ok(())
     }
@@ -663,14 +801,20 @@ impl NmpcPlanner {
         if self.recovering.is_some_and(|j| self.progress > j) {
             self.recovering = None;
         }
-        let (Some(&Some((_, node_t))), Some(next)) = (self.transitions.get(self.progress + 1), self.regions.get(self.progress + 1)) else {
+        let (Some(&Some((_, node_t))), Some(next)) = (
+            self.transitions.get(self.progress + 1),
+            self.regions.get(self.progress + 1),
+        ) else {
             self.stalled_since = None;
             return;
         };
         // not further into the next polygon (by a millimetre) than ever before at this
         // progress index (a formation that swings to and fro gets no further either)
         let slack = polygons::slack(self.problem.model(), x0, next, self.d_safe);
-        let best = self.next_slack.filter(|&(j, _)| j == self.progress).map(|(_, b)| b);
+        let best = self
+            .next_slack
+            .filter(|&(j, _)| j == self.progress)
+            .map(|(_, b)| b);
         let stalled = best.is_some_and(|b| slack < b + STALL_PROGRESS_M);
         self.next_slack = Some((self.progress, best.map_or(slack, |b| b.max(slack))));
         let horizon_s = self.problem.steps() as f64 * self.tc;
@@ -691,10 +835,24 @@ impl NmpcPlanner {
         let model = self.problem.model();
         (1..=self.problem.steps())
             .map(|k| {
-                let p = self.reference.at(t - self.reference_offset_s + k as f64 * self.tc).position;
-                let Some(&j) = assigned.get(k - 1) else { return p };
+                let p = self
+                    .reference
+                    .at(t - self.reference_offset_s + k as f64 * self.tc)
+                    .position;
+                let Some(&j) = assigned.get(k - 1) else {
+                    return p;
+                };
                 match (self.recovering, self.transitions.get(j + 1)) {
-                    (Some(_), Some(&Some((node, _)))) if !polygons::object_circle_fits(model, p, &self.regions[j], self.d_safe) => node,
+                    (Some(_), Some(&Some((node, _))))
+                        if !polygons::object_circle_fits(
+                            model,
+                            p,
+                            &self.regions[j],
+                            self.d_safe,
+                        ) =>
+                    {
+                        node
+                    }
                     _ => p,
                 }
             })
@@ -709,19 +867,35 @@ impl NmpcPlanner {
     /// before it; the object positions stay. Without it the SQP, started from the old
     /// shape, can end in a locally infeasible point (scaling/n6 at door A: one base kept
     /// 3 cm outside the door region).
-    fn shape_guess(&self, mut guess: Vec<Vec<f64>>, assigned: &[usize], shift: usize) -> Result<Vec<Vec<f64>>, NmpcError> {
-        let Some(k_new) = (0..guess.len()).find(|&k| assigned[k] > self.previous_region(k, shift)) else {
+    fn shape_guess(
+        &self,
+        mut guess: Vec<Vec<f64>>,
+        assigned: &[usize],
+        shift: usize,
+    ) -> Result<Vec<Vec<f64>>, NmpcError> {
+        let Some(k_new) = (0..guess.len()).find(|&k| assigned[k] > self.previous_region(k, shift))
+        else {
             return Ok(guess);
         };
         let j = assigned[k_new];
         let Some(Some(shape)) = self.transition_shapes.get(j) else {
             return Ok(guess);
         };
-        if polygons::fits(self.problem.model(), &guess[k_new], &self.regions[j], self.d_safe, false) {
+        if polygons::fits(
+            self.problem.model(),
+            &guess[k_new],
+            &self.regions[j],
+            self.d_safe,
+            false,
+        ) {
             return Ok(guess);
         }
         for (k, g) in guess.iter_mut().enumerate() {
-            let alpha = if k >= k_new { 1.0 } else { (k + 1) as f64 / (k_new + 1) as f64 };
+            let alpha = if k >= k_new {
+                1.0
+            } else {
+                (k + 1) as f64 / (k_new + 1) as f64
+            };
             let mut z = self.problem.reduce(g)?;
             for (v, &target) in z[2..].iter_mut().zip(shape.iter()) {
                 *v += alpha * (target - *v);
@@ -742,12 +916,22 @@ impl NmpcPlanner {
 
     /// Plans one horizon at time `t` from the measured state `x0` (Eqn. lo). A usable
     /// solution becomes the warm start of the next horizon.
-    pub fn plan(&mut self, t: f64, x0: &[f64], obstacles: &[ObstacleEstimate]) -> Result<HorizonSolution, NmpcError> {
+    pub fn plan(
+        &mut self,
+        t: f64,
+        x0: &[f64],
+        obstacles: &[ObstacleEstimate],
+    ) -> Result<HorizonSolution, NmpcError> {
         let (z0, shift) = self.prepare(t, x0, obstacles)?;
         // RTI iterates from the last usable plan (the one a fallback executes, so the warm
         // start matches the measured motion); the first horizon is solved to convergence
-        let rti = self.settings.mode == NmpcMode::Rti && self.previous.is_some() && !self.converge_now;
-        let feasible_tolerance = if rti { self.settings.rti_feasibility_tolerance } else { FEASIBLE_TOLERANCE };
+        let rti =
+            self.settings.mode == NmpcMode::Rti && self.previous.is_some() && !self.converge_now;
+        let feasible_tolerance = if rti {
+            self.settings.rti_feasibility_tolerance
+        } else {
+            FEASIBLE_TOLERANCE
+        };
         let started = Instant::now();
         let duals = match &self.previous_multipliers {
             Some(m) if self.previous.is_some() => Some(self.shift_multipliers(m, shift)),
@@ -765,13 +949,22 @@ impl NmpcPlanner {
         let mut switches_held = false;
         // a full solve that fails where it asks for a new region is solved again without the
         // new switches (they come back at the next horizon, from a formation further along)
-        if !rti && result.status != SqpStatus::Converged && result.residuals.feasibility > FEASIBLE_TOLERANCE {
+        if !rti
+            && result.status != SqpStatus::Converged
+            && result.residuals.feasibility > FEASIBLE_TOLERANCE
+        {
             if let Some((held, guess)) = self.held.take() {
                 for (k, &j) in held.iter().enumerate() {
                     self.problem.set_polygon(k + 1, &self.regions[j])?;
                 }
                 let z_held = self.problem.decision_vector(&guess)?;
-                let retry = self.solve_once(&z_held, duals.as_ref(), rti, AfterFailure::Nothing, &mut counts)?;
+                let retry = self.solve_once(
+                    &z_held,
+                    duals.as_ref(),
+                    rti,
+                    AfterFailure::Nothing,
+                    &mut counts,
+                )?;
                 self.last_assigned = held;
                 self.last_guess = guess;
                 result = retry;
@@ -791,7 +984,10 @@ impl NmpcPlanner {
         // replanning. The executed part stays clear of the predicted obstacles; what lies
         // further ahead is planned again, from the obstacles as they will then be seen.
         let mut dynamic_foresight_steps = None;
-        if !rti && result.status != SqpStatus::Converged && result.residuals.feasibility > FEASIBLE_TOLERANCE {
+        if !rti
+            && result.status != SqpStatus::Converged
+            && result.residuals.feasibility > FEASIBLE_TOLERANCE
+        {
             if let Some((retry, foresight)) = self.foresight_retry(duals.as_ref(), &mut counts)? {
                 result = retry;
                 dynamic_foresight_steps = Some(foresight);
@@ -804,10 +1000,18 @@ impl NmpcPlanner {
         // obstacle) can leave that part infeasible through the linearisation error; the
         // step is then shortened towards the warm start.
         let checked_steps = self.execution_steps * self.settings.max_failed_horizons;
-        let mut infeasibility = if rti { self.problem.violation_up_to(&result.x, checked_steps) } else { result.residuals.feasibility };
+        let mut infeasibility = if rti {
+            self.problem.violation_up_to(&result.x, checked_steps)
+        } else {
+            result.residuals.feasibility
+        };
         if rti && (infeasibility.is_nan() || infeasibility > feasible_tolerance) {
             for alpha in [0.5, 0.25, 0.125, 0.0625] {
-                let z: Vec<f64> = z0.iter().zip(&result.x).map(|(a, b)| a + alpha * (b - a)).collect();
+                let z: Vec<f64> = z0
+                    .iter()
+                    .zip(&result.x)
+                    .map(|(a, b)| a + alpha * (b - a))
+                    .collect();
                 let v = self.problem.violation_up_to(&z, checked_steps);
                 if v <= feasible_tolerance {
                     result.objective = self.problem.objective(&z);
@@ -823,16 +1027,32 @@ impl NmpcPlanner {
         // same horizon from the same start (the converged mode's; at most
         // `max_interior_point_iterations` Newton iterations, then the SQP)
         let mut rti_converged = false;
-        if rti && (infeasibility.is_nan() || infeasibility > feasible_tolerance || self.input_excess(&result.x) > RTI_INPUT_TOLERANCE) {
-            let mut full = self.solve_once(&z0, duals.as_ref(), false, AfterFailure::Nothing, &mut counts)?;
-            if full.status != SqpStatus::Converged && full.residuals.feasibility > FEASIBLE_TOLERANCE {
-                if let Some((retry, foresight)) = self.foresight_retry(duals.as_ref(), &mut counts)? {
+        if rti
+            && (infeasibility.is_nan()
+                || infeasibility > feasible_tolerance
+                || self.input_excess(&result.x) > RTI_INPUT_TOLERANCE)
+        {
+            let mut full = self.solve_once(
+                &z0,
+                duals.as_ref(),
+                false,
+                AfterFailure::Nothing,
+                &mut counts,
+            )?;
+            if full.status != SqpStatus::Converged
+                && full.residuals.feasibility > FEASIBLE_TOLERANCE
+            {
+                if let Some((retry, foresight)) =
+                    self.foresight_retry(duals.as_ref(), &mut counts)?
+                {
                     full = retry;
                     dynamic_foresight_steps = Some(foresight);
                 }
             }
             let v = full.residuals.feasibility;
-            if full.status == SqpStatus::Converged || (v <= FEASIBLE_TOLERANCE && full.x.iter().all(|c| c.is_finite())) {
+            if full.status == SqpStatus::Converged
+                || (v <= FEASIBLE_TOLERANCE && full.x.iter().all(|c| c.is_finite()))
+            {
                 result = full;
                 infeasibility = v;
                 rti_converged = true;
@@ -841,7 +1061,9 @@ impl NmpcPlanner {
         let solve_s = started.elapsed().as_secs_f64();
         let status = match result.status {
             SqpStatus::Converged => HorizonStatus::Converged,
-            _ if infeasibility <= feasible_tolerance && result.x.iter().all(|v| v.is_finite()) => HorizonStatus::Feasible,
+            _ if infeasibility <= feasible_tolerance && result.x.iter().all(|v| v.is_finite()) => {
+                HorizonStatus::Feasible
+            }
             _ => HorizonStatus::Failed,
         };
         let active = self.problem.active_set(&result.x, ACTIVE_TOLERANCE);
@@ -851,7 +1073,15 @@ impl NmpcPlanner {
         let ne = self.execution_steps.min(states.len().saturating_sub(1));
         let (executed, executed_fraction) = self.limit_inputs(&states[..=ne]);
         states.splice(..=ne, executed);
-        let controls = (0..states.len().saturating_sub(1)).map(|k| states[k + 1][3..].iter().zip(&states[k][3..]).map(|(b, a)| (b - a) / self.tc).collect()).collect();
+        let controls = (0..states.len().saturating_sub(1))
+            .map(|k| {
+                states[k + 1][3..]
+                    .iter()
+                    .zip(&states[k][3..])
+                    .map(|(b, a)| (b - a) / self.tc)
+                    .collect()
+            })
+            .collect();
         let solution = HorizonSolution {
             t,
             status,
@@ -872,7 +1102,11 @@ impl NmpcPlanner {
             infeasibility,
             objective: result.objective,
             active_constraints: active.iter().filter(|&&a| a).count(),
-            active_set_changes: active.iter().zip(&active_start).filter(|(a, b)| a != b).count(),
+            active_set_changes: active
+                .iter()
+                .zip(&active_start)
+                .filter(|(a, b)| a != b)
+                .count(),
         };
         if status.usable() {
             self.previous = Some(solution.clone());
@@ -886,7 +1120,11 @@ impl NmpcPlanner {
     /// horizon solved again from its warm start with the moving obstacles kept clear of
     /// over half the horizon, then over one step beyond the executed part; the first
     /// converged or feasible result and its foresight (steps), or `None`.
-    fn foresight_retry(&mut self, duals: Option<&Multipliers>, counts: &mut SolveCounts) -> Result<Option<(SqpResult, usize)>, NmpcError> {
+    fn foresight_retry(
+        &mut self,
+        duals: Option<&Multipliers>,
+        counts: &mut SolveCounts,
+    ) -> Result<Option<(SqpResult, usize)>, NmpcError> {
         if !self.problem.has_dynamic() {
             return Ok(None);
         }
@@ -897,7 +1135,9 @@ impl NmpcPlanner {
             }
             self.problem.limit_dynamic_foresight(foresight);
             let retry = self.solve_once(&z, duals, false, AfterFailure::Nothing, counts)?;
-            if retry.status == SqpStatus::Converged || retry.residuals.feasibility <= FEASIBLE_TOLERANCE {
+            if retry.status == SqpStatus::Converged
+                || retry.residuals.feasibility <= FEASIBLE_TOLERANCE
+            {
                 return Ok(Some((retry, foresight)));
             }
         }
@@ -935,7 +1175,11 @@ impl NmpcPlanner {
     /// (0 when all are within).
     fn input_excess(&self, z: &[f64]) -> f64 {
         let states = self.problem.states(z);
-        states.windows(2).take(self.execution_steps).map(|w| self.problem.step_input_excess(&w[0], &w[1])).fold(0.0, f64::max)
+        states
+            .windows(2)
+            .take(self.execution_steps)
+            .map(|w| self.problem.step_input_excess(&w[0], &w[1]))
+            .fold(0.0, f64::max)
     }
 
     /// One solve of the horizon problem from `z0`: one SQP iteration in `rti` mode, else by
@@ -990,15 +1234,28 @@ impl NmpcPlanner {
             if result.status == SqpStatus::Converged {
                 return Ok(result);
             }
-            if after_failure == AfterFailure::HoldBack && result.residuals.feasibility > FEASIBLE_TOLERANCE && ends_infeasible(result.status) {
+            if after_failure == AfterFailure::HoldBack
+                && result.residuals.feasibility > FEASIBLE_TOLERANCE
+                && ends_infeasible(result.status)
+            {
                 return Ok(result);
             }
             counts.sqp_fallback = true;
-            if result.residuals.feasibility <= FEASIBLE_TOLERANCE && result.x.iter().all(|v| v.is_finite()) {
+            if result.residuals.feasibility <= FEASIBLE_TOLERANCE
+                && result.x.iter().all(|v| v.is_finite())
+            {
                 counts.sqp_from_interior_point = true;
-                let sqp = self.sqp_solve(&result.x, Some(&result.multipliers), rti, hold_back_possible, counts)?;
+                let sqp = self.sqp_solve(
+                    &result.x,
+                    Some(&result.multipliers),
+                    rti,
+                    hold_back_possible,
+                    counts,
+                )?;
                 let sqp_better = sqp.status == SqpStatus::Converged
-                    || (sqp.residuals.feasibility <= FEASIBLE_TOLERANCE && sqp.objective <= result.objective && sqp.x.iter().all(|v| v.is_finite()));
+                    || (sqp.residuals.feasibility <= FEASIBLE_TOLERANCE
+                        && sqp.objective <= result.objective
+                        && sqp.x.iter().all(|v| v.is_finite()));
                 return Ok(if sqp_better { sqp } else { result });
             }
         }
@@ -1014,12 +1271,23 @@ impl NmpcPlanner {
         hold_back_possible: bool,
         counts: &mut SolveCounts,
     ) -> Result<SqpResult, NmpcError> {
-        let iterations = if rti { 1 } else { self.settings.max_sqp_iterations };
+        let iterations = if rti {
+            1
+        } else {
+            self.settings.max_sqp_iterations
+        };
         let s = self.solver.settings_mut();
         s.method = NlpMethod::Sqp;
         s.max_iterations = iterations;
-        s.max_qp_solves = self.settings.qp_solves_per_iteration.saturating_mul(iterations);
-        s.max_leading_elastic_iterations = if hold_back_possible { HOLD_BACK_ELASTIC_BUDGET } else { usize::MAX };
+        s.max_qp_solves = self
+            .settings
+            .qp_solves_per_iteration
+            .saturating_mul(iterations);
+        s.max_leading_elastic_iterations = if hold_back_possible {
+            HOLD_BACK_ELASTIC_BUDGET
+        } else {
+            usize::MAX
+        };
         let result = self.solver.solve_from(&self.problem, z0, duals);
         self.solver.settings_mut().max_leading_elastic_iterations = usize::MAX;
         let result = result?;
@@ -1046,7 +1314,13 @@ impl NmpcPlanner {
         shift(&m.ineq, 0, 12 * n, nh, &mut ineq);
         shift(&m.ineq, ra, (n + 1) * p.faces_per_step(), nh, &mut ineq);
         for d in 0..p.dynamic_slots() {
-            shift(&m.ineq, ra + rb + d * nh * (2 * n + 1), 2 * n + 1, nh, &mut ineq);
+            shift(
+                &m.ineq,
+                ra + rb + d * nh * (2 * n + 1),
+                2 * n + 1,
+                nh,
+                &mut ineq,
+            );
         }
         let dim = p.reduced_dim();
         let mut lower = Vec::with_capacity(m.lower.len());
@@ -1054,7 +1328,12 @@ impl NmpcPlanner {
         let mut upper = Vec::with_capacity(m.upper.len());
         shift(&m.upper, 0, dim, nh, &mut upper);
         // Polygon rows may now belong to another region: their duals are only a guess.
-        Multipliers { eq: Vec::new(), ineq, lower, upper }
+        Multipliers {
+            eq: Vec::new(),
+            ineq,
+            lower,
+            upper,
+        }
     }
 }
 
@@ -1075,5 +1354,10 @@ enum AfterFailure {
 /// `solve_once`): row multipliers diverging, no acceptable step, or no progress towards
 /// feasibility. `MaxIterations` is not among them: the point may still be on its way.
 fn ends_infeasible(status: SqpStatus) -> bool {
-    matches!(status, SqpStatus::LocallyInfeasible | SqpStatus::LineSearchFailed | SqpStatus::NoFeasibilityProgress)
+    matches!(
+        status,
+        SqpStatus::LocallyInfeasible
+            | SqpStatus::LineSearchFailed
+            | SqpStatus::NoFeasibilityProgress
+    )
 }

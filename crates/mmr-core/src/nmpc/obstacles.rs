@@ -21,7 +21,13 @@ impl ObstacleEstimate {
         (1..=nh)
             .map(|k| {
                 let t = k as f64 * tc;
-                PredictedCircle { centre: [self.position[0] + self.velocity[0] * t, self.position[1] + self.velocity[1] * t], radius: self.radius }
+                PredictedCircle {
+                    centre: [
+                        self.position[0] + self.velocity[0] * t,
+                        self.position[1] + self.velocity[1] * t,
+                    ],
+                    radius: self.radius,
+                }
             })
             .collect()
     }

@@ -75,20 +75,35 @@ pub const FIT_TOLERANCE_M: f64 = 1e-6;
 
 /// Whether every base circle and the object circle of `x` lie in the polygon with
 /// `d_safe` (`object_only`: the object circle only).
-pub fn fits(model: &FormationModel, x: &[f64], faces: &[Face], d_safe: f64, object_only: bool) -> bool {
-    x.len() >= model.layout().len() && circle_slack(model, x, faces, d_safe, object_only) >= -FIT_TOLERANCE_M
+pub fn fits(
+    model: &FormationModel,
+    x: &[f64],
+    faces: &[Face],
+    d_safe: f64,
+    object_only: bool,
+) -> bool {
+    x.len() >= model.layout().len()
+        && circle_slack(model, x, faces, d_safe, object_only) >= -FIT_TOLERANCE_M
 }
 
 /// The smallest clearance beyond `d_safe` of the object circle and (unless `object_only`)
 /// every base circle of `x` to the polygon's faces (m; negative where a circle is closer).
-fn circle_slack(model: &FormationModel, x: &[f64], faces: &[Face], d_safe: f64, object_only: bool) -> f64 {
+fn circle_slack(
+    model: &FormationModel,
+    x: &[f64],
+    faces: &[Face],
+    d_safe: f64,
+    object_only: bool,
+) -> f64 {
     let l = model.layout();
     let of = |c: [f64; 2], r: f64| circle_clearance(c, r, faces, d_safe);
     let object = of([x[l.px()], x[l.py()]], model.r_obj());
     if object_only {
         return object;
     }
-    (0..model.n_robots()).map(|i| of([x[l.x(i)], x[l.y(i)]], model.r_base())).fold(object, f64::min)
+    (0..model.n_robots())
+        .map(|i| of([x[l.x(i)], x[l.y(i)]], model.r_base()))
+        .fold(object, f64::min)
 }
 
 /// The polygon chain the planner follows: indices into the path's region sequence
@@ -117,20 +132,38 @@ pub fn slack(model: &FormationModel, x: &[f64], faces: &[Face], d_safe: f64) -> 
 
 /// Step 1 of the rule: the new progress index, the furthest chain index at or after
 /// `current` whose polygon holds the whole formation `x0` (`current` if none does).
-pub fn progress(model: &FormationModel, x0: &[f64], regions: &[Vec<Face>], current: usize, d_safe: f64) -> usize {
+pub fn progress(
+    model: &FormationModel,
+    x0: &[f64],
+    regions: &[Vec<Face>],
+    current: usize,
+    d_safe: f64,
+) -> usize {
     let j = current.min(regions.len().saturating_sub(1));
-    (j + 1..regions.len()).rev().find(|&k| fits(model, x0, &regions[k], d_safe, false)).unwrap_or(j)
+    (j + 1..regions.len())
+        .rev()
+        .find(|&k| fits(model, x0, &regions[k], d_safe, false))
+        .unwrap_or(j)
 }
 
 /// Step 2 of the rule: the region index of each step `1..=Nh` from the predictions.
-pub fn assign(model: &FormationModel, predicted: &[Vec<f64>], regions: &[Vec<Face>], start: usize, k_switch: usize, d_safe: f64) -> Vec<usize> {
+pub fn assign(
+    model: &FormationModel,
+    predicted: &[Vec<f64>],
+    regions: &[Vec<Face>],
+    start: usize,
+    k_switch: usize,
+    d_safe: f64,
+) -> Vec<usize> {
     let mut j = start;
     let mut out = Vec::with_capacity(predicted.len());
     for (idx, x) in predicted.iter().enumerate() {
         let k = idx + 1;
         if j + 1 < regions.len() {
             let next = &regions[j + 1];
-            if fits(model, x, next, d_safe, false) || (k >= k_switch && fits(model, x, next, d_safe, true)) {
+            if fits(model, x, next, d_safe, false)
+                || (k >= k_switch && fits(model, x, next, d_safe, true))
+            {
                 j += 1;
             }
         }
@@ -141,19 +174,33 @@ pub fn assign(model: &FormationModel, predicted: &[Vec<f64>], regions: &[Vec<Fac
 
 /// The condition of step 4: the last step's region `last` has a successor, and the
 /// reference object circle at the last step (centre `reference_last`) is not in it.
-pub fn behind(model: &FormationModel, regions: &[Vec<Face>], last: usize, reference_last: [f64; 2], d_safe: f64) -> bool {
+pub fn behind(
+    model: &FormationModel,
+    regions: &[Vec<Face>],
+    last: usize,
+    reference_last: [f64; 2],
+    d_safe: f64,
+) -> bool {
     last + 1 < regions.len() && !object_circle_fits(model, reference_last, &regions[last], d_safe)
 }
 
 /// Whether the object circle centred at `p` lies in the polygon with `d_safe`.
-pub fn object_circle_fits(model: &FormationModel, p: [f64; 2], faces: &[Face], d_safe: f64) -> bool {
+pub fn object_circle_fits(
+    model: &FormationModel,
+    p: [f64; 2],
+    faces: &[Face],
+    d_safe: f64,
+) -> bool {
     circle_clearance(p, model.r_obj(), faces, d_safe) >= -FIT_TOLERANCE_M
 }
 
 /// Clearance beyond `d_safe` of the circle (centre `c`, radius `r`) to the polygon's
 /// faces (m; negative where it is closer, or outside).
 fn circle_clearance(c: [f64; 2], r: f64, faces: &[Face], d_safe: f64) -> f64 {
-    faces.iter().map(|(a, b)| b - r - d_safe - a[0] * c[0] - a[1] * c[1]).fold(f64::INFINITY, f64::min)
+    faces
+        .iter()
+        .map(|(a, b)| b - r - d_safe - a[0] * c[0] - a[1] * c[1])
+        .fold(f64::INFINITY, f64::min)
 }
 
 #[cfg(test)]
@@ -183,7 +230,11 @@ mod tests {
         let mut unique = polygons.clone();
         unique.sort_unstable();
         unique.dedup();
-        assert_eq!(unique.len(), polygons.len(), "a polygon repeats in {polygons:?}");
+        assert_eq!(
+            unique.len(),
+            polygons.len(),
+            "a polygon repeats in {polygons:?}"
+        );
     }
 
     /// Rule 4's condition: the reference object circle has left the last step's region,
@@ -191,7 +242,14 @@ mod tests {
     #[test]
     fn behind_when_the_reference_circle_has_left_the_last_region() {
         let model = FormationModel::new(&TeamConfig::hardware()).unwrap();
-        let boxed = |x0: f64, x1: f64| -> Vec<Face> { vec![([1.0, 0.0], x1), ([-1.0, 0.0], -x0), ([0.0, 1.0], 4.0), ([0.0, -1.0], 0.0)] };
+        let boxed = |x0: f64, x1: f64| -> Vec<Face> {
+            vec![
+                ([1.0, 0.0], x1),
+                ([-1.0, 0.0], -x0),
+                ([0.0, 1.0], 4.0),
+                ([0.0, -1.0], 0.0),
+            ]
+        };
         let regions = vec![boxed(0.0, 4.0), boxed(3.0, 8.0)];
         let d_safe = 0.05;
         let edge = 4.0 - model.r_obj() - d_safe;
@@ -208,10 +266,17 @@ mod tests {
     fn slack_is_the_smallest_circle_clearance_beyond_d_safe() {
         let model = FormationModel::new(&TeamConfig::hardware()).unwrap();
         let arms = vec![[0.0, 0.2, 0.0]; model.n_robots()];
-        let x = model.formation_from_object_pose([2.0, 2.0, 0.0], &arms).unwrap();
+        let x = model
+            .formation_from_object_pose([2.0, 2.0, 0.0], &arms)
+            .unwrap();
         let l = model.layout();
         // a box [0, 4] x [0, 4]: the slack is the nearest circle's distance to a side
-        let faces: Vec<Face> = vec![([1.0, 0.0], 4.0), ([-1.0, 0.0], 0.0), ([0.0, 1.0], 4.0), ([0.0, -1.0], 0.0)];
+        let faces: Vec<Face> = vec![
+            ([1.0, 0.0], 4.0),
+            ([-1.0, 0.0], 0.0),
+            ([0.0, 1.0], 4.0),
+            ([0.0, -1.0], 0.0),
+        ];
         let d_safe = 0.05;
         let mut expected = f64::INFINITY;
         let mut circles = vec![([x[l.px()], x[l.py()]], model.r_obj())];
@@ -223,6 +288,9 @@ mod tests {
         }
         let s = slack(&model, &x, &faces, d_safe);
         assert!((s - expected).abs() < 1e-12, "{s} vs {expected}");
-        assert!(fits(&model, &x, &faces, d_safe + s - 1e-9, false) && !fits(&model, &x, &faces, d_safe + s + 1e-5, false));
+        assert!(
+            fits(&model, &x, &faces, d_safe + s - 1e-9, false)
+                && !fits(&model, &x, &faces, d_safe + s + 1e-5, false)
+        );
     }
 }

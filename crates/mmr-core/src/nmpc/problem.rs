@@ -145,15 +145,27 @@ impl HorizonProblem {
         x0: &[f64],
     ) -> Result<Self, FormationError> {
         if model.layout().offset != 0 {
-            return Err(FormationError::DimensionMismatch { what: "NMPC model layout offset", expected: 0, got: model.layout().offset });
+            return Err(FormationError::DimensionMismatch {
+                what: "NMPC model layout offset",
+                expected: 0,
+                got: model.layout().offset,
+            });
         }
         if nh == 0 {
-            return Err(FormationError::DimensionMismatch { what: "NMPC horizon steps", expected: 1, got: 0 });
+            return Err(FormationError::DimensionMismatch {
+                what: "NMPC horizon steps",
+                expected: 1,
+                got: 0,
+            });
         }
         let n = model.n_robots();
         let dim = FormationLayout::new(n).len();
         if x0.len() != dim {
-            return Err(FormationError::DimensionMismatch { what: "initial formation state X^0", expected: dim, got: x0.len() });
+            return Err(FormationError::DimensionMismatch {
+                what: "initial formation state X^0",
+                expected: dim,
+                got: x0.len(),
+            });
         }
         let rdim = 3 + 3 * n;
         let (u_lo, u_hi) = model.config().robot.input_bounds();
@@ -168,7 +180,13 @@ impl HorizonProblem {
                 }
             }
         }
-        let grasps = model.config().object.grasps.iter().map(|g| (g.point, g.angle)).collect();
+        let grasps = model
+            .config()
+            .object
+            .grasps
+            .iter()
+            .map(|g| (g.point, g.angle))
+            .collect();
         let c = [x0[0], x0[1]];
         let mut p = HorizonProblem {
             n,
@@ -259,14 +277,21 @@ impl HorizonProblem {
         if k == 0 || k > self.nh {
             return Vec::new();
         }
-        self.faces[(k - 1) * self.fmax..k * self.fmax].iter().flatten().copied().collect()
+        self.faces[(k - 1) * self.fmax..k * self.fmax]
+            .iter()
+            .flatten()
+            .copied()
+            .collect()
     }
     /// Obstacle slot `d`'s predicted circles for steps `1..=Nh`, `None` when not sensed.
     pub fn dynamic(&self, d: usize) -> Option<Vec<PredictedCircle>> {
         if d >= self.ndyn {
             return None;
         }
-        self.dynamic[d * self.nh..(d + 1) * self.nh].iter().copied().collect()
+        self.dynamic[d * self.nh..(d + 1) * self.nh]
+            .iter()
+            .copied()
+            .collect()
     }
 
     /// Index of entry `j` of `Z^k` (`k = 1..=Nh`, `j < 3 + 3 n`) in `z`.
@@ -277,7 +302,11 @@ impl HorizonProblem {
     /// Sets `X^0` (Eqn. lo8). Errors on a wrong length.
     pub fn set_initial_state(&mut self, x0: &[f64]) -> Result<(), FormationError> {
         if x0.len() != self.dim {
-            return Err(FormationError::DimensionMismatch { what: "initial formation state X^0", expected: self.dim, got: x0.len() });
+            return Err(FormationError::DimensionMismatch {
+                what: "initial formation state X^0",
+                expected: self.dim,
+                got: x0.len(),
+            });
         }
         self.x0.copy_from_slice(x0);
         Ok(())
@@ -286,7 +315,11 @@ impl HorizonProblem {
     /// Sets the reference object centres `p_r^k`, `k = 1..=Nh` (length `Nh`).
     pub fn set_reference(&mut self, reference: &[[f64; 2]]) -> Result<(), FormationError> {
         if reference.len() != self.nh {
-            return Err(FormationError::DimensionMismatch { what: "reference samples", expected: self.nh, got: reference.len() });
+            return Err(FormationError::DimensionMismatch {
+                what: "reference samples",
+                expected: self.nh,
+                got: reference.len(),
+            });
         }
         self.reference.copy_from_slice(reference);
         Ok(())
@@ -295,13 +328,29 @@ impl HorizonProblem {
     /// Sets the clearance back-offs (m, one per step `1..=Nh`, finite and non-negative):
     /// `static_per_step` (`delta_k`) is added to `d_safe` in the polygon rows,
     /// `dynamic_per_step` (`epsilon_k`) to `d_safe,dyn` in the dynamic-obstacle rows.
-    pub fn set_backoff(&mut self, static_per_step: &[f64], dynamic_per_step: &[f64]) -> Result<(), FormationError> {
+    pub fn set_backoff(
+        &mut self,
+        static_per_step: &[f64],
+        dynamic_per_step: &[f64],
+    ) -> Result<(), FormationError> {
         for (what, v) in [("static", static_per_step), ("dynamic", dynamic_per_step)] {
             if v.len() != self.nh {
-                return Err(FormationError::DimensionMismatch { what: "clearance back-off per step", expected: self.nh, got: v.len() });
+                return Err(FormationError::DimensionMismatch {
+                    what: "clearance back-off per step",
+                    expected: self.nh,
+                    got: v.len(),
+                });
             }
-            if let Some((k, &value)) = v.iter().enumerate().find(|(_, x)| !(x.is_finite() && **x >= 0.0)) {
-                return Err(FormationError::OutOfRange { field: format!("{what} clearance back-off of step {}", k + 1), value, expected: "finite and >= 0 m".into() });
+            if let Some((k, &value)) = v
+                .iter()
+                .enumerate()
+                .find(|(_, x)| !(x.is_finite() && **x >= 0.0))
+            {
+                return Err(FormationError::OutOfRange {
+                    field: format!("{what} clearance back-off of step {}", k + 1),
+                    value,
+                    expected: "finite and >= 0 m".into(),
+                });
             }
         }
         self.backoff_static.copy_from_slice(static_per_step);
@@ -317,10 +366,18 @@ impl HorizonProblem {
     /// Sets the free polygon of step `k` (`1..=Nh`); at most `faces_per_step` faces.
     pub fn set_polygon(&mut self, k: usize, faces: &[Face]) -> Result<(), FormationError> {
         if k == 0 || k > self.nh {
-            return Err(FormationError::DimensionMismatch { what: "polygon step (1..=Nh)", expected: self.nh, got: k });
+            return Err(FormationError::DimensionMismatch {
+                what: "polygon step (1..=Nh)",
+                expected: self.nh,
+                got: k,
+            });
         }
         if faces.len() > self.fmax {
-            return Err(FormationError::DimensionMismatch { what: "polygon faces of a step", expected: self.fmax, got: faces.len() });
+            return Err(FormationError::DimensionMismatch {
+                what: "polygon faces of a step",
+                expected: self.fmax,
+                got: faces.len(),
+            });
         }
         let base = (k - 1) * self.fmax;
         for f in 0..self.fmax {
@@ -330,13 +387,25 @@ impl HorizonProblem {
     }
 
     /// Sets obstacle slot `d`'s predicted circles for steps `1..=Nh` (`None` = not sensed).
-    pub fn set_dynamic(&mut self, d: usize, circles: Option<&[PredictedCircle]>) -> Result<(), FormationError> {
+    pub fn set_dynamic(
+        &mut self,
+        d: usize,
+        circles: Option<&[PredictedCircle]>,
+    ) -> Result<(), FormationError> {
         if d >= self.ndyn {
-            return Err(FormationError::DimensionMismatch { what: "dynamic obstacle slot", expected: self.ndyn, got: d });
+            return Err(FormationError::DimensionMismatch {
+                what: "dynamic obstacle slot",
+                expected: self.ndyn,
+                got: d,
+            });
         }
         if let Some(c) = circles {
             if c.len() < self.nh {
-                return Err(FormationError::DimensionMismatch { what: "predicted obstacle circles", expected: self.nh, got: c.len() });
+                return Err(FormationError::DimensionMismatch {
+                    what: "predicted obstacle circles",
+                    expected: self.nh,
+                    got: c.len(),
+                });
             }
         }
         for k in 0..self.nh {
@@ -365,7 +434,11 @@ impl HorizonProblem {
     /// The reduced step `Z = [p_x, p_y, psi, q_11, q_12, q_13, ...]` of a formation state.
     pub fn reduce(&self, x: &[f64]) -> Result<Vec<f64>, FormationError> {
         if x.len() != self.dim {
-            return Err(FormationError::DimensionMismatch { what: "formation state X", expected: self.dim, got: x.len() });
+            return Err(FormationError::DimensionMismatch {
+                what: "formation state X",
+                expected: self.dim,
+                got: x.len(),
+            });
         }
         let l = self.model.layout();
         let mut z = Vec::with_capacity(self.rdim);
@@ -380,7 +453,11 @@ impl HorizonProblem {
     /// grasp constraints hold exactly.
     pub fn expand(&self, z: &[f64]) -> Result<Vec<f64>, FormationError> {
         if z.len() != self.rdim {
-            return Err(FormationError::DimensionMismatch { what: "reduced step Z", expected: self.rdim, got: z.len() });
+            return Err(FormationError::DimensionMismatch {
+                what: "reduced step Z",
+                expected: self.rdim,
+                got: z.len(),
+            });
         }
         Ok(self.expand_unchecked(z))
     }
@@ -407,12 +484,21 @@ impl HorizonProblem {
         let g = [zk[0] + cp * r[0] - sp * r[1], zk[1] + sp * r[0] + cp * r[1]];
         let dg = [-sp * r[0] - cp * r[1], cp * r[0] - sp * r[1]];
         let p = [g[0] - a * ct, g[1] - a * st];
-        let j = [[1.0, 0.0], [0.0, 1.0], [dg[0] + a * st, dg[1] - a * ct], [-(1.0 - f) * ct, -(1.0 - f) * st], [-a * st, a * ct]];
+        let j = [
+            [1.0, 0.0],
+            [0.0, 1.0],
+            [dg[0] + a * st, dg[1] - a * ct],
+            [-(1.0 - f) * ct, -(1.0 - f) * st],
+            [-a * st, a * ct],
+        ];
         (p, j)
     }
 
     fn robot_kinematics(&self, zk: &[f64], i: usize) -> RobotKinematics {
-        RobotKinematics { base_jacobian: self.arm_point(zk, i, 0.0).1, arm_jacobian: self.arm_point(zk, i, self.arm_shift).1 }
+        RobotKinematics {
+            base_jacobian: self.arm_point(zk, i, 0.0).1,
+            arm_jacobian: self.arm_point(zk, i, self.arm_shift).1,
+        }
     }
 
     /// Kinematics of every robot at every step `1..=Nh`, index `(k - 1) n + i`.
@@ -440,7 +526,10 @@ impl HorizonProblem {
         let (sp, cp) = zk[2].sin_cos();
         let (st, ct) = (zk[2] + gamma + PI - zk[5 + 3 * i]).sin_cos();
         let a = (1.0 - f) * zk[4 + 3 * i];
-        [zk[0] + cp * r[0] - sp * r[1] - a * ct, zk[1] + sp * r[0] + cp * r[1] - a * st]
+        [
+            zk[0] + cp * r[0] - sp * r[1] - a * ct,
+            zk[1] + sp * r[0] + cp * r[1] - a * st,
+        ]
     }
 
     /// Robot `i`'s state `[x, y, phi, q1, q2, q3]` at step `k` (`0` = measured).
@@ -541,11 +630,24 @@ impl HorizonProblem {
 
     /// Writes `scale * d(s^k_j - s^{k-1}_j)/dz` in the order of `difference_columns`;
     /// returns the number written.
-    fn difference_derivatives(&self, kin: &[RobotKinematics], k: usize, i: usize, j: usize, scale: f64, out: &mut [f64]) -> usize {
+    fn difference_derivatives(
+        &self,
+        kin: &[RobotKinematics],
+        k: usize,
+        i: usize,
+        j: usize,
+        scale: f64,
+        out: &mut [f64],
+    ) -> usize {
         let len = ENTRY_LEN[j];
         Self::entry_derivatives(&kin[(k - 1) * self.n + i], j, scale, &mut out[..len]);
         if k >= 2 {
-            Self::entry_derivatives(&kin[(k - 2) * self.n + i], j, -scale, &mut out[len..2 * len]);
+            Self::entry_derivatives(
+                &kin[(k - 2) * self.n + i],
+                j,
+                -scale,
+                &mut out[len..2 * len],
+            );
             2 * len
         } else {
             len
@@ -554,7 +656,13 @@ impl HorizonProblem {
 
     /// Five columns `[p_x, p_y, psi, q_i2, q_i3]` of step `k`.
     fn point_columns(&self, k: usize, i: usize) -> [usize; 5] {
-        [self.var(k, 0), self.var(k, 1), self.var(k, 2), self.var(k, 4 + 3 * i), self.var(k, 5 + 3 * i)]
+        [
+            self.var(k, 0),
+            self.var(k, 1),
+            self.var(k, 2),
+            self.var(k, 4 + 3 * i),
+            self.var(k, 5 + 3 * i),
+        ]
     }
 
     /// The formation states `[X^0, X^1, ..., X^Nh]` of a decision vector.
@@ -570,7 +678,11 @@ impl HorizonProblem {
     /// The decision vector of formation states `X^1..X^Nh` (e.g. a warm start).
     pub fn decision_vector(&self, states: &[Vec<f64>]) -> Result<Vec<f64>, FormationError> {
         if states.len() != self.nh {
-            return Err(FormationError::DimensionMismatch { what: "horizon states X^1..X^Nh", expected: self.nh, got: states.len() });
+            return Err(FormationError::DimensionMismatch {
+                what: "horizon states X^1..X^Nh",
+                expected: self.nh,
+                got: states.len(),
+            });
         }
         let mut z = Vec::with_capacity(self.nh * self.rdim);
         for x in states {
@@ -583,7 +695,13 @@ impl HorizonProblem {
     /// `6 n` long.
     pub fn controls(&self, z: &[f64]) -> Vec<Vec<f64>> {
         let x = self.states(z);
-        (0..self.nh).map(|k| (0..6 * self.n).map(|j| (x[k + 1][3 + j] - x[k][3 + j]) / self.tc).collect()).collect()
+        (0..self.nh)
+            .map(|k| {
+                (0..6 * self.n)
+                    .map(|j| (x[k + 1][3 + j] - x[k][3 + j]) / self.tc)
+                    .collect()
+            })
+            .collect()
     }
 
     /// The largest excess of the inputs `(b - a) / Tc` of one step from formation state `a`
@@ -594,10 +712,18 @@ impl HorizonProblem {
         for i in 0..self.n {
             for j in 0..6 {
                 let r = self.model.layout().robot(i) + j;
-                let (Some(&xa), Some(&xb)) = (a.get(r), b.get(r)) else { return f64::INFINITY };
+                let (Some(&xa), Some(&xb)) = (a.get(r), b.get(r)) else {
+                    return f64::INFINITY;
+                };
                 let v = (xb - xa) / self.tc;
                 let (lo, hi) = (self.u_lo[j], self.u_hi[j]);
-                let over = if v > hi { (v - hi) / hi.abs().max(1e-12) } else if v < lo { (lo - v) / lo.abs().max(1e-12) } else { 0.0 };
+                let over = if v > hi {
+                    (v - hi) / hi.abs().max(1e-12)
+                } else if v < lo {
+                    (lo - v) / lo.abs().max(1e-12)
+                } else {
+                    0.0
+                };
                 excess = excess.max(if over.is_nan() { f64::INFINITY } else { over });
             }
         }
@@ -617,7 +743,14 @@ impl HorizonProblem {
     /// its limit, within the limits exactly. `None` when the limits do not contain 0 or the
     /// states do not have this team's dimension.
     pub fn limit_step(&self, a: &[f64], b: &[f64]) -> Option<(Vec<f64>, f64)> {
-        if a.len() != self.dim || b.len() != self.dim || self.u_lo.iter().zip(&self.u_hi).any(|(lo, hi)| *lo > 0.0 || *hi < 0.0) {
+        if a.len() != self.dim
+            || b.len() != self.dim
+            || self
+                .u_lo
+                .iter()
+                .zip(&self.u_hi)
+                .any(|(lo, hi)| *lo > 0.0 || *hi < 0.0)
+        {
             return None;
         }
         if self.step_input_excess(a, b) <= 0.0 {
@@ -625,7 +758,11 @@ impl HorizonProblem {
         }
         let (za, zb) = (self.reduce(a).ok()?, self.reduce(b).ok()?);
         let at = |lambda: f64| -> Vec<f64> {
-            let z: Vec<f64> = za.iter().zip(&zb).map(|(p, q)| p + lambda * (q - p)).collect();
+            let z: Vec<f64> = za
+                .iter()
+                .zip(&zb)
+                .map(|(p, q)| p + lambda * (q - p))
+                .collect();
             self.expand_unchecked(&z)
         };
         let start = at(0.0);
@@ -649,7 +786,11 @@ impl HorizonProblem {
                 let v = (b[r] - a[r]) / self.tc;
                 let limit = if v > 0.0 { self.u_hi[j] } else { self.u_lo[j] };
                 if v != 0.0 {
-                    s = s.max(if limit == 0.0 { f64::INFINITY } else { v / limit });
+                    s = s.max(if limit == 0.0 {
+                        f64::INFINITY
+                    } else {
+                        v / limit
+                    });
                 }
             }
         }
@@ -679,7 +820,11 @@ impl HorizonProblem {
     }
     /// Row counts of the inequality blocks `(rate, static, dynamic)`.
     pub fn inequality_blocks(&self) -> (usize, usize, usize) {
-        (self.rows_rate(), self.rows_static(), self.ndyn * self.nh * self.rows_dyn_per())
+        (
+            self.rows_rate(),
+            self.rows_static(),
+            self.ndyn * self.nh * self.rows_dyn_per(),
+        )
     }
 
     fn residual_scale(&self) -> ([f64; 6], [f64; 2], f64) {
@@ -797,7 +942,8 @@ impl NlpProblem for HorizonProblem {
                 let (jb, ja) = (&kin[t].base_jacobian, &kin[t].arm_jacobian);
                 for a in 0..5 {
                     for b in 0..5 {
-                        h[a][b] += gb[t] * (jb[a][0] * jb[b][0] + jb[a][1] * jb[b][1]) + ga[t] * (ja[a][0] * ja[b][0] + ja[a][1] * ja[b][1]);
+                        h[a][b] += gb[t] * (jb[a][0] * jb[b][0] + jb[a][1] * jb[b][1])
+                            + ga[t] * (ja[a][0] * ja[b][0] + ja[a][1] * ja[b][1]);
                     }
                 }
                 if i == 0 {
@@ -873,7 +1019,11 @@ impl NlpProblem for HorizonProblem {
     fn residual_jacobian_pattern(&self) -> Vec<PatternEntry> {
         let mut out = Vec::with_capacity(self.residual_cols.len());
         for row in 0..self.residual_rows.len() - 1 {
-            out.extend(self.residual_cols[self.residual_rows[row]..self.residual_rows[row + 1]].iter().map(|&c| (row, c)));
+            out.extend(
+                self.residual_cols[self.residual_rows[row]..self.residual_rows[row + 1]]
+                    .iter()
+                    .map(|&c| (row, c)),
+            );
         }
         out
     }
@@ -905,7 +1055,10 @@ impl NlpProblem for HorizonProblem {
                 let (c, r) = self.dynamic_circle(z, k, m);
                 for f in 0..self.fmax {
                     h[row] = match self.faces[(k - 1) * self.fmax + f] {
-                        Some((a, b)) => a[0] * c[0] + a[1] * c[1] - (b - r - self.d_safe - self.backoff_static[k - 1]),
+                        Some((a, b)) => {
+                            a[0] * c[0] + a[1] * c[1]
+                                - (b - r - self.d_safe - self.backoff_static[k - 1])
+                        }
                         None => -1.0,
                     };
                     row += 1;
@@ -992,7 +1145,9 @@ impl NlpProblem for HorizonProblem {
         for k in 1..=self.nh {
             for m in 0..=n {
                 for f in 0..self.fmax {
-                    let a = self.faces[(k - 1) * self.fmax + f].map(|(a, _)| a).unwrap_or([0.0, 0.0]);
+                    let a = self.faces[(k - 1) * self.fmax + f]
+                        .map(|(a, _)| a)
+                        .unwrap_or([0.0, 0.0]);
                     if m < n {
                         let jb = &kin[(k - 1) * n + m].base_jacobian;
                         for (t, d) in jb.iter().enumerate() {
@@ -1021,7 +1176,11 @@ impl NlpProblem for HorizonProblem {
                                 v[p + 1] = -2.0 * e[1];
                             } else {
                                 let r = &kin[(k - 1) * n + if m < n { m } else { m - n - 1 }];
-                                let jac = if m < n { &r.base_jacobian } else { &r.arm_jacobian };
+                                let jac = if m < n {
+                                    &r.base_jacobian
+                                } else {
+                                    &r.arm_jacobian
+                                };
                                 for (t, dc) in jac.iter().enumerate() {
                                     v[p + t] = -2.0 * (e[0] * dc[0] + e[1] * dc[1]);
                                 }
@@ -1060,7 +1219,12 @@ impl HorizonProblem {
     /// `hessian_values`): `(w_base, w_arm, g_base, g_arm, g_object)`, where `w` multiplies
     /// a point's Hessian and `g` the Gram matrix `J' J` of a circle centre.
     #[allow(clippy::type_complexity)]
-    fn curvature_weights(&self, z: &[f64], sigma: f64, mu: &[f64]) -> (Vec<[f64; 2]>, Vec<[f64; 2]>, Vec<f64>, Vec<f64>, Vec<f64>) {
+    fn curvature_weights(
+        &self,
+        z: &[f64],
+        sigma: f64,
+        mu: &[f64],
+    ) -> (Vec<[f64; 2]>, Vec<[f64; 2]>, Vec<f64>, Vec<f64>, Vec<f64>) {
         let (n, nh) = (self.n, self.nh);
         let mut wb = vec![[0.0; 2]; nh * n];
         let mut wa = vec![[0.0; 2]; nh * n];
@@ -1092,7 +1256,10 @@ impl HorizonProblem {
             for i in 0..n {
                 for f in 0..self.fmax {
                     if let Some((a, _)) = self.faces[(k - 1) * self.fmax + f] {
-                        let m = mu.get(ra + ((k - 1) * (n + 1) + i) * self.fmax + f).copied().unwrap_or(0.0);
+                        let m = mu
+                            .get(ra + ((k - 1) * (n + 1) + i) * self.fmax + f)
+                            .copied()
+                            .unwrap_or(0.0);
                         wb[(k - 1) * n + i][0] += m * a[0];
                         wb[(k - 1) * n + i][1] += m * a[1];
                     }
@@ -1102,9 +1269,14 @@ impl HorizonProblem {
         let per = self.rows_dyn_per();
         for d in 0..self.ndyn {
             for k in 1..=nh {
-                let Some(q) = self.dynamic[d * nh + k - 1] else { continue };
+                let Some(q) = self.dynamic[d * nh + k - 1] else {
+                    continue;
+                };
                 for m in 0..per {
-                    let w = mu.get(ra + rb + (d * nh + k - 1) * per + m).copied().unwrap_or(0.0);
+                    let w = mu
+                        .get(ra + rb + (d * nh + k - 1) * per + m)
+                        .copied()
+                        .unwrap_or(0.0);
                     if w == 0.0 {
                         continue;
                     }

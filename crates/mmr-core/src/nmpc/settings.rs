@@ -164,7 +164,10 @@ impl Default for NmpcSettings {
 }
 
 fn invalid(field: &str, message: String) -> ScenarioError {
-    ScenarioError::InvalidValue { field: format!("nmpc.{field}"), message }
+    ScenarioError::InvalidValue {
+        field: format!("nmpc.{field}"),
+        message,
+    }
 }
 
 impl NmpcSettings {
@@ -233,12 +236,28 @@ impl NmpcSettings {
         r::HORIZON.check(&field("horizon_s"), self.horizon_s)?;
         r::EXECUTION.check(&field("execution_s"), self.execution_s)?;
         if self.execution_s > self.horizon_s + 1e-9 {
-            return Err(invalid("execution_s", format!("must not exceed horizon_s ({}), got {}", r::show(self.horizon_s), r::show(self.execution_s))));
+            return Err(invalid(
+                "execution_s",
+                format!(
+                    "must not exceed horizon_s ({}), got {}",
+                    r::show(self.horizon_s),
+                    r::show(self.execution_s)
+                ),
+            ));
         }
-        for (f, v) in [("horizon_s", self.horizon_s), ("execution_s", self.execution_s)] {
+        for (f, v) in [
+            ("horizon_s", self.horizon_s),
+            ("execution_s", self.execution_s),
+        ] {
             let ratio = v / step_s;
             if (ratio - ratio.round()).abs() > 1e-6 || ratio.round() < 1.0 {
-                return Err(invalid(f, format!("must be a multiple of planner.step_s ({step_s}), got {}", r::show(v))));
+                return Err(invalid(
+                    f,
+                    format!(
+                        "must be a multiple of planner.step_s ({step_s}), got {}",
+                        r::show(v)
+                    ),
+                ));
             }
         }
         let steps = (self.horizon_s / step_s).round();
@@ -258,12 +277,22 @@ impl NmpcSettings {
         r::SENSING_RANGE.check(&field("sensing_range_m"), self.sensing_range_m)?;
         r::TOL_KKT.check(&field("tol_kkt"), self.tol_kkt)?;
         r::QP_TOLERANCE.check(&field("qp_tolerance"), self.qp_tolerance)?;
-        r::RTI_FEASIBILITY.check(&field("rti_feasibility_tolerance"), self.rti_feasibility_tolerance)?;
+        r::RTI_FEASIBILITY.check(
+            &field("rti_feasibility_tolerance"),
+            self.rti_feasibility_tolerance,
+        )?;
         r::RTI_BACKOFF.check(&field("rti_backoff_m"), self.rti_backoff_m)?;
-        r::QP_SOLVES.check(&field("qp_solves_per_iteration"), self.qp_solves_per_iteration)?;
+        r::QP_SOLVES.check(
+            &field("qp_solves_per_iteration"),
+            self.qp_solves_per_iteration,
+        )?;
         r::ITERATIONS.check(&field("max_sqp_iterations"), self.max_sqp_iterations)?;
-        r::ITERATIONS.check(&field("max_interior_point_iterations"), self.max_interior_point_iterations)?;
-        if self.nlp_solver == NmpcNlpSolver::InteriorPoint && self.qp_solver != NmpcQpSolver::Banded {
+        r::ITERATIONS.check(
+            &field("max_interior_point_iterations"),
+            self.max_interior_point_iterations,
+        )?;
+        if self.nlp_solver == NmpcNlpSolver::InteriorPoint && self.qp_solver != NmpcQpSolver::Banded
+        {
             return Err(invalid("nlp_solver", "interior_point runs on the banded normal equations: needs qp_solver: banded, got clarabel".into()));
         }
         if let Some(t) = self.time_limit_s {

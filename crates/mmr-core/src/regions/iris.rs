@@ -201,10 +201,22 @@ pub fn disc_polygon(
 /// The four sides of the bounds `[xmin, ymin, xmax, ymax]` as outward half-planes.
 fn bound_planes(bounds: [f64; 4]) -> [HalfPlane; 4] {
     [
-        HalfPlane { normal: [-1.0, 0.0], offset: -bounds[0] },
-        HalfPlane { normal: [0.0, -1.0], offset: -bounds[1] },
-        HalfPlane { normal: [1.0, 0.0], offset: bounds[2] },
-        HalfPlane { normal: [0.0, 1.0], offset: bounds[3] },
+        HalfPlane {
+            normal: [-1.0, 0.0],
+            offset: -bounds[0],
+        },
+        HalfPlane {
+            normal: [0.0, -1.0],
+            offset: -bounds[1],
+        },
+        HalfPlane {
+            normal: [1.0, 0.0],
+            offset: bounds[2],
+        },
+        HalfPlane {
+            normal: [0.0, 1.0],
+            offset: bounds[3],
+        },
     ]
 }
 
@@ -212,7 +224,12 @@ fn bound_planes(bounds: [f64; 4]) -> [HalfPlane; 4] {
 /// counter-clockwise vertices.
 fn polygon_of(lines: &[HalfPlane], bounds: [f64; 4]) -> (Vec<HalfPlane>, Vec<Point2>) {
     let pad = 1.0 + (bounds[2] - bounds[0]).max(bounds[3] - bounds[1]);
-    let big = [bounds[0] - pad, bounds[1] - pad, bounds[2] + pad, bounds[3] + pad];
+    let big = [
+        bounds[0] - pad,
+        bounds[1] - pad,
+        bounds[2] + pad,
+        bounds[3] + pad,
+    ];
     let vertices = vertices_of(lines, big);
     (supporting_half_planes(lines, &vertices), vertices)
 }

@@ -215,7 +215,10 @@ impl RegionComponents {
         let Some(b) = b else { return };
         for j in 0..k {
             let overlaps = self.boxes[j].is_some_and(|bj| crate::spatial::aabb_overlap(&b, &bj));
-            if overlaps && self.find(j) != self.find(k) && !crate::global_plan::intersection_vertices(&regions[j], &regions[k]).is_empty() {
+            if overlaps
+                && self.find(j) != self.find(k)
+                && !crate::global_plan::intersection_vertices(&regions[j], &regions[k]).is_empty()
+            {
                 let (rj, rk) = (self.find(j), self.find(k));
                 self.parent[rj] = rk;
             }
@@ -360,7 +363,11 @@ pub fn decompose(scenario: &Scenario) -> Result<FreeRegions, RegionError> {
     loop {
         let joined = components.joined(start_region, goal_region);
         let below_target = (covered_count as f64) / (total as f64) < settings.coverage_target;
-        let budget = if joined { settings.max_random_seeds } else { settings.max_random_seeds + CONNECTING_SEEDS };
+        let budget = if joined {
+            settings.max_random_seeds
+        } else {
+            settings.max_random_seeds + CONNECTING_SEEDS
+        };
         if (joined && !below_target) || drawn >= budget {
             break;
         }
@@ -374,7 +381,9 @@ pub fn decompose(scenario: &Scenario) -> Result<FreeRegions, RegionError> {
             let more: Vec<Point2> = halton_points((batch + 1) * settings.coverage_samples, bounds)
                 .into_iter()
                 .skip(batch * settings.coverage_samples)
-                .filter(|&p| in_obstacle(p).is_none() && !regions.iter().any(|r| r.contains(p, 0.0)))
+                .filter(|&p| {
+                    in_obstacle(p).is_none() && !regions.iter().any(|r| r.contains(p, 0.0))
+                })
                 .collect();
             batch += 1;
             let first = samples.len();

@@ -21,7 +21,10 @@ pub struct ObstacleEdge {
 impl ObstacleEdge {
     /// Midpoint of the segment: the targeted seed.
     pub fn midpoint(&self) -> Point2 {
-        [(self.points[0][0] + self.points[1][0]) / 2.0, (self.points[0][1] + self.points[1][1]) / 2.0]
+        [
+            (self.points[0][0] + self.points[1][0]) / 2.0,
+            (self.points[0][1] + self.points[1][1]) / 2.0,
+        ]
     }
 
     fn touches(&self, obstacle: usize) -> bool {
@@ -41,7 +44,8 @@ impl ObstacleEdge {
 /// parry. The paper loops over ordered pairs `i != j`; the pair `(j, i)` gives the same
 /// segment, so each unordered pair is listed once, in order `(0,1), (0,2), ..., (1,2), ...`.
 pub fn closest_pairs(obstacles: &[ConvexPolygon]) -> Vec<ObstacleEdge> {
-    let shapes: Vec<Option<parry2d_f64::shape::ConvexPolygon>> = obstacles.iter().map(|o| o.to_parry()).collect();
+    let shapes: Vec<Option<parry2d_f64::shape::ConvexPolygon>> =
+        obstacles.iter().map(|o| o.to_parry()).collect();
     let id = Isometry::identity();
     let mut edges = Vec::new();
     for i in 0..obstacles.len() {
@@ -50,7 +54,8 @@ pub fn closest_pairs(obstacles: &[ConvexPolygon]) -> Vec<ObstacleEdge> {
                 (Some(a), Some(b)) => match query::closest_points(&id, a, &id, b, f64::INFINITY) {
                     Ok(ClosestPoints::WithinMargin(p, q)) => Some(([p.x, p.y], [q.x, q.y])),
                     Ok(ClosestPoints::Intersecting) => {
-                        let c = obstacles[i].closest_boundary_point(obstacles[j].centroid_of_vertices());
+                        let c = obstacles[i]
+                            .closest_boundary_point(obstacles[j].centroid_of_vertices());
                         Some((c, c))
                     }
                     _ => None,
@@ -60,11 +65,18 @@ pub fn closest_pairs(obstacles: &[ConvexPolygon]) -> Vec<ObstacleEdge> {
             // parry refuses nothing for convex polygons; the exact vertex–edge routine is the
             // fallback should it ever do so.
             let (p, q) = pair.unwrap_or_else(|| {
-                let (p, q, _) = crate::geometry::closest_points(obstacles[i].vertices(), obstacles[j].vertices());
+                let (p, q, _) = crate::geometry::closest_points(
+                    obstacles[i].vertices(),
+                    obstacles[j].vertices(),
+                );
                 (p, q)
             });
             let (p, q) = centred_pair(obstacles[i].vertices(), obstacles[j].vertices(), p, q);
-            edges.push(ObstacleEdge { obstacles: [i, j], points: [p, q], length_m: (p[0] - q[0]).hypot(p[1] - q[1]) });
+            edges.push(ObstacleEdge {
+                obstacles: [i, j],
+                points: [p, q],
+                length_m: (p[0] - q[0]).hypot(p[1] - q[1]),
+            });
         }
     }
     edges
@@ -84,10 +96,15 @@ fn centred_pair(a: &[Point2], b: &[Point2], p: Point2, q: Point2) -> (Point2, Po
     let tol = 1e-9 * (1.0 + d);
     // Supporting face of `a` in direction n and of `b` in direction -n, as tangent intervals.
     let face = |poly: &[Point2], dir: Point2| {
-        let top = poly.iter().map(|&v| dot(v, dir)).fold(f64::NEG_INFINITY, f64::max);
-        poly.iter().filter(|&&v| dot(v, dir) >= top - tol).fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
-            (lo.min(dot(v, t)), hi.max(dot(v, t)))
-        })
+        let top = poly
+            .iter()
+            .map(|&v| dot(v, dir))
+            .fold(f64::NEG_INFINITY, f64::max);
+        poly.iter()
+            .filter(|&&v| dot(v, dir) >= top - tol)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+                (lo.min(dot(v, t)), hi.max(dot(v, t)))
+            })
     };
     let (alo, ahi) = face(a, n);
     let (blo, bhi) = face(b, [-n[0], -n[1]]);
@@ -96,7 +113,10 @@ fn centred_pair(a: &[Point2], b: &[Point2], p: Point2, q: Point2) -> (Point2, Po
         return (p, q);
     }
     let shift = 0.5 * (lo + hi) - dot(p, t);
-    ([p[0] + shift * t[0], p[1] + shift * t[1]], [q[0] + shift * t[0], q[1] + shift * t[1]])
+    (
+        [p[0] + shift * t[0], p[1] + shift * t[1]],
+        [q[0] + shift * t[0], q[1] + shift * t[1]],
+    )
 }
 
 /// Index (into `edges`) of the shortest edge among those for which `keep` holds; ties go
@@ -115,7 +135,11 @@ fn shortest_edge(edges: &[ObstacleEdge], keep: impl Fn(&ObstacleEdge) -> bool) -
 /// shortest edge; each round takes, for every newly added obstacle, its shortest remaining
 /// edge; when a round adds no unconnected obstacle but some remain, one is drawn at random
 /// from `O \ O_con` (with `rng`, so runs are reproducible).
-pub fn connect_static_obstacles(obstacle_count: usize, edges: &[ObstacleEdge], rng: &mut impl Rng) -> Vec<ObstacleEdge> {
+pub fn connect_static_obstacles(
+    obstacle_count: usize,
+    edges: &[ObstacleEdge],
+    rng: &mut impl Rng,
+) -> Vec<ObstacleEdge> {
     let mut remaining: Vec<ObstacleEdge> = edges.to_vec();
     let mut connected_edges = Vec::new();
     let Some(first) = shortest_edge(&remaining, |_| true) else {
@@ -161,7 +185,10 @@ pub fn connect_static_obstacles(obstacle_count: usize, edges: &[ObstacleEdge], r
 
 /// Algorithm 1: closest pairs, the connecting edges of Algorithm 2, and their midpoints
 /// sorted from the shortest edge to the longest (`MidPointSorted`).
-pub fn targeted_seeds(obstacles: &[ConvexPolygon], rng: &mut impl Rng) -> Vec<(Point2, ObstacleEdge)> {
+pub fn targeted_seeds(
+    obstacles: &[ConvexPolygon],
+    rng: &mut impl Rng,
+) -> Vec<(Point2, ObstacleEdge)> {
     let edges = closest_pairs(obstacles);
     let mut connected = connect_static_obstacles(obstacles.len(), &edges, rng);
     connected.sort_by(|a, b| a.length_m.total_cmp(&b.length_m));

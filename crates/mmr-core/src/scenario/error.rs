@@ -90,9 +90,9 @@ impl ScenarioError {
     pub fn field(&self) -> Option<&str> {
         match self {
             ScenarioError::Parse { path, .. } => Some(path),
-            ScenarioError::Obstacle { field, .. } | ScenarioError::InvalidValue { field, .. } | ScenarioError::NotInFreeSpace { field, .. } => {
-                Some(field)
-            }
+            ScenarioError::Obstacle { field, .. }
+            | ScenarioError::InvalidValue { field, .. }
+            | ScenarioError::NotInFreeSpace { field, .. } => Some(field),
             ScenarioError::Located { source, .. } => source.field(),
             ScenarioError::Team { .. } => Some("team"),
             ScenarioError::Mismatch { what, .. } => Some(what),
@@ -110,9 +110,16 @@ impl ScenarioError {
 
     /// Attaches the line and column of the named field in `text`, when it can be found.
     pub(crate) fn located(self, origin: &str, text: &str) -> ScenarioError {
-        let Some(field) = self.field() else { return self };
+        let Some(field) = self.field() else {
+            return self;
+        };
         match super::locate::locate(text, field) {
-            Some((line, column)) => ScenarioError::Located { origin: origin.to_string(), line, column, source: Box::new(self) },
+            Some((line, column)) => ScenarioError::Located {
+                origin: origin.to_string(),
+                line,
+                column,
+                source: Box::new(self),
+            },
             None => self,
         }
     }

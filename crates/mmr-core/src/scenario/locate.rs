@@ -37,7 +37,9 @@ impl Locator {
 
     fn record(&mut self, mark: Marker) {
         let path = self.path();
-        self.found.entry(path).or_insert((mark.line(), mark.col() + 1));
+        self.found
+            .entry(path)
+            .or_insert((mark.line(), mark.col() + 1));
     }
 
     fn value_done(&mut self) {

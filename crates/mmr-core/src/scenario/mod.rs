@@ -17,8 +17,8 @@ pub use error::ScenarioError;
 pub use settings::{IrisSettings, PlannerSettings, RegionSettings};
 
 use crate::formation::TeamConfig;
-use crate::nmpc::NmpcSettings;
 use crate::geometry::{ConvexPolygon, Point2};
+use crate::nmpc::NmpcSettings;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -124,10 +124,15 @@ impl DynamicObstacle {
         let [px, py] = self.position;
         let [vx, vy] = self.velocity;
         match self.motion {
-            ObstacleMotion::Circular { angular_rate_radps: w } if w.abs() > 1e-12 => {
+            ObstacleMotion::Circular {
+                angular_rate_radps: w,
+            } if w.abs() > 1e-12 => {
                 // p0 + (1/w) [[sin wt, cos wt - 1], [1 - cos wt, sin wt]] v0
                 let (s, c) = (w * t).sin_cos();
-                [px + (s * vx + (c - 1.0) * vy) / w, py + ((1.0 - c) * vx + s * vy) / w]
+                [
+                    px + (s * vx + (c - 1.0) * vy) / w,
+                    py + ((1.0 - c) * vx + s * vy) / w,
+                ]
             }
             _ => [px + vx * t, py + vy * t],
         }
@@ -137,7 +142,9 @@ impl DynamicObstacle {
     pub fn velocity_at(&self, t: f64) -> Point2 {
         let [vx, vy] = self.velocity;
         match self.motion {
-            ObstacleMotion::Circular { angular_rate_radps: w } => {
+            ObstacleMotion::Circular {
+                angular_rate_radps: w,
+            } => {
                 let (s, c) = (w * t).sin_cos();
                 [c * vx - s * vy, s * vx + c * vy]
             }
@@ -154,8 +161,17 @@ impl Scenario {
         let scenario: Scenario = serde_path_to_error::deserialize(de).map_err(|e| {
             let path = e.path().to_string();
             let inner = e.into_inner();
-            let (line, column) = inner.location().map(|l| (l.line(), l.column())).unwrap_or((0, 0));
-            ScenarioError::Parse { origin: origin.to_string(), path, line, column, message: strip_location(&inner.to_string()) }
+            let (line, column) = inner
+                .location()
+                .map(|l| (l.line(), l.column()))
+                .unwrap_or((0, 0));
+            ScenarioError::Parse {
+                origin: origin.to_string(),
+                path,
+                line,
+                column,
+                message: strip_location(&inner.to_string()),
+            }
         })?;
         let mut scenario = scenario;
         scenario.validate().map_err(|e| e.located(origin, text))?;
@@ -166,8 +182,10 @@ impl Scenario {
     /// Reads and parses a YAML scenario file (validated).
     pub fn from_file(path: impl AsRef<Path>) -> Result<Self, ScenarioError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| ScenarioError::Io { path: path.display().to_string(), message: e.to_string() })?;
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
         Self::from_yaml_str(&text, &path.display().to_string())
     }
 
@@ -188,9 +206,24 @@ impl Scenario {
     /// scenario ([`ScenarioError::Mismatch`]). A 64-bit FNV-1a hash of their JSON form.
     pub fn world_key(&self) -> u64 {
         #[derive(Serialize)]
-        struct Key<'a>(&'a World, &'a TeamConfig, &'a RegionSettings, &'a PlannerSettings, u64);
-        let bytes = serde_json::to_vec(&Key(&self.world, &self.team, &self.regions, &self.planner, self.random_seed)).unwrap_or_default();
-        bytes.iter().fold(0xcbf2_9ce4_8422_2325_u64, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3))
+        struct Key<'a>(
+            &'a World,
+            &'a TeamConfig,
+            &'a RegionSettings,
+            &'a PlannerSettings,
+            u64,
+        );
+        let bytes = serde_json::to_vec(&Key(
+            &self.world,
+            &self.team,
+            &self.regions,
+            &self.planner,
+            self.random_seed,
+        ))
+        .unwrap_or_default();
+        bytes.iter().fold(0xcbf2_9ce4_8422_2325_u64, |h, &b| {
+            (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+        })
     }
 
     /// Errors unless `key` (carried by `what`, `regions` or `plan`) is this scenario's
@@ -200,7 +233,11 @@ impl Scenario {
         if key == expected {
             Ok(())
         } else {
-            Err(ScenarioError::Mismatch { what: what.to_string(), expected, found: key })
+            Err(ScenarioError::Mismatch {
+                what: what.to_string(),
+                expected,
+                found: key,
+            })
         }
     }
 
@@ -216,7 +253,10 @@ impl Scenario {
             .iter()
             .enumerate()
             .map(|(i, o)| {
-                ConvexPolygon::new(o).map_err(|source| ScenarioError::Obstacle { field: format!("world.obstacles[{i}]"), source })
+                ConvexPolygon::new(o).map_err(|source| ScenarioError::Obstacle {
+                    field: format!("world.obstacles[{i}]"),
+                    source,
+                })
             })
             .collect()
     }

@@ -49,7 +49,11 @@ pub struct IrisSettings {
 
 impl Default for IrisSettings {
     fn default() -> Self {
-        Self { max_iterations: 12, relative_area_tolerance: 0.05, initial_radius_m: 1e-3 }
+        Self {
+            max_iterations: 12,
+            relative_area_tolerance: 0.05,
+            initial_radius_m: 1e-3,
+        }
     }
 }
 
@@ -69,6 +73,11 @@ pub struct PlannerSettings {
 
 impl Default for PlannerSettings {
     fn default() -> Self {
-        Self { d_safe_m: 0.05, d_safe_dyn_m: 0.1, operating_speed_mps: 0.15, step_s: 0.25 }
+        Self {
+            d_safe_m: 0.05,
+            d_safe_dyn_m: 0.1,
+            operating_speed_mps: 0.15,
+            step_s: 0.25,
+        }
     }
 }

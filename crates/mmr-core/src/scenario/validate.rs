@@ -93,7 +93,12 @@ pub const COORDINATE: Range = Range {
 /// Positions of obstacle estimates given to the online planner (m): finite, and within
 /// 10,000 km (where a double still resolves millimetres); an obstacle moving for a day
 /// at the largest speed stays inside.
-pub const ESTIMATE_COORDINATE: Range = Range { min: -1e7, max: 1e7, unit: "m", why: "within 10,000 km, where a double still resolves millimetres" };
+pub const ESTIMATE_COORDINATE: Range = Range {
+    min: -1e7,
+    max: 1e7,
+    unit: "m",
+    why: "within 10,000 km, where a double still resolves millimetres",
+};
 /// Width and height of `world.bounds` (m): a room of 10 cm to a site of 1 km.
 pub const WORLD_EXTENT: Range = Range {
     min: 0.1,

@@ -20,7 +20,10 @@ pub struct Margins {
 impl Margins {
     /// Elementwise minimum.
     pub fn min(self, o: Margins) -> Margins {
-        Margins { static_m: self.static_m.min(o.static_m), dynamic_m: self.dynamic_m.min(o.dynamic_m) }
+        Margins {
+            static_m: self.static_m.min(o.static_m),
+            dynamic_m: self.dynamic_m.min(o.dynamic_m),
+        }
     }
     /// Whether a shape touches an obstacle.
     pub fn collision(&self) -> bool {
@@ -37,27 +40,51 @@ pub struct CollisionChecker<'a> {
 impl<'a> CollisionChecker<'a> {
     /// Builds the obstacle shapes.
     pub fn new(scenario: &'a Scenario, _model: &FormationModel) -> Result<Self, SimulationError> {
-        let polys = scenario.obstacle_polygons().map_err(|e| SimulationError::Geometry(e.to_string()))?;
+        let polys = scenario
+            .obstacle_polygons()
+            .map_err(|e| SimulationError::Geometry(e.to_string()))?;
         let obstacles = polys
             .iter()
-            .map(|p| p.to_parry().ok_or_else(|| SimulationError::Geometry("degenerate static obstacle".into())))
+            .map(|p| {
+                p.to_parry()
+                    .ok_or_else(|| SimulationError::Geometry("degenerate static obstacle".into()))
+            })
             .collect::<Result<Vec<_>, _>>()?;
-        Ok(CollisionChecker { scenario, obstacles })
+        Ok(CollisionChecker {
+            scenario,
+            obstacles,
+        })
     }
 
     /// Margins of configuration `x` at time `t` (s).
-    pub fn margins(&self, model: &FormationModel, x: &[f64], t: f64) -> Result<Margins, SimulationError> {
+    pub fn margins(
+        &self,
+        model: &FormationModel,
+        x: &[f64],
+        t: f64,
+    ) -> Result<Margins, SimulationError> {
         let id = Isometry::identity();
-        let mut parts: Vec<(Isometry<f64>, Box<dyn Shape>)> = Vec::with_capacity(2 * model.n_robots() + 1);
+        let mut parts: Vec<(Isometry<f64>, Box<dyn Shape>)> =
+            Vec::with_capacity(2 * model.n_robots() + 1);
         let mut vertices: Vec<[f64; 2]> = model.object_polygon_world(x)?;
-        parts.push((model.object_isometry(x)?, Box::new(model.object_shape().clone())));
+        parts.push((
+            model.object_isometry(x)?,
+            Box::new(model.object_shape().clone()),
+        ));
         for i in 0..model.n_robots() {
-            parts.push((model.base_isometry(x, i)?, Box::new(model.base_shape().clone())));
+            parts.push((
+                model.base_isometry(x, i)?,
+                Box::new(model.base_shape().clone()),
+            ));
             parts.push((id, Box::new(model.arm_segment_shape(x, i)?)));
             vertices.extend(model.base_footprint_world(x, i)?);
         }
-        let dist = |a: &(Isometry<f64>, Box<dyn Shape>), iso: &Isometry<f64>, s: &dyn Shape| -> Result<f64, SimulationError> {
-            query::distance(&a.0, a.1.as_ref(), iso, s).map_err(|e| SimulationError::Geometry(format!("{e:?}")))
+        let dist = |a: &(Isometry<f64>, Box<dyn Shape>),
+                    iso: &Isometry<f64>,
+                    s: &dyn Shape|
+         -> Result<f64, SimulationError> {
+            query::distance(&a.0, a.1.as_ref(), iso, s)
+                .map_err(|e| SimulationError::Geometry(format!("{e:?}")))
         };
         let mut st = f64::INFINITY;
         for o in &self.obstacles {
@@ -67,26 +94,52 @@ impl<'a> CollisionChecker<'a> {
         }
         let b = self.scenario.world.bounds;
         for v in &vertices {
-            st = st.min(v[0] - b[0]).min(b[2] - v[0]).min(v[1] - b[1]).min(b[3] - v[1]);
+            st = st
+                .min(v[0] - b[0])
+                .min(b[2] - v[0])
+                .min(v[1] - b[1])
+                .min(b[3] - v[1]);
         }
-        let dy = self.dynamic_distances_of(&parts, t)?.into_iter().fold(f64::INFINITY, f64::min);
-        Ok(Margins { static_m: st, dynamic_m: dy })
+        let dy = self
+            .dynamic_distances_of(&parts, t)?
+            .into_iter()
+            .fold(f64::INFINITY, f64::min);
+        Ok(Margins {
+            static_m: st,
+            dynamic_m: dy,
+        })
     }
 
     /// Distance (m) of the real shapes of configuration `x` to each dynamic obstacle at
     /// time `t` (s), in the scenario's order; `<= 0` where they overlap.
-    pub fn dynamic_distances(&self, model: &FormationModel, x: &[f64], t: f64) -> Result<Vec<f64>, SimulationError> {
+    pub fn dynamic_distances(
+        &self,
+        model: &FormationModel,
+        x: &[f64],
+        t: f64,
+    ) -> Result<Vec<f64>, SimulationError> {
         let id = Isometry::identity();
-        let mut parts: Vec<(Isometry<f64>, Box<dyn Shape>)> = Vec::with_capacity(2 * model.n_robots() + 1);
-        parts.push((model.object_isometry(x)?, Box::new(model.object_shape().clone())));
+        let mut parts: Vec<(Isometry<f64>, Box<dyn Shape>)> =
+            Vec::with_capacity(2 * model.n_robots() + 1);
+        parts.push((
+            model.object_isometry(x)?,
+            Box::new(model.object_shape().clone()),
+        ));
         for i in 0..model.n_robots() {
-            parts.push((model.base_isometry(x, i)?, Box::new(model.base_shape().clone())));
+            parts.push((
+                model.base_isometry(x, i)?,
+                Box::new(model.base_shape().clone()),
+            ));
             parts.push((id, Box::new(model.arm_segment_shape(x, i)?)));
         }
         self.dynamic_distances_of(&parts, t)
     }
 
-    fn dynamic_distances_of(&self, parts: &[(Isometry<f64>, Box<dyn Shape>)], t: f64) -> Result<Vec<f64>, SimulationError> {
+    fn dynamic_distances_of(
+        &self,
+        parts: &[(Isometry<f64>, Box<dyn Shape>)],
+        t: f64,
+    ) -> Result<Vec<f64>, SimulationError> {
         self.scenario
             .dynamic_obstacles
             .iter()
@@ -95,7 +148,9 @@ impl<'a> CollisionChecker<'a> {
                 let ball = Ball::new(o.radius);
                 let iso = Isometry::new(Vector::new(c[0], c[1]), 0.0);
                 parts.iter().try_fold(f64::INFINITY, |d, p| {
-                    query::distance(&p.0, p.1.as_ref(), &iso, &ball).map(|q| d.min(q)).map_err(|e| SimulationError::Geometry(format!("{e:?}")))
+                    query::distance(&p.0, p.1.as_ref(), &iso, &ball)
+                        .map(|q| d.min(q))
+                        .map_err(|e| SimulationError::Geometry(format!("{e:?}")))
                 })
             })
             .collect()

@@ -30,7 +30,9 @@ pub use collision::{CollisionChecker, Margins};
 
 use crate::formation::{FormationError, FormationModel};
 use crate::global_plan::{self, GlobalPlan};
-use crate::nmpc::{fallback, HorizonSolution, HorizonStatus, NmpcError, NmpcPlanner, ObstacleEstimate};
+use crate::nmpc::{
+    fallback, HorizonSolution, HorizonStatus, NmpcError, NmpcPlanner, ObstacleEstimate,
+};
 use crate::reference::ReferenceTrajectory;
 use crate::regions::FreeRegions;
 use crate::scenario::Scenario;
@@ -249,7 +251,12 @@ fn to6(v: &[f64]) -> [f64; 6] {
 }
 
 /// Runs the receding-horizon loop of `scenario` from the plan's start formation.
-pub fn simulate(scenario: &Scenario, free: &FreeRegions, plan: &GlobalPlan, reference: &ReferenceTrajectory) -> Result<SimulationResult, SimulationError> {
+pub fn simulate(
+    scenario: &Scenario,
+    free: &FreeRegions,
+    plan: &GlobalPlan,
+    reference: &ReferenceTrajectory,
+) -> Result<SimulationResult, SimulationError> {
     simulate_observed(scenario, free, plan, reference, &mut |_, _| {})
 }
 
@@ -263,10 +270,18 @@ pub fn simulate_observed(
     observer: &mut dyn FnMut(&NmpcPlanner, &HorizonSolution),
 ) -> Result<SimulationResult, SimulationError> {
     let model = FormationModel::new(&scenario.team)?;
-    let start = plan.nodes.first().ok_or_else(|| NmpcError::Plan("the plan has no start node".into()))?.configuration();
+    let start = plan
+        .nodes
+        .first()
+        .ok_or_else(|| NmpcError::Plan("the plan has no start node".into()))?
+        .configuration();
     let mut planner = NmpcPlanner::new(scenario, free, plan, reference.clone(), &start)?;
     let checker = CollisionChecker::new(scenario, &model)?;
-    for (d, distance) in checker.dynamic_distances(&model, &start, 0.0)?.into_iter().enumerate() {
+    for (d, distance) in checker
+        .dynamic_distances(&model, &start, 0.0)?
+        .into_iter()
+        .enumerate()
+    {
         if distance <= 0.0 {
             let o = &scenario.dynamic_obstacles[d];
             return Err(crate::scenario::ScenarioError::InvalidValue {
@@ -304,19 +319,29 @@ pub fn simulate_observed(
     let mut replans: Vec<Replan> = Vec::new();
     let mut last_replan: Option<f64> = None;
     let goal_dist = |x: &[f64]| (x[0] - goal[0]).hypot(x[1] - goal[1]);
-    let obstacles_at = |t: f64| -> Vec<[f64; 3]> { scenario.dynamic_obstacles.iter().map(|o| { let p = o.position_at(t); [p[0], p[1], o.radius] }).collect() };
-    let record = |t: f64, x: &[f64], u: Vec<[f64; 6]>, m: Margins| -> Result<Step, SimulationError> {
-        Ok(Step {
-            t,
-            object: [x[l.px()], x[l.py()], x[l.psi()]],
-            robots: (0..n).filter_map(|i| l.robot_states(x, i)).collect(),
-            controls: u,
-            dynamic_obstacles: obstacles_at(t),
-            static_margin_m: m.static_m,
-            dynamic_margin_m: m.dynamic_m,
-            grasp_residual: model.grasp_residual(x)?,
-        })
+    let obstacles_at = |t: f64| -> Vec<[f64; 3]> {
+        scenario
+            .dynamic_obstacles
+            .iter()
+            .map(|o| {
+                let p = o.position_at(t);
+                [p[0], p[1], o.radius]
+            })
+            .collect()
     };
+    let record =
+        |t: f64, x: &[f64], u: Vec<[f64; 6]>, m: Margins| -> Result<Step, SimulationError> {
+            Ok(Step {
+                t,
+                object: [x[l.px()], x[l.py()], x[l.psi()]],
+                robots: (0..n).filter_map(|i| l.robot_states(x, i)).collect(),
+                controls: u,
+                dynamic_obstacles: obstacles_at(t),
+                static_margin_m: m.static_m,
+                dynamic_margin_m: m.dynamic_m,
+                grasp_residual: model.grasp_residual(x)?,
+            })
+        };
     let outcome = 'run: loop {
         if goal_dist(&x) <= scenario.task.goal_tolerance_m {
             break 'run Outcome::ReachedGoal;
@@ -327,19 +352,28 @@ pub fn simulate_observed(
         let estimates: Vec<ObstacleEstimate> = scenario
             .dynamic_obstacles
             .iter()
-            .map(|o| ObstacleEstimate { position: o.position_at(t), velocity: o.velocity_at(t), radius: o.radius })
+            .map(|o| ObstacleEstimate {
+                position: o.position_at(t),
+                velocity: o.velocity_at(t),
+                radius: o.radius,
+            })
             .collect();
         // replanning from where the team is (see `Replan`), at most once per horizon length
         let reason = if !planner.holds(&x) {
             Some(ReplanReason::LeftPolygons)
         } else if failed + per_period >= failed_limit {
             Some(ReplanReason::FailedHorizons)
-        } else if planner.stalled_since().is_some_and(|since| t - since >= 2.0 * s.horizon_s) {
+        } else if planner
+            .stalled_since()
+            .is_some_and(|since| t - since >= 2.0 * s.horizon_s)
+        {
             Some(ReplanReason::Stalled)
         } else {
             None
         };
-        if let Some(reason) = reason.filter(|_| last_replan.is_none_or(|t0| t - t0 >= s.horizon_s - 1e-9)) {
+        if let Some(reason) =
+            reason.filter(|_| last_replan.is_none_or(|t0| t - t0 >= s.horizon_s - 1e-9))
+        {
             last_replan = Some(t);
             match global_plan::plan_from(scenario, free, &x) {
                 Ok(new_plan) => {
@@ -348,11 +382,21 @@ pub fn simulate_observed(
                     from.task.start = [x[0], x[1], x[2]];
                     let mut next = NmpcPlanner::new(&from, free, &new_plan, new_reference, &x)?;
                     next.set_reference_offset(t);
-                    replans.push(Replan { t, reason, path_length_m: Some(new_plan.path_length_m), error: None });
+                    replans.push(Replan {
+                        t,
+                        reason,
+                        path_length_m: Some(new_plan.path_length_m),
+                        error: None,
+                    });
                     planner = next;
                     failed = 0;
                 }
-                Err(e) => replans.push(Replan { t, reason, path_length_m: None, error: Some(e.to_string()) }),
+                Err(e) => replans.push(Replan {
+                    t,
+                    reason,
+                    path_length_m: None,
+                    error: Some(e.to_string()),
+                }),
             }
         }
         let previous = planner.previous().cloned();
@@ -371,8 +415,25 @@ pub fn simulate_observed(
             let d_dyn = scenario.planner.d_safe_dyn_m;
             let evasion = sol
                 .dynamic_foresight_steps
-                .map(|_| fallback::evade(&model, &x, ne, tc, &estimates, &world, planner.current_polygon(), d_dyn, s.execution_s, s.horizon_s, None))
-                .filter(|e| e.dynamic_slack_m >= 0.0 || (e.next_replanning_slack_m >= 0.0 && e.dynamic_slack_m > -d_dyn));
+                .map(|_| {
+                    fallback::evade(
+                        &model,
+                        &x,
+                        ne,
+                        tc,
+                        &estimates,
+                        &world,
+                        planner.current_polygon(),
+                        d_dyn,
+                        s.execution_s,
+                        s.horizon_s,
+                        None,
+                    )
+                })
+                .filter(|e| {
+                    e.dynamic_slack_m >= 0.0
+                        || (e.next_replanning_slack_m >= 0.0 && e.dynamic_slack_m > -d_dyn)
+                });
             match evasion {
                 Some(e) => execute_evasion(&mut planner, &mut escape, e),
                 None => (sol.states[..=ne.min(sol.states.len() - 1)].to_vec(), "plan"),
@@ -381,8 +442,35 @@ pub fn simulate_observed(
             failed += 1;
             // where something approaches, evade at once (the tail of a plan that cannot be
             // renewed only spends the time an escape needs); else the tail, else hold
-            let evasion = fallback::evade(&model, &x, ne, tc, &estimates, &world, planner.current_polygon(), scenario.planner.d_safe_dyn_m, s.execution_s, s.horizon_s, escape);
-            let tail = if evasion.hold_slack_m < 0.0 { None } else { previous.as_ref().and_then(|p| fallback::tail(&model, p, t, &x, ne, tc, &estimates, scenario.planner.d_safe_dyn_m)) };
+            let evasion = fallback::evade(
+                &model,
+                &x,
+                ne,
+                tc,
+                &estimates,
+                &world,
+                planner.current_polygon(),
+                scenario.planner.d_safe_dyn_m,
+                s.execution_s,
+                s.horizon_s,
+                escape,
+            );
+            let tail = if evasion.hold_slack_m < 0.0 {
+                None
+            } else {
+                previous.as_ref().and_then(|p| {
+                    fallback::tail(
+                        &model,
+                        p,
+                        t,
+                        &x,
+                        ne,
+                        tc,
+                        &estimates,
+                        scenario.planner.d_safe_dyn_m,
+                    )
+                })
+            };
             match tail {
                 Some(tail) => (tail, "tail"),
                 None => execute_evasion(&mut planner, &mut escape, evasion),
@@ -390,7 +478,11 @@ pub fn simulate_observed(
         };
         // every executed input within its limit (a plan's executed steps already are)
         let (seq, executed_fraction) = planner.limit_inputs(&seq);
-        let executed_fraction = if executed == "plan" { sol.executed_fraction.min(executed_fraction) } else { executed_fraction };
+        let executed_fraction = if executed == "plan" {
+            sol.executed_fraction.min(executed_fraction)
+        } else {
+            executed_fraction
+        };
         horizons.push(HorizonRecord {
             t,
             executed_fraction,
@@ -407,7 +499,10 @@ pub fn simulate_observed(
             status: sol.status,
             sqp_status: format!("{:?}", sol.sqp_status),
             executed,
-            regions: [sol.regions.first().copied().unwrap_or(0), sol.regions.last().copied().unwrap_or(0)],
+            regions: [
+                sol.regions.first().copied().unwrap_or(0),
+                sol.regions.last().copied().unwrap_or(0),
+            ],
         });
         if failed >= failed_limit {
             let m = checker.margins(&model, &x, t)?;
@@ -416,7 +511,13 @@ pub fn simulate_observed(
         }
         for w in seq.windows(2) {
             let (a, b) = (&w[0], &w[1]);
-            let u: Vec<[f64; 6]> = (0..n).map(|i| to6(&(0..6).map(|j| (b[l.robot(i) + j] - a[l.robot(i) + j]) / tc).collect::<Vec<_>>())).collect();
+            let u: Vec<[f64; 6]> = (0..n)
+                .map(|i| {
+                    to6(&(0..6)
+                        .map(|j| (b[l.robot(i) + j] - a[l.robot(i) + j]) / tc)
+                        .collect::<Vec<_>>())
+                })
+                .collect();
             // plant: integrate the robots, check the real shapes at every sub-step
             let mut xs = x.clone();
             let mut m = checker.margins(&model, &xs, t)?;
@@ -453,13 +554,23 @@ pub fn simulate_observed(
     }
     let mut summary = summarize(outcome, &steps, &horizons, t, goal_dist(&x));
     summary.replans = replans.len();
-    Ok(SimulationResult { outcome, steps, horizons, replans, summary })
+    Ok(SimulationResult {
+        outcome,
+        steps,
+        horizons,
+        replans,
+        summary,
+    })
 }
 
 /// What executing an evasion means for the loop: the planner's warm start no longer
 /// matches the motion (it is dropped), the escape velocity is remembered for the next
 /// evasion while horizons keep failing, and the states and their `executed` label.
-fn execute_evasion(planner: &mut NmpcPlanner, escape: &mut Option<[f64; 2]>, e: fallback::Evasion) -> (Vec<Vec<f64>>, &'static str) {
+fn execute_evasion(
+    planner: &mut NmpcPlanner,
+    escape: &mut Option<[f64; 2]>,
+    e: fallback::Evasion,
+) -> (Vec<Vec<f64>>, &'static str) {
     planner.forget_plan();
     let moving = e.velocity != [0.0, 0.0];
     *escape = moving.then_some(e.velocity);
@@ -476,7 +587,13 @@ fn median_of(values: &mut [f64]) -> f64 {
     }
 }
 
-fn summarize(outcome: Outcome, steps: &[Step], horizons: &[HorizonRecord], t: f64, final_goal_distance_m: f64) -> Summary {
+fn summarize(
+    outcome: Outcome,
+    steps: &[Step],
+    horizons: &[HorizonRecord],
+    t: f64,
+    final_goal_distance_m: f64,
+) -> Summary {
     let mut times: Vec<f64> = horizons.iter().map(|h| h.solve_s).collect();
     let count = times.len().max(1) as f64;
     let mean = times.iter().sum::<f64>() / count;
@@ -484,7 +601,11 @@ fn summarize(outcome: Outcome, steps: &[Step], horizons: &[HorizonRecord], t: f6
     // sorts `times` too: min and max are its ends
     let median = median_of(&mut times);
     let mut factorisations: Vec<f64> = horizons.iter().map(|h| h.qp_iterations as f64).collect();
-    let mut per_factorisation: Vec<f64> = horizons.iter().filter(|h| h.qp_iterations > 0).map(|h| h.solve_s / h.qp_iterations as f64).collect();
+    let mut per_factorisation: Vec<f64> = horizons
+        .iter()
+        .filter(|h| h.qp_iterations > 0)
+        .map(|h| h.solve_s / h.qp_iterations as f64)
+        .collect();
     let mut counts = [0; 3];
     for h in horizons {
         counts[match h.status {
@@ -501,18 +622,32 @@ fn summarize(outcome: Outcome, steps: &[Step], horizons: &[HorizonRecord], t: f6
         status_counts: counts,
         switches_held: horizons.iter().filter(|h| h.switches_held).count(),
         rti_converged: horizons.iter().filter(|h| h.rti_converged).count(),
-        rti_converged_max_s: horizons.iter().filter(|h| h.rti_converged).map(|h| h.solve_s).fold(0.0, f64::max),
+        rti_converged_max_s: horizons
+            .iter()
+            .filter(|h| h.rti_converged)
+            .map(|h| h.solve_s)
+            .fold(0.0, f64::max),
         solve_min_s: times.first().copied().unwrap_or(0.0),
         solve_mean_s: mean,
         solve_median_s: median,
         solve_max_s: times.last().copied().unwrap_or(0.0),
         solve_sd_s: sd,
-        sqp_iterations_mean: horizons.iter().map(|h| h.sqp_iterations as f64).sum::<f64>() / count,
+        sqp_iterations_mean: horizons
+            .iter()
+            .map(|h| h.sqp_iterations as f64)
+            .sum::<f64>()
+            / count,
         sqp_iterations_max: horizons.iter().map(|h| h.sqp_iterations).max().unwrap_or(0),
         factorisations_median: median_of(&mut factorisations),
         solve_per_factorisation_median_s: median_of(&mut per_factorisation),
-        min_static_margin_m: steps.iter().map(|s| s.static_margin_m).fold(f64::INFINITY, f64::min),
-        min_dynamic_margin_m: steps.iter().map(|s| s.dynamic_margin_m).fold(f64::INFINITY, f64::min),
+        min_static_margin_m: steps
+            .iter()
+            .map(|s| s.static_margin_m)
+            .fold(f64::INFINITY, f64::min),
+        min_dynamic_margin_m: steps
+            .iter()
+            .map(|s| s.dynamic_margin_m)
+            .fold(f64::INFINITY, f64::min),
         max_grasp_residual: steps.iter().map(|s| s.grasp_residual).fold(0.0, f64::max),
         final_goal_distance_m,
         replans: 0,

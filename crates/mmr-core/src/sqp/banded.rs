@@ -61,7 +61,13 @@ impl BandCholesky {
     /// `first[i]` is the first column of row `i` inside the envelope of the matrix (the
     /// envelope of `L` equals that of `M`, so the products skip the zeros before it).
     pub fn new(n: usize, bw: usize, first: Vec<usize>) -> Self {
-        Self { n, bw, l: vec![0.0; n * (bw + 1)], inv_diag: vec![0.0; n], first }
+        Self {
+            n,
+            bw,
+            l: vec![0.0; n * (bw + 1)],
+            inv_diag: vec![0.0; n],
+            first,
+        }
     }
 
     /// Factorises `m` (same band storage, lower triangle) plus `shift` on the diagonal.
@@ -75,7 +81,8 @@ impl BandCholesky {
         for j in 0..n {
             let js = self.first[j];
             let rj = j * w + (js + bw - j);
-            let djj = self.l[j * w + bw] + shift - dot(&self.l[rj..j * w + bw], &self.l[rj..j * w + bw]);
+            let djj =
+                self.l[j * w + bw] + shift - dot(&self.l[rj..j * w + bw], &self.l[rj..j * w + bw]);
             if !(djj > 0.0) || !djj.is_finite() {
                 return Err(j);
             }
@@ -141,7 +148,12 @@ fn band_sym_mul(n: usize, bw: usize, m: &[f64], x: &[f64], y: &mut [f64]) {
 /// Half-bandwidth of the normal matrix `H + AᵀA` for the given patterns with variable `j`
 /// in band row `pos[j]` (the largest band distance within one row of `A` or one entry of
 /// `H`).
-pub(crate) fn bandwidth(jh_pattern: &[PatternEntry], mineq: usize, hess: &CscPattern, pos: &[usize]) -> usize {
+pub(crate) fn bandwidth(
+    jh_pattern: &[PatternEntry],
+    mineq: usize,
+    hess: &CscPattern,
+    pos: &[usize],
+) -> usize {
     let mut lo = vec![usize::MAX; mineq];
     let mut hi = vec![0usize; mineq];
     for &(r, c) in jh_pattern {
@@ -312,7 +324,9 @@ impl BandedQp {
         let mut band_cols = Vec::with_capacity(cols.len());
         let mut band_slot = Vec::with_capacity(cols.len());
         for r in 0..mineq {
-            let mut row: Vec<(usize, usize)> = (row_ptr[r]..row_ptr[r + 1]).map(|q| (pos[cols[q]], q)).collect();
+            let mut row: Vec<(usize, usize)> = (row_ptr[r]..row_ptr[r + 1])
+                .map(|q| (pos[cols[q]], q))
+                .collect();
             row.sort_unstable();
             band_cols.extend(row.iter().map(|&(b, _)| b));
             band_slot.extend(row.iter().map(|&(_, q)| q));
@@ -615,7 +629,11 @@ impl BandedQp {
             r.fill(0.0);
             band_sym_mul(self.n, self.bw, &self.band, x, &mut r);
             for i in 0..self.n {
-                r[i] = if self.free_band[i] { self.band_work[i] - r[i] } else { 0.0 };
+                r[i] = if self.free_band[i] {
+                    self.band_work[i] - r[i]
+                } else {
+                    0.0
+                };
             }
             let rn = inf_norm(&r);
             if rn <= 1e-14 * rnorm0 || rn >= 0.5 * last {
@@ -746,7 +764,10 @@ impl BandedQp {
     }
 
     fn complementarity(&self) -> (f64, usize) {
-        let gap = dot(&self.s, &self.z) + dot(&self.t, &self.w) + dot(&self.su, &self.zu) + dot(&self.sl, &self.zl);
+        let gap = dot(&self.s, &self.z)
+            + dot(&self.t, &self.w)
+            + dot(&self.su, &self.zu)
+            + dot(&self.sl, &self.zl);
         let count = self.m + self.t.len() + self.su.len() + self.sl.len();
         (gap, count)
     }
@@ -757,7 +778,13 @@ impl BandedQp {
         self.winv.fill(1.0);
         self.isu.fill(1.0);
         self.isl.fill(1.0);
-        for v in self.zu.iter_mut().chain(self.zl.iter_mut()).chain(self.su.iter_mut()).chain(self.sl.iter_mut()) {
+        for v in self
+            .zu
+            .iter_mut()
+            .chain(self.zl.iter_mut())
+            .chain(self.su.iter_mut())
+            .chain(self.sl.iter_mut())
+        {
             *v = 1.0;
         }
         let winv = std::mem::take(&mut self.winv);
@@ -807,7 +834,10 @@ impl BandedQp {
         }
         let ds = (-1.5 * smin).max(0.0);
         let dz = 1.5 * smax;
-        for (sv, zv) in self.s.iter_mut().zip(self.z.iter_mut())
+        for (sv, zv) in self
+            .s
+            .iter_mut()
+            .zip(self.z.iter_mut())
             .chain(self.su.iter_mut().zip(self.zu.iter_mut()))
             .chain(self.sl.iter_mut().zip(self.zl.iter_mut()))
         {
@@ -818,11 +848,24 @@ impl BandedQp {
         let sz = dot(&self.s, &self.z) + dot(&self.su, &self.zu) + dot(&self.sl, &self.zl);
         let ssum: f64 = self.s.iter().chain(&self.su).chain(&self.sl).sum();
         let zsum: f64 = self.z.iter().chain(&self.zu).chain(&self.zl).sum();
-        let (es, ez) = (0.5 * sz / zsum.max(f64::MIN_POSITIVE), 0.5 * sz / ssum.max(f64::MIN_POSITIVE));
-        for v in self.s.iter_mut().chain(self.su.iter_mut()).chain(self.sl.iter_mut()) {
+        let (es, ez) = (
+            0.5 * sz / zsum.max(f64::MIN_POSITIVE),
+            0.5 * sz / ssum.max(f64::MIN_POSITIVE),
+        );
+        for v in self
+            .s
+            .iter_mut()
+            .chain(self.su.iter_mut())
+            .chain(self.sl.iter_mut())
+        {
             *v += es + 1e-8;
         }
-        for v in self.z.iter_mut().chain(self.zu.iter_mut()).chain(self.zl.iter_mut()) {
+        for v in self
+            .z
+            .iter_mut()
+            .chain(self.zu.iter_mut())
+            .chain(self.zl.iter_mut())
+        {
             *v += ez + 1e-8;
         }
         if self.elastic {
@@ -838,7 +881,11 @@ impl BandedQp {
     /// Runs the interior-point method to the relative tolerance `tol`.
     pub fn solve(&mut self, settings: &QpSettings, tol: f64) -> QpOutcome {
         let status = self.run(settings, tol);
-        QpOutcome { status: status.0, iterations: status.1, rebuilds: 0 }
+        QpOutcome {
+            status: status.0,
+            iterations: status.1,
+            rebuilds: 0,
+        }
     }
 
     fn run(&mut self, settings: &QpSettings, tol: f64) -> (SolverStatus, u32) {
@@ -849,7 +896,9 @@ impl BandedQp {
         } else if !self.initialise() {
             return (SolverStatus::NumericalError, 0);
         }
-        let bnorm = inf_norm(&self.b).max(inf_norm(&self.ub)).max(inf_norm(&self.lb));
+        let bnorm = inf_norm(&self.b)
+            .max(inf_norm(&self.ub))
+            .max(inf_norm(&self.lb));
         let cnorm = inf_norm(&self.c).max(if self.elastic { self.rho } else { 0.0 });
         // reduced accuracy (Clarabel's AlmostSolved), accepted when the iteration stalls
         let mut almost = false;
@@ -859,9 +908,12 @@ impl BandedQp {
             self.residuals();
             let (gap, count) = self.complementarity();
             let mu = gap / count.max(1) as f64;
-            let pres = inf_norm(&self.rp).max(inf_norm(&self.ru)).max(inf_norm(&self.rl));
+            let pres = inf_norm(&self.rp)
+                .max(inf_norm(&self.ru))
+                .max(inf_norm(&self.rl));
             let dres = inf_norm(&self.rd).max(inf_norm(&self.rt));
-            let obj = 0.5 * self.quad_d() + dot(&self.c, &self.d) + self.rho * self.t.iter().sum::<f64>();
+            let obj =
+                0.5 * self.quad_d() + dot(&self.c, &self.d) + self.rho * self.t.iter().sum::<f64>();
             if !(pres.is_finite() && dres.is_finite() && gap.is_finite()) {
                 return (SolverStatus::NumericalError, iter);
             }
@@ -871,15 +923,24 @@ impl BandedQp {
             if settings.verbose {
                 eprintln!("ipm {iter:3} pres {:.2e} dres {:.2e} gap {gap:.2e} obj {obj:.6e} |d| {dnorm:.2e} tol {tol_feas:.0e}", pres / pscale, dres / dscale);
             }
-            if pres <= tol_feas * pscale && dres <= tol_feas * dscale && (gap <= tol_gap || gap <= tol_gap * obj.abs()) {
+            if pres <= tol_feas * pscale
+                && dres <= tol_feas * dscale
+                && (gap <= tol_gap || gap <= tol_gap * obj.abs())
+            {
                 return (SolverStatus::Solved, iter);
             }
-            almost = pres <= 1e-6 * pscale && dres <= 1e-6 * dscale && (gap <= 1e-6 || gap <= 1e-6 * obj.abs());
+            almost = pres <= 1e-6 * pscale
+                && dres <= 1e-6 * dscale
+                && (gap <= 1e-6 || gap <= 1e-6 * obj.abs());
             // normal-equation round-off can leave the residuals above a very tight tolerance
             // while the gap keeps shrinking: stop once they no longer improve
             let res = (pres / pscale).max(dres / dscale);
             let gap_met = gap <= tol_gap || gap <= tol_gap * obj.abs();
-            stalled = if gap_met && res > 0.5 * prev_res { stalled + 1 } else { 0 };
+            stalled = if gap_met && res > 0.5 * prev_res {
+                stalled + 1
+            } else {
+                0
+            };
             prev_res = prev_res.min(res);
             if almost && stalled >= 2 {
                 return (SolverStatus::AlmostSolved, iter);
@@ -891,7 +952,11 @@ impl BandedQp {
                 return (SolverStatus::DualInfeasible, iter);
             }
             if !self.factor_normal_matrix() {
-                let status = if almost { SolverStatus::AlmostSolved } else { SolverStatus::NumericalError };
+                let status = if almost {
+                    SolverStatus::AlmostSolved
+                } else {
+                    SolverStatus::NumericalError
+                };
                 return (status, iter);
             }
             let (aa, sigma) = self.mehrotra_direction(gap, mu);
@@ -914,7 +979,11 @@ impl BandedQp {
                 }
             }
         }
-        let status = if almost { SolverStatus::AlmostSolved } else { SolverStatus::MaxIterations };
+        let status = if almost {
+            SolverStatus::AlmostSolved
+        } else {
+            SolverStatus::MaxIterations
+        };
         (status, settings.max_iter)
     }
 
@@ -1031,8 +1100,16 @@ impl BandedQp {
     /// above `1 - tau` times its value (fraction to the boundary).
     pub fn nlp_step_bounds(&self, tau: f64) -> (f64, f64) {
         let f = |v: &[f64], dv: &[f64], a: f64| max_step_fraction(v, dv, tau, a);
-        let ap = f(&self.sl, &self.dsl, f(&self.su, &self.dsu, f(&self.s, &self.ds, 1.0)));
-        let ad = f(&self.zl, &self.dzl, f(&self.zu, &self.dzu, f(&self.z, &self.dz, 1.0)));
+        let ap = f(
+            &self.sl,
+            &self.dsl,
+            f(&self.su, &self.dsu, f(&self.s, &self.ds, 1.0)),
+        );
+        let ad = f(
+            &self.zl,
+            &self.dzl,
+            f(&self.zu, &self.dzu, f(&self.z, &self.dz, 1.0)),
+        );
         (ap, ad)
     }
 
@@ -1097,7 +1174,14 @@ impl BandedQp {
     }
 
     /// Copies the step and the multipliers (same conventions as the Clarabel QP).
-    pub fn extract(&self, d: &mut [f64], mu: &mut [f64], slack: &mut [f64], zl: &mut [f64], zu: &mut [f64]) {
+    pub fn extract(
+        &self,
+        d: &mut [f64],
+        mu: &mut [f64],
+        slack: &mut [f64],
+        zl: &mut [f64],
+        zu: &mut [f64],
+    ) {
         d.copy_from_slice(&self.d);
         for (m, &z) in mu.iter_mut().zip(&self.z) {
             *m = z.max(0.0);
@@ -1144,11 +1228,15 @@ mod tests {
     fn band_matrix(n: usize, bw: usize, seed: u64) -> (Vec<f64>, Vec<usize>, Vec<f64>) {
         let mut state = seed;
         let mut rnd = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
         };
         let w = bw + 1;
-        let first: Vec<usize> = (0..n).map(|i| i.saturating_sub(if i % 3 == 0 { bw / 2 } else { bw })).collect();
+        let first: Vec<usize> = (0..n)
+            .map(|i| i.saturating_sub(if i % 3 == 0 { bw / 2 } else { bw }))
+            .collect();
         let mut dense = vec![0.0; n * n];
         for i in 0..n {
             for j in first[i]..i {
@@ -1158,7 +1246,10 @@ mod tests {
             }
         }
         for i in 0..n {
-            let off: f64 = (0..n).filter(|&j| j != i).map(|j| dense[i * n + j].abs()).sum();
+            let off: f64 = (0..n)
+                .filter(|&j| j != i)
+                .map(|j| dense[i * n + j].abs())
+                .sum();
             dense[i * n + i] = off + 0.5 + rnd().abs();
         }
         let mut band = vec![0.0; n * w];
@@ -1184,8 +1275,15 @@ mod tests {
             band_sym_mul(n, bw, &band, &x, &mut mx);
             for i in 0..n {
                 let direct: f64 = (0..n).map(|j| dense[i * n + j] * x[j]).sum();
-                assert!((mx[i] - rhs[i]).abs() < 1e-12, "n {n} bw {bw}: residual {}", mx[i] - rhs[i]);
-                assert!((direct - rhs[i]).abs() < 1e-12, "n {n} bw {bw}: band storage disagrees with the matrix");
+                assert!(
+                    (mx[i] - rhs[i]).abs() < 1e-12,
+                    "n {n} bw {bw}: residual {}",
+                    mx[i] - rhs[i]
+                );
+                assert!(
+                    (direct - rhs[i]).abs() < 1e-12,
+                    "n {n} bw {bw}: band storage disagrees with the matrix"
+                );
             }
         }
     }

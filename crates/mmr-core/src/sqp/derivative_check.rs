@@ -33,7 +33,14 @@ pub struct DerivativeCheckSettings {
 
 impl Default for DerivativeCheckSettings {
     fn default() -> Self {
-        Self { step: 1e-6, obj_factor: 1.0, lambda: None, mu: None, tolerance: 1e-5, check_hessian: true }
+        Self {
+            step: 1e-6,
+            obj_factor: 1.0,
+            lambda: None,
+            mu: None,
+            tolerance: 1e-5,
+            check_hessian: true,
+        }
     }
 }
 
@@ -85,20 +92,39 @@ pub struct DerivativeReport {
 impl DerivativeReport {
     /// All checked derivatives passed.
     pub fn passed(&self) -> bool {
-        [&self.gradient, &self.equality_jacobian, &self.inequality_jacobian, &self.hessian, &self.residual_jacobian]
-            .iter()
-            .all(|c| c.passed())
+        [
+            &self.gradient,
+            &self.equality_jacobian,
+            &self.inequality_jacobian,
+            &self.hessian,
+            &self.residual_jacobian,
+        ]
+        .iter()
+        .all(|c| c.passed())
     }
 
     /// Largest relative error over all checked derivatives.
     pub fn max_rel_error(&self) -> f64 {
-        [&self.gradient, &self.equality_jacobian, &self.inequality_jacobian, &self.hessian, &self.residual_jacobian]
-            .iter()
-            .fold(0.0, |m, c| m.max(c.max_rel_error))
+        [
+            &self.gradient,
+            &self.equality_jacobian,
+            &self.inequality_jacobian,
+            &self.hessian,
+            &self.residual_jacobian,
+        ]
+        .iter()
+        .fold(0.0, |m, c| m.max(c.max_rel_error))
     }
 }
 
-fn dense_from(pattern: &[PatternEntry], values: &[f64], ncols: usize, out: &mut [f64], present: &mut [bool], symmetric: bool) {
+fn dense_from(
+    pattern: &[PatternEntry],
+    values: &[f64],
+    ncols: usize,
+    out: &mut [f64],
+    present: &mut [bool],
+    symmetric: bool,
+) {
     out.fill(0.0);
     present.fill(false);
     for (&(r, c), &v) in pattern.iter().zip(values) {
@@ -112,7 +138,10 @@ fn dense_from(pattern: &[PatternEntry], values: &[f64], ncols: usize, out: &mut 
 }
 
 fn compare(analytic: &[f64], present: &[bool], fd: &[f64], ncols: usize, tol: f64) -> MatrixCheck {
-    let mut c = MatrixCheck { checked: true, ..Default::default() };
+    let mut c = MatrixCheck {
+        checked: true,
+        ..Default::default()
+    };
     for k in 0..analytic.len() {
         let (a, f) = (analytic[k], fd[k]);
         let abs = (a - f).abs();
@@ -142,7 +171,10 @@ fn compare(analytic: &[f64], present: &[bool], fd: &[f64], ncols: usize, tol: f6
 
 fn finite_or(what: &'static str, v: &[f64]) -> Result<(), SqpError> {
     match first_non_finite(v) {
-        Some(i) => Err(SqpError::NonFiniteEvaluation { callback: what, index: i }),
+        Some(i) => Err(SqpError::NonFiniteEvaluation {
+            callback: what,
+            index: i,
+        }),
         None => Ok(()),
     }
 }
@@ -161,35 +193,67 @@ pub fn check_derivatives<P: NlpProblem + ?Sized>(
     let mineq = problem.num_inequalities();
     let nres = problem.num_residuals();
     if x.len() != n {
-        return Err(SqpError::DimensionMismatch { what: "x", expected: n, got: x.len() });
+        return Err(SqpError::DimensionMismatch {
+            what: "x",
+            expected: n,
+            got: x.len(),
+        });
     }
     if let Some(i) = first_non_finite(x) {
-        return Err(SqpError::NonFiniteInput { what: "x", index: i });
+        return Err(SqpError::NonFiniteInput {
+            what: "x",
+            index: i,
+        });
     }
     if !(settings.step > 0.0 && settings.step.is_finite()) {
-        return Err(SqpError::InvalidSettings { name: "step", reason: "must be positive and finite" });
+        return Err(SqpError::InvalidSettings {
+            name: "step",
+            reason: "must be positive and finite",
+        });
     }
     let lambda = settings.lambda.clone().unwrap_or_else(|| vec![1.0; meq]);
     let mu = settings.mu.clone().unwrap_or_else(|| vec![1.0; mineq]);
     if lambda.len() != meq {
-        return Err(SqpError::DimensionMismatch { what: "lambda", expected: meq, got: lambda.len() });
+        return Err(SqpError::DimensionMismatch {
+            what: "lambda",
+            expected: meq,
+            got: lambda.len(),
+        });
     }
     if mu.len() != mineq {
-        return Err(SqpError::DimensionMismatch { what: "mu", expected: mineq, got: mu.len() });
+        return Err(SqpError::DimensionMismatch {
+            what: "mu",
+            expected: mineq,
+            got: mu.len(),
+        });
     }
     if let Some(i) = first_non_finite(&lambda) {
-        return Err(SqpError::NonFiniteInput { what: "lambda", index: i });
+        return Err(SqpError::NonFiniteInput {
+            what: "lambda",
+            index: i,
+        });
     }
     if let Some(i) = first_non_finite(&mu) {
-        return Err(SqpError::NonFiniteInput { what: "mu", index: i });
+        return Err(SqpError::NonFiniteInput {
+            what: "mu",
+            index: i,
+        });
     }
     let jg_pat = problem.equality_jacobian_pattern();
     let jh_pat = problem.inequality_jacobian_pattern();
     validate_pattern(&jg_pat, meq, n, "equality jacobian")?;
     validate_pattern(&jh_pat, mineq, n, "inequality jacobian")?;
-    let hess_pat = if settings.check_hessian { problem.hessian_pattern() } else { Vec::new() };
+    let hess_pat = if settings.check_hessian {
+        problem.hessian_pattern()
+    } else {
+        Vec::new()
+    };
     validate_pattern(&hess_pat, n, n, "hessian")?;
-    let res_pat = if nres > 0 { problem.residual_jacobian_pattern() } else { Vec::new() };
+    let res_pat = if nres > 0 {
+        problem.residual_jacobian_pattern()
+    } else {
+        Vec::new()
+    };
     validate_pattern(&res_pat, nres, n, "residual jacobian")?;
 
     let step = |xj: f64| settings.step * xj.abs().max(1.0);
@@ -225,7 +289,12 @@ pub fn check_derivatives<P: NlpProblem + ?Sized>(
     }
 
     // generic Jacobian check for (m rows, values fn, pattern)
-    let jac_check = |m: usize, pat: &[PatternEntry], vals: &[f64], name: &'static str, eval: &dyn Fn(&[f64], &mut [f64])| -> Result<MatrixCheck, SqpError> {
+    let jac_check = |m: usize,
+                     pat: &[PatternEntry],
+                     vals: &[f64],
+                     name: &'static str,
+                     eval: &dyn Fn(&[f64], &mut [f64])|
+     -> Result<MatrixCheck, SqpError> {
         if m == 0 {
             return Ok(MatrixCheck::default());
         }
@@ -251,14 +320,19 @@ pub fn check_derivatives<P: NlpProblem + ?Sized>(
         finite_or(name, &fd)?;
         Ok(compare(&analytic, &present, &fd, n, tol))
     };
-    report.equality_jacobian = jac_check(meq, &jg_pat, &jg_vals, "equalities", &|z, out| problem.equalities(z, out))?;
-    report.inequality_jacobian =
-        jac_check(mineq, &jh_pat, &jh_vals, "inequalities", &|z, out| problem.inequalities(z, out))?;
+    report.equality_jacobian = jac_check(meq, &jg_pat, &jg_vals, "equalities", &|z, out| {
+        problem.equalities(z, out)
+    })?;
+    report.inequality_jacobian = jac_check(mineq, &jh_pat, &jh_vals, "inequalities", &|z, out| {
+        problem.inequalities(z, out)
+    })?;
     if nres > 0 && !res_pat.is_empty() {
         let mut rv = vec![0.0; res_pat.len()];
         problem.residual_jacobian_values(x, &mut rv);
         finite_or("residual_jacobian_values", &rv)?;
-        report.residual_jacobian = jac_check(nres, &res_pat, &rv, "residuals", &|z, out| problem.residuals(z, out))?;
+        report.residual_jacobian = jac_check(nres, &res_pat, &rv, "residuals", &|z, out| {
+            problem.residuals(z, out)
+        })?;
     }
 
     // Hessian of the Lagrangian vs differences of the analytic Lagrangian gradient
@@ -269,23 +343,24 @@ pub fn check_derivatives<P: NlpProblem + ?Sized>(
         let mut analytic = vec![0.0; n * n];
         let mut present = vec![false; n * n];
         dense_from(&hess_pat, &hv, n, &mut analytic, &mut present, true);
-        let lag_grad = |z: &[f64], out: &mut [f64], gbuf: &mut [f64], jgb: &mut [f64], jhb: &mut [f64]| {
-            gbuf.fill(0.0);
-            problem.gradient(z, gbuf);
-            jgb.fill(0.0);
-            problem.equality_jacobian_values(z, jgb);
-            jhb.fill(0.0);
-            problem.inequality_jacobian_values(z, jhb);
-            for j in 0..n {
-                out[j] = settings.obj_factor * gbuf[j];
-            }
-            for (&(r, c), &v) in jg_pat.iter().zip(jgb.iter()) {
-                out[c] += v * lambda[r];
-            }
-            for (&(r, c), &v) in jh_pat.iter().zip(jhb.iter()) {
-                out[c] += v * mu[r];
-            }
-        };
+        let lag_grad =
+            |z: &[f64], out: &mut [f64], gbuf: &mut [f64], jgb: &mut [f64], jhb: &mut [f64]| {
+                gbuf.fill(0.0);
+                problem.gradient(z, gbuf);
+                jgb.fill(0.0);
+                problem.equality_jacobian_values(z, jgb);
+                jhb.fill(0.0);
+                problem.inequality_jacobian_values(z, jhb);
+                for j in 0..n {
+                    out[j] = settings.obj_factor * gbuf[j];
+                }
+                for (&(r, c), &v) in jg_pat.iter().zip(jgb.iter()) {
+                    out[c] += v * lambda[r];
+                }
+                for (&(r, c), &v) in jh_pat.iter().zip(jhb.iter()) {
+                    out[c] += v * mu[r];
+                }
+            };
         let mut fd = vec![0.0; n * n];
         let (mut lp, mut lm) = (vec![0.0; n], vec![0.0; n]);
         let mut gbuf = vec![0.0; n];

@@ -71,7 +71,9 @@ impl HessianWorkspace {
         let mut entries: Vec<PatternEntry> = (0..n).map(|i| (i, i)).collect();
         let use_hess = match mode {
             HessianMode::Exact => true,
-            HessianMode::GaussNewton { constraint_curvature } => constraint_curvature,
+            HessianMode::GaussNewton {
+                constraint_curvature,
+            } => constraint_curvature,
             HessianMode::DampedBfgs => false,
         };
         let hess_pattern = if use_hess { hess_pattern } else { Vec::new() };
@@ -116,7 +118,10 @@ impl HessianWorkspace {
         let pattern = CscPattern::from_entries(n, n, &entries);
         let diag_pos = pattern.positions(&(0..n).map(|i| (i, i)).collect::<Vec<_>>());
         let hess_map = pattern.positions(
-            &hess_pattern.iter().map(|&(r, c)| upper(r, c)).collect::<Vec<_>>(),
+            &hess_pattern
+                .iter()
+                .map(|&(r, c)| upper(r, c))
+                .collect::<Vec<_>>(),
         );
         if let Some((map, _)) = gn.as_mut() {
             map.set_positions(&pattern.positions(&gn_entries));
@@ -136,7 +141,13 @@ impl HessianWorkspace {
                     pos[i * n + j] = pattern.position(i, j).unwrap_or(0);
                 }
             }
-            Some(Bfgs { b, pos, bs: vec![0.0; n], r: vec![0.0; n], first: true })
+            Some(Bfgs {
+                b,
+                pos,
+                bs: vec![0.0; n],
+                r: vec![0.0; n],
+                first: true,
+            })
         } else {
             None
         };
@@ -200,7 +211,9 @@ impl HessianWorkspace {
             HessianMode::Exact => {
                 self.eval_hess(problem, x, 1.0, lambda, mu)?;
             }
-            HessianMode::GaussNewton { constraint_curvature } => {
+            HessianMode::GaussNewton {
+                constraint_curvature,
+            } => {
                 if constraint_curvature {
                     self.eval_hess(problem, x, 0.0, lambda, mu)?;
                 }
@@ -241,7 +254,10 @@ impl HessianWorkspace {
         self.hess_vals.fill(0.0);
         problem.hessian_values(x, obj_factor, lambda, mu, &mut self.hess_vals);
         if let Some(i) = first_non_finite(&self.hess_vals) {
-            return Err(SqpError::NonFiniteEvaluation { callback: "hessian_values", index: i });
+            return Err(SqpError::NonFiniteEvaluation {
+                callback: "hessian_values",
+                index: i,
+            });
         }
         for (k, &v) in self.hess_vals.iter().enumerate() {
             self.base[self.hess_map[k]] += v;
@@ -263,19 +279,33 @@ impl HessianWorkspace {
         active_ineq: impl Fn(usize) -> bool,
     ) -> Option<Convexification> {
         if self.n == 0 {
-            return Some(Convexification { sigma: 0.0, delta: 0.0 });
+            return Some(Convexification {
+                sigma: 0.0,
+                delta: 0.0,
+            });
         }
-        if settings.trust_gauss_newton && self.mode == (HessianMode::GaussNewton { constraint_curvature: false }) {
+        if settings.trust_gauss_newton
+            && self.mode
+                == (HessianMode::GaussNewton {
+                    constraint_curvature: false,
+                })
+        {
             // J_rᵀ J_r is positive semidefinite by construction: no factorisation needed
             self.values.copy_from_slice(&self.base);
             if self.values.iter().all(|v| v.is_finite()) {
                 self.last_delta = 0.0;
-                return Some(Convexification { sigma: 0.0, delta: 0.0 });
+                return Some(Convexification {
+                    sigma: 0.0,
+                    delta: 0.0,
+                });
             }
         }
         if self.try_pd(0.0, 0.0) {
             self.last_delta = 0.0;
-            return Some(Convexification { sigma: 0.0, delta: 0.0 });
+            return Some(Convexification {
+                sigma: 0.0,
+                delta: 0.0,
+            });
         }
         // augmented Lagrangian-type convexification
         let mut sigma = 0.0;
@@ -291,15 +321,24 @@ impl HessianWorkspace {
                 }
                 m.accumulate(jh_vals, Some(&self.active), &mut self.aug);
             }
-            let hmax = self.diag_pos.iter().fold(0.0f64, |m, &p| m.max(self.base[p].abs()));
-            let amax = self.diag_pos.iter().fold(0.0f64, |m, &p| m.max(self.aug[p]));
+            let hmax = self
+                .diag_pos
+                .iter()
+                .fold(0.0f64, |m, &p| m.max(self.base[p].abs()));
+            let amax = self
+                .diag_pos
+                .iter()
+                .fold(0.0f64, |m, &p| m.max(self.aug[p]));
             if amax > 0.0 {
                 let sigma0 = hmax.max(1e-2) / amax;
                 let mut s = sigma0;
                 while s <= sigma0 * settings.augmented_max_factor * (1.0 + 1e-12) {
                     if self.try_pd(s, 0.0) {
                         self.last_delta = 0.0;
-                        return Some(Convexification { sigma: s, delta: 0.0 });
+                        return Some(Convexification {
+                            sigma: s,
+                            delta: 0.0,
+                        });
                     }
                     sigma = s;
                     s *= 100.0;
@@ -354,7 +393,12 @@ impl HessianWorkspace {
 
     fn try_pd(&mut self, sigma: f64, delta: f64) -> bool {
         for k in 0..self.values.len() {
-            self.values[k] = self.base[k] + if sigma != 0.0 { sigma * self.aug[k] } else { 0.0 };
+            self.values[k] = self.base[k]
+                + if sigma != 0.0 {
+                    sigma * self.aug[k]
+                } else {
+                    0.0
+                };
         }
         for &p in &self.diag_pos {
             self.values[p] += delta;
@@ -413,7 +457,11 @@ impl Bfgs {
             return;
         }
         // Powell damping
-        let theta = if sy >= 0.2 * sbs { 1.0 } else { 0.8 * sbs / (sbs - sy) };
+        let theta = if sy >= 0.2 * sbs {
+            1.0
+        } else {
+            0.8 * sbs / (sbs - sy)
+        };
         for i in 0..n {
             self.r[i] = theta * y[i] + (1.0 - theta) * self.bs[i];
         }

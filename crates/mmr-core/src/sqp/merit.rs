@@ -23,7 +23,11 @@ pub(crate) struct MeritHistory {
 
 impl MeritHistory {
     pub fn new(cap: usize) -> Self {
-        Self { buf: Vec::with_capacity(cap), cap, next: 0 }
+        Self {
+            buf: Vec::with_capacity(cap),
+            cap,
+            next: 0,
+        }
     }
 
     pub fn clear(&mut self) {
@@ -42,6 +46,8 @@ impl MeritHistory {
 
     /// `max_j f_j + ρ viol_j` over the memory.
     pub fn reference(&self, rho: f64) -> f64 {
-        self.buf.iter().fold(f64::NEG_INFINITY, |m, &(f, v)| m.max(f + rho * v))
+        self.buf
+            .iter()
+            .fold(f64::NEG_INFINITY, |m, &(f, v)| m.max(f + rho * v))
     }
 }

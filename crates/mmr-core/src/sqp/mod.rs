@@ -137,7 +137,9 @@ mod solver;
 mod sparse;
 mod status;
 
-pub use derivative_check::{check_derivatives, DerivativeCheckSettings, DerivativeReport, MatrixCheck};
+pub use derivative_check::{
+    check_derivatives, DerivativeCheckSettings, DerivativeReport, MatrixCheck,
+};
 pub use problem::{NlpProblem, PatternEntry};
 pub use settings::{HessianMode, NlpMethod, QpSettings, QpSolver, SqpSettings};
 pub use solver::SqpSolver;

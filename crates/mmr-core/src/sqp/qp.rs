@@ -18,9 +18,7 @@
 //! structural-zero dropping are off, which these updates require).
 
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{
-    DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
-};
+use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 
 use super::banded::{bandwidth, BandedQp};
 use super::problem::PatternEntry;
@@ -71,9 +69,24 @@ pub(crate) struct Changed {
 }
 
 impl Changed {
-    pub const ALL: Changed = Changed { p: true, a: true, q: true, b: true };
-    pub const B: Changed = Changed { p: false, a: false, q: false, b: true };
-    pub const Q: Changed = Changed { p: false, a: false, q: true, b: false };
+    pub const ALL: Changed = Changed {
+        p: true,
+        a: true,
+        q: true,
+        b: true,
+    };
+    pub const B: Changed = Changed {
+        p: false,
+        a: false,
+        q: false,
+        b: true,
+    };
+    pub const Q: Changed = Changed {
+        p: false,
+        a: false,
+        q: true,
+        b: false,
+    };
 }
 
 /// Outcome of one QP solve.
@@ -185,7 +198,10 @@ impl ClarabelQp {
         let pat = CscPattern::from_entries(nrows, nv, &entries);
         let jg_pos = pat.positions(jg_pattern);
         let jh_pos = pat.positions(
-            &jh_pattern.iter().map(|&(r, c)| (r_ineq + r, c)).collect::<Vec<_>>(),
+            &jh_pattern
+                .iter()
+                .map(|&(r, c)| (r_ineq + r, c))
+                .collect::<Vec<_>>(),
         );
         let mut a = pat.to_clarabel();
         for &((r, c), v) in &constants {
@@ -290,7 +306,10 @@ impl ClarabelQp {
     fn status_ok(status: SolverStatus, settings: &QpSettings) -> bool {
         matches!(status, SolverStatus::Solved)
             || (settings.accept_almost_solved && status == SolverStatus::AlmostSolved)
-            || matches!(status, SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible)
+            || matches!(
+                status,
+                SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible
+            )
     }
 
     /// Solves the QP with the current data. Reuses the Clarabel solver via data updates
@@ -299,7 +318,12 @@ impl ClarabelQp {
     ///
     /// `tol` caps Clarabel's `tol_feas`/`tol_gap_*` (adaptive accuracy); a change of the
     /// cap is passed on with `update_settings`.
-    pub fn solve(&mut self, settings: &QpSettings, changed: Changed, tol: f64) -> Result<QpOutcome, SqpError> {
+    pub fn solve(
+        &mut self,
+        settings: &QpSettings,
+        changed: Changed,
+        tol: f64,
+    ) -> Result<QpOutcome, SqpError> {
         if tol != self.tol {
             self.tol = tol;
             if let Some(s) = self.solver.as_mut() {
@@ -315,13 +339,21 @@ impl ClarabelQp {
         }
         let (status, iterations) = self.run();
         if Self::status_ok(status, settings) || rebuilds > 0 {
-            return Ok(QpOutcome { status, iterations, rebuilds });
+            return Ok(QpOutcome {
+                status,
+                iterations,
+                rebuilds,
+            });
         }
         // numerical trouble with a reused solver: rebuild (new scaling) and retry once
         self.build(settings)?;
         rebuilds += 1;
         let (status2, it2) = self.run();
-        Ok(QpOutcome { status: status2, iterations: iterations + it2, rebuilds })
+        Ok(QpOutcome {
+            status: status2,
+            iterations: iterations + it2,
+            rebuilds,
+        })
     }
 
     fn run(&mut self) -> (SolverStatus, u32) {
@@ -419,7 +451,14 @@ impl QpSubproblem {
     ) -> Result<Self, SqpError> {
         match solver {
             QpSolver::Clarabel => Ok(Self::Clarabel(ClarabelQp::new(
-                n, meq, mineq, layout, jg_pattern, jh_pattern, hess_pattern, elastic,
+                n,
+                meq,
+                mineq,
+                layout,
+                jg_pattern,
+                jh_pattern,
+                hess_pattern,
+                elastic,
             ))),
             QpSolver::Banded => {
                 if meq > 0 {
@@ -428,14 +467,24 @@ impl QpSubproblem {
                         reason: "the banded QP solver handles inequality constraints only; use QpSolver::Clarabel",
                     });
                 }
-                let bw = bandwidth(jh_pattern, mineq, hess_pattern, band_pos).min(n.saturating_sub(1));
+                let bw =
+                    bandwidth(jh_pattern, mineq, hess_pattern, band_pos).min(n.saturating_sub(1));
                 if n.saturating_mul(bw + 1) > MAX_BAND_ENTRIES {
                     return Err(SqpError::InvalidSettings {
                         name: "qp.solver",
                         reason: "the banded QP solver's band matrix (variables x bandwidth) would exceed 5e7 entries: order the variables stage by stage (NlpProblem::elimination_order) or use QpSolver::Clarabel",
                     });
                 }
-                Ok(Self::Banded(Box::new(BandedQp::new(n, mineq, layout, jh_pattern, hess_pattern, band_pos, bw, elastic))))
+                Ok(Self::Banded(Box::new(BandedQp::new(
+                    n,
+                    mineq,
+                    layout,
+                    jh_pattern,
+                    hess_pattern,
+                    band_pos,
+                    bw,
+                    elastic,
+                ))))
             }
         }
     }
@@ -468,7 +517,12 @@ impl QpSubproblem {
         }
     }
 
-    pub fn solve(&mut self, settings: &QpSettings, changed: Changed, tol: f64) -> Result<QpOutcome, SqpError> {
+    pub fn solve(
+        &mut self,
+        settings: &QpSettings,
+        changed: Changed,
+        tol: f64,
+    ) -> Result<QpOutcome, SqpError> {
         match self {
             Self::Clarabel(q) => q.solve(settings, changed, tol),
             Self::Banded(q) => Ok(q.solve(settings, tol)),

@@ -9,7 +9,9 @@ use super::merit::{l1_violation, max_violation, MeritHistory};
 use super::problem::{NlpProblem, PatternEntry};
 use super::qp::{BoundLayout, Changed, QpSubproblem, INF_BOUND};
 use super::settings::{HessianMode, NlpMethod, SqpSettings};
-use super::sparse::{band_positions, first_non_finite, mat_t_vec, mat_vec, norm_inf, validate_pattern};
+use super::sparse::{
+    band_positions, first_non_finite, mat_t_vec, mat_vec, norm_inf, validate_pattern,
+};
 use super::status::{IterationRecord, KktResiduals, Multipliers, SqpError, SqpResult, SqpStatus};
 
 mod interior_point;
@@ -84,7 +86,10 @@ enum QpKind {
 }
 
 enum StepOutcome {
-    Step { kind: QpKind, lin_viol: f64 },
+    Step {
+        kind: QpKind,
+        lin_viol: f64,
+    },
     /// Clarabel found the QP unbounded (model too flat): more regularisation needed.
     Unbounded,
     Stop(SqpStatus),
@@ -93,7 +98,10 @@ enum StepOutcome {
 impl SqpSolver {
     /// Reads the problem's dimensions and sparsity patterns, validates them and allocates
     /// the workspace. The Clarabel solver itself is built lazily by the first solve.
-    pub fn new<P: NlpProblem + ?Sized>(problem: &P, settings: SqpSettings) -> Result<Self, SqpError> {
+    pub fn new<P: NlpProblem + ?Sized>(
+        problem: &P,
+        settings: SqpSettings,
+    ) -> Result<Self, SqpError> {
         validate_settings(&settings)?;
         let n = problem.num_variables();
         let meq = problem.num_equalities();
@@ -105,10 +113,16 @@ impl SqpSolver {
         let band_pos = band_positions(problem.elimination_order(), n)?;
         let needs_hess = match settings.hessian {
             HessianMode::Exact => true,
-            HessianMode::GaussNewton { constraint_curvature } => constraint_curvature,
+            HessianMode::GaussNewton {
+                constraint_curvature,
+            } => constraint_curvature,
             HessianMode::DampedBfgs => false,
         };
-        let hess_pat = if needs_hess { problem.hessian_pattern() } else { Vec::new() };
+        let hess_pat = if needs_hess {
+            problem.hessian_pattern()
+        } else {
+            Vec::new()
+        };
         validate_pattern(&hess_pat, n, n, "hessian")?;
         let res_pat = if matches!(settings.hessian, HessianMode::GaussNewton { .. }) {
             let p = problem.residual_jacobian_pattern();
@@ -186,7 +200,11 @@ impl SqpSolver {
     }
 
     /// Solves from the primal start `x0` (projected onto the bounds) with zero multipliers.
-    pub fn solve<P: NlpProblem + ?Sized>(&mut self, problem: &P, x0: &[f64]) -> Result<SqpResult, SqpError> {
+    pub fn solve<P: NlpProblem + ?Sized>(
+        &mut self,
+        problem: &P,
+        x0: &[f64],
+    ) -> Result<SqpResult, SqpError> {
         self.solve_impl(problem, x0, None)
     }
 
@@ -227,11 +245,18 @@ impl SqpSolver {
         ];
         for (what, expected, got) in dims {
             if expected != got {
-                return Err(SqpError::DimensionMismatch { what, expected, got });
+                return Err(SqpError::DimensionMismatch {
+                    what,
+                    expected,
+                    got,
+                });
             }
         }
         if let Some(i) = first_non_finite(x0) {
-            return Err(SqpError::NonFiniteInput { what: "x0", index: i });
+            return Err(SqpError::NonFiniteInput {
+                what: "x0",
+                index: i,
+            });
         }
         if let Some(m) = duals {
             for (what, v, len) in [
@@ -242,7 +267,11 @@ impl SqpSolver {
             ] {
                 // empty = "no guess for this block"
                 if !v.is_empty() && v.len() != len {
-                    return Err(SqpError::DimensionMismatch { what, expected: len, got: v.len() });
+                    return Err(SqpError::DimensionMismatch {
+                        what,
+                        expected: len,
+                        got: v.len(),
+                    });
                 }
                 if let Some(i) = first_non_finite(v) {
                     return Err(SqpError::NonFiniteInput { what, index: i });
@@ -255,7 +284,11 @@ impl SqpSolver {
         for j in 0..self.n {
             let (lo, up) = (self.lower[j], self.upper[j]);
             if lo.is_nan() || up.is_nan() || lo > up || lo >= INF_BOUND || up <= -INF_BOUND {
-                return Err(SqpError::InvalidBounds { index: j, lower: lo, upper: up });
+                return Err(SqpError::InvalidBounds {
+                    index: j,
+                    lower: lo,
+                    upper: up,
+                });
             }
         }
         Ok(())
@@ -297,13 +330,19 @@ impl SqpSolver {
             copy_if(&mut self.mu, &m.ineq);
             copy_if(&mut self.zl, &m.lower);
             copy_if(&mut self.zu, &m.upper);
-            for v in self.mu.iter_mut().chain(self.zl.iter_mut()).chain(self.zu.iter_mut()) {
+            for v in self
+                .mu
+                .iter_mut()
+                .chain(self.zl.iter_mut())
+                .chain(self.zu.iter_mut())
+            {
                 *v = v.max(0.0);
             }
         }
 
         // evaluate at the start
-        let mut f = eval_functions(problem, &self.x, &mut self.g, &mut self.h).map_err(|c| c.at_start())?;
+        let mut f =
+            eval_functions(problem, &self.x, &mut self.g, &mut self.h).map_err(|c| c.at_start())?;
         self.eval_derivatives(problem)?;
         let mut rho = s.penalty_init;
         if have_duals {
@@ -328,9 +367,10 @@ impl SqpSolver {
                 // predicted-active inequalities: multiplier larger than the distance to the
                 // boundary (interior-point QP multipliers of inactive rows are tiny, not 0)
                 let (mu_ref, h_ref) = (&self.mu, &self.h);
-                let Some(mut conv) = self.hess.convexify(&s, &self.jg_vals, &self.jh_vals, |i| {
-                    mu_ref[i] > -h_ref[i]
-                }) else {
+                let Some(mut conv) = self
+                    .hess
+                    .convexify(&s, &self.jg_vals, &self.jh_vals, |i| mu_ref[i] > -h_ref[i])
+                else {
                     break SqpStatus::HessianRegularizationFailed;
                 };
                 let viol0 = l1_violation(&self.g, &self.h);
@@ -340,16 +380,27 @@ impl SqpSolver {
                 // ---- step (more regularisation while the QP is unbounded)
                 let mut bumps = 0;
                 let step = loop {
-                    match self.compute_step(&s, &mut rho, viol0, &mut rebuilds, &mut qp_solves, &mut qp_iters)? {
+                    match self.compute_step(
+                        &s,
+                        &mut rho,
+                        viol0,
+                        &mut rebuilds,
+                        &mut qp_solves,
+                        &mut qp_iters,
+                    )? {
                         StepOutcome::Unbounded if bumps < 6 => {
                             bumps += 1;
                             match self.hess.bump(&s, conv.sigma) {
                                 Some(c) => conv = c,
-                                None => break StepOutcome::Stop(SqpStatus::HessianRegularizationFailed),
+                                None => {
+                                    break StepOutcome::Stop(SqpStatus::HessianRegularizationFailed)
+                                }
                             }
                         }
                         StepOutcome::Unbounded => {
-                            break StepOutcome::Stop(SqpStatus::QpFailed(SolverStatus::DualInfeasible))
+                            break StepOutcome::Stop(SqpStatus::QpFailed(
+                                SolverStatus::DualInfeasible,
+                            ))
                         }
                         other => break other,
                     }
@@ -357,7 +408,9 @@ impl SqpSolver {
                 let (kind, lin_viol) = match step {
                     StepOutcome::Step { kind, lin_viol } => (kind, lin_viol),
                     StepOutcome::Stop(st) => break st,
-                    StepOutcome::Unbounded => break SqpStatus::QpFailed(SolverStatus::DualInfeasible),
+                    StepOutcome::Unbounded => {
+                        break SqpStatus::QpFailed(SolverStatus::DualInfeasible)
+                    }
                 };
                 if conv.sigma > 0.0 {
                     self.correct_multipliers(conv.sigma);
@@ -401,18 +454,34 @@ impl SqpSolver {
                     let mut accepted: Option<f64> = None;
                     loop {
                         for j in 0..self.n {
-                            self.xt[j] = (self.x[j] + alpha * self.d[j]).clamp(self.lower[j], self.upper[j]);
+                            self.xt[j] =
+                                (self.x[j] + alpha * self.d[j]).clamp(self.lower[j], self.upper[j]);
                         }
-                        let (phit, fval) = match eval_functions(problem, &self.xt, &mut self.gt, &mut self.ht) {
-                            Ok(v) => (v + rho * l1_violation(&self.gt, &self.ht), v),
-                            Err(_) => (f64::INFINITY, f64::NAN),
-                        };
+                        let (phit, fval) =
+                            match eval_functions(problem, &self.xt, &mut self.gt, &mut self.ht) {
+                                Ok(v) => (v + rho * l1_violation(&self.gt, &self.ht), v),
+                                Err(_) => (f64::INFINITY, f64::NAN),
+                            };
                         if phit <= phi_ref + s.armijo * alpha * dderiv {
                             accepted = Some(fval);
                             break;
                         }
-                        if alpha == 1.0 && s.second_order_correction && self.meq + self.mineq > 0 && phit.is_finite() {
-                            if let Some(fs) = self.try_soc(problem, &s, kind, rho, phi_ref, dderiv, &mut rebuilds, &mut qp_solves, &mut qp_iters)? {
+                        if alpha == 1.0
+                            && s.second_order_correction
+                            && self.meq + self.mineq > 0
+                            && phit.is_finite()
+                        {
+                            if let Some(fs) = self.try_soc(
+                                problem,
+                                &s,
+                                kind,
+                                rho,
+                                phi_ref,
+                                dderiv,
+                                &mut rebuilds,
+                                &mut qp_solves,
+                                &mut qp_iters,
+                            )? {
                                 accepted = Some(fs);
                                 soc_used = true;
                                 break;
@@ -505,7 +574,9 @@ impl SqpSolver {
                 if converged(&kkt, &s) {
                     break SqpStatus::Converged;
                 }
-                leading_elastic = leading_elastic.filter(|_| kind == QpKind::Elastic).map(|k| k + 1);
+                leading_elastic = leading_elastic
+                    .filter(|_| kind == QpKind::Elastic)
+                    .map(|k| k + 1);
                 if leading_elastic.is_some_and(|k| k >= s.max_leading_elastic_iterations) {
                     break SqpStatus::MaxIterations;
                 }
@@ -549,8 +620,16 @@ impl SqpSolver {
         let layout = BoundLayout::classify(&self.lower, &self.upper);
         if self.layout.as_ref() != Some(&layout) || self.built_qp_settings != s.qp {
             self.qp = Some(QpSubproblem::new(
-                s.qp.solver, self.n, self.meq, self.mineq, &layout, &self.jg_pat, &self.jh_pat,
-                &self.hess.pattern, &self.band_pos, false,
+                s.qp.solver,
+                self.n,
+                self.meq,
+                self.mineq,
+                &layout,
+                &self.jg_pat,
+                &self.jh_pat,
+                &self.hess.pattern,
+                &self.band_pos,
+                false,
             )?);
             self.eqp = None;
             self.layout = Some(layout);
@@ -572,13 +651,18 @@ impl SqpSolver {
         qp_iters: &mut usize,
     ) -> Result<StepOutcome, SqpError> {
         let Some(qp) = self.qp.as_mut() else {
-            return Ok(StepOutcome::Stop(SqpStatus::QpFailed(SolverStatus::Unsolved)));
+            return Ok(StepOutcome::Stop(SqpStatus::QpFailed(
+                SolverStatus::Unsolved,
+            )));
         };
         qp.set_hessian(&self.hess.values);
         qp.set_jacobians(&self.jg_vals, &self.jh_vals);
         qp.set_q(&self.grad, 0.0);
         qp.set_b(&self.g, &self.h, &self.x, &self.lower, &self.upper);
-        qp.set_dual_hint(self.duals_known.then_some((&self.mu[..], &self.zl[..], &self.zu[..])));
+        qp.set_dual_hint(
+            self.duals_known
+                .then_some((&self.mu[..], &self.zl[..], &self.zu[..])),
+        );
         let out = qp.solve(&s.qp, Changed::ALL, self.qp_tol)?;
         *rebuilds += out.rebuilds;
         *qp_solves += 1;
@@ -600,8 +684,18 @@ impl SqpSolver {
             }
             st => return Ok(StepOutcome::Stop(SqpStatus::QpFailed(st))),
         }
-        qp.extract(&mut self.d, &mut self.lam_qp, &mut self.mu_qp, &mut self.slack_qp, &mut self.zl_qp, &mut self.zu_qp);
-        Ok(StepOutcome::Step { kind: QpKind::Normal, lin_viol: 0.0 })
+        qp.extract(
+            &mut self.d,
+            &mut self.lam_qp,
+            &mut self.mu_qp,
+            &mut self.slack_qp,
+            &mut self.zl_qp,
+            &mut self.zu_qp,
+        );
+        Ok(StepOutcome::Step {
+            kind: QpKind::Normal,
+            lin_viol: 0.0,
+        })
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -617,23 +711,40 @@ impl SqpSolver {
         if self.eqp.is_none() {
             if let Some(layout) = self.layout.as_ref() {
                 self.eqp = Some(QpSubproblem::new(
-                    s.qp.solver, self.n, self.meq, self.mineq, layout, &self.jg_pat, &self.jh_pat,
-                    &self.hess.pattern, &self.band_pos, true,
+                    s.qp.solver,
+                    self.n,
+                    self.meq,
+                    self.mineq,
+                    layout,
+                    &self.jg_pat,
+                    &self.jh_pat,
+                    &self.hess.pattern,
+                    &self.band_pos,
+                    true,
                 )?);
             }
         }
         let Some(eqp) = self.eqp.as_mut() else {
-            return Ok(StepOutcome::Stop(SqpStatus::QpFailed(SolverStatus::Unsolved)));
+            return Ok(StepOutcome::Stop(SqpStatus::QpFailed(
+                SolverStatus::Unsolved,
+            )));
         };
         eqp.set_hessian(&self.hess.values);
         eqp.set_jacobians(&self.jg_vals, &self.jh_vals);
         eqp.set_b(&self.g, &self.h, &self.x, &self.lower, &self.upper);
-        eqp.set_dual_hint(self.duals_known.then_some((&self.mu[..], &self.zl[..], &self.zu[..])));
+        eqp.set_dual_hint(
+            self.duals_known
+                .then_some((&self.mu[..], &self.zl[..], &self.zu[..])),
+        );
         let infeasible_stationary = self.infeasibility_stationary(s);
         let Some(eqp) = self.eqp.as_mut() else {
-            return Ok(StepOutcome::Stop(SqpStatus::QpFailed(SolverStatus::Unsolved)));
+            return Ok(StepOutcome::Stop(SqpStatus::QpFailed(
+                SolverStatus::Unsolved,
+            )));
         };
-        let mut rho_e = rho.max(s.elastic_penalty_init * norm_inf(&self.grad).max(1.0)).min(s.penalty_max);
+        let mut rho_e = rho
+            .max(s.elastic_penalty_init * norm_inf(&self.grad).max(1.0))
+            .min(s.penalty_max);
         let mut changed = Changed::ALL;
         loop {
             eqp.set_q(&self.grad, rho_e);
@@ -644,7 +755,10 @@ impl SqpSolver {
             *qp_iters += out.iterations as usize;
             let ok = out.status == SolverStatus::Solved
                 || (s.qp.accept_almost_solved && out.status == SolverStatus::AlmostSolved);
-            if matches!(out.status, SolverStatus::DualInfeasible | SolverStatus::AlmostDualInfeasible) {
+            if matches!(
+                out.status,
+                SolverStatus::DualInfeasible | SolverStatus::AlmostDualInfeasible
+            ) {
                 return Ok(StepOutcome::Unbounded);
             }
             if !ok {
@@ -660,9 +774,19 @@ impl SqpSolver {
                 if !enough && no_progress && viol0 > s.tol_feasibility && !out_of_budget {
                     return Ok(StepOutcome::Stop(SqpStatus::LocallyInfeasible));
                 }
-                eqp.extract(&mut self.d, &mut self.lam_qp, &mut self.mu_qp, &mut self.slack_qp, &mut self.zl_qp, &mut self.zu_qp);
+                eqp.extract(
+                    &mut self.d,
+                    &mut self.lam_qp,
+                    &mut self.mu_qp,
+                    &mut self.slack_qp,
+                    &mut self.zl_qp,
+                    &mut self.zu_qp,
+                );
                 *rho = rho_e;
-                return Ok(StepOutcome::Step { kind: QpKind::Elastic, lin_viol });
+                return Ok(StepOutcome::Step {
+                    kind: QpKind::Elastic,
+                    lin_viol,
+                });
             }
             rho_e = (rho_e * s.elastic_penalty_increase).min(s.penalty_max);
         }
@@ -760,17 +884,26 @@ impl SqpSolver {
         self.grad.fill(0.0);
         problem.gradient(&self.x, &mut self.grad);
         if let Some(i) = first_non_finite(&self.grad) {
-            return Err(SqpError::NonFiniteEvaluation { callback: "gradient", index: i });
+            return Err(SqpError::NonFiniteEvaluation {
+                callback: "gradient",
+                index: i,
+            });
         }
         self.jg_vals.fill(0.0);
         problem.equality_jacobian_values(&self.x, &mut self.jg_vals);
         if let Some(i) = first_non_finite(&self.jg_vals) {
-            return Err(SqpError::NonFiniteEvaluation { callback: "equality_jacobian_values", index: i });
+            return Err(SqpError::NonFiniteEvaluation {
+                callback: "equality_jacobian_values",
+                index: i,
+            });
         }
         self.jh_vals.fill(0.0);
         problem.inequality_jacobian_values(&self.x, &mut self.jh_vals);
         if let Some(i) = first_non_finite(&self.jh_vals) {
-            return Err(SqpError::NonFiniteEvaluation { callback: "inequality_jacobian_values", index: i });
+            return Err(SqpError::NonFiniteEvaluation {
+                callback: "inequality_jacobian_values",
+                index: i,
+            });
         }
         Ok(())
     }
@@ -819,7 +952,8 @@ impl SqpSolver {
         }
         let l1 = |v: &[f64]| v.iter().map(|a| a.abs()).sum::<f64>();
         let nm = (self.meq + self.mineq + 2 * self.n).max(1) as f64;
-        let s_d = (S_MAX.max((l1(&self.lam) + l1(&self.mu) + l1(&self.zl) + l1(&self.zu)) / nm)) / S_MAX;
+        let s_d =
+            (S_MAX.max((l1(&self.lam) + l1(&self.mu) + l1(&self.zl) + l1(&self.zu)) / nm)) / S_MAX;
         let nc = (self.mineq + 2 * self.n).max(1) as f64;
         let s_c = (S_MAX.max((l1(&self.mu) + l1(&self.zl) + l1(&self.zu)) / nc)) / S_MAX;
         KktResiduals {
@@ -841,9 +975,18 @@ impl SqpSolver {
         // wn = J_gᵀ sign(g) + J_hᵀ [h > 0]
         self.wn.fill(0.0);
         self.gsoc.iter_mut().zip(&self.g).for_each(|(w, &v)| {
-            *w = if v > 0.0 { 1.0 } else if v < 0.0 { -1.0 } else { 0.0 }
+            *w = if v > 0.0 {
+                1.0
+            } else if v < 0.0 {
+                -1.0
+            } else {
+                0.0
+            }
         });
-        self.hsoc.iter_mut().zip(&self.h).for_each(|(w, &v)| *w = if v > 0.0 { 1.0 } else { 0.0 });
+        self.hsoc
+            .iter_mut()
+            .zip(&self.h)
+            .for_each(|(w, &v)| *w = if v > 0.0 { 1.0 } else { 0.0 });
         mat_t_vec(&self.jg_pat, &self.jg_vals, &self.gsoc, &mut self.wn);
         mat_t_vec(&self.jh_pat, &self.jh_vals, &self.hsoc, &mut self.wn);
         let mut pg: f64 = 0.0;
@@ -872,7 +1015,9 @@ fn qp_tolerance(k: &KktResiduals, s: &SqpSettings, multipliers_known: bool) -> f
         return loose;
     }
     let err = if multipliers_known {
-        k.stationarity_scaled.max(k.feasibility).max(k.complementarity_scaled)
+        k.stationarity_scaled
+            .max(k.feasibility)
+            .max(k.complementarity_scaled)
     } else {
         k.feasibility
     };
@@ -880,7 +1025,9 @@ fn qp_tolerance(k: &KktResiduals, s: &SqpSettings, multipliers_known: bool) -> f
     if !(t > 0.0) || !t.is_finite() {
         return s.qp.tol_min.min(loose);
     }
-    10f64.powf(t.log10().floor()).clamp(s.qp.tol_min.min(loose), loose)
+    10f64
+        .powf(t.log10().floor())
+        .clamp(s.qp.tol_min.min(loose), loose)
 }
 
 fn converged(k: &KktResiduals, s: &SqpSettings) -> bool {
@@ -903,7 +1050,10 @@ struct NonFinite {
 
 impl NonFinite {
     fn at_start(self) -> SqpError {
-        SqpError::NonFiniteEvaluation { callback: self.callback, index: self.index }
+        SqpError::NonFiniteEvaluation {
+            callback: self.callback,
+            index: self.index,
+        }
     }
 }
 
@@ -916,17 +1066,26 @@ fn eval_functions<P: NlpProblem + ?Sized>(
 ) -> Result<f64, NonFinite> {
     let f = problem.objective(x);
     if !f.is_finite() {
-        return Err(NonFinite { callback: "objective", index: 0 });
+        return Err(NonFinite {
+            callback: "objective",
+            index: 0,
+        });
     }
     g.fill(0.0);
     problem.equalities(x, g);
     if let Some(i) = first_non_finite(g) {
-        return Err(NonFinite { callback: "equalities", index: i });
+        return Err(NonFinite {
+            callback: "equalities",
+            index: i,
+        });
     }
     h.fill(0.0);
     problem.inequalities(x, h);
     if let Some(i) = first_non_finite(h) {
-        return Err(NonFinite { callback: "inequalities", index: i });
+        return Err(NonFinite {
+            callback: "inequalities",
+            index: i,
+        });
     }
     Ok(f)
 }
@@ -936,7 +1095,10 @@ fn validate_settings(s: &SqpSettings) -> Result<(), SqpError> {
         if v > 0.0 && v.is_finite() {
             Ok(())
         } else {
-            Err(SqpError::InvalidSettings { name, reason: "must be positive and finite" })
+            Err(SqpError::InvalidSettings {
+                name,
+                reason: "must be positive and finite",
+            })
         }
     };
     pos("tol_stationarity", s.tol_stationarity)?;
@@ -951,13 +1113,22 @@ fn validate_settings(s: &SqpSettings) -> Result<(), SqpError> {
     pos("min_step", s.min_step)?;
     pos("augmented_max_factor", s.augmented_max_factor)?;
     if !(s.reg_increase > 1.0) {
-        return Err(SqpError::InvalidSettings { name: "reg_increase", reason: "must be > 1" });
+        return Err(SqpError::InvalidSettings {
+            name: "reg_increase",
+            reason: "must be > 1",
+        });
     }
     if !(s.elastic_penalty_increase > 1.0) {
-        return Err(SqpError::InvalidSettings { name: "elastic_penalty_increase", reason: "must be > 1" });
+        return Err(SqpError::InvalidSettings {
+            name: "elastic_penalty_increase",
+            reason: "must be > 1",
+        });
     }
     if !(s.armijo > 0.0 && s.armijo < 0.5) {
-        return Err(SqpError::InvalidSettings { name: "armijo", reason: "must lie in (0, 0.5)" });
+        return Err(SqpError::InvalidSettings {
+            name: "armijo",
+            reason: "must lie in (0, 0.5)",
+        });
     }
     if !(s.backtrack_min > 0.0 && s.backtrack_min <= s.backtrack_max && s.backtrack_max < 1.0) {
         return Err(SqpError::InvalidSettings {
@@ -966,10 +1137,16 @@ fn validate_settings(s: &SqpSettings) -> Result<(), SqpError> {
         });
     }
     if s.nonmonotone_memory == 0 {
-        return Err(SqpError::InvalidSettings { name: "nonmonotone_memory", reason: "must be >= 1" });
+        return Err(SqpError::InvalidSettings {
+            name: "nonmonotone_memory",
+            reason: "must be >= 1",
+        });
     }
     if s.max_leading_elastic_iterations == 0 {
-        return Err(SqpError::InvalidSettings { name: "max_leading_elastic_iterations", reason: "must be >= 1" });
+        return Err(SqpError::InvalidSettings {
+            name: "max_leading_elastic_iterations",
+            reason: "must be >= 1",
+        });
     }
     Ok(())
 }

@@ -13,7 +13,14 @@ pub(crate) fn validate_pattern(
 ) -> Result<(), SqpError> {
     for (entry, &(row, col)) in pattern.iter().enumerate() {
         if row >= nrows || col >= ncols {
-            return Err(SqpError::PatternOutOfRange { matrix, entry, row, col, nrows, ncols });
+            return Err(SqpError::PatternOutOfRange {
+                matrix,
+                entry,
+                row,
+                col,
+                nrows,
+                ncols,
+            });
         }
     }
     Ok(())
@@ -26,15 +33,24 @@ pub(crate) fn band_positions(order: Option<Vec<usize>>, n: usize) -> Result<Vec<
         return Ok((0..n).collect());
     };
     if order.len() != n {
-        return Err(SqpError::InvalidEliminationOrder { n, reason: format!("it has {} entries", order.len()) });
+        return Err(SqpError::InvalidEliminationOrder {
+            n,
+            reason: format!("it has {} entries", order.len()),
+        });
     }
     let mut pos = vec![usize::MAX; n];
     for (row, &var) in order.iter().enumerate() {
         if var >= n {
-            return Err(SqpError::InvalidEliminationOrder { n, reason: format!("entry {row} is variable {var}") });
+            return Err(SqpError::InvalidEliminationOrder {
+                n,
+                reason: format!("entry {row} is variable {var}"),
+            });
         }
         if pos[var] != usize::MAX {
-            return Err(SqpError::InvalidEliminationOrder { n, reason: format!("variable {var} appears twice") });
+            return Err(SqpError::InvalidEliminationOrder {
+                n,
+                reason: format!("variable {var} appears twice"),
+            });
         }
         pos[var] = row;
     }
@@ -64,7 +80,12 @@ impl CscPattern {
             colptr[j + 1] += colptr[j];
         }
         let rowval = cr.iter().map(|&(_, r)| r).collect();
-        Self { nrows, ncols, colptr, rowval }
+        Self {
+            nrows,
+            ncols,
+            colptr,
+            rowval,
+        }
     }
 
     /// Number of stored entries.
@@ -162,7 +183,14 @@ impl GramMap {
             start = end;
         }
         let merged = vec![0.0; uniq.len()];
-        (Self { merge, merged, pairs }, entries)
+        (
+            Self {
+                merge,
+                merged,
+                pairs,
+            },
+            entries,
+        )
     }
 
     /// Sets the output positions from the final symmetric pattern. The entry order matches

@@ -153,7 +153,9 @@ pub enum SqpError {
         upper: f64,
     },
     /// A sparsity-pattern entry lies outside its matrix.
-    #[error("{matrix} pattern entry {entry} = ({row}, {col}) is outside the {nrows} x {ncols} matrix")]
+    #[error(
+        "{matrix} pattern entry {entry} = ({row}, {col}) is outside the {nrows} x {ncols} matrix"
+    )]
     PatternOutOfRange {
         /// Which matrix (`"equality jacobian"`, `"inequality jacobian"`, `"hessian"`, `"residual jacobian"`).
         matrix: &'static str,

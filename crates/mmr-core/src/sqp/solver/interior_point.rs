@@ -81,7 +81,9 @@ use crate::sqp::problem::NlpProblem;
 use crate::sqp::qp::{QpSubproblem, INF_BOUND};
 use crate::sqp::settings::{HessianMode, NlpMethod, QpSolver};
 use crate::sqp::sparse::norm_inf;
-use crate::sqp::status::{IterationRecord, KktResiduals, Multipliers, SqpError, SqpResult, SqpStatus};
+use crate::sqp::status::{
+    IterationRecord, KktResiduals, Multipliers, SqpError, SqpResult, SqpStatus,
+};
 
 /// Smallest start slack and multiplier (the banded QP solver's warm-start margin).
 const START_MARGIN: f64 = 1e-2;
@@ -108,7 +110,13 @@ pub(super) struct Workspace {
 impl Workspace {
     pub(super) fn new(m: usize) -> Self {
         let z = || vec![0.0; m];
-        Self { slack: z(), trial_slack: z(), ds: z(), weights: z(), previous_weights: z() }
+        Self {
+            slack: z(),
+            trial_slack: z(),
+            ds: z(),
+            weights: z(),
+            previous_weights: z(),
+        }
     }
 }
 
@@ -149,7 +157,11 @@ impl SqpSolver {
             let (lo, up) = (self.lower[j], self.upper[j]);
             let mut v = x0[j].clamp(lo, up);
             if lo < up {
-                let room = if lo > -INF_BOUND && up < INF_BOUND { (up - lo) / 3.0 } else { f64::INFINITY };
+                let room = if lo > -INF_BOUND && up < INF_BOUND {
+                    (up - lo) / 3.0
+                } else {
+                    f64::INFINITY
+                };
                 if lo > -INF_BOUND {
                     v = v.max(lo + (BOUND_PUSH * lo.abs().max(1.0)).min(room));
                 }
@@ -159,15 +171,26 @@ impl SqpSolver {
             }
             self.x[j] = v;
         }
-        let mut f = eval_functions(problem, &self.x, &mut self.g, &mut self.h).map_err(|c| c.at_start())?;
+        let mut f =
+            eval_functions(problem, &self.x, &mut self.g, &mut self.h).map_err(|c| c.at_start())?;
         self.eval_derivatives(problem)?;
         // a multiplier of a row or bound far from active starts near the complementarity
         // START_PRODUCT, not at START_MARGIN times its slack
         let floor = |slack: f64| START_MARGIN.min(START_PRODUCT / slack);
-        let guess = |v: Option<&Vec<f64>>, k: usize, slack: f64| v.and_then(|v| v.get(k).copied()).unwrap_or(1.0).max(floor(slack));
+        let guess = |v: Option<&Vec<f64>>, k: usize, slack: f64| {
+            v.and_then(|v| v.get(k).copied())
+                .unwrap_or(1.0)
+                .max(floor(slack))
+        };
         // the row vectors, taken out of the workspace for the solve (no allocation)
         let mut work = std::mem::replace(&mut self.ipm, Workspace::new(0));
-        let Workspace { slack, trial_slack, ds, weights, previous_weights } = &mut work;
+        let Workspace {
+            slack,
+            trial_slack,
+            ds,
+            weights,
+            previous_weights,
+        } = &mut work;
         for (s, &h) in slack.iter_mut().zip(&self.h) {
             *s = (-h).max(START_MARGIN);
         }
@@ -177,8 +200,24 @@ impl SqpSolver {
         for j in 0..n {
             let (lo, up) = (self.lower[j], self.upper[j]);
             let free = lo < up;
-            self.zl[j] = if free && lo > -INF_BOUND { guess(duals.map(|d| &d.lower).filter(|v| v.len() == n), j, self.x[j] - lo) } else { 0.0 };
-            self.zu[j] = if free && up < INF_BOUND { guess(duals.map(|d| &d.upper).filter(|v| v.len() == n), j, up - self.x[j]) } else { 0.0 };
+            self.zl[j] = if free && lo > -INF_BOUND {
+                guess(
+                    duals.map(|d| &d.lower).filter(|v| v.len() == n),
+                    j,
+                    self.x[j] - lo,
+                )
+            } else {
+                0.0
+            };
+            self.zu[j] = if free && up < INF_BOUND {
+                guess(
+                    duals.map(|d| &d.upper).filter(|v| v.len() == n),
+                    j,
+                    up - self.x[j],
+                )
+            } else {
+                0.0
+            };
         }
         if s.interior_point_centred_warm_start && duals.is_some() {
             self.centre_start(slack);
@@ -192,7 +231,9 @@ impl SqpSolver {
         let mut start_violation = 0.0;
         let status = loop {
             kkt = self.kkt_closing_fixed();
-            if converged(&kkt, &s) && self.duality_gap(slack) <= s.tol_interior_point_gap * f.abs().max(1.0) {
+            if converged(&kkt, &s)
+                && self.duality_gap(slack) <= s.tol_interior_point_gap * f.abs().max(1.0)
+            {
                 break SqpStatus::Converged;
             }
             if kkt.feasibility > s.tol_feasibility && norm_inf(&self.mu) > DIVERGED_MULTIPLIER {
@@ -201,7 +242,10 @@ impl SqpSolver {
             if iter == 0 {
                 start_violation = kkt.feasibility;
             }
-            if iter == s.interior_point_stall_iterations && start_violation > s.tol_feasibility && kkt.feasibility > 0.5 * start_violation {
+            if iter == s.interior_point_stall_iterations
+                && start_violation > s.tol_feasibility
+                && kkt.feasibility > 0.5 * start_violation
+            {
                 break SqpStatus::NoFeasibilityProgress;
             }
             if iter >= s.max_iterations {
@@ -210,7 +254,10 @@ impl SqpSolver {
             // ---- Newton system of the barrier KKT conditions
             previous_weights.copy_from_slice(weights);
             self.hess.assemble(problem, &self.x, &self.lam, &self.mu)?;
-            let Some(conv) = self.hess.convexify(&s, &self.jg_vals, &self.jh_vals, |_| false) else {
+            let Some(conv) = self
+                .hess
+                .convexify(&s, &self.jg_vals, &self.jh_vals, |_| false)
+            else {
                 break SqpStatus::HessianRegularizationFailed;
             };
             let Some(QpSubproblem::Banded(qp)) = self.qp.as_mut() else {
@@ -225,15 +272,43 @@ impl SqpSolver {
                 break SqpStatus::QpFailed(SolverStatus::NumericalError);
             };
             let mut target = qp.nlp_mehrotra(gap, mu_avg);
-            let mut deriv = merit_derivative(qp.nlp_direction(), &self.grad, slack, &self.x, &self.lower, &self.upper, target);
-            update_weights(weights, qp.nlp_direction().2, &self.mu, previous_weights, s.penalty_max);
+            let mut deriv = merit_derivative(
+                qp.nlp_direction(),
+                &self.grad,
+                slack,
+                &self.x,
+                &self.lower,
+                &self.upper,
+                target,
+            );
+            update_weights(
+                weights,
+                qp.nlp_direction().2,
+                &self.mu,
+                previous_weights,
+                s.penalty_max,
+            );
             let residual = weighted_residual(weights, &self.h, slack);
             if deriv - residual >= 0.0 {
                 // the corrector spoilt descent: the Newton direction of the barrier problem
                 target = target.max(0.1 * mu_avg);
                 qp.nlp_centring(target);
-                deriv = merit_derivative(qp.nlp_direction(), &self.grad, slack, &self.x, &self.lower, &self.upper, target);
-                update_weights(weights, qp.nlp_direction().2, &self.mu, previous_weights, s.penalty_max);
+                deriv = merit_derivative(
+                    qp.nlp_direction(),
+                    &self.grad,
+                    slack,
+                    &self.x,
+                    &self.lower,
+                    &self.upper,
+                    target,
+                );
+                update_weights(
+                    weights,
+                    qp.nlp_direction().2,
+                    &self.mu,
+                    previous_weights,
+                    s.penalty_max,
+                );
             }
             let residual = weighted_residual(weights, &self.h, slack);
             let dphi = (deriv - residual).min(0.0);
@@ -314,7 +389,12 @@ impl SqpSolver {
             status,
             x: self.x.clone(),
             objective: f,
-            multipliers: Multipliers { eq: self.lam.clone(), ineq: self.mu.clone(), lower: self.zl.clone(), upper: self.zu.clone() },
+            multipliers: Multipliers {
+                eq: self.lam.clone(),
+                ineq: self.mu.clone(),
+                lower: self.zl.clone(),
+                upper: self.zu.clone(),
+            },
             iterations: iter,
             qp_solves: 0,
             qp_iterations: iter,
@@ -471,7 +551,11 @@ fn update_weights(weights: &mut [f64], dz: &[f64], z: &[f64], previous: &[f64], 
 
 /// `Σ νᵢ |hᵢ + sᵢ|`.
 fn weighted_residual(weights: &[f64], h: &[f64], slack: &[f64]) -> f64 {
-    weights.iter().zip(h.iter().zip(slack)).map(|(w, (h, s))| w * (h + s).abs()).sum()
+    weights
+        .iter()
+        .zip(h.iter().zip(slack))
+        .map(|(w, (h, s))| w * (h + s).abs())
+        .sum()
 }
 
 /// Directional derivative of `f - μₜ (log barrier)` along `(Δx, Δs)` (the penalty term,
@@ -513,7 +597,9 @@ mod tests {
         let mut state = 12345u64;
         let mut values = Vec::new();
         for k in 0..2000 {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             let u = (state >> 11) as f64 / (1u64 << 53) as f64;
             // magnitudes from 1e-130 to 1e130, so that products are flushed and the
             // extremes take the direct path
@@ -524,10 +610,18 @@ mod tests {
             sum.add(v);
         }
         let exact: f64 = values.iter().map(|v| v.ln()).sum();
-        assert!((sum.value() - exact).abs() <= 1e-9 * exact.abs().max(1.0), "{} vs {exact}", sum.value());
+        assert!(
+            (sum.value() - exact).abs() <= 1e-9 * exact.abs().max(1.0),
+            "{} vs {exact}",
+            sum.value()
+        );
         sum.add(0.0);
         assert_eq!(sum.value(), f64::NEG_INFINITY);
         sum.add(2.0);
-        assert_eq!(sum.value(), f64::NEG_INFINITY, "a non-positive value stays -inf");
+        assert_eq!(
+            sum.value(),
+            f64::NEG_INFINITY,
+            "a non-positive value stays -inf"
+        );
     }
 }
