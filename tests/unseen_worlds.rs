@@ -234,6 +234,69 @@ fn the_stop_does_not_escape_through_a_static_obstacle() {
     );
 }
 
+/// `x` with the object and every base moved by `v t` (m).
+fn translate(model: &FormationModel, x: &[f64], v: [f64; 2], t: f64) -> Vec<f64> {
+    let l = model.layout();
+    let mut y = x.to_vec();
+    y[l.px()] += v[0] * t;
+    y[l.py()] += v[1] * t;
+    for i in 0..model.n_robots() {
+        y[l.x(i)] += v[0] * t;
+        y[l.y(i)] += v[1] * t;
+    }
+    y
+}
+
+#[test]
+fn the_stop_keeps_a_way_out_where_the_look_ahead_alone_would_hold_still() {
+    let model = FormationModel::new(&TeamConfig::default()).unwrap();
+    let (steps, tc, d_dyn, look) = (8, 0.25, 0.1, 6.0);
+    // the formation stands by the world's south side; an obstacle comes down at it
+    // slowly, so that holding still stays clear over the 6 s look-ahead but not after,
+    // and no escape southwards exists
+    let reach =
+        global_plan::formation_pose::disc_radius(&model, &formation(&model, [5.0, 5.0, 0.0]), 0.0)
+            .unwrap();
+    let x0 = formation(&model, [5.0, reach + 0.15, 0.0]);
+    let o = ObstacleEstimate {
+        position: [5.0, reach + 0.15 + reach + 0.3 + d_dyn + 1.0],
+        velocity: [0.0, -0.1],
+        radius: 0.3,
+    };
+    let hold = vec![x0.clone(); steps + 1];
+    assert!(sampled_clearance(&model, &hold, tc, &o, look) >= d_dyn);
+    assert!(sampled_clearance(&model, &hold, tc, &o, 100.0) < 0.0);
+    let e = evade(
+        &model,
+        &x0,
+        steps,
+        tc,
+        &[o],
+        &open_world(),
+        &box_faces(0.0, 0.0, 10.0, 10.0),
+        d_dyn,
+        2.0,
+        look,
+        None,
+    );
+    assert!(e.hold_slack_m >= 0.0, "the look-ahead alone holds still");
+    assert_ne!(e.velocity, [0.0, 0.0], "holding still is no way out");
+    assert!(e.way_out_slack_m >= 0.0 && e.ever_slack_m >= 0.0);
+    // checked by sampling for 100 s: the escape moving on for one, two or three periods
+    // (2 s each) and then holding keeps d_safe,dyn from the obstacle for one of them
+    let kept = [2.0, 4.0, 6.0]
+        .into_iter()
+        .map(|d: f64| {
+            let n = (d / tc).round() as usize;
+            let states: Vec<Vec<f64>> = (0..=n)
+                .map(|k| translate(&model, &x0, e.velocity, k as f64 * tc))
+                .collect();
+            sampled_clearance(&model, &states, tc, &o, 100.0)
+        })
+        .fold(f64::NEG_INFINITY, f64::max);
+    assert!(kept >= d_dyn - 1e-6, "the way out comes within {kept} m");
+}
+
 /// Closed-loop runs on generated worlds: wherever a disc holding the formation passes
 /// from the start to the goal, the run reaches the goal; no run collides (the obstacles
 /// of the class are slower than the team); mmr's own margins are the real-shape ones.

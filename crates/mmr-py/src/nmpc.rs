@@ -842,6 +842,22 @@ impl Evasion {
         self.inner.hold_slack_m
     }
 
+    /// The largest slack beyond `d_safe,dyn` for ever of any escape, holding still
+    /// included (m): non-negative where a way out exists, some translation within the
+    /// limits and the static clearances (moving on for up to three `Te`, or until the
+    /// static world stops it, then holding) that keeps `d_safe,dyn` from every obstacle
+    /// predicted at constant velocity for all time.
+    #[getter]
+    fn way_out_slack_m(&self) -> f64 {
+        self.inner.way_out_slack_m
+    }
+
+    /// The same for the chosen motion (m): non-negative where it is a way out.
+    #[getter]
+    fn ever_slack_m(&self) -> f64 {
+        self.inner.ever_slack_m
+    }
+
     fn __len__(&self) -> usize {
         self.inner.states.len().saturating_sub(1)
     }

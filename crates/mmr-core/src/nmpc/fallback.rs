@@ -131,6 +131,14 @@ pub struct Evasion {
     /// Smallest clearance beyond `d_safe,dyn` of the chosen motion until one step after
     /// the next replanning, capped at zero (m; zero: it stays clear until then).
     pub next_replanning_slack_m: f64,
+    /// The largest slack for ever of any candidate, holding still included (m;
+    /// non-negative: a way out exists from `X^0`, some translation within the limits and
+    /// the static clearances keeps `d_safe,dyn` from
+    /// every predicted obstacle for ever: moving on for up to three execution periods
+    /// or until the static world stops it, then holding).
+    pub way_out_slack_m: f64,
+    /// The same for the chosen motion (m; non-negative: it is a way out).
+    pub ever_slack_m: f64,
 }
 
 /// Speeds tried, as fractions of the largest the base velocity box allows per direction.
@@ -154,7 +162,10 @@ const EVASION_STATIC_TOLERANCE_M: f64 = 1e-9;
 /// static clearance at least `d_safe` (or not below what it is now, where it is less)
 /// over its steps and is best by, first, the smallest predicted clearance beyond
 /// `d_safe,dyn` up to one step after its steps (capped at zero: every candidate that
-/// stays clear until the next replanning is as good), then whether it keeps the base and
+/// stays clear until the next replanning is as good), then whether it is a way out (it
+/// keeps `d_safe,dyn` from the obstacles at constant velocity for all time, moving on for
+/// one, two or three times `hold_s` or until the static world stops it, then holding:
+/// [`Evasion::way_out_slack_m`]), then whether it keeps the base and
 /// object circles in the online planner's current `polygon` (not less inside than now:
 /// the planner goes on from there), then whether it ends with the whole formation in some
 /// free region of `world` (a new global plan can start there), then the smallest
@@ -162,10 +173,11 @@ const EVASION_STATIC_TOLERANCE_M: f64 = 1e-9;
 /// long as the static clearances let it, the formation then holding. Where
 /// nothing approaches but the formation is in no free region (an earlier evasion took it
 /// out), the candidates are tried too: the first that brings it back into one within the
-/// static clearances wins. A candidate replaces holding
-/// still, or an earlier one, only where it gains more than a millimetre. Where no
-/// candidate stays clear until the next replanning (a squeeze), the one with the largest
-/// clearance over the look-ahead wins instead. The `previous` escape velocity (the one
+/// static clearances wins; so are they where holding still is no way out. A candidate
+/// replaces holding still, or an earlier one, only where it gains more than a
+/// millimetre. Where no candidate stays clear until the next replanning (a squeeze), a
+/// way out, then the one with the largest clearance over the look-ahead, wins instead.
+/// The `previous` escape velocity (the one
 /// executed last, if any) is kept while it scores within a centimetre of the best, so
 /// that decisions taken every step do not switch between escapes of nearly equal worth.
 /// The distances to the moving obstacles
@@ -211,12 +223,19 @@ pub fn evade(
         .map(|c| point_clearance(c.centre, &refs, world.bounds) - c.radius)
         .collect();
     // how long the escape at `v` may go on before the static world stops it (bisection to
-    // a hundredth of the look-ahead): an escape into a corner is worth only its way there
-    let escape_s = |v: Point2| -> f64 {
-        if statically_clear(&circles, &now, v, horizon, &refs, world) {
-            return horizon;
+    // a hundredth of the look-ahead; the world's bounds stop every escape): an escape
+    // into a corner is worth only its way there
+    let diagonal = (world.bounds[2] - world.bounds[0]).hypot(world.bounds[3] - world.bounds[1]);
+    let blocked_s = |v: Point2| -> f64 {
+        let speed = v[0].hypot(v[1]);
+        if speed <= 0.0 {
+            return 0.0;
         }
-        let (mut lo, mut hi) = (0.0, horizon);
+        let cap = diagonal / speed;
+        if statically_clear(&circles, &now, v, cap, &refs, world) {
+            return cap;
+        }
+        let (mut lo, mut hi) = (0.0, cap);
         while hi - lo > 0.01 * horizon {
             let mid = 0.5 * (lo + hi);
             if statically_clear(&circles, &now, v, mid, &refs, world) {
@@ -227,32 +246,56 @@ pub fn evade(
         }
         lo
     };
-    // (the slack until the next replanning, capped at zero: any safe one will do; then
-    // staying in the polygon; then ending in some free region; then the slack over the
-    // look-ahead, the escape held at its velocity as far as the static world lets it)
+    // (the slack until the next replanning, capped at zero: any safe one will do; then a
+    // way out for ever; then staying in the polygon; then ending in some free region;
+    // then the slack over the look-ahead, the escape held at its velocity as far as the
+    // static world lets it)
     let score = |v: Point2| {
         let soon = dynamic_slack(&circles, v, move_s, move_s + tc, obstacles, d_safe_dyn).min(0.0);
-        let far = if v == [0.0, 0.0] {
-            dynamic_slack(&circles, v, 0.0, horizon, obstacles, d_safe_dyn)
+        let blocked = blocked_s(v);
+        let far = dynamic_slack(
+            &circles,
+            v,
+            blocked.min(horizon),
+            horizon,
+            obstacles,
+            d_safe_dyn,
+        );
+        // for ever, the obstacles at constant velocity: the escape moving on for one, two
+        // or three periods or until the static world stops it, then holding (each
+        // continuation of one of these, a period later, is one of them again)
+        let ever = if v == [0.0, 0.0] {
+            dynamic_slack(&circles, v, 0.0, f64::INFINITY, obstacles, d_safe_dyn)
         } else {
-            dynamic_slack(&circles, v, escape_s(v), horizon, obstacles, d_safe_dyn)
+            [move_s, 2.0 * move_s, 3.0 * move_s]
+                .into_iter()
+                .filter(|d| *d <= blocked)
+                .chain(std::iter::once(blocked.max(move_s)))
+                .map(|d| dynamic_slack(&circles, v, d, f64::INFINITY, obstacles, d_safe_dyn))
+                .fold(f64::NEG_INFINITY, f64::max)
         };
-        (soon, in_polygon(v), in_region(v), far)
+        Score {
+            soon,
+            in_polygon: in_polygon(v),
+            in_region: in_region(v),
+            far,
+            ever,
+        }
     };
     let hold = score([0.0, 0.0]);
-    let better = |a: (f64, bool, bool, f64), b: (f64, bool, bool, f64)| {
-        if a.0 > b.0 + 1e-3 {
+    let better = |a: &Score, b: &Score| {
+        if a.soon > b.soon + 1e-3 {
             return true;
         }
-        a.0 >= b.0 - 1e-12
-            && (a.1, a.2) >= (b.1, b.2)
-            && ((a.1, a.2) != (b.1, b.2) || a.3 > b.3 + 1e-3)
+        a.soon >= b.soon - 1e-12
+            && a.rank() >= b.rank()
+            && (a.rank() != b.rank() || a.far > b.far + 1e-3)
     };
     let mut best = ([0.0, 0.0], hold);
     // every candidate scored, for the ranking where none stays clear until the next
     // replanning
-    let mut scored: Vec<(Point2, (f64, bool, bool, f64))> = vec![best];
-    if hold.3 < 0.0 || !hold.2 {
+    let mut scored: Vec<(Point2, Score)> = vec![best];
+    if hold.far < 0.0 || hold.ever < 0.0 || !hold.in_region {
         let (lo, hi) = model.config().robot.input_bounds();
         for k in 0..EVASION_DIRECTIONS {
             let a = std::f64::consts::TAU * k as f64 / EVASION_DIRECTIONS as f64;
@@ -275,7 +318,7 @@ pub fn evade(
                 }
                 let candidate = score(v);
                 scored.push((v, candidate));
-                if !better(candidate, best.1) {
+                if !better(&candidate, &best.1) {
                     continue;
                 }
                 best = (v, candidate);
@@ -284,18 +327,23 @@ pub fn evade(
     }
     // where nothing stays clear until the next replanning (a squeeze: obstacles close in
     // from several sides), the clearance until then no longer tells the candidates apart
-    // (the first approach comes within it for all); the escape then is the one that
-    // stays furthest from the obstacles over the whole look-ahead, the velocity held as
-    // the static world lets it (the most time and room for the next plans), the polygon
-    // and the free regions next
-    let squeeze = best.1 .0 < 0.0;
+    // (the first approach comes within it for all); the escape then is a way out for ever
+    // if there is one, and the one that stays furthest from the obstacles over the whole
+    // look-ahead, the velocity held as the static world lets it (the most time and room
+    // for the next plans), the polygon and the free regions next
+    let squeeze = best.1.soon < 0.0;
     if squeeze {
-        let far_better = |a: (f64, bool, bool, f64), b: (f64, bool, bool, f64)| {
-            a.3 > b.3 + 1e-3 || (a.3 >= b.3 - 1e-3 && (a.1, a.2) > (b.1, b.2))
+        let far_better = |a: &Score, b: &Score| {
+            let (sa, sb) = (a.ever >= 0.0, b.ever >= 0.0);
+            sa > sb
+                || (sa == sb
+                    && (a.far > b.far + 1e-3
+                        || (a.far >= b.far - 1e-3
+                            && (a.in_polygon, a.in_region) > (b.in_polygon, b.in_region))))
         };
         let mut escape = scored[0];
         for c in &scored[1..] {
-            if far_better(c.1, escape.1) {
+            if far_better(&c.1, &escape.1) {
                 escape = *c;
             }
         }
@@ -310,28 +358,57 @@ pub fn evade(
         if statically_clear(&circles, &now, vp, move_s, &refs, world) {
             let kept = score(vp);
             let close = |a: f64, b: f64| a >= b - 1e-2;
+            let safe = (kept.ever >= 0.0) >= (best.1.ever >= 0.0);
             let as_good = if squeeze {
-                close(kept.3, best.1 .3)
+                safe && close(kept.far, best.1.far)
             } else {
-                close(kept.0, best.1 .0)
-                    && (kept.1, kept.2) >= (best.1 .1, best.1 .2)
-                    && close(kept.3, best.1 .3)
+                close(kept.soon, best.1.soon)
+                    && kept.rank() >= best.1.rank()
+                    && close(kept.far, best.1.far)
             };
             if as_good {
                 best = (vp, kept);
             }
         }
     }
-    let (v, (next_replanning_slack_m, _, _, dynamic_slack_m)) = best;
+    let way_out_slack_m = scored
+        .iter()
+        .map(|c| c.1.ever)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let (v, chosen) = best;
     let states = (0..=steps)
         .map(|k| translated(model, x0, v, k as f64 * tc))
         .collect();
     Evasion {
         states,
         velocity: v,
-        dynamic_slack_m,
-        hold_slack_m: hold.3,
-        next_replanning_slack_m,
+        dynamic_slack_m: chosen.far,
+        hold_slack_m: hold.far,
+        next_replanning_slack_m: chosen.soon,
+        way_out_slack_m,
+        ever_slack_m: chosen.ever,
+    }
+}
+
+/// How [`evade`] judges one candidate velocity (m).
+#[derive(Debug, Clone, Copy)]
+struct Score {
+    /// Slack beyond `d_safe,dyn` until one step after the next replanning, capped at 0.
+    soon: f64,
+    /// Whether the base and object circles stay in the planner's polygon.
+    in_polygon: bool,
+    /// Whether the formation ends in some free region.
+    in_region: bool,
+    /// Slack over the look-ahead, the escape held as far as the static world lets it.
+    far: f64,
+    /// Slack for ever of the best continuation (moving on, then holding).
+    ever: f64,
+}
+
+impl Score {
+    /// The order after `soon`: a way out for ever, the polygon, the free regions.
+    fn rank(&self) -> (bool, bool, bool) {
+        (self.ever >= 0.0, self.in_polygon, self.in_region)
     }
 }
 

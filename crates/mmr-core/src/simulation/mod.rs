@@ -404,7 +404,6 @@ pub fn simulate_observed(
         observer(&planner, &sol);
         let (seq, executed) = if sol.status.usable() {
             failed = 0;
-            escape = None;
             // a plan kept clear of the moving obstacles over part of the horizon only (no
             // plan in the polygons keeps clear of their prediction over all of it) heads
             // where they will be, and nothing is known of it beyond its foresight; an
@@ -413,9 +412,44 @@ pub fn simulate_observed(
             // stay apart) is the safer of the two (teams squeezed by two obstacles were
             // driven between them by such plans)
             let d_dyn = scenario.planner.d_safe_dyn_m;
-            let evasion = sol
-                .dynamic_foresight_steps
-                .map(|_| {
+            // a way out after the plan: from the state the plan reaches at the next
+            // decision, some escape must keep `d_safe,dyn` over the whole look-ahead (the
+            // backup should the next horizons fail); where none does but one exists now,
+            // it is taken now, while it still exists (recursively, a team that always
+            // keeps a way out is never cornered by obstacles moving as predicted)
+            let cornered = !estimates.is_empty() && {
+                let k1 = ne.min(sol.states.len() - 1);
+                let dt1 = k1 as f64 * tc;
+                let ahead: Vec<ObstacleEstimate> = estimates
+                    .iter()
+                    .map(|o| ObstacleEstimate {
+                        position: [
+                            o.position[0] + o.velocity[0] * dt1,
+                            o.position[1] + o.velocity[1] * dt1,
+                        ],
+                        velocity: o.velocity,
+                        radius: o.radius,
+                    })
+                    .collect();
+                fallback::evade(
+                    &model,
+                    &sol.states[k1],
+                    ne,
+                    tc,
+                    &ahead,
+                    &world,
+                    planner.current_polygon(),
+                    d_dyn,
+                    s.execution_s,
+                    s.horizon_s,
+                    None,
+                )
+                .way_out_slack_m
+                    < 0.0
+            };
+            let shortened = sol.dynamic_foresight_steps.is_some();
+            let evasion = (shortened || cornered)
+                .then(|| {
                     fallback::evade(
                         &model,
                         &x,
@@ -427,16 +461,22 @@ pub fn simulate_observed(
                         d_dyn,
                         s.execution_s,
                         s.horizon_s,
-                        None,
+                        escape,
                     )
                 })
                 .filter(|e| {
-                    e.dynamic_slack_m >= 0.0
-                        || (e.next_replanning_slack_m >= 0.0 && e.dynamic_slack_m > -d_dyn)
+                    (cornered && e.ever_slack_m >= 0.0)
+                        || (shortened
+                            && (e.dynamic_slack_m >= 0.0
+                                || (e.next_replanning_slack_m >= 0.0
+                                    && e.dynamic_slack_m > -d_dyn)))
                 });
             match evasion {
                 Some(e) => execute_evasion(&mut planner, &mut escape, e),
-                None => (sol.states[..=ne.min(sol.states.len() - 1)].to_vec(), "plan"),
+                None => {
+                    escape = None;
+                    (sol.states[..=ne.min(sol.states.len() - 1)].to_vec(), "plan")
+                }
             }
         } else {
             failed += 1;

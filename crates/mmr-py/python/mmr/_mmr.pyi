@@ -1064,6 +1064,18 @@ class Evasion:
         """The same for holding still (m): negative where something approaches within
         ``Th``."""
 
+    @property
+    def way_out_slack_m(self) -> float:
+        """The largest slack beyond ``d_safe,dyn`` for ever of any escape, holding still
+        included (m): non-negative where a way out exists (a translation within the
+        limits and the static clearances, moving on for up to three ``Te`` or until the
+        static world stops it, then holding, that keeps ``d_safe,dyn`` from every obstacle
+        predicted at constant velocity for all time)."""
+
+    @property
+    def ever_slack_m(self) -> float:
+        """The same for the chosen motion (m): non-negative where it is a way out."""
+
     def __len__(self) -> int: ...
 
 # ---------------------------------------------------------------------------------------
