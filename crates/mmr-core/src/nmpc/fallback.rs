@@ -251,7 +251,6 @@ pub fn evade(
     // then the slack over the look-ahead, the escape held at its velocity as far as the
     // static world lets it)
     let score = |v: Point2| {
-        let soon = dynamic_slack(&circles, v, move_s, move_s + tc, obstacles, d_safe_dyn).min(0.0);
         let blocked = blocked_s(v);
         let far = dynamic_slack(
             &circles,
@@ -273,6 +272,12 @@ pub fn evade(
                 .chain(std::iter::once(blocked.max(move_s)))
                 .map(|d| dynamic_slack(&circles, v, d, f64::INFINITY, obstacles, d_safe_dyn))
                 .fold(f64::NEG_INFINITY, f64::max)
+        };
+        // a way out keeps clear along its continuation, the next replanning included
+        let soon = if ever >= 0.0 {
+            0.0
+        } else {
+            dynamic_slack(&circles, v, move_s, move_s + tc, obstacles, d_safe_dyn).min(0.0)
         };
         Score {
             soon,
@@ -393,7 +398,8 @@ pub fn evade(
 /// How [`evade`] judges one candidate velocity (m).
 #[derive(Debug, Clone, Copy)]
 struct Score {
-    /// Slack beyond `d_safe,dyn` until one step after the next replanning, capped at 0.
+    /// Slack beyond `d_safe,dyn` until one step after the next replanning, capped at 0
+    /// (0 for a way out: its continuation keeps clear through then).
     soon: f64,
     /// Whether the base and object circles stay in the planner's polygon.
     in_polygon: bool,
