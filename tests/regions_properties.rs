@@ -57,10 +57,7 @@ fn scenario_for(obstacles: Vec<Vec<Point2>>, seed: u64) -> Option<Scenario> {
     let g = free_point(&polys, [9.95, 9.95], [-0.049, -0.031])?;
     let text = format!("world: {{bounds: [0, 0, 10, 10]}}\ntask: {{start: [{}, {}, 0], goal: [{}, {}, 0]}}\nrandom_seed: {seed}\n", s[0], s[1], g[0], g[1]);
     let mut scenario = Scenario::from_yaml_str(&text, "<test>").ok()?;
-    scenario.world = World {
-        bounds: [0.0, 0.0, 10.0, 10.0],
-        obstacles,
-    };
+    scenario.world = World::new([0.0, 0.0, 10.0, 10.0], obstacles);
     scenario.task = Task {
         start: [s[0], s[1], 0.0],
         goal: [g[0], g[1], 0.0],

@@ -591,6 +591,7 @@ fn run_job(job: &Job, class: &WorldClass, keep: Option<&Path>) -> RunRecord {
     if let Some(dir) = &dir {
         let file = RunFile {
             scenario: &scenario,
+            static_obstacles: &free.static_obstacles,
             regions: &free.regions,
             plan: RunPlan {
                 nodes: &plan.nodes,

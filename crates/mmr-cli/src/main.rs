@@ -255,6 +255,40 @@ fn write_text(path: &Path, text: &str) -> Result<(), Failure> {
     std::fs::write(path, text).map_err(|e| io_failure(path, e))
 }
 
+/// The convex obstacles line of a summary, for scenarios with non-convex obstacles or a
+/// map (other scenarios print what they always printed).
+fn say_obstacles(free: &regions::FreeRegions, width: usize) {
+    let listed = free
+        .static_obstacles
+        .iter()
+        .filter(|o| matches!(o.source, mmr_core::scenario::ObstacleSource::Listed { .. }))
+        .count();
+    let groups = free
+        .static_obstacles
+        .iter()
+        .map(|o| o.group + 1)
+        .max()
+        .unwrap_or(0);
+    if free.static_obstacles.len() == groups && free.hull_added_area_m2 == 0.0 {
+        return;
+    }
+    say!(
+        "{:width$}{} convex ({} from listed obstacles, {} from the map) for {} obstacles",
+        "obstacles",
+        free.static_obstacles.len(),
+        listed,
+        free.static_obstacles.len() - listed,
+        groups
+    );
+    if free.hull_added_area_m2 > 0.0 {
+        say!(
+            "{:width$}give up {:.3} m^2 of free area",
+            "hulls",
+            free.hull_added_area_m2
+        );
+    }
+}
+
 #[derive(Serialize)]
 struct RegionsFile<'a> {
     scenario: &'a Scenario,
@@ -288,6 +322,7 @@ fn run_regions(scenario_path: &Path, out: &Path) -> Result<(), Failure> {
         .filter(|s| s.skipped.is_some())
         .count();
     say!("scenario      {}", scenario_path.display());
+    say_obstacles(&free, 14);
     say!(
         "regions       {} ({} targeted, {} random)",
         free.regions.len(),
@@ -317,6 +352,7 @@ fn run_regions(scenario_path: &Path, out: &Path) -> Result<(), Failure> {
 #[derive(Serialize)]
 struct PlanFile<'a> {
     scenario: &'a Scenario,
+    static_obstacles: &'a [mmr_core::scenario::ConvexObstacle],
     regions: &'a [regions::FreeRegion],
     coverage: f64,
     nodes: &'a [global_plan::PlanNode],
@@ -368,6 +404,7 @@ fn run_plan(scenario_path: &Path, out: &Path) -> Result<(), Failure> {
     };
     let file = PlanFile {
         scenario: &scenario,
+        static_obstacles: &free.static_obstacles,
         regions: &free.regions,
         coverage: free.coverage,
         nodes: &plan.nodes,
@@ -393,6 +430,7 @@ fn run_plan(scenario_path: &Path, out: &Path) -> Result<(), Failure> {
         &render::plan_svg(&scenario, &free, &plan, &reference),
     )?;
     say!("scenario      {}", scenario_path.display());
+    say_obstacles(&free, 14);
     say!(
         "regions       {} (coverage {:.1} %)",
         free.regions.len(),
@@ -446,6 +484,7 @@ impl From<mmr_core::simulation::SimulationError> for Failure {
 #[derive(Serialize)]
 struct RunFile<'a> {
     scenario: &'a Scenario,
+    static_obstacles: &'a [mmr_core::scenario::ConvexObstacle],
     regions: &'a [regions::FreeRegion],
     plan: RunPlan<'a>,
     reference: Vec<[f64; 4]>,
@@ -515,6 +554,7 @@ fn run_run(
     }
     let file = RunFile {
         scenario: &scenario,
+        static_obstacles: &free.static_obstacles,
         regions: &free.regions,
         plan: RunPlan {
             nodes: &plan.nodes,
@@ -540,6 +580,7 @@ fn run_run(
     }
     let s = &result.summary;
     say!("scenario        {}", scenario_path.display());
+    say_obstacles(&free, 16);
     say!(
         "path            {} nodes, reference {:.2} m, {:.1} s",
         plan.path.len(),

@@ -17,6 +17,7 @@ pub mod formation;
 pub mod geometry;
 pub mod global_plan;
 pub mod nmpc;
+pub mod occupancy;
 pub mod reference;
 pub mod regions;
 pub mod scenario;

@@ -654,10 +654,7 @@ pub fn generate(seed: u64, class: &WorldClass) -> Result<GeneratedWorld, WorldEr
     }
     let scenario = Scenario {
         name: format!("random_world_{seed}"),
-        world: World {
-            bounds: [0.0, 0.0, side, side],
-            obstacles,
-        },
+        world: World::new([0.0, 0.0, side, side], obstacles),
         task: Task {
             start: [round6(start[0]), round6(start[1]), psi_start],
             goal: [round6(goal[0]), round6(goal[1]), psi_goal],
@@ -960,10 +957,7 @@ pub fn warehouse(side_m: f64, shuffle: Option<u64>) -> Result<Scenario, WorldErr
     };
     let scenario = Scenario {
         name,
-        world: World {
-            bounds: [0.0, 0.0, side_m, side_m],
-            obstacles,
-        },
+        world: World::new([0.0, 0.0, side_m, side_m], obstacles),
         task: Task {
             start: [corner, corner, 0.0],
             goal: [round6(side_m - corner), round6(side_m - corner), 0.0],

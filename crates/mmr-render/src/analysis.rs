@@ -212,11 +212,13 @@ fn frame_of(
 
 fn obstacles_of(scenario: &Scenario) -> Obstacles {
     Obstacles {
+        // the convex obstacles the planner used: split pieces (whose union is the original
+        // shape, so distances to it are the same), hulls, the map's pieces
         statics: scenario
-            .world
-            .obstacles
+            .obstacle_polygons()
+            .unwrap_or_default()
             .iter()
-            .filter_map(|o| parry_polygon(o))
+            .filter_map(|o| parry_polygon(o.vertices()))
             .collect(),
     }
 }

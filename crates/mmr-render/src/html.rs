@@ -68,6 +68,7 @@ pub fn viewer_data(scene: &Scene) -> Value {
         "name": s.name,
         "bounds": s.world.bounds,
         "obstacles": s.world.obstacles.iter().map(|o| pts(o)).collect::<Vec<_>>(),
+        "map": s.world.map_outline.iter().flat_map(|m| m.components.iter()).map(|c| std::iter::once(&c.outer).chain(c.holes.iter()).map(|r| pts(r)).collect::<Vec<_>>()).collect::<Vec<_>>(),
         "regions": scene.regions.iter().map(|(v, on)| json!({"vertices": pts(v), "on_path": on})).collect::<Vec<_>>(),
         "reference": scene.plan.reference.iter().map(|r| json!([r4(r[1]), r4(r[2])])).collect::<Vec<_>>(),
         "start": s.task.start,

@@ -52,6 +52,16 @@ impl Canvas {
         let _ = writeln!(self.body, r#"<polygon points="{d}" {style}/>"#);
     }
 
+    /// Closed rings as one path (a polygon with holes under `fill-rule="evenodd"`).
+    pub fn rings(&mut self, rings: &[&[Point2]], style: &str) {
+        let d: Vec<String> = rings
+            .iter()
+            .filter(|r| !r.is_empty())
+            .map(|r| format!("M{}Z", self.points(r)))
+            .collect();
+        let _ = writeln!(self.body, r#"<path d="{}" {style}/>"#, d.join(" "));
+    }
+
     /// An open polyline.
     pub fn polyline(&mut self, pts: &[Point2], style: &str) {
         let d = self.points(pts);
@@ -136,6 +146,19 @@ fn draw_bounds_and_obstacles(c: &mut Canvas, scenario: &Scenario) {
             o,
             r##"class="obstacle" fill="#888" stroke="#444" stroke-width="1""##,
         );
+    }
+    // the map's outlines as they are (holes left free by the even-odd rule), not the
+    // convex pieces the planner uses
+    if let Some(map) = &scenario.world.map_outline {
+        for comp in &map.components {
+            let rings: Vec<&[Point2]> = std::iter::once(comp.outer.as_slice())
+                .chain(comp.holes.iter().map(|h| h.as_slice()))
+                .collect();
+            c.rings(
+                &rings,
+                r##"class="map" fill="#888" fill-rule="evenodd" stroke="#444" stroke-width="1""##,
+            );
+        }
     }
 }
 

@@ -1,6 +1,7 @@
 //! Planar geometry: convex polygons in vertex and half-plane form, closest points,
 //! and conversions to parry shapes for independent collision checks.
 
+pub mod decompose;
 pub mod halfspace;
 pub mod polygon;
 

@@ -33,6 +33,12 @@ pub enum PolygonError {
         /// The vertex index where convexity fails.
         index: usize,
     },
+    /// Two edges of a polygon cross or touch (edge `k` runs from vertex `k` to `k + 1`).
+    #[error("the polygon intersects itself: edge {} (vertices {}-{}) crosses edge {} (vertices {}-{})", edges[0], edges[0], edges[0] + 1, edges[1], edges[1], edges[1] + 1)]
+    SelfIntersecting {
+        /// The two crossing edges, lower index first.
+        edges: [usize; 2],
+    },
 }
 
 /// A convex polygon stored counter-clockwise, without repeated or collinear vertices.

@@ -134,8 +134,10 @@ pub struct TargetedSeed {
     pub rank: usize,
     /// The seed point (metres).
     pub point: Point2,
-    /// The connecting edge it is the midpoint of. Obstacle indices at or beyond the number
-    /// of scenario obstacles denote the sides of the bounds (left, bottom, right, top).
+    /// The connecting edge it is the midpoint of. Its obstacle indices are the groups of
+    /// [`crate::scenario::StaticObstacles`] (listed obstacle `i` is `i`, then the map's
+    /// groups of cells); indices at or beyond the group count denote the sides of the
+    /// bounds (left, bottom, right, top).
     pub edge: ObstacleEdge,
     /// Index of the region grown from it, if any.
     pub region: Option<usize>,
@@ -166,6 +168,12 @@ pub struct FreeRegions {
     pub route: route::DiscRoute,
     /// Wall time of the decomposition (seconds).
     pub elapsed_s: f64,
+    /// The convex obstacles the regions avoid, with their sources (listed obstacle or map)
+    /// and groups.
+    pub static_obstacles: Vec<crate::scenario::ConvexObstacle>,
+    /// Free area given up by the hulls of non-convex listed obstacles (m^2; zero with
+    /// `world.non_convex: split`).
+    pub hull_added_area_m2: f64,
     /// The [`Scenario::world_key`] of the scenario decomposed: the planners refuse these
     /// regions with another scenario.
     #[serde(skip)]
@@ -276,16 +284,25 @@ pub fn decompose(scenario: &Scenario) -> Result<FreeRegions, RegionError> {
     let started = Instant::now();
     let settings = &scenario.regions;
     let bounds = scenario.world.bounds;
-    let obstacles = scenario.obstacle_polygons()?;
+    let set = scenario.static_obstacles()?;
+    let obstacles = &set.pieces;
     let obstacle_vertices: Vec<&[Point2]> = obstacles.iter().map(|o| o.vertices()).collect();
     let mut rng = ChaCha8Rng::seed_from_u64(scenario.random_seed);
     let mut workspace = IrisWorkspace::default();
 
+    // the pieces of one obstacle (a split non-convex one, a group of map cells) are one
+    // obstacle for Algorithms 1-2; the sides of the bounds come after the groups
     let mut seeding_obstacles = obstacles.clone();
+    let mut groups = set.groups.clone();
+    let mut group_count = set.group_count;
     if settings.bounds_as_obstacles {
-        seeding_obstacles.extend(bound_strips(bounds));
+        for strip in bound_strips(bounds) {
+            seeding_obstacles.push(strip);
+            groups.push(group_count);
+            group_count += 1;
+        }
     }
-    let seeds = seeding::targeted_seeds(&seeding_obstacles, &mut rng);
+    let seeds = seeding::targeted_group_seeds(&seeding_obstacles, &groups, group_count, &mut rng);
 
     let inside_bounds =
         |p: Point2| p[0] > bounds[0] && p[0] < bounds[2] && p[1] > bounds[1] && p[1] < bounds[3];
@@ -297,7 +314,7 @@ pub fn decompose(scenario: &Scenario) -> Result<FreeRegions, RegionError> {
         let skipped = if !inside_bounds(point) {
             Some("outside the world bounds".to_string())
         } else if let Some(o) = in_obstacle(point) {
-            Some(format!("inside (or on) obstacle {o}"))
+            Some(format!("inside (or on) obstacle {}", set.groups[o]))
         } else if let Some(r) = regions.iter().position(|r| r.contains(point, 0.0)) {
             Some(format!("inside region {r}"))
         } else {
@@ -425,6 +442,8 @@ pub fn decompose(scenario: &Scenario) -> Result<FreeRegions, RegionError> {
         start_goal_joined,
         route,
         elapsed_s: started.elapsed().as_secs_f64(),
+        static_obstacles: set.records(),
+        hull_added_area_m2: set.hull_added_area_m2,
         scenario_key: scenario.world_key(),
     })
 }

@@ -44,42 +44,80 @@ impl ObstacleEdge {
 /// parry. The paper loops over ordered pairs `i != j`; the pair `(j, i)` gives the same
 /// segment, so each unordered pair is listed once, in order `(0,1), (0,2), ..., (1,2), ...`.
 pub fn closest_pairs(obstacles: &[ConvexPolygon]) -> Vec<ObstacleEdge> {
+    let groups: Vec<usize> = (0..obstacles.len()).collect();
+    closest_group_pairs(obstacles, &groups, obstacles.len())
+}
+
+/// [`closest_pairs`] over obstacles made of several convex pieces: `groups[k]` is the
+/// obstacle (below `group_count`) that piece `k` belongs to. Two obstacles' edge is the
+/// shortest of their pieces' closest pairs; pieces of one obstacle are never paired, so no
+/// seed falls in the seam between two pieces of one obstacle. With one piece per obstacle
+/// (`groups[k] = k`) this is [`closest_pairs`].
+pub fn closest_group_pairs(
+    pieces: &[ConvexPolygon],
+    groups: &[usize],
+    group_count: usize,
+) -> Vec<ObstacleEdge> {
     let shapes: Vec<Option<parry2d_f64::shape::ConvexPolygon>> =
-        obstacles.iter().map(|o| o.to_parry()).collect();
+        pieces.iter().map(|o| o.to_parry()).collect();
+    let boxes: Vec<[f64; 4]> = pieces.iter().map(|p| p.bounding_box()).collect();
     let id = Isometry::identity();
-    let mut edges = Vec::new();
-    for i in 0..obstacles.len() {
-        for j in (i + 1)..obstacles.len() {
-            let pair = match (&shapes[i], &shapes[j]) {
-                (Some(a), Some(b)) => match query::closest_points(&id, a, &id, b, f64::INFINITY) {
-                    Ok(ClosestPoints::WithinMargin(p, q)) => Some(([p.x, p.y], [q.x, q.y])),
-                    Ok(ClosestPoints::Intersecting) => {
-                        let c = obstacles[i]
-                            .closest_boundary_point(obstacles[j].centroid_of_vertices());
-                        Some((c, c))
-                    }
-                    _ => None,
-                },
+    let pair_of = |i: usize, j: usize| -> (Point2, Point2) {
+        let pair = match (&shapes[i], &shapes[j]) {
+            (Some(a), Some(b)) => match query::closest_points(&id, a, &id, b, f64::INFINITY) {
+                Ok(ClosestPoints::WithinMargin(p, q)) => Some(([p.x, p.y], [q.x, q.y])),
+                Ok(ClosestPoints::Intersecting) => {
+                    let c = pieces[i].closest_boundary_point(pieces[j].centroid_of_vertices());
+                    Some((c, c))
+                }
                 _ => None,
+            },
+            _ => None,
+        };
+        // parry refuses nothing for convex polygons; the exact vertex–edge routine is the
+        // fallback should it ever do so.
+        let (p, q) = pair.unwrap_or_else(|| {
+            let (p, q, _) =
+                crate::geometry::closest_points(pieces[i].vertices(), pieces[j].vertices());
+            (p, q)
+        });
+        centred_pair(pieces[i].vertices(), pieces[j].vertices(), p, q)
+    };
+    let g = group_count;
+    let mut best: Vec<Option<ObstacleEdge>> = vec![None; g * g];
+    for i in 0..pieces.len() {
+        for j in (i + 1)..pieces.len() {
+            let (gi, gj) = (groups[i], groups[j]);
+            if gi == gj || gi >= g || gj >= g {
+                continue;
+            }
+            let (lo, hi, a, b) = if gi < gj {
+                (gi, gj, i, j)
+            } else {
+                (gj, gi, j, i)
             };
-            // parry refuses nothing for convex polygons; the exact vertex–edge routine is the
-            // fallback should it ever do so.
-            let (p, q) = pair.unwrap_or_else(|| {
-                let (p, q, _) = crate::geometry::closest_points(
-                    obstacles[i].vertices(),
-                    obstacles[j].vertices(),
-                );
-                (p, q)
-            });
-            let (p, q) = centred_pair(obstacles[i].vertices(), obstacles[j].vertices(), p, q);
-            edges.push(ObstacleEdge {
-                obstacles: [i, j],
-                points: [p, q],
-                length_m: (p[0] - q[0]).hypot(p[1] - q[1]),
-            });
+            let slot = &mut best[lo * g + hi];
+            if let Some(e) = slot {
+                // boxes further apart than the best pair so far cannot do better
+                let (ba, bb) = (boxes[a], boxes[b]);
+                let dx = (ba[0] - bb[2]).max(bb[0] - ba[2]).max(0.0);
+                let dy = (ba[1] - bb[3]).max(bb[1] - ba[3]).max(0.0);
+                if dx.hypot(dy) >= e.length_m {
+                    continue;
+                }
+            }
+            let (p, q) = pair_of(a, b);
+            let length_m = (p[0] - q[0]).hypot(p[1] - q[1]);
+            if slot.is_none_or(|e| length_m < e.length_m) {
+                *slot = Some(ObstacleEdge {
+                    obstacles: [lo, hi],
+                    points: [p, q],
+                    length_m,
+                });
+            }
         }
     }
-    edges
+    best.into_iter().flatten().collect()
 }
 
 /// When the closest points are not unique (two parallel faces, as at a doorway between two
@@ -189,8 +227,20 @@ pub fn targeted_seeds(
     obstacles: &[ConvexPolygon],
     rng: &mut impl Rng,
 ) -> Vec<(Point2, ObstacleEdge)> {
-    let edges = closest_pairs(obstacles);
-    let mut connected = connect_static_obstacles(obstacles.len(), &edges, rng);
+    let groups: Vec<usize> = (0..obstacles.len()).collect();
+    targeted_group_seeds(obstacles, &groups, obstacles.len(), rng)
+}
+
+/// [`targeted_seeds`] over obstacles made of convex pieces ([`closest_group_pairs`]): the
+/// edges' obstacle indices are group indices.
+pub fn targeted_group_seeds(
+    pieces: &[ConvexPolygon],
+    groups: &[usize],
+    group_count: usize,
+    rng: &mut impl Rng,
+) -> Vec<(Point2, ObstacleEdge)> {
+    let edges = closest_group_pairs(pieces, groups, group_count);
+    let mut connected = connect_static_obstacles(group_count, &edges, rng);
     connected.sort_by(|a, b| a.length_m.total_cmp(&b.length_m));
     connected.into_iter().map(|e| (e.midpoint(), e)).collect()
 }

@@ -10,10 +10,12 @@
 
 mod error;
 mod locate;
+pub mod obstacles;
 mod settings;
 pub mod validate;
 
 pub use error::ScenarioError;
+pub use obstacles::{ConvexObstacle, NonConvex, ObstacleSource, StaticObstacles, UnknownCells};
 pub use settings::{IrisSettings, PlannerSettings, RegionSettings};
 
 use crate::formation::TeamConfig;
@@ -58,15 +60,64 @@ fn default_random_seed() -> u64 {
     7
 }
 
-/// The bounded static world `W` with its convex obstacles `O` (section "Environment").
+/// The bounded static world `W` with its obstacles `O` (section "Environment"): listed
+/// polygons and an occupancy-grid map, both turned into convex obstacles
+/// ([`Scenario::static_obstacles`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct World {
     /// `[xmin, ymin, xmax, ymax]` in metres.
     pub bounds: [f64; 4],
-    /// Convex static obstacles, each a list of `[x, y]` vertices in metres (either winding).
+    /// Static obstacles, each a simple polygon as a list of `[x, y]` vertices in metres
+    /// (either winding; convex or not, see [`World::non_convex`]).
     #[serde(default)]
     pub obstacles: Vec<Vec<Point2>>,
+    /// What becomes of a non-convex listed obstacle: `split` (default) or `hull`.
+    #[serde(default, skip_serializing_if = "NonConvex::is_default")]
+    pub non_convex: NonConvex,
+    /// A ROS `map_server` YAML file (path relative to the scenario file), read when the
+    /// scenario is loaded into [`World::map_outline`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub occupancy_map: Option<String>,
+    /// What the map's unknown cells are: `occupied` (default) or `free`.
+    #[serde(default, skip_serializing_if = "UnknownCells::is_default")]
+    pub map_unknown: UnknownCells,
+    /// How far (in cells, `[0, 10]`) the map's outlines may be moved out into free cells
+    /// when simplified; default one cell.
+    #[serde(
+        default = "default_map_tolerance",
+        skip_serializing_if = "is_default_map_tolerance"
+    )]
+    pub map_tolerance_cells: f64,
+    /// The outlines of the map's blocked cells (m), filled in when the scenario is loaded
+    /// and written out with it, so an output file holds the map it was planned in. Given
+    /// with `occupancy_map`, the file is not read again.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub map_outline: Option<crate::occupancy::MapOutline>,
+}
+
+fn default_map_tolerance() -> f64 {
+    1.0
+}
+
+fn is_default_map_tolerance(v: &f64) -> bool {
+    *v == default_map_tolerance()
+}
+
+impl World {
+    /// A world of `bounds` (m) with the convex or simple `obstacles` (m) and every other
+    /// field at its default.
+    pub fn new(bounds: [f64; 4], obstacles: Vec<Vec<Point2>>) -> Self {
+        World {
+            bounds,
+            obstacles,
+            non_convex: NonConvex::default(),
+            occupancy_map: None,
+            map_unknown: UnknownCells::default(),
+            map_tolerance_cells: default_map_tolerance(),
+            map_outline: None,
+        }
+    }
 }
 
 /// What to transport where.
@@ -154,8 +205,9 @@ impl DynamicObstacle {
 }
 
 impl Scenario {
-    /// Parses YAML text; `origin` names the source in error messages (a file name).
-    /// The result is validated.
+    /// Parses YAML text; `origin` names the source in error messages (a file name), and a
+    /// relative `world.occupancy_map` is read from `origin`'s directory. The result is
+    /// validated.
     pub fn from_yaml_str(text: &str, origin: &str) -> Result<Self, ScenarioError> {
         let de = serde_yaml_ng::Deserializer::from_str(text);
         let scenario: Scenario = serde_path_to_error::deserialize(de).map_err(|e| {
@@ -174,6 +226,10 @@ impl Scenario {
             }
         })?;
         let mut scenario = scenario;
+        let dir = Path::new(origin).parent().unwrap_or(Path::new(""));
+        scenario
+            .load_map(dir)
+            .map_err(|e| e.located(origin, text))?;
         scenario.validate().map_err(|e| e.located(origin, text))?;
         scenario.wrap_headings();
         Ok(scenario)
@@ -246,19 +302,53 @@ impl Scenario {
         serde_yaml_ng::to_string(self).map_err(|e| ScenarioError::Serialize(e.to_string()))
     }
 
-    /// The obstacles as validated convex polygons (counter-clockwise).
+    /// The convex obstacles the planners use (counter-clockwise): the pieces of
+    /// [`Self::static_obstacles`].
     pub fn obstacle_polygons(&self) -> Result<Vec<ConvexPolygon>, ScenarioError> {
-        self.world
-            .obstacles
-            .iter()
-            .enumerate()
-            .map(|(i, o)| {
-                ConvexPolygon::new(o).map_err(|source| ScenarioError::Obstacle {
-                    field: format!("world.obstacles[{i}]"),
-                    source,
-                })
-            })
-            .collect()
+        Ok(self.static_obstacles()?.pieces)
+    }
+
+    /// Reads `world.occupancy_map` (relative to `dir`) into `world.map_outline`, unless the
+    /// outline is there already; a map error names the map file and the field.
+    pub fn load_map(&mut self, dir: &Path) -> Result<(), ScenarioError> {
+        let Some(file) = self.world.occupancy_map.clone() else {
+            return Ok(());
+        };
+        if self.world.map_outline.is_some() {
+            return Ok(());
+        }
+        validate::MAP_TOLERANCE
+            .check("world.map_tolerance_cells", self.world.map_tolerance_cells)?;
+        let grid = crate::occupancy::OccupancyGrid::from_yaml_file(&dir.join(&file))
+            .map_err(|e| map_error(&e))?;
+        self.set_grid(&grid, &file)
+    }
+
+    /// Sets `world.map_outline` from `grid` with this world's `map_unknown` and
+    /// `map_tolerance_cells`; `source` names the map in the outline.
+    pub fn set_grid(
+        &mut self,
+        grid: &crate::occupancy::OccupancyGrid,
+        source: &str,
+    ) -> Result<(), ScenarioError> {
+        validate::MAP_TOLERANCE
+            .check("world.map_tolerance_cells", self.world.map_tolerance_cells)?;
+        let mut outline = grid
+            .outline(
+                self.world.map_unknown == UnknownCells::Occupied,
+                self.world.map_tolerance_cells,
+            )
+            .map_err(|e| map_error(&e))?;
+        outline.source = source.to_string();
+        self.world.map_outline = Some(outline);
+        Ok(())
+    }
+}
+
+fn map_error(e: &crate::occupancy::MapError) -> ScenarioError {
+    ScenarioError::InvalidValue {
+        field: "world.occupancy_map".into(),
+        message: e.to_string(),
     }
 }
 

@@ -6,7 +6,6 @@
 //! counts, reference and simulation steps) are bounded here, before anything is built.
 
 use super::{Scenario, ScenarioError};
-use crate::geometry::ConvexPolygon;
 
 /// The closed range `[min, max]` (in `unit`) a numeric field must lie in.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -124,6 +123,21 @@ pub const OBSTACLE_VERTICES: CountRange = CountRange {
     min: 3,
     max: 1_000,
     why: "a convex polygon; more vertices are a circle's approximation finer than any sensor",
+};
+/// `world.map_tolerance_cells` (cells): how far a map outline may move out into free
+/// cells when simplified.
+pub const MAP_TOLERANCE: Range = Range {
+    min: 0.0,
+    max: 10.0,
+    unit: "cells",
+    why: "up to ten cells; beyond, doorways of a 5 cm map would close",
+};
+/// Convex obstacles of a map and the listed obstacles together: each is a row of every
+/// region inflation.
+pub const PIECE_COUNT: CountRange = CountRange {
+    min: 0,
+    max: 20_000,
+    why: "every convex obstacle enters every region inflation",
 };
 /// Object headings (rad): any finite angle, wrapped to `(-pi, pi]` at load.
 pub const HEADING: Range = Range {
@@ -369,12 +383,29 @@ impl Scenario {
             .check("world.bounds (height, ymax - ymin)", b[3] - b[1])
             .map_err(|e| rename(e, "world.bounds"))?;
         OBSTACLE_COUNT.check("world.obstacles", self.world.obstacles.len())?;
-        let obstacles = self.obstacle_polygons()?;
+        let set = self.static_obstacles()?;
         for (i, o) in self.world.obstacles.iter().enumerate() {
             OBSTACLE_VERTICES.check(&format!("world.obstacles[{i}]"), o.len())?;
         }
-        for (i, o) in obstacles.iter().enumerate() {
-            for (k, v) in o.vertices().iter().enumerate() {
+        for (i, ring) in self.world.obstacles.iter().enumerate() {
+            // a convex obstacle is checked as stored (collinear vertices dropped), a
+            // non-convex one as written
+            let convex = set
+                .listed_convex
+                .get(i)
+                .copied()
+                .unwrap_or(false)
+                .then(|| set.groups.iter().position(|&g| g == i))
+                .flatten()
+                .map(|k| &set.pieces[k]);
+            let (vertices, area) = match convex {
+                Some(p) => (p.vertices(), p.area()),
+                None => (
+                    ring.as_slice(),
+                    crate::geometry::polygon::signed_area(ring).abs(),
+                ),
+            };
+            for (k, v) in vertices.iter().enumerate() {
                 let tol = 1e-9 * (b[2] - b[0]).max(b[3] - b[1]);
                 if v[0] < b[0] - tol || v[0] > b[2] + tol || v[1] < b[1] - tol || v[1] > b[3] + tol
                 {
@@ -387,16 +418,22 @@ impl Scenario {
                     });
                 }
             }
-            if !(OBSTACLE_AREA.min..=OBSTACLE_AREA.max).contains(&o.area()) {
+            if !(OBSTACLE_AREA.min..=OBSTACLE_AREA.max).contains(&area) {
                 return Err(ScenarioError::InvalidValue {
                     field: format!("world.obstacles[{i}]"),
                     message: format!(
                         "area {:e} m^2 is out of range: {}",
-                        o.area(),
+                        area,
                         OBSTACLE_AREA.describe()
                     ),
                 });
             }
+        }
+        if self.world.occupancy_map.is_some() || self.world.map_outline.is_some() {
+            MAP_TOLERANCE.check("world.map_tolerance_cells", self.world.map_tolerance_cells)?;
+            PIECE_COUNT
+                .check("world.occupancy_map (convex obstacles)", set.pieces.len())
+                .map_err(|e| rename(e, "world.occupancy_map"))?;
         }
         for (field, pose) in [
             ("task.start", self.task.start),
@@ -404,7 +441,7 @@ impl Scenario {
         ] {
             check_each(field, &COORDINATE, &pose[..2])?;
             HEADING.check(&format!("{field}[2]"), pose[2])?;
-            check_free(field, [pose[0], pose[1]], b, &obstacles)?;
+            check_free(field, [pose[0], pose[1]], b, &set)?;
         }
         GOAL_TOLERANCE.check("task.goal_tolerance_m", self.task.goal_tolerance_m)?;
         DYNAMIC_COUNT.check("dynamic_obstacles", self.dynamic_obstacles.len())?;
@@ -489,7 +526,7 @@ fn check_free(
     field: &str,
     p: [f64; 2],
     b: [f64; 4],
-    obstacles: &[ConvexPolygon],
+    set: &super::StaticObstacles,
 ) -> Result<(), ScenarioError> {
     if p[0] <= b[0] || p[0] >= b[2] || p[1] <= b[1] || p[1] >= b[3] {
         return Err(ScenarioError::NotInFreeSpace {
@@ -501,11 +538,11 @@ fn check_free(
             ),
         });
     }
-    for (i, o) in obstacles.iter().enumerate() {
+    for (o, source) in set.pieces.iter().zip(&set.sources) {
         if o.contains(p, 0.0) {
             return Err(ScenarioError::NotInFreeSpace {
                 field: field.into(),
-                message: format!("[{}, {}] lies inside world.obstacles[{i}]", p[0], p[1]),
+                message: format!("[{}, {}] lies inside {}", p[0], p[1], source.describe()),
             });
         }
     }
