@@ -77,15 +77,27 @@ fn wrong_type_and_missing_field() {
 }
 
 #[test]
-fn non_convex_obstacle() {
+fn self_intersecting_obstacle() {
+    // a simple non-convex obstacle is split (world.non_convex); one whose edges cross is
+    // refused, naming the obstacle and the two edges
+    let s = Scenario::from_yaml_str(
+        &GOOD.replace(
+            "[[4, 4], [6, 4], [6, 6], [4, 6]]",
+            "[[4, 4], [6, 4], [5, 5], [6, 6], [4, 6]]",
+        ),
+        "good.yaml",
+    )
+    .unwrap();
+    assert_eq!(s.obstacle_polygons().unwrap().len(), 2);
     let e = err(&GOOD.replace(
         "[[4, 4], [6, 4], [6, 6], [4, 6]]",
-        "[[4, 4], [6, 4], [5, 5], [6, 6], [4, 6]]",
+        "[[4, 4], [6, 4], [4, 6], [6, 6]]",
     ));
     assert!(
-        matches!(e.inner(), ScenarioError::Obstacle { field, source: PolygonError::NonConvex { .. } } if field == "world.obstacles[0]"),
+        matches!(e.inner(), ScenarioError::Obstacle { field, source: PolygonError::SelfIntersecting { edges: [1, 3] } } if field == "world.obstacles[0]"),
         "{e}"
     );
+    assert!(e.to_string().contains("edge 1 crosses edge 3"), "{e}");
     assert_eq!(located(&e), (4, 7));
     assert!(e.to_string().starts_with("bad.yaml:4:7:"), "{e}");
 }

@@ -34,7 +34,7 @@ pub enum PolygonError {
         index: usize,
     },
     /// Two edges of a polygon cross or touch (edge `k` runs from vertex `k` to `k + 1`).
-    #[error("the polygon intersects itself: edge {} (vertices {}-{}) crosses edge {} (vertices {}-{})", edges[0], edges[0], edges[0] + 1, edges[1], edges[1], edges[1] + 1)]
+    #[error("the polygon intersects itself: edge {} crosses edge {} (edge k joins vertex k to vertex k + 1, the last edge back to vertex 0)", edges[0], edges[1])]
     SelfIntersecting {
         /// The two crossing edges, lower index first.
         edges: [usize; 2],

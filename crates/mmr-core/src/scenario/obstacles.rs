@@ -184,10 +184,18 @@ impl Scenario {
                     })?
                 }
                 Err(source) => {
+                    // a zero-area list may be a crossing one (a symmetric bow tie): say so
+                    let source = match (&source, check_simple(o)) {
+                        (
+                            PolygonError::Degenerate { .. },
+                            Err(crossing @ PolygonError::SelfIntersecting { .. }),
+                        ) => crossing,
+                        _ => source,
+                    };
                     return Err(ScenarioError::Obstacle {
                         field: field(),
                         source,
-                    })
+                    });
                 }
             };
             for p in pieces {
