@@ -263,6 +263,57 @@ impl OccupancyGrid {
         })
     }
 
+    /// A grid from cells given in memory (row-major, row 0 at the top), checked like a map
+    /// file's fields: `resolution_m` in `[1e-4, 10]` m, `origin` finite within `1e4`,
+    /// `width * height == cells.len()`, each side in `[1, MAX_SIDE_CELLS]`. `source` names
+    /// the grid in messages.
+    pub fn from_cells(
+        width: usize,
+        height: usize,
+        resolution_m: f64,
+        origin: [f64; 3],
+        cells: Vec<Cell>,
+        source: &str,
+    ) -> Result<Self, MapError> {
+        if !(resolution_m.is_finite() && (1e-4..=10.0).contains(&resolution_m)) {
+            return Err(invalid(
+                source,
+                "resolution",
+                format!("{resolution_m} is out of range: must be in [1e-4, 10] m per cell"),
+            ));
+        }
+        if origin.iter().any(|v| !v.is_finite() || v.abs() > 1e4) {
+            return Err(invalid(
+                source,
+                "origin",
+                format!("{origin:?} must be finite, within 1e4 m (rad)"),
+            ));
+        }
+        if width == 0
+            || height == 0
+            || width > MAX_SIDE_CELLS
+            || height > MAX_SIDE_CELLS
+            || width * height != cells.len()
+        {
+            return Err(invalid(
+                source,
+                "cells",
+                format!(
+                    "{width} x {height} cells ({} given): each side must be in [1, {MAX_SIDE_CELLS}]",
+                    cells.len()
+                ),
+            ));
+        }
+        Ok(OccupancyGrid {
+            width,
+            height,
+            resolution_m,
+            origin,
+            cells,
+            source: source.to_string(),
+        })
+    }
+
     /// The cell at image column `c` and image row `r` (row 0 at the top).
     pub fn cell(&self, c: usize, r: usize) -> Cell {
         self.cells[r * self.width + c]

@@ -1,8 +1,9 @@
 //! `mmr.Scenario` and `mmr.DynamicObstacle`: read-only views of
 //! [`mmr_core::scenario::Scenario`].
 
-use crate::convert::{array1, array2, to_python_data};
-use crate::errors::scenario_error;
+use crate::convert::{array1, array2, rows, shaped, to_python_data, vector, Dim};
+use crate::errors::{input_error, scenario_error};
+use mmr_core::occupancy::{Cell, OccupancyGrid};
 use mmr_core::scenario as core;
 use numpy::PyArray1;
 use pyo3::prelude::*;
@@ -40,6 +41,126 @@ impl Scenario {
         })
     }
 
+    /// A copy with another static world: `obstacles` (a list of (m, 2) arrays of simple
+    /// polygons, m; replaces the listed obstacles), `grid` (a 2-D array of occupancy in
+    /// percent as in a ROS `nav_msgs/OccupancyGrid`: row 0 at `origin`, y up; above 65
+    /// occupied, below 19.6 free, negative or NaN unknown, anything else unknown) with its
+    /// `resolution_m` (m per cell) and `origin` `[x, y, yaw]` (m, m, rad), and the
+    /// `non_convex` (`split`, `hull`), `map_unknown` (`occupied`, `free`) and
+    /// `map_tolerance_cells` settings of the world. The result is validated.
+    #[pyo3(signature = (*, obstacles = None, grid = None, resolution_m = 0.05, origin = None, non_convex = None, map_unknown = None, map_tolerance_cells = None))]
+    #[allow(clippy::too_many_arguments)]
+    fn with_world(
+        &self,
+        py: Python<'_>,
+        obstacles: Option<Vec<Bound<'_, PyAny>>>,
+        grid: Option<Bound<'_, PyAny>>,
+        resolution_m: f64,
+        origin: Option<Bound<'_, PyAny>>,
+        non_convex: Option<&str>,
+        map_unknown: Option<&str>,
+        map_tolerance_cells: Option<f64>,
+    ) -> PyResult<Self> {
+        let mut s = (*self.inner).clone();
+        if let Some(obstacles) = obstacles {
+            s.world.obstacles = obstacles
+                .iter()
+                .enumerate()
+                .map(|(i, o)| rows::<2>(o, &format!("obstacles[{i}]"), Dim::Any("m")))
+                .collect::<PyResult<_>>()?;
+        }
+        if let Some(mode) = non_convex {
+            s.world.non_convex = match mode {
+                "split" => core::NonConvex::Split,
+                "hull" => core::NonConvex::Hull,
+                other => {
+                    return Err(input_error(
+                        "non_convex",
+                        format!("{other:?}: expected \"split\" or \"hull\""),
+                    ))
+                }
+            };
+        }
+        let map_settings = map_unknown.is_some() || map_tolerance_cells.is_some();
+        if let Some(unknown) = map_unknown {
+            s.world.map_unknown = match unknown {
+                "occupied" => core::UnknownCells::Occupied,
+                "free" => core::UnknownCells::Free,
+                other => {
+                    return Err(input_error(
+                        "map_unknown",
+                        format!("{other:?}: expected \"occupied\" or \"free\""),
+                    ))
+                }
+            };
+        }
+        if let Some(t) = map_tolerance_cells {
+            s.world.map_tolerance_cells = t;
+        }
+        match grid {
+            Some(grid) => {
+                let (shape, values) = shaped(&grid, "grid", &[Dim::Any("h"), Dim::Any("w")])?;
+                let origin = match origin {
+                    Some(o) => vector::<3>(&o, "origin")?,
+                    None => [0.0; 3],
+                };
+                let (h, w) = (shape[0], shape[1]);
+                // nav_msgs row 0 is at the origin; the core grid's row 0 is the top
+                let cells = (0..h)
+                    .rev()
+                    .flat_map(|r| values[r * w..(r + 1) * w].to_vec())
+                    .map(|v| {
+                        if v.is_nan() || v < 0.0 {
+                            Cell::Unknown
+                        } else if v > 65.0 {
+                            Cell::Occupied
+                        } else if v < 19.6 {
+                            Cell::Free
+                        } else {
+                            Cell::Unknown
+                        }
+                    })
+                    .collect();
+                let g = OccupancyGrid::from_cells(w, h, resolution_m, origin, cells, "<array>")
+                    .map_err(|e| input_error("grid", e))?;
+                s.world.occupancy_map = None;
+                s.set_grid(&g, "<array>")
+                    .map_err(|e| scenario_error(py, &e))?;
+            }
+            None if map_settings && s.world.map_outline.is_some() => {
+                return Err(input_error(
+                    "map_unknown",
+                    "the map settings change the map's outline: pass the grid again",
+                ));
+            }
+            None => {}
+        }
+        s.validate().map_err(|e| scenario_error(py, &e))?;
+        Ok(Scenario { inner: Arc::new(s) })
+    }
+
+    /// The convex obstacles the planners use, as plain Python data: a list of
+    /// `{"vertices": [[x, y], ...] (m), "source": {"kind": "listed", "index": i} or
+    /// {"kind": "map", "source": name, "component": c}, "group": g}`.
+    #[getter]
+    fn static_obstacles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let set = self
+            .inner
+            .static_obstacles()
+            .map_err(|e| scenario_error(py, &e))?;
+        to_python_data(py, &set.records())
+    }
+
+    /// Free area the hulls of non-convex obstacles give up (m^2; zero with `split`).
+    #[getter]
+    fn hull_added_area_m2(&self, py: Python<'_>) -> PyResult<f64> {
+        Ok(self
+            .inner
+            .static_obstacles()
+            .map_err(|e| scenario_error(py, &e))?
+            .hull_added_area_m2)
+    }
+
     /// The resolved scenario (defaults filled in) as YAML text.
     fn to_yaml(&self, py: Python<'_>) -> PyResult<String> {
         self.inner.to_yaml().map_err(|e| scenario_error(py, &e))
@@ -62,7 +183,8 @@ impl Scenario {
         array1(py, &self.inner.world.bounds)
     }
 
-    /// Static convex obstacles as written (either winding), each an (m, 2) array (m).
+    /// Static obstacles as written (simple polygons, either winding), each an (m, 2)
+    /// array (m); the convex ones the planners use are :attr:`static_obstacles`.
     #[getter]
     fn obstacles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
         let arrays = self

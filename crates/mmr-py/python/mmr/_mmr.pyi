@@ -171,7 +171,40 @@ class Scenario:
 
     @property
     def obstacles(self) -> list[_FloatArray]:
-        """Static convex obstacles as written (either winding), each of shape (m, 2)."""
+        """Static obstacles as written (simple polygons, either winding), each of shape
+        (m, 2) (m); the convex ones the planners use are :attr:`static_obstacles`."""
+
+    @property
+    def static_obstacles(self) -> list[dict[str, Any]]:
+        """The convex obstacles the planners use: ``{"vertices": [[x, y], ...]`` (m,
+        counter-clockwise), ``"source": {"kind": "listed", "index": i}`` or ``{"kind":
+        "map", "source": name, "component": c}``, ``"group": g}`` (pieces of one group are
+        one obstacle for the targeted seeding)."""
+
+    @property
+    def hull_added_area_m2(self) -> float:
+        """Free area the hulls of non-convex obstacles give up (m^2; zero with ``split``)."""
+
+    def with_world(
+        self,
+        *,
+        obstacles: Sequence[_ArrayLike] | None = None,
+        grid: _ArrayLike | None = None,
+        resolution_m: float = 0.05,
+        origin: _ArrayLike | None = None,
+        non_convex: str | None = None,
+        map_unknown: str | None = None,
+        map_tolerance_cells: float | None = None,
+    ) -> Scenario:
+        """A copy with another static world, validated (raises :class:`ScenarioError`).
+
+        ``obstacles``: (m, 2) arrays of simple polygons (m), replacing the listed ones.
+        ``grid``: a 2-D occupancy array in percent as in ``nav_msgs/OccupancyGrid`` (row 0
+        at ``origin``, y up; above 65 occupied, below 19.6 free, else or negative
+        unknown), with ``resolution_m`` (m per cell) and ``origin`` ``[x, y, yaw]`` (m, m,
+        rad; default zeros). ``non_convex``: ``"split"`` or ``"hull"``; ``map_unknown``:
+        ``"occupied"`` or ``"free"``; ``map_tolerance_cells``: in [0, 10] (with ``grid``).
+        A map file is given as ``world.occupancy_map`` in the YAML (:meth:`from_file`)."""
 
     @property
     def start(self) -> _FloatArray:
