@@ -221,3 +221,51 @@ fn out_of_range_input_exits_2_naming_field_and_value() {
     assert!(err.contains("--times") && err.contains("1e308"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Non-convex obstacles: plan.json lists the convex obstacles used with their source, the
+/// summary says how many and, with `hull`, the free area given up; the figure draws the L
+/// as written (one polygon), not its pieces.
+#[test]
+fn plan_records_the_convex_obstacles_of_a_non_convex_one() {
+    let out = temp_dir("lshape");
+    let o = mmr()
+        .args(["plan", &scenario("l_shape.yaml"), "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains("2 convex (2 from listed obstacles, 0 from the map) for 1 obstacles"),
+        "{stdout}"
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("plan.json")).unwrap()).unwrap();
+    let pieces = json["static_obstacles"].as_array().unwrap();
+    assert_eq!(pieces.len(), 2);
+    for p in pieces {
+        assert_eq!(p["source"]["kind"], "listed");
+        assert_eq!(p["source"]["index"], 0);
+    }
+    assert_eq!(json["hull_added_area_m2"].as_f64(), Some(0.0));
+    let svg = std::fs::read_to_string(out.join("plan.svg")).unwrap();
+    assert_eq!(svg.matches(r#"class="obstacle""#).count(), 1);
+    // the same with hull: one convex obstacle, the area given up printed
+    let hull = out.join("hull.yaml");
+    let text = std::fs::read_to_string(scenario("l_shape.yaml"))
+        .unwrap()
+        .replace("non_convex: split", "non_convex: hull");
+    std::fs::write(&hull, text).unwrap();
+    let o = mmr()
+        .args(["regions", hull.to_str().unwrap(), "--out"])
+        .arg(out.join("hull"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains("give up 2.760 m^2 of free area"),
+        "{stdout}"
+    );
+    let _ = std::fs::remove_dir_all(&out);
+}

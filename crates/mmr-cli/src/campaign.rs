@@ -592,6 +592,7 @@ fn run_job(job: &Job, class: &WorldClass, keep: Option<&Path>) -> RunRecord {
         let file = RunFile {
             scenario: &scenario,
             static_obstacles: &free.static_obstacles,
+            hull_added_area_m2: free.hull_added_area_m2,
             regions: &free.regions,
             plan: RunPlan {
                 nodes: &plan.nodes,

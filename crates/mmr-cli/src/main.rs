@@ -353,6 +353,7 @@ fn run_regions(scenario_path: &Path, out: &Path) -> Result<(), Failure> {
 struct PlanFile<'a> {
     scenario: &'a Scenario,
     static_obstacles: &'a [mmr_core::scenario::ConvexObstacle],
+    hull_added_area_m2: f64,
     regions: &'a [regions::FreeRegion],
     coverage: f64,
     nodes: &'a [global_plan::PlanNode],
@@ -405,6 +406,7 @@ fn run_plan(scenario_path: &Path, out: &Path) -> Result<(), Failure> {
     let file = PlanFile {
         scenario: &scenario,
         static_obstacles: &free.static_obstacles,
+        hull_added_area_m2: free.hull_added_area_m2,
         regions: &free.regions,
         coverage: free.coverage,
         nodes: &plan.nodes,
@@ -485,6 +487,7 @@ impl From<mmr_core::simulation::SimulationError> for Failure {
 struct RunFile<'a> {
     scenario: &'a Scenario,
     static_obstacles: &'a [mmr_core::scenario::ConvexObstacle],
+    hull_added_area_m2: f64,
     regions: &'a [regions::FreeRegion],
     plan: RunPlan<'a>,
     reference: Vec<[f64; 4]>,
@@ -555,6 +558,7 @@ fn run_run(
     let file = RunFile {
         scenario: &scenario,
         static_obstacles: &free.static_obstacles,
+        hull_added_area_m2: free.hull_added_area_m2,
         regions: &free.regions,
         plan: RunPlan {
             nodes: &plan.nodes,

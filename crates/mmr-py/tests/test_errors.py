@@ -70,15 +70,22 @@ def test_start_inside_an_obstacle_is_located() -> None:
     assert (e.line, e.column, e.origin) == (7, 3, "inside.yaml")
 
 
-def test_non_convex_obstacle() -> None:
+def test_self_intersecting_obstacle() -> None:
+    # a simple non-convex obstacle is split into convex pieces
     text = MINIMAL.replace(
         "[[1.0, 1.0], [2.0, 1.0], [2.0, 2.0], [1.0, 2.0]]", "[[1.0, 1.0], [2.0, 1.0], [1.2, 1.2], [2.0, 2.0], [1.0, 2.0]]"
+    )
+    assert len(mmr.Scenario.from_yaml(text).static_obstacles) == 2
+    # one whose edges cross is refused, naming the obstacle and the edges
+    text = MINIMAL.replace(
+        "[[1.0, 1.0], [2.0, 1.0], [2.0, 2.0], [1.0, 2.0]]", "[[1.0, 1.0], [2.0, 2.0], [2.0, 1.0], [1.0, 2.0]]"
     )
     with pytest.raises(mmr.ScenarioError) as info:
         mmr.Scenario.from_yaml(text)
     assert info.value.kind == "obstacle"
     assert info.value.field == "world.obstacles[0]"
     assert info.value.line == 5
+    assert "edge 0 crosses edge 2" in str(info.value)
 
 
 def test_invalid_value() -> None:
