@@ -407,6 +407,8 @@ fn map_errors_name_the_file_and_the_field() {
         m.contains("task.start") && m.contains("occupancy map bad.yaml"),
         "{m}"
     );
+    // [1, 1] is 0.5 m from the origin [0.5, 0.5]: column 5, row 4 from the top of 10
+    assert!(m.contains("cell (column 5, row 4 from the top)"), "{m}");
     std::fs::remove_dir_all(dir).ok();
 }
 

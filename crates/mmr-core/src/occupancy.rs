@@ -394,6 +394,8 @@ impl OccupancyGrid {
         Ok(MapOutline {
             source: self.source.clone(),
             resolution_m: self.resolution_m,
+            origin: self.origin,
+            size_cells: [w, h],
             components: out,
         })
     }
@@ -452,8 +454,33 @@ pub struct MapOutline {
     pub source: String,
     /// The map's cell size (m).
     pub resolution_m: f64,
+    /// The map's origin `[x, y, yaw]` (m, m, rad): the lower-left corner of its lower-left
+    /// cell.
+    #[serde(default)]
+    pub origin: [f64; 3],
+    /// The map's `[width, height]` in cells.
+    #[serde(default)]
+    pub size_cells: [usize; 2],
     /// One entry per 4-connected group of blocked cells.
     pub components: Vec<OutlineComponent>,
+}
+
+impl MapOutline {
+    /// The cell holding the world point `p` (m), as `(image column, image row from the
+    /// top)`, or `None` outside the map.
+    pub fn cell_of(&self, p: Point2) -> Option<(usize, usize)> {
+        let (s, c) = self.origin[2].sin_cos();
+        let (dx, dy) = (p[0] - self.origin[0], p[1] - self.origin[1]);
+        let (u, v) = (
+            (c * dx + s * dy) / self.resolution_m,
+            (-s * dx + c * dy) / self.resolution_m,
+        );
+        let [w, h] = self.size_cells;
+        if !(u >= 0.0 && v >= 0.0 && u < w as f64 && v < h as f64) {
+            return None;
+        }
+        Some((u as usize, h - 1 - v as usize))
+    }
 }
 
 /// The outline of one group of blocked cells.

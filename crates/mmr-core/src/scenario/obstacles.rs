@@ -105,6 +105,8 @@ pub struct StaticObstacles {
     /// Free area the hulls of the non-convex listed obstacles cover (m^2; zero with
     /// `split`).
     pub hull_added_area_m2: f64,
+    /// The map outline the map's pieces come from, if any.
+    pub map: Option<MapOutline>,
 }
 
 impl StaticObstacles {
@@ -157,6 +159,7 @@ impl Scenario {
             group_count: 0,
             listed_convex: Vec::new(),
             hull_added_area_m2: 0.0,
+            map: None,
         };
         for (i, o) in self.world.obstacles.iter().enumerate() {
             let field = || format!("world.obstacles[{i}]");
@@ -207,6 +210,7 @@ impl Scenario {
         set.group_count = self.world.obstacles.len();
         if let Some(map) = &self.world.map_outline {
             self.add_map(map, &mut set)?;
+            set.map = Some(map.clone());
         }
         Ok(set)
     }
@@ -216,10 +220,15 @@ impl Scenario {
         for (c, comp) in map.components.iter().enumerate() {
             let pieces = convex_pieces(&comp.outer, &comp.holes).map_err(|e| {
                 let at = comp.outer.first().copied().unwrap_or([0.0, 0.0]);
+                // the outline's first corner is a corner of one of its cells
+                let cell = map
+                    .cell_of([at[0] + 1e-9, at[1] + 1e-9])
+                    .map(|(col, row)| format!(", cell (column {col}, row {row} from the top)"))
+                    .unwrap_or_default();
                 ScenarioError::InvalidValue {
                     field: "world.occupancy_map".into(),
                     message: format!(
-                        "{}: the outline of the cells at [{:.3}, {:.3}] m (group {c}) cannot be split: {e}",
+                        "{}: the outline of the cells at [{:.3}, {:.3}] m (group {c}{cell}) cannot be split: {e}",
                         map.source, at[0], at[1]
                     ),
                 }

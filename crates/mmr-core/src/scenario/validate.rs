@@ -522,6 +522,17 @@ fn rename(e: ScenarioError, field: &str) -> ScenarioError {
     }
 }
 
+/// `, in cell (column C, row R from the top)` for a point in a blocked map cell.
+fn cell_text(set: &super::StaticObstacles, source: &super::ObstacleSource, p: [f64; 2]) -> String {
+    match (source, &set.map) {
+        (super::ObstacleSource::Map { .. }, Some(map)) => match map.cell_of(p) {
+            Some((c, r)) => format!(", in cell (column {c}, row {r} from the top)"),
+            None => String::new(),
+        },
+        _ => String::new(),
+    }
+}
+
 fn check_free(
     field: &str,
     p: [f64; 2],
@@ -542,7 +553,13 @@ fn check_free(
         if o.contains(p, 0.0) {
             return Err(ScenarioError::NotInFreeSpace {
                 field: field.into(),
-                message: format!("[{}, {}] lies inside {}", p[0], p[1], source.describe()),
+                message: format!(
+                    "[{}, {}] lies inside {}{}",
+                    p[0],
+                    p[1],
+                    source.describe(),
+                    cell_text(set, source, p)
+                ),
             });
         }
     }
