@@ -212,6 +212,26 @@ impl GraspProjection {
         z
     }
 
+    /// The object pose `[p_x, p_y, psi]` (m, m, rad) fitted to the end effectors of the
+    /// robot states `x` (`n` rows): yaw by a circular mean of the robots' grasp
+    /// orientations (unwrapped next to the first robot's), centre by the mean of the grasp
+    /// points implied by each end effector. Exact where the grasp constraints hold; with
+    /// `x` the true states, the pose whose grasp residual is the true grasp error.
+    pub fn object_pose(&self, x: &[[f64; 6]]) -> Result<[f64; 3], EstimationError> {
+        if x.len() != self.n_robots() {
+            return Err(EstimationError::DimensionMismatch {
+                what: "robot states",
+                expected: self.n_robots(),
+                got: x.len(),
+            });
+        }
+        for xi in x {
+            check_finite("robot states", xi)?;
+        }
+        let z = self.initial_guess(x);
+        Ok([z[0], z[1], z[2]])
+    }
+
     /// The most likely grasp-consistent formation given robot states `x` (`n` rows,
     /// e.g. filtered estimates or raw measurements) with independent Gaussian errors of
     /// standard deviations `std` (`n` rows, each entry `> 0`; m and rad): Gauss-Newton

@@ -668,6 +668,7 @@ pub fn generate(seed: u64, class: &WorldClass) -> Result<GeneratedWorld, WorldEr
         regions: Default::default(),
         planner,
         nmpc: Default::default(),
+        sensing: Default::default(),
         random_seed: seed,
     };
     let yaml = scenario.to_yaml()?;
@@ -974,6 +975,7 @@ pub fn warehouse(side_m: f64, shuffle: Option<u64>) -> Result<Scenario, WorldErr
         regions: Default::default(),
         planner: Default::default(),
         nmpc: Default::default(),
+        sensing: Default::default(),
         random_seed: shuffle.unwrap_or(7),
     };
     let yaml = scenario.to_yaml()?;

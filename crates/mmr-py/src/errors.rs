@@ -425,12 +425,14 @@ pub fn sqp_error(py: Python<'_>, e: &CoreSqpError) -> PyErr {
 }
 
 /// Maps a core `SimulationError`: `Nmpc` as [`nmpc_error`], `Formation` to
-/// `mmr.FormationError`, `Geometry` to `mmr.SolverError` (kind `collision_check`).
+/// `mmr.FormationError`, `Geometry` to `mmr.SolverError` (kind `collision_check`),
+/// `Estimation` as [`estimation_error`].
 pub fn simulation_error(py: Python<'_>, e: &CoreSimulationError) -> PyErr {
     match e {
         CoreSimulationError::Nmpc(n) => nmpc_error(py, n),
         CoreSimulationError::Formation(f) => formation_error(py, f),
         CoreSimulationError::Scenario(s) => scenario_error(py, s),
+        CoreSimulationError::Estimation(e) => estimation_error(py, e),
         CoreSimulationError::Geometry(reason) => raise::<SolverError>(
             py,
             e.to_string(),

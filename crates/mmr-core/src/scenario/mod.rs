@@ -10,10 +10,12 @@
 
 mod error;
 mod locate;
+mod sensing;
 mod settings;
 pub mod validate;
 
 pub use error::ScenarioError;
+pub use sensing::SensingSettings;
 pub use settings::{IrisSettings, PlannerSettings, RegionSettings};
 
 use crate::formation::TeamConfig;
@@ -48,6 +50,10 @@ pub struct Scenario {
     /// Online planner (NMPC, Eqn. lo) and receding-horizon simulation settings.
     #[serde(default)]
     pub nmpc: NmpcSettings,
+    /// Measurement noise and command delay of the simulated robots (default: none, the
+    /// ideal loop; omitted from the YAML when ideal).
+    #[serde(default, skip_serializing_if = "SensingSettings::is_ideal")]
+    pub sensing: SensingSettings,
     /// Seed of every random choice (random obstacle pick of Algorithm 2, random region
     /// seeds), so runs are reproducible.
     #[serde(default = "default_random_seed")]

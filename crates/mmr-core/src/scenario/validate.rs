@@ -331,6 +331,28 @@ pub const FAILED_HORIZONS: CountRange = CountRange {
     why: "consecutive failed horizons before the run stops",
 };
 
+/// `sensing.noise_m` (m): up to 10 cm, a team localised far worse than by lidar.
+pub const SENSING_NOISE_M: Range = Range {
+    min: 0.0,
+    max: 0.1,
+    unit: "m",
+    why: "up to 10 cm, far worse than a lidar-localised team",
+};
+/// `sensing.noise_rad` (rad): up to 0.1 rad (about 6 degrees).
+pub const SENSING_NOISE_RAD: Range = Range {
+    min: 0.0,
+    max: 0.1,
+    unit: "rad",
+    why: "up to 0.1 rad, about 6 degrees",
+};
+/// `sensing.delay_s` (s): the delays the estimator tells apart, 0 to 0.3 s.
+pub const SENSING_DELAY: Range = Range {
+    min: 0.0,
+    max: 0.3,
+    unit: "s",
+    why: "the estimator's delay hypotheses span 0 to 0.3 s in 10 ms steps",
+};
+
 /// A number as a user writes it: `1e308`, `1e-320`, `0.25` (not 309 digits).
 pub fn show(v: f64) -> String {
     if v != 0.0 && v.is_finite() && !(1e-4..1e6).contains(&v.abs()) {
@@ -461,6 +483,7 @@ impl Scenario {
             });
         }
         self.nmpc.validate(p.step_s)?;
+        self.sensing.validate()?;
         Ok(())
     }
 }

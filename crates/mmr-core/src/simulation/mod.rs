@@ -25,8 +25,10 @@
 //! [`NmpcSettings::failed_horizons_limit`]: crate::nmpc::NmpcSettings::failed_horizons_limit
 
 mod collision;
+mod sensed;
 
 pub use collision::{CollisionChecker, Margins};
+pub use sensed::{FEEDBACK_DEADBAND, FEEDBACK_TAU_S, MIN_MEASUREMENT_STD, PROCESS_STD, SETTLE_S};
 
 use crate::formation::{FormationError, FormationModel};
 use crate::global_plan::{self, GlobalPlan};
@@ -69,6 +71,9 @@ pub enum SimulationError {
     /// collision), naming the obstacle's field.
     #[error(transparent)]
     Scenario(#[from] crate::scenario::ScenarioError),
+    /// The state estimator of a `sensing` model rejected its input.
+    #[error("state estimation: {0}")]
+    Estimation(#[from] crate::estimation::EstimationError),
 }
 
 /// The state at one `Tc` instant and the input applied until the next one.
@@ -295,6 +300,8 @@ pub fn simulate_observed(
         }
     }
     let world = fallback::StaticWorld::of(scenario, free);
+    // the sensing model (noise, delay): plan from the estimate, move the true team
+    let mut sensed = sensed::SensedPlant::new(scenario, &model, &start)?;
     let tc = scenario.planner.step_s;
     let s = &scenario.nmpc;
     let ne = planner.execution_steps();
@@ -349,7 +356,7 @@ pub fn simulate_observed(
         if t >= limit - 1e-9 {
             break 'run Outcome::Timeout;
         }
-        let estimates: Vec<ObstacleEstimate> = scenario
+        let mut estimates: Vec<ObstacleEstimate> = scenario
             .dynamic_obstacles
             .iter()
             .map(|o| ObstacleEstimate {
@@ -358,8 +365,17 @@ pub fn simulate_observed(
                 radius: o.radius,
             })
             .collect();
+        // the configuration the horizon is planned from: the true one, or with a sensing
+        // model the estimate at the time the first command takes effect
+        let xp = match sensed.as_mut() {
+            Some(p) => {
+                p.advance(&mut estimates)?;
+                p.observe(&model, t)?
+            }
+            None => x.clone(),
+        };
         // replanning from where the team is (see `Replan`), at most once per horizon length
-        let reason = if !planner.holds(&x) {
+        let reason = if !planner.holds(&xp) {
             Some(ReplanReason::LeftPolygons)
         } else if failed + per_period >= failed_limit {
             Some(ReplanReason::FailedHorizons)
@@ -375,12 +391,12 @@ pub fn simulate_observed(
             reason.filter(|_| last_replan.is_none_or(|t0| t - t0 >= s.horizon_s - 1e-9))
         {
             last_replan = Some(t);
-            match global_plan::plan_from(scenario, free, &x) {
+            match global_plan::plan_from(scenario, free, &xp) {
                 Ok(new_plan) => {
                     let new_reference = crate::reference::for_plan(scenario, free, &new_plan);
                     let mut from = scenario.clone();
-                    from.task.start = [x[0], x[1], x[2]];
-                    let mut next = NmpcPlanner::new(&from, free, &new_plan, new_reference, &x)?;
+                    from.task.start = [xp[0], xp[1], xp[2]];
+                    let mut next = NmpcPlanner::new(&from, free, &new_plan, new_reference, &xp)?;
                     next.set_reference_offset(t);
                     replans.push(Replan {
                         t,
@@ -400,7 +416,7 @@ pub fn simulate_observed(
             }
         }
         let previous = planner.previous().cloned();
-        let sol = planner.plan(t, &x, &estimates)?;
+        let sol = planner.plan(t, &xp, &estimates)?;
         observer(&planner, &sol);
         let (seq, executed) = if sol.status.usable() {
             failed = 0;
@@ -418,7 +434,7 @@ pub fn simulate_observed(
                 .map(|_| {
                     fallback::evade(
                         &model,
-                        &x,
+                        &xp,
                         ne,
                         tc,
                         &estimates,
@@ -444,7 +460,7 @@ pub fn simulate_observed(
             // renewed only spends the time an escape needs); else the tail, else hold
             let evasion = fallback::evade(
                 &model,
-                &x,
+                &xp,
                 ne,
                 tc,
                 &estimates,
@@ -463,7 +479,7 @@ pub fn simulate_observed(
                         &model,
                         p,
                         t,
-                        &x,
+                        &xp,
                         ne,
                         tc,
                         &estimates,
@@ -511,6 +527,23 @@ pub fn simulate_observed(
         }
         for w in seq.windows(2) {
             let (a, b) = (&w[0], &w[1]);
+            if let Some(p) = sensed.as_mut() {
+                // the sensing hook: a command with formation feedback, the true team moved
+                let (u, xs, m) = p.execute(&model, &checker, t, a, b, sub)?;
+                steps.push(record(t, &x, u, m)?);
+                x = xs;
+                k_global += 1;
+                t = k_global as f64 * tc;
+                if m.collision() {
+                    let m2 = checker.margins(&model, &x, t)?;
+                    steps.push(record(t, &x, vec![[0.0; 6]; n], m2)?);
+                    break 'run Outcome::Collision;
+                }
+                if goal_dist(&x) <= scenario.task.goal_tolerance_m {
+                    break;
+                }
+                continue;
+            }
             let u: Vec<[f64; 6]> = (0..n)
                 .map(|i| {
                     to6(&(0..6)
