@@ -7,7 +7,8 @@ use mmr_core::global_plan::{self, PlanError};
 use mmr_core::nmpc::NmpcMode;
 use mmr_core::reference;
 use mmr_core::regions;
-use mmr_core::scenario::Scenario;
+use mmr_core::scenario::validate::{SENSING_DELAY, SENSING_NOISE_M, SENSING_NOISE_RAD};
+use mmr_core::scenario::{Scenario, SensingSettings};
 use mmr_core::simulation::{self, Outcome, Step};
 use mmr_core::worlds::{self, GeneratedWorld, PathCertificate, WorldClass};
 use serde::Serialize;
@@ -456,6 +457,31 @@ struct Job {
     mode: NmpcMode,
 }
 
+/// The sensing model applied to every generated world (`--noise-m`, `--noise-rad`,
+/// `--delay-s`): the scenario fields `sensing.noise_m` (m), `sensing.noise_rad` (rad) and
+/// `sensing.delay_s` (s); a world's noise seed is its world seed.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct Sensing {
+    /// Standard deviation of the noise on measured lengths (m).
+    pub noise_m: f64,
+    /// Standard deviation of the noise on measured angles (rad).
+    pub noise_rad: f64,
+    /// Command delay (s).
+    pub delay_s: f64,
+}
+
+impl Sensing {
+    /// The scenario settings of world `seed`.
+    fn settings(&self, seed: u64) -> SensingSettings {
+        SensingSettings {
+            noise_m: self.noise_m,
+            noise_rad: self.noise_rad,
+            delay_s: self.delay_s,
+            seed,
+        }
+    }
+}
+
 fn blank(job: &Job, wall: &Instant) -> RunRecord {
     RunRecord {
         seed: job.seed,
@@ -483,7 +509,7 @@ fn blank(job: &Job, wall: &Instant) -> RunRecord {
 }
 
 /// One world, one mode: generate, plan, simulate, check, classify (never panics).
-fn run_job(job: &Job, class: &WorldClass, keep: Option<&Path>) -> RunRecord {
+fn run_job(job: &Job, class: &WorldClass, sensing: &Sensing, keep: Option<&Path>) -> RunRecord {
     let wall = Instant::now();
     let mut rec = blank(job, &wall);
     let world = match worlds::generate(job.seed, class) {
@@ -495,6 +521,7 @@ fn run_job(job: &Job, class: &WorldClass, keep: Option<&Path>) -> RunRecord {
     };
     let mut scenario = world.scenario.clone();
     scenario.nmpc.mode = job.mode;
+    scenario.sensing = sensing.settings(job.seed);
     rec.robots = scenario.team.object.grasps.len();
     rec.certificate = world.certificate.kind();
     let dir = keep.map(|k| k.join(job.seed.to_string()).join(mode_name(job.mode)));
@@ -686,6 +713,7 @@ struct CampaignFile<'a> {
     seeds: [u64; 2],
     modes: Vec<&'static str>,
     class: &'a WorldClass,
+    sensing: Sensing,
     workers: usize,
     wall_s: f64,
     summary: Vec<ModeSummary>,
@@ -739,6 +767,7 @@ pub fn run_campaign(
     keep_runs: bool,
     class: Option<&Path>,
     workers: Option<usize>,
+    sensing: Sensing,
 ) -> Result<(), Failure> {
     if workers == Some(0) {
         return Err(Failure {
@@ -747,6 +776,29 @@ pub fn run_campaign(
         });
     }
     let range = parse_seeds(seeds)?;
+    // every world's sensing model, within the ranges of its scenario fields
+    for (flag, range, value) in [
+        (
+            "--noise-m (sensing.noise_m)",
+            &SENSING_NOISE_M,
+            sensing.noise_m,
+        ),
+        (
+            "--noise-rad (sensing.noise_rad)",
+            &SENSING_NOISE_RAD,
+            sensing.noise_rad,
+        ),
+        (
+            "--delay-s (sensing.delay_s)",
+            &SENSING_DELAY,
+            sensing.delay_s,
+        ),
+    ] {
+        range.check(flag, value).map_err(|e| Failure {
+            code: 2,
+            message: e.to_string(),
+        })?;
+    }
     let class = read_class(class)?;
     let modes: Vec<NmpcMode> = match mode {
         CampaignMode::Converged => vec![NmpcMode::Converged],
@@ -784,12 +836,14 @@ pub fn run_campaign(
                 let k = next.fetch_add(1, Ordering::Relaxed);
                 let Some(job) = jobs.get(k) else { break };
                 let wall = Instant::now();
-                let rec = catch_unwind(AssertUnwindSafe(|| run_job(job, &class, keep.as_deref())))
-                    .unwrap_or_else(|p| {
-                        let mut r = blank(job, &wall);
-                        r.message = format!("panic: {}", panic_message(p.as_ref()));
-                        r
-                    });
+                let rec = catch_unwind(AssertUnwindSafe(|| {
+                    run_job(job, &class, &sensing, keep.as_deref())
+                }))
+                .unwrap_or_else(|p| {
+                    let mut r = blank(job, &wall);
+                    r.message = format!("panic: {}", panic_message(p.as_ref()));
+                    r
+                });
                 let ttg = rec
                     .time_to_goal_s
                     .map(|t| format!("{t:.2} s to goal"))
@@ -845,6 +899,7 @@ pub fn run_campaign(
         seeds: [range.start, range.end],
         modes: modes.iter().map(|&m| mode_name(m)).collect(),
         class: &class,
+        sensing,
         workers,
         wall_s,
         summary: summary.clone(),

@@ -125,6 +125,18 @@ enum Command {
         /// run as `mmr plan` does (the formation optimizations use the cores themselves).
         #[arg(long)]
         workers: Option<usize>,
+        /// Measurement noise on every generated world's robot positions and prismatic
+        /// joints (m, standard deviation; the scenario field `sensing.noise_m`).
+        #[arg(long, default_value_t = 0.0)]
+        noise_m: f64,
+        /// Measurement noise on the robots' headings and revolute joints (rad, standard
+        /// deviation; `sensing.noise_rad`).
+        #[arg(long, default_value_t = 0.0)]
+        noise_rad: f64,
+        /// Command delay of every generated world (s; `sensing.delay_s`). The noise seed of
+        /// a world is its world seed.
+        #[arg(long, default_value_t = 0.0)]
+        delay_s: f64,
     },
     /// Figures of a run.json (snapshots, margins, base pose, joints, EE tracking, grasp
     /// error as SVG + PNG, run.gif, viewer.html) or of a plan.json (plan_snapshot.svg/png
@@ -666,8 +678,23 @@ fn main() -> ExitCode {
             keep_runs,
             class,
             workers,
-        } => campaign::run_campaign(seeds, *mode, out, *keep_runs, class.as_deref(), *workers)
-            .map(|()| 0),
+            noise_m,
+            noise_rad,
+            delay_s,
+        } => campaign::run_campaign(
+            seeds,
+            *mode,
+            out,
+            *keep_runs,
+            class.as_deref(),
+            *workers,
+            campaign::Sensing {
+                noise_m: *noise_m,
+                noise_rad: *noise_rad,
+                delay_s: *delay_s,
+            },
+        )
+        .map(|()| 0),
         Command::Render {
             input,
             out,
