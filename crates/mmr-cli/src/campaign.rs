@@ -404,6 +404,8 @@ pub struct RunRecord {
     control_violation: bool,
     /// rti horizons whose single iteration was replaced by a full solve.
     rti_converged: usize,
+    /// The largest grasp residual of the run's (true) states (m / rad; Eqn. gpco).
+    max_grasp_error: Option<f64>,
     mmr_min_static_margin_m: Option<f64>,
     mmr_min_dynamic_margin_m: Option<f64>,
     horizons: usize,
@@ -499,6 +501,7 @@ fn blank(job: &Job, wall: &Instant) -> RunRecord {
         max_control_excess: None,
         control_violation: false,
         rti_converged: 0,
+        max_grasp_error: None,
         mmr_min_static_margin_m: None,
         mmr_min_dynamic_margin_m: None,
         horizons: 0,
@@ -593,6 +596,7 @@ fn run_job(job: &Job, class: &WorldClass, sensing: &Sensing, keep: Option<&Path>
     rec.max_control_excess = Some(excess);
     rec.control_violation = excess > CONTROL_TOLERANCE;
     rec.rti_converged = s.rti_converged;
+    rec.max_grasp_error = finite(s.max_grasp_residual);
     rec.mmr_min_static_margin_m = finite(s.min_static_margin_m);
     rec.mmr_min_dynamic_margin_m = finite(s.min_dynamic_margin_m);
     rec.horizons = s.horizons;
@@ -667,6 +671,7 @@ struct ModeSummary {
     clearance_violations: usize,
     control_violations: usize,
     rti_converged: usize,
+    max_grasp_error: Option<f64>,
     solve_median_s: Option<f64>,
     plan_median_s: Option<f64>,
     wall_mean_s: Option<f64>,
@@ -700,6 +705,10 @@ fn summarise(mode: &'static str, runs: &[&RunRecord]) -> ModeSummary {
             .count(),
         control_violations: runs.iter().filter(|r| r.control_violation).count(),
         rti_converged: runs.iter().map(|r| r.rti_converged).sum(),
+        max_grasp_error: runs
+            .iter()
+            .filter_map(|r| r.max_grasp_error)
+            .reduce(f64::max),
         solve_median_s: median(runs.iter().filter_map(|r| r.solve_median_s).collect()),
         plan_median_s: median(runs.iter().filter_map(|r| r.plan_s).collect()),
         wall_mean_s: (!runs.is_empty())

@@ -127,15 +127,15 @@ enum Command {
         workers: Option<usize>,
         /// Measurement noise on every generated world's robot positions and prismatic
         /// joints (m, standard deviation; the scenario field `sensing.noise_m`).
-        #[arg(long, default_value_t = 0.0)]
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
         noise_m: f64,
         /// Measurement noise on the robots' headings and revolute joints (rad, standard
         /// deviation; `sensing.noise_rad`).
-        #[arg(long, default_value_t = 0.0)]
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
         noise_rad: f64,
         /// Command delay of every generated world (s; `sensing.delay_s`). The noise seed of
         /// a world is its world seed.
-        #[arg(long, default_value_t = 0.0)]
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
         delay_s: f64,
     },
     /// Figures of a run.json (snapshots, margins, base pose, joints, EE tracking, grasp
