@@ -714,6 +714,39 @@ impl FormationFilter {
             .ok_or(EstimationError::NotInitialised)
     }
 
+    /// The variance rows `[x, y, phi, q1, q2, q3]` (m^2, rad^2) the filter settles to when
+    /// measured every `dt` seconds (`> 0`), predicted `ahead` seconds (`>= 0`) past a
+    /// measurement: the fixed point of the scalar Kalman recursion of each component
+    /// (process variance `q^2 dt`, measurement variance `r^2`),
+    /// `P- = (q^2 dt + sqrt(q^4 dt^2 + 4 q^2 dt r^2)) / 2`, `P+ = P- r^2 / (P- + r^2)`,
+    /// plus `q^2 ahead`. Below it more measurements no longer improve the estimate: the
+    /// part of a variance above it is what waiting would still resolve.
+    pub fn steady_state_variance(&self, dt: f64, ahead: f64) -> Result<[f64; 6], EstimationError> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(EstimationError::OutOfRange {
+                what: "measurement period",
+                bound: "finite and > 0",
+                value: dt,
+            });
+        }
+        if !(ahead.is_finite() && ahead >= 0.0) {
+            return Err(EstimationError::OutOfRange {
+                what: "prediction time ahead",
+                bound: "finite and >= 0",
+                value: ahead,
+            });
+        }
+        let mut v = [0.0; 6];
+        for (c, out) in v.iter_mut().enumerate() {
+            let q = self.settings.process_std[c].powi(2);
+            let r = self.settings.measurement_std[c].powi(2);
+            let qd = q * dt;
+            let prior = 0.5 * (qd + (qd * qd + 4.0 * qd * r).sqrt());
+            *out = prior * r / (prior + r) + q * ahead;
+        }
+        Ok(v)
+    }
+
     /// The measured command delay (s): the best hypothesis's.
     pub fn delay(&self) -> Result<f64, EstimationError> {
         Ok(self.best()?.delay)
@@ -751,9 +784,12 @@ impl FormationFilter {
 /// rates in the world frame; angle differences wrapped). `predicted` is the estimated
 /// state when the command takes effect, `target` the plan's (grasp-consistent) state at
 /// that time, `tau >= dt` the time constant (s). `deadband` (`n` rows, each `>= 0`, e.g.
-/// twice the estimate's standard deviation) is the part of an error the estimate does
-/// not resolve: `shrink(e) = sign(e) max(|e| - deadband, 0)`, so an uncertain estimate
-/// (the first measurements) commands no correction of its own noise. Held for `dt`, the
+/// twice the part of the estimate's standard deviation that more measurements would
+/// still resolve, `sqrt(var - steady)` with [`FormationFilter::steady_state_variance`])
+/// is the part of an error not worth correcting yet:
+/// `shrink(e) = sign(e) max(|e| - deadband, 0)`, so an uncertain estimate (the first
+/// measurements) commands no correction of its own noise, while a settled one (which
+/// waiting would not improve) is corrected in full. Held for `dt`, the
 /// correction moves the state by at most the fraction `dt / tau <= 1` of its error, so it
 /// never overshoots; the result is within the limits.
 pub fn feedback_rates(

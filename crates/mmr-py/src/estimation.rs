@@ -135,6 +135,23 @@ impl FormationEstimator {
             .map_err(|e| estimation_error(py, &e))
     }
 
+    /// The variance row `(6,)` (m^2, rad^2) the filter settles to when measured every
+    /// `dt` seconds, predicted `ahead` seconds past a measurement (the core's
+    /// `FormationFilter::steady_state_variance`): the part of a variance above it is what
+    /// more measurements would still resolve.
+    fn steady_state_variance<'py>(
+        &self,
+        py: Python<'py>,
+        dt: f64,
+        ahead: f64,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let v = self
+            .filter
+            .steady_state_variance(dt, ahead)
+            .map_err(|e| estimation_error(py, &e))?;
+        Ok(array1(py, &v))
+    }
+
     /// The robot states predicted at time `t` (s, not before the last measurement) with
     /// the commands already sent: `(mean (n, 6), variance (n, 6))`.
     fn predict<'py>(&self, py: Python<'py>, t: f64) -> PyResult<PredictionTuple<'py>> {

@@ -14,8 +14,11 @@
 //!   are advanced by the delay at their velocity.
 //! * **Formation feedback**: each period's rates are the plan's plus a correction of the
 //!   predicted state toward the plan's state ([`feedback_rates`], time constant
-//!   [`FEEDBACK_TAU_S`] or `Tc` if longer, deadband two standard deviations of the
-//!   prediction), within the rate limits.
+//!   [`FEEDBACK_TAU_S`] or `Tc` if longer), within the rate limits. The deadband is
+//!   [`FEEDBACK_DEADBAND`] times the part of the prediction's standard deviation that
+//!   more measurements would still resolve (`sqrt(var - steady)`,
+//!   [`FormationFilter::steady_state_variance`]): wide while the estimate is young, zero
+//!   once it has settled.
 //! * **Plant**: the world-frame rates become body twists at the *estimated* heading (as
 //!   a real base is commanded); the true bases move exactly under those twists from their
 //!   *true* headings, the arms integrate the joint rates, each command taking effect
@@ -40,8 +43,8 @@ pub const SETTLE_S: f64 = 1.0;
 /// Time constant of the formation feedback (s), as the runner's
 /// `RunnerConfig.feedback_tau_s` (raised to `Tc` where that is longer).
 pub const FEEDBACK_TAU_S: f64 = 0.3;
-/// The feedback leaves uncorrected the part of each error within this many standard
-/// deviations of the prediction (`RunnerConfig.feedback_deadband`).
+/// The feedback leaves uncorrected the part of each error within this many times the
+/// still resolvable standard deviation of the prediction (`RunnerConfig.feedback_deadband`).
 pub const FEEDBACK_DEADBAND: f64 = 2.0;
 /// Process noise of the filter per square-root second (m/sqrt(s), rad/sqrt(s)), as the
 /// runner's `RunnerConfig.process_std`.
@@ -288,10 +291,22 @@ impl SensedPlant {
             }
             feedforward.push(f);
         }
+        // only what more measurements would still resolve is left uncorrected: a settled
+        // estimate is corrected in full (a deadband of its whole deviation would hold a
+        // drifting robot at the deadband's edge for the whole run)
+        let steady = self
+            .filter
+            .steady_state_variance(tc, self.filter.delay()?)?;
         let deadband: Vec<[f64; 6]> = tick
             .std
             .iter()
-            .map(|s| s.map(|v| FEEDBACK_DEADBAND * v))
+            .map(|s| {
+                let mut d = [0.0; 6];
+                for c in 0..6 {
+                    d[c] = FEEDBACK_DEADBAND * (s[c] * s[c] - steady[c]).max(0.0).sqrt();
+                }
+                d
+            })
             .collect();
         let u = feedback_rates(
             &feedforward,

@@ -1198,6 +1198,11 @@ class FormationEstimator:
         """Records the world-frame rates ``(n, 6)`` sent at ``t`` (s), held until the next
         command; ``immediate``: a stop (effective at once, cancelling those in flight)."""
 
+    def steady_state_variance(self, dt: float, ahead: float) -> _FloatArray:
+        """The variance row ``(6,)`` (m^2, rad^2) the filter settles to when measured every
+        ``dt`` seconds (> 0), predicted ``ahead`` seconds (>= 0) past a measurement: the
+        part of a variance above it is what more measurements would still resolve."""
+
     def predict(self, t: float) -> tuple[_FloatArray, _FloatArray]:
         """The states predicted at ``t`` (s) with the commands already sent:
         ``(mean (n, 6), variance (n, 6))``."""

@@ -44,8 +44,10 @@ State estimation (on by default, :attr:`RunnerConfig.estimate`), with
 * formation feedback: at every control period each robot's rates are the plan's plus a
   correction of its predicted state toward its target in the plan
   (:func:`mmr.feedback_rates`, time constant :attr:`RunnerConfig.feedback_tau_s`), within
-  the rate limits of the team; the plan's targets hold the grasp, so each robot's own
-  deviation from it (which the plan cannot see) is driven out between replans.
+  the rate limits of the team, leaving alone only the part of an error that more
+  measurements would still resolve (:attr:`RunnerConfig.feedback_deadband`); the plan's
+  targets hold the grasp, so each robot's own deviation from it (which the plan cannot
+  see) is driven out between replans.
 
 With an adapter that knows the truth (:meth:`~mmr.adapters.Adapter.truth`, e.g. a
 :class:`~mmr.adapters.SimulatedAdapter` given its scenario) the log records the true grasp
@@ -171,8 +173,11 @@ class RunnerConfig:
     obstacle_widening: float = 2.0
     """Radius widening in standard deviations of the predicted obstacle centre."""
     feedback_deadband: float = 2.0
-    """The feedback leaves uncorrected the part of each error within this many of the
-    estimate's standard deviations (what the estimate does not resolve)."""
+    """The feedback leaves uncorrected the part of each error within this many times the
+    part of the estimate's standard deviation that more measurements would still resolve,
+    ``sqrt(var - steady)`` (:meth:`mmr.FormationEstimator.steady_state_variance` at the
+    control period): wide while the estimate is young, zero once it has settled, so a
+    robot drifting from its target is not held at the deadband's edge."""
 
 
 DEFAULT_MEASUREMENT_STD = (5e-3, 5e-3, 5e-3, 5e-3, 5e-3, 5e-3)
@@ -368,6 +373,7 @@ class Runner:
                 delay = 0.0
                 predicted = states
                 predicted_std = np.zeros((n, 6))
+                resolvable_std = np.zeros((n, 6))
                 plan_pose, plan_states = pose, states
                 centre = pose
                 if estimator is not None:
@@ -382,6 +388,10 @@ class Runner:
                     mean, var = estimator.predict(now + delay)
                     predicted = mean
                     predicted_std = np.sqrt(var)
+                    # the part of the deviation more measurements would still resolve:
+                    # the feedback waits for it, not for what no wait improves
+                    steady = estimator.steady_state_variance(self._dc, delay)
+                    resolvable_std = np.sqrt(np.maximum(var - steady, 0.0))
                     plan_pose, plan_states, _ = estimator.project(mean, np.sqrt(var))
                 if k < settle and estimator is not None:
                     # settling: hold still (zero rates, arms where they are)
@@ -446,7 +456,7 @@ class Runner:
                 if tau is not None:
                     # the plan's state when this command takes effect, corrected toward
                     target = seq[j] + sub / self._per_tc * (seq[j + 1] - seq[j])
-                    u = feedback_rates(u, target, predicted, self.config.feedback_deadband * predicted_std, tau, self._rate_lo, self._rate_hi)
+                    u = feedback_rates(u, target, predicted, self.config.feedback_deadband * resolvable_std, tau, self._rate_lo, self._rate_hi)
                 twist = world_to_body(u[:, :3], predicted[:, 2], self._dc)
                 if tau is not None:
                     arm_target = predicted[:, 3:] + u[:, 3:] * self._dc
