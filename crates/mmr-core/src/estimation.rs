@@ -1196,6 +1196,49 @@ mod tests {
     }
 
     #[test]
+    fn the_variance_settles_to_the_steady_state_variance() {
+        let settings = FilterSettings {
+            measurement_std: [5e-3, 5e-3, 2e-3, 2e-3, 1e-3, 2e-3],
+            process_std: [3e-4, 3e-4, 1e-3, 3e-4, 3e-4, 3e-4],
+            delays: vec![0.05],
+            forgetting: 0.99,
+        };
+        let mut f = FormationFilter::new(2, settings).expect("filter");
+        let dt = 0.25;
+        for k in 0..400 {
+            f.measure(k as f64 * dt, &[[0.0; 6]; 2]).expect("measure");
+        }
+        let t = 399.0 * dt;
+        for ahead in [0.0, 0.05, 0.2] {
+            let steady = f.steady_state_variance(dt, ahead).expect("steady");
+            let (_, var) = f.predict(t + ahead).expect("predict");
+            for row in &var {
+                for c in 0..6 {
+                    let rel = (row[c] - steady[c]).abs() / steady[c];
+                    assert!(rel < 1e-6, "component {c}: {} vs {}", row[c], steady[c]);
+                }
+            }
+        }
+        // a young estimate (one measurement) is far above it: the deadband is still open
+        let mut young = FormationFilter::new(
+            1,
+            FilterSettings {
+                measurement_std: [5e-3; 6],
+                process_std: [3e-4; 6],
+                delays: vec![0.0],
+                forgetting: 0.99,
+            },
+        )
+        .expect("filter");
+        young.measure(0.0, &[[0.0; 6]]).expect("measure");
+        let (_, var) = young.predict(0.0).expect("predict");
+        let steady = young.steady_state_variance(dt, 0.0).expect("steady");
+        assert!(var[0][0] > 10.0 * steady[0]);
+        assert!(f.steady_state_variance(0.0, 0.0).is_err());
+        assert!(f.steady_state_variance(dt, -1.0).is_err());
+    }
+
+    #[test]
     fn feedback_is_within_limits_and_does_not_overshoot() {
         let mut rng = ChaCha8Rng::seed_from_u64(11);
         let lower = [-0.3, -0.3, -0.5, -0.4, -0.1, -0.4];
