@@ -64,6 +64,10 @@ struct Tick {
     std: Vec<[f64; 6]>,
 }
 
+/// What one control period did: the world-frame rates sent per robot, the true
+/// configuration at its end and the margins over it.
+type Executed = (Vec<[f64; 6]>, Vec<f64>, Margins);
+
 /// The true team, its sensors and its estimator (see the module docs).
 #[derive(Debug, Clone)]
 pub(super) struct SensedPlant {
@@ -272,7 +276,7 @@ impl SensedPlant {
         a: &[f64],
         b: &[f64],
         substeps: usize,
-    ) -> Result<(Vec<[f64; 6]>, Vec<f64>, Margins), SimulationError> {
+    ) -> Result<Executed, SimulationError> {
         let n = model.n_robots();
         let l = model.layout();
         let tc = self.tc;
