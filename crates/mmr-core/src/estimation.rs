@@ -212,6 +212,26 @@ impl GraspProjection {
         z
     }
 
+    /// The object pose `[p_x, p_y, psi]` (m, m, rad) fitted to the end effectors of the
+    /// robot states `x` (`n` rows): yaw by a circular mean of the robots' grasp
+    /// orientations (unwrapped next to the first robot's), centre by the mean of the grasp
+    /// points implied by each end effector. Exact where the grasp constraints hold; with
+    /// `x` the true states, the pose whose grasp residual is the true grasp error.
+    pub fn object_pose(&self, x: &[[f64; 6]]) -> Result<[f64; 3], EstimationError> {
+        if x.len() != self.n_robots() {
+            return Err(EstimationError::DimensionMismatch {
+                what: "robot states",
+                expected: self.n_robots(),
+                got: x.len(),
+            });
+        }
+        for xi in x {
+            check_finite("robot states", xi)?;
+        }
+        let z = self.initial_guess(x);
+        Ok([z[0], z[1], z[2]])
+    }
+
     /// The most likely grasp-consistent formation given robot states `x` (`n` rows,
     /// e.g. filtered estimates or raw measurements) with independent Gaussian errors of
     /// standard deviations `std` (`n` rows, each entry `> 0`; m and rad): Gauss-Newton
@@ -694,6 +714,39 @@ impl FormationFilter {
             .ok_or(EstimationError::NotInitialised)
     }
 
+    /// The variance rows `[x, y, phi, q1, q2, q3]` (m^2, rad^2) the filter settles to when
+    /// measured every `dt` seconds (`> 0`), predicted `ahead` seconds (`>= 0`) past a
+    /// measurement: the fixed point of the scalar Kalman recursion of each component
+    /// (process variance `q^2 dt`, measurement variance `r^2`),
+    /// `P- = (q^2 dt + sqrt(q^4 dt^2 + 4 q^2 dt r^2)) / 2`, `P+ = P- r^2 / (P- + r^2)`,
+    /// plus `q^2 ahead`. Below it more measurements no longer improve the estimate: the
+    /// part of a variance above it is what waiting would still resolve.
+    pub fn steady_state_variance(&self, dt: f64, ahead: f64) -> Result<[f64; 6], EstimationError> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(EstimationError::OutOfRange {
+                what: "measurement period",
+                bound: "finite and > 0",
+                value: dt,
+            });
+        }
+        if !(ahead.is_finite() && ahead >= 0.0) {
+            return Err(EstimationError::OutOfRange {
+                what: "prediction time ahead",
+                bound: "finite and >= 0",
+                value: ahead,
+            });
+        }
+        let mut v = [0.0; 6];
+        for (c, out) in v.iter_mut().enumerate() {
+            let q = self.settings.process_std[c].powi(2);
+            let r = self.settings.measurement_std[c].powi(2);
+            let qd = q * dt;
+            let prior = 0.5 * (qd + (qd * qd + 4.0 * qd * r).sqrt());
+            *out = prior * r / (prior + r) + q * ahead;
+        }
+        Ok(v)
+    }
+
     /// The measured command delay (s): the best hypothesis's.
     pub fn delay(&self) -> Result<f64, EstimationError> {
         Ok(self.best()?.delay)
@@ -731,9 +784,12 @@ impl FormationFilter {
 /// rates in the world frame; angle differences wrapped). `predicted` is the estimated
 /// state when the command takes effect, `target` the plan's (grasp-consistent) state at
 /// that time, `tau >= dt` the time constant (s). `deadband` (`n` rows, each `>= 0`, e.g.
-/// twice the estimate's standard deviation) is the part of an error the estimate does
-/// not resolve: `shrink(e) = sign(e) max(|e| - deadband, 0)`, so an uncertain estimate
-/// (the first measurements) commands no correction of its own noise. Held for `dt`, the
+/// twice the part of the estimate's standard deviation that more measurements would
+/// still resolve, `sqrt(var - steady)` with [`FormationFilter::steady_state_variance`])
+/// is the part of an error not worth correcting yet:
+/// `shrink(e) = sign(e) max(|e| - deadband, 0)`, so an uncertain estimate (the first
+/// measurements) commands no correction of its own noise, while a settled one (which
+/// waiting would not improve) is corrected in full. Held for `dt`, the
 /// correction moves the state by at most the fraction `dt / tau <= 1` of its error, so it
 /// never overshoots; the result is within the limits.
 pub fn feedback_rates(
@@ -1137,6 +1193,49 @@ mod tests {
             "delay {:?}",
             f.delay()
         );
+    }
+
+    #[test]
+    fn the_variance_settles_to_the_steady_state_variance() {
+        let settings = FilterSettings {
+            measurement_std: [5e-3, 5e-3, 2e-3, 2e-3, 1e-3, 2e-3],
+            process_std: [3e-4, 3e-4, 1e-3, 3e-4, 3e-4, 3e-4],
+            delays: vec![0.05],
+            forgetting: 0.99,
+        };
+        let mut f = FormationFilter::new(2, settings).expect("filter");
+        let dt = 0.25;
+        for k in 0..400 {
+            f.measure(k as f64 * dt, &[[0.0; 6]; 2]).expect("measure");
+        }
+        let t = 399.0 * dt;
+        for ahead in [0.0, 0.05, 0.2] {
+            let steady = f.steady_state_variance(dt, ahead).expect("steady");
+            let (_, var) = f.predict(t + ahead).expect("predict");
+            for row in &var {
+                for c in 0..6 {
+                    let rel = (row[c] - steady[c]).abs() / steady[c];
+                    assert!(rel < 1e-6, "component {c}: {} vs {}", row[c], steady[c]);
+                }
+            }
+        }
+        // a young estimate (one measurement) is far above it: the deadband is still open
+        let mut young = FormationFilter::new(
+            1,
+            FilterSettings {
+                measurement_std: [5e-3; 6],
+                process_std: [3e-4; 6],
+                delays: vec![0.0],
+                forgetting: 0.99,
+            },
+        )
+        .expect("filter");
+        young.measure(0.0, &[[0.0; 6]]).expect("measure");
+        let (_, var) = young.predict(0.0).expect("predict");
+        let steady = young.steady_state_variance(dt, 0.0).expect("steady");
+        assert!(var[0][0] > 10.0 * steady[0]);
+        assert!(f.steady_state_variance(0.0, 0.0).is_err());
+        assert!(f.steady_state_variance(dt, -1.0).is_err());
     }
 
     #[test]
