@@ -2,7 +2,7 @@
 """mmr's NMPC horizon problem (Eqn. lo) solved independently by CasADi + IPOPT.
 
 Reads an export of ``mmr run SCENARIO --out DIR --export-horizons`` (``DIR/horizons.json``,
-format ``mmr-horizons/1``, documented in ``crates/mmr-core/src/nmpc/export.rs``), solves
+format ``mmr-horizons/2``, documented in ``crates/mmr-core/src/nmpc/export.rs``), solves
 every horizon problem with IPOPT from the warm start mmr used, and compares wall time and
 optimum with mmr's own solution stored in the file.
 
@@ -75,7 +75,7 @@ at mmr's cost, mmr's answer is a local minimum and the verdict is
 ``ipopt-better-local-min`` / ``mmr-better-local-min``; if it finds a lower cost nearby,
 mmr stopped early (``mmr-not-stationary``). See :func:`classify`.
 
-Exit codes: 0 done, 2 bad input (not an ``mmr-horizons/1`` file, or missing or malformed
+Exit codes: 0 done, 2 bad input (not an ``mmr-horizons/2`` file, or missing or malformed
 fields), 1 casadi missing.
 """
 
@@ -98,7 +98,7 @@ from typing import Any, Sequence
 
 import numpy as np  # noqa: E402 (after the thread setting)
 
-FORMAT = "mmr-horizons/1"
+FORMAT = "mmr-horizons/2"
 # Padding of unused face rows: 0 * c <= 1e3 (inactive).
 PAD_FACE = (0.0, 0.0, 1.0e3)
 # IPOPT return statuses counted as solved.
@@ -112,7 +112,7 @@ def _backoff(h: dict[str, Any], key: str, nh: int) -> np.ndarray:
 
 
 class ExportFormatError(ValueError):
-    """The input is not a well-formed ``mmr-horizons/1`` export."""
+    """The input is not a well-formed ``mmr-horizons/2`` export."""
 
 
 # ---------------------------------------------------------------------------------------
@@ -163,7 +163,7 @@ def _vector(v: Any, length: int, where: str) -> np.ndarray:
 
 
 def validate(data: Any) -> None:
-    """Raise :class:`ExportFormatError` unless ``data`` is a complete ``mmr-horizons/1``
+    """Raise :class:`ExportFormatError` unless ``data`` is a complete ``mmr-horizons/2``
     export with consistent dimensions."""
     fmt = _field(data, "format", "file")
     if fmt != FORMAT:
@@ -221,7 +221,7 @@ def validate(data: Any) -> None:
         _matrix(_field(m, "states", f"{w}.mmr"), nh + 1, d, f"{w}.mmr.states")
         for key in ("objective", "solve_s", "infeasibility"):
             _number(_field(m, key, f"{w}.mmr"), f"{w}.mmr.{key}")
-        for key in ("sqp_iterations", "qp_iterations"):
+        for key in ("newton_iterations", "sqp_iterations", "qp_iterations", "factorisations"):
             _int(_field(m, key, f"{w}.mmr"), f"{w}.mmr.{key}")
         if not isinstance(_field(m, "status", f"{w}.mmr"), str):
             raise ExportFormatError(f"{w}.mmr.status: expected a string")
@@ -626,6 +626,7 @@ class HorizonRecord:
     mmr_objective_rel_diff: float  # |recomputed - exported| / |exported|
     mmr_violation: float  # evaluate() max violation of mmr.states
     mmr_infeasibility: float  # as exported
+    mmr_newton_iterations: int
     mmr_sqp_iterations: int
     ipopt_status: str
     ipopt_success: bool
@@ -724,6 +725,7 @@ def compare(
             mmr_objective_rel_diff=abs(ev_m.cost - f_m) / max(abs(f_m), 1e-300),
             mmr_violation=ev_m.max_violation,
             mmr_infeasibility=float(m["infeasibility"]),
+            mmr_newton_iterations=int(m["newton_iterations"]),
             mmr_sqp_iterations=int(m["sqp_iterations"]),
             ipopt_status=res.status,
             ipopt_success=res.success,

@@ -114,7 +114,7 @@ fn warm_horizon(g: &mut BenchmarkGroup<'_, WallTime>, id: String, o: &Offline) {
     g.bench_function(id, |b| {
         b.iter_batched(
             || after_first_horizon(o),
-            |(mut p, x, t)| p.plan(t, &x, &estimates(o, t)).map(|s| s.sqp_iterations),
+            |(mut p, x, t)| p.plan(t, &x, &estimates(o, t)).map(|s| s.factorisations),
             BatchSize::PerIteration,
         )
     });
@@ -141,7 +141,7 @@ fn bench(c: &mut Criterion) {
                 },
                 |mut p| {
                     p.plan(0.0, &x0, &estimates(&case1, 0.0))
-                        .map(|s| s.sqp_iterations)
+                        .map(|s| s.factorisations)
                 },
                 BatchSize::PerIteration,
             )

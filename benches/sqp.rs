@@ -6,7 +6,7 @@
 mod common;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use mmr_core::sqp::{NlpProblem, SqpSettings, SqpSolver, SqpStatus};
+use mmr_core::optim::{NlpProblem, SqpSettings, SqpSolver, SqpStatus};
 use std::hint::black_box;
 
 fn hs(c: &mut Criterion) {
@@ -17,10 +17,10 @@ fn hs(c: &mut Criterion) {
         assert_eq!(res.status, SqpStatus::Converged);
         eprintln!(
             "{}: {} iterations, {} QPs, f = {:.10}",
-            p.name, res.iterations, res.qp_solves, res.objective
+            p.name, res.sqp_iterations, res.qp_solves, res.objective
         );
         group.bench_function(p.name, |b| {
-            b.iter(|| black_box(solver.solve(&p, &p.x0).unwrap().iterations))
+            b.iter(|| black_box(solver.solve(&p, &p.x0).unwrap().sqp_iterations))
         });
     }
     group.finish();
@@ -50,12 +50,17 @@ fn nmpc(c: &mut Criterion) {
     let res = solver.solve(&p, &x0).unwrap();
     eprintln!(
         "nmpc cold: {:?}, {} iterations, {} QPs ({} QP iterations), f = {:.6}, {:?}",
-        res.status, res.iterations, res.qp_solves, res.qp_iterations, res.objective, res.solve_time
+        res.status,
+        res.sqp_iterations,
+        res.qp_solves,
+        res.qp_iterations,
+        res.objective,
+        res.solve_time
     );
     assert_eq!(res.status, SqpStatus::Converged);
     solver.settings_mut().verbose = false;
     group.bench_function("cold_start", |b| {
-        b.iter(|| black_box(solver.solve(&p, &x0).unwrap().iterations))
+        b.iter(|| black_box(solver.solve(&p, &x0).unwrap().sqp_iterations))
     });
     solver.settings_mut().verbose = verbose;
 
@@ -72,14 +77,14 @@ fn nmpc(c: &mut Criterion) {
     eprintln!(
         "nmpc warm (shifted): {:?}, {} iterations, {} QPs ({} QP iterations), rebuilds {}, {:?}",
         res2.status,
-        res2.iterations,
+        res2.sqp_iterations,
         res2.qp_solves,
         res2.qp_iterations,
         res2.qp_rebuilds,
         res2.solve_time
     );
     group.bench_function("warm_shifted", |b| {
-        b.iter(|| black_box(solver.solve_warm(&p2, &xs, &ms).unwrap().iterations))
+        b.iter(|| black_box(solver.solve_warm(&p2, &xs, &ms).unwrap().sqp_iterations))
     });
     group.finish();
 }

@@ -347,7 +347,7 @@ fn run_json() -> serde_json::Value {
         "plan": {"nodes": plan_value["nodes"], "path": plan_value["path"], "path_regions": plan_value["path_regions"]},
         "reference": plan_value["reference"],
         "steps": steps,
-        "horizons": [{"t": 0.0, "solve_s": 0.01, "sqp_iterations": 3, "status": "converged"}],
+        "horizons": [{"t": 0.0, "solve_s": 0.01, "method": "interior_point", "newton_iterations": 3, "sqp_iterations": 0, "factorisations": 3, "status": "converged"}],
         "outcome": "reached_goal",
         "summary": {"horizons": 1},
     })

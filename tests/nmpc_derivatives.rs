@@ -6,7 +6,7 @@
 
 use mmr_core::formation::{FormationModel, TeamConfig};
 use mmr_core::nmpc::{HorizonProblem, PredictedCircle, Weights};
-use mmr_core::sqp::{check_derivatives, DerivativeCheckSettings, NlpProblem};
+use mmr_core::optim::{check_derivatives, DerivativeCheckSettings, NlpProblem};
 
 fn problem(team: &TeamConfig) -> (HorizonProblem, Vec<f64>) {
     let model = FormationModel::new(team).unwrap();

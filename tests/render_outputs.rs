@@ -55,7 +55,7 @@ fn inputs() -> &'static (PathBuf, PathBuf) {
             "plan": plan_record,
             "reference": plan_value["reference"],
             "steps": steps,
-            "horizons": [{"t": 0.0, "solve_s": 0.01, "sqp_iterations": 3, "status": "fixture"}],
+            "horizons": [{"t": 0.0, "solve_s": 0.01, "method": "interior_point", "newton_iterations": 3, "sqp_iterations": 0, "factorisations": 3, "status": "fixture"}],
             // (the replay ends at the goal; render accepts only outcomes a run can have)
             "outcome": "reached_goal",
             "summary": {},

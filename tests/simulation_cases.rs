@@ -6,6 +6,7 @@
 
 use mmr_core::formation::FormationModel;
 use mmr_core::nmpc::{HorizonStatus, NmpcNlpSolver, NmpcPlanner, ObstacleEstimate};
+use mmr_core::optim::NlpMethod;
 use mmr_core::scenario::Scenario;
 use mmr_core::simulation::{simulate, Outcome, SimulationResult};
 use mmr_core::{global_plan, reference, regions};
@@ -205,7 +206,7 @@ fn case2_failed_switches_are_held_back() {
             h.status.usable(),
             "horizon at t = {} failed ({})",
             h.t,
-            h.sqp_status
+            h.solver_status
         );
         if h.switches_held && i > 0 {
             let before = &r.horizons[i - 1];
@@ -220,11 +221,11 @@ fn case2_failed_switches_are_held_back() {
         let after_held = i > 0 && r.horizons[i - 1].switches_held;
         if h.switches_held && !after_held {
             assert!(
-                !h.sqp_fallback && h.qp_iterations == h.sqp_iterations,
-                "held horizon at t = {} ran the SQP: {} factorisations for {} iterations",
+                !h.sqp_fallback && h.sqp_iterations == 0,
+                "held horizon at t = {} ran the SQP: {} SQP iterations, {} QP iterations",
                 h.t,
-                h.qp_iterations,
-                h.sqp_iterations
+                h.sqp_iterations,
+                h.qp_iterations
             );
         }
         if h.switches_held && after_held {
@@ -283,7 +284,10 @@ fn rti_reaches_goal_and_avoidance_bites(file: &str) -> SimulationResult {
         // more than one iteration only where a further polygon enters, a switch was held
         // back, or the single iteration was not executable (then solved in full)
         assert!(
-            h.sqp_iterations <= 1 || h.switches_held || h.rti_converged || h.regions[1] > furthest,
+            h.newton_iterations + h.sqp_iterations <= 1
+                || h.switches_held
+                || h.rti_converged
+                || h.regions[1] > furthest,
             "rti horizon at t = {} ran {} SQP iterations without reaching a further polygon",
             h.t,
             h.sqp_iterations
@@ -445,7 +449,7 @@ fn open_floor_iteration_counts_do_not_grow_with_the_team() {
         check_success(&s, &r);
         (
             median(r.horizons.iter().map(|h| h.sqp_iterations).collect()),
-            median(r.horizons.iter().map(|h| h.qp_iterations).collect()),
+            median(r.horizons.iter().map(|h| h.factorisations).collect()),
         )
     };
     let (_, ipm2) = counts("scaling/open_n2.yaml", NmpcNlpSolver::InteriorPoint);
@@ -495,16 +499,16 @@ fn interior_point_and_sqp_find_the_same_horizon_optimum() {
             a.status,
             HorizonStatus::Converged,
             "horizon {k}: interior point {:?}",
-            a.sqp_status
+            a.solver_status
         );
         assert_eq!(
             b.status,
             HorizonStatus::Converged,
             "horizon {k}: SQP {:?}",
-            b.sqp_status
+            b.solver_status
         );
         assert!(
-            !a.sqp_fallback && a.qp_iterations == a.sqp_iterations,
+            !a.sqp_fallback && a.sqp_iterations == 0 && a.method == NlpMethod::InteriorPoint,
             "horizon {k}: the SQP had to take over"
         );
         assert!(
@@ -587,7 +591,7 @@ fn case1_new_polygon_horizons_are_solved_by_the_interior_point() {
     let interior = r
         .horizons
         .iter()
-        .filter(|h| !h.sqp_fallback && h.qp_iterations == h.sqp_iterations && h.sqp_iterations > 0)
+        .filter(|h| !h.sqp_fallback && h.sqp_iterations == 0 && h.newton_iterations > 0)
         .count();
     assert!(
         interior + fallbacks == r.horizons.len(),
@@ -604,13 +608,13 @@ fn case1_summary_separates_iterations_from_their_cost() {
     let s = &r.summary;
     assert_eq!(
         s.factorisations_median,
-        median(r.horizons.iter().map(|h| h.qp_iterations as f64).collect())
+        median(r.horizons.iter().map(|h| h.factorisations as f64).collect())
     );
     let per = median(
         r.horizons
             .iter()
-            .filter(|h| h.qp_iterations > 0)
-            .map(|h| h.solve_s / h.qp_iterations as f64)
+            .filter(|h| h.factorisations > 0)
+            .map(|h| h.solve_s / h.factorisations as f64)
             .collect(),
     );
     assert!(
@@ -648,7 +652,7 @@ fn scaling_n10_centred_warm_starts_keep_the_newton_iterations_low() {
         .horizons
         .iter()
         .filter(|h| !h.sqp_fallback)
-        .map(|h| h.sqp_iterations as f64)
+        .map(|h| h.newton_iterations as f64)
         .collect();
     assert!(
         its.len() >= 20,
@@ -687,7 +691,7 @@ fn the_sqp_finishes_a_feasible_interior_point_iterate() {
         sqp.status,
         HorizonStatus::Converged,
         "SQP alone: {:?}",
-        sqp.sqp_status
+        sqp.solver_status
     );
     for cut in [5, 7] {
         let a = second(NmpcNlpSolver::InteriorPoint, cut);
@@ -695,7 +699,7 @@ fn the_sqp_finishes_a_feasible_interior_point_iterate() {
             a.status,
             HorizonStatus::Converged,
             "cut at {cut}: {:?}",
-            a.sqp_status
+            a.solver_status
         );
         assert!(a.sqp_fallback, "cut at {cut}: the interior point converged");
         assert!(
@@ -703,7 +707,7 @@ fn the_sqp_finishes_a_feasible_interior_point_iterate() {
             "cut at {cut}: the SQP did not start from the interior point's iterate"
         );
         // the SQP's QP iterations after the cut (one per banded factorisation)
-        let after = a.qp_iterations - cut;
+        let after = a.qp_iterations;
         eprintln!(
             "cut at {cut}: {after} QP iterations after it, {} from the shifted plan",
             sqp.qp_iterations

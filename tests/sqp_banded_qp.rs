@@ -4,7 +4,7 @@
 //! same banded normal equations, against the SQP.
 mod common;
 
-use mmr_core::sqp::{
+use mmr_core::optim::{
     check_derivatives, DerivativeCheckSettings, HessianMode, NlpMethod, NlpProblem, PatternEntry,
     QpSettings, QpSolver, SqpError, SqpResult, SqpSettings, SqpSolver, SqpStatus,
 };
@@ -369,7 +369,7 @@ fn an_elimination_order_changes_nothing_but_the_factorisation() {
     let a = solve(&plain, &x0, settings(QpSolver::Banded));
     let b = solve(&reordered, &x0, settings(QpSolver::Banded));
     assert_eq!(
-        a.iterations, b.iterations,
+        a.sqp_iterations, b.sqp_iterations,
         "the order changed the SQP's path"
     );
     let dx =
@@ -561,7 +561,7 @@ fn leading_elastic_budget_stops_an_infeasible_solve_early() {
             },
         );
         assert_eq!(cut.status, SqpStatus::MaxIterations, "{solver:?}");
-        assert_eq!(cut.iterations, 1, "{solver:?}");
+        assert_eq!(cut.sqp_iterations, 1, "{solver:?}");
         assert!(cut.history[0].elastic);
     }
     let p = Stages::new(3, 12, 4, false);
@@ -575,7 +575,7 @@ fn leading_elastic_budget_stops_an_infeasible_solve_early() {
             ..settings(QpSolver::Banded)
         },
     );
-    assert_eq!((a.status, a.iterations), (b.status, b.iterations));
+    assert_eq!((a.status, a.sqp_iterations), (b.status, b.sqp_iterations));
     match SqpSolver::new(
         &p,
         SqpSettings {
@@ -727,12 +727,18 @@ fn the_interior_point_method_finds_the_sqp_solutions() {
             ipm.objective
         );
         assert_eq!(
-            ipm.qp_iterations, ipm.iterations,
+            ipm.factorisations(),
+            ipm.newton_iterations,
             "{label}: one factorisation per Newton iteration"
+        );
+        assert_eq!(
+            (ipm.method, ipm.sqp_iterations, ipm.qp_iterations),
+            (NlpMethod::InteriorPoint, 0, 0),
+            "{label}: the interior-point method runs no SQP iteration and no QP"
         );
         eprintln!(
             "{label}: interior point {} iterations, SQP {} QP iterations",
-            ipm.iterations, sqp.qp_iterations
+            ipm.newton_iterations, sqp.qp_iterations
         );
     }
 }
@@ -766,9 +772,9 @@ fn the_interior_point_method_restarts_at_its_solution() {
         .expect("solve");
     assert_eq!(again.status, SqpStatus::Converged);
     assert!(
-        again.iterations <= 3,
+        again.newton_iterations <= 3,
         "{} iterations from the solution",
-        again.iterations
+        again.newton_iterations
     );
     let df = (again.objective - first.objective).abs() / first.objective.abs().max(1.0);
     assert!(
@@ -800,8 +806,8 @@ fn a_centred_warm_start_converges_to_the_same_solution() {
         assert_eq!(cold.status, SqpStatus::Converged);
         let cold_centred = solve(&p, &x0, centred.clone());
         assert_eq!(
-            (cold_centred.iterations, cold_centred.x.clone()),
-            (cold.iterations, cold.x.clone()),
+            (cold_centred.newton_iterations, cold_centred.x.clone()),
+            (cold.newton_iterations, cold.x.clone()),
             "seed {seed}: the cold start changed"
         );
         for s in [interior_point_settings(), centred.clone()] {
@@ -834,7 +840,7 @@ fn a_centred_warm_start_converges_to_the_same_solution() {
             );
             eprintln!(
                 "seed {seed}, {label}: {} iterations from the nearby solution (cold {})",
-                warm.iterations, cold.iterations
+                warm.newton_iterations, cold.newton_iterations
             );
         }
     }
@@ -905,10 +911,10 @@ fn a_stalled_infeasible_start_is_given_up_when_asked() {
         },
     );
     assert_eq!(stalled.status, SqpStatus::NoFeasibilityProgress);
-    assert_eq!(stalled.iterations, 2);
+    assert_eq!(stalled.newton_iterations, 2);
     let full = solve(&Contradiction, &x0, interior_point_settings());
     assert_eq!(full.status, SqpStatus::LocallyInfeasible);
-    assert!(full.iterations > 2);
+    assert!(full.newton_iterations > 2);
     let p = Stages::new(11, 16, 5, true);
     let x0 = vec![0.25; p.n()];
     assert_eq!(max_violation(&p, &x0), 0.0);

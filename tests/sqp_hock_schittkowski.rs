@@ -1,7 +1,7 @@
 //! Hock–Schittkowski problems from their standard starting points, exact Hessians.
 mod common;
 
-use mmr_core::sqp::{
+use mmr_core::optim::{
     check_derivatives, DerivativeCheckSettings, SqpSettings, SqpSolver, SqpStatus,
 };
 
@@ -28,7 +28,7 @@ fn run(p: common::Dense) {
     let r = res.residuals;
     eprintln!(
         "{:6} status={:?} f={:.12} (f*={:.12}) iters={} qps={} stat={:.2e} feas={:.2e} compl={:.2e}",
-        p.name, res.status, res.objective, p.fstar, res.iterations, res.qp_solves,
+        p.name, res.status, res.objective, p.fstar, res.sqp_iterations, res.qp_solves,
         r.stationarity_scaled, r.feasibility, r.complementarity_scaled
     );
     assert_eq!(res.status, SqpStatus::Converged, "{}", p.name);

@@ -3,7 +3,7 @@
 mod common;
 
 use common::Dense;
-use mmr_core::sqp::{
+use mmr_core::optim::{
     check_derivatives, DerivativeCheckSettings, HessianMode, Multipliers, NlpProblem, PatternEntry,
     SqpError, SqpSettings, SqpSolver, SqpStatus,
 };
@@ -76,7 +76,7 @@ fn locally_infeasible_disk_and_bound() {
     let res = solver.solve(&p, &p.x0).unwrap();
     eprintln!(
         "disk: {:?} x={:?} iters={} feas={:e}",
-        res.status, res.x, res.iterations, res.residuals.feasibility
+        res.status, res.x, res.sqp_iterations, res.residuals.feasibility
     );
     assert_eq!(res.status, SqpStatus::LocallyInfeasible);
     // the returned point is the least-infeasible one: x1 at its bound, x2 = 0
@@ -95,7 +95,7 @@ fn locally_infeasible_equality() {
     let res = solver.solve(&p, &p.x0).unwrap();
     eprintln!(
         "x^2+1=0: {:?} x={:?} iters={}",
-        res.status, res.x, res.iterations
+        res.status, res.x, res.sqp_iterations
     );
     assert_eq!(res.status, SqpStatus::LocallyInfeasible);
     assert!(res.x[0].abs() < 1e-4);
@@ -237,25 +237,25 @@ fn warm_start_from_optimum() {
         let warm = solver.solve_warm(&p, &first.x, &first.multipliers).unwrap();
         assert_eq!(warm.status, SqpStatus::Converged, "{}", p.name);
         assert!(
-            warm.iterations <= 1,
+            warm.sqp_iterations <= 1,
             "{}: {} iterations",
             p.name,
-            warm.iterations
+            warm.sqp_iterations
         );
         // primal-only warm start: one QP recovers the multipliers
         let cold_duals = solver.solve(&p, &first.x).unwrap();
         assert_eq!(cold_duals.status, SqpStatus::Converged, "{}", p.name);
         assert!(
-            cold_duals.iterations <= 1,
+            cold_duals.sqp_iterations <= 1,
             "{}: {} iterations",
             p.name,
-            cold_duals.iterations
+            cold_duals.sqp_iterations
         );
         // the Clarabel solver was reused, not rebuilt
         assert_eq!(warm.qp_rebuilds + cold_duals.qp_rebuilds, 0, "{}", p.name);
         eprintln!(
             "{}: warm {} iters, primal-only {} iters",
-            p.name, warm.iterations, cold_duals.iterations
+            p.name, warm.sqp_iterations, cold_duals.sqp_iterations
         );
     }
 }
@@ -316,7 +316,7 @@ fn maratos_full_steps_with_soc() {
     let steps_plain: Vec<f64> = res_plain.history.iter().map(|r| r.step).collect();
     eprintln!(
         "plain l1 merit: {:?} iters={} steps={steps_plain:?}",
-        res_plain.status, res_plain.iterations
+        res_plain.status, res_plain.sqp_iterations
     );
     assert!(
         steps_plain.first().copied().unwrap_or(1.0) < 1.0,
@@ -333,16 +333,23 @@ fn maratos_full_steps_with_soc() {
         let steps: Vec<(f64, bool)> = res.history.iter().map(|r| (r.step, r.soc)).collect();
         eprintln!(
             "{name}: {:?} iters={} x={:?} steps/soc={steps:?}",
-            res.status, res.iterations, res.x
+            res.status, res.sqp_iterations, res.x
         );
         assert_eq!(res.status, SqpStatus::Converged);
         assert!((res.x[0] - 1.0).abs() < 1e-6 && res.x[1].abs() < 1e-6);
-        assert!(res.iterations <= 6, "{name}: {} iterations", res.iterations);
+        assert!(
+            res.sqp_iterations <= 6,
+            "{name}: {} iterations",
+            res.sqp_iterations
+        );
         assert!(
             res.history.iter().all(|r| r.step == 1.0),
             "{name}: a step was shortened: {steps:?}"
         );
-        assert!(res.iterations < res_plain.iterations || res_plain.status != SqpStatus::Converged);
+        assert!(
+            res.sqp_iterations < res_plain.sqp_iterations
+                || res_plain.status != SqpStatus::Converged
+        );
     }
 
     // also from the plain start (no dual guess)
@@ -351,11 +358,11 @@ fn maratos_full_steps_with_soc() {
     eprintln!(
         "soc, no duals: {:?} iters={} steps={:?}",
         res.status,
-        res.iterations,
+        res.sqp_iterations,
         res.history.iter().map(|r| r.step).collect::<Vec<_>>()
     );
     assert_eq!(res.status, SqpStatus::Converged);
-    assert!(res.iterations <= 10);
+    assert!(res.sqp_iterations <= 10);
     let tail = &res.history[res.history.len().saturating_sub(3)..];
     assert!(tail.iter().all(|r| r.step == 1.0));
 }
@@ -386,13 +393,13 @@ fn chain_does_not_stall() {
         let steps: Vec<f64> = res.history.iter().map(|r| r.step).collect();
         eprintln!(
             "chain {name}: {:?} f={} iters={} steps={steps:?}",
-            res.status, res.objective, res.iterations
+            res.status, res.objective, res.sqp_iterations
         );
         assert_eq!(res.status, SqpStatus::Converged, "{name}");
         assert!(
-            res.iterations <= 40,
+            res.sqp_iterations <= 40,
             "{name}: {} iterations",
-            res.iterations
+            res.sqp_iterations
         );
         // full steps near the solution: the last iterations take α = 1 ...
         let tail = &res.history[res.history.len() - 3..];
@@ -504,7 +511,12 @@ fn gauss_newton_and_bfgs_least_squares() {
         let res = SqpSolver::new(&p, s).unwrap().solve(&p, &x0).unwrap();
         eprintln!(
             "{name}: {:?} f={} x={:?} iters={} (exact: f={} iters={})",
-            res.status, res.objective, res.x, res.iterations, exact.objective, exact.iterations
+            res.status,
+            res.objective,
+            res.x,
+            res.sqp_iterations,
+            exact.objective,
+            exact.sqp_iterations
         );
         assert_eq!(res.status, SqpStatus::Converged, "{name}");
         assert!(
@@ -546,7 +558,7 @@ fn bfgs_on_hs_problems() {
         let res = SqpSolver::new(&p, s).unwrap().solve(&p, &p.x0).unwrap();
         eprintln!(
             "bfgs {}: {:?} f={} iters={}",
-            p.name, res.status, res.objective, res.iterations
+            p.name, res.status, res.objective, res.sqp_iterations
         );
         assert_eq!(res.status, SqpStatus::Converged, "{}", p.name);
         assert!(
@@ -614,7 +626,7 @@ fn nmpc_receding_horizon_reuses_the_qp_solver() {
     let res = solver.solve(&p, &x0).unwrap();
     eprintln!(
         "nmpc: {:?} f={} iters={} qps={} rebuilds={}",
-        res.status, res.objective, res.iterations, res.qp_solves, res.qp_rebuilds
+        res.status, res.objective, res.sqp_iterations, res.qp_solves, res.qp_rebuilds
     );
     assert_eq!(res.status, SqpStatus::Converged);
     assert_eq!(res.qp_rebuilds, 1);
@@ -630,11 +642,11 @@ fn nmpc_receding_horizon_reuses_the_qp_solver() {
     let res2 = solver.solve_warm(&p, &xs, &ms).unwrap();
     eprintln!(
         "nmpc shifted: {:?} iters={} rebuilds={}",
-        res2.status, res2.iterations, res2.qp_rebuilds
+        res2.status, res2.sqp_iterations, res2.qp_rebuilds
     );
     assert_eq!(res2.status, SqpStatus::Converged);
     assert_eq!(res2.qp_rebuilds, 0, "the Clarabel solver must be reused");
-    assert!(res2.iterations <= res.iterations);
+    assert!(res2.sqp_iterations <= res.sqp_iterations);
 }
 
 /// The QP budget bounds the work on an infeasible problem: the solve stops with

@@ -155,7 +155,7 @@ def _tiny_export() -> dict[str, Any]:
     """A well-formed export of one robot and one 1-step horizon (D = 9)."""
     x = [0.0] * 9
     return {
-        "format": "mmr-horizons/1",
+        "format": "mmr-horizons/2",
         "team": {
             "n": 1,
             "grasps": [{"r": [0.5, 0.0], "gamma": 0.0}],
@@ -186,8 +186,11 @@ def _tiny_export() -> dict[str, Any]:
                     "objective": 0.0,
                     "solve_s": 0.01,
                     "status": "converged",
+                    "method": "sqp",
+                    "newton_iterations": 0,
                     "sqp_iterations": 1,
                     "qp_iterations": 1,
+                    "factorisations": 1,
                     "infeasibility": 0.0,
                 },
             }

@@ -3,7 +3,7 @@
 //! nonconvex link-length equalities. The Lagrangian Hessian is indefinite and the
 //! constraints curved, which provokes the Maratos effect in a plain l1-merit SQP.
 
-use mmr_core::sqp::{NlpProblem, PatternEntry};
+use mmr_core::optim::{NlpProblem, PatternEntry};
 
 pub struct Chain {
     pub links: usize,

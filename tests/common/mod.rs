@@ -5,7 +5,7 @@
 pub mod chain;
 pub mod nmpc;
 
-use mmr_core::sqp::{NlpProblem, PatternEntry};
+use mmr_core::optim::{NlpProblem, PatternEntry};
 
 const INF: f64 = f64::INFINITY;
 

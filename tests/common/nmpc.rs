@@ -8,7 +8,7 @@
 //!
 //! With `N = 24`, `R = 10`: 1480 variables, 1000 equalities, 1920 inequalities.
 
-use mmr_core::sqp::{NlpProblem, PatternEntry};
+use mmr_core::optim::{NlpProblem, PatternEntry};
 
 const NX: usize = 4;
 const NU: usize = 2;
@@ -94,8 +94,8 @@ impl Nmpc {
     pub fn shift(
         &self,
         x: &[f64],
-        m: &mmr_core::sqp::Multipliers,
-    ) -> (Vec<f64>, mmr_core::sqp::Multipliers) {
+        m: &mmr_core::optim::Multipliers,
+    ) -> (Vec<f64>, mmr_core::optim::Multipliers) {
         let sl = self.stage_len();
         let n = x.len();
         let mut xs = x.to_vec();

@@ -563,7 +563,9 @@ fn run_run(
         1e3 * s.solve_sd_s
     );
     say!(
-        "iterations      mean {:.1}, max {} (interior-point Newton plus SQP)",
+        "iterations      Newton mean {:.1}, max {}; SQP mean {:.1}, max {}",
+        s.newton_iterations_mean,
+        s.newton_iterations_max,
         s.sqp_iterations_mean,
         s.sqp_iterations_max
     );

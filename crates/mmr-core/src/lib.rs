@@ -17,11 +17,11 @@ pub mod formation;
 pub mod geometry;
 pub mod global_plan;
 pub mod nmpc;
+pub mod optim;
 pub mod reference;
 pub mod regions;
 pub mod scenario;
 pub mod simulation;
 pub mod spatial;
-pub mod sqp;
 /// Random worlds from an integer seed, with a planner-independent path certificate.
 pub mod worlds;

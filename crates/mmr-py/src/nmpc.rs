@@ -27,10 +27,10 @@ use crate::scenario::Scenario;
 use mmr_core::formation::{FormationError, FormationLayout};
 use mmr_core::global_plan::{self, PlanError};
 use mmr_core::nmpc::{self as core, fallback, HorizonSolution, NmpcPlanner, ObstacleEstimate};
+use mmr_core::optim::SqpError;
 use mmr_core::reference;
 use mmr_core::regions::FreeRegions as CoreFreeRegions;
 use mmr_core::scenario::Scenario as CoreScenario;
-use mmr_core::sqp::SqpError;
 use numpy::{PyArray1, PyArray2, PyArrayDyn};
 use pyo3::prelude::*;
 use pyo3::types::{PySequence, PyTuple};
@@ -614,11 +614,19 @@ impl Horizon {
         self.inner.status.usable()
     }
 
-    /// The status of the solve whose plan this is, interior point or SQP (debug form, e.g.
-    /// `"Converged"`, `"MaxIterations"`).
+    /// The status of the solve whose plan this is (of `method`), in snake case:
+    /// `"converged"`, `"max_iterations"`, `"locally_infeasible"`, `"line_search_failed"`,
+    /// `"step_too_small"`, `"qp_failed"`, `"no_feasibility_progress"` or
+    /// `"hessian_regularization_failed"`.
     #[getter]
-    fn sqp_status(&self) -> String {
-        format!("{:?}", self.inner.sqp_status)
+    fn solver_status(&self) -> &'static str {
+        self.inner.solver_status.as_str()
+    }
+
+    /// The method whose solve gave the plan: `"interior_point"` or `"sqp"`.
+    #[getter]
+    fn method(&self) -> &'static str {
+        self.inner.method.as_str()
     }
 
     /// Start time of the horizon (s).
@@ -670,11 +678,34 @@ impl Horizon {
         self.inner.regions.clone()
     }
 
-    /// Iterations of the horizon's solves (interior-point Newton iterations plus SQP
-    /// iterations).
+    /// Newton iterations of the interior-point method over the horizon's solves.
     #[getter]
-    fn iterations(&self) -> usize {
+    fn newton_iterations(&self) -> usize {
+        self.inner.newton_iterations
+    }
+
+    /// SQP iterations over the horizon's solves.
+    #[getter]
+    fn sqp_iterations(&self) -> usize {
         self.inner.sqp_iterations
+    }
+
+    /// QP subproblems the SQP solved.
+    #[getter]
+    fn qp_solves(&self) -> usize {
+        self.inner.qp_solves
+    }
+
+    /// Interior-point iterations of the QP solver over the SQP's QPs.
+    #[getter]
+    fn qp_iterations(&self) -> usize {
+        self.inner.qp_iterations
+    }
+
+    /// Factorisations, `newton_iterations + qp_iterations`: what the solve time is made of.
+    #[getter]
+    fn factorisations(&self) -> usize {
+        self.inner.factorisations
     }
 
     /// Whether the SQP solved the horizon under `nlp_solver: interior_point`: the
@@ -753,11 +784,12 @@ impl Horizon {
 
     fn __repr__(&self) -> String {
         format!(
-            "Horizon(t0={}, status={:?}, {} steps, {} iterations, {:.1} ms)",
+            "Horizon(t0={}, status={:?}, method={:?}, {} steps, {} factorisations, {:.1} ms)",
             self.inner.t,
             self.status(),
+            self.method(),
             self.inner.controls.len(),
-            self.inner.sqp_iterations,
+            self.inner.factorisations,
             1e3 * self.inner.solve_s
         )
     }

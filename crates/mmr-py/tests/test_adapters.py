@@ -148,7 +148,8 @@ class FailedHorizon:
 
     status = "failed"
     usable = False
-    iterations = 15
+    method = "interior_point"
+    factorisations = 15
     solve_s = 0.0
 
     def __init__(self, states: npt.NDArray[np.float64]) -> None:

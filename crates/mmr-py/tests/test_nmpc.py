@@ -31,12 +31,12 @@ def test_step_shapes_and_status(hw: tuple[mmr.Scenario, mmr.FreeRegions, mmr.Glo
     np.testing.assert_allclose(h.poses[0], start.pose) and np.testing.assert_allclose(h.states[0], start.states)
     # the plant model q_dot = u: the controls are the state differences
     np.testing.assert_allclose(h.controls, np.diff(h.states, axis=0) / nmpc.tc, atol=1e-9)
-    assert len(h.regions) == nh and h.iterations >= 1 and h.solve_s > 0 and h.infeasibility <= 1e-6
+    assert len(h.regions) == nh and h.factorisations >= 1 and h.solve_s > 0 and h.infeasibility <= 1e-6
     # the default interior-point method solves the first hardware horizon itself
     assert h.sqp_fallback is False and h.sqp_from_interior_point is False
     assert isinstance(h.active_constraints, int) and h.active_constraints >= 0
     assert isinstance(h.active_set_changes, int) and h.active_set_changes >= 0
-    assert np.isfinite(h.objective) and h.sqp_status == "Converged" or h.status == "feasible"
+    assert np.isfinite(h.objective) and h.solver_status == "converged" or h.status == "feasible"
     for k in range(nh + 1):
         assert nmpc.grasp_residual(h.poses[k], h.states[k]) < 1e-6
     previous = nmpc.previous

@@ -68,8 +68,8 @@ def test_case1_equals_the_cli_run_json(case1_run: tuple[mmr.Simulation, float], 
     assert [h["status"] for h in sim.horizons] == [h["status"] for h in cli_run_json["horizons"]]
     assert [h["executed"] for h in sim.horizons] == [h["executed"] for h in cli_run_json["horizons"]]
     assert sim.replans == cli_run_json["replans"] and sim.summary["replans"] == cli_run_json["summary"]["replans"]
-    assert [h["sqp_iterations"] for h in sim.horizons] == [h["sqp_iterations"] for h in cli_run_json["horizons"]]
-    assert [h["qp_iterations"] for h in sim.horizons] == [h["qp_iterations"] for h in cli_run_json["horizons"]]
+    for key in ("method", "newton_iterations", "sqp_iterations", "qp_iterations", "factorisations", "solver_status"):
+        assert [h[key] for h in sim.horizons] == [h[key] for h in cli_run_json["horizons"]]
     assert [h["sqp_fallback"] for h in sim.horizons] == [h["sqp_fallback"] for h in cli_run_json["horizons"]]
     assert [h["sqp_from_interior_point"] for h in sim.horizons] == [h["sqp_from_interior_point"] for h in cli_run_json["horizons"]]
     assert [h["active_constraints"] for h in sim.horizons] == [h["active_constraints"] for h in cli_run_json["horizons"]]

@@ -91,9 +91,18 @@ pub struct Horizon {
     /// Wall time of the solve (s).
     #[serde(default)]
     pub solve_s: f64,
+    /// The method whose solve gave the plan (`interior_point` or `sqp`).
+    #[serde(default)]
+    pub method: String,
+    /// Newton iterations of the interior-point method.
+    #[serde(default)]
+    pub newton_iterations: u64,
     /// SQP iterations.
     #[serde(default)]
     pub sqp_iterations: u64,
+    /// Factorisations (`newton_iterations + qp_iterations`).
+    #[serde(default)]
+    pub factorisations: u64,
     /// Solver status.
     #[serde(default)]
     pub status: String,

@@ -17,7 +17,7 @@
 
 use crate::formation::FormationModel;
 use crate::geometry::{HalfPlane, Point2};
-use crate::sqp::{NlpProblem, PatternEntry};
+use crate::optim::{NlpProblem, PatternEntry};
 
 /// Weight of the regularisation towards straight arms and the reference heading (1/m^2,
 /// 1/rad^2): small against the path cost, whose Hessian is 4 I on the object centre.

@@ -15,11 +15,11 @@ pub mod formation_pose;
 
 use crate::formation::{FormationError, FormationModel};
 use crate::geometry::{clip_by_half_plane, HalfPlane, Point2};
+use crate::optim::{HessianMode, QpSettings, SqpError, SqpSettings, SqpSolver, SqpStatus};
 use crate::regions::route::DiscRoute;
 use crate::regions::{FreeRegion, FreeRegions, SeedKind};
 use crate::scenario::Scenario;
 use crate::spatial::{aabb_of, BoxIndex};
-use crate::sqp::{HessianMode, QpSettings, SqpError, SqpSettings, SqpSolver, SqpStatus};
 use formation_pose::FormationPoseProblem;
 use serde::Serialize;
 use std::time::Instant;
@@ -418,12 +418,12 @@ impl Planner<'_> {
                 .iter()
                 .any(|(x, _)| (x[l.psi()] - result.x[l.psi()]).abs() < DISTINCT_HEADING_RAD)
             {
-                found.push((result.x, result.iterations));
+                found.push((result.x, result.sqp_iterations));
             }
         } else {
             reasons.push(format!(
                 "{what}: {:?} after {} iterations (violation {:.2e} m)",
-                result.status, result.iterations, result.residuals.feasibility
+                result.status, result.sqp_iterations, result.residuals.feasibility
             ));
         }
         Ok(result.residuals.feasibility)

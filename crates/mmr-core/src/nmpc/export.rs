@@ -1,4 +1,4 @@
-//! Horizon problems as plain data (`horizons.json`, format `mmr-horizons/1`), so that an
+//! Horizon problems as plain data (`horizons.json`, format `mmr-horizons/2`), so that an
 //! independent implementation (the CasADi + IPOPT script `benches/casadi_compare.py`) can
 //! solve exactly the problems mmr solved and compare optimum and time.
 //!
@@ -13,7 +13,7 @@ use super::HorizonSolution;
 use serde::{Deserialize, Serialize};
 
 /// Format tag written into every export.
-pub const FORMAT: &str = "mmr-horizons/1";
+pub const FORMAT: &str = "mmr-horizons/2";
 
 /// One grasp (Eqn. gpco): object-frame point `r_i` (m) and angle `gamma_i` (rad).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -71,12 +71,17 @@ pub struct SolutionExport {
     pub solve_s: f64,
     /// `converged`, `feasible` or `failed`.
     pub status: String,
-    /// Iterations of the solves (interior-point Newton iterations plus SQP iterations).
+    /// The method whose solve gave the plan: `interior_point` or `sqp`.
+    pub method: String,
+    /// Newton iterations of the interior-point method over the horizon's solves.
+    pub newton_iterations: usize,
+    /// SQP iterations over the horizon's solves.
     pub sqp_iterations: usize,
-    /// Banded factorisations: one per interior-point Newton iteration plus the
-    /// interior-point iterations of every SQP QP (Clarabel iterations with
-    /// `nmpc.qp_solver: clarabel`).
+    /// Interior-point iterations of the QP solver (banded, or Clarabel with
+    /// `nmpc.qp_solver: clarabel`) over the SQP's QPs.
     pub qp_iterations: usize,
+    /// Factorisations, `newton_iterations + qp_iterations`.
+    pub factorisations: usize,
     /// Max-norm constraint violation of the solution.
     pub infeasibility: f64,
 }
@@ -201,8 +206,11 @@ impl HorizonExport {
                 objective: solution.objective,
                 solve_s: solution.solve_s,
                 status: format!("{:?}", solution.status).to_lowercase(),
+                method: solution.method.as_str().to_string(),
+                newton_iterations: solution.newton_iterations,
                 sqp_iterations: solution.sqp_iterations,
                 qp_iterations: solution.qp_iterations,
+                factorisations: solution.factorisations,
                 infeasibility: solution.infeasibility,
             },
         }

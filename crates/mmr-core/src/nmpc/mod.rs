@@ -1,6 +1,6 @@
 //! Online motion planning (section "Online Motion Planning", Eqn. lo): a nonlinear MPC
 //! over `N_h = Th / Tc` steps that plans the bases and the arms of all robots jointly,
-//! solved by the crate's [`sqp`](crate::sqp) solvers with the Gauss-Newton Hessian: the
+//! solved by the crate's [`sqp`](crate::optim) solvers with the Gauss-Newton Hessian: the
 //! interior-point method on the horizon NLP (default, `nmpc.nlp_solver`), with the SQP
 //! taking over a horizon it does not solve, and the SQP's single iterations in `rti` mode.
 //!
@@ -38,13 +38,13 @@ pub use settings::{NmpcMode, NmpcNlpSolver, NmpcQpSolver, NmpcSettings};
 use crate::formation::{FormationError, FormationModel};
 use crate::geometry::Point2;
 use crate::global_plan::GlobalPlan;
-use crate::reference::ReferenceTrajectory;
-use crate::regions::FreeRegions;
-use crate::scenario::Scenario;
-use crate::sqp::{
+use crate::optim::{
     HessianMode, Multipliers, NlpMethod, NlpProblem, QpSettings, QpSolver, SqpError, SqpResult,
     SqpSettings, SqpSolver, SqpStatus,
 };
+use crate::reference::ReferenceTrajectory;
+use crate::regions::FreeRegions;
+use crate::scenario::Scenario;
 use serde::Serialize;
 use std::time::Instant;
 
@@ -108,16 +108,23 @@ pub struct HorizonSolution {
     pub t: f64,
     /// Outcome class.
     pub status: HorizonStatus,
-    /// The status of the solve whose plan this is (interior-point method or SQP).
-    pub sqp_status: SqpStatus,
+    /// The method whose solve gave the plan: the interior-point method, or the SQP (the
+    /// method of `nmpc.nlp_solver`, every `rti` iteration, and every horizon the SQP took
+    /// over, [`Self::sqp_fallback`], with the better plan).
+    pub method: NlpMethod,
+    /// The status of the solve whose plan this is (of [`Self::method`]).
+    pub solver_status: SqpStatus,
     /// Formation states `X^0 .. X^Nh`.
     pub states: Vec<Vec<f64>>,
     /// Inputs `u^0 .. u^{Nh-1}` (`6 n` each, [`FormationLayout::input`](crate::formation::FormationLayout::input) order).
     pub controls: Vec<Vec<f64>>,
     /// Path-region index (into `GlobalPlan::path_regions`) constraining each step `1..=Nh`.
     pub regions: Vec<usize>,
-    /// Iterations of the horizon's solves (of both when `switches_held`): Newton
-    /// iterations of the interior-point method plus SQP iterations.
+    /// Newton iterations of the interior-point method over the horizon's solves (of all
+    /// of them when `switches_held`, `rti_converged` or a foresight retry solved it
+    /// again, as for every counter below).
+    pub newton_iterations: usize,
+    /// SQP iterations over the horizon's solves.
     pub sqp_iterations: usize,
     /// A horizon solved to convergence (every `converged` horizon, an `rti` horizon where
     /// a further polygon first enters) failed where it asked for a new polygon and was
@@ -151,12 +158,14 @@ pub struct HorizonSolution {
     /// With `sqp_fallback`: the SQP started from the interior point's last iterate and
     /// multipliers (that iterate was feasible), not from the warm start.
     pub sqp_from_interior_point: bool,
-    /// QP subproblems solved (main, elastic and second-order-correction QPs).
+    /// QP subproblems the SQP solved (main, elastic and second-order-correction QPs).
     pub qp_solves: usize,
-    /// Banded factorisations (or Clarabel iterations): one per interior-point Newton
-    /// iteration plus the interior-point iterations of every SQP QP (banded or Clarabel,
-    /// `nmpc.qp_solver`).
+    /// Interior-point iterations of the QP solver (banded or Clarabel,
+    /// `nmpc.qp_solver`) over every SQP QP.
     pub qp_iterations: usize,
+    /// Factorisations, `newton_iterations + qp_iterations`
+    /// ([`SqpResult::factorisations`]): what the solve time is made of.
+    pub factorisations: usize,
     /// Wall time of the horizon's solves (s).
     pub solve_s: f64,
     /// Final constraint violation (max-norm); in `rti` mode that of the first
@@ -200,7 +209,8 @@ pub const HOLD_BACK_ELASTIC_BUDGET: usize = 3;
 /// Iterations of the solves of one horizon.
 #[derive(Default)]
 struct SolveCounts {
-    iterations: usize,
+    sqp_iterations: usize,
+    newton_iterations: usize,
     qp_solves: usize,
     qp_iterations: usize,
     sqp_fallback: bool,
@@ -209,7 +219,8 @@ struct SolveCounts {
 
 impl SolveCounts {
     fn add(&mut self, r: &SqpResult) {
-        self.iterations += r.iterations;
+        self.sqp_iterations += r.sqp_iterations;
+        self.newton_iterations += r.newton_iterations;
         self.qp_solves += r.qp_solves;
         self.qp_iterations += r.qp_iterations;
     }
@@ -1085,12 +1096,14 @@ impl NmpcPlanner {
         let solution = HorizonSolution {
             t,
             status,
-            sqp_status: result.status,
+            method: result.method,
+            solver_status: result.status,
             states,
             controls,
             executed_fraction,
             regions: self.last_assigned.iter().map(|&j| self.chain[j]).collect(),
-            sqp_iterations: counts.iterations,
+            newton_iterations: counts.newton_iterations,
+            sqp_iterations: counts.sqp_iterations,
             switches_held,
             rti_converged,
             dynamic_foresight_steps,
@@ -1098,6 +1111,7 @@ impl NmpcPlanner {
             sqp_from_interior_point: counts.sqp_from_interior_point,
             qp_solves: counts.qp_solves,
             qp_iterations: counts.qp_iterations,
+            factorisations: counts.newton_iterations + counts.qp_iterations,
             solve_s,
             infeasibility,
             objective: result.objective,

@@ -49,11 +49,11 @@
 //! `[p_x, p_y, psi, q_i2, q_i3]` of its step.
 //!
 //! The sparsity patterns depend only on `(n, Nh, faces_per_step, n_dyn)`, so one
-//! [`SqpSolver`](crate::sqp::SqpSolver) is reused for every horizon; the data (initial
+//! [`SqpSolver`](crate::optim::SqpSolver) is reused for every horizon; the data (initial
 //! state, reference, polygons, predicted obstacles) are replaced through the setters.
 
 use crate::formation::{FormationError, FormationLayout, FormationModel};
-use crate::sqp::{NlpProblem, PatternEntry};
+use crate::optim::{NlpProblem, PatternEntry};
 use std::f64::consts::PI;
 
 /// A face `a . c <= b` of a free polygon (unit outward normal `a`, metres).

@@ -34,11 +34,11 @@ pub enum NmpcMode {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum NmpcQpSolver {
-    /// `banded`: the banded interior-point method ([`QpSolver::Banded`](crate::sqp::QpSolver::Banded)),
+    /// `banded`: the banded interior-point method ([`QpSolver::Banded`](crate::optim::QpSolver::Banded)),
     /// which exploits the stage-wise structure of the horizon.
     #[default]
     Banded,
-    /// `clarabel`: Clarabel on the full sparse KKT system ([`QpSolver::Clarabel`](crate::sqp::QpSolver::Clarabel)).
+    /// `clarabel`: Clarabel on the full sparse KKT system ([`QpSolver::Clarabel`](crate::optim::QpSolver::Clarabel)).
     Clarabel,
 }
 
@@ -46,11 +46,11 @@ pub enum NmpcQpSolver {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum NmpcNlpSolver {
-    /// `sqp`: the SQP ([`NlpMethod::Sqp`](crate::sqp::NlpMethod::Sqp)), a banded QP per
+    /// `sqp`: the SQP ([`NlpMethod::Sqp`](crate::optim::NlpMethod::Sqp)), a banded QP per
     /// iteration (at most `max_sqp_iterations`).
     Sqp,
     /// `interior_point`: a primal-dual interior-point method on the horizon problem itself
-    /// ([`NlpMethod::InteriorPoint`](crate::sqp::NlpMethod::InteriorPoint)), one banded
+    /// ([`NlpMethod::InteriorPoint`](crate::optim::NlpMethod::InteriorPoint)), one banded
     /// factorisation per Newton iteration (at most `max_interior_point_iterations`). A
     /// horizon it does not solve to convergence is solved again by the SQP, from its last
     /// iterate where that is feasible, else from the same start (`sqp_fallback` and
@@ -113,7 +113,7 @@ pub struct NmpcSettings {
     /// goal stays reachable. Default `0.01`.
     pub rti_backoff_m: f64,
     /// KKT tolerance of a `converged` horizon: the SQP's scaled stationarity and
-    /// complementarity (see [`SqpSettings`](crate::sqp::SqpSettings)); the constraint
+    /// complementarity (see [`SqpSettings`](crate::optim::SqpSettings)); the constraint
     /// violation must be below `1e-8`. Default `1e-3`, at which the objective agrees with
     /// IPOPT at `tol = 1e-8` to a median `7e-8` relative on case 1
     /// (`benches/casadi_compare.py`).

@@ -99,13 +99,20 @@ pub struct HorizonRecord {
     pub t: f64,
     /// Wall time of the horizon's solves (s).
     pub solve_s: f64,
-    /// Iterations of the horizon's solves (of both when `switches_held`): Newton
-    /// iterations of the interior-point method plus SQP iterations.
+    /// The method whose solve gave the plan, `interior_point` or `sqp`
+    /// ([`HorizonSolution::method`](crate::nmpc::HorizonSolution::method)).
+    pub method: &'static str,
+    /// Newton iterations of the interior-point method over the horizon's solves (of all
+    /// of them when `switches_held`, as for the counters below).
+    pub newton_iterations: usize,
+    /// SQP iterations over the horizon's solves.
     pub sqp_iterations: usize,
-    /// Banded factorisations: one per interior-point Newton iteration plus the
-    /// interior-point iterations of every SQP QP (of both solves when `switches_held`):
-    /// with `sqp_iterations`, what the solve time is made of.
+    /// QP subproblems the SQP solved.
+    pub qp_solves: usize,
+    /// Interior-point iterations of the QP solver over the SQP's QPs.
     pub qp_iterations: usize,
+    /// Factorisations, `newton_iterations + qp_iterations`: what the solve time is made of.
+    pub factorisations: usize,
     /// With `nmpc.nlp_solver: interior_point`, the SQP solved the horizon: the
     /// interior-point method did not converge
     /// ([`HorizonSolution::sqp_fallback`](crate::nmpc::HorizonSolution::sqp_fallback)).
@@ -134,8 +141,9 @@ pub struct HorizonRecord {
     pub executed_fraction: f64,
     /// `converged`, `feasible` or `failed`.
     pub status: HorizonStatus,
-    /// The SQP status (debug form).
-    pub sqp_status: String,
+    /// The status of the solve whose plan this is, in snake case (`converged`,
+    /// `max_iterations`, `locally_infeasible`, ..., [`SqpStatus::as_str`](crate::optim::SqpStatus::as_str)).
+    pub solver_status: &'static str,
     /// What was executed: `plan`, `tail`, `evade` (the formation translated away from a
     /// moving obstacle, [`fallback::evade`]) or `stop` (held still: nothing approached).
     pub executed: &'static str,
@@ -175,14 +183,18 @@ pub struct Summary {
     pub solve_max_s: f64,
     /// Standard deviation (s).
     pub solve_sd_s: f64,
-    /// Mean iterations per horizon (interior-point Newton plus SQP iterations).
+    /// Mean interior-point Newton iterations per horizon ([`HorizonRecord::newton_iterations`]).
+    pub newton_iterations_mean: f64,
+    /// Maximum Newton iterations of a horizon.
+    pub newton_iterations_max: usize,
+    /// Mean SQP iterations per horizon ([`HorizonRecord::sqp_iterations`]).
     pub sqp_iterations_mean: f64,
-    /// Maximum iterations of a horizon (interior-point Newton plus SQP iterations).
+    /// Maximum SQP iterations of a horizon.
     pub sqp_iterations_max: usize,
-    /// Median banded factorisations per horizon (`qp_iterations`).
+    /// Median factorisations per horizon ([`HorizonRecord::factorisations`]).
     pub factorisations_median: f64,
-    /// Median over the horizons of the solve time per banded factorisation,
-    /// `solve_s / qp_iterations` (s): the cost of one iteration, separated from the
+    /// Median over the horizons of the solve time per factorisation,
+    /// `solve_s / factorisations` (s): the cost of one iteration, separated from the
     /// iteration count.
     pub solve_per_factorisation_median_s: f64,
     /// Smallest static margin (m).
@@ -487,8 +499,12 @@ pub fn simulate_observed(
             t,
             executed_fraction,
             solve_s: sol.solve_s,
+            method: sol.method.as_str(),
+            newton_iterations: sol.newton_iterations,
             sqp_iterations: sol.sqp_iterations,
+            qp_solves: sol.qp_solves,
             qp_iterations: sol.qp_iterations,
+            factorisations: sol.factorisations,
             sqp_fallback: sol.sqp_fallback,
             sqp_from_interior_point: sol.sqp_from_interior_point,
             active_constraints: sol.active_constraints,
@@ -497,7 +513,7 @@ pub fn simulate_observed(
             rti_converged: sol.rti_converged,
             dynamic_foresight_steps: sol.dynamic_foresight_steps,
             status: sol.status,
-            sqp_status: format!("{:?}", sol.sqp_status),
+            solver_status: sol.solver_status.as_str(),
             executed,
             regions: [
                 sol.regions.first().copied().unwrap_or(0),
@@ -600,11 +616,11 @@ fn summarize(
     let sd = (times.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / count).sqrt();
     // sorts `times` too: min and max are its ends
     let median = median_of(&mut times);
-    let mut factorisations: Vec<f64> = horizons.iter().map(|h| h.qp_iterations as f64).collect();
+    let mut factorisations: Vec<f64> = horizons.iter().map(|h| h.factorisations as f64).collect();
     let mut per_factorisation: Vec<f64> = horizons
         .iter()
-        .filter(|h| h.qp_iterations > 0)
-        .map(|h| h.solve_s / h.qp_iterations as f64)
+        .filter(|h| h.factorisations > 0)
+        .map(|h| h.solve_s / h.factorisations as f64)
         .collect();
     let mut counts = [0; 3];
     for h in horizons {
@@ -632,6 +648,16 @@ fn summarize(
         solve_median_s: median,
         solve_max_s: times.last().copied().unwrap_or(0.0),
         solve_sd_s: sd,
+        newton_iterations_mean: horizons
+            .iter()
+            .map(|h| h.newton_iterations as f64)
+            .sum::<f64>()
+            / count,
+        newton_iterations_max: horizons
+            .iter()
+            .map(|h| h.newton_iterations)
+            .max()
+            .unwrap_or(0),
         sqp_iterations_mean: horizons
             .iter()
             .map(|h| h.sqp_iterations as f64)

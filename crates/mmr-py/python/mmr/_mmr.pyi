@@ -929,8 +929,15 @@ class Horizon:
         """Whether the plan may be executed (``status != "failed"``)."""
 
     @property
-    def sqp_status(self) -> str:
-        """The status of the solve whose plan this is, interior point or SQP (e.g. ``"Converged"``, ``"MaxIterations"``)."""
+    def solver_status(self) -> str:
+        """The status of the solve whose plan this is (of ``method``), in snake case:
+        ``"converged"``, ``"max_iterations"``, ``"locally_infeasible"``,
+        ``"line_search_failed"``, ``"step_too_small"``, ``"qp_failed"``,
+        ``"no_feasibility_progress"`` or ``"hessian_regularization_failed"``."""
+
+    @property
+    def method(self) -> str:
+        """The method whose solve gave the plan: ``"interior_point"`` or ``"sqp"``."""
 
     @property
     def t0(self) -> float:
@@ -958,13 +965,29 @@ class Horizon:
         """Path-region index constraining each step 1..N."""
 
     @property
-    def iterations(self) -> int:
-        """Iterations of the horizon's solves (interior-point Newton iterations plus SQP iterations)."""
+    def newton_iterations(self) -> int:
+        """Newton iterations of the interior-point method over the horizon's solves."""
+
+    @property
+    def sqp_iterations(self) -> int:
+        """SQP iterations over the horizon's solves."""
+
+    @property
+    def qp_solves(self) -> int:
+        """QP subproblems the SQP solved."""
+
+    @property
+    def qp_iterations(self) -> int:
+        """Interior-point iterations of the QP solver over the SQP's QPs."""
+
+    @property
+    def factorisations(self) -> int:
+        """Factorisations, ``newton_iterations + qp_iterations``: what the solve time is made of."""
 
     @property
     def sqp_fallback(self) -> bool:
         """Whether the SQP solved the horizon under ``nlp_solver: interior_point``: the
-        interior-point method did not converge (``iterations`` and ``solve_s`` then cover
+        interior-point method did not converge (the counters and ``solve_s`` then cover
         both solves); not where it ended infeasible before a first hold-back retry
         (``switches_held``), which follows without the SQP."""
 
@@ -1126,8 +1149,11 @@ class Simulation:
 
     @property
     def horizons(self) -> list[dict[str, Any]]:
-        """One dict per horizon (``t``, ``solve_s``, ``sqp_iterations``, ``qp_iterations``, ``sqp_fallback``, ``sqp_from_interior_point``, ``active_constraints``, ``active_set_changes``, ``switches_held``,
-        ``status``, ``sqp_status``, ``executed`` = ``plan``/``tail``/``evade``/``stop``,
+        """One dict per horizon (``t``, ``solve_s``, ``method``, ``newton_iterations``,
+        ``sqp_iterations``, ``qp_solves``, ``qp_iterations``, ``factorisations``,
+        ``sqp_fallback``, ``sqp_from_interior_point``, ``active_constraints``,
+        ``active_set_changes``, ``switches_held``, ``status``, ``solver_status``,
+        ``executed`` = ``plan``/``tail``/``evade``/``stop``,
         ``regions``)."""
 
     @property

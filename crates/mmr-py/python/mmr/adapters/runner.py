@@ -84,8 +84,12 @@ class HorizonLike(Protocol):
         """Planned robot states ``(N+1, n, 6)``."""
 
     @property
-    def iterations(self) -> int:
-        """SQP iterations."""
+    def method(self) -> str:
+        """``interior_point`` or ``sqp``: the method whose solve gave the plan."""
+
+    @property
+    def factorisations(self) -> int:
+        """Factorisations of the horizon's solves (Newton plus QP iterations)."""
 
     @property
     def solve_s(self) -> float:
@@ -200,7 +204,7 @@ class RunLog:
     """Commanded body twists, shape (K, n, 3) (zero rows after the end)."""
     horizons: list[dict[str, Any]] = field(default_factory=list)
     """Per horizon: ``t``, ``status``, ``executed`` (``plan``/``tail``/``stop``),
-    ``iterations``, ``solve_s``, and with estimation ``delay_s`` (the measured delay
+    ``method``, ``factorisations``, ``solve_s``, and with estimation ``delay_s`` (the measured delay
     it compensated)."""
     estimated_poses: FloatArray = field(default_factory=lambda: np.zeros((0, 3)))
     """Fused object poses at the ticks, shape (K, 3) (empty without estimation)."""
@@ -424,7 +428,7 @@ class Runner:
                         else:
                             seq, executed = np.broadcast_to(plan_states, (ne + 1, n, 6)).copy(), "stop"
                             stop()
-                    record = {"t": t, "status": h.status, "executed": executed, "iterations": h.iterations, "solve_s": h.solve_s}
+                    record = {"t": t, "status": h.status, "executed": executed, "method": h.method, "factorisations": h.factorisations, "solve_s": h.solve_s}
                     if estimator is not None:
                         record["delay_s"] = delay
                     horizons.append(record)

@@ -1,104 +1,19 @@
-//! The QP subproblems: the Clarabel wrapper, and the dispatch to it or to the banded
-//! solver ([`super::banded`]).
-//!
-//! Clarabel solves `min ½ yᵀPy + qᵀy  s.t.  A y + s = b, s ∈ K`. The SQP step QP in the
-//! variable `d` has the rows (top to bottom)
-//!
-//! | rows | cone | meaning |
-//! |---|---|---|
-//! | equalities | zero | `J_g d = -g` (elastic: `J_g d - p + n = -g`) |
-//! | fixed variables | zero | `d_j = 0` when `lower_j == upper_j` |
-//! | inequalities | nonneg | `J_h d <= -h` (elastic: `J_h d - t <= -h`) |
-//! | finite upper bounds | nonneg | `d_j <= upper_j - x_j` |
-//! | finite lower bounds | nonneg | `-d_j <= x_j - lower_j` |
-//! | elastic only | nonneg | `p, n, t >= 0` |
-//!
-//! The elastic QP adds `ρ (1ᵀp + 1ᵀn + 1ᵀt)` to the objective. The pattern of `P` and `A`
-//! is fixed, so a built Clarabel solver is reused through `update_P/q/A/b` (presolve and
-//! structural-zero dropping are off, which these updates require).
+//! The Clarabel back-end of the step QP: the QP in Clarabel's conic form
+//! `min ½ yᵀPy + qᵀy  s.t.  A y + s = b, s ∈ K` on a fixed CSC pattern (row layout in the
+//! [parent module](super)), built once and then updated through `update_P/q/A/b`.
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 
-use super::banded::{bandwidth, BandedQp};
-use super::problem::PatternEntry;
-use super::settings::{QpSettings, QpSolver};
-use super::sparse::CscPattern;
-use super::status::SqpError;
+use super::{BoundLayout, Changed, QpOutcome, QpStatus};
+use crate::optim::problem::PatternEntry;
+use crate::optim::settings::QpSettings;
+use crate::optim::sparse::CscPattern;
+use crate::optim::status::SqpError;
 
-/// Largest band matrix (`n x (bandwidth + 1)` entries, 400 MB) the banded QP solver builds.
-const MAX_BAND_ENTRIES: usize = 50_000_000;
-
-/// Magnitude from which a bound counts as infinite.
-pub(crate) const INF_BOUND: f64 = 1e20;
-
-/// Which variables carry which bound rows.
-#[derive(Clone, Debug, PartialEq, Default)]
-pub(crate) struct BoundLayout {
-    pub fixed: Vec<usize>,
-    pub upper: Vec<usize>,
-    pub lower: Vec<usize>,
-}
-
-impl BoundLayout {
-    pub fn classify(lower: &[f64], upper: &[f64]) -> Self {
-        let mut l = BoundLayout::default();
-        for (j, (&lo, &up)) in lower.iter().zip(upper).enumerate() {
-            if lo == up {
-                l.fixed.push(j);
-                continue;
-            }
-            if up < INF_BOUND {
-                l.upper.push(j);
-            }
-            if lo > -INF_BOUND {
-                l.lower.push(j);
-            }
-        }
-        l
-    }
-}
-
-/// What changed since the last QP solve (decides which `update_*` calls are made).
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct Changed {
-    pub p: bool,
-    pub a: bool,
-    pub q: bool,
-    pub b: bool,
-}
-
-impl Changed {
-    pub const ALL: Changed = Changed {
-        p: true,
-        a: true,
-        q: true,
-        b: true,
-    };
-    pub const B: Changed = Changed {
-        p: false,
-        a: false,
-        q: false,
-        b: true,
-    };
-    pub const Q: Changed = Changed {
-        p: false,
-        a: false,
-        q: true,
-        b: false,
-    };
-}
-
-/// Outcome of one QP solve.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct QpOutcome {
-    pub status: SolverStatus,
-    pub iterations: u32,
-    pub rebuilds: usize,
-}
-
+/// The step QP in Clarabel's form, with the Clarabel solver once built.
 pub(crate) struct ClarabelQp {
-    n: usize,
+    pub(super) n: usize,
     meq: usize,
     mineq: usize,
     r_ineq: usize,
@@ -303,12 +218,12 @@ impl ClarabelQp {
             && (!changed.b || s.update_b(&self.b).is_ok())
     }
 
-    fn status_ok(status: SolverStatus, settings: &QpSettings) -> bool {
-        matches!(status, SolverStatus::Solved)
-            || (settings.accept_almost_solved && status == SolverStatus::AlmostSolved)
+    fn status_ok(status: QpStatus, settings: &QpSettings) -> bool {
+        matches!(status, QpStatus::Solved)
+            || (settings.accept_almost_solved && status == QpStatus::AlmostSolved)
             || matches!(
                 status,
-                SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible
+                QpStatus::PrimalInfeasible | QpStatus::AlmostPrimalInfeasible
             )
     }
 
@@ -356,13 +271,13 @@ impl ClarabelQp {
         })
     }
 
-    fn run(&mut self) -> (SolverStatus, u32) {
+    fn run(&mut self) -> (QpStatus, u32) {
         match self.solver.as_mut() {
             Some(s) => {
                 s.solve();
-                (s.solution.status, s.solution.iterations)
+                (QpStatus::from(s.solution.status), s.solution.iterations)
             }
-            None => (SolverStatus::Unsolved, 0),
+            None => (QpStatus::Unsolved, 0),
         }
     }
 
@@ -426,148 +341,22 @@ impl ClarabelQp {
     }
 }
 
-/// The step QP, solved by Clarabel or by the banded interior-point method
-/// ([`QpSolver`](super::QpSolver)).
-pub(crate) enum QpSubproblem {
-    Clarabel(ClarabelQp),
-    Banded(Box<BandedQp>),
-}
-
-impl QpSubproblem {
-    /// Builds the QP for the chosen solver. The banded solver needs a problem without
-    /// equality constraints.
-    #[allow(clippy::too_many_arguments)]
-    pub fn new(
-        solver: QpSolver,
-        n: usize,
-        meq: usize,
-        mineq: usize,
-        layout: &BoundLayout,
-        jg_pattern: &[PatternEntry],
-        jh_pattern: &[PatternEntry],
-        hess_pattern: &CscPattern,
-        band_pos: &[usize],
-        elastic: bool,
-    ) -> Result<Self, SqpError> {
-        match solver {
-            QpSolver::Clarabel => Ok(Self::Clarabel(ClarabelQp::new(
-                n,
-                meq,
-                mineq,
-                layout,
-                jg_pattern,
-                jh_pattern,
-                hess_pattern,
-                elastic,
-            ))),
-            QpSolver::Banded => {
-                if meq > 0 {
-                    return Err(SqpError::InvalidSettings {
-                        name: "qp.solver",
-                        reason: "the banded QP solver handles inequality constraints only; use QpSolver::Clarabel",
-                    });
-                }
-                let bw =
-                    bandwidth(jh_pattern, mineq, hess_pattern, band_pos).min(n.saturating_sub(1));
-                if n.saturating_mul(bw + 1) > MAX_BAND_ENTRIES {
-                    return Err(SqpError::InvalidSettings {
-                        name: "qp.solver",
-                        reason: "the banded QP solver's band matrix (variables x bandwidth) would exceed 5e7 entries: order the variables stage by stage (NlpProblem::elimination_order) or use QpSolver::Clarabel",
-                    });
-                }
-                Ok(Self::Banded(Box::new(BandedQp::new(
-                    n,
-                    mineq,
-                    layout,
-                    jh_pattern,
-                    hess_pattern,
-                    band_pos,
-                    bw,
-                    elastic,
-                ))))
-            }
-        }
-    }
-
-    pub fn set_hessian(&mut self, values: &[f64]) {
-        match self {
-            Self::Clarabel(q) => q.set_hessian(values),
-            Self::Banded(q) => q.set_hessian(values),
-        }
-    }
-
-    pub fn set_jacobians(&mut self, jg_vals: &[f64], jh_vals: &[f64]) {
-        match self {
-            Self::Clarabel(q) => q.set_jacobians(jg_vals, jh_vals),
-            Self::Banded(q) => q.set_jacobian(jh_vals),
-        }
-    }
-
-    pub fn set_q(&mut self, grad: &[f64], rho: f64) {
-        match self {
-            Self::Clarabel(q) => q.set_q(grad, rho),
-            Self::Banded(q) => q.set_q(grad, rho),
-        }
-    }
-
-    pub fn set_b(&mut self, g: &[f64], h: &[f64], x: &[f64], lower: &[f64], upper: &[f64]) {
-        match self {
-            Self::Clarabel(q) => q.set_b(g, h, x, lower, upper),
-            Self::Banded(q) => q.set_b(h, x, lower, upper),
-        }
-    }
-
-    pub fn solve(
-        &mut self,
-        settings: &QpSettings,
-        changed: Changed,
-        tol: f64,
-    ) -> Result<QpOutcome, SqpError> {
-        match self {
-            Self::Clarabel(q) => q.solve(settings, changed, tol),
-            Self::Banded(q) => Ok(q.solve(settings, tol)),
-        }
-    }
-
-    /// The step `d` of the last solution (length `n`).
-    pub fn step(&self) -> &[f64] {
-        match self {
-            Self::Clarabel(q) => {
-                let y = q.y();
-                &y[..q.n.min(y.len())]
-            }
-            Self::Banded(q) => q.step(),
-        }
-    }
-
-    /// Multiplier guess `(μ, z_lower, z_upper)` for the next solves, used by the banded
-    /// solver's start point (Clarabel, a homogeneous embedding, takes no warm start).
-    pub fn set_dual_hint(&mut self, hint: Option<(&[f64], &[f64], &[f64])>) {
-        if let Self::Banded(q) = self {
-            q.set_dual_hint(hint);
-        }
-    }
-
-    pub fn slack_sum(&self) -> f64 {
-        match self {
-            Self::Clarabel(q) => q.slack_sum(),
-            Self::Banded(q) => q.slack_sum(),
-        }
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    pub fn extract(
-        &self,
-        d: &mut [f64],
-        lam: &mut [f64],
-        mu: &mut [f64],
-        slack: &mut [f64],
-        zl: &mut [f64],
-        zu: &mut [f64],
-    ) {
-        match self {
-            Self::Clarabel(q) => q.extract(d, lam, mu, slack, zl, zu),
-            Self::Banded(q) => q.extract(d, mu, slack, zl, zu),
+impl From<SolverStatus> for QpStatus {
+    /// Clarabel's status, variant for variant.
+    fn from(s: SolverStatus) -> Self {
+        match s {
+            SolverStatus::Unsolved => QpStatus::Unsolved,
+            SolverStatus::Solved => QpStatus::Solved,
+            SolverStatus::PrimalInfeasible => QpStatus::PrimalInfeasible,
+            SolverStatus::DualInfeasible => QpStatus::DualInfeasible,
+            SolverStatus::AlmostSolved => QpStatus::AlmostSolved,
+            SolverStatus::AlmostPrimalInfeasible => QpStatus::AlmostPrimalInfeasible,
+            SolverStatus::AlmostDualInfeasible => QpStatus::AlmostDualInfeasible,
+            SolverStatus::MaxIterations => QpStatus::MaxIterations,
+            SolverStatus::MaxTime => QpStatus::MaxTime,
+            SolverStatus::NumericalError => QpStatus::NumericalError,
+            SolverStatus::InsufficientProgress => QpStatus::InsufficientProgress,
+            SolverStatus::CallbackTerminated => QpStatus::CallbackTerminated,
         }
     }
 }

@@ -19,9 +19,9 @@ pub enum SqpStatus {
     /// were met; usually the attainable accuracy is limited by the QP accuracy or by
     /// inconsistent derivatives.
     StepTooSmall,
-    /// Clarabel did not solve the QP subproblem (even after rebuilding it); the Clarabel
-    /// status is attached.
-    QpFailed(clarabel::solver::SolverStatus),
+    /// The QP solver did not solve a QP subproblem (Clarabel even after rebuilding it);
+    /// its status is attached.
+    QpFailed(super::qp::QpStatus),
     /// The interior-point method ([`NlpMethod::InteriorPoint`](super::NlpMethod::InteriorPoint))
     /// started infeasible and had not halved its constraint violation after
     /// [`SqpSettings::interior_point_stall_iterations`](super::SqpSettings::interior_point_stall_iterations)
@@ -99,14 +99,18 @@ pub struct SqpResult {
     pub objective: f64,
     /// Multipliers at `x`.
     pub multipliers: Multipliers,
-    /// Number of SQP iterations (accepted steps); Newton iterations with
+    /// The method that ran: [`NlpMethod::Sqp`](super::NlpMethod::Sqp) or
     /// [`NlpMethod::InteriorPoint`](super::NlpMethod::InteriorPoint).
-    pub iterations: usize,
-    /// Number of QP subproblems solved by Clarabel (main, elastic and SOC QPs).
+    pub method: super::NlpMethod,
+    /// SQP iterations (accepted steps); 0 for the interior-point method.
+    pub sqp_iterations: usize,
+    /// Newton iterations of the interior-point method (one banded factorisation each); 0
+    /// for the SQP.
+    pub newton_iterations: usize,
+    /// QP subproblems solved by the SQP (main, elastic and second-order-correction QPs).
     pub qp_solves: usize,
-    /// Total interior-point iterations of the QP solver (Clarabel or banded); the Newton
-    /// iterations (one banded factorisation each) with
-    /// [`NlpMethod::InteriorPoint`](super::NlpMethod::InteriorPoint).
+    /// Interior-point iterations of the QP solver (Clarabel or banded) over all QP
+    /// subproblems; 0 for the interior-point method.
     pub qp_iterations: usize,
     /// Number of Clarabel solver constructions during this solve (0 when the solver kept
     /// from an earlier solve could be reused).
@@ -119,6 +123,32 @@ pub struct SqpResult {
     pub solve_time: Duration,
     /// Per-iteration records if [`SqpSettings::record_history`](super::SqpSettings::record_history) is set.
     pub history: Vec<IterationRecord>,
+}
+
+impl SqpResult {
+    /// Linear-system factorisations of the solve, `newton_iterations + qp_iterations`:
+    /// every Newton iteration and every QP iteration factorises one system (the banded
+    /// normal equations or Clarabel's KKT matrix), the bulk of a solve's time.
+    pub fn factorisations(&self) -> usize {
+        self.newton_iterations + self.qp_iterations
+    }
+}
+
+impl SqpStatus {
+    /// The status as written to files: snake case (`"converged"`, `"max_iterations"`,
+    /// `"qp_failed"`, ...; the QP's status is [`QpStatus::as_str`](super::QpStatus::as_str)).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            SqpStatus::Converged => "converged",
+            SqpStatus::MaxIterations => "max_iterations",
+            SqpStatus::LocallyInfeasible => "locally_infeasible",
+            SqpStatus::LineSearchFailed => "line_search_failed",
+            SqpStatus::StepTooSmall => "step_too_small",
+            SqpStatus::QpFailed(_) => "qp_failed",
+            SqpStatus::NoFeasibilityProgress => "no_feasibility_progress",
+            SqpStatus::HessianRegularizationFailed => "hessian_regularization_failed",
+        }
+    }
 }
 
 /// Bad input, reported before (or instead of) iterating. Never used for non-convergence.

@@ -34,6 +34,16 @@ pub enum NlpMethod {
     InteriorPoint,
 }
 
+impl NlpMethod {
+    /// The method's name in scenario files and run.json: `"sqp"` or `"interior_point"`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            NlpMethod::Sqp => "sqp",
+            NlpMethod::InteriorPoint => "interior_point",
+        }
+    }
+}
+
 /// Which solver runs the QP subproblems.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum QpSolver {

@@ -1,20 +1,108 @@
-//! The SQP iteration: [`SqpSolver`].
+//! Sequential quadratic programming: [`SqpSolver`].
+//!
+//! # SQP iteration
+//! At the iterate `x` with multipliers `(λ, μ, z)` the step `d` solves the convex QP
+//! ```text
+//!   min ½ dᵀB d + ∇fᵀd  s.t.  g + J_g d = 0,  h + J_h d <= 0,  lower - x <= d <= upper - x
+//! ```
+//! (bounds are QP rows; only finite bounds get rows; `lower == upper` fixes a variable by a
+//! zero-cone row). The QP multipliers become the new multipliers. The QP data live on one
+//! fixed CSC pattern; the Clarabel solver is built once and later only receives
+//! `update_P/q/A/b` (presolve and zero dropping are off). It is rebuilt only if the bound
+//! structure or the QP settings change, or once after a numerical failure (fresh scaling).
+//!
+//! ## Convexification of `B`
+//! Clarabel needs `B ⪰ 0`. Starting from `H` (exact/GN/BFGS), the solver tries, until a
+//! sparse `LDLᵀ` factorisation (QDLDL, symbolic analysis once) shows `n` positive pivots:
+//! 1. `B = H`;
+//! 2. `B = H + σ Jₐᵀ Jₐ` for `σ = σ₀, 100σ₀, …` up to
+//!    [`SqpSettings::augmented_max_factor`]`·σ₀`, where `Jₐ` stacks the equality rows and
+//!    the predicted-active inequality rows (`μᵢ > 0` or `hᵢ >= -1e-6`). On the
+//!    linearised active constraints `½σ dᵀJₐᵀJₐd = ½σ‖cₐ‖²` is constant, so the QP step
+//!    is unchanged whenever `H` is positive definite on their null space (second-order
+//!    sufficiency) and fast local convergence is kept;
+//! 3. `B = H + σ Jₐᵀ Jₐ + δI` with an IPOPT-like `δ` sequence (first `reg_first`, or the
+//!    last `δ` times `reg_decrease`, then times `reg_increase`).
+//!
+//! ## Globalisation
+//! The merit function is the l1 exact penalty `φ(x; ρ) = f + ρ(‖g‖₁ + ‖max(h,0)‖₁)`.
+//! The penalty grows to `(1 + margin)‖(λ_QP, μ_QP)‖∞ + margin` when it is smaller (it never
+//! decreases within a solve), which makes the QP step a descent direction with directional
+//! derivative `D = ∇fᵀd - ρ(‖g‖₁ + ‖h⁺‖₁) < 0`. A step `α` is accepted when
+//! `φ(x + αd) <= φ_ref + η α D` (Armijo), where `φ_ref` is the largest merit value of the
+//! last [`SqpSettings::nonmonotone_memory`] iterates (nonmonotone line search; `1` is the
+//! classical monotone rule). When the full step is rejected, a **second-order correction**
+//! re-solves the QP with the same matrices and the constraint constants `c(x+d) - J d`
+//! (only `b` changes) and accepts `x + d_soc` if it passes the same test. This removes
+//! the Maratos effect, so full steps (`α = 1`) and superlinear convergence are obtained
+//! near the solution instead of tiny steps. Otherwise the step is backtracked by
+//! safeguarded quadratic interpolation. Trial points where a callback returns a
+//! non-finite value are treated as having infinite merit.
+//!
+//! ## Elastic mode and local infeasibility
+//! If the QP solver reports the QP primal infeasible (inconsistent linearisation), or ends
+//! at its iteration limit (an infeasible QP need not produce a certificate), the elastic
+//! QP is solved instead:
+//! ```text
+//!   min ½ dᵀB d + ∇fᵀd + ρₑ(1ᵀp + 1ᵀn + 1ᵀt)
+//!   s.t. g + J_g d = p - n,  h + J_h d <= t,  p, n, t >= 0,  bounds on d
+//! ```
+//! which is always feasible and is the QP model of the l1 merit function; it returns the
+//! least-infeasible step. `ρₑ` starts at `max(ρ, elastic_penalty_init·max(1, ‖∇f‖∞))` and
+//! grows by `elastic_penalty_increase` until the linearised infeasibility falls by 10 %
+//! (or `penalty_max` is reached); the merit penalty then becomes `ρₑ`. If even at
+//! `penalty_max` the linearised infeasibility cannot be reduced, or whenever an infeasible
+//! iterate has a vanishing projected gradient of the l1 infeasibility
+//! (below [`SqpSettings::tol_infeasibility_stationarity`]), the solve stops with
+//! [`SqpStatus::LocallyInfeasible`].
+//!
+//! ## QP solvers
+//! [`QpSettings::solver`] chooses the QP solver. [`QpSolver::Clarabel`] (default) solves
+//! every QP above. [`QpSolver::Banded`] is a Mehrotra predictor-corrector interior-point
+//! method on the normal equations `H + Jᵀ D J` (slacks, multipliers and elastic
+//! variables eliminated row by row), factorised by a band Cholesky restricted to the
+//! matrix envelope: `O(n b²)` per iteration for half-bandwidth `b`, the cost of a Riccati
+//! recursion on a stage-wise problem. It detects an infeasible QP by a Farkas certificate
+//! and reports `AlmostSolved` when round-off in the
+//! normal equations stops it short of a very tight tolerance. It rejects equality
+//! constraints with [`SqpError::InvalidSettings`] naming `qp.solver`.
+//!
+//! ## Interior-point method
+//! [`SqpSettings::method`] = [`NlpMethod::InteriorPoint`] solves the same problems
+//! (inequalities and bounds, no equalities) by a primal-dual interior-point method on the
+//! NLP itself: one Mehrotra predictor-corrector Newton step of the barrier KKT conditions
+//! per iteration on the banded solver's normal equations (so it needs
+//! [`QpSolver::Banded`]), the linearisation renewed at every factorisation, and a line
+//! search on a barrier l1 merit function with one penalty weight per row. Its iterations
+//! cost one factorisation each, where an SQP iteration costs a QP of several; it returns
+//! the same [`SqpResult`] (`iterations` and `qp_iterations` both count Newton
+//! iterations). The `interior_point` module of the solver documents the method.
+//!
+//! ## Termination (IPOPT-like scaling)
+//! With `s_max = 100`, `s_d = max(s_max, (‖λ‖₁+‖μ‖₁+‖z_l‖₁+‖z_u‖₁)/(m_eq+m_in+2n))/s_max` and
+//! `s_c = max(s_max, (‖μ‖₁+‖z_l‖₁+‖z_u‖₁)/(m_in+2n))/s_max`, the solve has
+//! [`SqpStatus::Converged`] when
+//! - `‖∇f + J_gᵀλ + J_hᵀμ - z_l + z_u‖∞ / s_d <= tol_stationarity`,
+//! - `max(‖g‖∞, ‖max(h,0)‖∞) <= tol_feasibility` (bounds hold by construction),
+//! - `max(|μᵢhᵢ|, z_l(x-l), z_u(u-x)) / s_c <= tol_complementarity`.
+//!
+//! The start point (and, with [`SqpSolver::solve_warm`], the dual guess) is tested first,
+//! so a warm start at an optimum costs 0 iterations. Non-convergence is reported through
+//! [`SqpStatus`]; bad input through [`SqpError`].
+//!
 
 use std::time::Instant;
 
-use clarabel::solver::SolverStatus;
-
 use super::hessian::HessianWorkspace;
+use super::interior_point;
 use super::merit::{l1_violation, max_violation, MeritHistory};
 use super::problem::{NlpProblem, PatternEntry};
-use super::qp::{BoundLayout, Changed, QpSubproblem, INF_BOUND};
+use super::qp::{BoundLayout, Changed, QpStatus, QpSubproblem, INF_BOUND};
 use super::settings::{HessianMode, NlpMethod, SqpSettings};
 use super::sparse::{
     band_positions, first_non_finite, mat_t_vec, mat_vec, norm_inf, validate_pattern,
 };
 use super::status::{IterationRecord, KktResiduals, Multipliers, SqpError, SqpResult, SqpStatus};
-
-mod interior_point;
 
 /// IPOPT's `s_max` for the multiplier-based scaling of the KKT residuals.
 const S_MAX: f64 = 100.0;
@@ -27,55 +115,55 @@ const S_MAX: f64 = 100.0;
 /// [`SqpSolver::solve`] calls, e.g. for each NMPC cycle with a new start point and new
 /// problem data of the same structure. The iterations themselves do not allocate.
 pub struct SqpSolver {
-    settings: SqpSettings,
-    n: usize,
-    meq: usize,
-    mineq: usize,
-    jg_pat: Vec<PatternEntry>,
-    jh_pat: Vec<PatternEntry>,
+    pub(super) settings: SqpSettings,
+    pub(super) n: usize,
+    pub(super) meq: usize,
+    pub(super) mineq: usize,
+    pub(super) jg_pat: Vec<PatternEntry>,
+    pub(super) jh_pat: Vec<PatternEntry>,
     /// Band row of every variable in the banded QP solver (the problem's elimination order).
-    band_pos: Vec<usize>,
-    jg_vals: Vec<f64>,
-    jh_vals: Vec<f64>,
-    hess: HessianWorkspace,
-    layout: Option<BoundLayout>,
-    qp: Option<QpSubproblem>,
-    eqp: Option<QpSubproblem>,
-    built_qp_settings: super::settings::QpSettings,
-    total_rebuilds: usize,
+    pub(super) band_pos: Vec<usize>,
+    pub(super) jg_vals: Vec<f64>,
+    pub(super) jh_vals: Vec<f64>,
+    pub(super) hess: HessianWorkspace,
+    pub(super) layout: Option<BoundLayout>,
+    pub(super) qp: Option<QpSubproblem>,
+    pub(super) eqp: Option<QpSubproblem>,
+    pub(super) built_qp_settings: super::settings::QpSettings,
+    pub(super) total_rebuilds: usize,
     // iterate
-    lower: Vec<f64>,
-    upper: Vec<f64>,
-    x: Vec<f64>,
-    xt: Vec<f64>,
-    d: Vec<f64>,
-    dsoc: Vec<f64>,
-    grad: Vec<f64>,
-    g: Vec<f64>,
-    h: Vec<f64>,
-    gt: Vec<f64>,
-    ht: Vec<f64>,
-    lam: Vec<f64>,
-    mu: Vec<f64>,
-    zl: Vec<f64>,
-    zu: Vec<f64>,
-    lam_qp: Vec<f64>,
-    mu_qp: Vec<f64>,
-    zl_qp: Vec<f64>,
-    zu_qp: Vec<f64>,
-    wn: Vec<f64>,
-    wo: Vec<f64>,
-    sv: Vec<f64>,
-    gsoc: Vec<f64>,
-    hsoc: Vec<f64>,
-    hist: MeritHistory,
-    qp_tol: f64,
-    slack_qp: Vec<f64>,
+    pub(super) lower: Vec<f64>,
+    pub(super) upper: Vec<f64>,
+    pub(super) x: Vec<f64>,
+    pub(super) xt: Vec<f64>,
+    pub(super) d: Vec<f64>,
+    pub(super) dsoc: Vec<f64>,
+    pub(super) grad: Vec<f64>,
+    pub(super) g: Vec<f64>,
+    pub(super) h: Vec<f64>,
+    pub(super) gt: Vec<f64>,
+    pub(super) ht: Vec<f64>,
+    pub(super) lam: Vec<f64>,
+    pub(super) mu: Vec<f64>,
+    pub(super) zl: Vec<f64>,
+    pub(super) zu: Vec<f64>,
+    pub(super) lam_qp: Vec<f64>,
+    pub(super) mu_qp: Vec<f64>,
+    pub(super) zl_qp: Vec<f64>,
+    pub(super) zu_qp: Vec<f64>,
+    pub(super) wn: Vec<f64>,
+    pub(super) wo: Vec<f64>,
+    pub(super) sv: Vec<f64>,
+    pub(super) gsoc: Vec<f64>,
+    pub(super) hsoc: Vec<f64>,
+    pub(super) hist: MeritHistory,
+    pub(super) qp_tol: f64,
+    pub(super) slack_qp: Vec<f64>,
     /// The multipliers are a guess worth warm-starting the QP from (a dual guess was
     /// given, or a QP has been solved in this solve).
-    duals_known: bool,
+    pub(super) duals_known: bool,
     /// Row vectors of the interior-point method (`interior_point`), kept between solves.
-    ipm: interior_point::Workspace,
+    pub(super) ipm: interior_point::Workspace,
 }
 
 /// Which QP produced the step.
@@ -398,9 +486,7 @@ impl SqpSolver {
                             }
                         }
                         StepOutcome::Unbounded => {
-                            break StepOutcome::Stop(SqpStatus::QpFailed(
-                                SolverStatus::DualInfeasible,
-                            ))
+                            break StepOutcome::Stop(SqpStatus::QpFailed(QpStatus::DualInfeasible))
                         }
                         other => break other,
                     }
@@ -408,9 +494,7 @@ impl SqpSolver {
                 let (kind, lin_viol) = match step {
                     StepOutcome::Step { kind, lin_viol } => (kind, lin_viol),
                     StepOutcome::Stop(st) => break st,
-                    StepOutcome::Unbounded => {
-                        break SqpStatus::QpFailed(SolverStatus::DualInfeasible)
-                    }
+                    StepOutcome::Unbounded => break SqpStatus::QpFailed(QpStatus::DualInfeasible),
                 };
                 if conv.sigma > 0.0 {
                     self.correct_multipliers(conv.sigma);
@@ -603,7 +687,9 @@ impl SqpSolver {
                 lower: self.zl.clone(),
                 upper: self.zu.clone(),
             },
-            iterations: iter,
+            method: NlpMethod::Sqp,
+            sqp_iterations: iter,
+            newton_iterations: 0,
             qp_solves,
             qp_iterations: qp_iters,
             qp_rebuilds: rebuilds,
@@ -616,7 +702,7 @@ impl SqpSolver {
 
     /// Builds the QP subproblem solver unless the one kept from the last solve fits (same
     /// bound classification and QP settings).
-    fn prepare_qp(&mut self, s: &SqpSettings) -> Result<(), SqpError> {
+    pub(super) fn prepare_qp(&mut self, s: &SqpSettings) -> Result<(), SqpError> {
         let layout = BoundLayout::classify(&self.lower, &self.upper);
         if self.layout.as_ref() != Some(&layout) || self.built_qp_settings != s.qp {
             self.qp = Some(QpSubproblem::new(
@@ -651,9 +737,7 @@ impl SqpSolver {
         qp_iters: &mut usize,
     ) -> Result<StepOutcome, SqpError> {
         let Some(qp) = self.qp.as_mut() else {
-            return Ok(StepOutcome::Stop(SqpStatus::QpFailed(
-                SolverStatus::Unsolved,
-            )));
+            return Ok(StepOutcome::Stop(SqpStatus::QpFailed(QpStatus::Unsolved)));
         };
         qp.set_hessian(&self.hess.values);
         qp.set_jacobians(&self.jg_vals, &self.jh_vals);
@@ -668,18 +752,18 @@ impl SqpSolver {
         *qp_solves += 1;
         *qp_iters += out.iterations as usize;
         match out.status {
-            SolverStatus::Solved => {}
-            SolverStatus::AlmostSolved if s.qp.accept_almost_solved => {}
-            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+            QpStatus::Solved => {}
+            QpStatus::AlmostSolved if s.qp.accept_almost_solved => {}
+            QpStatus::PrimalInfeasible | QpStatus::AlmostPrimalInfeasible => {
                 return self.elastic_step(s, rho, viol0, rebuilds, qp_solves, qp_iters);
             }
-            SolverStatus::DualInfeasible | SolverStatus::AlmostDualInfeasible => {
+            QpStatus::DualInfeasible | QpStatus::AlmostDualInfeasible => {
                 return Ok(StepOutcome::Unbounded);
             }
             // an infeasible QP need not end with a certificate (the banded solver's Farkas
             // test may not fire before max_iter): a QP that does not converge gets the
             // elastic QP, which is always feasible
-            SolverStatus::MaxIterations => {
+            QpStatus::MaxIterations => {
                 return self.elastic_step(s, rho, viol0, rebuilds, qp_solves, qp_iters);
             }
             st => return Ok(StepOutcome::Stop(SqpStatus::QpFailed(st))),
@@ -725,9 +809,7 @@ impl SqpSolver {
             }
         }
         let Some(eqp) = self.eqp.as_mut() else {
-            return Ok(StepOutcome::Stop(SqpStatus::QpFailed(
-                SolverStatus::Unsolved,
-            )));
+            return Ok(StepOutcome::Stop(SqpStatus::QpFailed(QpStatus::Unsolved)));
         };
         eqp.set_hessian(&self.hess.values);
         eqp.set_jacobians(&self.jg_vals, &self.jh_vals);
@@ -738,9 +820,7 @@ impl SqpSolver {
         );
         let infeasible_stationary = self.infeasibility_stationary(s);
         let Some(eqp) = self.eqp.as_mut() else {
-            return Ok(StepOutcome::Stop(SqpStatus::QpFailed(
-                SolverStatus::Unsolved,
-            )));
+            return Ok(StepOutcome::Stop(SqpStatus::QpFailed(QpStatus::Unsolved)));
         };
         let mut rho_e = rho
             .max(s.elastic_penalty_init * norm_inf(&self.grad).max(1.0))
@@ -753,11 +833,11 @@ impl SqpSolver {
             *rebuilds += out.rebuilds;
             *qp_solves += 1;
             *qp_iters += out.iterations as usize;
-            let ok = out.status == SolverStatus::Solved
-                || (s.qp.accept_almost_solved && out.status == SolverStatus::AlmostSolved);
+            let ok = out.status == QpStatus::Solved
+                || (s.qp.accept_almost_solved && out.status == QpStatus::AlmostSolved);
             if matches!(
                 out.status,
-                SolverStatus::DualInfeasible | SolverStatus::AlmostDualInfeasible
+                QpStatus::DualInfeasible | QpStatus::AlmostDualInfeasible
             ) {
                 return Ok(StepOutcome::Unbounded);
             }
@@ -837,8 +917,8 @@ impl SqpSolver {
         *rebuilds += out.rebuilds;
         *qp_solves += 1;
         *qp_iters += out.iterations as usize;
-        let ok = out.status == SolverStatus::Solved
-            || (s.qp.accept_almost_solved && out.status == SolverStatus::AlmostSolved);
+        let ok = out.status == QpStatus::Solved
+            || (s.qp.accept_almost_solved && out.status == QpStatus::AlmostSolved);
         if !ok {
             return Ok(None);
         }
@@ -880,7 +960,10 @@ impl SqpSolver {
         }
     }
 
-    fn eval_derivatives<P: NlpProblem + ?Sized>(&mut self, problem: &P) -> Result<(), SqpError> {
+    pub(super) fn eval_derivatives<P: NlpProblem + ?Sized>(
+        &mut self,
+        problem: &P,
+    ) -> Result<(), SqpError> {
         self.grad.fill(0.0);
         problem.gradient(&self.x, &mut self.grad);
         if let Some(i) = first_non_finite(&self.grad) {
@@ -909,7 +992,7 @@ impl SqpSolver {
     }
 
     /// `wn = ∇f + J_gᵀλ + J_hᵀμ` (plus `- z_l + z_u` if `bounds`) at the current point.
-    fn lagrangian_grad(&mut self, bounds: bool) {
+    pub(super) fn lagrangian_grad(&mut self, bounds: bool) {
         self.wn.copy_from_slice(&self.grad);
         mat_t_vec(&self.jg_pat, &self.jg_vals, &self.lam, &mut self.wn);
         mat_t_vec(&self.jh_pat, &self.jh_vals, &self.mu, &mut self.wn);
@@ -936,7 +1019,7 @@ impl SqpSolver {
     }
 
     /// [`Self::kkt`] with the Lagrangian gradient (bounds included) already in `wn`.
-    fn kkt_from_gradient(&self) -> KktResiduals {
+    pub(super) fn kkt_from_gradient(&self) -> KktResiduals {
         let stat = norm_inf(&self.wn);
         let mut compl: f64 = 0.0;
         for i in 0..self.mineq {
@@ -1030,7 +1113,7 @@ fn qp_tolerance(k: &KktResiduals, s: &SqpSettings, multipliers_known: bool) -> f
         .clamp(s.qp.tol_min.min(loose), loose)
 }
 
-fn converged(k: &KktResiduals, s: &SqpSettings) -> bool {
+pub(super) fn converged(k: &KktResiduals, s: &SqpSettings) -> bool {
     k.stationarity_scaled <= s.tol_stationarity
         && k.feasibility <= s.tol_feasibility
         && k.complementarity_scaled <= s.tol_complementarity
@@ -1043,13 +1126,13 @@ fn required_penalty(lam: &[f64], mu: &[f64], s: &SqpSettings) -> f64 {
 
 /// Name of a value callback that returned a non-finite number.
 #[derive(Debug, Clone, Copy)]
-struct NonFinite {
+pub(super) struct NonFinite {
     callback: &'static str,
     index: usize,
 }
 
 impl NonFinite {
-    fn at_start(self) -> SqpError {
+    pub(super) fn at_start(self) -> SqpError {
         SqpError::NonFiniteEvaluation {
             callback: self.callback,
             index: self.index,
@@ -1058,7 +1141,7 @@ impl NonFinite {
 }
 
 /// Evaluates `f`, `g`, `h`; reports the first non-finite output.
-fn eval_functions<P: NlpProblem + ?Sized>(
+pub(super) fn eval_functions<P: NlpProblem + ?Sized>(
     problem: &P,
     x: &[f64],
     g: &mut [f64],

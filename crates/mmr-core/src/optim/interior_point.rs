@@ -1,4 +1,4 @@
-//! A primal-dual interior-point method on the NLP itself ([`NlpMethod::InteriorPoint`](crate::sqp::NlpMethod::InteriorPoint)).
+//! A primal-dual interior-point method on the NLP itself ([`NlpMethod::InteriorPoint`](crate::optim::NlpMethod::InteriorPoint)).
 //!
 //! The SQP solves a QP per iteration, each by several interior-point iterations (one
 //! banded factorisation each). This method takes one Newton step of the barrier KKT
@@ -34,7 +34,7 @@
 //! committed code reproduces it). The primal step starts at the largest size that
 //! keeps every slack above `1 - τ` of its value (`τ = max(0.99, 1 - μ)`, fraction to the
 //! boundary) and halves until `φ(α) <= φ(0) + η α D` (Armijo with
-//! [`SqpSettings::armijo`](crate::sqp::SqpSettings::armijo)). When the corrected Mehrotra
+//! [`SqpSettings::armijo`](crate::optim::SqpSettings::armijo)). When the corrected Mehrotra
 //! direction is not a descent direction of `φ`, the pure Newton direction of the barrier
 //! problem with parameter `μₜ` (which is, for a positive semidefinite `B`) replaces it; the
 //! factorisation is reused. The multipliers take the dual fraction-to-boundary step. After
@@ -48,7 +48,7 @@
 //! warm-start margin of the banded QP solver) and the multipliers at the dual guess (or
 //! 1), at least `min(1e-2, 1e-5 / slack)`: a row or bound far from active starts near the
 //! complementarity `1e-5`, so the duality gap of a warm start is small. With
-//! [`SqpSettings::interior_point_centred_warm_start`](crate::sqp::SqpSettings::interior_point_centred_warm_start)
+//! [`SqpSettings::interior_point_centred_warm_start`](crate::optim::SqpSettings::interior_point_centred_warm_start)
 //! a warm start (a dual guess) is then centred: every multiplier is raised to at least
 //! `μ₀ / slack`, `μ₀` the start's average complementarity. A shifted NMPC warm start holds
 //! a few rows whose multiplier of the previous plan meets a large slack (the held tail, a
@@ -57,11 +57,11 @@
 //! cut to 1e-4 by the fraction to the boundary (seen with `SqpSettings::verbose` in a
 //! development build; no scenario setting prints it). Centred, the first steps are long
 //! (the iteration counts are at the setting). The solve ends
-//! [`SqpStatus::Converged`](crate::sqp::SqpStatus::Converged) on the SQP's scaled KKT test
-//! (module docs of [`crate::sqp`]), evaluated with the row multipliers `z`, so a converged
+//! [`SqpStatus::Converged`](crate::optim::SqpStatus::Converged) on the SQP's scaled KKT test
+//! (module docs of [`crate::optim`]), evaluated with the row multipliers `z`, so a converged
 //! point is a KKT point of the NLP whatever its slacks, once also the duality gap
 //! `Σ sᵢ zᵢ` (rows and bounds) is at most
-//! [`SqpSettings::tol_interior_point_gap`](crate::sqp::SqpSettings::tol_interior_point_gap)
+//! [`SqpSettings::tol_interior_point_gap`](crate::optim::SqpSettings::tol_interior_point_gap)
 //! `· max(1, |f|)`. `LineSearchFailed` reports a step below `SqpSettings::min_step`,
 //! `LocallyInfeasible` row multipliers above `1e10` at an infeasible point (the signature
 //! of an empty feasible set), `NoFeasibilityProgress` an infeasible start whose violation
@@ -73,15 +73,13 @@
 
 use std::time::Instant;
 
-use clarabel::solver::SolverStatus;
-
-use super::{converged, eval_functions, SqpSolver};
-use crate::sqp::merit::max_violation;
-use crate::sqp::problem::NlpProblem;
-use crate::sqp::qp::{QpSubproblem, INF_BOUND};
-use crate::sqp::settings::{HessianMode, NlpMethod, QpSolver};
-use crate::sqp::sparse::norm_inf;
-use crate::sqp::status::{
+use super::sqp::{converged, eval_functions, SqpSolver};
+use crate::optim::merit::max_violation;
+use crate::optim::problem::NlpProblem;
+use crate::optim::qp::{QpStatus, QpSubproblem, INF_BOUND};
+use crate::optim::settings::{HessianMode, NlpMethod, QpSolver};
+use crate::optim::sparse::norm_inf;
+use crate::optim::status::{
     IterationRecord, KktResiduals, Multipliers, SqpError, SqpResult, SqpStatus,
 };
 
@@ -99,7 +97,7 @@ const DIVERGED_MULTIPLIER: f64 = 1e10;
 
 /// The row vectors of the interior-point iteration (length `num_inequalities`), allocated
 /// once with the solver.
-pub(super) struct Workspace {
+pub(crate) struct Workspace {
     slack: Vec<f64>,
     trial_slack: Vec<f64>,
     ds: Vec<f64>,
@@ -108,7 +106,7 @@ pub(super) struct Workspace {
 }
 
 impl Workspace {
-    pub(super) fn new(m: usize) -> Self {
+    pub(crate) fn new(m: usize) -> Self {
         let z = || vec![0.0; m];
         Self {
             slack: z(),
@@ -122,7 +120,7 @@ impl Workspace {
 
 impl SqpSolver {
     /// Checks that the settings allow the interior-point method.
-    pub(super) fn validate_interior_point(&self) -> Result<(), SqpError> {
+    pub(crate) fn validate_interior_point(&self) -> Result<(), SqpError> {
         let s = self.settings();
         debug_assert_eq!(s.method, NlpMethod::InteriorPoint);
         if s.qp.solver != QpSolver::Banded {
@@ -141,7 +139,7 @@ impl SqpSolver {
     }
 
     /// The interior-point iteration (module docs). Inputs are checked and the bounds read.
-    pub(super) fn solve_interior_point<P: NlpProblem + ?Sized>(
+    pub(crate) fn solve_interior_point<P: NlpProblem + ?Sized>(
         &mut self,
         problem: &P,
         x0: &[f64],
@@ -261,7 +259,7 @@ impl SqpSolver {
                 break SqpStatus::HessianRegularizationFailed;
             };
             let Some(QpSubproblem::Banded(qp)) = self.qp.as_mut() else {
-                break SqpStatus::QpFailed(SolverStatus::Unsolved);
+                break SqpStatus::QpFailed(QpStatus::Unsolved);
             };
             qp.set_hessian(&self.hess.values);
             qp.set_jacobian(&self.jh_vals);
@@ -269,7 +267,7 @@ impl SqpSolver {
             qp.set_b(&self.h, &self.x, &self.lower, &self.upper);
             qp.nlp_load(slack, &self.mu, &self.zl, &self.zu);
             let Some((gap, mu_avg)) = qp.nlp_factor() else {
-                break SqpStatus::QpFailed(SolverStatus::NumericalError);
+                break SqpStatus::QpFailed(QpStatus::NumericalError);
             };
             let mut target = qp.nlp_mehrotra(gap, mu_avg);
             let mut deriv = merit_derivative(
@@ -344,7 +342,7 @@ impl SqpSolver {
             };
             // ---- accept: primal step, dual fraction-to-boundary step, slack reset
             let Some(QpSubproblem::Banded(qp)) = self.qp.as_ref() else {
-                break SqpStatus::QpFailed(SolverStatus::Unsolved);
+                break SqpStatus::QpFailed(QpStatus::Unsolved);
             };
             let dz = qp.nlp_direction().2;
             for i in 0..m {
@@ -395,9 +393,11 @@ impl SqpSolver {
                 lower: self.zl.clone(),
                 upper: self.zu.clone(),
             },
-            iterations: iter,
+            method: NlpMethod::InteriorPoint,
+            sqp_iterations: 0,
+            newton_iterations: iter,
             qp_solves: 0,
-            qp_iterations: iter,
+            qp_iterations: 0,
             qp_rebuilds: 0,
             residuals: kkt,
             penalty,
