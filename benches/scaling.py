@@ -6,8 +6,8 @@ Runs `mmr run SCENARIO --no-render` on the scaling scenarios (`scenarios/scaling
 the case-1 map, and `scenarios/scaling/open_nK.yaml`, the open floor with one pillar) for
 n = 2, 3, 4, 5, 6, 8, 10, `--runs` times each, and prints from their run.json:
 
-* per team size: the median solve time per horizon, the median banded factorisations per
-  horizon (`qp_iterations`: one per interior-point Newton iteration) and the median time
+* per team size: the median solve time per horizon, the median factorisations per
+  horizon (`factorisations`: one per interior-point Newton iteration and per QP iteration) and the median time
   per factorisation (`summary.solve_per_factorisation_median_s`), each also as a ratio to
   n = 2; times are medians over the runs, the counts are the same in every run (the
   planner is deterministic) and a differing count is reported;
@@ -43,6 +43,7 @@ import statistics
 import subprocess
 import sys
 import tempfile
+from typing import Any
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -51,6 +52,12 @@ FAMILIES = {"map": "scenarios/scaling/n{n}.yaml", "open": "scenarios/scaling/ope
 # bins of active_set_changes for the iteration table
 BINS = [(0, 24), (25, 49), (50, 99), (100, None)]
 
+
+
+def iterations(horizon: dict[str, Any]) -> int:
+    """The iterations of a run.json horizon: Newton iterations of the interior-point method
+    plus SQP iterations (one of the two is 0 unless the SQP took over)."""
+    return int(horizon["newton_iterations"]) + int(horizon["sqp_iterations"])
 
 def with_nmpc(scenario: Path, overrides: list[str], scratch: Path) -> Path:
     """`scenario`, or a copy of it with an `nmpc:` section of `overrides` (KEY=VALUE)."""
@@ -130,7 +137,7 @@ def study(mmr: str, family: str, runs: int, scratch: Path, overrides: list[str])
                 "factorisations": summaries[0]["factorisations_median"],
                 "per_factorisation_ms": 1e3 * statistics.median(s["solve_per_factorisation_median_s"] for s in summaries),
                 "goal": summaries[0]["time_to_goal_s"],
-                "alone": median_or_zero([h["sqp_iterations"] for h in results[0]["horizons"] if overrides or not h["sqp_fallback"]]),
+                "alone": median_or_zero([iterations(h) for h in results[0]["horizons"] if overrides or not h["sqp_fallback"]]),
             }
         )
         bins: dict[tuple[int, int | None], list[int]] = {b: [] for b in BINS}
@@ -139,7 +146,7 @@ def study(mmr: str, family: str, runs: int, scratch: Path, overrides: list[str])
                 continue
             for lo, hi in BINS:
                 if h["active_set_changes"] >= lo and (hi is None or h["active_set_changes"] <= hi):
-                    bins[(lo, hi)].append(h["sqp_iterations"])
+                    bins[(lo, hi)].append(iterations(h))
         by_bin[n] = bins
 
     base = rows[0]
@@ -170,7 +177,7 @@ def study(mmr: str, family: str, runs: int, scratch: Path, overrides: list[str])
             f"increments per added robot {line['increment_min']:.3f} to {line['increment_max']:.3f} {unit}"
         )
     print(
-        "\nIterations (`sqp_iterations`) of the horizons not marked `sqp_fallback` (with the interior point: the "
+        "\nIterations (`newton_iterations + sqp_iterations`) of the horizons not marked `sqp_fallback` (with the interior point: the "
         "Newton iterations of the horizons it solved alone), by active_set_changes: median (horizons)"
     )
     print("| n | " + " | ".join(bin_label(lo, hi) for lo, hi in BINS) + " |")
