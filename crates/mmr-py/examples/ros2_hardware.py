@@ -15,9 +15,8 @@ import argparse
 import time
 from pathlib import Path
 
-import numpy as np
-
 import mmr
+import numpy as np
 from mmr.adapters import MonotonicClock, Runner, RunnerConfig
 from mmr.adapters.ros2 import MockTeam, Ros2Adapter
 
@@ -35,7 +34,11 @@ def main() -> None:
     regions = mmr.decompose(scenario)
     plan = mmr.plan(scenario, regions)
     clock = MonotonicClock()
-    team = MockTeam(args.robots, plan.nodes[0].states, obstacles=scenario.dynamic_obstacles, clock=clock) if args.mock else None
+    team = (
+        MockTeam(args.robots, plan.nodes[0].states, obstacles=scenario.dynamic_obstacles, clock=clock)
+        if args.mock
+        else None
+    )
     adapter = Ros2Adapter(args.robots, clock=clock)
     try:
         print("waiting for the robots' poses and joint states ...")
@@ -44,11 +47,22 @@ def main() -> None:
         m = adapter.read_state()
         assert m is not None
         start = plan.nodes[0].states
-        print(f"start formation offset (max |measured - plan| of x, y): {np.max(np.abs(m.states[:, :2] - start[:, :2])):.3f} m")
+        print(
+            f"start formation offset (max |measured - plan| of x, y): {np.max(np.abs(m.states[:, :2] - start[:, :2])):.3f} m"
+        )
         # The planner starts from the measured formation, not the plan's start node.
-        pose = mmr.adapters.object_pose_from_robots(scenario.to_dict()["team"]["object"]["grasps"], m.states, float(scenario.start[2]))
+        pose = mmr.adapters.object_pose_from_robots(
+            scenario.to_dict()["team"]["object"]["grasps"], m.states, float(scenario.start[2])
+        )
         nmpc = mmr.Nmpc(scenario, regions, plan, pose, m.states)
-        runner = Runner(scenario, nmpc, adapter, clock, RunnerConfig(control_period_s=args.control_period), plan.reference.duration_s)
+        runner = Runner(
+            scenario,
+            nmpc,
+            adapter,
+            clock,
+            RunnerConfig(control_period_s=args.control_period),
+            plan.reference.duration_s,
+        )
         log = runner.run(start)
         print(f"{log.outcome}: {log.reason}; max measured grasp residual {np.max(log.grasp_residuals):.2e}")
     except KeyboardInterrupt:

@@ -13,9 +13,8 @@ import argparse
 import time
 from pathlib import Path
 
-import numpy as np
-
 import mmr
+import numpy as np
 
 REPO = Path(__file__).resolve().parents[3]
 
@@ -34,12 +33,18 @@ def write_svg(path: Path, scenario: mmr.Scenario, sim: mmr.Simulation) -> None:
     def pt(x: float, y: float) -> str:
         return f"{(x - xmin) * scale:.1f},{(ymax - y) * scale:.1f}"
 
-    parts = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{(xmax - xmin) * scale:.0f}" height="{(ymax - ymin) * scale:.0f}">']
+    parts = [
+        f'<svg xmlns="http://www.w3.org/2000/svg" width="{(xmax - xmin) * scale:.0f}" height="{(ymax - ymin) * scale:.0f}">'
+    ]
     for obstacle in scenario.obstacles:
         parts.append(f'<polygon points="{" ".join(pt(x, y) for x, y in obstacle)}" fill="#888"/>')
-    parts.append(f'<polyline points="{" ".join(pt(x, y) for x, y in sim.poses[:, :2])}" fill="none" stroke="black" stroke-width="2"/>')
+    parts.append(
+        f'<polyline points="{" ".join(pt(x, y) for x, y in sim.poses[:, :2])}" fill="none" stroke="black" stroke-width="2"/>'
+    )
     for i, colour in zip(range(sim.n_robots), ["#d62728", "#1f77b4", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b"] * 4):
-        parts.append(f'<polyline points="{" ".join(pt(x, y) for x, y in sim.states[:, i, :2])}" fill="none" stroke="{colour}"/>')
+        parts.append(
+            f'<polyline points="{" ".join(pt(x, y) for x, y in sim.states[:, i, :2])}" fill="none" stroke="{colour}"/>'
+        )
     parts.append("</svg>")
     path.write_text("\n".join(parts))
 
@@ -55,8 +60,10 @@ def main() -> None:
     started = time.perf_counter()
     sim = mmr.run(scenario)
     s = sim.summary
-    print(f"{scenario.name}: {sim.outcome} in {s['final_time_s']:.2f} s simulated ({time.perf_counter() - started:.1f} s wall), "
-          f"{s['horizons']} horizons, solve mean {1e3 * s['solve_mean_s']:.1f} ms, min static margin {s['min_static_margin_m']:.3f} m")
+    print(
+        f"{scenario.name}: {sim.outcome} in {s['final_time_s']:.2f} s simulated ({time.perf_counter() - started:.1f} s wall), "
+        f"{s['horizons']} horizons, solve mean {1e3 * s['solve_mean_s']:.1f} ms, min static margin {s['min_static_margin_m']:.3f} m"
+    )
     write_csv(out / "trajectory.csv", sim)
     try:
         import matplotlib
@@ -74,9 +81,21 @@ def main() -> None:
     for i in range(sim.n_robots):
         ax.plot(sim.states[:, i, 0], sim.states[:, i, 1], lw=1, label=f"robot {i}")
     for k in range(sim.dynamic_obstacles.shape[1]):
-        ax.plot(sim.dynamic_obstacles[:, k, 0], sim.dynamic_obstacles[:, k, 1], "r:", label="dynamic obstacle" if k == 0 else None)
+        ax.plot(
+            sim.dynamic_obstacles[:, k, 0],
+            sim.dynamic_obstacles[:, k, 1],
+            "r:",
+            label="dynamic obstacle" if k == 0 else None,
+        )
     xmin, ymin, xmax, ymax = scenario.bounds
-    ax.set(xlim=(xmin, xmax), ylim=(ymin, ymax), aspect="equal", xlabel="x (m)", ylabel="y (m)", title=f"{scenario.name}: {sim.outcome}")
+    ax.set(
+        xlim=(xmin, xmax),
+        ylim=(ymin, ymax),
+        aspect="equal",
+        xlabel="x (m)",
+        ylabel="y (m)",
+        title=f"{scenario.name}: {sim.outcome}",
+    )
     ax.legend(loc="best", fontsize=8)
     fig.savefig(out / "trajectory.png", dpi=120)
     print(f"wrote {out / 'trajectory.png'} and {out / 'trajectory.csv'}")

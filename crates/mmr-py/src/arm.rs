@@ -133,6 +133,8 @@ impl ArmModel {
     /// height `height` (m, default `DEFAULT_EE_HEIGHT_M`) to `qf (5,)` (rad). Raises
     /// `FormationError` (kind `out_of_reach`, `yaw_not_reachable` or `non_finite`).
     #[pyo3(signature = (q1, q2, q3, height = DEFAULT_EE_HEIGHT_M))]
+    // the Python method mirrors `ArmModel::from_rpr`, which reads the arm's lengths
+    #[allow(clippy::wrong_self_convention)]
     fn from_rpr<'py>(
         &self,
         py: Python<'py>,

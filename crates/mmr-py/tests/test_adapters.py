@@ -5,11 +5,11 @@ watchdog)."""
 import time
 from typing import Any
 
+import mmr
 import numpy as np
 import numpy.typing as npt
 import pytest
-
-import mmr
+from conftest import SCENARIOS
 from mmr.adapters import (
     FakeClock,
     FormationMeasurement,
@@ -22,8 +22,6 @@ from mmr.adapters import (
     world_to_body,
 )
 
-from conftest import SCENARIOS
-
 Setup = tuple[mmr.Scenario, mmr.FreeRegions, mmr.GlobalPlan]
 
 
@@ -34,7 +32,9 @@ def hw() -> Setup:
     return scenario, regions, mmr.plan(scenario, regions)
 
 
-def drive(setup: Setup, planner: Any = None, config: RunnerConfig | None = None, **adapter_options: Any) -> tuple[RunLog, SimulatedAdapter, FakeClock]:
+def drive(
+    setup: Setup, planner: Any = None, config: RunnerConfig | None = None, **adapter_options: Any
+) -> tuple[RunLog, SimulatedAdapter, FakeClock]:
     scenario, regions, plan = setup
     clock = FakeClock()
     adapter = SimulatedAdapter(clock, plan.nodes[0].states, scenario.dynamic_obstacles, **adapter_options)
@@ -185,10 +185,18 @@ def test_failed_horizons_follow_the_fallback(hw: Setup) -> None:
     log, _, _ = drive(hw, planner=planner)
     executed = [(h["t"], h["status"], h["executed"]) for h in log.horizons[:5]]
     # the first horizon (t = 0, 24 steps) still covers 2..4 s and 4..6 s, not 6..8 s
-    assert executed == [(0.0, "converged", "plan"), (2.0, "failed", "tail"), (4.0, "failed", "tail"), (6.0, "failed", "stop"), (8.0, "converged", "plan")]
+    assert executed == [
+        (0.0, "converged", "plan"),
+        (2.0, "failed", "tail"),
+        (4.0, "failed", "tail"),
+        (6.0, "failed", "stop"),
+        (8.0, "converged", "plan"),
+    ]
     # the stop held the team still for Te; the tails moved it along the first plan
     k6, k8 = (int(np.searchsorted(log.t, t)) for t in (6.0, 8.0))
-    np.testing.assert_allclose(log.states[k6:k8 + 1], np.broadcast_to(log.states[k6], log.states[k6:k8 + 1].shape), atol=1e-12)
+    np.testing.assert_allclose(
+        log.states[k6 : k8 + 1], np.broadcast_to(log.states[k6], log.states[k6 : k8 + 1].shape), atol=1e-12
+    )
     assert np.all(log.twists[k6:k8] == 0.0) and np.any(log.twists[:k6] != 0.0)
     assert log.outcome == "reached_goal", log.reason
     assert np.max(log.grasp_residuals) < 1e-3
@@ -216,7 +224,9 @@ def test_watchdog_stops_a_stalled_loop(hw: Setup) -> None:
         return original()
 
     adapter.read_obstacles = read_obstacles  # type: ignore[method-assign]
-    log = Runner(scenario, mmr.Nmpc(scenario, regions, plan), adapter, clock, RunnerConfig(watchdog_s=1.0, stale_after_s=2.0)).run()
+    log = Runner(
+        scenario, mmr.Nmpc(scenario, regions, plan), adapter, clock, RunnerConfig(watchdog_s=1.0, stale_after_s=2.0)
+    ).run()
     assert log.outcome == "watchdog" and log.t[-1] == pytest.approx(4.0)
     # the robot-side timeout stopped the bases during the stall already
     assert adapter.stops >= 1
@@ -225,4 +235,10 @@ def test_watchdog_stops_a_stalled_loop(hw: Setup) -> None:
 def test_bad_control_period(hw: Setup) -> None:
     scenario, regions, plan = hw
     with pytest.raises(ValueError, match="divide"):
-        Runner(scenario, mmr.Nmpc(scenario, regions, plan), SimulatedAdapter(FakeClock(), plan.nodes[0].states), FakeClock(), RunnerConfig(control_period_s=0.1))
+        Runner(
+            scenario,
+            mmr.Nmpc(scenario, regions, plan),
+            SimulatedAdapter(FakeClock(), plan.nodes[0].states),
+            FakeClock(),
+            RunnerConfig(control_period_s=0.1),
+        )

@@ -2,10 +2,9 @@
 
 from pathlib import Path
 
+import mmr
 import numpy as np
 import pytest
-
-import mmr
 
 MINIMAL = """\
 name: minimal
@@ -31,7 +30,9 @@ def test_hierarchy() -> None:
     assert issubclass(mmr.MmrError, Exception)
     # Attributes exist (as None) on the classes, so every instance has them.
     assert mmr.MmrError.kind is None
-    assert (mmr.ScenarioError.field, mmr.ScenarioError.line, mmr.ScenarioError.column, mmr.ScenarioError.origin) == (None,) * 4
+    assert (mmr.ScenarioError.field, mmr.ScenarioError.line, mmr.ScenarioError.column, mmr.ScenarioError.origin) == (
+        None,
+    ) * 4
     assert (mmr.RegionError.point, mmr.RegionError.status) == (None, None)
     assert (mmr.FormationError.field, mmr.FormationError.robot) == (None, None)
     assert (mmr.PlanningError.reason, mmr.PlanningError.certificate) == (None, None)
@@ -72,7 +73,8 @@ def test_start_inside_an_obstacle_is_located() -> None:
 
 def test_non_convex_obstacle() -> None:
     text = MINIMAL.replace(
-        "[[1.0, 1.0], [2.0, 1.0], [2.0, 2.0], [1.0, 2.0]]", "[[1.0, 1.0], [2.0, 1.0], [1.2, 1.2], [2.0, 2.0], [1.0, 2.0]]"
+        "[[1.0, 1.0], [2.0, 1.0], [2.0, 2.0], [1.0, 2.0]]",
+        "[[1.0, 1.0], [2.0, 1.0], [1.2, 1.2], [2.0, 2.0], [1.0, 2.0]]",
     )
     with pytest.raises(mmr.ScenarioError) as info:
         mmr.Scenario.from_yaml(text)
@@ -131,4 +133,3 @@ def test_formation_errors_name_robot_and_joint(model: mmr.FormationModel, case1:
     with pytest.raises(mmr.FormationError) as nan:
         model.from_object_pose([np.nan, 0.0, 0.0], joints)
     assert (nan.value.kind, nan.value.field) == ("non_finite", "pose[0]")
-

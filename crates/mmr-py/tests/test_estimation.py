@@ -145,8 +145,24 @@ def drive(setup: Setup, noise: float, delay: float, seed: int, config: RunnerCon
     scenario, regions, plan = setup
     clock = FakeClock()
     origin = config.settle_s if config.estimate else 0.0
-    adapter = SimulatedAdapter(clock, plan.nodes[0].states, scenario.dynamic_obstacles, delay_s=delay, noise_std=noise, seed=seed, t_origin=origin, scenario=scenario)
-    runner = Runner(scenario, mmr.Nmpc(scenario, regions, plan), adapter, clock, config, reference_duration_s=plan.reference.duration_s)
+    adapter = SimulatedAdapter(
+        clock,
+        plan.nodes[0].states,
+        scenario.dynamic_obstacles,
+        delay_s=delay,
+        noise_std=noise,
+        seed=seed,
+        t_origin=origin,
+        scenario=scenario,
+    )
+    runner = Runner(
+        scenario,
+        mmr.Nmpc(scenario, regions, plan),
+        adapter,
+        clock,
+        config,
+        reference_duration_s=plan.reference.duration_s,
+    )
     return runner.run(plan.nodes[0].states)
 
 
@@ -172,7 +188,14 @@ def test_noisy_delayed_run_keeps_the_true_grasp(hw: Setup) -> None:
 def test_obstacle_velocity_from_noisy_positions(hw: Setup) -> None:
     scenario, _, plan = hw
     clock = FakeClock()
-    adapter = SimulatedAdapter(clock, plan.nodes[0].states, scenario.dynamic_obstacles, seed=4, obstacle_noise_std=0.02, obstacle_velocity=False)
+    adapter = SimulatedAdapter(
+        clock,
+        plan.nodes[0].states,
+        scenario.dynamic_obstacles,
+        seed=4,
+        obstacle_noise_std=0.02,
+        obstacle_velocity=False,
+    )
     assert np.all(np.isnan(adapter.read_obstacles()[0].velocity))
     f = mmr.ObstacleFilter(0.02)
     truth = np.asarray(scenario.dynamic_obstacles[0].velocity)
@@ -190,7 +213,25 @@ def test_obstacle_velocity_from_noisy_positions(hw: Setup) -> None:
     regions = hw[1]
     clock = FakeClock()
     config = RunnerConfig(estimate_obstacle_velocity=True)
-    adapter = SimulatedAdapter(clock, plan.nodes[0].states, scenario.dynamic_obstacles, delay_s=0.05, noise_std=5e-3, seed=1, t_origin=config.settle_s, scenario=scenario, obstacle_noise_std=0.02, obstacle_velocity=False)
-    log = Runner(scenario, mmr.Nmpc(scenario, regions, plan), adapter, clock, config, reference_duration_s=plan.reference.duration_s).run(plan.nodes[0].states)
+    adapter = SimulatedAdapter(
+        clock,
+        plan.nodes[0].states,
+        scenario.dynamic_obstacles,
+        delay_s=0.05,
+        noise_std=5e-3,
+        seed=1,
+        t_origin=config.settle_s,
+        scenario=scenario,
+        obstacle_noise_std=0.02,
+        obstacle_velocity=False,
+    )
+    log = Runner(
+        scenario,
+        mmr.Nmpc(scenario, regions, plan),
+        adapter,
+        clock,
+        config,
+        reference_duration_s=plan.reference.duration_s,
+    ).run(plan.nodes[0].states)
     assert log.outcome == "reached_goal", log.reason
     assert log.collisions == 0 and np.max(log.true_grasp_errors) < 5e-3

@@ -2,11 +2,10 @@
 
 import math
 
+import mmr
 import numpy as np
 import numpy.typing as npt
 import pytest
-
-import mmr
 
 
 def joints_mid(model: mmr.FormationModel) -> npt.NDArray[np.float64]:
@@ -125,7 +124,9 @@ def test_shapes_are_checked(model: mmr.FormationModel, pose: object, joints: obj
 
 
 def test_states_shape_is_checked(model: mmr.FormationModel) -> None:
-    with pytest.raises(ValueError, match=r"argument `states`: expected a float64 array of shape \(5, 6\), got shape \(5, 5\)"):
+    with pytest.raises(
+        ValueError, match=r"argument `states`: expected a float64 array of shape \(5, 6\), got shape \(5, 5\)"
+    ):
         model.grasp_residual(np.zeros(3), np.zeros((5, 5)))
     with pytest.raises(ValueError, match=r"argument `controls`: .* shape \(5, 6\)"):
         model.check_inputs(np.zeros((6, 5)))

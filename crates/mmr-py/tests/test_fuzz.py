@@ -10,14 +10,18 @@ import math
 import os
 import time
 
+import mmr
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings, strategies as st
-
-import mmr
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 EXAMPLES = int(os.environ.get("MMR_FUZZ_EXAMPLES", "60"))
-FUZZ = settings(max_examples=EXAMPLES, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+FUZZ = settings(
+    max_examples=EXAMPLES,
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+)
 
 WORLD = """\
 world:
@@ -108,7 +112,12 @@ def test_obstacles_are_never_dropped(world) -> None:  # type: ignore[no-untyped-
 
 
 def test_arm_links_are_checked() -> None:
-    for kwargs, argument in (({"upper_arm": -0.1}, "upper_arm"), ({"forearm": math.nan}, "forearm"), ({"gripper": 1e9}, "gripper"), ({"wrist_roll_fixed": math.inf}, "wrist_roll_fixed")):
+    for kwargs, argument in (
+        ({"upper_arm": -0.1}, "upper_arm"),
+        ({"forearm": math.nan}, "forearm"),
+        ({"gripper": 1e9}, "gripper"),
+        ({"wrist_roll_fixed": math.inf}, "wrist_roll_fixed"),
+    ):
         with pytest.raises(mmr.InputError) as info:
             mmr.ArmModel(**kwargs)
         assert info.value.argument == argument
@@ -116,8 +125,15 @@ def test_arm_links_are_checked() -> None:
 
 def test_regions_and_plans_carry_their_scenario(world) -> None:  # type: ignore[no-untyped-def]
     scenario, regions, plan, _ = world
-    other = mmr.Scenario.from_yaml(WORLD.replace("[[4, 4], [6, 4], [6, 6], [4, 6]]", "[[3, 6], [7, 6], [7, 7], [3, 7]]"))
-    for call, field in ((lambda: mmr.Nmpc(other, regions, plan), "regions"), (lambda: mmr.simulate(other, regions, plan), "regions"), (lambda: mmr.plan(other, regions), "regions"), (lambda: mmr.Nmpc(other, mmr.decompose(other), plan), "plan")):
+    other = mmr.Scenario.from_yaml(
+        WORLD.replace("[[4, 4], [6, 4], [6, 6], [4, 6]]", "[[3, 6], [7, 6], [7, 7], [3, 7]]")
+    )
+    for call, field in (
+        (lambda: mmr.Nmpc(other, regions, plan), "regions"),
+        (lambda: mmr.simulate(other, regions, plan), "regions"),
+        (lambda: mmr.plan(other, regions), "regions"),
+        (lambda: mmr.Nmpc(other, mmr.decompose(other), plan), "plan"),
+    ):
         with pytest.raises(mmr.ScenarioError) as info:
             call()
         assert info.value.kind == "mismatch" and info.value.field == field
@@ -184,11 +200,27 @@ def test_fuzz_the_online_planner(world, t, steps, radius, position, count, offse
     assert time.monotonic() - started < 10
 
 
-FIELDS = ["planner.step_s", "planner.d_safe_m", "planner.operating_speed_mps", "nmpc.horizon_s", "nmpc.execution_s", "nmpc.weight_terminal", "regions.coverage_samples", "regions.coverage_target", "task.goal_tolerance_m", "team.self_collision_margin_m"]
+FIELDS = [
+    "planner.step_s",
+    "planner.d_safe_m",
+    "planner.operating_speed_mps",
+    "nmpc.horizon_s",
+    "nmpc.execution_s",
+    "nmpc.weight_terminal",
+    "regions.coverage_samples",
+    "regions.coverage_target",
+    "task.goal_tolerance_m",
+    "team.self_collision_margin_m",
+]
 
 
 @FUZZ
-@given(field=st.sampled_from(FIELDS), value=st.one_of(numbers, st.text(alphabet=st.characters(whitelist_categories=("L", "N")), max_size=5), st.booleans(), st.none()))
+@given(
+    field=st.sampled_from(FIELDS),
+    value=st.one_of(
+        numbers, st.text(alphabet=st.characters(whitelist_categories=("L", "N")), max_size=5), st.booleans(), st.none()
+    ),
+)
 def test_fuzz_the_scenario_loader(field: str, value: object) -> None:
     """One setting set to anything: a scenario, or a ScenarioError naming that field."""
     section, key = field.split(".")
@@ -201,7 +233,11 @@ def test_fuzz_the_scenario_loader(field: str, value: object) -> None:
         text = "null"
     elif isinstance(value, bool):
         text = "true" if value else "false"
-    body = WORLD.replace("  goal: [8.5, 8.5, 0]\n", f"  goal: [8.5, 8.5, 0]\n  {key}: {text}\n") if section == "task" else WORLD + f"{section}:\n  {key}: {text}\n"
+    body = (
+        WORLD.replace("  goal: [8.5, 8.5, 0]\n", f"  goal: [8.5, 8.5, 0]\n  {key}: {text}\n")
+        if section == "task"
+        else WORLD + f"{section}:\n  {key}: {text}\n"
+    )
     started = time.monotonic()
     try:
         mmr.Scenario.from_yaml(body)

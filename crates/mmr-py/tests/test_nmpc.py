@@ -1,11 +1,9 @@
 """mmr.Nmpc / Horizon / ArmModel: shapes, statuses, the fallback and the error mapping,
 on the (fast) hardware_2mmr scenario."""
 
+import mmr
 import numpy as np
 import pytest
-
-import mmr
-
 from conftest import SCENARIOS
 
 
@@ -89,14 +87,20 @@ def test_bad_inputs(hw: tuple[mmr.Scenario, mmr.FreeRegions, mmr.GlobalPlan]) ->
     assert isinstance(info.value, mmr.MmrError)
 
 
-def test_objects_of_another_scenario_are_refused(hw: tuple[mmr.Scenario, mmr.FreeRegions, mmr.GlobalPlan], case1: mmr.Scenario, case1_regions: mmr.FreeRegions) -> None:
+def test_objects_of_another_scenario_are_refused(
+    hw: tuple[mmr.Scenario, mmr.FreeRegions, mmr.GlobalPlan], case1: mmr.Scenario, case1_regions: mmr.FreeRegions
+) -> None:
     # case 1's plan runs through region indices that hardware_2mmr's decomposition lacks:
     # refused by the scenario identity the regions and the plan carry (it used to index
     # past the regions)
     case1_plan = mmr.plan(case1, case1_regions)
     scenario, regions, plan = hw
     assert max(case1_plan.path_regions) >= len(regions)
-    for call in (lambda: mmr.Nmpc(case1, regions, case1_plan), lambda: mmr.simulate(case1, regions, case1_plan), lambda: mmr.plan(case1, regions)):
+    for call in (
+        lambda: mmr.Nmpc(case1, regions, case1_plan),
+        lambda: mmr.simulate(case1, regions, case1_plan),
+        lambda: mmr.plan(case1, regions),
+    ):
         with pytest.raises(mmr.ScenarioError) as info:
             call()
         assert info.value.kind == "mismatch" and info.value.field == "regions", info.value

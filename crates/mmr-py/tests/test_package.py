@@ -41,7 +41,9 @@ def test_package_is_typed() -> None:
 
 def run_mypy_tool(args: list[str], cwd: Path, cache: Path) -> None:
     env = {**os.environ, "MYPY_CACHE_DIR": str(cache)}
-    result = subprocess.run([sys.executable, "-m", *args], cwd=cwd, env=env, capture_output=True, text=True, check=False)
+    result = subprocess.run(
+        [sys.executable, "-m", *args], cwd=cwd, env=env, capture_output=True, text=True, check=False
+    )
     assert result.returncode == 0, result.stdout + result.stderr
 
 

@@ -6,11 +6,9 @@ import subprocess
 from pathlib import Path
 from typing import Any
 
+import mmr
 import numpy as np
 import pytest
-
-import mmr
-
 from conftest import REPO, cli_command
 
 
@@ -22,7 +20,13 @@ def case1_plan(case1: mmr.Scenario, case1_regions: mmr.FreeRegions) -> mmr.Globa
 @pytest.fixture(scope="session")
 def cli_plan_json(tmp_path_factory: pytest.TempPathFactory, case1_path: Path) -> dict[str, Any]:
     out = tmp_path_factory.mktemp("cli-plan")
-    result = subprocess.run([*cli_command(), "plan", str(case1_path), "--out", str(out)], cwd=REPO, capture_output=True, text=True, check=False)
+    result = subprocess.run(
+        [*cli_command(), "plan", str(case1_path), "--out", str(out)],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        check=False,
+    )
     assert result.returncode == 0, result.stderr
     data: dict[str, Any] = json.loads((out / "plan.json").read_text())
     return data
@@ -69,8 +73,12 @@ def test_plan_equals_the_cli_json(case1_plan: mmr.GlobalPlan, cli_plan_json: dic
 
 def test_a_too_narrow_door_raises_planning_error(case1_path: Path) -> None:
     text = case1_path.read_text()
-    text = text.replace("[[0.0, 2.9], [2.25, 2.9], [2.25, 3.1], [0.0, 3.1]]", "[[0.0, 2.9], [2.4, 2.9], [2.4, 3.1], [0.0, 3.1]]")
-    text = text.replace("[[3.75, 2.9], [8.0, 2.9], [8.0, 3.1], [3.75, 3.1]]", "[[3.6, 2.9], [8.0, 2.9], [8.0, 3.1], [3.6, 3.1]]")
+    text = text.replace(
+        "[[0.0, 2.9], [2.25, 2.9], [2.25, 3.1], [0.0, 3.1]]", "[[0.0, 2.9], [2.4, 2.9], [2.4, 3.1], [0.0, 3.1]]"
+    )
+    text = text.replace(
+        "[[3.75, 2.9], [8.0, 2.9], [8.0, 3.1], [3.75, 3.1]]", "[[3.6, 2.9], [8.0, 2.9], [8.0, 3.1], [3.6, 3.1]]"
+    )
     scenario = mmr.Scenario.from_yaml(text, "narrow.yaml")
     with pytest.raises(mmr.PlanningError) as info:
         mmr.plan(scenario, mmr.decompose(scenario))
@@ -85,4 +93,3 @@ def test_a_too_narrow_door_raises_planning_error(case1_path: Path) -> None:
     assert certificate.at.shape == (2,) and 2.4 <= certificate.at[0] <= 3.6 and 2.8 <= certificate.at[1] <= 3.2
     assert "every route from the start to the goal passes within" in str(info.value)
     assert f"{certificate.gap_half_width_upper_m:.3f} m" in info.value.reason
-

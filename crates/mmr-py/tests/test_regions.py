@@ -4,10 +4,9 @@ import threading
 import time
 from typing import Any
 
+import mmr
 import numpy as np
 import pytest
-
-import mmr
 
 
 def test_shapes_and_types(case1_regions: mmr.FreeRegions) -> None:
@@ -58,7 +57,10 @@ def test_regions_equal_the_cli_json(case1_regions: mmr.FreeRegions, cli_regions_
         assert got.area_m2 == pytest.approx(want["area_m2"], abs=1e-12)
     assert case1_regions.coverage == cli_regions_json["coverage"]
     assert len(case1_regions.targeted_seeds) == len(cli_regions_json["targeted_seeds"])
-    assert mmr.Scenario.from_yaml(__import__("json").dumps(cli_regions_json["scenario"])).to_dict() == cli_regions_json["scenario"]
+    assert (
+        mmr.Scenario.from_yaml(__import__("json").dumps(cli_regions_json["scenario"])).to_dict()
+        == cli_regions_json["scenario"]
+    )
 
 
 def test_to_dict_matches_the_cli_layout(case1_regions: mmr.FreeRegions, cli_regions_json: dict[str, Any]) -> None:
@@ -92,7 +94,10 @@ def test_point_shape_is_checked(case1_regions: mmr.FreeRegions, bad: object) -> 
 def test_decompose_releases_the_gil(case1_path: Any) -> None:
     # A slow decomposition (many coverage samples); the main thread must keep running
     # while it is in Rust: no gap in its progress close to the length of the call.
-    text = case1_path.read_text() + "regions:\n  coverage_target: 1.0\n  coverage_samples: 200000\n  max_random_seeds: 100\n"
+    text = (
+        case1_path.read_text()
+        + "regions:\n  coverage_target: 1.0\n  coverage_samples: 200000\n  max_random_seeds: 100\n"
+    )
     scenario = mmr.Scenario.from_yaml(text)
     window: dict[str, float] = {}
 
@@ -126,12 +131,25 @@ def test_route(case1_regions: mmr.FreeRegions, cli_regions_json: dict[str, Any])
     assert len(route) == 0 and route.bottleneck_upper_m < route.formation_radius_m
     assert route.bottleneck_lower_m <= 0.75 <= route.bottleneck_upper_m + 1e-9
     expected = cli_regions_json["route"]
-    assert set(expected) == {"grid_m", "formation_radius_m", "required_clearance_m", "bottleneck_upper_m", "bottleneck_lower_m", "bottleneck_point", "points"}
+    assert set(expected) == {
+        "grid_m",
+        "formation_radius_m",
+        "required_clearance_m",
+        "bottleneck_upper_m",
+        "bottleneck_lower_m",
+        "bottleneck_point",
+        "points",
+    }
     assert case1_regions.to_dict()["route"] == expected
     for field in ("grid_m", "formation_radius_m", "required_clearance_m", "bottleneck_upper_m", "bottleneck_lower_m"):
         assert getattr(route, field) == expected[field]
-    assert route.bottleneck_point.tolist() == expected["bottleneck_point"] and route.points.tolist() == expected["points"]
-    assert route == mmr.FreeRegions.compute(mmr.Scenario.from_yaml(__import__("json").dumps(cli_regions_json["scenario"]))).route
+    assert (
+        route.bottleneck_point.tolist() == expected["bottleneck_point"] and route.points.tolist() == expected["points"]
+    )
+    assert (
+        route
+        == mmr.FreeRegions.compute(mmr.Scenario.from_yaml(__import__("json").dumps(cli_regions_json["scenario"]))).route
+    )
 
 
 def test_an_open_floor_has_a_disc_route() -> None:

@@ -1,11 +1,10 @@
 """mmr.Nmpc.replan / evade / holds / forget_plan and mmr.Evasion on case 1: a new global
 plan from a mid-run state, the evasive stop's rigid translation, and the errors."""
 
+import mmr
 import numpy as np
 import numpy.typing as npt
 import pytest
-
-import mmr
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -16,7 +15,9 @@ def case1_plan(case1: mmr.Scenario, case1_regions: mmr.FreeRegions) -> mmr.Globa
 
 
 @pytest.fixture(scope="module")
-def mid_run(case1: mmr.Scenario, case1_regions: mmr.FreeRegions, case1_plan: mmr.GlobalPlan) -> tuple[float, FloatArray, FloatArray]:
+def mid_run(
+    case1: mmr.Scenario, case1_regions: mmr.FreeRegions, case1_plan: mmr.GlobalPlan
+) -> tuple[float, FloatArray, FloatArray]:
     """`(t, pose, states)` of the closed loop of case 1 at t = 20 s (between the doors)."""
     sim = mmr.simulate(case1, case1_regions, case1_plan)
     k = int(np.searchsorted(sim.t, 20.0))
@@ -55,7 +56,9 @@ def test_replan_from_a_mid_run_state(
     assert max(h.regions) < len(new.path_regions)
 
 
-def test_failed_replan_raises_and_keeps_the_planner(case1: mmr.Scenario, case1_regions: mmr.FreeRegions, case1_plan: mmr.GlobalPlan) -> None:
+def test_failed_replan_raises_and_keeps_the_planner(
+    case1: mmr.Scenario, case1_regions: mmr.FreeRegions, case1_plan: mmr.GlobalPlan
+) -> None:
     nmpc = mmr.Nmpc(case1, case1_regions, case1_plan)
     start = case1_plan.nodes[0]
     pose = start.pose.copy()
@@ -86,7 +89,9 @@ def test_failed_replan_raises_and_keeps_the_planner(case1: mmr.Scenario, case1_r
     assert nmpc.step(start.pose, start.states, [], 0.0).usable
 
 
-def test_evade_an_obstacle_heading_at_the_formation(case1: mmr.Scenario, case1_regions: mmr.FreeRegions, case1_plan: mmr.GlobalPlan, model: mmr.FormationModel) -> None:
+def test_evade_an_obstacle_heading_at_the_formation(
+    case1: mmr.Scenario, case1_regions: mmr.FreeRegions, case1_plan: mmr.GlobalPlan, model: mmr.FormationModel
+) -> None:
     nmpc = mmr.Nmpc(case1, case1_regions, case1_plan)
     start = case1_plan.nodes[0]
     ne, tc = nmpc.execution_steps, nmpc.tc
@@ -104,7 +109,9 @@ def test_evade_an_obstacle_heading_at_the_formation(case1: mmr.Scenario, case1_r
     assert np.linalg.norm(v) > 0.0
     lower, upper = model.input_bounds[:2, 0], model.input_bounds[:2, 1]
     assert np.all(v >= lower - 1e-12) and np.all(v <= upper + 1e-12)
-    np.testing.assert_allclose(evasion.controls, np.broadcast_to([v[0], v[1], 0.0, 0.0, 0.0, 0.0], (ne, n, 6)), rtol=0, atol=0)
+    np.testing.assert_allclose(
+        evasion.controls, np.broadcast_to([v[0], v[1], 0.0, 0.0, 0.0, 0.0], (ne, n, 6)), rtol=0, atol=0
+    )
     # a rigid translation at v: base-to-object offsets, headings and arms unchanged
     np.testing.assert_array_equal(evasion.poses[0], start.pose)
     np.testing.assert_array_equal(evasion.states[0], start.states)
@@ -138,7 +145,9 @@ def test_evade_an_obstacle_heading_at_the_formation(case1: mmr.Scenario, case1_r
     assert nmpc.previous is None
 
 
-def test_evade_holds_still_when_nothing_approaches(case1_regions: mmr.FreeRegions, case1: mmr.Scenario, case1_plan: mmr.GlobalPlan) -> None:
+def test_evade_holds_still_when_nothing_approaches(
+    case1_regions: mmr.FreeRegions, case1: mmr.Scenario, case1_plan: mmr.GlobalPlan
+) -> None:
     nmpc = mmr.Nmpc(case1, case1_regions, case1_plan)
     start = case1_plan.nodes[0]
     far_away = [(start.pose[:2] + [4.0, 4.0], np.array([0.1, 0.1]), 0.25)]
@@ -153,7 +162,9 @@ def test_evade_holds_still_when_nothing_approaches(case1_regions: mmr.FreeRegion
     assert nmpc.evade(0.0, start.pose, start.states).hold_slack_m == np.inf
 
 
-def test_evade_and_holds_reject_bad_input(case1: mmr.Scenario, case1_regions: mmr.FreeRegions, case1_plan: mmr.GlobalPlan) -> None:
+def test_evade_and_holds_reject_bad_input(
+    case1: mmr.Scenario, case1_regions: mmr.FreeRegions, case1_plan: mmr.GlobalPlan
+) -> None:
     nmpc = mmr.Nmpc(case1, case1_regions, case1_plan)
     start = case1_plan.nodes[0]
     states = start.states.copy()

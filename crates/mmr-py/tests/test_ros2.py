@@ -11,19 +11,19 @@ from collections.abc import Iterator
 import numpy as np
 import pytest
 
-pytest.importorskip("rclpy", reason="rclpy is not installed: pip install 'mmr[ros2]' (or -r crates/mmr-py/requirements-ros.txt)")
+pytest.importorskip(
+    "rclpy", reason="rclpy is not installed: pip install 'mmr[ros2]' (or -r crates/mmr-py/requirements-ros.txt)"
+)
 
 # Loopback only, and a domain no other test run uses (read by rclpy.init).
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ["ROS_DOMAIN_ID"] = str(100 + os.getpid() % 100)
 
-import rclpy  # type: ignore[import-not-found,unused-ignore]  # noqa: E402
-
 import mmr  # noqa: E402
-from mmr.adapters import Runner, RunnerConfig, ScaledClock  # noqa: E402
-from mmr.adapters.ros2 import MockTeam, Ros2Adapter, RobotTopics  # noqa: E402
-
+import rclpy  # type: ignore[import-not-found,unused-ignore]  # noqa: E402
 from conftest import SCENARIOS  # noqa: E402
+from mmr.adapters import Runner, RunnerConfig, ScaledClock  # noqa: E402
+from mmr.adapters.ros2 import MockTeam, RobotTopics, Ros2Adapter  # noqa: E402
 
 # The ROS Python stack (lark, under rosidl_parser) imports deprecated stdlib modules.
 pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
@@ -58,7 +58,11 @@ def wait_for_obstacles(adapter: Ros2Adapter, count: int, seconds: float = 10.0) 
 
 def test_topics() -> None:
     r = RobotTopics("a")
-    assert (r.topic("cmd_vel"), r.topic("pose"), r.topic("joint_states")) == ("/a/cmd_vel", "/vicon/a/a", "/a/joint_states")
+    assert (r.topic("cmd_vel"), r.topic("pose"), r.topic("joint_states")) == (
+        "/a/cmd_vel",
+        "/vicon/a/a",
+        "/a/joint_states",
+    )
     assert RobotTopics("b", pose="/mocap/{name}").topic("pose") == "/mocap/b"
 
 
@@ -80,7 +84,14 @@ def test_mock_team_reaches_the_goal_through_ros(ros: None) -> None:
         np.testing.assert_allclose(difference, 0.0, atol=1e-9)
         wait_for_obstacles(adapter, 1)
         assert len(adapter.read_obstacles()) == 1
-        runner = Runner(scenario, mmr.Nmpc(scenario, regions, plan), adapter, clock, RunnerConfig(stale_after_s=0.5, watchdog_s=1.5), plan.reference.duration_s)
+        runner = Runner(
+            scenario,
+            mmr.Nmpc(scenario, regions, plan),
+            adapter,
+            clock,
+            RunnerConfig(stale_after_s=0.5, watchdog_s=1.5),
+            plan.reference.duration_s,
+        )
         # the true team's grasp residual, sampled while it runs
         model = mmr.FormationModel(scenario)
         grasps = scenario.to_dict()["team"]["object"]["grasps"]
@@ -90,7 +101,11 @@ def test_mock_team_reaches_the_goal_through_ros(ros: None) -> None:
         def sample() -> None:
             while not done.wait(0.05):
                 x = team.rpr_states()
-                true_residuals.append(model.grasp_residual(mmr.adapters.object_pose_from_robots(grasps, x, float(x[0, 2] + x[0, 3] + x[0, 5] - np.pi)), x))
+                true_residuals.append(
+                    model.grasp_residual(
+                        mmr.adapters.object_pose_from_robots(grasps, x, float(x[0, 2] + x[0, 3] + x[0, 5] - np.pi)), x
+                    )
+                )
 
         sampler = threading.Thread(target=sample, daemon=True)
         sampler.start()
@@ -98,7 +113,9 @@ def test_mock_team_reaches_the_goal_through_ros(ros: None) -> None:
         log = runner.run(start)
         done.set()
         sampler.join()
-        print(f"hardware_2mmr over ROS 2: {time.monotonic() - started:.1f} s wall at x{SPEED_UP}, max grasp residual {np.max(log.grasp_residuals):.2e}")
+        print(
+            f"hardware_2mmr over ROS 2: {time.monotonic() - started:.1f} s wall at x{SPEED_UP}, max grasp residual {np.max(log.grasp_residuals):.2e}"
+        )
         print(f"true grasp residual max {max(true_residuals):.2e} over {len(true_residuals)} samples")
         assert log.outcome == "reached_goal", log.reason
         # the grasp of the true team is kept. In real time the bases hold their last twist

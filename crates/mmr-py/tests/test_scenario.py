@@ -2,11 +2,9 @@
 
 from pathlib import Path
 
+import mmr
 import numpy as np
 import pytest
-
-import mmr
-
 from conftest import SCENARIOS
 
 

@@ -8,11 +8,9 @@ import time
 from pathlib import Path
 from typing import Any
 
+import mmr
 import numpy as np
 import pytest
-
-import mmr
-
 from conftest import REPO, SCENARIOS, cli_command
 
 
@@ -26,7 +24,13 @@ def case1_run(case1: mmr.Scenario) -> tuple[mmr.Simulation, float]:
 @pytest.fixture(scope="session")
 def cli_run_json(tmp_path_factory: pytest.TempPathFactory, case1_path: Path) -> dict[str, Any]:
     out = tmp_path_factory.mktemp("cli-run")
-    result = subprocess.run([*cli_command(), "run", str(case1_path), "--out", str(out)], cwd=REPO, capture_output=True, text=True, check=False)
+    result = subprocess.run(
+        [*cli_command(), "run", str(case1_path), "--out", str(out)],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        check=False,
+    )
     assert result.returncode == 0, result.stderr
     data: dict[str, Any] = json.loads((out / "run.json").read_text())
     return data
@@ -71,9 +75,15 @@ def test_case1_equals_the_cli_run_json(case1_run: tuple[mmr.Simulation, float], 
     for key in ("method", "newton_iterations", "sqp_iterations", "qp_iterations", "factorisations", "solver_status"):
         assert [h[key] for h in sim.horizons] == [h[key] for h in cli_run_json["horizons"]]
     assert [h["sqp_fallback"] for h in sim.horizons] == [h["sqp_fallback"] for h in cli_run_json["horizons"]]
-    assert [h["sqp_from_interior_point"] for h in sim.horizons] == [h["sqp_from_interior_point"] for h in cli_run_json["horizons"]]
-    assert [h["active_constraints"] for h in sim.horizons] == [h["active_constraints"] for h in cli_run_json["horizons"]]
-    assert [h["active_set_changes"] for h in sim.horizons] == [h["active_set_changes"] for h in cli_run_json["horizons"]]
+    assert [h["sqp_from_interior_point"] for h in sim.horizons] == [
+        h["sqp_from_interior_point"] for h in cli_run_json["horizons"]
+    ]
+    assert [h["active_constraints"] for h in sim.horizons] == [
+        h["active_constraints"] for h in cli_run_json["horizons"]
+    ]
+    assert [h["active_set_changes"] for h in sim.horizons] == [
+        h["active_set_changes"] for h in cli_run_json["horizons"]
+    ]
 
 
 def test_simulate_from_stages() -> None:

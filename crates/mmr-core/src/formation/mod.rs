@@ -91,7 +91,9 @@ fn cached_self_collision_limits(
     team: &TeamConfig,
 ) -> Result<Vec<SelfCollisionLimits>, FormationError> {
     use std::sync::{Mutex, OnceLock};
-    static CACHE: OnceLock<Mutex<Vec<(TeamConfig, Vec<SelfCollisionLimits>)>>> = OnceLock::new();
+    /// Teams and their limits, most recent last.
+    type Memo = Vec<(TeamConfig, Vec<SelfCollisionLimits>)>;
+    static CACHE: OnceLock<Mutex<Memo>> = OnceLock::new();
     let cache = CACHE.get_or_init(|| Mutex::new(Vec::new()));
     // a poisoned lock only loses the memo: compute afresh
     if let Ok(entries) = cache.lock() {

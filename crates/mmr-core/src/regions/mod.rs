@@ -298,10 +298,11 @@ pub fn decompose(scenario: &Scenario) -> Result<FreeRegions, RegionError> {
             Some("outside the world bounds".to_string())
         } else if let Some(o) = in_obstacle(point) {
             Some(format!("inside (or on) obstacle {o}"))
-        } else if let Some(r) = regions.iter().position(|r| r.contains(point, 0.0)) {
-            Some(format!("inside region {r}"))
         } else {
-            None
+            regions
+                .iter()
+                .position(|r| r.contains(point, 0.0))
+                .map(|r| format!("inside region {r}"))
         };
         let region = if skipped.is_none() {
             let segment = targeted_segment(&edge, &obstacle_vertices);

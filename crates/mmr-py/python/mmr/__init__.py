@@ -21,8 +21,8 @@ raise :class:`InputError`, which is also a :class:`ValueError`.
 """
 
 from ._mmr import (
-    ArmModel,
     DEFAULT_EE_HEIGHT_M,
+    ArmModel,
     DiscRoute,
     DynamicObstacle,
     Ellipse,
@@ -34,28 +34,28 @@ from ._mmr import (
     FreeRegions,
     GlobalPlan,
     Horizon,
+    InputError,
     MmrError,
     Nmpc,
     NoPathCertificate,
     ObstacleEdge,
     ObstacleFilter,
-    PlanNode,
     PlanningError,
+    PlanNode,
     Reference,
     RegionError,
     Scenario,
-    InputError,
     ScenarioError,
     Simulation,
     SolverError,
     TargetedSeed,
+    __version__,
     collision_margins,
     decompose,
     feedback_rates,
     plan,
     run,
     simulate,
-    __version__,
 )
 
 __all__ = [

@@ -789,7 +789,9 @@ class Nmpc:
         formation (default: the plan's start node). Raises :class:`PlanningError` (kind
         ``unusable_plan``), :class:`FormationError` or :class:`SolverError`."""
 
-    def step(self, pose: _ArrayLike, states: _ArrayLike, obstacles: _Obstacles | None = None, t: float = 0.0) -> Horizon:
+    def step(
+        self, pose: _ArrayLike, states: _ArrayLike, obstacles: _Obstacles | None = None, t: float = 0.0
+    ) -> Horizon:
         """Plans one horizon at time ``t`` (s) from the measured ``pose (3,)`` + ``states
         (n, 6)``. Non-convergence is a :attr:`Horizon.status`. Releases the GIL."""
 
@@ -1228,7 +1230,9 @@ class FormationEstimator:
         """The states predicted at ``t`` (s) with the commands already sent:
         ``(mean (n, 6), variance (n, 6))``."""
 
-    def project(self, states: _ArrayLike, std: _ArrayLike, z0: Sequence[float] | None = None) -> tuple[_FloatArray, _FloatArray, _FloatArray]:
+    def project(
+        self, states: _ArrayLike, std: _ArrayLike, z0: Sequence[float] | None = None
+    ) -> tuple[_FloatArray, _FloatArray, _FloatArray]:
         """The most likely grasp-consistent formation given ``states (n, 6)`` with
         standard deviations ``std`` ((6,) or (n, 6)): ``(pose (3,), states (n, 6),
         covariance of Z (3 + 3n, 3 + 3n))``; the states hold the grasp exactly."""
@@ -1262,7 +1266,9 @@ class ObstacleFilter:
     """A constant-velocity Kalman filter of moving obstacles from their positions only
     (per axis ``[p, v]``, white-noise acceleration)."""
 
-    def __new__(cls, position_std: float, acceleration_std: float = 0.05, initial_speed_std: float = 1.0) -> ObstacleFilter:
+    def __new__(
+        cls, position_std: float, acceleration_std: float = 0.05, initial_speed_std: float = 1.0
+    ) -> ObstacleFilter:
         """Position noise (m), acceleration noise (m/s^1.5), prior velocity deviation of
         a new obstacle (m/s); each ``> 0``."""
 

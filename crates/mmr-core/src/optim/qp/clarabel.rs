@@ -33,21 +33,22 @@ pub(crate) struct ClarabelQp {
 }
 
 fn clarabel_settings(s: &QpSettings, tol: f64) -> DefaultSettings<f64> {
-    let mut c = DefaultSettings::<f64>::default();
-    c.verbose = s.verbose;
-    c.presolve_enable = false;
-    c.input_sparse_dropzeros = false;
-    c.tol_feas = tol.min(s.tol_feas);
-    c.tol_gap_abs = tol.min(s.tol_gap_abs);
-    c.tol_gap_rel = tol.min(s.tol_gap_rel);
-    c.max_iter = s.max_iter;
-    c.iterative_refinement_enable = s.iterative_refinement_enable;
-    c.iterative_refinement_reltol = s.iterative_refinement_reltol;
-    c.iterative_refinement_abstol = s.iterative_refinement_abstol;
-    c.iterative_refinement_max_iter = s.iterative_refinement_max_iter;
-    c.equilibrate_enable = s.equilibrate_enable;
-    c.direct_solve_method = s.direct_solve_method.clone();
-    c
+    DefaultSettings::<f64> {
+        verbose: s.verbose,
+        presolve_enable: false,
+        input_sparse_dropzeros: false,
+        tol_feas: tol.min(s.tol_feas),
+        tol_gap_abs: tol.min(s.tol_gap_abs),
+        tol_gap_rel: tol.min(s.tol_gap_rel),
+        max_iter: s.max_iter,
+        iterative_refinement_enable: s.iterative_refinement_enable,
+        iterative_refinement_reltol: s.iterative_refinement_reltol,
+        iterative_refinement_abstol: s.iterative_refinement_abstol,
+        iterative_refinement_max_iter: s.iterative_refinement_max_iter,
+        equilibrate_enable: s.equilibrate_enable,
+        direct_solve_method: s.direct_solve_method.clone(),
+        ..DefaultSettings::<f64>::default()
+    }
 }
 
 impl ClarabelQp {

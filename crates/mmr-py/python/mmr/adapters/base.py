@@ -158,7 +158,7 @@ class Adapter(ABC):
     def stop(self) -> None:
         """Stops every robot at once (zero twists, arms hold their positions)."""
 
-    def close(self) -> None:
+    def close(self) -> None:  # noqa: B027 (optional to override: the default releases nothing)
         """Releases the adapter's resources (default: nothing)."""
 
 

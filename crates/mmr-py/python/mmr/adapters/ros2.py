@@ -176,7 +176,10 @@ class Ros2Adapter(Adapter):
     def _on_obstacles(self, msg: Any) -> None:
         data = np.asarray(msg.data, dtype=np.float64).reshape(-1, 5)
         with self._lock:
-            self._obstacles = [ObstacleEstimate(position=row[:2].copy(), velocity=row[2:4].copy(), radius=float(row[4])) for row in data]
+            self._obstacles = [
+                ObstacleEstimate(position=row[:2].copy(), velocity=row[2:4].copy(), radius=float(row[4]))
+                for row in data
+            ]
 
     # -- Adapter ------------------------------------------------------------------------
     @property
@@ -351,7 +354,10 @@ class MockTeam:
         if self._obstacles:
             rows = [[*o.position_at(t), *o.velocity_at(t), o.radius] for o in self._obstacles]
             out = Float64MultiArray()
-            out.layout.dim = [MultiArrayDimension(label="obstacle", size=len(rows), stride=5 * len(rows)), MultiArrayDimension(label="x_y_vx_vy_r", size=5, stride=5)]
+            out.layout.dim = [
+                MultiArrayDimension(label="obstacle", size=len(rows), stride=5 * len(rows)),
+                MultiArrayDimension(label="x_y_vx_vy_r", size=5, stride=5),
+            ]
             out.data = [float(v) for row in rows for v in row]
             self._obstacle_pub.publish(out)
 

@@ -55,15 +55,24 @@ error and the true clearances at every tick.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 from collections.abc import Sequence
+from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 import numpy as np
 import numpy.typing as npt
 
 from .. import FormationEstimator, FormationModel, ObstacleFilter, Scenario, feedback_rates
-from .base import Adapter, ObstacleEstimate, Clock, FloatArray, MonotonicClock, object_pose_from_robots, world_to_body, wrap_pi
+from .base import (
+    Adapter,
+    Clock,
+    FloatArray,
+    MonotonicClock,
+    ObstacleEstimate,
+    object_pose_from_robots,
+    world_to_body,
+    wrap_pi,
+)
 
 _ANGLES = [2, 3, 5]
 
@@ -114,7 +123,15 @@ class PlannerLike(Protocol):
     def step(self, pose: npt.ArrayLike, states: npt.ArrayLike, obstacles: Any = None, t: float = 0.0) -> Any:
         """Plans one horizon."""
 
-    def fallback_tail(self, previous: Any, t: float, pose: npt.ArrayLike, states: npt.ArrayLike, obstacles: Any = None, steps: int | None = None) -> tuple[FloatArray, FloatArray] | None:
+    def fallback_tail(
+        self,
+        previous: Any,
+        t: float,
+        pose: npt.ArrayLike,
+        states: npt.ArrayLike,
+        obstacles: Any = None,
+        steps: int | None = None,
+    ) -> tuple[FloatArray, FloatArray] | None:
         """The previous plan's valid tail or ``None``."""
 
     def grasp_residual(self, pose: npt.ArrayLike, states: npt.ArrayLike) -> float:
@@ -265,7 +282,9 @@ class Runner:
             self._limit = float(nmpc["time_limit_s"])
         else:
             self._limit = 2.0 * (reference_duration_s or 0.0) + 60.0
-        self._max_failed = int(c.max_failed_horizons if c.max_failed_horizons is not None else nmpc["max_failed_horizons"])
+        self._max_failed = int(
+            c.max_failed_horizons if c.max_failed_horizons is not None else nmpc["max_failed_horizons"]
+        )
         self._te = float(nmpc["execution_s"])
         self._goal = np.asarray(scenario.goal, dtype=np.float64)
         self._tolerance = scenario.goal_tolerance_m if c.goal_tolerance_m is None else float(c.goal_tolerance_m)
@@ -286,7 +305,9 @@ class Runner:
         """A fresh estimator with the configured (or the adapter's) noise model."""
         c = self.config
         std = c.measurement_std if c.measurement_std is not None else self.adapter.measurement_std
-        sigma = np.maximum(np.broadcast_to(np.asarray(DEFAULT_MEASUREMENT_STD if std is None else std, dtype=np.float64), (6,)), 1e-4)
+        sigma = np.maximum(
+            np.broadcast_to(np.asarray(DEFAULT_MEASUREMENT_STD if std is None else std, dtype=np.float64), (6,)), 1e-4
+        )
         delays = [0.01 * k for k in range(31)] if c.delays_s is None else [float(d) for d in c.delays_s]
         if not c.compensate_delay:
             delays = [0.0]
@@ -312,7 +333,9 @@ class Runner:
         # the failure budget in horizons: `max_failed_horizons` periods Te in either mode
         failed_limit = self._max_failed * max(1, int(round(self._te / tc)) // max(ne, 1))
         settle = round(self.config.settle_s / self._dc) if estimator is not None else 0
-        obstacle_filter = ObstacleFilter(self.config.obstacle_position_std) if self.config.estimate_obstacle_velocity else None
+        obstacle_filter = (
+            ObstacleFilter(self.config.obstacle_position_std) if self.config.estimate_obstacle_velocity else None
+        )
         log_t: list[float] = []
         log_pose: list[FloatArray] = []
         log_states: list[FloatArray] = []
@@ -350,7 +373,10 @@ class Runner:
                     break
                 lost = [i for i in range(n) if now - float(m.stamps[i]) > self.config.stale_after_s]
                 if lost:
-                    outcome, reason = "robot_lost", f"no measurement of robot(s) {lost} for > {self.config.stale_after_s} s at t = {t:.2f} s"
+                    outcome, reason = (
+                        "robot_lost",
+                        f"no measurement of robot(s) {lost} for > {self.config.stale_after_s} s at t = {t:.2f} s",
+                    )
                     break
                 states = self._unwrap(m.states, reference)
                 reference = states
@@ -363,7 +389,9 @@ class Runner:
                 if obstacle_filter is not None:
                     seen = self.adapter.read_obstacles()
                     if seen:
-                        obstacle_filter.measure(now, np.array([o.position for o in seen], dtype=np.float64).reshape(-1, 2))
+                        obstacle_filter.measure(
+                            now, np.array([o.position for o in seen], dtype=np.float64).reshape(-1, 2)
+                        )
                 truth = self.adapter.truth()
                 log_true_error.append(math.nan if truth is None else truth.grasp_error)
                 log_margins.append((math.nan, math.nan) if truth is None else truth.margins)
@@ -390,14 +418,19 @@ class Runner:
                 if k < settle and estimator is not None:
                     # settling: hold still (zero rates, arms where they are)
                     self.adapter.send_base_twists(np.zeros((n, 3)))
-                    self.adapter.send_arm_commands(np.clip(predicted[:, 3:], self._joint_lo, self._joint_hi), np.zeros((n, 3)), self._dc)
+                    self.adapter.send_arm_commands(
+                        np.clip(predicted[:, 3:], self._joint_lo, self._joint_hi), np.zeros((n, 3)), self._dc
+                    )
                     last_command = self.clock.now()
                     estimator.command(max(last_command, estimator.time), np.zeros((n, 6)))
                     log_twist.append(np.zeros((n, 3)))
                     k += 1
                     continue
                 if math.hypot(centre[0] - self._goal[0], centre[1] - self._goal[1]) <= self._tolerance:
-                    outcome, reason = "reached_goal", f"object centre within {self._tolerance} m of the goal at t = {t:.2f} s"
+                    outcome, reason = (
+                        "reached_goal",
+                        f"object centre within {self._tolerance} m of the goal at t = {t:.2f} s",
+                    )
                     break
                 if t >= self._limit - 1e-9:
                     break
@@ -410,11 +443,20 @@ class Runner:
                         sigma = np.sqrt(sigma_p**2 + (sigma_v * self._te) ** 2)
                         widen = self.config.obstacle_widening
                         obstacles = [
-                            ObstacleEstimate(position=positions[i], velocity=velocities[i], radius=o.radius + widen * float(sigma[i]))
+                            ObstacleEstimate(
+                                position=positions[i], velocity=velocities[i], radius=o.radius + widen * float(sigma[i])
+                            )
                             for i, o in enumerate(obstacles)
                         ]
                     if delay > 0.0:
-                        obstacles = [ObstacleEstimate(position=np.asarray(o.position) + delay * np.asarray(o.velocity), velocity=o.velocity, radius=o.radius) for o in obstacles]
+                        obstacles = [
+                            ObstacleEstimate(
+                                position=np.asarray(o.position) + delay * np.asarray(o.velocity),
+                                velocity=o.velocity,
+                                radius=o.radius,
+                            )
+                            for o in obstacles
+                        ]
                     previous = self.planner.previous
                     h = self.planner.step(plan_pose, plan_states, obstacles, t)
                     if h.usable:
@@ -422,13 +464,24 @@ class Runner:
                         seq, executed = np.asarray(h.states)[: ne + 1], "plan"
                     else:
                         failed += 1
-                        tail = None if previous is None else self.planner.fallback_tail(previous, t, plan_pose, plan_states, obstacles, ne)
+                        tail = (
+                            None
+                            if previous is None
+                            else self.planner.fallback_tail(previous, t, plan_pose, plan_states, obstacles, ne)
+                        )
                         if tail is not None:
                             seq, executed = np.asarray(tail[1]), "tail"
                         else:
                             seq, executed = np.broadcast_to(plan_states, (ne + 1, n, 6)).copy(), "stop"
                             stop()
-                    record = {"t": t, "status": h.status, "executed": executed, "method": h.method, "factorisations": h.factorisations, "solve_s": h.solve_s}
+                    record = {
+                        "t": t,
+                        "status": h.status,
+                        "executed": executed,
+                        "method": h.method,
+                        "factorisations": h.factorisations,
+                        "solve_s": h.solve_s,
+                    }
                     if estimator is not None:
                         record["delay_s"] = delay
                     horizons.append(record)
@@ -437,7 +490,10 @@ class Runner:
                         break
                 now = self.clock.now()
                 if last_command is not None and now - last_command > self.config.watchdog_s:
-                    outcome, reason = "watchdog", f"{now - last_command:.3f} s without a command at t = {t:.2f} s (limit {self.config.watchdog_s} s)"
+                    outcome, reason = (
+                        "watchdog",
+                        f"{now - last_command:.3f} s without a command at t = {t:.2f} s (limit {self.config.watchdog_s} s)",
+                    )
                     break
                 late = now - (start + k * self._dc)
                 if late > 0.1 * self._dc:
@@ -450,7 +506,15 @@ class Runner:
                 if tau is not None:
                     # the plan's state when this command takes effect, corrected toward
                     target = seq[j] + sub / self._per_tc * (seq[j + 1] - seq[j])
-                    u = feedback_rates(u, target, predicted, self.config.feedback_deadband * predicted_std, tau, self._rate_lo, self._rate_hi)
+                    u = feedback_rates(
+                        u,
+                        target,
+                        predicted,
+                        self.config.feedback_deadband * predicted_std,
+                        tau,
+                        self._rate_lo,
+                        self._rate_hi,
+                    )
                 twist = world_to_body(u[:, :3], predicted[:, 2], self._dc)
                 if tau is not None:
                     arm_target = predicted[:, 3:] + u[:, 3:] * self._dc

@@ -13,7 +13,16 @@ import numpy as np
 import numpy.typing as npt
 
 from .. import DynamicObstacle, FormationModel, Scenario, collision_margins
-from .base import Adapter, Clock, FloatArray, FormationMeasurement, ObstacleEstimate, TruthSample, integrate_twist, object_pose_from_robots
+from .base import (
+    Adapter,
+    Clock,
+    FloatArray,
+    FormationMeasurement,
+    ObstacleEstimate,
+    TruthSample,
+    integrate_twist,
+    object_pose_from_robots,
+)
 
 
 class SimulatedAdapter(Adapter):
