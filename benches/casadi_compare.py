@@ -92,9 +92,10 @@ import time
 # Before numpy and casadi load their OpenBLAS (see the module docs).
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 from collections import Counter
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np  # noqa: E402 (after the thread setting)
 
@@ -480,7 +481,9 @@ class HorizonNlp:
                 for i in range(n):
                     b = 3 + 6 * i
                     th = xk[b + 2] + xk[b + 3]
-                    dyn_circles.append((xk[b] + shift * xk[b + 4] * ca.cos(th), xk[b + 1] + shift * xk[b + 4] * ca.sin(th), rarm))
+                    dyn_circles.append(
+                        (xk[b] + shift * xk[b + 4] * ca.cos(th), xk[b + 1] + shift * xk[b + 4] * ca.sin(th), rarm)
+                    )
                 for cx, cy, rr in dyn_circles:
                     rs = r0 + rr + dsd + bod[k - 1]
                     g.append(on * ((cx0 - cx) ** 2 + (cy0 - cy) ** 2 - rs**2) + (1 - on))
@@ -742,7 +745,9 @@ def compare(
         )
         if diagnose and res.success and abs(rec.cost_gap) > DIAG_GAP:
             if nh not in diag:
-                diag[nh] = HorizonNlp(team, nh, fmax, ndyn, symbolic=symbolic, tol=tol, max_iter=max_iter, ipopt_options=DIAG_OPTIONS)
+                diag[nh] = HorizonNlp(
+                    team, nh, fmax, ndyn, symbolic=symbolic, tol=tol, max_iter=max_iter, ipopt_options=DIAG_OPTIONS
+                )
             xm = np.asarray(m["states"], dtype=float)[1:]
             again = diag[nh].solve(h, xm)
             rec.from_mmr_objective = again.objective
@@ -857,15 +862,24 @@ def format_summary(s: dict[str, Any]) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description="Solve mmr's exported NMPC horizons (horizons.json) with CasADi + IPOPT and compare.")
+    ap = argparse.ArgumentParser(
+        description="Solve mmr's exported NMPC horizons (horizons.json) with CasADi + IPOPT and compare."
+    )
     ap.add_argument("horizons", help="horizons.json of `mmr run SCENARIO --out DIR --export-horizons`")
     ap.add_argument("--limit", type=int, default=None, help="only the first N horizons")
     ap.add_argument("--json", dest="json_out", default=None, help="write per-horizon records and the summary as JSON")
-    ap.add_argument("--symbolic", choices=("sx", "mx", "mx-expand"), default="sx", help="CasADi expression type (default sx, the fastest)")
+    ap.add_argument(
+        "--symbolic",
+        choices=("sx", "mx", "mx-expand"),
+        default="sx",
+        help="CasADi expression type (default sx, the fastest)",
+    )
     ap.add_argument("--tol", type=float, default=None, help="IPOPT tol (default IPOPT's 1e-8)")
     ap.add_argument("--max-iter", type=int, default=None, help="IPOPT max_iter (default IPOPT's 3000)")
     ap.add_argument(
-        "--no-diagnose", action="store_true", help=f"skip the untimed re-solve from mmr's solution of horizons with |gap| > {DIAG_GAP:g}"
+        "--no-diagnose",
+        action="store_true",
+        help=f"skip the untimed re-solve from mmr's solution of horizons with |gap| > {DIAG_GAP:g}",
     )
     args = ap.parse_args(argv)
     if args.limit is not None and args.limit < 0:

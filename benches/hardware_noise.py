@@ -42,15 +42,44 @@ SCENARIOS = ["case1", "case2", "case3", "comparison", "hardware_2mmr"]
 LEVELS = ["0.005:0.05", "0.01:0.1"]
 
 
-def run_one(scenario: mmr.Scenario, regions: mmr.FreeRegions, plan: mmr.GlobalPlan, noise: float, delay: float, seed: int, baseline: bool, obstacle_noise: float | None) -> dict[str, object]:
+def run_one(
+    scenario: mmr.Scenario,
+    regions: mmr.FreeRegions,
+    plan: mmr.GlobalPlan,
+    noise: float,
+    delay: float,
+    seed: int,
+    baseline: bool,
+    obstacle_noise: float | None,
+) -> dict[str, object]:
     """One run; its outcome, true grasp error max (m / rad), collision ticks and measured delay."""
     clock = FakeClock()
     positions_only = obstacle_noise is not None
-    config = RunnerConfig(estimate=not baseline, estimate_obstacle_velocity=positions_only, obstacle_position_std=obstacle_noise or 0.02)
+    config = RunnerConfig(
+        estimate=not baseline, estimate_obstacle_velocity=positions_only, obstacle_position_std=obstacle_noise or 0.02
+    )
     # the scenario's time 0 (its obstacles' start) is when planning starts, after settling
     origin = 0.0 if baseline else config.settle_s
-    adapter = SimulatedAdapter(clock, plan.nodes[0].states, scenario.dynamic_obstacles, delay_s=delay, noise_std=noise, seed=seed, t_origin=origin, scenario=scenario, obstacle_noise_std=obstacle_noise or 0.0, obstacle_velocity=not positions_only)
-    runner = Runner(scenario, mmr.Nmpc(scenario, regions, plan), adapter, clock, config, reference_duration_s=plan.reference.duration_s)
+    adapter = SimulatedAdapter(
+        clock,
+        plan.nodes[0].states,
+        scenario.dynamic_obstacles,
+        delay_s=delay,
+        noise_std=noise,
+        seed=seed,
+        t_origin=origin,
+        scenario=scenario,
+        obstacle_noise_std=obstacle_noise or 0.0,
+        obstacle_velocity=not positions_only,
+    )
+    runner = Runner(
+        scenario,
+        mmr.Nmpc(scenario, regions, plan),
+        adapter,
+        clock,
+        config,
+        reference_duration_s=plan.reference.duration_s,
+    )
     log = runner.run(plan.nodes[0].states)
     return {
         "outcome": log.outcome,
@@ -68,10 +97,20 @@ def main() -> int:
     parser.add_argument("--baseline", action="store_true")
     parser.add_argument("--scenarios", nargs="+", default=SCENARIOS)
     parser.add_argument("--levels", nargs="+", default=LEVELS, help="NOISE:DELAY pairs (m or rad : s)")
-    parser.add_argument("--obstacle-positions-only", type=float, default=None, metavar="STD", help="obstacles seen as positions with this noise (m), velocities estimated")
+    parser.add_argument(
+        "--obstacle-positions-only",
+        type=float,
+        default=None,
+        metavar="STD",
+        help="obstacles seen as positions with this noise (m), velocities estimated",
+    )
     parser.add_argument("--out", type=Path, default=None, help="also write the table here")
     args = parser.parse_args()
-    mode = "baseline (raw measurement, open loop between replans)" if args.baseline else "estimation + feedback + delay compensation"
+    mode = (
+        "baseline (raw measurement, open loop between replans)"
+        if args.baseline
+        else "estimation + feedback + delay compensation"
+    )
     if args.obstacle_positions_only is not None:
         mode += f"; obstacles seen as positions only ({args.obstacle_positions_only * 1e3:g} mm noise), velocities estimated"
     lines = [
@@ -88,7 +127,10 @@ def main() -> int:
         for level in args.levels:
             noise, delay = (float(v) for v in level.split(":"))
             started = time.perf_counter()
-            runs = [run_one(scenario, regions, plan, noise, delay, seed, args.baseline, args.obstacle_positions_only) for seed in range(args.seeds)]
+            runs = [
+                run_one(scenario, regions, plan, noise, delay, seed, args.baseline, args.obstacle_positions_only)
+                for seed in range(args.seeds)
+            ]
             outcomes: dict[str, int] = {}
             for r in runs:
                 outcomes[str(r["outcome"])] = outcomes.get(str(r["outcome"]), 0) + 1

@@ -43,8 +43,8 @@ import statistics
 import subprocess
 import sys
 import tempfile
-from typing import Any
 from pathlib import Path
+from typing import Any
 
 ROOT = Path(__file__).resolve().parent.parent
 TEAMS = [2, 3, 4, 5, 6, 8, 10]
@@ -53,11 +53,11 @@ FAMILIES = {"map": "scenarios/scaling/n{n}.yaml", "open": "scenarios/scaling/ope
 BINS = [(0, 24), (25, 49), (50, 99), (100, None)]
 
 
-
 def iterations(horizon: dict[str, Any]) -> int:
     """The iterations of a run.json horizon: Newton iterations of the interior-point method
     plus SQP iterations (one of the two is 0 unless the SQP took over)."""
     return int(horizon["newton_iterations"]) + int(horizon["sqp_iterations"])
+
 
 def with_nmpc(scenario: Path, overrides: list[str], scratch: Path) -> Path:
     """`scenario`, or a copy of it with an `nmpc:` section of `overrides` (KEY=VALUE)."""
@@ -135,9 +135,12 @@ def study(mmr: str, family: str, runs: int, scratch: Path, overrides: list[str])
                 "n": n,
                 "solve_ms": 1e3 * statistics.median(s["solve_median_s"] for s in summaries),
                 "factorisations": summaries[0]["factorisations_median"],
-                "per_factorisation_ms": 1e3 * statistics.median(s["solve_per_factorisation_median_s"] for s in summaries),
+                "per_factorisation_ms": 1e3
+                * statistics.median(s["solve_per_factorisation_median_s"] for s in summaries),
                 "goal": summaries[0]["time_to_goal_s"],
-                "alone": median_or_zero([iterations(h) for h in results[0]["horizons"] if overrides or not h["sqp_fallback"]]),
+                "alone": median_or_zero(
+                    [iterations(h) for h in results[0]["horizons"] if overrides or not h["sqp_fallback"]]
+                ),
             }
         )
         bins: dict[tuple[int, int | None], list[int]] = {b: [] for b in BINS}
@@ -192,10 +195,18 @@ def study(mmr: str, family: str, runs: int, scratch: Path, overrides: list[str])
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--mmr", default=os.environ.get("MMR_CLI", str(ROOT / "target" / "release" / "mmr")), help="the mmr binary")
+    ap.add_argument(
+        "--mmr", default=os.environ.get("MMR_CLI", str(ROOT / "target" / "release" / "mmr")), help="the mmr binary"
+    )
     ap.add_argument("--runs", type=int, default=3, help="runs per scenario (times are medians over them)")
     ap.add_argument("--family", choices=["map", "open", "both"], default="both")
-    ap.add_argument("--nmpc", action="append", default=[], metavar="KEY=VALUE", help="an nmpc: setting added to every scenario (repeatable)")
+    ap.add_argument(
+        "--nmpc",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="an nmpc: setting added to every scenario (repeatable)",
+    )
     args = ap.parse_args()
     if args.runs < 1:
         sys.exit("error: --runs must be at least 1")

@@ -122,7 +122,10 @@ def write_section(path: Path, text: str) -> None:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--mmr", default=os.environ.get("MMR_CLI", str(ROOT / "target" / "release" / "mmr")))
-    ap.add_argument("--generator", help="the mmr binary that writes the halls (default: --mmr), to time an mmr without `mmr warehouse`")
+    ap.add_argument(
+        "--generator",
+        help="the mmr binary that writes the halls (default: --mmr), to time an mmr without `mmr warehouse`",
+    )
     ap.add_argument("--runs", type=int, default=3)
     ap.add_argument("--sides", default="12,20,30,40,60,100")
     ap.add_argument("--shuffle", type=int, default=1, help="seed of the shuffled pattern")

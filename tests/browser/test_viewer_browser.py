@@ -19,7 +19,9 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[2]
 
-sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is not installed (scripts/python-env installs it)")
+sync_api = pytest.importorskip(
+    "playwright.sync_api", reason="playwright is not installed (scripts/python-env installs it)"
+)
 
 
 def _chromium() -> str:
@@ -41,7 +43,9 @@ def viewer(tmp_path_factory: pytest.TempPathFactory) -> Path:
     cli = _mmr()
     out = tmp_path_factory.mktemp("viewer")
     # A closed-loop run of case 1 (about 20-30 s); `mmr run` renders its viewer.html.
-    subprocess.run([cli, "run", str(REPO / "scenarios" / "case1.yaml"), "--out", str(out)], check=True, capture_output=True)
+    subprocess.run(
+        [cli, "run", str(REPO / "scenarios" / "case1.yaml"), "--out", str(out)], check=True, capture_output=True
+    )
     return out / "viewer.html"
 
 
@@ -69,7 +73,9 @@ def _data(page) -> dict:
 
 
 def _seek(page, k: int) -> None:
-    page.eval_on_selector("#slider", "(e, v) => { e.value = String(v); e.dispatchEvent(new Event('input', {bubbles: true})); }", k)
+    page.eval_on_selector(
+        "#slider", "(e, v) => { e.value = String(v); e.dispatchEvent(new Event('input', {bubbles: true})); }", k
+    )
 
 
 def _state(page) -> dict:
@@ -128,8 +134,12 @@ def test_play_pause_and_toggles(page) -> None:
     paused = _state(page)["frame"]
     page.wait_for_timeout(300)
     assert _state(page)["frame"] == paused, "still playing after pause"
-    for toggle, group, initially_hidden in (("#toggle-regions", "#regions", False), ("#toggle-predictions", "#predictions", False), ("#toggle-arm-circles", "#arm-circles", True)):
-        hidden = lambda: "hidden" in (page.get_attribute(group, "class") or "")  # noqa: E731
+    for toggle, group, initially_hidden in (
+        ("#toggle-regions", "#regions", False),
+        ("#toggle-predictions", "#predictions", False),
+        ("#toggle-arm-circles", "#arm-circles", True),
+    ):
+        hidden = lambda group=group: "hidden" in (page.get_attribute(group, "class") or "")  # noqa: E731
         assert hidden() == initially_hidden, toggle
         page.click(toggle)
         assert hidden() != initially_hidden, toggle

@@ -24,7 +24,9 @@ from typing import Any
 import pytest
 
 np = pytest.importorskip("numpy", reason="numpy is not installed (pip install -r tests/campaign/requirements.txt)")
-shapely = pytest.importorskip("shapely", reason="shapely is not installed (pip install -r tests/campaign/requirements.txt)")
+shapely = pytest.importorskip(
+    "shapely", reason="shapely is not installed (pip install -r tests/campaign/requirements.txt)"
+)
 
 ROOT = Path(__file__).resolve().parents[2]
 MMR = os.environ.get("MMR_CLI", str(ROOT / "target" / "release" / "mmr"))
@@ -81,7 +83,9 @@ def recompute(run: dict[str, Any]) -> tuple[float, float]:
     for i in range(rob.shape[1]):
         r = rob[:, i, :]
         shapes.append(shapely.polygons(placed(footprint, r[:, 0], r[:, 1], r[:, 2])))
-        ee = np.stack([r[:, 0] + r[:, 4] * np.cos(r[:, 2] + r[:, 3]), r[:, 1] + r[:, 4] * np.sin(r[:, 2] + r[:, 3])], axis=-1)
+        ee = np.stack(
+            [r[:, 0] + r[:, 4] * np.cos(r[:, 2] + r[:, 3]), r[:, 1] + r[:, 4] * np.sin(r[:, 2] + r[:, 3])], axis=-1
+        )
         shapes.append(shapely.linestrings(np.stack([r[:, :2], ee], axis=1)))
     b = sc["world"]["bounds"]
     outside = shapely.box(b[0] - 100, b[1] - 100, b[2] + 100, b[3] + 100).difference(shapely.box(*b))
@@ -118,7 +122,9 @@ def test_the_clearances_agree_with_shapely(kept: Path) -> None:
         run = json.loads(path.read_text())
         st, dy = recompute(run)
         ours_contact = st <= 0.0 or dy <= 0.0
-        theirs_contact = rec["min_static_clearance_m"] <= 0.0 or (rec["min_dynamic_clearance_m"] is not None and rec["min_dynamic_clearance_m"] <= 0.0)
+        theirs_contact = rec["min_static_clearance_m"] <= 0.0 or (
+            rec["min_dynamic_clearance_m"] is not None and rec["min_dynamic_clearance_m"] <= 0.0
+        )
         assert ours_contact == theirs_contact, (rec["seed"], st, dy, rec)
         assert (rec["verdict"] == "collision") == (ours_contact or run["outcome"] == "collision"), rec
         assert abs(st - rec["min_static_clearance_m"]) <= 1e-6, (rec["seed"], st, rec["min_static_clearance_m"])
@@ -139,7 +145,20 @@ def test_the_campaign_files_are_complete(kept: Path) -> None:
     (summary,) = campaign["summary"]
     assert summary["mode"] == "converged" and summary["runs"] == 6
     assert sum(summary["verdicts"].values()) == 6
-    keys = {"seed", "mode", "robots", "certificate", "verdict", "message", "time_to_goal_s", "min_static_clearance_m", "min_dynamic_clearance_m", "solve_median_s", "plan_s", "wall_s"}
+    keys = {
+        "seed",
+        "mode",
+        "robots",
+        "certificate",
+        "verdict",
+        "message",
+        "time_to_goal_s",
+        "min_static_clearance_m",
+        "min_dynamic_clearance_m",
+        "solve_median_s",
+        "plan_s",
+        "wall_s",
+    }
     for rec in campaign["runs"]:
         assert keys <= rec.keys()
         assert rec["certificate"] in ("exists", "blocked", "unknown")

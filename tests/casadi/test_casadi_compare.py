@@ -65,7 +65,9 @@ def _casadi() -> None:
 def export(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
     cli = _mmr()
     out = tmp_path_factory.mktemp("hardware")
-    run = subprocess.run([cli, "run", str(SCENARIO), "--out", str(out), "--export-horizons"], capture_output=True, text=True)
+    run = subprocess.run(
+        [cli, "run", str(SCENARIO), "--out", str(out), "--export-horizons"], capture_output=True, text=True
+    )
     assert run.returncode == 0, f"mmr run failed ({run.returncode}):\n{run.stdout}\n{run.stderr}"
     return cc.load_export(out / "horizons.json")
 
@@ -231,7 +233,9 @@ def rti_export(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
     scenario = out / "hardware_rti.yaml"
     assert "\nnmpc:" not in SCENARIO.read_text()
     scenario.write_text(SCENARIO.read_text() + "\nnmpc:\n  mode: rti\n  time_limit_s: 4.0\n")
-    run = subprocess.run([cli, "run", str(scenario), "--out", str(out), "--export-horizons"], capture_output=True, text=True)
+    run = subprocess.run(
+        [cli, "run", str(scenario), "--out", str(out), "--export-horizons"], capture_output=True, text=True
+    )
     assert run.returncode in (0, 5), f"mmr run failed ({run.returncode}):\n{run.stdout}\n{run.stderr}"
     return cc.load_export(out / "horizons.json")
 
