@@ -13,10 +13,11 @@
 use criterion::measurement::WallTime;
 use criterion::{criterion_group, criterion_main, BatchSize, BenchmarkGroup, Criterion};
 use mmr_core::formation::{ObjectConfig, TeamConfig};
-use mmr_core::global_plan::{self, GlobalPlan};
+use mmr_core::global_plan::GlobalPlan;
 use mmr_core::nmpc::{NmpcNlpSolver, NmpcPlanner, ObstacleEstimate};
-use mmr_core::reference::{self, ReferenceTrajectory};
-use mmr_core::regions::{self, FreeRegions};
+use mmr_core::pipeline;
+use mmr_core::reference::ReferenceTrajectory;
+use mmr_core::regions::FreeRegions;
 use mmr_core::scenario::Scenario;
 
 struct Offline {
@@ -30,9 +31,8 @@ fn offline(team: Option<TeamConfig>) -> Offline {
     let mut o = offline_file("case1.yaml");
     if let Some(t) = team {
         o.scenario.team = t;
-        o.free = regions::decompose(&o.scenario).unwrap_or_else(|e| panic!("{e}"));
-        o.plan = global_plan::plan(&o.scenario, &o.free).unwrap_or_else(|e| panic!("{e}"));
-        o.reference = reference::for_plan(&o.scenario, &o.free, &o.plan);
+        let p = pipeline::offline(&o.scenario).unwrap_or_else(|e| panic!("{e}"));
+        (o.free, o.plan, o.reference) = (p.regions, p.plan, p.reference);
     }
     o
 }
@@ -43,14 +43,12 @@ fn offline_file(file: &str) -> Offline {
         Ok(s) => s,
         Err(e) => panic!("{e}"),
     };
-    let free = regions::decompose(&scenario).unwrap_or_else(|e| panic!("{e}"));
-    let plan = global_plan::plan(&scenario, &free).unwrap_or_else(|e| panic!("{e}"));
-    let reference = reference::for_plan(&scenario, &free, &plan);
+    let p = pipeline::offline(&scenario).unwrap_or_else(|e| panic!("{e}"));
     Offline {
         scenario,
-        free,
-        plan,
-        reference,
+        free: p.regions,
+        plan: p.plan,
+        reference: p.reference,
     }
 }
 

@@ -7,9 +7,10 @@
 use mmr_core::formation::FormationModel;
 use mmr_core::nmpc::{HorizonStatus, NmpcNlpSolver, NmpcPlanner, ObstacleEstimate};
 use mmr_core::optim::NlpMethod;
+use mmr_core::pipeline;
 use mmr_core::scenario::Scenario;
-use mmr_core::simulation::{simulate, Outcome, SimulationResult};
-use mmr_core::{global_plan, reference, regions};
+use mmr_core::simulation::{Outcome, SimulationResult};
+use mmr_core::reference;
 use std::collections::HashMap;
 use std::path::PathBuf;
 use std::sync::{Mutex, OnceLock};
@@ -35,10 +36,9 @@ fn case1_planning() -> (
     Vec<f64>,
 ) {
     let s = scenario("case1.yaml");
-    let free = regions::decompose(&s).unwrap();
-    let plan = global_plan::plan(&s, &free).unwrap();
+    let pipeline::Offline { regions, plan, .. } = pipeline::offline(&s).unwrap();
     let x0 = plan.nodes[0].configuration();
-    (s, free, plan, x0)
+    (s, regions, plan, x0)
 }
 
 /// The true dynamic obstacles at `t`, as an exact estimate.
@@ -81,25 +81,9 @@ fn converged_run(file: &str) -> SimulationResult {
         .clone()
 }
 
+/// The run `mmr run` makes of the scenario ([`pipeline::run`]).
 fn run(s: &Scenario) -> SimulationResult {
-    let free = regions::decompose(s).unwrap();
-    let plan = global_plan::plan(s, &free).unwrap();
-    let model = FormationModel::new(&s.team).unwrap();
-    let wp: Vec<[f64; 2]> = plan
-        .path
-        .iter()
-        .map(|&k| [plan.nodes[k].object[0], plan.nodes[k].object[1]])
-        .collect();
-    let hd: Vec<f64> = plan.path.iter().map(|&k| plan.nodes[k].object[2]).collect();
-    let r = reference::build(
-        &wp,
-        &hd,
-        &free.regions,
-        model.r_obj() + s.planner.d_safe_m,
-        s.planner.operating_speed_mps,
-        s.planner.step_s,
-    );
-    simulate(s, &free, &plan, &r).unwrap()
+    pipeline::run(s).unwrap().1
 }
 
 fn check_success(s: &Scenario, r: &SimulationResult) {

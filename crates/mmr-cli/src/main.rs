@@ -5,7 +5,8 @@ mod render;
 use clap::{Parser, Subcommand};
 use mmr_core::global_plan::{self, GlobalPlan, PlanError};
 use mmr_core::nmpc::export;
-use mmr_core::reference::{self, ReferenceTrajectory};
+use mmr_core::pipeline;
+use mmr_core::reference::ReferenceTrajectory;
 use mmr_core::regions::{self, RegionError};
 use mmr_core::scenario::{Scenario, ScenarioError};
 use mmr_core::simulation;
@@ -193,6 +194,16 @@ impl From<PlanError> for Failure {
     }
 }
 
+impl From<pipeline::PipelineError> for Failure {
+    fn from(e: pipeline::PipelineError) -> Self {
+        match e {
+            pipeline::PipelineError::Regions(e) => e.into(),
+            pipeline::PipelineError::Plan(e) => e.into(),
+            pipeline::PipelineError::Simulation(e) => e.into(),
+        }
+    }
+}
+
 impl From<render::RenderError> for Failure {
     fn from(e: render::RenderError) -> Self {
         Failure {
@@ -342,15 +353,12 @@ struct Timings {
     total_s: f64,
 }
 
-/// The offline stage: regions, plan, reference.
+/// The offline stage: regions, plan, reference ([`pipeline::offline`]).
 pub(crate) fn offline(
     scenario: &Scenario,
 ) -> Result<(regions::FreeRegions, GlobalPlan, ReferenceTrajectory, f64), Failure> {
-    let free = regions::decompose(scenario)?;
-    let plan = global_plan::plan(scenario, &free)?;
-    let t = std::time::Instant::now();
-    let reference = reference::for_plan(scenario, &free, &plan);
-    Ok((free, plan, reference, t.elapsed().as_secs_f64()))
+    let o = pipeline::offline(scenario)?;
+    Ok((o.regions, o.plan, o.reference, o.reference_s))
 }
 
 fn run_plan(scenario_path: &Path, out: &Path) -> Result<(), Failure> {
@@ -489,21 +497,15 @@ fn run_run(
     no_render: bool,
 ) -> Result<u8, Failure> {
     let scenario = Scenario::from_file(scenario_path)?;
-    let (free, plan, reference, _) = offline(&scenario)?;
+    let offline = pipeline::offline(&scenario)?;
     let mut exported = Vec::new();
     let mut team = None;
-    let result = simulation::simulate_observed(
-        &scenario,
-        &free,
-        &plan,
-        &reference,
-        &mut |planner, solution| {
-            if export_horizons {
-                team.get_or_insert_with(|| export::TeamExport::of(planner.problem()));
-                exported.push(planner.export(solution));
-            }
-        },
-    )?;
+    let result = pipeline::simulate_observed(&scenario, &offline, &mut |planner, solution| {
+        if export_horizons {
+            team.get_or_insert_with(|| export::TeamExport::of(planner.problem()));
+            exported.push(planner.export(solution));
+        }
+    })?;
     std::fs::create_dir_all(out).map_err(|e| io_failure(out, e))?;
     if let Some(team) = team {
         let file = export::HorizonExportFile {
@@ -513,6 +515,12 @@ fn run_run(
         };
         write_json(&out.join("horizons.json"), &file)?;
     }
+    let pipeline::Offline {
+        regions: free,
+        plan,
+        reference,
+        ..
+    } = offline;
     let file = RunFile {
         scenario: &scenario,
         regions: &free.regions,

@@ -4,8 +4,9 @@
 //!
 //! The pipeline, one module per stage, data flowing forward as plain values:
 //! [`scenario`] -> [`regions`] (targeted seeding + IRIS) -> [`global_plan`] ->
-//! [`mod@reference`] -> [`nmpc`] -> [`simulation`]. [`sqp`] is the nonlinear-program solver both
-//! optimizations use. [`formation`] is the kinematic model the planners share.
+//! [`mod@reference`] -> [`nmpc`] -> [`simulation`]; [`pipeline`] runs them in that order for
+//! every caller. [`optim`] is the optimisation layer (the SQP, the interior-point method,
+//! the QP back-ends and the band linear algebra) both optimisations use. [`formation`] is the kinematic model the planners share.
 //! [`estimation`] fuses noisy, delayed measurements of real robots into one grasp-consistent
 //! formation estimate and holds the grasp between replans.
 //! [`worlds`] draws random scenarios with a path certificate, for failure-rate campaigns.
@@ -18,6 +19,7 @@ pub mod geometry;
 pub mod global_plan;
 pub mod nmpc;
 pub mod optim;
+pub mod pipeline;
 pub mod reference;
 pub mod regions;
 pub mod scenario;

@@ -6,8 +6,8 @@ use crate::errors::{planning_error, region_error, simulation_error};
 use crate::plan::GlobalPlan;
 use crate::regions::FreeRegions;
 use crate::scenario::Scenario;
+use mmr_core::pipeline::{self, PipelineError};
 use mmr_core::simulation::{self as core, Outcome, SimulationResult};
-use mmr_core::{global_plan, reference, regions};
 use numpy::{PyArray1, PyArray2, PyArrayDyn};
 use pyo3::prelude::*;
 use std::sync::Arc;
@@ -31,16 +31,11 @@ pub fn simulate(
 #[pyfunction]
 pub fn run(py: Python<'_>, scenario: &Scenario) -> PyResult<Simulation> {
     let s = Arc::clone(&scenario.inner);
-    let free = py
-        .detach(|| regions::decompose(&s))
-        .map_err(|e| region_error(py, &e))?;
-    let plan = py
-        .detach(|| global_plan::plan(&s, &free))
-        .map_err(|e| planning_error(py, &e))?;
-    let reference = reference::for_plan(&s, &free, &plan);
-    let result = py
-        .detach(|| core::simulate(&s, &free, &plan, &reference))
-        .map_err(|e| simulation_error(py, &e))?;
+    let (_, result) = py.detach(|| pipeline::run(&s)).map_err(|e| match e {
+        PipelineError::Regions(e) => region_error(py, &e),
+        PipelineError::Plan(e) => planning_error(py, &e),
+        PipelineError::Simulation(e) => simulation_error(py, &e),
+    })?;
     Ok(Simulation::new(
         result,
         s.team.n_robots(),
