@@ -5,8 +5,9 @@
 mod common;
 
 use mmr_core::optim::{
-    check_derivatives, DerivativeCheckSettings, HessianMode, NlpMethod, NlpProblem, PatternEntry,
-    QpSettings, QpSolver, SqpError, SqpResult, SqpSettings, SqpSolver, SqpStatus,
+    check_derivatives, DerivativeCheckSettings, HessianMode, InteriorPointSolver, NlpMethod,
+    NlpProblem, PatternEntry, QpSettings, QpSolver, SqpError, SqpResult, SqpSettings, SqpSolver,
+    SqpStatus,
 };
 
 /// Deterministic pseudo-random numbers in [-1, 1) (64-bit LCG).
@@ -927,4 +928,24 @@ fn a_stalled_infeasible_start_is_given_up_when_asked() {
         },
     );
     assert_eq!(r.status, SqpStatus::Converged);
+}
+
+/// The interior-point method as a solver of its own gives, bit for bit, what an
+/// `SqpSolver` with `method: InteriorPoint` hands it.
+#[test]
+fn the_interior_point_solver_is_what_the_method_setting_runs() {
+    let p = Stages::new(12, 16, 5, true);
+    let x0 = vec![0.25; p.n()];
+    let via_sqp_solver = solve(&p, &x0, interior_point_settings());
+    let mut ip = InteriorPointSolver::new(&p, interior_point_settings()).expect("solver");
+    let own = ip.solve(&p, &x0).expect("solve");
+    assert_eq!(own.status, SqpStatus::Converged);
+    assert_eq!(
+        (own.status, own.newton_iterations, &own.x),
+        (
+            via_sqp_solver.status,
+            via_sqp_solver.newton_iterations,
+            &via_sqp_solver.x
+        )
+    );
 }

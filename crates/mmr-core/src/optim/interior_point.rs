@@ -73,11 +73,12 @@
 
 use std::time::Instant;
 
-use super::sqp::{converged, eval_functions, SqpSolver};
+use super::nlp::{converged, eval_functions, Nlp};
+use super::sqp::validate_settings;
 use crate::optim::merit::max_violation;
 use crate::optim::problem::NlpProblem;
 use crate::optim::qp::{QpStatus, QpSubproblem, INF_BOUND};
-use crate::optim::settings::{HessianMode, NlpMethod, QpSolver};
+use crate::optim::settings::{HessianMode, NlpMethod, QpSolver, SqpSettings};
 use crate::optim::sparse::norm_inf;
 use crate::optim::status::{
     IterationRecord, KktResiduals, Multipliers, SqpError, SqpResult, SqpStatus,
@@ -118,28 +119,90 @@ impl Workspace {
     }
 }
 
-impl SqpSolver {
-    /// Checks that the settings allow the interior-point method.
-    pub(crate) fn validate_interior_point(&self) -> Result<(), SqpError> {
-        let s = self.settings();
-        debug_assert_eq!(s.method, NlpMethod::InteriorPoint);
-        if s.qp.solver != QpSolver::Banded {
-            return Err(SqpError::InvalidSettings {
-                name: "method",
-                reason: "the interior-point method runs on the banded solver's normal equations: set qp.solver = QpSolver::Banded",
-            });
-        }
-        if s.hessian == HessianMode::DampedBfgs {
-            return Err(SqpError::InvalidSettings {
-                name: "method",
-                reason: "the interior-point method needs HessianMode::Exact or HessianMode::GaussNewton (no BFGS updates)",
-            });
-        }
-        Ok(())
+/// The primal-dual interior-point method on the NLP (module docs).
+///
+/// Create it once per problem shape with [`InteriorPointSolver::new`]; the buffers and
+/// the banded normal-equation solver are kept and reused by later solves. The settings
+/// are [`SqpSettings`]: the tolerances, the Hessian model, `max_iterations` (Newton
+/// iterations), `armijo`, `min_step`, `penalty_max`, the `interior_point_*` fields and
+/// `qp` (which must select [`QpSolver::Banded`]); the SQP's own fields do not apply.
+pub struct InteriorPointSolver {
+    settings: SqpSettings,
+    nlp: Nlp,
+    work: Workspace,
+}
+
+/// Checks that the settings allow the interior-point method: the banded QP solver's
+/// normal equations and a Hessian without BFGS updates.
+pub(crate) fn validate(s: &SqpSettings) -> Result<(), SqpError> {
+    if s.qp.solver != QpSolver::Banded {
+        return Err(SqpError::InvalidSettings {
+            name: "method",
+            reason: "the interior-point method runs on the banded solver's normal equations: set qp.solver = QpSolver::Banded",
+        });
+    }
+    if s.hessian == HessianMode::DampedBfgs {
+        return Err(SqpError::InvalidSettings {
+            name: "method",
+            reason: "the interior-point method needs HessianMode::Exact or HessianMode::GaussNewton (no BFGS updates)",
+        });
+    }
+    Ok(())
+}
+
+impl InteriorPointSolver {
+    /// Reads the problem's dimensions and sparsity patterns, validates them and the
+    /// settings and allocates the workspace.
+    pub fn new<P: NlpProblem + ?Sized>(
+        problem: &P,
+        settings: SqpSettings,
+    ) -> Result<Self, SqpError> {
+        validate_settings(&settings)?;
+        let nlp = Nlp::new(problem, &settings)?;
+        let work = Workspace::new(nlp.mineq);
+        Ok(Self {
+            settings,
+            nlp,
+            work,
+        })
+    }
+
+    /// The settings in use.
+    pub fn settings(&self) -> &SqpSettings {
+        &self.settings
+    }
+
+    /// Mutable settings (the Hessian mode shapes the workspace: changing it has no effect).
+    pub fn settings_mut(&mut self) -> &mut SqpSettings {
+        &mut self.settings
+    }
+
+    /// Solves from the primal start `x0` (projected into the bounds).
+    pub fn solve<P: NlpProblem + ?Sized>(
+        &mut self,
+        problem: &P,
+        x0: &[f64],
+    ) -> Result<SqpResult, SqpError> {
+        self.solve_from(problem, x0, None)
+    }
+
+    /// Solves from `x0` and a dual guess (the multipliers of the previous NMPC solve,
+    /// shifted); without a guess the multipliers start at 1 (module docs).
+    pub fn solve_from<P: NlpProblem + ?Sized>(
+        &mut self,
+        problem: &P,
+        x0: &[f64],
+        duals: Option<&Multipliers>,
+    ) -> Result<SqpResult, SqpError> {
+        let t0 = Instant::now();
+        validate_settings(&self.settings)?;
+        self.nlp.check_input(problem, x0, duals)?;
+        validate(&self.settings)?;
+        self.solve_checked(problem, x0, duals, t0)
     }
 
     /// The interior-point iteration (module docs). Inputs are checked and the bounds read.
-    pub(crate) fn solve_interior_point<P: NlpProblem + ?Sized>(
+    fn solve_checked<P: NlpProblem + ?Sized>(
         &mut self,
         problem: &P,
         x0: &[f64],
@@ -147,12 +210,12 @@ impl SqpSolver {
         t0: Instant,
     ) -> Result<SqpResult, SqpError> {
         let s = self.settings.clone();
-        self.prepare_qp(&s)?;
-        self.hess.reset();
-        let (n, m) = (self.n, self.mineq);
+        self.nlp.prepare_qp(&s)?;
+        self.nlp.hess.reset();
+        let (n, m) = (self.nlp.n, self.nlp.mineq);
         // start point strictly inside the bounds
         for j in 0..n {
-            let (lo, up) = (self.lower[j], self.upper[j]);
+            let (lo, up) = (self.nlp.lower[j], self.nlp.upper[j]);
             let mut v = x0[j].clamp(lo, up);
             if lo < up {
                 let room = if lo > -INF_BOUND && up < INF_BOUND {
@@ -167,11 +230,11 @@ impl SqpSolver {
                     v = v.min(up - (BOUND_PUSH * up.abs().max(1.0)).min(room));
                 }
             }
-            self.x[j] = v;
+            self.nlp.x[j] = v;
         }
-        let mut f =
-            eval_functions(problem, &self.x, &mut self.g, &mut self.h).map_err(|c| c.at_start())?;
-        self.eval_derivatives(problem)?;
+        let mut f = eval_functions(problem, &self.nlp.x, &mut self.nlp.g, &mut self.nlp.h)
+            .map_err(|c| c.at_start())?;
+        self.nlp.eval_derivatives(problem)?;
         // a multiplier of a row or bound far from active starts near the complementarity
         // START_PRODUCT, not at START_MARGIN times its slack
         let floor = |slack: f64| START_MARGIN.min(START_PRODUCT / slack);
@@ -181,7 +244,7 @@ impl SqpSolver {
                 .max(floor(slack))
         };
         // the row vectors, taken out of the workspace for the solve (no allocation)
-        let mut work = std::mem::replace(&mut self.ipm, Workspace::new(0));
+        let mut work = std::mem::replace(&mut self.work, Workspace::new(0));
         let Workspace {
             slack,
             trial_slack,
@@ -189,29 +252,29 @@ impl SqpSolver {
             weights,
             previous_weights,
         } = &mut work;
-        for (s, &h) in slack.iter_mut().zip(&self.h) {
+        for (s, &h) in slack.iter_mut().zip(&self.nlp.h) {
             *s = (-h).max(START_MARGIN);
         }
         for i in 0..m {
-            self.mu[i] = guess(duals.map(|d| &d.ineq).filter(|v| v.len() == m), i, slack[i]);
+            self.nlp.mu[i] = guess(duals.map(|d| &d.ineq).filter(|v| v.len() == m), i, slack[i]);
         }
         for j in 0..n {
-            let (lo, up) = (self.lower[j], self.upper[j]);
+            let (lo, up) = (self.nlp.lower[j], self.nlp.upper[j]);
             let free = lo < up;
-            self.zl[j] = if free && lo > -INF_BOUND {
+            self.nlp.zl[j] = if free && lo > -INF_BOUND {
                 guess(
                     duals.map(|d| &d.lower).filter(|v| v.len() == n),
                     j,
-                    self.x[j] - lo,
+                    self.nlp.x[j] - lo,
                 )
             } else {
                 0.0
             };
-            self.zu[j] = if free && up < INF_BOUND {
+            self.nlp.zu[j] = if free && up < INF_BOUND {
                 guess(
                     duals.map(|d| &d.upper).filter(|v| v.len() == n),
                     j,
-                    up - self.x[j],
+                    up - self.nlp.x[j],
                 )
             } else {
                 0.0
@@ -220,7 +283,7 @@ impl SqpSolver {
         if s.interior_point_centred_warm_start && duals.is_some() {
             self.centre_start(slack);
         }
-        self.lam.fill(0.0);
+        self.nlp.lam.fill(0.0);
         // per-row l1 penalty weights (Powell's rule)
         weights.fill(0.0);
         let mut history = Vec::new();
@@ -234,7 +297,7 @@ impl SqpSolver {
             {
                 break SqpStatus::Converged;
             }
-            if kkt.feasibility > s.tol_feasibility && norm_inf(&self.mu) > DIVERGED_MULTIPLIER {
+            if kkt.feasibility > s.tol_feasibility && norm_inf(&self.nlp.mu) > DIVERGED_MULTIPLIER {
                 break SqpStatus::LocallyInfeasible;
             }
             if iter == 0 {
@@ -251,83 +314,88 @@ impl SqpSolver {
             }
             // ---- Newton system of the barrier KKT conditions
             previous_weights.copy_from_slice(weights);
-            self.hess.assemble(problem, &self.x, &self.lam, &self.mu)?;
-            let Some(conv) = self
+            self.nlp
                 .hess
-                .convexify(&s, &self.jg_vals, &self.jh_vals, |_| false)
+                .assemble(problem, &self.nlp.x, &self.nlp.lam, &self.nlp.mu)?;
+            let Some(conv) =
+                self.nlp
+                    .hess
+                    .convexify(&s, &self.nlp.jg_vals, &self.nlp.jh_vals, |_| false)
             else {
                 break SqpStatus::HessianRegularizationFailed;
             };
-            let Some(QpSubproblem::Banded(qp)) = self.qp.as_mut() else {
+            let Some(QpSubproblem::Banded(qp)) = self.nlp.qp.as_mut() else {
                 break SqpStatus::QpFailed(QpStatus::Unsolved);
             };
-            qp.set_hessian(&self.hess.values);
-            qp.set_jacobian(&self.jh_vals);
-            qp.set_q(&self.grad, 0.0);
-            qp.set_b(&self.h, &self.x, &self.lower, &self.upper);
-            qp.nlp_load(slack, &self.mu, &self.zl, &self.zu);
+            qp.set_hessian(&self.nlp.hess.values);
+            qp.set_jacobian(&self.nlp.jh_vals);
+            qp.set_q(&self.nlp.grad, 0.0);
+            qp.set_b(&self.nlp.h, &self.nlp.x, &self.nlp.lower, &self.nlp.upper);
+            qp.nlp_load(slack, &self.nlp.mu, &self.nlp.zl, &self.nlp.zu);
             let Some((gap, mu_avg)) = qp.nlp_factor() else {
                 break SqpStatus::QpFailed(QpStatus::NumericalError);
             };
             let mut target = qp.nlp_mehrotra(gap, mu_avg);
             let mut deriv = merit_derivative(
                 qp.nlp_direction(),
-                &self.grad,
+                &self.nlp.grad,
                 slack,
-                &self.x,
-                &self.lower,
-                &self.upper,
+                &self.nlp.x,
+                &self.nlp.lower,
+                &self.nlp.upper,
                 target,
             );
             update_weights(
                 weights,
                 qp.nlp_direction().2,
-                &self.mu,
+                &self.nlp.mu,
                 previous_weights,
                 s.penalty_max,
             );
-            let residual = weighted_residual(weights, &self.h, slack);
+            let residual = weighted_residual(weights, &self.nlp.h, slack);
             if deriv - residual >= 0.0 {
                 // the corrector spoilt descent: the Newton direction of the barrier problem
                 target = target.max(0.1 * mu_avg);
                 qp.nlp_centring(target);
                 deriv = merit_derivative(
                     qp.nlp_direction(),
-                    &self.grad,
+                    &self.nlp.grad,
                     slack,
-                    &self.x,
-                    &self.lower,
-                    &self.upper,
+                    &self.nlp.x,
+                    &self.nlp.lower,
+                    &self.nlp.upper,
                     target,
                 );
                 update_weights(
                     weights,
                     qp.nlp_direction().2,
-                    &self.mu,
+                    &self.nlp.mu,
                     previous_weights,
                     s.penalty_max,
                 );
             }
-            let residual = weighted_residual(weights, &self.h, slack);
+            let residual = weighted_residual(weights, &self.nlp.h, slack);
             let dphi = (deriv - residual).min(0.0);
             let tau = (1.0 - mu_avg).max(0.99);
             let (alpha_max, alpha_dual) = qp.nlp_step_bounds(tau);
             let (dx, dsl, _) = qp.nlp_direction();
-            self.d.copy_from_slice(dx);
+            self.nlp.d.copy_from_slice(dx);
             ds.copy_from_slice(dsl);
             // ---- line search on the barrier merit function
-            let phi0 = f - target * self.log_barrier(&self.x, slack) + residual;
+            let phi0 = f - target * self.log_barrier(&self.nlp.x, slack) + residual;
             let mut alpha = alpha_max;
             let accepted = loop {
                 for j in 0..n {
-                    self.xt[j] = self.x[j] + alpha * self.d[j];
+                    self.nlp.xt[j] = self.nlp.x[j] + alpha * self.nlp.d[j];
                 }
                 for i in 0..m {
                     trial_slack[i] = slack[i] + alpha * ds[i];
                 }
-                if let Ok(ft) = eval_functions(problem, &self.xt, &mut self.gt, &mut self.ht) {
-                    let viol = weighted_residual(weights, &self.ht, trial_slack);
-                    let phit = ft - target * self.log_barrier(&self.xt, trial_slack) + viol;
+                if let Ok(ft) =
+                    eval_functions(problem, &self.nlp.xt, &mut self.nlp.gt, &mut self.nlp.ht)
+                {
+                    let viol = weighted_residual(weights, &self.nlp.ht, trial_slack);
+                    let phit = ft - target * self.log_barrier(&self.nlp.xt, trial_slack) + viol;
                     if phit.is_finite() && phit <= phi0 + s.armijo * alpha * dphi {
                         break Some(ft);
                     }
@@ -341,21 +409,21 @@ impl SqpSolver {
                 break SqpStatus::LineSearchFailed;
             };
             // ---- accept: primal step, dual fraction-to-boundary step, slack reset
-            let Some(QpSubproblem::Banded(qp)) = self.qp.as_ref() else {
+            let Some(QpSubproblem::Banded(qp)) = self.nlp.qp.as_ref() else {
                 break SqpStatus::QpFailed(QpStatus::Unsolved);
             };
             let dz = qp.nlp_direction().2;
             for i in 0..m {
-                self.mu[i] += alpha_dual * dz[i];
+                self.nlp.mu[i] += alpha_dual * dz[i];
             }
-            qp.nlp_step_bound_duals(alpha_dual, &mut self.zl, &mut self.zu);
-            std::mem::swap(&mut self.x, &mut self.xt);
-            std::mem::swap(&mut self.h, &mut self.ht);
+            qp.nlp_step_bound_duals(alpha_dual, &mut self.nlp.zl, &mut self.nlp.zu);
+            std::mem::swap(&mut self.nlp.x, &mut self.nlp.xt);
+            std::mem::swap(&mut self.nlp.h, &mut self.nlp.ht);
             for i in 0..m {
-                slack[i] = trial_slack[i].max(-self.h[i]);
+                slack[i] = trial_slack[i].max(-self.nlp.h[i]);
             }
             f = ft;
-            self.eval_derivatives(problem)?;
+            self.nlp.eval_derivatives(problem)?;
             iter += 1;
             if s.record_history || s.verbose {
                 let rec = IterationRecord {
@@ -364,11 +432,11 @@ impl SqpSolver {
                     soc: false,
                     elastic: false,
                     objective: f,
-                    feasibility: max_violation(&self.g, &self.h),
+                    feasibility: max_violation(&self.nlp.g, &self.nlp.h),
                     stationarity: kkt.stationarity_scaled,
                     penalty: norm_inf(weights),
                     hessian_shift: conv.delta,
-                    step_norm: norm_inf(&self.d),
+                    step_norm: norm_inf(&self.nlp.d),
                 };
                 if s.verbose {
                     eprintln!(
@@ -382,16 +450,16 @@ impl SqpSolver {
             }
         };
         let penalty = norm_inf(&work.weights);
-        self.ipm = work;
+        self.work = work;
         Ok(SqpResult {
             status,
-            x: self.x.clone(),
+            x: self.nlp.x.clone(),
             objective: f,
             multipliers: Multipliers {
-                eq: self.lam.clone(),
-                ineq: self.mu.clone(),
-                lower: self.zl.clone(),
-                upper: self.zu.clone(),
+                eq: self.nlp.lam.clone(),
+                ineq: self.nlp.mu.clone(),
+                lower: self.nlp.zl.clone(),
+                upper: self.nlp.zu.clone(),
             },
             method: NlpMethod::InteriorPoint,
             sqp_iterations: 0,
@@ -411,22 +479,22 @@ impl SqpSolver {
     /// One Lagrangian gradient: the fixed variables' multipliers are zeroed before it and
     /// their entries then closed in place.
     fn kkt_closing_fixed(&mut self) -> KktResiduals {
-        for j in 0..self.n {
-            if self.lower[j] >= self.upper[j] {
-                self.zl[j] = 0.0;
-                self.zu[j] = 0.0;
+        for j in 0..self.nlp.n {
+            if self.nlp.lower[j] >= self.nlp.upper[j] {
+                self.nlp.zl[j] = 0.0;
+                self.nlp.zu[j] = 0.0;
             }
         }
-        self.lagrangian_grad(true);
-        for j in 0..self.n {
-            if self.lower[j] >= self.upper[j] {
-                let v = -self.wn[j];
-                self.zu[j] = v.max(0.0);
-                self.zl[j] = (-v).max(0.0);
-                self.wn[j] = 0.0;
+        self.nlp.lagrangian_grad(true);
+        for j in 0..self.nlp.n {
+            if self.nlp.lower[j] >= self.nlp.upper[j] {
+                let v = -self.nlp.wn[j];
+                self.nlp.zu[j] = v.max(0.0);
+                self.nlp.zl[j] = (-v).max(0.0);
+                self.nlp.wn[j] = 0.0;
             }
         }
-        self.kkt_from_gradient()
+        self.nlp.kkt_from_gradient()
     }
 
     /// Centres the start: every row and bound multiplier is raised to at least `μ₀ / s`,
@@ -438,19 +506,19 @@ impl SqpSolver {
         if !(mu0 > 0.0 && mu0.is_finite()) {
             return;
         }
-        for (z, &s) in self.mu.iter_mut().zip(slack) {
+        for (z, &s) in self.nlp.mu.iter_mut().zip(slack) {
             *z = z.max(mu0 / s);
         }
-        for j in 0..self.n {
-            let (lo, up) = (self.lower[j], self.upper[j]);
+        for j in 0..self.nlp.n {
+            let (lo, up) = (self.nlp.lower[j], self.nlp.upper[j]);
             if lo >= up {
                 continue;
             }
             if lo > -INF_BOUND {
-                self.zl[j] = self.zl[j].max(mu0 / (self.x[j] - lo));
+                self.nlp.zl[j] = self.nlp.zl[j].max(mu0 / (self.nlp.x[j] - lo));
             }
             if up < INF_BOUND {
-                self.zu[j] = self.zu[j].max(mu0 / (up - self.x[j]));
+                self.nlp.zu[j] = self.nlp.zu[j].max(mu0 / (up - self.nlp.x[j]));
             }
         }
     }
@@ -464,19 +532,19 @@ impl SqpSolver {
     /// [`Self::duality_gap`] and the number of its pairs (rows and finite bounds of free
     /// variables).
     fn complementarity_total(&self, slack: &[f64]) -> (f64, usize) {
-        let mut gap: f64 = slack.iter().zip(&self.mu).map(|(s, z)| s * z).sum();
+        let mut gap: f64 = slack.iter().zip(&self.nlp.mu).map(|(s, z)| s * z).sum();
         let mut pairs = slack.len();
-        for j in 0..self.n {
-            let (lo, up) = (self.lower[j], self.upper[j]);
+        for j in 0..self.nlp.n {
+            let (lo, up) = (self.nlp.lower[j], self.nlp.upper[j]);
             if lo >= up {
                 continue;
             }
             if lo > -INF_BOUND {
-                gap += self.zl[j] * (self.x[j] - lo);
+                gap += self.nlp.zl[j] * (self.nlp.x[j] - lo);
                 pairs += 1;
             }
             if up < INF_BOUND {
-                gap += self.zu[j] * (up - self.x[j]);
+                gap += self.nlp.zu[j] * (up - self.nlp.x[j]);
                 pairs += 1;
             }
         }
@@ -490,8 +558,8 @@ impl SqpSolver {
         for &si in slack {
             sum.add(si);
         }
-        for j in 0..self.n {
-            let (lo, up) = (self.lower[j], self.upper[j]);
+        for j in 0..self.nlp.n {
+            let (lo, up) = (self.nlp.lower[j], self.nlp.upper[j]);
             if lo >= up {
                 continue;
             }

@@ -6,7 +6,10 @@
 //!   the sparse Hessian of the Lagrangian on fixed coordinate patterns;
 //! - [`sqp`]: sequential quadratic programming, a QP per iteration ([`SqpSolver`]);
 //! - [`interior_point`]: a primal-dual interior-point method on the NLP itself, one
-//!   Newton step per banded factorisation ([`NlpMethod::InteriorPoint`]);
+//!   Newton step per banded factorisation ([`InteriorPointSolver`]; an [`SqpSolver`] with
+//!   [`NlpMethod::InteriorPoint`] hands its solves to one);
+//! - `nlp`: what both methods share (patterns, iterate, derivatives, input checks, the
+//!   scaled KKT residuals);
 //! - [`qp`]: the QP back-ends of the SQP, [Clarabel](clarabel) (`qp::clarabel`) and the
 //!   banded interior-point QP solver (`qp::banded`), with their own [`QpStatus`];
 //! - [`band`]: the band Cholesky factorisation both interior-point methods run on;
@@ -61,6 +64,7 @@ mod derivative_check;
 mod hessian;
 pub mod interior_point;
 mod merit;
+mod nlp;
 mod problem;
 pub mod qp;
 mod settings;
@@ -71,6 +75,7 @@ mod status;
 pub use derivative_check::{
     check_derivatives, DerivativeCheckSettings, DerivativeReport, MatrixCheck,
 };
+pub use interior_point::InteriorPointSolver;
 pub use problem::{NlpProblem, PatternEntry};
 pub use qp::QpStatus;
 pub use settings::{HessianMode, NlpMethod, QpSettings, QpSolver, SqpSettings};

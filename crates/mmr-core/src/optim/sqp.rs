@@ -93,21 +93,20 @@
 
 use std::time::Instant;
 
-use super::hessian::HessianWorkspace;
-use super::interior_point;
+use super::interior_point::{self, InteriorPointSolver};
 use super::merit::{l1_violation, max_violation, MeritHistory};
-use super::problem::{NlpProblem, PatternEntry};
-use super::qp::{BoundLayout, Changed, QpStatus, QpSubproblem, INF_BOUND};
+use super::nlp::{converged, eval_functions, Nlp};
+use super::problem::NlpProblem;
+use super::qp::{Changed, QpStatus, QpSubproblem};
 use super::settings::{HessianMode, NlpMethod, SqpSettings};
-use super::sparse::{
-    band_positions, first_non_finite, mat_t_vec, mat_vec, norm_inf, validate_pattern,
-};
+use super::sparse::{mat_t_vec, mat_vec, norm_inf};
 use super::status::{IterationRecord, KktResiduals, Multipliers, SqpError, SqpResult, SqpStatus};
 
-/// IPOPT's `s_max` for the multiplier-based scaling of the KKT residuals.
-const S_MAX: f64 = 100.0;
-
-/// Sparse SQP solver with Clarabel QP subproblems.
+/// Sparse SQP solver: a QP subproblem per iteration, solved by Clarabel or the banded
+/// interior-point QP solver ([`QpSettings::solver`](super::QpSettings::solver)).
+/// [`SqpSettings::method`] = [`NlpMethod::InteriorPoint`] hands the solve to an
+/// [`InteriorPointSolver`] the solver owns (its own workspace), so that one object can
+/// run either method.
 ///
 /// Create it once per problem *shape* (dimensions and sparsity patterns) with
 /// [`SqpSolver::new`]; every buffer, the QP Hessian pattern, its symbolic factorisation and
@@ -115,55 +114,27 @@ const S_MAX: f64 = 100.0;
 /// [`SqpSolver::solve`] calls, e.g. for each NMPC cycle with a new start point and new
 /// problem data of the same structure. The iterations themselves do not allocate.
 pub struct SqpSolver {
-    pub(super) settings: SqpSettings,
-    pub(super) n: usize,
-    pub(super) meq: usize,
-    pub(super) mineq: usize,
-    pub(super) jg_pat: Vec<PatternEntry>,
-    pub(super) jh_pat: Vec<PatternEntry>,
-    /// Band row of every variable in the banded QP solver (the problem's elimination order).
-    pub(super) band_pos: Vec<usize>,
-    pub(super) jg_vals: Vec<f64>,
-    pub(super) jh_vals: Vec<f64>,
-    pub(super) hess: HessianWorkspace,
-    pub(super) layout: Option<BoundLayout>,
-    pub(super) qp: Option<QpSubproblem>,
-    pub(super) eqp: Option<QpSubproblem>,
-    pub(super) built_qp_settings: super::settings::QpSettings,
-    pub(super) total_rebuilds: usize,
-    // iterate
-    pub(super) lower: Vec<f64>,
-    pub(super) upper: Vec<f64>,
-    pub(super) x: Vec<f64>,
-    pub(super) xt: Vec<f64>,
-    pub(super) d: Vec<f64>,
-    pub(super) dsoc: Vec<f64>,
-    pub(super) grad: Vec<f64>,
-    pub(super) g: Vec<f64>,
-    pub(super) h: Vec<f64>,
-    pub(super) gt: Vec<f64>,
-    pub(super) ht: Vec<f64>,
-    pub(super) lam: Vec<f64>,
-    pub(super) mu: Vec<f64>,
-    pub(super) zl: Vec<f64>,
-    pub(super) zu: Vec<f64>,
-    pub(super) lam_qp: Vec<f64>,
-    pub(super) mu_qp: Vec<f64>,
-    pub(super) zl_qp: Vec<f64>,
-    pub(super) zu_qp: Vec<f64>,
-    pub(super) wn: Vec<f64>,
-    pub(super) wo: Vec<f64>,
-    pub(super) sv: Vec<f64>,
-    pub(super) gsoc: Vec<f64>,
-    pub(super) hsoc: Vec<f64>,
-    pub(super) hist: MeritHistory,
-    pub(super) qp_tol: f64,
-    pub(super) slack_qp: Vec<f64>,
+    settings: SqpSettings,
+    /// The problem's patterns, the iterate and its derivatives.
+    nlp: Nlp,
+    dsoc: Vec<f64>,
+    lam_qp: Vec<f64>,
+    mu_qp: Vec<f64>,
+    zl_qp: Vec<f64>,
+    zu_qp: Vec<f64>,
+    wo: Vec<f64>,
+    sv: Vec<f64>,
+    gsoc: Vec<f64>,
+    hsoc: Vec<f64>,
+    hist: MeritHistory,
+    qp_tol: f64,
+    slack_qp: Vec<f64>,
     /// The multipliers are a guess worth warm-starting the QP from (a dual guess was
     /// given, or a QP has been solved in this solve).
-    pub(super) duals_known: bool,
-    /// Row vectors of the interior-point method (`interior_point`), kept between solves.
-    pub(super) ipm: interior_point::Workspace,
+    duals_known: bool,
+    /// The interior-point method, for solves with [`NlpMethod::InteriorPoint`] (built
+    /// with the solver where the problem and settings allow the method).
+    interior_point: Option<Box<InteriorPointSolver>>,
 }
 
 /// Which QP produced the step.
@@ -191,73 +162,27 @@ impl SqpSolver {
         settings: SqpSettings,
     ) -> Result<Self, SqpError> {
         validate_settings(&settings)?;
-        let n = problem.num_variables();
-        let meq = problem.num_equalities();
-        let mineq = problem.num_inequalities();
-        let jg_pat = problem.equality_jacobian_pattern();
-        let jh_pat = problem.inequality_jacobian_pattern();
-        validate_pattern(&jg_pat, meq, n, "equality jacobian")?;
-        validate_pattern(&jh_pat, mineq, n, "inequality jacobian")?;
-        let band_pos = band_positions(problem.elimination_order(), n)?;
-        let needs_hess = match settings.hessian {
-            HessianMode::Exact => true,
-            HessianMode::GaussNewton {
-                constraint_curvature,
-            } => constraint_curvature,
-            HessianMode::DampedBfgs => false,
-        };
-        let hess_pat = if needs_hess {
-            problem.hessian_pattern()
+        let nlp = Nlp::new(problem, &settings)?;
+        // built now where the method applies (the NMPC's horizons), else on first use
+        let interior_point = if interior_point::validate(&settings).is_ok() {
+            Some(Box::new(InteriorPointSolver::new(
+                problem,
+                settings.clone(),
+            )?))
         } else {
-            Vec::new()
+            None
         };
-        validate_pattern(&hess_pat, n, n, "hessian")?;
-        let res_pat = if matches!(settings.hessian, HessianMode::GaussNewton { .. }) {
-            let p = problem.residual_jacobian_pattern();
-            validate_pattern(&p, problem.num_residuals(), n, "residual jacobian")?;
-            p
-        } else {
-            Vec::new()
-        };
-        let hess = HessianWorkspace::new(problem, &settings, hess_pat, &jg_pat, &jh_pat, res_pat)?;
+        let (n, meq, mineq) = (nlp.n, nlp.meq, nlp.mineq);
         let z = |k: usize| vec![0.0; k];
         Ok(Self {
-            built_qp_settings: settings.qp.clone(),
             hist: MeritHistory::new(settings.nonmonotone_memory.max(1)),
             settings,
-            n,
-            meq,
-            mineq,
-            jg_vals: z(jg_pat.len()),
-            jh_vals: z(jh_pat.len()),
-            jg_pat,
-            jh_pat,
-            band_pos,
-            hess,
-            layout: None,
-            qp: None,
-            eqp: None,
-            total_rebuilds: 0,
-            lower: z(n),
-            upper: z(n),
-            x: z(n),
-            xt: z(n),
-            d: z(n),
+            nlp,
             dsoc: z(n),
-            grad: z(n),
-            g: z(meq),
-            h: z(mineq),
-            gt: z(meq),
-            ht: z(mineq),
-            lam: z(meq),
-            mu: z(mineq),
-            zl: z(n),
-            zu: z(n),
             lam_qp: z(meq),
             mu_qp: z(mineq),
             zl_qp: z(n),
             zu_qp: z(n),
-            wn: z(n),
             wo: z(n),
             sv: z(n),
             gsoc: z(meq),
@@ -265,7 +190,7 @@ impl SqpSolver {
             qp_tol: f64::INFINITY,
             slack_qp: z(mineq),
             duals_known: false,
-            ipm: interior_point::Workspace::new(mineq),
+            interior_point,
         })
     }
 
@@ -284,7 +209,7 @@ impl SqpSolver {
 
     /// Total number of Clarabel solver constructions over the lifetime of this solver.
     pub fn qp_rebuilds_total(&self) -> usize {
-        self.total_rebuilds
+        self.nlp.total_rebuilds
     }
 
     /// Solves from the primal start `x0` (projected onto the bounds) with zero multipliers.
@@ -319,69 +244,6 @@ impl SqpSolver {
         self.solve_impl(problem, x0, duals)
     }
 
-    fn check_input<P: NlpProblem + ?Sized>(
-        &mut self,
-        problem: &P,
-        x0: &[f64],
-        duals: Option<&Multipliers>,
-    ) -> Result<(), SqpError> {
-        let dims = [
-            ("num_variables", self.n, problem.num_variables()),
-            ("num_equalities", self.meq, problem.num_equalities()),
-            ("num_inequalities", self.mineq, problem.num_inequalities()),
-            ("x0", self.n, x0.len()),
-        ];
-        for (what, expected, got) in dims {
-            if expected != got {
-                return Err(SqpError::DimensionMismatch {
-                    what,
-                    expected,
-                    got,
-                });
-            }
-        }
-        if let Some(i) = first_non_finite(x0) {
-            return Err(SqpError::NonFiniteInput {
-                what: "x0",
-                index: i,
-            });
-        }
-        if let Some(m) = duals {
-            for (what, v, len) in [
-                ("duals.eq", &m.eq, self.meq),
-                ("duals.ineq", &m.ineq, self.mineq),
-                ("duals.lower", &m.lower, self.n),
-                ("duals.upper", &m.upper, self.n),
-            ] {
-                // empty = "no guess for this block"
-                if !v.is_empty() && v.len() != len {
-                    return Err(SqpError::DimensionMismatch {
-                        what,
-                        expected: len,
-                        got: v.len(),
-                    });
-                }
-                if let Some(i) = first_non_finite(v) {
-                    return Err(SqpError::NonFiniteInput { what, index: i });
-                }
-            }
-        }
-        self.lower.fill(f64::NEG_INFINITY);
-        self.upper.fill(f64::INFINITY);
-        problem.variable_bounds(&mut self.lower, &mut self.upper);
-        for j in 0..self.n {
-            let (lo, up) = (self.lower[j], self.upper[j]);
-            if lo.is_nan() || up.is_nan() || lo > up || lo >= INF_BOUND || up <= -INF_BOUND {
-                return Err(SqpError::InvalidBounds {
-                    index: j,
-                    lower: lo,
-                    upper: up,
-                });
-            }
-        }
-        Ok(())
-    }
-
     fn solve_impl<P: NlpProblem + ?Sized>(
         &mut self,
         problem: &P,
@@ -390,53 +252,53 @@ impl SqpSolver {
     ) -> Result<SqpResult, SqpError> {
         let t0 = Instant::now();
         validate_settings(&self.settings)?;
-        self.check_input(problem, x0, duals)?;
+        if self.settings.method == NlpMethod::InteriorPoint {
+            return self.solve_interior_point(problem, x0, duals);
+        }
+        self.nlp.check_input(problem, x0, duals)?;
         let s = self.settings.clone();
         let mut rebuilds = 0usize;
         let mut qp_solves = 0usize;
         let mut qp_iters = 0usize;
         let mut history = Vec::new();
 
-        if s.method == NlpMethod::InteriorPoint {
-            self.validate_interior_point()?;
-            return self.solve_interior_point(problem, x0, duals, t0);
-        }
-        self.prepare_qp(&s)?;
-        self.hess.reset();
+        self.nlp.prepare_qp(&s)?;
+        self.nlp.hess.reset();
         self.hist.clear();
 
-        for j in 0..self.n {
-            self.x[j] = x0[j].clamp(self.lower[j], self.upper[j]);
+        for j in 0..self.nlp.n {
+            self.nlp.x[j] = x0[j].clamp(self.nlp.lower[j], self.nlp.upper[j]);
         }
         let have_duals = duals.is_some();
-        self.lam.fill(0.0);
-        self.mu.fill(0.0);
-        self.zl.fill(0.0);
-        self.zu.fill(0.0);
+        self.nlp.lam.fill(0.0);
+        self.nlp.mu.fill(0.0);
+        self.nlp.zl.fill(0.0);
+        self.nlp.zu.fill(0.0);
         if let Some(m) = duals {
-            copy_if(&mut self.lam, &m.eq);
-            copy_if(&mut self.mu, &m.ineq);
-            copy_if(&mut self.zl, &m.lower);
-            copy_if(&mut self.zu, &m.upper);
+            copy_if(&mut self.nlp.lam, &m.eq);
+            copy_if(&mut self.nlp.mu, &m.ineq);
+            copy_if(&mut self.nlp.zl, &m.lower);
+            copy_if(&mut self.nlp.zu, &m.upper);
             for v in self
+                .nlp
                 .mu
                 .iter_mut()
-                .chain(self.zl.iter_mut())
-                .chain(self.zu.iter_mut())
+                .chain(self.nlp.zl.iter_mut())
+                .chain(self.nlp.zu.iter_mut())
             {
                 *v = v.max(0.0);
             }
         }
 
         // evaluate at the start
-        let mut f =
-            eval_functions(problem, &self.x, &mut self.g, &mut self.h).map_err(|c| c.at_start())?;
-        self.eval_derivatives(problem)?;
+        let mut f = eval_functions(problem, &self.nlp.x, &mut self.nlp.g, &mut self.nlp.h)
+            .map_err(|c| c.at_start())?;
+        self.nlp.eval_derivatives(problem)?;
         let mut rho = s.penalty_init;
         if have_duals {
-            rho = rho.max(required_penalty(&self.lam, &self.mu, &s));
+            rho = rho.max(required_penalty(&self.nlp.lam, &self.nlp.mu, &s));
         }
-        self.hist.push(f, l1_violation(&self.g, &self.h));
+        self.hist.push(f, l1_violation(&self.nlp.g, &self.nlp.h));
         let mut kkt = self.kkt();
         let mut iter = 0usize;
         let mut small_steps = 0usize;
@@ -451,17 +313,22 @@ impl SqpSolver {
                     break SqpStatus::MaxIterations;
                 }
                 // ---- QP Hessian
-                self.hess.assemble(problem, &self.x, &self.lam, &self.mu)?;
+                self.nlp
+                    .hess
+                    .assemble(problem, &self.nlp.x, &self.nlp.lam, &self.nlp.mu)?;
                 // predicted-active inequalities: multiplier larger than the distance to the
                 // boundary (interior-point QP multipliers of inactive rows are tiny, not 0)
-                let (mu_ref, h_ref) = (&self.mu, &self.h);
-                let Some(mut conv) = self
-                    .hess
-                    .convexify(&s, &self.jg_vals, &self.jh_vals, |i| mu_ref[i] > -h_ref[i])
+                let (mu_ref, h_ref) = (&self.nlp.mu, &self.nlp.h);
+                let Some(mut conv) =
+                    self.nlp
+                        .hess
+                        .convexify(&s, &self.nlp.jg_vals, &self.nlp.jh_vals, |i| {
+                            mu_ref[i] > -h_ref[i]
+                        })
                 else {
                     break SqpStatus::HessianRegularizationFailed;
                 };
-                let viol0 = l1_violation(&self.g, &self.h);
+                let viol0 = l1_violation(&self.nlp.g, &self.nlp.h);
                 self.duals_known = have_duals || iter > 0;
                 self.qp_tol = qp_tolerance(&kkt, &s, self.duals_known);
 
@@ -478,7 +345,7 @@ impl SqpSolver {
                     )? {
                         StepOutcome::Unbounded if bumps < 6 => {
                             bumps += 1;
-                            match self.hess.bump(&s, conv.sigma) {
+                            match self.nlp.hess.bump(&s, conv.sigma) {
                                 Some(c) => conv = c,
                                 None => {
                                     break StepOutcome::Stop(SqpStatus::HessianRegularizationFailed)
@@ -499,13 +366,19 @@ impl SqpSolver {
                 if conv.sigma > 0.0 {
                     self.correct_multipliers(conv.sigma);
                 }
-                let gd: f64 = self.grad.iter().zip(&self.d).map(|(a, b)| a * b).sum();
+                let gd: f64 = self
+                    .nlp
+                    .grad
+                    .iter()
+                    .zip(&self.nlp.d)
+                    .map(|(a, b)| a * b)
+                    .sum();
                 if kind == QpKind::Normal {
                     // ρ >= (1+m)‖(λ, μ)‖∞ + m, and large enough for a positive predicted
                     // reduction of the model with the unconvexified curvature (NW 18.36)
                     let mut req = required_penalty(&self.lam_qp, &self.mu_qp, &s);
-                    if max_violation(&self.g, &self.h) > s.tol_feasibility {
-                        let dhd = self.hess.base_quad(&self.d).max(0.0);
+                    if max_violation(&self.nlp.g, &self.nlp.h) > s.tol_feasibility {
+                        let dhd = self.nlp.hess.base_quad(&self.nlp.d).max(0.0);
                         req = req.max((gd + 0.5 * dhd) / (0.9 * viol0));
                     }
                     if rho < req {
@@ -513,8 +386,8 @@ impl SqpSolver {
                     }
                 }
                 let dderiv = gd + rho * (lin_viol - viol0);
-                let dnorm = norm_inf(&self.d);
-                let xnorm = norm_inf(&self.x);
+                let dnorm = norm_inf(&self.nlp.d);
+                let xnorm = norm_inf(&self.nlp.x);
 
                 // ---- line search
                 let phi_ref = self.hist.reference(rho);
@@ -525,10 +398,12 @@ impl SqpSolver {
                 let dderiv = dderiv.min(0.0);
                 let ft;
                 if negligible {
-                    for j in 0..self.n {
-                        self.xt[j] = (self.x[j] + self.d[j]).clamp(self.lower[j], self.upper[j]);
+                    for j in 0..self.nlp.n {
+                        self.nlp.xt[j] = (self.nlp.x[j] + self.nlp.d[j])
+                            .clamp(self.nlp.lower[j], self.nlp.upper[j]);
                     }
-                    match eval_functions(problem, &self.xt, &mut self.gt, &mut self.ht) {
+                    match eval_functions(problem, &self.nlp.xt, &mut self.nlp.gt, &mut self.nlp.ht)
+                    {
                         Ok(v) => ft = v,
                         Err(_) => break SqpStatus::StepTooSmall,
                     }
@@ -537,22 +412,26 @@ impl SqpSolver {
                     small_steps = 0;
                     let mut accepted: Option<f64> = None;
                     loop {
-                        for j in 0..self.n {
-                            self.xt[j] =
-                                (self.x[j] + alpha * self.d[j]).clamp(self.lower[j], self.upper[j]);
+                        for j in 0..self.nlp.n {
+                            self.nlp.xt[j] = (self.nlp.x[j] + alpha * self.nlp.d[j])
+                                .clamp(self.nlp.lower[j], self.nlp.upper[j]);
                         }
-                        let (phit, fval) =
-                            match eval_functions(problem, &self.xt, &mut self.gt, &mut self.ht) {
-                                Ok(v) => (v + rho * l1_violation(&self.gt, &self.ht), v),
-                                Err(_) => (f64::INFINITY, f64::NAN),
-                            };
+                        let (phit, fval) = match eval_functions(
+                            problem,
+                            &self.nlp.xt,
+                            &mut self.nlp.gt,
+                            &mut self.nlp.ht,
+                        ) {
+                            Ok(v) => (v + rho * l1_violation(&self.nlp.gt, &self.nlp.ht), v),
+                            Err(_) => (f64::INFINITY, f64::NAN),
+                        };
                         if phit <= phi_ref + s.armijo * alpha * dderiv {
                             accepted = Some(fval);
                             break;
                         }
                         if alpha == 1.0
                             && s.second_order_correction
-                            && self.meq + self.mineq > 0
+                            && self.nlp.meq + self.nlp.mineq > 0
                             && phit.is_finite()
                         {
                             if let Some(fs) = self.try_soc(
@@ -607,27 +486,27 @@ impl SqpSolver {
                 let bfgs = s.hessian == HessianMode::DampedBfgs;
                 if bfgs {
                     self.lagrangian_grad_into_wo();
-                    for j in 0..self.n {
-                        self.sv[j] = self.xt[j] - self.x[j];
+                    for j in 0..self.nlp.n {
+                        self.sv[j] = self.nlp.xt[j] - self.nlp.x[j];
                     }
                 }
-                std::mem::swap(&mut self.x, &mut self.xt);
-                std::mem::swap(&mut self.g, &mut self.gt);
-                std::mem::swap(&mut self.h, &mut self.ht);
+                std::mem::swap(&mut self.nlp.x, &mut self.nlp.xt);
+                std::mem::swap(&mut self.nlp.g, &mut self.nlp.gt);
+                std::mem::swap(&mut self.nlp.h, &mut self.nlp.ht);
                 f = ft;
-                self.lam.copy_from_slice(&self.lam_qp);
-                self.mu.copy_from_slice(&self.mu_qp);
-                self.zl.copy_from_slice(&self.zl_qp);
-                self.zu.copy_from_slice(&self.zu_qp);
-                self.eval_derivatives(problem)?;
+                self.nlp.lam.copy_from_slice(&self.lam_qp);
+                self.nlp.mu.copy_from_slice(&self.mu_qp);
+                self.nlp.zl.copy_from_slice(&self.zl_qp);
+                self.nlp.zu.copy_from_slice(&self.zu_qp);
+                self.nlp.eval_derivatives(problem)?;
                 if bfgs {
-                    self.lagrangian_grad(true);
-                    for j in 0..self.n {
-                        self.wn[j] -= self.wo[j];
+                    self.nlp.lagrangian_grad(true);
+                    for j in 0..self.nlp.n {
+                        self.nlp.wn[j] -= self.wo[j];
                     }
-                    self.hess.bfgs_update(&self.sv, &self.wn);
+                    self.nlp.hess.bfgs_update(&self.sv, &self.nlp.wn);
                 }
-                self.hist.push(f, l1_violation(&self.g, &self.h));
+                self.hist.push(f, l1_violation(&self.nlp.g, &self.nlp.h));
                 iter += 1;
                 kkt = self.kkt();
                 if s.record_history || s.verbose {
@@ -676,16 +555,16 @@ impl SqpSolver {
                 }
             }
         };
-        self.total_rebuilds += rebuilds;
+        self.nlp.total_rebuilds += rebuilds;
         Ok(SqpResult {
             status,
-            x: self.x.clone(),
+            x: self.nlp.x.clone(),
             objective: f,
             multipliers: Multipliers {
-                eq: self.lam.clone(),
-                ineq: self.mu.clone(),
-                lower: self.zl.clone(),
-                upper: self.zu.clone(),
+                eq: self.nlp.lam.clone(),
+                ineq: self.nlp.mu.clone(),
+                lower: self.nlp.zl.clone(),
+                upper: self.nlp.zu.clone(),
             },
             method: NlpMethod::Sqp,
             sqp_iterations: iter,
@@ -700,28 +579,29 @@ impl SqpSolver {
         })
     }
 
-    /// Builds the QP subproblem solver unless the one kept from the last solve fits (same
-    /// bound classification and QP settings).
-    pub(super) fn prepare_qp(&mut self, s: &SqpSettings) -> Result<(), SqpError> {
-        let layout = BoundLayout::classify(&self.lower, &self.upper);
-        if self.layout.as_ref() != Some(&layout) || self.built_qp_settings != s.qp {
-            self.qp = Some(QpSubproblem::new(
-                s.qp.solver,
-                self.n,
-                self.meq,
-                self.mineq,
-                &layout,
-                &self.jg_pat,
-                &self.jh_pat,
-                &self.hess.pattern,
-                &self.band_pos,
-                false,
-            )?);
-            self.eqp = None;
-            self.layout = Some(layout);
-            self.built_qp_settings = s.qp.clone();
-        }
-        Ok(())
+    /// A solve with [`NlpMethod::InteriorPoint`]: delegated to the interior-point solver
+    /// (its own workspace), with these settings.
+    fn solve_interior_point<P: NlpProblem + ?Sized>(
+        &mut self,
+        problem: &P,
+        x0: &[f64],
+        duals: Option<&Multipliers>,
+    ) -> Result<SqpResult, SqpError> {
+        let ip = match self.interior_point.as_mut() {
+            Some(ip) => ip,
+            None => {
+                // the inputs are checked before the method's settings, as by the solver
+                self.nlp.check_input(problem, x0, duals)?;
+                interior_point::validate(&self.settings)?;
+                self.interior_point
+                    .insert(Box::new(InteriorPointSolver::new(
+                        problem,
+                        self.settings.clone(),
+                    )?))
+            }
+        };
+        ip.settings_mut().clone_from(&self.settings);
+        ip.solve_from(problem, x0, duals)
     }
 
     /// Loads the QP data and solves the (normal, else elastic) step QP. Fills `d` and the
@@ -736,17 +616,24 @@ impl SqpSolver {
         qp_solves: &mut usize,
         qp_iters: &mut usize,
     ) -> Result<StepOutcome, SqpError> {
-        let Some(qp) = self.qp.as_mut() else {
+        let Some(qp) = self.nlp.qp.as_mut() else {
             return Ok(StepOutcome::Stop(SqpStatus::QpFailed(QpStatus::Unsolved)));
         };
-        qp.set_hessian(&self.hess.values);
-        qp.set_jacobians(&self.jg_vals, &self.jh_vals);
-        qp.set_q(&self.grad, 0.0);
-        qp.set_b(&self.g, &self.h, &self.x, &self.lower, &self.upper);
-        qp.set_dual_hint(
-            self.duals_known
-                .then_some((&self.mu[..], &self.zl[..], &self.zu[..])),
+        qp.set_hessian(&self.nlp.hess.values);
+        qp.set_jacobians(&self.nlp.jg_vals, &self.nlp.jh_vals);
+        qp.set_q(&self.nlp.grad, 0.0);
+        qp.set_b(
+            &self.nlp.g,
+            &self.nlp.h,
+            &self.nlp.x,
+            &self.nlp.lower,
+            &self.nlp.upper,
         );
+        qp.set_dual_hint(self.duals_known.then_some((
+            &self.nlp.mu[..],
+            &self.nlp.zl[..],
+            &self.nlp.zu[..],
+        )));
         let out = qp.solve(&s.qp, Changed::ALL, self.qp_tol)?;
         *rebuilds += out.rebuilds;
         *qp_solves += 1;
@@ -769,7 +656,7 @@ impl SqpSolver {
             st => return Ok(StepOutcome::Stop(SqpStatus::QpFailed(st))),
         }
         qp.extract(
-            &mut self.d,
+            &mut self.nlp.d,
             &mut self.lam_qp,
             &mut self.mu_qp,
             &mut self.slack_qp,
@@ -792,42 +679,49 @@ impl SqpSolver {
         qp_solves: &mut usize,
         qp_iters: &mut usize,
     ) -> Result<StepOutcome, SqpError> {
-        if self.eqp.is_none() {
-            if let Some(layout) = self.layout.as_ref() {
-                self.eqp = Some(QpSubproblem::new(
+        if self.nlp.eqp.is_none() {
+            if let Some(layout) = self.nlp.layout.as_ref() {
+                self.nlp.eqp = Some(QpSubproblem::new(
                     s.qp.solver,
-                    self.n,
-                    self.meq,
-                    self.mineq,
+                    self.nlp.n,
+                    self.nlp.meq,
+                    self.nlp.mineq,
                     layout,
-                    &self.jg_pat,
-                    &self.jh_pat,
-                    &self.hess.pattern,
-                    &self.band_pos,
+                    &self.nlp.jg_pat,
+                    &self.nlp.jh_pat,
+                    &self.nlp.hess.pattern,
+                    &self.nlp.band_pos,
                     true,
                 )?);
             }
         }
-        let Some(eqp) = self.eqp.as_mut() else {
+        let Some(eqp) = self.nlp.eqp.as_mut() else {
             return Ok(StepOutcome::Stop(SqpStatus::QpFailed(QpStatus::Unsolved)));
         };
-        eqp.set_hessian(&self.hess.values);
-        eqp.set_jacobians(&self.jg_vals, &self.jh_vals);
-        eqp.set_b(&self.g, &self.h, &self.x, &self.lower, &self.upper);
-        eqp.set_dual_hint(
-            self.duals_known
-                .then_some((&self.mu[..], &self.zl[..], &self.zu[..])),
+        eqp.set_hessian(&self.nlp.hess.values);
+        eqp.set_jacobians(&self.nlp.jg_vals, &self.nlp.jh_vals);
+        eqp.set_b(
+            &self.nlp.g,
+            &self.nlp.h,
+            &self.nlp.x,
+            &self.nlp.lower,
+            &self.nlp.upper,
         );
+        eqp.set_dual_hint(self.duals_known.then_some((
+            &self.nlp.mu[..],
+            &self.nlp.zl[..],
+            &self.nlp.zu[..],
+        )));
         let infeasible_stationary = self.infeasibility_stationary(s);
-        let Some(eqp) = self.eqp.as_mut() else {
+        let Some(eqp) = self.nlp.eqp.as_mut() else {
             return Ok(StepOutcome::Stop(SqpStatus::QpFailed(QpStatus::Unsolved)));
         };
         let mut rho_e = rho
-            .max(s.elastic_penalty_init * norm_inf(&self.grad).max(1.0))
+            .max(s.elastic_penalty_init * norm_inf(&self.nlp.grad).max(1.0))
             .min(s.penalty_max);
         let mut changed = Changed::ALL;
         loop {
-            eqp.set_q(&self.grad, rho_e);
+            eqp.set_q(&self.nlp.grad, rho_e);
             let out = eqp.solve(&s.qp, changed, self.qp_tol)?;
             changed = Changed::Q;
             *rebuilds += out.rebuilds;
@@ -855,7 +749,7 @@ impl SqpSolver {
                     return Ok(StepOutcome::Stop(SqpStatus::LocallyInfeasible));
                 }
                 eqp.extract(
-                    &mut self.d,
+                    &mut self.nlp.d,
                     &mut self.lam_qp,
                     &mut self.mu_qp,
                     &mut self.slack_qp,
@@ -889,30 +783,36 @@ impl SqpSolver {
         qp_iters: &mut usize,
     ) -> Result<Option<f64>, SqpError> {
         // constants: c(x+d) - J d  (gt/ht currently hold c at x + d)
-        self.gsoc.copy_from_slice(&self.gt);
-        self.hsoc.copy_from_slice(&self.ht);
-        let mut tmp_g = std::mem::take(&mut self.gt);
-        let mut tmp_h = std::mem::take(&mut self.ht);
+        self.gsoc.copy_from_slice(&self.nlp.gt);
+        self.hsoc.copy_from_slice(&self.nlp.ht);
+        let mut tmp_g = std::mem::take(&mut self.nlp.gt);
+        let mut tmp_h = std::mem::take(&mut self.nlp.ht);
         tmp_g.fill(0.0);
         tmp_h.fill(0.0);
-        mat_vec(&self.jg_pat, &self.jg_vals, &self.d, &mut tmp_g);
-        mat_vec(&self.jh_pat, &self.jh_vals, &self.d, &mut tmp_h);
-        for i in 0..self.meq {
+        mat_vec(&self.nlp.jg_pat, &self.nlp.jg_vals, &self.nlp.d, &mut tmp_g);
+        mat_vec(&self.nlp.jh_pat, &self.nlp.jh_vals, &self.nlp.d, &mut tmp_h);
+        for i in 0..self.nlp.meq {
             self.gsoc[i] -= tmp_g[i];
         }
-        for i in 0..self.mineq {
+        for i in 0..self.nlp.mineq {
             self.hsoc[i] -= tmp_h[i];
         }
-        self.gt = tmp_g;
-        self.ht = tmp_h;
+        self.nlp.gt = tmp_g;
+        self.nlp.ht = tmp_h;
         let qp = match kind {
-            QpKind::Normal => self.qp.as_mut(),
-            QpKind::Elastic => self.eqp.as_mut(),
+            QpKind::Normal => self.nlp.qp.as_mut(),
+            QpKind::Elastic => self.nlp.eqp.as_mut(),
         };
         let Some(qp) = qp else {
             return Ok(None);
         };
-        qp.set_b(&self.gsoc, &self.hsoc, &self.x, &self.lower, &self.upper);
+        qp.set_b(
+            &self.gsoc,
+            &self.hsoc,
+            &self.nlp.x,
+            &self.nlp.lower,
+            &self.nlp.upper,
+        );
         let out = qp.solve(&s.qp, Changed::B, self.qp_tol)?;
         *rebuilds += out.rebuilds;
         *qp_solves += 1;
@@ -923,12 +823,13 @@ impl SqpSolver {
             return Ok(None);
         }
         self.dsoc.copy_from_slice(qp.step());
-        for j in 0..self.n {
-            self.xt[j] = (self.x[j] + self.dsoc[j]).clamp(self.lower[j], self.upper[j]);
+        for j in 0..self.nlp.n {
+            self.nlp.xt[j] =
+                (self.nlp.x[j] + self.dsoc[j]).clamp(self.nlp.lower[j], self.nlp.upper[j]);
         }
-        match eval_functions(problem, &self.xt, &mut self.gt, &mut self.ht) {
+        match eval_functions(problem, &self.nlp.xt, &mut self.nlp.gt, &mut self.nlp.ht) {
             Ok(fs) => {
-                let phis = fs + rho * l1_violation(&self.gt, &self.ht);
+                let phis = fs + rho * l1_violation(&self.nlp.gt, &self.nlp.ht);
                 if phis <= phi_ref + s.armijo * dderiv {
                     Ok(Some(fs))
                 } else {
@@ -946,118 +847,65 @@ impl SqpSolver {
     /// Lagrangian Hessian.)
     fn correct_multipliers(&mut self, sigma: f64) {
         self.gsoc.fill(0.0);
-        mat_vec(&self.jg_pat, &self.jg_vals, &self.d, &mut self.gsoc);
-        for i in 0..self.meq {
+        mat_vec(
+            &self.nlp.jg_pat,
+            &self.nlp.jg_vals,
+            &self.nlp.d,
+            &mut self.gsoc,
+        );
+        for i in 0..self.nlp.meq {
             self.lam_qp[i] += sigma * self.gsoc[i];
         }
         self.hsoc.fill(0.0);
-        mat_vec(&self.jh_pat, &self.jh_vals, &self.d, &mut self.hsoc);
-        for i in 0..self.mineq {
-            let w = self.hess.active_weight(i);
+        mat_vec(
+            &self.nlp.jh_pat,
+            &self.nlp.jh_vals,
+            &self.nlp.d,
+            &mut self.hsoc,
+        );
+        for i in 0..self.nlp.mineq {
+            let w = self.nlp.hess.active_weight(i);
             if w > 0.0 && self.mu_qp[i] > self.slack_qp[i] {
                 self.mu_qp[i] = (self.mu_qp[i] + sigma * w * self.hsoc[i]).max(0.0);
             }
         }
     }
 
-    pub(super) fn eval_derivatives<P: NlpProblem + ?Sized>(
-        &mut self,
-        problem: &P,
-    ) -> Result<(), SqpError> {
-        self.grad.fill(0.0);
-        problem.gradient(&self.x, &mut self.grad);
-        if let Some(i) = first_non_finite(&self.grad) {
-            return Err(SqpError::NonFiniteEvaluation {
-                callback: "gradient",
-                index: i,
-            });
-        }
-        self.jg_vals.fill(0.0);
-        problem.equality_jacobian_values(&self.x, &mut self.jg_vals);
-        if let Some(i) = first_non_finite(&self.jg_vals) {
-            return Err(SqpError::NonFiniteEvaluation {
-                callback: "equality_jacobian_values",
-                index: i,
-            });
-        }
-        self.jh_vals.fill(0.0);
-        problem.inequality_jacobian_values(&self.x, &mut self.jh_vals);
-        if let Some(i) = first_non_finite(&self.jh_vals) {
-            return Err(SqpError::NonFiniteEvaluation {
-                callback: "inequality_jacobian_values",
-                index: i,
-            });
-        }
-        Ok(())
-    }
-
-    /// `wn = ∇f + J_gᵀλ + J_hᵀμ` (plus `- z_l + z_u` if `bounds`) at the current point.
-    pub(super) fn lagrangian_grad(&mut self, bounds: bool) {
-        self.wn.copy_from_slice(&self.grad);
-        mat_t_vec(&self.jg_pat, &self.jg_vals, &self.lam, &mut self.wn);
-        mat_t_vec(&self.jh_pat, &self.jh_vals, &self.mu, &mut self.wn);
-        if bounds {
-            for j in 0..self.n {
-                self.wn[j] += self.zu[j] - self.zl[j];
-            }
-        }
-    }
-
     /// `wo = ∇f + J_gᵀλ_qp + J_hᵀμ_qp - z_l,qp + z_u,qp` at the current (old) point.
     fn lagrangian_grad_into_wo(&mut self) {
-        self.wo.copy_from_slice(&self.grad);
-        mat_t_vec(&self.jg_pat, &self.jg_vals, &self.lam_qp, &mut self.wo);
-        mat_t_vec(&self.jh_pat, &self.jh_vals, &self.mu_qp, &mut self.wo);
-        for j in 0..self.n {
+        self.wo.copy_from_slice(&self.nlp.grad);
+        mat_t_vec(
+            &self.nlp.jg_pat,
+            &self.nlp.jg_vals,
+            &self.lam_qp,
+            &mut self.wo,
+        );
+        mat_t_vec(
+            &self.nlp.jh_pat,
+            &self.nlp.jh_vals,
+            &self.mu_qp,
+            &mut self.wo,
+        );
+        for j in 0..self.nlp.n {
             self.wo[j] += self.zu_qp[j] - self.zl_qp[j];
         }
     }
 
     fn kkt(&mut self) -> KktResiduals {
-        self.lagrangian_grad(true);
-        self.kkt_from_gradient()
-    }
-
-    /// [`Self::kkt`] with the Lagrangian gradient (bounds included) already in `wn`.
-    pub(super) fn kkt_from_gradient(&self) -> KktResiduals {
-        let stat = norm_inf(&self.wn);
-        let mut compl: f64 = 0.0;
-        for i in 0..self.mineq {
-            compl = compl.max((self.mu[i] * self.h[i]).abs());
-        }
-        for j in 0..self.n {
-            if self.lower[j] > -INF_BOUND {
-                compl = compl.max(self.zl[j] * (self.x[j] - self.lower[j]).abs());
-            }
-            if self.upper[j] < INF_BOUND {
-                compl = compl.max(self.zu[j] * (self.upper[j] - self.x[j]).abs());
-            }
-        }
-        let l1 = |v: &[f64]| v.iter().map(|a| a.abs()).sum::<f64>();
-        let nm = (self.meq + self.mineq + 2 * self.n).max(1) as f64;
-        let s_d =
-            (S_MAX.max((l1(&self.lam) + l1(&self.mu) + l1(&self.zl) + l1(&self.zu)) / nm)) / S_MAX;
-        let nc = (self.mineq + 2 * self.n).max(1) as f64;
-        let s_c = (S_MAX.max((l1(&self.mu) + l1(&self.zl) + l1(&self.zu)) / nc)) / S_MAX;
-        KktResiduals {
-            stationarity: stat,
-            stationarity_scaled: stat / s_d,
-            feasibility: max_violation(&self.g, &self.h),
-            complementarity: compl,
-            complementarity_scaled: compl / s_c,
-        }
+        self.nlp.lagrangian_grad(true);
+        self.nlp.kkt_from_gradient()
     }
 
     /// Is the current point (nearly) a stationary point of the l1 infeasibility over the
     /// bounds? Uses the projected gradient of `Σ|gᵢ| + Σ max(hᵢ, 0)`.
     fn infeasibility_stationary(&mut self, s: &SqpSettings) -> bool {
-        let viol = l1_violation(&self.g, &self.h);
-        if max_violation(&self.g, &self.h) <= s.tol_feasibility {
+        let viol = l1_violation(&self.nlp.g, &self.nlp.h);
+        if max_violation(&self.nlp.g, &self.nlp.h) <= s.tol_feasibility {
             return false;
         }
         // wn = J_gᵀ sign(g) + J_hᵀ [h > 0]
-        self.wn.fill(0.0);
-        self.gsoc.iter_mut().zip(&self.g).for_each(|(w, &v)| {
+        self.nlp.wn.fill(0.0);
+        self.gsoc.iter_mut().zip(&self.nlp.g).for_each(|(w, &v)| {
             *w = if v > 0.0 {
                 1.0
             } else if v < 0.0 {
@@ -1068,14 +916,24 @@ impl SqpSolver {
         });
         self.hsoc
             .iter_mut()
-            .zip(&self.h)
+            .zip(&self.nlp.h)
             .for_each(|(w, &v)| *w = if v > 0.0 { 1.0 } else { 0.0 });
-        mat_t_vec(&self.jg_pat, &self.jg_vals, &self.gsoc, &mut self.wn);
-        mat_t_vec(&self.jh_pat, &self.jh_vals, &self.hsoc, &mut self.wn);
+        mat_t_vec(
+            &self.nlp.jg_pat,
+            &self.nlp.jg_vals,
+            &self.gsoc,
+            &mut self.nlp.wn,
+        );
+        mat_t_vec(
+            &self.nlp.jh_pat,
+            &self.nlp.jh_vals,
+            &self.hsoc,
+            &mut self.nlp.wn,
+        );
         let mut pg: f64 = 0.0;
-        for j in 0..self.n {
-            let xn = (self.x[j] - self.wn[j]).clamp(self.lower[j], self.upper[j]);
-            pg = pg.max((xn - self.x[j]).abs());
+        for j in 0..self.nlp.n {
+            let xn = (self.nlp.x[j] - self.nlp.wn[j]).clamp(self.nlp.lower[j], self.nlp.upper[j]);
+            pg = pg.max((xn - self.nlp.x[j]).abs());
         }
         pg <= s.tol_infeasibility_stationarity * viol.max(1.0)
     }
@@ -1113,67 +971,12 @@ fn qp_tolerance(k: &KktResiduals, s: &SqpSettings, multipliers_known: bool) -> f
         .clamp(s.qp.tol_min.min(loose), loose)
 }
 
-pub(super) fn converged(k: &KktResiduals, s: &SqpSettings) -> bool {
-    k.stationarity_scaled <= s.tol_stationarity
-        && k.feasibility <= s.tol_feasibility
-        && k.complementarity_scaled <= s.tol_complementarity
-}
-
 fn required_penalty(lam: &[f64], mu: &[f64], s: &SqpSettings) -> f64 {
     let m = norm_inf(lam).max(norm_inf(mu));
     (1.0 + s.penalty_margin) * m + s.penalty_margin
 }
 
-/// Name of a value callback that returned a non-finite number.
-#[derive(Debug, Clone, Copy)]
-pub(super) struct NonFinite {
-    callback: &'static str,
-    index: usize,
-}
-
-impl NonFinite {
-    pub(super) fn at_start(self) -> SqpError {
-        SqpError::NonFiniteEvaluation {
-            callback: self.callback,
-            index: self.index,
-        }
-    }
-}
-
-/// Evaluates `f`, `g`, `h`; reports the first non-finite output.
-pub(super) fn eval_functions<P: NlpProblem + ?Sized>(
-    problem: &P,
-    x: &[f64],
-    g: &mut [f64],
-    h: &mut [f64],
-) -> Result<f64, NonFinite> {
-    let f = problem.objective(x);
-    if !f.is_finite() {
-        return Err(NonFinite {
-            callback: "objective",
-            index: 0,
-        });
-    }
-    g.fill(0.0);
-    problem.equalities(x, g);
-    if let Some(i) = first_non_finite(g) {
-        return Err(NonFinite {
-            callback: "equalities",
-            index: i,
-        });
-    }
-    h.fill(0.0);
-    problem.inequalities(x, h);
-    if let Some(i) = first_non_finite(h) {
-        return Err(NonFinite {
-            callback: "inequalities",
-            index: i,
-        });
-    }
-    Ok(f)
-}
-
-fn validate_settings(s: &SqpSettings) -> Result<(), SqpError> {
+pub(super) fn validate_settings(s: &SqpSettings) -> Result<(), SqpError> {
     let pos = |name: &'static str, v: f64| {
         if v > 0.0 && v.is_finite() {
             Ok(())
