@@ -221,3 +221,72 @@ fn out_of_range_input_exits_2_naming_field_and_value() {
     assert!(err.contains("--times") && err.contains("1e308"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The stages reuse each other's files: `mmr plan --regions` plans in the regions of a
+/// regions.json and `mmr run --plan` simulates the plan of a plan.json, giving the run
+/// that `mmr run` computes from scratch; a file of another world, or of another format,
+/// is bad input (exit code 2, naming the file).
+#[test]
+fn stages_reuse_earlier_files() {
+    let out = temp_dir("reuse");
+    let run = |args: &[&str], dir: &std::path::Path| {
+        let o = mmr().args(args).arg("--out").arg(dir).output().unwrap();
+        (
+            o.status.code(),
+            String::from_utf8_lossy(&o.stderr).to_string(),
+        )
+    };
+    let sc = scenario("hardware_2mmr.yaml");
+    let read = |p: std::path::PathBuf| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+    };
+    assert_eq!(run(&["regions", &sc], &out).0, Some(0));
+    assert_eq!(read(out.join("regions.json"))["format"], "mmr-regions/1");
+    let regions = out.join("regions.json").display().to_string();
+    assert_eq!(run(&["plan", &sc, "--regions", &regions], &out).0, Some(0));
+    let plan_file = out.join("plan.json").display().to_string();
+    assert_eq!(read(out.join("plan.json"))["format"], "mmr-plan/1");
+    let reused = out.join("reused");
+    assert_eq!(
+        run(&["run", &sc, "--no-render", "--plan", &plan_file], &reused).0,
+        Some(0)
+    );
+    let fresh = out.join("fresh");
+    assert_eq!(run(&["run", &sc, "--no-render"], &fresh).0, Some(0));
+    let (a, b) = (read(reused.join("run.json")), read(fresh.join("run.json")));
+    assert_eq!(a["format"], "mmr-run/1");
+    for key in ["steps", "plan", "regions", "reference", "outcome"] {
+        assert_eq!(
+            a[key], b[key],
+            "{key} differs between the reused and the fresh run"
+        );
+    }
+    // another world: refused
+    let (code, err) = run(
+        &[
+            "run",
+            &scenario("case1.yaml"),
+            "--no-render",
+            "--plan",
+            &plan_file,
+        ],
+        &out.join("other"),
+    );
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("another scenario") && err.contains("plan.json"),
+        "{err}"
+    );
+    // another format: refused
+    let mut old = read(out.join("regions.json"));
+    old["format"] = "mmr-regions/0".into();
+    let old_file = out.join("old.json");
+    std::fs::write(&old_file, old.to_string()).unwrap();
+    let (code, err) = run(
+        &["plan", &sc, "--regions", &old_file.display().to_string()],
+        &out.join("old"),
+    );
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("mmr-regions/0"), "{err}");
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -590,6 +590,7 @@ fn run_job(job: &Job, class: &WorldClass, keep: Option<&Path>) -> RunRecord {
     };
     if let Some(dir) = &dir {
         let file = RunFile {
+            format: mmr_core::io::RUN_FORMAT,
             scenario: &scenario,
             regions: &free.regions,
             plan: RunPlan {

@@ -3,10 +3,10 @@
 mod render;
 
 use clap::{Parser, Subcommand};
-use mmr_core::global_plan::{self, GlobalPlan, PlanError};
+use mmr_core::global_plan::{self, PlanError};
+use mmr_core::io;
 use mmr_core::nmpc::export;
 use mmr_core::pipeline;
-use mmr_core::reference::ReferenceTrajectory;
 use mmr_core::regions::{self, RegionError};
 use mmr_core::scenario::{Scenario, ScenarioError};
 use mmr_core::simulation;
@@ -56,6 +56,10 @@ enum Command {
         /// Output directory (created if missing).
         #[arg(long, default_value = "out")]
         out: PathBuf,
+        /// Plan in the regions of this regions.json (written by `mmr regions` for the same
+        /// scenario) instead of decomposing again.
+        #[arg(long)]
+        regions: Option<PathBuf>,
     },
     /// Regions, plan, then the receding-horizon NMPC simulation; prints a Table-3-like
     /// summary and writes DIR/run.json and DIR/robot_I.csv (I = 0, 1, ...). Exit code 0:
@@ -77,6 +81,14 @@ enum Command {
         /// draws them later).
         #[arg(long)]
         no_render: bool,
+        /// Reuse the regions of this regions.json (`mmr regions`, same scenario): plan and
+        /// simulate only.
+        #[arg(long, conflicts_with = "plan")]
+        regions: Option<PathBuf>,
+        /// Reuse the regions and global plan of this plan.json (`mmr plan`, same
+        /// scenario): simulate only.
+        #[arg(long)]
+        plan: Option<PathBuf>,
     },
     /// One random world (mmr_core::worlds) as a scenario file, with its seed and path
     /// certificate in a comment line; `mmr run FILE` reproduces any campaign run.
@@ -204,6 +216,15 @@ impl From<pipeline::PipelineError> for Failure {
     }
 }
 
+impl From<io::FileError> for Failure {
+    fn from(e: io::FileError) -> Self {
+        Failure {
+            code: 2,
+            message: e.to_string(),
+        }
+    }
+}
+
 impl From<render::RenderError> for Failure {
     fn from(e: render::RenderError) -> Self {
         Failure {
@@ -266,23 +287,13 @@ fn write_text(path: &Path, text: &str) -> Result<(), Failure> {
     std::fs::write(path, text).map_err(|e| io_failure(path, e))
 }
 
-#[derive(Serialize)]
-struct RegionsFile<'a> {
-    scenario: &'a Scenario,
-    #[serde(flatten)]
-    regions: &'a regions::FreeRegions,
-}
-
 fn run_regions(scenario_path: &Path, out: &Path) -> Result<(), Failure> {
     let scenario = Scenario::from_file(scenario_path)?;
     let free = regions::decompose(&scenario)?;
     std::fs::create_dir_all(out).map_err(|e| io_failure(out, e))?;
     write_json(
         &out.join("regions.json"),
-        &RegionsFile {
-            scenario: &scenario,
-            regions: &free,
-        },
+        &io::RegionsFile::new(&scenario, &free),
     )?;
     write_text(
         &out.join("regions.svg"),
@@ -325,76 +336,45 @@ fn run_regions(scenario_path: &Path, out: &Path) -> Result<(), Failure> {
     Ok(())
 }
 
-#[derive(Serialize)]
-struct PlanFile<'a> {
-    scenario: &'a Scenario,
-    regions: &'a [regions::FreeRegion],
-    coverage: f64,
-    nodes: &'a [global_plan::PlanNode],
-    path: &'a [usize],
-    path_regions: &'a [usize],
-    path_length_m: f64,
-    dropped: &'a [global_plan::DroppedIntersection],
-    intersections: usize,
-    evaluated_intersections: usize,
-    edges_checked: usize,
-    reference: Vec<[f64; 4]>,
-    reference_length_m: f64,
-    reference_duration_s: f64,
-    timings: Timings,
+/// What `mmr run` reuses of earlier stages.
+enum Reuse<'a> {
+    /// Nothing: decompose, plan, run.
+    Nothing,
+    /// The regions of a regions.json.
+    Regions(&'a Path),
+    /// The regions and plan of a plan.json.
+    Plan(&'a Path),
 }
 
-#[derive(Serialize, Clone, Copy)]
-struct Timings {
-    regions_s: f64,
-    formations_s: f64,
-    graph_s: f64,
-    reference_s: f64,
-    total_s: f64,
+/// The offline stage of `scenario`, reusing what `reuse` names.
+fn offline(scenario: &Scenario, reuse: Reuse<'_>) -> Result<pipeline::Offline, Failure> {
+    Ok(match reuse {
+        Reuse::Nothing => pipeline::offline(scenario)?,
+        Reuse::Regions(path) => {
+            pipeline::plan_in(scenario, io::RegionsFile::read(path, scenario)?)?
+        }
+        Reuse::Plan(path) => {
+            let (free, plan) = io::PlanFile::read(path, scenario)?;
+            pipeline::with_plan(scenario, free, plan)
+        }
+    })
 }
 
-/// The offline stage: regions, plan, reference ([`pipeline::offline`]).
-pub(crate) fn offline(
-    scenario: &Scenario,
-) -> Result<(regions::FreeRegions, GlobalPlan, ReferenceTrajectory, f64), Failure> {
-    let o = pipeline::offline(scenario)?;
-    Ok((o.regions, o.plan, o.reference, o.reference_s))
-}
-
-fn run_plan(scenario_path: &Path, out: &Path) -> Result<(), Failure> {
+fn run_plan(scenario_path: &Path, out: &Path, regions: Option<&Path>) -> Result<(), Failure> {
     let started = std::time::Instant::now();
     let scenario = Scenario::from_file(scenario_path)?;
-    let (free, plan, reference, reference_s) = offline(&scenario)?;
+    let reuse = regions.map_or(Reuse::Nothing, Reuse::Regions);
+    let offline = offline(&scenario, reuse)?;
     let total_s = started.elapsed().as_secs_f64();
     std::fs::create_dir_all(out).map_err(|e| io_failure(out, e))?;
-    let timings = Timings {
-        regions_s: free.elapsed_s,
-        formations_s: plan.timings.formations_s,
-        graph_s: plan.timings.graph_s,
-        reference_s,
-        total_s,
-    };
-    let file = PlanFile {
-        scenario: &scenario,
-        regions: &free.regions,
-        coverage: free.coverage,
-        nodes: &plan.nodes,
-        path: &plan.path,
-        path_regions: &plan.path_regions,
-        path_length_m: plan.path_length_m,
-        dropped: &plan.dropped,
-        intersections: plan.intersections,
-        evaluated_intersections: plan.evaluated_intersections,
-        edges_checked: plan.edges_checked,
-        reference: reference
-            .samples
-            .iter()
-            .map(|s| [s.t, s.position[0], s.position[1], s.psi])
-            .collect(),
-        reference_length_m: reference.length_m,
-        reference_duration_s: reference.duration_s,
-        timings,
-    };
+    let file = io::PlanFile::new(&scenario, &offline, total_s);
+    let timings = file.timings;
+    let pipeline::Offline {
+        regions: free,
+        plan,
+        reference,
+        ..
+    } = offline;
     write_json(&out.join("plan.json"), &file)?;
     write_text(
         &out.join("plan.svg"),
@@ -453,6 +433,7 @@ impl From<mmr_core::simulation::SimulationError> for Failure {
 
 #[derive(Serialize)]
 struct RunFile<'a> {
+    format: &'static str,
     scenario: &'a Scenario,
     regions: &'a [regions::FreeRegion],
     plan: RunPlan<'a>,
@@ -495,9 +476,10 @@ fn run_run(
     out: &Path,
     export_horizons: bool,
     no_render: bool,
+    reuse: Reuse<'_>,
 ) -> Result<u8, Failure> {
     let scenario = Scenario::from_file(scenario_path)?;
-    let offline = pipeline::offline(&scenario)?;
+    let offline = offline(&scenario, reuse)?;
     let mut exported = Vec::new();
     let mut team = None;
     let result = pipeline::simulate_observed(&scenario, &offline, &mut |planner, solution| {
@@ -522,6 +504,7 @@ fn run_run(
         ..
     } = offline;
     let file = RunFile {
+        format: io::RUN_FORMAT,
         scenario: &scenario,
         regions: &free.regions,
         plan: RunPlan {
@@ -656,13 +639,26 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Regions { scenario, out } => run_regions(scenario, out).map(|()| 0),
-        Command::Plan { scenario, out } => run_plan(scenario, out).map(|()| 0),
+        Command::Plan {
+            scenario,
+            out,
+            regions,
+        } => run_plan(scenario, out, regions.as_deref()).map(|()| 0),
         Command::Run {
             scenario,
             out,
             export_horizons,
             no_render,
-        } => run_run(scenario, out, *export_horizons, *no_render),
+            regions,
+            plan,
+        } => {
+            let reuse = match (regions, plan) {
+                (_, Some(p)) => Reuse::Plan(p),
+                (Some(r), None) => Reuse::Regions(r),
+                (None, None) => Reuse::Nothing,
+            };
+            run_run(scenario, out, *export_horizons, *no_render, reuse)
+        }
         Command::World { seed, out, class } => {
             campaign::run_world(*seed, out.as_deref(), class.as_deref()).map(|()| 0)
         }

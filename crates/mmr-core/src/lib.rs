@@ -17,6 +17,7 @@ pub mod estimation;
 pub mod formation;
 pub mod geometry;
 pub mod global_plan;
+pub mod io;
 pub mod nmpc;
 pub mod optim;
 pub mod pipeline;

@@ -94,7 +94,7 @@ pub struct NoPathCertificate {
 }
 
 /// A node of the graph: a feasible formation.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct PlanNode {
     /// Object pose `[x, y, psi]` (m, m, rad).
     pub object: [f64; 3],
@@ -120,7 +120,7 @@ impl PlanNode {
 }
 
 /// An intersection of two regions that yielded no node, and why.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct DroppedIntersection {
     /// The two regions.
     pub regions: [usize; 2],
@@ -129,7 +129,7 @@ pub struct DroppedIntersection {
 }
 
 /// Wall time of each stage (seconds).
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, serde::Deserialize)]
 pub struct PlanTimings {
     /// Formation pose optimizations (the endpoints and every intersection the search
     /// reached).
@@ -139,7 +139,7 @@ pub struct PlanTimings {
 }
 
 /// The global plan: nodes, the shortest path through them, and why others were dropped.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct GlobalPlan {
     /// Node 0 is the start formation, node 1 the goal formation, then the intersections.
     pub nodes: Vec<PlanNode>,

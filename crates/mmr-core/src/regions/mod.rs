@@ -51,7 +51,7 @@ pub enum RegionError {
 }
 
 /// How a region's seed was chosen.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum SeedKind {
     /// Midpoint of a connecting edge of Algorithm 2 (a narrow gap).
@@ -68,7 +68,7 @@ pub enum SeedKind {
 }
 
 /// A convex obstacle-free polygon `P = {x : A x <= b}` (Eqn. 12) with unit rows.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct FreeRegion {
     /// The seed it was grown from, `[x, y]` metres; always inside the region.
     pub seed: Point2,
@@ -128,7 +128,7 @@ impl FreeRegion {
 }
 
 /// A targeted seed of Algorithm 1 and what became of it.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct TargetedSeed {
     /// Rank in the sorted seed list (1 = shortest edge), as numbered in the paper's Fig. 4.
     pub rank: usize,
@@ -144,7 +144,7 @@ pub struct TargetedSeed {
 }
 
 /// The decomposition of the free space into convex regions.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct FreeRegions {
     /// Targeted regions first (in seed order), then the start and goal regions, then random
     /// ones, then the corridor ones.

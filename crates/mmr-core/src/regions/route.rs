@@ -33,7 +33,7 @@ pub const ROUTE_GRID_M: f64 = 0.04;
 pub const ROUTE_SPARE_M: f64 = 0.2;
 
 /// The widest and the formation's routes between the start and the goal object centres.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct DiscRoute {
     /// Grid spacing `h` (m).
     pub grid_m: f64,
@@ -47,6 +47,7 @@ pub struct DiscRoute {
     /// obstacle or the bounds (m): the widest route's grid bottleneck plus `h / sqrt 2`;
     /// infinite (`null` in JSON) where the widest route is wider than the grid resolves
     /// (see [`disc_route`]).
+    #[serde(deserialize_with = "crate::io::infinite_if_null")]
     pub bottleneck_upper_m: f64,
     /// A route exists that keeps at least this clearance (m): the widest route's grid
     /// bottleneck less `h / sqrt 2`.

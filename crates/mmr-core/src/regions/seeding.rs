@@ -8,7 +8,7 @@ use rand::Rng;
 use serde::Serialize;
 
 /// A shortest segment between two obstacles (an element of `L_edge`).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct ObstacleEdge {
     /// Indices `i < j` of the two obstacles.
     pub obstacles: [usize; 2],
