@@ -14,6 +14,7 @@ pub mod arm;
 pub mod convert;
 pub mod errors;
 pub mod estimation;
+pub mod files;
 pub mod formation;
 pub mod nmpc;
 pub mod plan;
@@ -54,6 +55,8 @@ fn _mmr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<simulation::Simulation>()?;
     m.add_function(wrap_pyfunction!(simulation::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(simulation::run, m)?)?;
+    m.add_function(wrap_pyfunction!(files::load_regions, m)?)?;
+    m.add_function(wrap_pyfunction!(files::load_plan, m)?)?;
     m.add_class::<estimation::FormationEstimator>()?;
     m.add_class::<estimation::ObstacleFilter>()?;
     m.add_function(wrap_pyfunction!(estimation::feedback_rates, m)?)?;

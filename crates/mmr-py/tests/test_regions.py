@@ -65,7 +65,8 @@ def test_regions_equal_the_cli_json(case1_regions: mmr.FreeRegions, cli_regions_
 
 def test_to_dict_matches_the_cli_layout(case1_regions: mmr.FreeRegions, cli_regions_json: dict[str, Any]) -> None:
     d = case1_regions.to_dict()
-    assert set(d) | {"scenario"} == set(cli_regions_json)
+    assert set(d) | {"format", "world_key", "scenario"} == set(cli_regions_json)
+    assert cli_regions_json["format"] == "mmr-regions/1"
     assert [r["A"] for r in d["regions"]] == [r["A"] for r in cli_regions_json["regions"]]
 
 

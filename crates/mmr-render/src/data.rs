@@ -209,6 +209,21 @@ impl Input {
                 message: "expected a JSON object (a plan.json or run.json)".into(),
             });
         };
+        // the versioned formats of mmr_core::io; a file without `format` is read as the
+        // current one
+        if let Some(format) = m.get("format") {
+            let expected = if m.contains_key("steps") {
+                mmr_core::io::RUN_FORMAT
+            } else {
+                mmr_core::io::PLAN_FORMAT
+            };
+            if format.as_str() != Some(expected) {
+                return Err(RenderError::Parse {
+                    path: path.to_path_buf(),
+                    message: format!("format is {format}, expected \"{expected}\""),
+                });
+            }
+        }
         if m.contains_key("steps") {
             let scenario = scenario_of(path, m.remove("scenario"))?;
             let mut plan_value = m.remove("plan");

@@ -561,6 +561,17 @@ class FormationModel:
 # Global plan
 # ---------------------------------------------------------------------------------------
 
+def load_regions(scenario: Scenario, path: str | os.PathLike[str]) -> FreeRegions:
+    """The regions of a regions.json written by ``mmr regions`` for the same scenario
+    (world, team, region and planner settings, seed). Raises :class:`InputError`
+    (argument ``path``) for an unreadable file, another format or a file of another
+    scenario."""
+
+def load_plan(scenario: Scenario, path: str | os.PathLike[str]) -> tuple[FreeRegions, GlobalPlan]:
+    """The regions and the global plan (with its reference) of a plan.json written by
+    ``mmr plan`` for the same scenario. Raises :class:`InputError` like
+    :func:`load_regions`."""
+
 def plan(scenario: Scenario, regions: FreeRegions) -> GlobalPlan:
     """Plans the global path of the scenario's formation through the free regions
     (formation pose optimization at every polygon intersection, shortest path). Releases
