@@ -244,12 +244,6 @@ impl PlanFile {
     }
 }
 
-/// Reads a number that JSON holds as `null` where it is infinite (serde_json writes
-/// non-finite numbers as `null`): `null` is `+∞`.
-pub(crate) fn infinite_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::INFINITY))
-}
-
 /// Reads and parses a JSON file, naming the offending field on a parse error.
 fn parse<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<T, FileError> {
     let name = path.display().to_string();

@@ -27,7 +27,7 @@ pub enum FormationError {
         upper: f64,
     },
     /// A value outside the range its field allows (e.g. a negative length).
-    #[error("{field}: value {} is out of range ({expected})", crate::scenario::validate::show(*value))]
+    #[error("{field}: value {} is out of range ({expected})", show(*value))]
     OutOfRange {
         /// Dotted path of the field.
         field: String,
@@ -192,4 +192,13 @@ pub enum FormationError {
         /// The only reachable q3 (rad).
         fixed: f64,
     },
+}
+
+/// A number as a user writes it: `1e308`, `1e-320`, `0.25` (not 309 digits).
+pub fn show(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-4..1e6).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
 }

@@ -19,6 +19,7 @@ pub mod arm;
 pub mod cone;
 pub mod config;
 pub mod error;
+pub mod extent;
 mod geometry;
 pub mod grasp;
 pub mod layout;

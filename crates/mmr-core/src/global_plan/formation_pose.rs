@@ -15,6 +15,7 @@
 //!   [`FormationModel::admissible_boxes`](crate::formation::FormationModel::admissible_boxes);
 //! - grasp constraints (go4, Eqn. gpco): `3 n` equalities with exact derivatives.
 
+pub use crate::formation::extent::{disc_radius, nominal_joints};
 use crate::formation::FormationModel;
 use crate::geometry::{HalfPlane, Point2};
 use crate::optim::{NlpProblem, PatternEntry};
@@ -22,39 +23,6 @@ use crate::optim::{NlpProblem, PatternEntry};
 /// Weight of the regularisation towards straight arms and the reference heading (1/m^2,
 /// 1/rad^2): small against the path cost, whose Hessian is 4 I on the object centre.
 pub const REGULARISATION_WEIGHT: f64 = 1e-3;
-
-/// The straight-arm joints `[q1, q2, q3]` per robot that the regulariser pulls towards:
-/// `q1 = 0` and `q3 = 0` (clamped into the admissible box), `q2` mid reach.
-pub fn nominal_joints(model: &FormationModel) -> Vec<[f64; 3]> {
-    model
-        .admissible_boxes()
-        .iter()
-        .map(|b| {
-            [
-                b.q1.lower.max(0.0f64.min(b.q1.upper)),
-                0.5 * (b.q2.lower + b.q2.upper),
-                b.q3.lower.max(0.0f64.min(b.q3.upper)),
-            ]
-        })
-        .collect()
-}
-
-/// Radius of the smallest disc about the object centre that holds every circle (object,
-/// bases, arms) of the formation `x`, plus `clearance` (m).
-pub fn disc_radius(
-    model: &FormationModel,
-    x: &[f64],
-    clearance: f64,
-) -> Result<f64, crate::formation::FormationError> {
-    let o = model.object_circle(x)?;
-    let mut r = o.radius;
-    for i in 0..model.n_robots() {
-        for c in [model.base_circle(x, i)?, model.arm_circle(x, i)?] {
-            r = r.max((c.centre[0] - o.centre[0]).hypot(c.centre[1] - o.centre[1]) + c.radius);
-        }
-    }
-    Ok(r + clearance)
-}
 
 /// The formation pose optimization of one convex polygon (an intersection of two regions,
 /// or a region around the start or goal).

@@ -13,9 +13,12 @@
 
 pub mod formation_pose;
 
+pub use crate::formation::extent::minimum_formation_width;
+use crate::formation::extent::reach_grid;
 use crate::formation::{FormationError, FormationModel};
 use crate::geometry::{clip_by_half_plane, HalfPlane, Point2};
 use crate::optim::{HessianMode, QpSettings, SqpError, SqpSettings, SqpSolver, SqpStatus};
+pub use crate::regions::intersection_vertices;
 use crate::regions::route::DiscRoute;
 use crate::regions::{FreeRegion, FreeRegions, SeedKind};
 use crate::scenario::Scenario;
@@ -169,21 +172,6 @@ pub struct GlobalPlan {
     pub scenario_key: u64,
 }
 
-/// The polygon `P_i ∩ P_j` as vertices (empty if they do not overlap with positive area).
-pub fn intersection_vertices(a: &FreeRegion, b: &FreeRegion) -> Vec<Point2> {
-    let mut poly = a.vertices.clone();
-    for h in b.half_planes() {
-        poly = clip_by_half_plane(&poly, &h);
-        if poly.len() < 3 {
-            return Vec::new();
-        }
-    }
-    if crate::geometry::polygon::signed_area(&poly) <= 1e-9 {
-        return Vec::new();
-    }
-    poly
-}
-
 /// One start of a formation pose optimization: the heading the regulariser pulls towards
 /// (and the start's heading), whether it is held, and the arms' start joints.
 struct Attempt {
@@ -207,40 +195,6 @@ struct Planner<'a> {
     reach_spacing: f64,
     /// The regions' bounding boxes.
     index: BoxIndex,
-}
-
-/// Base offsets `r_i + q2 [cos(gamma_i - q3), sin(gamma_i - q3)]` over a `q2 x q3` grid of
-/// each robot's admissible box, and the grid spacing (m).
-fn reach_grid(
-    model: &FormationModel,
-    q2_points: usize,
-    q3_points: usize,
-) -> (Vec<Vec<Point2>>, f64) {
-    let mut spacing: f64 = 0.0;
-    let grids = model
-        .config()
-        .object
-        .grasps
-        .iter()
-        .zip(model.admissible_boxes())
-        .map(|(g, b)| {
-            let mut pts = Vec::with_capacity(q2_points * q3_points);
-            for a in 0..q2_points {
-                let q2 = b.q2.lower + (b.q2.upper - b.q2.lower) * a as f64 / (q2_points - 1) as f64;
-                for c in 0..q3_points {
-                    let q3 =
-                        b.q3.lower + (b.q3.upper - b.q3.lower) * c as f64 / (q3_points - 1) as f64;
-                    let ang = g.angle - q3;
-                    pts.push([g.point[0] + q2 * ang.cos(), g.point[1] + q2 * ang.sin()]);
-                }
-            }
-            let step = ((b.q2.upper - b.q2.lower) / (q2_points - 1) as f64)
-                .max(b.q2.upper * (b.q3.upper - b.q3.lower) / (q3_points - 1) as f64);
-            spacing = spacing.max(step);
-            pts
-        })
-        .collect();
-    (grids, spacing)
 }
 
 impl Planner<'_> {
@@ -1588,41 +1542,6 @@ pub fn minimum_width(poly: &[Point2]) -> f64 {
                 .fold(0.0, f64::max)
         })
         .fold(f64::INFINITY, f64::min)
-}
-
-/// A lower bound on the width of the formation's circles (inflated by `d_safe`) in its
-/// narrowest direction over every admissible configuration (m): an intersection narrower
-/// than this holds no formation, so its optimization is skipped.
-///
-/// For a direction `u` (in the object frame) every robot's base can at best bring its
-/// circle to `min_q u . c_i(q)` from the centre, so the formation spans at least
-/// `max_i min_q u . c_i - min_i max_q u . c_i + 2 (r_base + d_safe)` and at least the
-/// object circle; `q` runs over a grid of the admissible `(q2, q3)` box, `u` over 720
-/// directions, and the grid's spacing is subtracted so the bound stays a bound.
-pub fn minimum_formation_width(model: &FormationModel, d_safe: f64) -> f64 {
-    const DIRECTIONS: usize = 720;
-    let (offsets, spacing) = reach_grid(model, 9, 17);
-    let r_base = model.r_base() + d_safe;
-    let r_obj = model.r_obj() + d_safe;
-    let mut best = f64::INFINITY;
-    for k in 0..DIRECTIONS {
-        let t = std::f64::consts::PI * k as f64 / DIRECTIONS as f64;
-        let u = [t.cos(), t.sin()];
-        let mut hi = r_obj;
-        let mut lo = -r_obj;
-        for pts in &offsets {
-            let (mn, mx) = pts
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(mn, mx), p| {
-                    let d = u[0] * p[0] + u[1] * p[1];
-                    (mn.min(d), mx.max(d))
-                });
-            hi = hi.max(mn + r_base);
-            lo = lo.min(mx - r_base);
-        }
-        best = best.min(hi - lo);
-    }
-    (best - 2.0 * spacing).max(2.0 * r_obj)
 }
 
 /// The centre and radius of the largest circle inside a convex polygon (counter-clockwise

@@ -29,7 +29,11 @@ pub mod fallback;
 pub mod obstacles;
 pub mod polygons;
 pub mod problem;
-pub mod settings;
+/// The online planner's settings (the scenario's `nmpc:` section). They are defined with
+/// the scenario ([`crate::scenario`]), so that reading a scenario needs no planner.
+pub mod settings {
+    pub use crate::scenario::{NmpcMode, NmpcNlpSolver, NmpcQpSolver, NmpcSettings};
+}
 
 pub use obstacles::ObstacleEstimate;
 pub use problem::{Face, HorizonProblem, PredictedCircle, Weights};

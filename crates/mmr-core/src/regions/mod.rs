@@ -9,7 +9,7 @@ pub mod iris;
 pub mod route;
 pub mod seeding;
 
-use crate::geometry::{ConvexPolygon, HalfPlane, Point2};
+use crate::geometry::{clip_by_half_plane, ConvexPolygon, HalfPlane, Point2};
 use crate::scenario::Scenario;
 use iris::{Ellipse, IrisWorkspace};
 use rand::{Rng, SeedableRng};
@@ -127,6 +127,21 @@ impl FreeRegion {
     }
 }
 
+/// The polygon `P_i ∩ P_j` as vertices (empty if they do not overlap with positive area).
+pub fn intersection_vertices(a: &FreeRegion, b: &FreeRegion) -> Vec<Point2> {
+    let mut poly = a.vertices.clone();
+    for h in b.half_planes() {
+        poly = clip_by_half_plane(&poly, &h);
+        if poly.len() < 3 {
+            return Vec::new();
+        }
+    }
+    if crate::geometry::polygon::signed_area(&poly) <= 1e-9 {
+        return Vec::new();
+    }
+    poly
+}
+
 /// A targeted seed of Algorithm 1 and what became of it.
 #[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct TargetedSeed {
@@ -217,7 +232,7 @@ impl RegionComponents {
             let overlaps = self.boxes[j].is_some_and(|bj| crate::spatial::aabb_overlap(&b, &bj));
             if overlaps
                 && self.find(j) != self.find(k)
-                && !crate::global_plan::intersection_vertices(&regions[j], &regions[k]).is_empty()
+                && !intersection_vertices(&regions[j], &regions[k]).is_empty()
             {
                 let (rj, rk) = (self.find(j), self.find(k));
                 self.parent[rj] = rk;
@@ -446,18 +461,16 @@ fn corridor(
 ) -> Result<route::DiscRoute, RegionError> {
     let model = crate::formation::FormationModel::new(&scenario.team)?;
     let d_safe = scenario.planner.d_safe_m;
-    let arms = crate::global_plan::formation_pose::nominal_joints(&model);
+    let arms = crate::formation::extent::nominal_joints(&model);
     let mut radius: f64 = 0.0;
     for pose in [scenario.task.start, scenario.task.goal] {
         let x = model.formation_from_object_pose(pose, &arms)?;
-        radius = radius.max(crate::global_plan::formation_pose::disc_radius(
-            &model, &x, d_safe,
-        )?);
+        radius = radius.max(crate::formation::extent::disc_radius(&model, &x, d_safe)?);
     }
     let bounds = scenario.world.bounds;
     let s = scenario.task.start;
     let g = scenario.task.goal;
-    let half_width = 0.5 * crate::global_plan::minimum_formation_width(&model, d_safe);
+    let half_width = 0.5 * crate::formation::extent::minimum_formation_width(&model, d_safe);
     let route = route::disc_route(
         obstacles,
         bounds,

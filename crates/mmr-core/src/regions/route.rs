@@ -32,6 +32,12 @@ pub const ROUTE_GRID_M: f64 = 0.04;
 /// Extra clearance the formation's route keeps where it can (m): see [`disc_route`].
 pub const ROUTE_SPARE_M: f64 = 0.2;
 
+/// Reads a number that JSON holds as `null` where it is infinite (serde_json writes
+/// non-finite numbers as `null`): `null` is `+∞`.
+fn infinite_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(<Option<f64> as serde::Deserialize>::deserialize(d)?.unwrap_or(f64::INFINITY))
+}
+
 /// The widest and the formation's routes between the start and the goal object centres.
 #[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct DiscRoute {
@@ -47,7 +53,7 @@ pub struct DiscRoute {
     /// obstacle or the bounds (m): the widest route's grid bottleneck plus `h / sqrt 2`;
     /// infinite (`null` in JSON) where the widest route is wider than the grid resolves
     /// (see [`disc_route`]).
-    #[serde(deserialize_with = "crate::io::infinite_if_null")]
+    #[serde(deserialize_with = "infinite_if_null")]
     pub bottleneck_upper_m: f64,
     /// A route exists that keeps at least this clearance (m): the widest route's grid
     /// bottleneck less `h / sqrt 2`.

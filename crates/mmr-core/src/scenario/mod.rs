@@ -10,15 +10,16 @@
 
 mod error;
 mod locate;
+mod nmpc_settings;
 mod settings;
 pub mod validate;
 
 pub use error::ScenarioError;
+pub use nmpc_settings::{NmpcMode, NmpcNlpSolver, NmpcQpSolver, NmpcSettings};
 pub use settings::{IrisSettings, PlannerSettings, RegionSettings};
 
 use crate::formation::TeamConfig;
 use crate::geometry::{ConvexPolygon, Point2};
-use crate::nmpc::NmpcSettings;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 

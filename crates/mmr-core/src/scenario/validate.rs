@@ -331,14 +331,7 @@ pub const FAILED_HORIZONS: CountRange = CountRange {
     why: "consecutive failed horizons before the run stops",
 };
 
-/// A number as a user writes it: `1e308`, `1e-320`, `0.25` (not 309 digits).
-pub fn show(v: f64) -> String {
-    if v != 0.0 && v.is_finite() && !(1e-4..1e6).contains(&v.abs()) {
-        format!("{v:e}")
-    } else {
-        format!("{v}")
-    }
-}
+pub use crate::formation::error::show;
 
 fn check_each(field: &str, range: &Range, values: &[f64]) -> Result<(), ScenarioError> {
     values

@@ -4,7 +4,7 @@
 //! `W_u = diag(0.05, 0.05, 0.25, 2.5, 2.5, 2.5)` per robot, `W_e = diag(0.01, 0.01)`,
 //! `W_Nh = 1e3`.
 
-use crate::scenario::ScenarioError;
+use super::ScenarioError;
 use serde::{Deserialize, Serialize};
 
 /// How each horizon is solved.
@@ -231,7 +231,7 @@ impl NmpcSettings {
     /// `step_s` (`Tc`): `Th` and `Te` multiples of it, `Te <= Th`, `N_h` bounded, the
     /// simulation's steps bounded.
     pub fn validate(&self, step_s: f64) -> Result<(), ScenarioError> {
-        use crate::scenario::validate as r;
+        use super::validate as r;
         let field = |f: &str| format!("nmpc.{f}");
         r::HORIZON.check(&field("horizon_s"), self.horizon_s)?;
         r::EXECUTION.check(&field("execution_s"), self.execution_s)?;
