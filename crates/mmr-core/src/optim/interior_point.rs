@@ -198,11 +198,28 @@ impl InteriorPointSolver {
         validate_settings(&self.settings)?;
         self.nlp.check_input(problem, x0, duals)?;
         validate(&self.settings)?;
-        self.solve_checked(problem, x0, duals, t0)
+        Run {
+            settings: &self.settings,
+            nlp: &mut self.nlp,
+            work: &mut self.work,
+        }
+        .solve_checked(problem, x0, duals, t0)
     }
+}
 
+/// One solve: the settings, the shared state of the problem and the row vectors. The
+/// [`InteriorPointSolver`] runs it on its own state, an
+/// [`SqpSolver`](super::SqpSolver) with `method: InteriorPoint` on the state it shares
+/// with its SQP iterations (one workspace for both methods).
+pub(crate) struct Run<'a> {
+    pub(crate) settings: &'a SqpSettings,
+    pub(crate) nlp: &'a mut Nlp,
+    pub(crate) work: &'a mut Workspace,
+}
+
+impl Run<'_> {
     /// The interior-point iteration (module docs). Inputs are checked and the bounds read.
-    fn solve_checked<P: NlpProblem + ?Sized>(
+    pub(crate) fn solve_checked<P: NlpProblem + ?Sized>(
         &mut self,
         problem: &P,
         x0: &[f64],
@@ -244,7 +261,7 @@ impl InteriorPointSolver {
                 .max(floor(slack))
         };
         // the row vectors, taken out of the workspace for the solve (no allocation)
-        let mut work = std::mem::replace(&mut self.work, Workspace::new(0));
+        let mut work = std::mem::replace(self.work, Workspace::new(0));
         let Workspace {
             slack,
             trial_slack,
@@ -450,7 +467,7 @@ impl InteriorPointSolver {
             }
         };
         let penalty = norm_inf(&work.weights);
-        self.work = work;
+        *self.work = work;
         Ok(SqpResult {
             status,
             x: self.nlp.x.clone(),

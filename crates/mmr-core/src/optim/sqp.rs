@@ -93,7 +93,7 @@
 
 use std::time::Instant;
 
-use super::interior_point::{self, InteriorPointSolver};
+use super::interior_point;
 use super::merit::{l1_violation, max_violation, MeritHistory};
 use super::nlp::{converged, eval_functions, Nlp};
 use super::problem::NlpProblem;
@@ -104,9 +104,9 @@ use super::status::{IterationRecord, KktResiduals, Multipliers, SqpError, SqpRes
 
 /// Sparse SQP solver: a QP subproblem per iteration, solved by Clarabel or the banded
 /// interior-point QP solver ([`QpSettings::solver`](super::QpSettings::solver)).
-/// [`SqpSettings::method`] = [`NlpMethod::InteriorPoint`] hands the solve to an
-/// [`InteriorPointSolver`] the solver owns (its own workspace), so that one object can
-/// run either method.
+/// [`SqpSettings::method`] = [`NlpMethod::InteriorPoint`] runs the iteration of
+/// [`InteriorPointSolver`](super::InteriorPointSolver) on the same problem state instead, so that one object (and
+/// one workspace) can run either method.
 ///
 /// Create it once per problem *shape* (dimensions and sparsity patterns) with
 /// [`SqpSolver::new`]; every buffer, the QP Hessian pattern, its symbolic factorisation and
@@ -132,9 +132,9 @@ pub struct SqpSolver {
     /// The multipliers are a guess worth warm-starting the QP from (a dual guess was
     /// given, or a QP has been solved in this solve).
     duals_known: bool,
-    /// The interior-point method, for solves with [`NlpMethod::InteriorPoint`] (built
-    /// with the solver where the problem and settings allow the method).
-    interior_point: Option<Box<InteriorPointSolver>>,
+    /// The row vectors of the interior-point method, for solves with
+    /// [`NlpMethod::InteriorPoint`] (which share `nlp` with the SQP iterations).
+    ip_work: interior_point::Workspace,
 }
 
 /// Which QP produced the step.
@@ -163,15 +163,6 @@ impl SqpSolver {
     ) -> Result<Self, SqpError> {
         validate_settings(&settings)?;
         let nlp = Nlp::new(problem, &settings)?;
-        // built now where the method applies (the NMPC's horizons), else on first use
-        let interior_point = if interior_point::validate(&settings).is_ok() {
-            Some(Box::new(InteriorPointSolver::new(
-                problem,
-                settings.clone(),
-            )?))
-        } else {
-            None
-        };
         let (n, meq, mineq) = (nlp.n, nlp.meq, nlp.mineq);
         let z = |k: usize| vec![0.0; k];
         Ok(Self {
@@ -190,7 +181,7 @@ impl SqpSolver {
             qp_tol: f64::INFINITY,
             slack_qp: z(mineq),
             duals_known: false,
-            interior_point,
+            ip_work: interior_point::Workspace::new(mineq),
         })
     }
 
@@ -253,7 +244,7 @@ impl SqpSolver {
         let t0 = Instant::now();
         validate_settings(&self.settings)?;
         if self.settings.method == NlpMethod::InteriorPoint {
-            return self.solve_interior_point(problem, x0, duals);
+            return self.solve_interior_point(problem, x0, duals, t0);
         }
         self.nlp.check_input(problem, x0, duals)?;
         let s = self.settings.clone();
@@ -579,29 +570,24 @@ impl SqpSolver {
         })
     }
 
-    /// A solve with [`NlpMethod::InteriorPoint`]: delegated to the interior-point solver
-    /// (its own workspace), with these settings.
+    /// A solve with [`NlpMethod::InteriorPoint`]: the interior-point method
+    /// ([`InteriorPointSolver`](super::InteriorPointSolver)'s iteration) on this solver's problem state, with these
+    /// settings.
     fn solve_interior_point<P: NlpProblem + ?Sized>(
         &mut self,
         problem: &P,
         x0: &[f64],
         duals: Option<&Multipliers>,
+        t0: Instant,
     ) -> Result<SqpResult, SqpError> {
-        let ip = match self.interior_point.as_mut() {
-            Some(ip) => ip,
-            None => {
-                // the inputs are checked before the method's settings, as by the solver
-                self.nlp.check_input(problem, x0, duals)?;
-                interior_point::validate(&self.settings)?;
-                self.interior_point
-                    .insert(Box::new(InteriorPointSolver::new(
-                        problem,
-                        self.settings.clone(),
-                    )?))
-            }
-        };
-        ip.settings_mut().clone_from(&self.settings);
-        ip.solve_from(problem, x0, duals)
+        self.nlp.check_input(problem, x0, duals)?;
+        interior_point::validate(&self.settings)?;
+        interior_point::Run {
+            settings: &self.settings,
+            nlp: &mut self.nlp,
+            work: &mut self.ip_work,
+        }
+        .solve_checked(problem, x0, duals, t0)
     }
 
     /// Loads the QP data and solves the (normal, else elastic) step QP. Fills `d` and the
