@@ -46,6 +46,8 @@ __all__ = [
     "collision_margins",
     "decompose",
     "feedback_rates",
+    "load_plan",
+    "load_regions",
     "plan",
     "run",
     "simulate",
