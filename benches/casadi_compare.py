@@ -2,7 +2,7 @@
 """mmr's NMPC horizon problem (Eqn. lo) solved independently by CasADi + IPOPT.
 
 Reads an export of ``mmr run SCENARIO --out DIR --export-horizons`` (``DIR/horizons.json``,
-format ``mmr-horizons/1``, documented in ``crates/mmr-core/src/nmpc/export.rs``), solves
+format ``mmr-horizons/2``, documented in ``crates/mmr-core/src/nmpc/export.rs``), solves
 every horizon problem with IPOPT from the warm start mmr used, and compares wall time and
 optimum with mmr's own solution stored in the file.
 
@@ -75,7 +75,7 @@ at mmr's cost, mmr's answer is a local minimum and the verdict is
 ``ipopt-better-local-min`` / ``mmr-better-local-min``; if it finds a lower cost nearby,
 mmr stopped early (``mmr-not-stationary``). See :func:`classify`.
 
-Exit codes: 0 done, 2 bad input (not an ``mmr-horizons/1`` file, or missing or malformed
+Exit codes: 0 done, 2 bad input (not an ``mmr-horizons/2`` file, or missing or malformed
 fields), 1 casadi missing.
 """
 
@@ -92,13 +92,14 @@ import time
 # Before numpy and casadi load their OpenBLAS (see the module docs).
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 from collections import Counter
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np  # noqa: E402 (after the thread setting)
 
-FORMAT = "mmr-horizons/1"
+FORMAT = "mmr-horizons/2"
 # Padding of unused face rows: 0 * c <= 1e3 (inactive).
 PAD_FACE = (0.0, 0.0, 1.0e3)
 # IPOPT return statuses counted as solved.
@@ -112,7 +113,7 @@ def _backoff(h: dict[str, Any], key: str, nh: int) -> np.ndarray:
 
 
 class ExportFormatError(ValueError):
-    """The input is not a well-formed ``mmr-horizons/1`` export."""
+    """The input is not a well-formed ``mmr-horizons/2`` export."""
 
 
 # ---------------------------------------------------------------------------------------
@@ -163,7 +164,7 @@ def _vector(v: Any, length: int, where: str) -> np.ndarray:
 
 
 def validate(data: Any) -> None:
-    """Raise :class:`ExportFormatError` unless ``data`` is a complete ``mmr-horizons/1``
+    """Raise :class:`ExportFormatError` unless ``data`` is a complete ``mmr-horizons/2``
     export with consistent dimensions."""
     fmt = _field(data, "format", "file")
     if fmt != FORMAT:
@@ -221,7 +222,7 @@ def validate(data: Any) -> None:
         _matrix(_field(m, "states", f"{w}.mmr"), nh + 1, d, f"{w}.mmr.states")
         for key in ("objective", "solve_s", "infeasibility"):
             _number(_field(m, key, f"{w}.mmr"), f"{w}.mmr.{key}")
-        for key in ("sqp_iterations", "qp_iterations"):
+        for key in ("newton_iterations", "sqp_iterations", "qp_iterations", "factorisations"):
             _int(_field(m, key, f"{w}.mmr"), f"{w}.mmr.{key}")
         if not isinstance(_field(m, "status", f"{w}.mmr"), str):
             raise ExportFormatError(f"{w}.mmr.status: expected a string")
@@ -480,7 +481,9 @@ class HorizonNlp:
                 for i in range(n):
                     b = 3 + 6 * i
                     th = xk[b + 2] + xk[b + 3]
-                    dyn_circles.append((xk[b] + shift * xk[b + 4] * ca.cos(th), xk[b + 1] + shift * xk[b + 4] * ca.sin(th), rarm))
+                    dyn_circles.append(
+                        (xk[b] + shift * xk[b + 4] * ca.cos(th), xk[b + 1] + shift * xk[b + 4] * ca.sin(th), rarm)
+                    )
                 for cx, cy, rr in dyn_circles:
                     rs = r0 + rr + dsd + bod[k - 1]
                     g.append(on * ((cx0 - cx) ** 2 + (cy0 - cy) ** 2 - rs**2) + (1 - on))
@@ -626,6 +629,7 @@ class HorizonRecord:
     mmr_objective_rel_diff: float  # |recomputed - exported| / |exported|
     mmr_violation: float  # evaluate() max violation of mmr.states
     mmr_infeasibility: float  # as exported
+    mmr_newton_iterations: int
     mmr_sqp_iterations: int
     ipopt_status: str
     ipopt_success: bool
@@ -724,6 +728,7 @@ def compare(
             mmr_objective_rel_diff=abs(ev_m.cost - f_m) / max(abs(f_m), 1e-300),
             mmr_violation=ev_m.max_violation,
             mmr_infeasibility=float(m["infeasibility"]),
+            mmr_newton_iterations=int(m["newton_iterations"]),
             mmr_sqp_iterations=int(m["sqp_iterations"]),
             ipopt_status=res.status,
             ipopt_success=res.success,
@@ -740,7 +745,9 @@ def compare(
         )
         if diagnose and res.success and abs(rec.cost_gap) > DIAG_GAP:
             if nh not in diag:
-                diag[nh] = HorizonNlp(team, nh, fmax, ndyn, symbolic=symbolic, tol=tol, max_iter=max_iter, ipopt_options=DIAG_OPTIONS)
+                diag[nh] = HorizonNlp(
+                    team, nh, fmax, ndyn, symbolic=symbolic, tol=tol, max_iter=max_iter, ipopt_options=DIAG_OPTIONS
+                )
             xm = np.asarray(m["states"], dtype=float)[1:]
             again = diag[nh].solve(h, xm)
             rec.from_mmr_objective = again.objective
@@ -855,15 +862,24 @@ def format_summary(s: dict[str, Any]) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description="Solve mmr's exported NMPC horizons (horizons.json) with CasADi + IPOPT and compare.")
+    ap = argparse.ArgumentParser(
+        description="Solve mmr's exported NMPC horizons (horizons.json) with CasADi + IPOPT and compare."
+    )
     ap.add_argument("horizons", help="horizons.json of `mmr run SCENARIO --out DIR --export-horizons`")
     ap.add_argument("--limit", type=int, default=None, help="only the first N horizons")
     ap.add_argument("--json", dest="json_out", default=None, help="write per-horizon records and the summary as JSON")
-    ap.add_argument("--symbolic", choices=("sx", "mx", "mx-expand"), default="sx", help="CasADi expression type (default sx, the fastest)")
+    ap.add_argument(
+        "--symbolic",
+        choices=("sx", "mx", "mx-expand"),
+        default="sx",
+        help="CasADi expression type (default sx, the fastest)",
+    )
     ap.add_argument("--tol", type=float, default=None, help="IPOPT tol (default IPOPT's 1e-8)")
     ap.add_argument("--max-iter", type=int, default=None, help="IPOPT max_iter (default IPOPT's 3000)")
     ap.add_argument(
-        "--no-diagnose", action="store_true", help=f"skip the untimed re-solve from mmr's solution of horizons with |gap| > {DIAG_GAP:g}"
+        "--no-diagnose",
+        action="store_true",
+        help=f"skip the untimed re-solve from mmr's solution of horizons with |gap| > {DIAG_GAP:g}",
     )
     args = ap.parse_args(argv)
     if args.limit is not None and args.limit < 0:

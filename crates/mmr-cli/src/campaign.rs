@@ -621,6 +621,7 @@ fn run_job(job: &Job, class: &WorldClass, sensing: &Sensing, keep: Option<&Path>
     };
     if let Some(dir) = &dir {
         let file = RunFile {
+            format: mmr_core::io::RUN_FORMAT,
             scenario: &scenario,
             static_obstacles: &free.static_obstacles,
             hull_added_area_m2: free.hull_added_area_m2,

@@ -9,7 +9,7 @@ pub mod iris;
 pub mod route;
 pub mod seeding;
 
-use crate::geometry::{ConvexPolygon, HalfPlane, Point2};
+use crate::geometry::{clip_by_half_plane, ConvexPolygon, HalfPlane, Point2};
 use crate::scenario::Scenario;
 use iris::{Ellipse, IrisWorkspace};
 use rand::{Rng, SeedableRng};
@@ -51,7 +51,7 @@ pub enum RegionError {
 }
 
 /// How a region's seed was chosen.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum SeedKind {
     /// Midpoint of a connecting edge of Algorithm 2 (a narrow gap).
@@ -68,7 +68,7 @@ pub enum SeedKind {
 }
 
 /// A convex obstacle-free polygon `P = {x : A x <= b}` (Eqn. 12) with unit rows.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct FreeRegion {
     /// The seed it was grown from, `[x, y]` metres; always inside the region.
     pub seed: Point2,
@@ -127,8 +127,23 @@ impl FreeRegion {
     }
 }
 
+/// The polygon `P_i ∩ P_j` as vertices (empty if they do not overlap with positive area).
+pub fn intersection_vertices(a: &FreeRegion, b: &FreeRegion) -> Vec<Point2> {
+    let mut poly = a.vertices.clone();
+    for h in b.half_planes() {
+        poly = clip_by_half_plane(&poly, &h);
+        if poly.len() < 3 {
+            return Vec::new();
+        }
+    }
+    if crate::geometry::polygon::signed_area(&poly) <= 1e-9 {
+        return Vec::new();
+    }
+    poly
+}
+
 /// A targeted seed of Algorithm 1 and what became of it.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct TargetedSeed {
     /// Rank in the sorted seed list (1 = shortest edge), as numbered in the paper's Fig. 4.
     pub rank: usize,
@@ -146,7 +161,7 @@ pub struct TargetedSeed {
 }
 
 /// The decomposition of the free space into convex regions.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct FreeRegions {
     /// Targeted regions first (in seed order), then the start and goal regions, then random
     /// ones, then the corridor ones.
@@ -225,7 +240,7 @@ impl RegionComponents {
             let overlaps = self.boxes[j].is_some_and(|bj| crate::spatial::aabb_overlap(&b, &bj));
             if overlaps
                 && self.find(j) != self.find(k)
-                && !crate::global_plan::intersection_vertices(&regions[j], &regions[k]).is_empty()
+                && !intersection_vertices(&regions[j], &regions[k]).is_empty()
             {
                 let (rj, rk) = (self.find(j), self.find(k));
                 self.parent[rj] = rk;
@@ -318,7 +333,10 @@ pub fn decompose(scenario: &Scenario) -> Result<FreeRegions, RegionError> {
         } else if let Some(r) = regions.iter().position(|r| r.contains(point, 0.0)) {
             Some(format!("inside region {r}"))
         } else {
-            None
+            regions
+                .iter()
+                .position(|r| r.contains(point, 0.0))
+                .map(|r| format!("inside region {r}"))
         };
         let region = if skipped.is_none() {
             let segment = targeted_segment(&edge, &obstacle_vertices);
@@ -464,18 +482,16 @@ fn corridor(
 ) -> Result<route::DiscRoute, RegionError> {
     let model = crate::formation::FormationModel::new(&scenario.team)?;
     let d_safe = scenario.planner.d_safe_m;
-    let arms = crate::global_plan::formation_pose::nominal_joints(&model);
+    let arms = crate::formation::extent::nominal_joints(&model);
     let mut radius: f64 = 0.0;
     for pose in [scenario.task.start, scenario.task.goal] {
         let x = model.formation_from_object_pose(pose, &arms)?;
-        radius = radius.max(crate::global_plan::formation_pose::disc_radius(
-            &model, &x, d_safe,
-        )?);
+        radius = radius.max(crate::formation::extent::disc_radius(&model, &x, d_safe)?);
     }
     let bounds = scenario.world.bounds;
     let s = scenario.task.start;
     let g = scenario.task.goal;
-    let half_width = 0.5 * crate::global_plan::minimum_formation_width(&model, d_safe);
+    let half_width = 0.5 * crate::formation::extent::minimum_formation_width(&model, d_safe);
     let route = route::disc_route(
         obstacles,
         bounds,

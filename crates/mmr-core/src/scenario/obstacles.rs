@@ -47,7 +47,7 @@ impl UnknownCells {
 }
 
 /// Where a convex obstacle came from.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum ObstacleSource {
     /// `world.obstacles[index]` (the whole of it, a piece of its split, or its hull).
@@ -77,7 +77,7 @@ impl ObstacleSource {
 }
 
 /// One convex obstacle as output files record it.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ConvexObstacle {
     /// Counter-clockwise vertices (m).
     pub vertices: Vec<Point2>,

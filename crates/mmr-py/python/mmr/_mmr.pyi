@@ -46,6 +46,8 @@ __all__ = [
     "collision_margins",
     "decompose",
     "feedback_rates",
+    "load_plan",
+    "load_regions",
     "plan",
     "run",
     "simulate",
@@ -594,6 +596,17 @@ class FormationModel:
 # Global plan
 # ---------------------------------------------------------------------------------------
 
+def load_regions(scenario: Scenario, path: str | os.PathLike[str]) -> FreeRegions:
+    """The regions of a regions.json written by ``mmr regions`` for the same scenario
+    (world, team, region and planner settings, seed). Raises :class:`InputError`
+    (argument ``path``) for an unreadable file, another format or a file of another
+    scenario."""
+
+def load_plan(scenario: Scenario, path: str | os.PathLike[str]) -> tuple[FreeRegions, GlobalPlan]:
+    """The regions and the global plan (with its reference) of a plan.json written by
+    ``mmr plan`` for the same scenario. Raises :class:`InputError` like
+    :func:`load_regions`."""
+
 def plan(scenario: Scenario, regions: FreeRegions) -> GlobalPlan:
     """Plans the global path of the scenario's formation through the free regions
     (formation pose optimization at every polygon intersection, shortest path). Releases
@@ -822,7 +835,9 @@ class Nmpc:
         formation (default: the plan's start node). Raises :class:`PlanningError` (kind
         ``unusable_plan``), :class:`FormationError` or :class:`SolverError`."""
 
-    def step(self, pose: _ArrayLike, states: _ArrayLike, obstacles: _Obstacles | None = None, t: float = 0.0) -> Horizon:
+    def step(
+        self, pose: _ArrayLike, states: _ArrayLike, obstacles: _Obstacles | None = None, t: float = 0.0
+    ) -> Horizon:
         """Plans one horizon at time ``t`` (s) from the measured ``pose (3,)`` + ``states
         (n, 6)``. Non-convergence is a :attr:`Horizon.status`. Releases the GIL."""
 
@@ -962,8 +977,15 @@ class Horizon:
         """Whether the plan may be executed (``status != "failed"``)."""
 
     @property
-    def sqp_status(self) -> str:
-        """The status of the solve whose plan this is, interior point or SQP (e.g. ``"Converged"``, ``"MaxIterations"``)."""
+    def solver_status(self) -> str:
+        """The status of the solve whose plan this is (of ``method``), in snake case:
+        ``"converged"``, ``"max_iterations"``, ``"locally_infeasible"``,
+        ``"line_search_failed"``, ``"step_too_small"``, ``"qp_failed"``,
+        ``"no_feasibility_progress"`` or ``"hessian_regularization_failed"``."""
+
+    @property
+    def method(self) -> str:
+        """The method whose solve gave the plan: ``"interior_point"`` or ``"sqp"``."""
 
     @property
     def t0(self) -> float:
@@ -991,13 +1013,29 @@ class Horizon:
         """Path-region index constraining each step 1..N."""
 
     @property
-    def iterations(self) -> int:
-        """Iterations of the horizon's solves (interior-point Newton iterations plus SQP iterations)."""
+    def newton_iterations(self) -> int:
+        """Newton iterations of the interior-point method over the horizon's solves."""
+
+    @property
+    def sqp_iterations(self) -> int:
+        """SQP iterations over the horizon's solves."""
+
+    @property
+    def qp_solves(self) -> int:
+        """QP subproblems the SQP solved."""
+
+    @property
+    def qp_iterations(self) -> int:
+        """Interior-point iterations of the QP solver over the SQP's QPs."""
+
+    @property
+    def factorisations(self) -> int:
+        """Factorisations, ``newton_iterations + qp_iterations``: what the solve time is made of."""
 
     @property
     def sqp_fallback(self) -> bool:
         """Whether the SQP solved the horizon under ``nlp_solver: interior_point``: the
-        interior-point method did not converge (``iterations`` and ``solve_s`` then cover
+        interior-point method did not converge (the counters and ``solve_s`` then cover
         both solves); not where it ended infeasible before a first hold-back retry
         (``switches_held``), which follows without the SQP."""
 
@@ -1171,8 +1209,11 @@ class Simulation:
 
     @property
     def horizons(self) -> list[dict[str, Any]]:
-        """One dict per horizon (``t``, ``solve_s``, ``sqp_iterations``, ``qp_iterations``, ``sqp_fallback``, ``sqp_from_interior_point``, ``active_constraints``, ``active_set_changes``, ``switches_held``,
-        ``status``, ``sqp_status``, ``executed`` = ``plan``/``tail``/``evade``/``stop``,
+        """One dict per horizon (``t``, ``solve_s``, ``method``, ``newton_iterations``,
+        ``sqp_iterations``, ``qp_solves``, ``qp_iterations``, ``factorisations``,
+        ``sqp_fallback``, ``sqp_from_interior_point``, ``active_constraints``,
+        ``active_set_changes``, ``switches_held``, ``status``, ``solver_status``,
+        ``executed`` = ``plan``/``tail``/``evade``/``stop``,
         ``regions``)."""
 
     @property
@@ -1252,7 +1293,9 @@ class FormationEstimator:
         """The states predicted at ``t`` (s) with the commands already sent:
         ``(mean (n, 6), variance (n, 6))``."""
 
-    def project(self, states: _ArrayLike, std: _ArrayLike, z0: Sequence[float] | None = None) -> tuple[_FloatArray, _FloatArray, _FloatArray]:
+    def project(
+        self, states: _ArrayLike, std: _ArrayLike, z0: Sequence[float] | None = None
+    ) -> tuple[_FloatArray, _FloatArray, _FloatArray]:
         """The most likely grasp-consistent formation given ``states (n, 6)`` with
         standard deviations ``std`` ((6,) or (n, 6)): ``(pose (3,), states (n, 6),
         covariance of Z (3 + 3n, 3 + 3n))``; the states hold the grasp exactly."""
@@ -1286,7 +1329,9 @@ class ObstacleFilter:
     """A constant-velocity Kalman filter of moving obstacles from their positions only
     (per axis ``[p, v]``, white-noise acceleration)."""
 
-    def __new__(cls, position_std: float, acceleration_std: float = 0.05, initial_speed_std: float = 1.0) -> ObstacleFilter:
+    def __new__(
+        cls, position_std: float, acceleration_std: float = 0.05, initial_speed_std: float = 1.0
+    ) -> ObstacleFilter:
         """Position noise (m), acceleration noise (m/s^1.5), prior velocity deviation of
         a new obstacle (m/s); each ``> 0``."""
 
