@@ -8,4 +8,4 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --locked -p mmr-cli
-exec target/release/mmr campaign --seeds 40000..40500 --mode both --out out/campaign "$@"
+exec target/release/mmr campaign --seeds 80000..80500 --mode both --out out/campaign "$@"

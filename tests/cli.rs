@@ -267,6 +267,9 @@ fn plan_records_the_convex_obstacles_of_a_non_convex_one() {
         stdout.contains("give up 2.760 m^2 of free area"),
         "{stdout}"
     );
+    let _ = std::fs::remove_dir_all(&out);
+}
+
 /// The stages reuse each other's files: `mmr plan --regions` plans in the regions of a
 /// regions.json and `mmr run --plan` simulates the plan of a plan.json, giving the run
 /// that `mmr run` computes from scratch; a file of another world, or of another format,

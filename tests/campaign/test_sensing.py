@@ -22,7 +22,20 @@ def mmr(*args: str) -> subprocess.CompletedProcess[str]:
 
 
 def test_every_world_gets_the_sensing_model(tmp_path: Path) -> None:
-    p = mmr("campaign", "--seeds", "0..4", "--keep-runs", "--noise-m", "0.005", "--noise-rad", "0.004", "--delay-s", "0.05", "--out", str(tmp_path))
+    p = mmr(
+        "campaign",
+        "--seeds",
+        "0..4",
+        "--keep-runs",
+        "--noise-m",
+        "0.005",
+        "--noise-rad",
+        "0.004",
+        "--delay-s",
+        "0.05",
+        "--out",
+        str(tmp_path),
+    )
     assert p.returncode == 0, p.stderr
     campaign = json.loads((tmp_path / "campaign.json").read_text())
     assert campaign["sensing"] == {"noise_m": 0.005, "noise_rad": 0.004, "delay_s": 0.05}

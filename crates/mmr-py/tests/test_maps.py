@@ -1,11 +1,9 @@
 """Non-convex obstacles and occupancy grids through mmr.Scenario: from a file, from numpy
 polygons and from a numpy grid; the errors name the obstacle or the argument."""
 
+import mmr
 import numpy as np
 import pytest
-
-import mmr
-
 from conftest import SCENARIOS
 
 L_SHAPE = np.array([[2.5, 2.6], [5.6, 2.6], [5.6, 3.4], [3.3, 3.4], [3.3, 5.8], [2.5, 5.8]])

@@ -340,7 +340,7 @@ pub fn evade(
     if squeeze {
         let far_better = |a: &Score, b: &Score| {
             let (sa, sb) = (a.ever >= 0.0, b.ever >= 0.0);
-            sa > sb
+            (sa && !sb)
                 || (sa == sb
                     && (a.far > b.far + 1e-3
                         || (a.far >= b.far - 1e-3

@@ -10,16 +10,16 @@
 
 mod error;
 mod locate;
+mod nmpc_settings;
 pub mod obstacles;
 mod sensing;
-mod nmpc_settings;
 mod settings;
 pub mod validate;
 
 pub use error::ScenarioError;
+pub use nmpc_settings::{NmpcMode, NmpcNlpSolver, NmpcQpSolver, NmpcSettings};
 pub use obstacles::{ConvexObstacle, NonConvex, ObstacleSource, StaticObstacles, UnknownCells};
 pub use sensing::SensingSettings;
-pub use nmpc_settings::{NmpcMode, NmpcNlpSolver, NmpcQpSolver, NmpcSettings};
 pub use settings::{IrisSettings, PlannerSettings, RegionSettings};
 
 use crate::formation::TeamConfig;

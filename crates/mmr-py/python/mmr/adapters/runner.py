@@ -404,7 +404,6 @@ class Runner:
                 # next command takes effect (now + delay) with estimation, else measured
                 delay = 0.0
                 predicted = states
-                predicted_std = np.zeros((n, 6))
                 resolvable_std = np.zeros((n, 6))
                 plan_pose, plan_states = pose, states
                 centre = pose
@@ -419,7 +418,6 @@ class Runner:
                     centre = est_pose
                     mean, var = estimator.predict(now + delay)
                     predicted = mean
-                    predicted_std = np.sqrt(var)
                     # the part of the deviation more measurements would still resolve:
                     # the feedback waits for it, not for what no wait improves
                     steady = estimator.steady_state_variance(self._dc, delay)
