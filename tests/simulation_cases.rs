@@ -264,14 +264,17 @@ fn rti_reaches_goal_and_avoidance_bites(file: &str) -> SimulationResult {
         }
     }
     let mut furthest = r.horizons[0].regions[1];
-    for h in r.horizons.iter().skip(1) {
+    for (before, h) in r.horizons.iter().zip(r.horizons.iter().skip(1)) {
         // more than one iteration only where a further polygon enters, a switch was held
-        // back, or the single iteration was not executable (then solved in full)
+        // back, the single iteration was not executable (then solved in full), or the
+        // horizon before executed an escape or a stop (the warm start is dropped, and the
+        // next horizon is solved in full)
         assert!(
             h.newton_iterations + h.sqp_iterations <= 1
                 || h.switches_held
                 || h.rti_converged
-                || h.regions[1] > furthest,
+                || h.regions[1] > furthest
+                || matches!(before.executed, "evade" | "stop"),
             "rti horizon at t = {} ran {} SQP iterations without reaching a further polygon",
             h.t,
             h.sqp_iterations

@@ -445,7 +445,7 @@ pub fn simulate_observed(
             // backup should the next horizons fail); where none does but one exists now,
             // it is taken now, while it still exists (recursively, a team that always
             // keeps a way out is never cornered by obstacles moving as predicted)
-            let cornered = !estimates.is_empty() && {
+            let cornered = s.dynamic_avoidance && !estimates.is_empty() && {
                 let k1 = ne.min(sol.states.len() - 1);
                 let dt1 = k1 as f64 * tc;
                 let ahead: Vec<ObstacleEstimate> = estimates
