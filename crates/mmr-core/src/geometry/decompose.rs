@@ -9,7 +9,7 @@
 //! polygon (even-odd over the rings), so the union of the pieces is the polygon itself: no
 //! area is added or lost and no piece crosses a hole.
 
-use super::polygon::signed_area;
+use super::polygon::{bounding_scale, check_vertices, signed_area};
 use super::{cross, ConvexPolygon, Point2, PolygonError, GEOMETRY_EPS};
 use parry2d_f64::math::Point;
 use spade::{ConstrainedDelaunayTriangulation, Triangulation};
@@ -115,20 +115,9 @@ pub fn first_crossing(rings: &[&[Point2]]) -> Option<[(usize, usize); 2]> {
 /// repeated consecutive vertex, positive area, no two edges crossing or touching
 /// ([`PolygonError::SelfIntersecting`] names the two edges).
 pub fn check_simple(ring: &[Point2]) -> Result<(), PolygonError> {
-    if ring.len() < 3 {
-        return Err(PolygonError::TooFewVertices(ring.len()));
-    }
-    for (index, v) in ring.iter().enumerate() {
-        if !v[0].is_finite() || !v[1].is_finite() {
-            return Err(PolygonError::NonFinite {
-                index,
-                x: v[0],
-                y: v[1],
-            });
-        }
-    }
+    check_vertices(ring)?;
     let area = signed_area(ring);
-    let scale = extent(ring);
+    let scale = bounding_scale(ring);
     for k in 0..ring.len() {
         let [a, b] = edge(ring, k);
         if (b[0] - a[0]).hypot(b[1] - a[1]) <= GEOMETRY_EPS * scale {
@@ -148,26 +137,6 @@ pub fn check_simple(ring: &[Point2]) -> Result<(), PolygonError> {
         });
     }
     Ok(())
-}
-
-fn extent(ring: &[Point2]) -> f64 {
-    let b = ring.iter().fold(
-        [
-            f64::INFINITY,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::NEG_INFINITY,
-        ],
-        |b, v| {
-            [
-                b[0].min(v[0]),
-                b[1].min(v[1]),
-                b[2].max(v[0]),
-                b[3].max(v[1]),
-            ]
-        },
-    );
-    (b[2] - b[0]).max(b[3] - b[1]).max(1e-12)
 }
 
 /// The ring without vertices that lie on the line through their neighbours (relative
@@ -280,7 +249,7 @@ pub fn convex_pieces(
 pub fn convex_hull(points: &[Point2]) -> Result<ConvexPolygon, PolygonError> {
     let pts: Vec<Point<f64>> = points.iter().map(|v| Point::new(v[0], v[1])).collect();
     // parry asserts on a cloud of coinciding points: refuse those first
-    let scale = extent(points);
+    let scale = bounding_scale(points);
     if points.len() < 3 || scale <= 1e-12 {
         return Err(PolygonError::TooFewVertices(points.len()));
     }

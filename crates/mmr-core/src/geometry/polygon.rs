@@ -56,18 +56,7 @@ impl ConvexPolygon {
     /// Collinear middle vertices are dropped; repeated vertices, zero area, reflex
     /// corners or a winding number other than one are errors.
     pub fn new(vertices: &[Point2]) -> Result<Self, PolygonError> {
-        if vertices.len() < 3 {
-            return Err(PolygonError::TooFewVertices(vertices.len()));
-        }
-        for (index, v) in vertices.iter().enumerate() {
-            if !v[0].is_finite() || !v[1].is_finite() {
-                return Err(PolygonError::NonFinite {
-                    index,
-                    x: v[0],
-                    y: v[1],
-                });
-            }
-        }
+        check_vertices(vertices)?;
         let area = signed_area(vertices);
         let scale = bounding_scale(vertices);
         if area.abs() <= GEOMETRY_EPS * scale * scale {
@@ -243,7 +232,27 @@ pub fn signed_area(vertices: &[Point2]) -> f64 {
     0.5 * s
 }
 
-fn bounding_scale(vertices: &[Point2]) -> f64 {
+/// At least three vertices, every coordinate finite (the checks every polygon of a
+/// scenario starts with).
+pub(crate) fn check_vertices(vertices: &[Point2]) -> Result<(), PolygonError> {
+    if vertices.len() < 3 {
+        return Err(PolygonError::TooFewVertices(vertices.len()));
+    }
+    for (index, v) in vertices.iter().enumerate() {
+        if !v[0].is_finite() || !v[1].is_finite() {
+            return Err(PolygonError::NonFinite {
+                index,
+                x: v[0],
+                y: v[1],
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The larger side of the bounding box (m, at least 1e-12): the scale of the relative
+/// tolerances.
+pub(crate) fn bounding_scale(vertices: &[Point2]) -> f64 {
     let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
     for v in vertices {
         for k in 0..2 {

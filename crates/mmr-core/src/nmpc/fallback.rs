@@ -48,11 +48,7 @@ pub fn tail(
     for (k, x) in seq.iter().enumerate() {
         let dt = k as f64 * tc;
         for o in obstacles {
-            let p = [
-                o.position[0] + o.velocity[0] * dt,
-                o.position[1] + o.velocity[1] * dt,
-            ];
-            if circles_overlap(model, x, p, o.radius + d_safe_dyn) {
+            if circles_overlap(model, x, o.after(dt).position, o.radius + d_safe_dyn) {
                 return None;
             }
         }

@@ -16,18 +16,23 @@ pub struct ObstacleEstimate {
 }
 
 impl ObstacleEstimate {
+    /// The estimate `dt` seconds later at constant velocity.
+    pub fn after(&self, dt: f64) -> ObstacleEstimate {
+        ObstacleEstimate {
+            position: [
+                self.position[0] + self.velocity[0] * dt,
+                self.position[1] + self.velocity[1] * dt,
+            ],
+            ..*self
+        }
+    }
+
     /// Predicted circles for steps `k = 1..=nh` of `tc` seconds.
     pub fn predict(&self, nh: usize, tc: f64) -> Vec<PredictedCircle> {
         (1..=nh)
-            .map(|k| {
-                let t = k as f64 * tc;
-                PredictedCircle {
-                    centre: [
-                        self.position[0] + self.velocity[0] * t,
-                        self.position[1] + self.velocity[1] * t,
-                    ],
-                    radius: self.radius,
-                }
+            .map(|k| PredictedCircle {
+                centre: self.after(k as f64 * tc).position,
+                radius: self.radius,
             })
             .collect()
     }

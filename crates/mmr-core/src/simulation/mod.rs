@@ -441,24 +441,15 @@ pub fn simulate_observed(
             // driven between them by such plans)
             let d_dyn = scenario.planner.d_safe_dyn_m;
             // a way out after the plan: from the state the plan reaches at the next
-            // decision, some escape must keep `d_safe,dyn` over the whole look-ahead (the
-            // backup should the next horizons fail); where none does but one exists now,
+            // decision, some escape must keep `d_safe,dyn` from the obstacles predicted at
+            // constant velocity for all time (the backup should the next horizons fail;
+            // `fallback::Evasion::way_out_slack_m`); where none does but one exists now,
             // it is taken now, while it still exists (recursively, a team that always
             // keeps a way out is never cornered by obstacles moving as predicted)
             let cornered = s.dynamic_avoidance && !estimates.is_empty() && {
                 let k1 = ne.min(sol.states.len() - 1);
                 let dt1 = k1 as f64 * tc;
-                let ahead: Vec<ObstacleEstimate> = estimates
-                    .iter()
-                    .map(|o| ObstacleEstimate {
-                        position: [
-                            o.position[0] + o.velocity[0] * dt1,
-                            o.position[1] + o.velocity[1] * dt1,
-                        ],
-                        velocity: o.velocity,
-                        radius: o.radius,
-                    })
-                    .collect();
+                let ahead: Vec<ObstacleEstimate> = estimates.iter().map(|o| o.after(dt1)).collect();
                 fallback::evade(
                     &model,
                     &sol.states[k1],
