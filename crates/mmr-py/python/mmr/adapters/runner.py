@@ -411,12 +411,16 @@ class Runner:
                     if not estimator.initialised or m.t > estimator.time:
                         estimator.measure(m.t, states)
                     delay = estimator.delay if self.config.compensate_delay else 0.0
-                    est_pose, est_states, _ = estimator.estimate(now)
+                    # a measurement stamped after the clock was read (its source's clock
+                    # runs ahead, or the read lagged under load) is the latest knowledge:
+                    # the estimate is not taken before it
+                    t_est = max(now, estimator.time)
+                    est_pose, est_states, _ = estimator.estimate(t_est)
                     log_est_pose.append(est_pose)
                     log_est_states.append(est_states)
                     log_delay.append(delay)
                     centre = est_pose
-                    mean, var = estimator.predict(now + delay)
+                    mean, var = estimator.predict(t_est + delay)
                     predicted = mean
                     # the part of the deviation more measurements would still resolve:
                     # the feedback waits for it, not for what no wait improves
