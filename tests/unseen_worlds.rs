@@ -350,3 +350,108 @@ fn generated_worlds_with_a_disc_route_reach_the_goal_without_collision() {
     }
     assert!(reached >= 6, "only {reached} of 24 worlds had a disc route");
 }
+
+/// A deterministic stream of uniform numbers in [0, 1) (splitmix64).
+struct Uniform(u64);
+
+impl Uniform {
+    fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    fn between(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.next()
+    }
+}
+
+/// A way out stays one while it is executed, one step of `Tc` at a time as in `rti` mode
+/// (a decision every step, the escape judged as held for `Te`): from the state one step
+/// later, with the obstacles one step on, the escape under way with the rest of its
+/// motion (`Evasion::continuation`) is still a way out. Random teams and obstacles in an
+/// open world; the cases where only the continuation is a way out (no fresh escape from
+/// the later state is one) must occur, or the test proves nothing.
+#[test]
+fn a_way_out_stays_one_while_it_is_executed_a_step_at_a_time() {
+    use mmr_core::nmpc::fallback::Evasion;
+    let model = FormationModel::new(&TeamConfig::default()).unwrap();
+    let world = open_world();
+    let polygon = box_faces(0.0, 0.0, 10.0, 10.0);
+    let (steps, tc, d_dyn, hold_s, look) = (1, 0.25, 0.1, 2.0, 6.0);
+    let mut rng = Uniform(27);
+    let reach =
+        global_plan::formation_pose::disc_radius(&model, &formation(&model, [5.0, 5.0, 0.0]), 0.0)
+            .unwrap();
+    let (mut followed, mut only_continuation) = (0, 0);
+    for case in 0..2000 {
+        // the team in one of the world's corners, 0.1 to 0.8 m of room beyond d_safe to
+        // either side (the escapes end where the sides stop them), two to four obstacles
+        // heading at it from the open quadrant, 2 to 4 m off
+        let corner = (rng.next() * 4.0) as usize;
+        let room = |rng: &mut Uniform| reach + world.d_safe_m + rng.between(0.1, 0.8);
+        let (dx, dy) = (room(&mut rng), room(&mut rng));
+        let (sx, sy) = (corner % 2 == 0, corner < 2);
+        let centre = [
+            if sx { dx } else { 10.0 - dx },
+            if sy { dy } else { 10.0 - dy },
+        ];
+        let inward = f64::atan2(if sy { 1.0 } else { -1.0 }, if sx { 1.0 } else { -1.0 });
+        let pose = [centre[0], centre[1], rng.between(-3.1, 3.1)];
+        let x0 = formation(&model, pose);
+        let obstacles: Vec<ObstacleEstimate> = (0..2 + (rng.next() * 3.0) as usize)
+            .map(|_| {
+                let a = inward + rng.between(-0.8, 0.8);
+                let d = rng.between(2.0, 4.0);
+                let p = [pose[0] + d * a.cos(), pose[1] + d * a.sin()];
+                let speed = rng.between(0.05, 0.25);
+                let aim = a + std::f64::consts::PI + rng.between(-0.3, 0.3);
+                ObstacleEstimate {
+                    position: p,
+                    velocity: [speed * aim.cos(), speed * aim.sin()],
+                    radius: rng.between(0.2, 0.4),
+                }
+            })
+            .collect();
+        let decide = |x: &[f64], obs: &[ObstacleEstimate], previous| -> Evasion {
+            evade(
+                &model, x, steps, tc, obs, &world, &polygon, d_dyn, hold_s, look, previous,
+            )
+        };
+        let mut e = decide(&x0, &obstacles, None);
+        // (tight ways out only: the others stay ways out whichever continuation is tried)
+        if !(0.0..0.03).contains(&e.ever_slack_m) || e.velocity == [0.0, 0.0] {
+            continue;
+        }
+        followed += 1;
+        let mut obs = obstacles.clone();
+        // the whole escape, a step at a time, until it holds
+        for k in 1..=40 {
+            let x = e.states[1].clone();
+            obs = obs.iter().map(|o| o.after(tc)).collect();
+            let Some(rest) = e.continuation(tc) else {
+                break;
+            };
+            let fresh = decide(&x, &obs, None);
+            e = decide(&x, &obs, Some(rest));
+            assert!(
+                e.ever_slack_m >= -1e-9 && e.way_out_slack_m >= -1e-9,
+                "case {case}, step {k}: the way out under way is lost (ever {}, way out {})",
+                e.ever_slack_m,
+                e.way_out_slack_m
+            );
+            if fresh.way_out_slack_m < 0.0 {
+                only_continuation += 1;
+            }
+            if e.velocity == [0.0, 0.0] {
+                break;
+            }
+        }
+    }
+    assert!(
+        followed >= 20 && only_continuation >= 3,
+        "the cases do not exercise the continuation: {followed} escapes followed, {only_continuation} steps where only the continuation is a way out"
+    );
+}

@@ -338,10 +338,14 @@ impl Nmpc {
     /// less), preferring the planner's current polygon and the free regions. Where a tail
     /// is also valid, the simulation executes the evasion instead when `hold_slack_m < 0`.
     /// After executing it, call `forget_plan`. `previous_velocity (2,)`: the velocity of
-    /// the evasion executed last while horizons keep failing (m/s), kept while it scores
-    /// within a centimetre of the best. Raises `SolverError` (kind `non_finite_input`) for
-    /// a non-finite state or estimate.
-    #[pyo3(signature = (t, pose, states, obstacles = None, steps = None, previous_velocity = None))]
+    /// the evasion executed last while no plan has been executed since (m/s), kept where it
+    /// is better or scores within a centimetre of the best; `previous_move_s`: how long
+    /// that escape still moves before it holds (s; its `move_s` less the time executed of
+    /// it), scored with that continuation too (default: `max(steps Tc, Te)`, a fresh
+    /// escape's). Raises `SolverError` (kind `non_finite_input`) for a non-finite state or
+    /// estimate, `InputError` for a non-finite `previous_velocity` or a `previous_move_s`
+    /// that is not positive and finite.
+    #[pyo3(signature = (t, pose, states, obstacles = None, steps = None, previous_velocity = None, previous_move_s = None))]
     #[allow(clippy::too_many_arguments)]
     fn evade(
         &self,
@@ -352,11 +356,18 @@ impl Nmpc {
         obstacles: Option<&Bound<'_, PyAny>>,
         steps: Option<&Bound<'_, PyAny>>,
         previous_velocity: Option<[f64; 2]>,
+        previous_move_s: Option<f64>,
     ) -> PyResult<Evasion> {
         if let Some(v) = previous_velocity.filter(|v| !v.iter().all(|c| c.is_finite())) {
             return Err(input_error(
                 "previous_velocity",
                 format!("expected a finite velocity (m/s), got {v:?}"),
+            ));
+        }
+        if let Some(m) = previous_move_s.filter(|m| !(m.is_finite() && *m > 0.0)) {
+            return Err(input_error(
+                "previous_move_s",
+                format!("expected a positive finite duration (s), got {m}"),
             ));
         }
         let x0 = configuration(pose, states, self.n)?;
@@ -388,6 +399,10 @@ impl Nmpc {
         check_estimates(&estimates, self.obstacle_slots())?;
         let steps = self.steps_argument(steps)?;
         let (model, polygon) = (self.planner.model(), self.planner.current_polygon());
+        let previous = previous_velocity.map(|velocity| fallback::Escape {
+            velocity,
+            move_s: previous_move_s.unwrap_or((steps as f64 * self.tc).max(self.te)),
+        });
         let evasion = fallback::evade(
             model,
             &x0,
@@ -399,7 +414,7 @@ impl Nmpc {
             self.d_safe_dyn,
             self.te,
             self.th,
-            previous_velocity,
+            previous,
         );
         Ok(Evasion {
             inner: Arc::new(evasion),
@@ -888,6 +903,14 @@ impl Evasion {
     #[getter]
     fn ever_slack_m(&self) -> f64 {
         self.inner.ever_slack_m
+    }
+
+    /// How long the chosen motion moves before it holds in the continuation that gives
+    /// `ever_slack_m` (s; 0 for holding still): after executing part of it, pass the
+    /// rest as the next `Nmpc.evade`'s `previous_move_s`.
+    #[getter]
+    fn move_s(&self) -> f64 {
+        self.inner.move_s
     }
 
     fn __len__(&self) -> usize {

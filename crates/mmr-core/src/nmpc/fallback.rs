@@ -109,6 +109,18 @@ impl StaticWorld {
     }
 }
 
+/// An escape under way: the rigid translation at `velocity` (m/s, world frame) that moves
+/// on for `move_s` more seconds and then holds. [`evade`] scores the escape executed last
+/// with exactly this continuation, so that a way out it kept is still one after part of
+/// it has been executed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Escape {
+    /// The common base velocity (m/s).
+    pub velocity: Point2,
+    /// How long the escape still moves before it holds (s).
+    pub move_s: f64,
+}
+
 /// The stop that still avoids, as chosen by [`evade`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Evasion {
@@ -135,6 +147,22 @@ pub struct Evasion {
     pub way_out_slack_m: f64,
     /// The same for the chosen motion (m; non-negative: it is a way out).
     pub ever_slack_m: f64,
+    /// How long the chosen motion moves before it holds in the continuation that gives
+    /// `ever_slack_m` (s; 0 for holding still); its first `steps` steps are `states`.
+    pub move_s: f64,
+}
+
+impl Evasion {
+    /// The escape still under way once `executed_s` (s) of it has been executed: its
+    /// velocity and the rest of its motion (`None` once it holds), the `previous` of
+    /// the next [`evade`].
+    pub fn continuation(&self, executed_s: f64) -> Option<Escape> {
+        let move_s = self.move_s - executed_s;
+        (self.velocity != [0.0, 0.0] && move_s > 1e-9).then_some(Escape {
+            velocity: self.velocity,
+            move_s,
+        })
+    }
 }
 
 /// Speeds tried, as fractions of the largest the base velocity box allows per direction.
@@ -173,9 +201,12 @@ const EVASION_STATIC_TOLERANCE_M: f64 = 1e-9;
 /// replaces holding still, or an earlier one, only where it gains more than a
 /// millimetre. Where no candidate stays clear until the next replanning (a squeeze), a
 /// way out, then the one with the largest clearance over the look-ahead, wins instead.
-/// The `previous` escape velocity (the one
-/// executed last, if any) is kept while it scores within a centimetre of the best, so
-/// that decisions taken every step do not switch between escapes of nearly equal worth.
+/// The `previous` escape (the one executed last, if
+/// any, with the rest of its motion: [`Evasion::continuation`]) is scored with that
+/// continuation too, and kept where it is better or scores within a centimetre of the
+/// best, so that decisions taken every step do not switch between escapes of nearly
+/// equal worth, and a way out under way stays one: the continuations tried are closed
+/// under execution, whatever part of a period a decision executes.
 /// The distances to the moving obstacles
 /// are exact minima over time (both move linearly on each piece), and so are the static
 /// ones (segment to polygon distances).
@@ -191,7 +222,7 @@ pub fn evade(
     d_safe_dyn: f64,
     hold_s: f64,
     lookahead_s: f64,
-    previous: Option<Point2>,
+    previous: Option<Escape>,
 ) -> Evasion {
     let circles = formation_circles(model, x0);
     // the escape is judged as held for `hold_s` (at least the executed steps): in `rti`
@@ -202,11 +233,11 @@ pub fn evade(
     // whether the translated formation still lies in the planner's polygon (convex: the
     // end of a translation decides), so that the online planner can go on from there
     let slack_now = polygon_slack(model, x0, polygon, world.d_safe_m);
-    let in_polygon = |v: Point2| -> bool {
+    let in_polygon = |v: Point2, move_s: f64| -> bool {
         let end = translated(model, x0, v, move_s);
         polygon_slack(model, &end, polygon, world.d_safe_m) >= slack_now.min(0.0) - 1e-9
     };
-    let in_region = |v: Point2| -> bool {
+    let in_region = |v: Point2, move_s: f64| -> bool {
         let end = translated(model, x0, v, move_s);
         world
             .regions
@@ -246,7 +277,10 @@ pub fn evade(
     // way out for ever; then staying in the polygon; then ending in some free region;
     // then the slack over the look-ahead, the escape held at its velocity as far as the
     // static world lets it)
-    let score = |v: Point2| {
+    // `extra`: a further continuation to try, moving on for that long (the rest of an
+    // escape under way); `standard`: whether the usual ones are tried (the velocity is
+    // statically clear over `move_s`)
+    let score_with = |v: Point2, standard: bool, extra: Option<f64>| {
         let blocked = blocked_s(v);
         let far = dynamic_slack(
             &circles,
@@ -259,30 +293,45 @@ pub fn evade(
         // for ever, the obstacles at constant velocity: the escape moving on for one, two
         // or three periods or until the static world stops it, then holding (each
         // continuation of one of these, a period later, is one of them again)
-        let ever = if v == [0.0, 0.0] {
-            dynamic_slack(&circles, v, 0.0, f64::INFINITY, obstacles, d_safe_dyn)
+        let (ever, duration) = if v == [0.0, 0.0] {
+            let hold = dynamic_slack(&circles, v, 0.0, f64::INFINITY, obstacles, d_safe_dyn);
+            (hold, 0.0)
         } else {
-            [move_s, 2.0 * move_s, 3.0 * move_s]
+            let usual = [move_s, 2.0 * move_s, 3.0 * move_s]
                 .into_iter()
                 .filter(|d| *d <= blocked)
                 .chain(std::iter::once(blocked.max(move_s)))
-                .map(|d| dynamic_slack(&circles, v, d, f64::INFINITY, obstacles, d_safe_dyn))
-                .fold(f64::NEG_INFINITY, f64::max)
+                .filter(|_| standard);
+            usual
+                .chain(extra)
+                .map(|d| {
+                    let slack = dynamic_slack(&circles, v, d, f64::INFINITY, obstacles, d_safe_dyn);
+                    (slack, d)
+                })
+                .fold(
+                    (f64::NEG_INFINITY, move_s),
+                    |a, b| if b.0 > a.0 { b } else { a },
+                )
         };
+        // the motion executed before the next replanning: the continuation's, up to
+        // `move_s`
+        let moved = duration.min(move_s);
         // a way out keeps clear along its continuation, the next replanning included
         let soon = if ever >= 0.0 {
             0.0
         } else {
-            dynamic_slack(&circles, v, move_s, move_s + tc, obstacles, d_safe_dyn).min(0.0)
+            dynamic_slack(&circles, v, moved, move_s + tc, obstacles, d_safe_dyn).min(0.0)
         };
         Score {
             soon,
-            in_polygon: in_polygon(v),
-            in_region: in_region(v),
+            in_polygon: in_polygon(v, moved),
+            in_region: in_region(v, moved),
             far,
             ever,
+            duration,
         }
     };
+    let score = |v: Point2| score_with(v, true, None);
     let hold = score([0.0, 0.0]);
     let better = |a: &Score, b: &Score| {
         if a.soon > b.soon + 1e-3 {
@@ -353,32 +402,40 @@ pub fn evade(
     // an escape under way is kept while it stays about as good as the best (within a
     // centimetre of clearance): decisions taken every step that switch between escapes
     // of nearly equal worth (two obstacles closing in) go nowhere
-    if let Some(vp) =
-        previous.filter(|v| *v != [0.0, 0.0] && *v != best.0 && v.iter().all(|c| c.is_finite()))
-    {
-        if statically_clear(&circles, &now, vp, move_s, &refs, world) {
-            let kept = score(vp);
+    // (its continuation, the rest of its motion, is scored with it: where that is a way
+    // out, a way out is kept)
+    let mut kept_ever = f64::NEG_INFINITY;
+    if let Some(p) = previous.filter(|p| {
+        p.velocity != [0.0, 0.0]
+            && p.velocity.iter().chain([&p.move_s]).all(|c| c.is_finite())
+            && p.move_s > 0.0
+    }) {
+        let vp = p.velocity;
+        let standard = statically_clear(&circles, &now, vp, move_s, &refs, world);
+        let rest = statically_clear(&circles, &now, vp, p.move_s.min(move_s), &refs, world)
+            .then_some(p.move_s);
+        if standard || rest.is_some() {
+            let kept = score_with(vp, standard, rest);
+            kept_ever = kept.ever;
             let close = |a: f64, b: f64| a >= b - 1e-2;
             let safe = (kept.ever >= 0.0) >= (best.1.ever >= 0.0);
             let as_good = if squeeze {
-                safe && close(kept.far, best.1.far)
+                (kept.ever >= 0.0 && best.1.ever < 0.0) || (safe && close(kept.far, best.1.far))
             } else {
-                close(kept.soon, best.1.soon)
-                    && kept.rank() >= best.1.rank()
-                    && close(kept.far, best.1.far)
+                better(&kept, &best.1)
+                    || (close(kept.soon, best.1.soon)
+                        && kept.rank() >= best.1.rank()
+                        && close(kept.far, best.1.far))
             };
             if as_good {
                 best = (vp, kept);
             }
         }
     }
-    let way_out_slack_m = scored
-        .iter()
-        .map(|c| c.1.ever)
-        .fold(f64::NEG_INFINITY, f64::max);
+    let way_out_slack_m = scored.iter().map(|c| c.1.ever).fold(kept_ever, f64::max);
     let (v, chosen) = best;
     let states = (0..=steps)
-        .map(|k| translated(model, x0, v, k as f64 * tc))
+        .map(|k| translated(model, x0, v, (k as f64 * tc).min(chosen.duration.max(0.0))))
         .collect();
     Evasion {
         states,
@@ -388,6 +445,7 @@ pub fn evade(
         next_replanning_slack_m: chosen.soon,
         way_out_slack_m,
         ever_slack_m: chosen.ever,
+        move_s: chosen.duration,
     }
 }
 
@@ -405,6 +463,8 @@ struct Score {
     far: f64,
     /// Slack for ever of the best continuation (moving on, then holding).
     ever: f64,
+    /// How long that continuation moves before it holds (s).
+    duration: f64,
 }
 
 impl Score {

@@ -320,8 +320,8 @@ pub fn simulate_observed(
     // the failure budget in horizons, and the horizons per replanning period `Te`: a
     // new global plan is sought one period before the budget runs out
     let failed_limit = s.failed_horizons_limit(tc);
-    // the escape velocity of the evasion executed last, while horizons keep failing
-    let mut escape: Option<[f64; 2]> = None;
+    // the escape executed last, with the rest of its motion, until a plan is executed
+    let mut escape: Option<fallback::Escape> = None;
     let per_period = (s.lookahead_steps(tc) / ne.max(1)).max(1);
     let limit = s.time_limit_s.unwrap_or(2.0 * reference.duration_s + 60.0);
     let goal = scenario.task.goal;
@@ -446,26 +446,20 @@ pub fn simulate_observed(
             // `fallback::Evasion::way_out_slack_m`); where none does but one exists now,
             // it is taken now, while it still exists (recursively, a team that always
             // keeps a way out is never cornered by obstacles moving as predicted)
-            let cornered = s.dynamic_avoidance && !estimates.is_empty() && {
-                let k1 = ne.min(sol.states.len() - 1);
-                let dt1 = k1 as f64 * tc;
-                let ahead: Vec<ObstacleEstimate> = estimates.iter().map(|o| o.after(dt1)).collect();
-                fallback::evade(
+            let k1 = ne.min(sol.states.len() - 1);
+            let cornered = s.dynamic_avoidance
+                && way_out_after(
                     &model,
                     &sol.states[k1],
-                    ne,
-                    tc,
-                    &ahead,
+                    k1 as f64 * tc,
+                    &estimates,
                     &world,
                     planner.current_polygon(),
                     d_dyn,
-                    s.execution_s,
-                    s.horizon_s,
-                    None,
-                )
-                .way_out_slack_m
-                    < 0.0
-            };
+                    s,
+                    tc,
+                    ne,
+                ) < 0.0;
             let shortened = sol.dynamic_foresight_steps.is_some();
             let evasion = (shortened || cornered)
                 .then(|| {
@@ -483,15 +477,18 @@ pub fn simulate_observed(
                         escape,
                     )
                 })
+                // (where the plan keeps a way out, an escape replaces it only if it is
+                // one too)
                 .filter(|e| {
                     (cornered && e.ever_slack_m >= 0.0)
                         || (shortened
+                            && (cornered || e.ever_slack_m >= 0.0)
                             && (e.dynamic_slack_m >= 0.0
                                 || (e.next_replanning_slack_m >= 0.0
                                     && e.dynamic_slack_m > -d_dyn)))
                 });
             match evasion {
-                Some(e) => execute_evasion(&mut planner, &mut escape, e),
+                Some(e) => execute_evasion(&mut planner, &mut escape, e, ne as f64 * tc),
                 None => {
                     escape = None;
                     (sol.states[..=ne.min(sol.states.len() - 1)].to_vec(), "plan")
@@ -530,9 +527,30 @@ pub fn simulate_observed(
                     )
                 })
             };
+            // the tail, as a plan, only where a way out follows it (or none exists now)
+            let tail = tail.filter(|tail| {
+                !s.dynamic_avoidance
+                    || estimates.is_empty()
+                    || evasion.ever_slack_m < 0.0
+                    || way_out_after(
+                        &model,
+                        &tail[tail.len() - 1],
+                        (tail.len() - 1) as f64 * tc,
+                        &estimates,
+                        &world,
+                        planner.current_polygon(),
+                        scenario.planner.d_safe_dyn_m,
+                        s,
+                        tc,
+                        ne,
+                    ) >= 0.0
+            });
             match tail {
-                Some(tail) => (tail, "tail"),
-                None => execute_evasion(&mut planner, &mut escape, evasion),
+                Some(tail) => {
+                    escape = None;
+                    (tail, "tail")
+                }
+                None => execute_evasion(&mut planner, &mut escape, evasion, ne as f64 * tc),
             }
         };
         // every executed input within its limit (a plan's executed steps already are)
@@ -643,18 +661,56 @@ pub fn simulate_observed(
     })
 }
 
-/// What executing an evasion means for the loop: the planner's warm start no longer
-/// matches the motion (it is dropped), the escape velocity is remembered for the next
-/// evasion while horizons keep failing, and the states and their `executed` label.
+/// What executing an evasion for `executed_s` (s) means for the loop: the planner's warm
+/// start no longer matches the motion (it is dropped), the escape with the rest of its
+/// motion is remembered for the next evasion until a plan is executed, and the states
+/// and their `executed` label.
 fn execute_evasion(
     planner: &mut NmpcPlanner,
-    escape: &mut Option<[f64; 2]>,
+    escape: &mut Option<fallback::Escape>,
     e: fallback::Evasion,
+    executed_s: f64,
 ) -> (Vec<Vec<f64>>, &'static str) {
     planner.forget_plan();
     let moving = e.velocity != [0.0, 0.0];
-    *escape = moving.then_some(e.velocity);
+    *escape = e.continuation(executed_s);
     (e.states, if moving { "evade" } else { "stop" })
+}
+
+/// The best slack for ever of any escape from `state`, reached `dt` (s) from now, with
+/// the obstacles then where the estimates predict (m; non-negative: a way out exists
+/// after the motion that reaches `state`, `fallback::Evasion::way_out_slack_m`).
+#[allow(clippy::too_many_arguments)]
+fn way_out_after(
+    model: &FormationModel,
+    state: &[f64],
+    dt: f64,
+    estimates: &[ObstacleEstimate],
+    world: &fallback::StaticWorld,
+    polygon: &[crate::nmpc::Face],
+    d_safe_dyn: f64,
+    s: &crate::nmpc::NmpcSettings,
+    tc: f64,
+    ne: usize,
+) -> f64 {
+    if estimates.is_empty() {
+        return f64::INFINITY;
+    }
+    let ahead: Vec<ObstacleEstimate> = estimates.iter().map(|o| o.after(dt)).collect();
+    fallback::evade(
+        model,
+        state,
+        ne,
+        tc,
+        &ahead,
+        world,
+        polygon,
+        d_safe_dyn,
+        s.execution_s,
+        s.horizon_s,
+        None,
+    )
+    .way_out_slack_m
 }
 
 /// Median of `values` (sorted in place; 0 when empty).

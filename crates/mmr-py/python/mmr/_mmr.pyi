@@ -867,6 +867,7 @@ class Nmpc:
         obstacles: _Obstacles | None = None,
         steps: int | None = None,
         previous_velocity: tuple[float, float] | None = None,
+        previous_move_s: float | None = None,
     ) -> Evasion:
         """The stop that still avoids, after a failed horizon at time ``t`` (s), from the
         measured ``pose (3,)`` + ``states (n, 6)``: hold still where no obstacle (predicted
@@ -877,9 +878,15 @@ class Nmpc:
         current polygon and the free regions. Where a tail is valid too, execute the
         evasion instead when ``hold_slack_m < 0``; after executing it call
         :meth:`forget_plan`. ``previous_velocity``: the velocity of the evasion executed
-        last while horizons keep failing (m/s), kept while it scores within a centimetre
-        of the best (no switching between escapes of nearly equal worth). Raises :class:`SolverError` (``non_finite_input``) for a
-        non-finite state or estimate."""
+        last while no plan has been executed since (m/s), kept where it is better or
+        scores within a centimetre of the best (no switching between escapes of nearly
+        equal worth); ``previous_move_s``: how long that escape still moves before it
+        holds (s; its :attr:`Evasion.move_s` less the time executed of it), scored with
+        that continuation too, so that a way out under way stays one (default:
+        ``max(steps Tc, Te)``, a fresh escape's). Raises :class:`SolverError`
+        (``non_finite_input``) for a non-finite state or estimate, :class:`InputError` for
+        a non-finite ``previous_velocity`` or a ``previous_move_s`` that is not positive
+        and finite."""
 
     def forget_plan(self) -> None:
         """Drops the last usable horizon as the warm start (after executing a stop or an
@@ -1146,6 +1153,12 @@ class Evasion:
     @property
     def ever_slack_m(self) -> float:
         """The same for the chosen motion (m): non-negative where it is a way out."""
+
+    @property
+    def move_s(self) -> float:
+        """How long the chosen motion moves before it holds in the continuation that
+        gives :attr:`ever_slack_m` (s; 0 for holding still): after executing part of it,
+        pass the rest as the next :meth:`Nmpc.evade`'s ``previous_move_s``."""
 
     def __len__(self) -> int: ...
 
