@@ -8,19 +8,23 @@
 
 pub mod analysis;
 pub mod animation;
+pub mod canvas;
 pub mod data;
 pub mod error;
 pub mod html;
 pub mod plots;
 pub mod raster;
 pub mod svg;
+pub mod text;
+pub mod ticks;
 
 pub use analysis::{Frame, Scene, Source};
+pub use canvas::Canvas;
 pub use data::{Input, PlanFile, RunFile};
 pub use error::{RenderError, Result};
 /// The rasteriser, re-exported so users (and tests) can decode or draw PNGs with the same version.
 pub use resvg;
-pub use svg::{draw_formation, plan_svg, regions_svg, Canvas};
+pub use svg::{draw_formation, plan_svg, regions_svg};
 
 use std::path::{Path, PathBuf};
 

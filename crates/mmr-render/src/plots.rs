@@ -1,8 +1,11 @@
 //! Time-series figures as SVG: the safety margins (Fig. 7e), base pose, joints and EE
-//! tracking (the hardware figures) and the grasp error (Fig. 12).
+//! tracking (the hardware figures) and the grasp error (Fig. 12). Stacked panels share the
+//! time axis; each has round ticks labelled with the digits their spacing needs, a legend
+//! outside the data, and values in a unit chosen for their size.
 
 use crate::analysis::Scene;
-use crate::svg::escape;
+use crate::text::{escape, width_px};
+use crate::ticks::{fmt_tick, nice_ticks, tick_step};
 use mmr_core::formation::rot;
 use std::fmt::Write;
 
@@ -19,6 +22,19 @@ pub struct Series {
     pub points: Vec<(f64, f64)>,
 }
 
+/// A marked point of a panel with its text (a minimum, say).
+#[derive(Debug, Clone)]
+pub struct Note {
+    /// Time (s).
+    pub t: f64,
+    /// Value, in the panel's unit.
+    pub value: f64,
+    /// The text beside the mark.
+    pub text: String,
+    /// Colour of mark and text.
+    pub color: String,
+}
+
 /// One panel: axes, lines, a y label.
 #[derive(Debug, Clone, Default)]
 pub struct Panel {
@@ -28,6 +44,10 @@ pub struct Panel {
     pub ylabel: String,
     /// The lines.
     pub series: Vec<Series>,
+    /// The y range shown; `None`: the data's range. Lines beyond it are clipped.
+    pub y_range: Option<(f64, f64)>,
+    /// Marked points.
+    pub notes: Vec<Note>,
 }
 
 /// Robot colours (colour-blind-friendly cycle).
@@ -39,85 +59,65 @@ fn color(i: usize) -> String {
     PALETTE[i % PALETTE.len()].to_string()
 }
 
-fn nice_ticks(lo: f64, hi: f64, n: usize) -> Vec<f64> {
-    let span = (hi - lo).max(1e-12);
-    let raw = span / n.max(1) as f64;
-    let mag = 10f64.powf(raw.log10().floor());
-    let step = [1.0, 2.0, 2.5, 5.0, 10.0]
+/// A length unit for values whose largest magnitude is `max_abs_m` metres: the factor
+/// from metres and its name (m from 1 m, mm from 1 mm, µm from 1 µm, nm below).
+pub fn length_unit(max_abs_m: f64) -> (f64, &'static str) {
+    if !(max_abs_m < 1.0) {
+        (1.0, "m")
+    } else if max_abs_m >= 1e-3 {
+        (1e3, "mm")
+    } else if max_abs_m >= 1e-6 {
+        (1e6, "µm")
+    } else {
+        (1e9, "nm")
+    }
+}
+
+/// The largest finite magnitude of the values.
+fn max_abs(values: impl Iterator<Item = f64>) -> f64 {
+    values
+        .filter(|v| v.is_finite())
+        .fold(0.0, |m, v| m.max(v.abs()))
+}
+
+/// Figure width (px).
+const WIDTH: f64 = 900.0;
+/// Height of one panel (px).
+const PANEL_H: f64 = 230.0;
+
+/// The y range of a panel: its own, or the data's (padded by 6 %; a constant series gets a
+/// band of 10 % of its value about it, 1e-3 about zero; a varying one keeps its own scale
+/// however small).
+fn y_range(panel: &Panel) -> (f64, f64) {
+    if let Some(r) = panel.y_range {
+        return r;
+    }
+    let values = panel
+        .series
         .iter()
-        .map(|m| m * mag)
-        .find(|s| *s >= raw)
-        .unwrap_or(10.0 * mag);
-    let mut t = (lo / step).ceil() * step;
-    let mut out = Vec::new();
-    while t <= hi + 1e-9 * step && out.len() < 50 {
-        out.push(if t.abs() < 1e-12 * step { 0.0 } else { t });
-        t += step;
+        .flat_map(|s| s.points.iter())
+        .map(|p| p.1)
+        .filter(|v| v.is_finite());
+    let (mut lo, mut hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+        (a.min(v), b.max(v))
+    });
+    if !lo.is_finite() {
+        (lo, hi) = (0.0, 1.0);
     }
-    out
+    if !(hi - lo > 1e-12 * lo.abs().max(hi.abs())) {
+        let m = if lo == 0.0 { 1e-3 } else { lo.abs() * 0.1 };
+        lo -= m;
+        hi += m;
+    }
+    let pad = 0.06 * (hi - lo);
+    (lo - pad, hi + pad)
 }
 
-/// A tick label with as many digits as the tick spacing `step` needs to tell neighbouring
-/// ticks apart (one beyond the step's first significant digit, for steps of 2.5 x 10^k),
-/// in scientific notation for spacings below 1e-3 or values from 1e6 (a grasp error of
-/// 1e-11 mm reads `2e-11`, not `0`).
-fn fmt_tick(v: f64, step: f64) -> String {
-    let step = if step.is_finite() && step > 0.0 {
-        step
-    } else {
-        1.0
-    };
-    if v == 0.0 || v.abs() < 1e-9 * step {
-        return "0".into();
-    }
-    let trim = |m: &str| -> String {
-        if m.contains('.') {
-            m.trim_end_matches('0').trim_end_matches('.').to_string()
-        } else {
-            m.to_string()
-        }
-    };
-    let step_exp = step.log10().floor();
-    if step < 1e-3 || v.abs() >= 1e6 {
-        let digits = ((v.abs().log10().floor() - step_exp + 1.0).max(0.0) as usize).min(8);
-        let s = format!("{v:.digits$e}");
-        let (mantissa, exponent) = s.split_once('e').unwrap_or((&s, "0"));
-        format!("{}e{exponent}", trim(mantissa))
-    } else {
-        let decimals = ((1.0 - step_exp).max(0.0) as usize).min(8);
-        let s = trim(&format!("{v:.decimals$}"));
-        if s == "-0" {
-            "0".into()
-        } else {
-            s
-        }
-    }
-}
-
-/// The spacing of evenly spaced ticks (1 for fewer than two).
-fn tick_step(ticks: &[f64]) -> f64 {
-    match ticks {
-        [a, b, ..] => b - a,
-        _ => 1.0,
-    }
-}
-
-/// Stacked panels sharing the time axis; `title` on top. Width 900 px, 230 px a panel.
+/// Stacked panels sharing the time axis; `title` on top. 900 px wide, 230 px a panel; the
+/// left margin fits the widest y tick label, the right one the widest legend label.
 pub fn panels_svg(title: &str, panels: &[Panel], xlabel: &str) -> String {
-    let (w, ph, top, left, right) = (900.0, 230.0, 40.0, 80.0, 190.0);
-    let h = top + ph * panels.len() as f64 + 30.0;
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w:.0}" height="{h:.0}" viewBox="0 0 {w:.0} {h:.0}" font-family="DejaVu Sans, sans-serif">"#
-    );
-    let _ = writeln!(s, r#"<rect width="100%" height="100%" fill="white"/>"#);
-    let _ = writeln!(
-        s,
-        r#"<text x="{:.0}" y="24" font-size="18" text-anchor="middle">{}</text>"#,
-        w / 2.0,
-        escape(title)
-    );
+    let (top, tick_px, label_px) = (40.0, 11.0, 12.0);
+    let h = top + PANEL_H * panels.len() as f64 + 30.0;
     let all = || {
         panels
             .iter()
@@ -136,84 +136,116 @@ pub fn panels_svg(title: &str, panels: &[Panel], xlabel: &str) -> String {
     } else {
         (0.0, 1.0)
     };
+    let ranges: Vec<(f64, f64)> = panels.iter().map(y_range).collect();
+    let y_ticks: Vec<Vec<f64>> = ranges
+        .iter()
+        .map(|&(lo, hi)| nice_ticks(lo, hi, 5))
+        .collect();
+    let y_labels: Vec<Vec<String>> = y_ticks
+        .iter()
+        .map(|ticks| {
+            let step = tick_step(ticks);
+            ticks.iter().map(|&v| fmt_tick(v, step)).collect()
+        })
+        .collect();
+    let widest_tick = y_labels
+        .iter()
+        .flatten()
+        .map(|l| width_px(l, tick_px))
+        .fold(0.0, f64::max);
+    let widest_legend = panels
+        .iter()
+        .flat_map(|p| p.series.iter())
+        .map(|s| width_px(&s.label, tick_px))
+        .fold(0.0, f64::max);
+    let left = (8.0 + 1.2 * label_px + 8.0 + widest_tick + 8.0).max(70.0);
+    let right = (12.0 + 28.0 + widest_legend + 10.0).max(120.0);
+    let pw = WIDTH - left - right;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{WIDTH:.0}" height="{h:.0}" viewBox="0 0 {WIDTH:.0} {h:.0}" font-family="DejaVu Sans, sans-serif">"#
+    );
+    let _ = writeln!(s, r#"<rect width="100%" height="100%" fill="white"/>"#);
+    let _ = writeln!(
+        s,
+        r#"<text class="title" x="{:.0}" y="24" font-size="18" text-anchor="middle">{}</text>"#,
+        WIDTH / 2.0,
+        escape(title)
+    );
     for (pi, panel) in panels.iter().enumerate() {
-        let y0 = top + ph * pi as f64 + 10.0;
-        let (pw, pih) = (w - left - right, ph - 60.0);
-        let values = panel
-            .series
-            .iter()
-            .flat_map(|s| s.points.iter())
-            .map(|p| p.1)
-            .filter(|v| v.is_finite());
-        let (mut lo, mut hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-            (a.min(v), b.max(v))
-        });
-        if !lo.is_finite() {
-            (lo, hi) = (0.0, 1.0);
-        }
-        // a constant series: a band of 10 % of its value about it (of 1e-3 about zero);
-        // a varying one keeps its own scale however small (grasp errors of 1e-11 mm)
-        if !(hi - lo > 1e-12 * lo.abs().max(hi.abs())) {
-            let m = if lo == 0.0 { 1e-3 } else { lo.abs() * 0.1 };
-            lo -= m;
-            hi += m;
-        }
-        let pad = 0.06 * (hi - lo);
-        let (lo, hi) = (lo - pad, hi + pad);
+        let y0 = top + PANEL_H * pi as f64 + 10.0;
+        let pih = PANEL_H - 60.0;
+        let (lo, hi) = ranges[pi];
         let xs = |t: f64| left + (t - t0) / (t1 - t0) * pw;
         let ys = |v: f64| y0 + pih - (v - lo) / (hi - lo) * pih;
         let _ = writeln!(
             s,
-            r##"<g class="panel"><rect x="{left}" y="{y0:.1}" width="{pw:.1}" height="{pih:.1}" fill="none" stroke="#444"/>"##
+            r##"<g class="panel"><clipPath id="panel-{pi}"><rect x="{left:.1}" y="{y0:.1}" width="{pw:.1}" height="{pih:.1}"/></clipPath>"##
         );
         let _ = writeln!(
             s,
-            r#"<text x="{left}" y="{:.1}" font-size="14">{}</text>"#,
+            r#"<text class="panel-title" x="{left:.1}" y="{:.1}" font-size="14">{}</text>"#,
             y0 - 4.0,
             escape(&panel.title)
         );
-        let y_ticks = nice_ticks(lo, hi, 5);
-        let y_step = tick_step(&y_ticks);
-        for v in y_ticks {
-            let y = ys(v);
+        let _ = writeln!(
+            s,
+            r#"<g class="axis" data-axis="{pi}-y" font-size="{tick_px}" text-anchor="end">"#
+        );
+        for (v, label) in y_ticks[pi].iter().zip(&y_labels[pi]) {
+            let y = ys(*v);
             let _ = writeln!(
                 s,
-                r##"<line x1="{left}" y1="{y:.1}" x2="{:.1}" y2="{y:.1}" stroke="#ddd"/><text x="{:.1}" y="{:.1}" font-size="11" text-anchor="end">{}</text>"##,
+                r##"<line x1="{left:.1}" y1="{y:.1}" x2="{:.1}" y2="{y:.1}" stroke="#ddd"/><text class="tick" x="{:.1}" y="{:.1}">{}</text>"##,
                 left + pw,
                 left - 6.0,
                 y + 4.0,
-                fmt_tick(v, y_step)
+                label
             );
         }
+        s.push_str("</g>\n");
         let t_ticks = nice_ticks(t0, t1, 8);
         let t_step = tick_step(&t_ticks);
+        let _ = writeln!(
+            s,
+            r#"<g class="axis" data-axis="{pi}-t" font-size="{tick_px}" text-anchor="middle">"#
+        );
         for t in t_ticks {
             let x = xs(t);
             let _ = writeln!(
                 s,
-                r##"<line x1="{x:.1}" y1="{y0:.1}" x2="{x:.1}" y2="{:.1}" stroke="#eee"/><text x="{x:.1}" y="{:.1}" font-size="11" text-anchor="middle">{}</text>"##,
+                r##"<line x1="{x:.1}" y1="{y0:.1}" x2="{x:.1}" y2="{:.1}" stroke="#eee"/><text class="tick" x="{x:.1}" y="{:.1}">{}</text>"##,
                 y0 + pih,
                 y0 + pih + 15.0,
                 fmt_tick(t, t_step)
             );
         }
+        s.push_str("</g>\n");
         let _ = writeln!(
             s,
-            r#"<text transform="translate({:.1},{:.1}) rotate(-90)" font-size="12" text-anchor="middle">{}</text>"#,
-            22.0,
+            r##"<rect x="{left:.1}" y="{y0:.1}" width="{pw:.1}" height="{pih:.1}" fill="none" stroke="#444"/>"##
+        );
+        let _ = writeln!(
+            s,
+            r#"<text class="axis-label" transform="translate({:.1},{:.1}) rotate(-90)" font-size="{label_px}" text-anchor="middle">{}</text>"#,
+            8.0 + label_px,
             y0 + pih / 2.0,
             escape(&panel.ylabel)
         );
         if pi + 1 == panels.len() {
             let _ = writeln!(
                 s,
-                r#"<text x="{:.1}" y="{:.1}" font-size="12" text-anchor="middle">{}</text>"#,
+                r#"<text class="axis-label" x="{:.1}" y="{:.1}" font-size="{label_px}" text-anchor="middle">{}</text>"#,
                 left + pw / 2.0,
                 y0 + pih + 34.0,
                 escape(xlabel)
             );
         }
-        for (si, series) in panel.series.iter().enumerate() {
+        // far beyond the panel a coordinate is clamped (the clip hides it either way)
+        let (ylo, yhi) = (lo - 10.0 * (hi - lo), hi + 10.0 * (hi - lo));
+        let _ = writeln!(s, r#"<g clip-path="url(#panel-{pi})">"#);
+        for series in &panel.series {
             let mut d = String::new();
             let mut pen = false;
             for &(t, v) in &series.points {
@@ -226,7 +258,7 @@ pub fn panels_svg(title: &str, panels: &[Panel], xlabel: &str) -> String {
                     "{}{:.1},{:.1} ",
                     if pen { "L" } else { "M" },
                     xs(t),
-                    ys(v.clamp(lo, hi))
+                    ys(v.clamp(ylo, yhi))
                 );
                 pen = true;
             }
@@ -241,11 +273,45 @@ pub fn panels_svg(title: &str, panels: &[Panel], xlabel: &str) -> String {
                 d.trim_end(),
                 series.color
             );
+        }
+        s.push_str("</g>\n");
+        for note in &panel.notes {
+            let (x, y) = (xs(note.t), ys(note.value.clamp(lo, hi)));
+            // the text on the side of the mark with more room, above it unless near the
+            // top, on a white box that keeps the lines from crossing it
+            let w = width_px(&note.text, 12.0);
+            let tx = if x > left + pw / 2.0 {
+                x - 8.0 - w
+            } else {
+                x + 8.0
+            };
+            let ty = if y - 12.0 < y0 + 16.0 {
+                y + 20.0
+            } else {
+                y - 12.0
+            };
+            let _ = writeln!(
+                s,
+                r##"<g class="note"><circle cx="{x:.1}" cy="{y:.1}" r="4" fill="none" stroke="{c}" stroke-width="2"/><rect x="{:.1}" y="{:.1}" width="{:.1}" height="16" fill="white" fill-opacity="0.85"/><text x="{tx:.1}" y="{ty:.1}" font-size="12" fill="{c}">{}</text></g>"##,
+                tx - 2.0,
+                ty - 12.0,
+                w + 4.0,
+                escape(&note.text),
+                c = note.color
+            );
+        }
+        let _ = writeln!(s, r#"<g class="legend" font-size="{tick_px}">"#);
+        for (si, series) in panel.series.iter().enumerate() {
+            let dash = if series.dashed {
+                r#" stroke-dasharray="6 4""#
+            } else {
+                ""
+            };
             let ly = y0 + 12.0 + 16.0 * si as f64;
             let lx = left + pw + 12.0;
             let _ = writeln!(
                 s,
-                r#"<line x1="{lx:.1}" y1="{ly:.1}" x2="{:.1}" y2="{ly:.1}" stroke="{}" stroke-width="2"{dash}/><text x="{:.1}" y="{:.1}" font-size="11">{}</text>"#,
+                r#"<line x1="{lx:.1}" y1="{ly:.1}" x2="{:.1}" y2="{ly:.1}" stroke="{}" stroke-width="2"{dash}/><text x="{:.1}" y="{:.1}">{}</text>"#,
                 lx + 22.0,
                 series.color,
                 lx + 28.0,
@@ -253,20 +319,28 @@ pub fn panels_svg(title: &str, panels: &[Panel], xlabel: &str) -> String {
                 escape(&series.label)
             );
         }
-        s.push_str("</g>\n");
+        s.push_str("</g></g>\n");
     }
     s.push_str("</svg>\n");
     s
 }
 
+/// The figure title: what it shows, the scenario, and how the run was made where that is
+/// not the ideal simulation (a replay of the reference, a sensing model).
 fn caption(scene: &Scene, what: &str) -> String {
-    match scene.source {
-        crate::analysis::Source::Run => format!("{what} — {}", scene.scenario.name),
-        crate::analysis::Source::PlanReplay => format!(
-            "{what} — {} (reference replay, not a simulation)",
-            scene.scenario.name
+    let show = mmr_core::scenario::validate::show;
+    let sensing = &scene.scenario.sensing;
+    let how = match scene.source {
+        crate::analysis::Source::PlanReplay => " (reference replay, not a simulation)".to_string(),
+        crate::analysis::Source::Run if !sensing.is_ideal() => format!(
+            " (sensing noise {} m, {} rad, delay {} s)",
+            show(sensing.noise_m),
+            show(sensing.noise_rad),
+            show(sensing.delay_s)
         ),
-    }
+        crate::analysis::Source::Run => String::new(),
+    };
+    format!("{what} — {}{how}", scene.scenario.name)
 }
 
 fn hline(label: &str, c: &str, v: f64, t0: f64, t1: f64) -> Series {
@@ -278,41 +352,129 @@ fn hline(label: &str, c: &str, v: f64, t0: f64, t1: f64) -> Series {
     }
 }
 
+/// The smallest finite value of a series and its time.
+fn minimum(points: &[(f64, f64)]) -> Option<(f64, f64)> {
+    points
+        .iter()
+        .filter(|p| p.0.is_finite() && p.1.is_finite())
+        .copied()
+        .reduce(|a, b| if b.1 < a.1 { b } else { a })
+}
+
 /// Minimum distance to the static and to the dynamic obstacles vs time, with the
-/// `d_safe` and `d_safe_dyn` lines (Fig. 7e).
+/// `d_safe` and `d_safe_dyn` lines (Fig. 7e), each minimum marked; below, the same
+/// margins as the distance above their clearance in mm on an axis a few times the
+/// smallest of them, so that 3 mm above `d_safe` is seen apart from touching it.
 pub fn margins_svg(scene: &Scene) -> String {
     let (t0, t1) = scene.time_span();
     let p = &scene.scenario.planner;
-    let stat = Series {
-        label: "static".into(),
-        color: color(0),
-        dashed: false,
-        points: scene
-            .frames
-            .iter()
-            .map(|f| (f.t, f.static_margin))
-            .collect(),
-    };
-    let mut series = vec![stat, hline("d_safe", "#0072b2", p.d_safe_m, t0, t1)];
-    if scene.frames.iter().any(|f| f.dynamic_margin.is_some()) {
-        series.push(Series {
-            label: "dynamic".into(),
-            color: color(1),
-            dashed: false,
-            points: scene
+    let statics: Vec<(f64, f64)> = scene
+        .frames
+        .iter()
+        .map(|f| (f.t, f.static_margin))
+        .collect();
+    let dynamics: Option<Vec<(f64, f64)>> = scene
+        .frames
+        .iter()
+        .any(|f| f.dynamic_margin.is_some())
+        .then(|| {
+            scene
                 .frames
                 .iter()
                 .map(|f| (f.t, f.dynamic_margin.unwrap_or(f64::NAN)))
-                .collect(),
+                .collect()
         });
-        series.push(hline("d_safe_dyn", "#d55e00", p.d_safe_dyn_m, t0, t1));
+    // (label, points, clearance, its name, colour)
+    let mut kinds = vec![("static", statics, p.d_safe_m, "d_safe", color(0))];
+    if let Some(d) = dynamics {
+        kinds.push(("dynamic", d, p.d_safe_dyn_m, "d_safe_dyn", color(1)));
     }
-    let panel = Panel {
+    let mut series = Vec::new();
+    let mut notes = Vec::new();
+    for (label, points, clearance, name, c) in &kinds {
+        if let Some((t, v)) = minimum(points) {
+            notes.push(Note {
+                t,
+                value: v,
+                text: format!("{label} min {v:.3} m at {t:.1} s"),
+                color: c.clone(),
+            });
+        }
+        series.push(Series {
+            label: (*label).into(),
+            color: c.clone(),
+            dashed: false,
+            points: points.clone(),
+        });
+        series.push(hline(
+            &format!(
+                "{name} {} m",
+                mmr_core::scenario::validate::show(*clearance)
+            ),
+            c,
+            *clearance,
+            t0,
+            t1,
+        ));
+    }
+    // the full range from 0 (margins of several metres in an open world are not clipped)
+    let top = kinds
+        .iter()
+        .flat_map(|k| k.1.iter().map(|p| p.1).chain([k.2]))
+        .filter(|v| v.is_finite())
+        .fold(0.0, f64::max);
+    let overview = Panel {
         title: "minimum distance of bases, object and arms to the obstacles".into(),
         ylabel: "distance (m)".into(),
         series,
+        y_range: Some((-0.03 * top.max(0.1), 1.06 * top.max(0.1))),
+        notes,
     };
-    panels_svg(&caption(scene, "Safety margins"), &[panel], "time (s)")
+    // the zoom: distance minus clearance (mm), 0 where a margin touches its clearance
+    let mut series = Vec::new();
+    let mut notes = Vec::new();
+    let mut closest = f64::INFINITY;
+    for (label, points, clearance, name, c) in &kinds {
+        let above: Vec<(f64, f64)> = points
+            .iter()
+            .map(|&(t, v)| (t, 1e3 * (v - clearance)))
+            .collect();
+        if let Some((t, v)) = minimum(&above) {
+            closest = closest.min(v);
+            let side = if v >= 0.0 { "above" } else { "below" };
+            notes.push(Note {
+                t,
+                value: v,
+                text: format!("{label}: {:.1} mm {side} {name} at {t:.1} s", v.abs()),
+                color: c.clone(),
+            });
+        }
+        series.push(Series {
+            label: format!("{label} − {name}"),
+            color: c.clone(),
+            dashed: false,
+            points: above,
+        });
+    }
+    series.push(hline("clearance", "#000000", 0.0, t0, t1));
+    let hi = if closest.is_finite() {
+        (6.0 * closest.abs()).clamp(10.0, 200.0)
+    } else {
+        10.0
+    };
+    let lo = closest.min(0.0) * 1.3 - 0.12 * hi;
+    let zoom = Panel {
+        title: "near the clearance: distance above d_safe (static) and d_safe_dyn (dynamic)".into(),
+        ylabel: "above clearance (mm)".into(),
+        series,
+        y_range: Some((lo, hi)),
+        notes,
+    };
+    panels_svg(
+        &caption(scene, "Safety margins"),
+        &[overview, zoom],
+        "time (s)",
+    )
 }
 
 fn per_robot(
@@ -324,7 +486,7 @@ fn per_robot(
     let n = scene.model.n_robots();
     let series = (0..n)
         .map(|i| Series {
-            label: format!("robot {}", i + 1),
+            label: format!("robot {i}"),
             color: color(i),
             dashed: false,
             points: scene.frames.iter().map(|f| (f.t, value(&f.x, i))).collect(),
@@ -334,6 +496,7 @@ fn per_robot(
         title: title.into(),
         ylabel: ylabel.into(),
         series,
+        ..Panel::default()
     }
 }
 
@@ -358,10 +521,12 @@ pub fn joints_svg(scene: &Scene) -> String {
 }
 
 /// EE positions vs time (solid) against the EE positions the reference object pose asks
-/// for (dashed, `p_ref + R(psi_ref) r_i`), and the EE tracking error.
+/// for (dashed, `p_ref + R(psi_ref) r_i`), and the EE tracking error in a unit for its
+/// size.
 pub fn ee_tracking_svg(scene: &Scene) -> String {
     let n = scene.model.n_robots();
     let grasps = &scene.model.config().object.grasps;
+    let has_reference = scene.reference_at(0.0).is_some();
     let desired = |t: f64, i: usize| -> Option<[f64; 2]> {
         let r = scene.reference_at(t)?;
         let g = rot(r[2], grasps.get(i)?.point);
@@ -372,14 +537,14 @@ pub fn ee_tracking_svg(scene: &Scene) -> String {
         let mut series = Vec::new();
         for i in 0..n {
             series.push(Series {
-                label: format!("EE {}", i + 1),
+                label: format!("EE {i}"),
                 color: color(i),
                 dashed: false,
                 points: scene.frames.iter().map(|f| (f.t, f.ee[i][axis])).collect(),
             });
-            if scene.reference_at(0.0).is_some() {
+            if has_reference {
                 series.push(Series {
-                    label: format!("EE {} ref", i + 1),
+                    label: format!("EE {i} ref"),
                     color: color(i),
                     dashed: true,
                     points: scene
@@ -391,35 +556,48 @@ pub fn ee_tracking_svg(scene: &Scene) -> String {
             }
         }
         panels.push(Panel {
-            title: format!("EE {name}: actual (solid), from the reference (dashed)"),
+            title: if has_reference {
+                format!("EE {name}: actual (solid), from the reference (dashed)")
+            } else {
+                format!("EE {name}")
+            },
             ylabel: format!("{name} (m)"),
             series,
+            ..Panel::default()
         });
     }
-    if scene.reference_at(0.0).is_some() {
-        let series = (0..n)
-            .map(|i| Series {
-                label: format!("EE {}", i + 1),
-                color: color(i),
-                dashed: false,
-                points: scene
+    if has_reference {
+        let errors: Vec<Vec<(f64, f64)>> = (0..n)
+            .map(|i| {
+                scene
                     .frames
                     .iter()
                     .map(|f| {
                         (
                             f.t,
-                            desired(f.t, i).map_or(f64::NAN, |d| {
-                                1e3 * (f.ee[i][0] - d[0]).hypot(f.ee[i][1] - d[1])
-                            }),
+                            desired(f.t, i)
+                                .map_or(f64::NAN, |d| (f.ee[i][0] - d[0]).hypot(f.ee[i][1] - d[1])),
                         )
                     })
-                    .collect(),
+                    .collect()
+            })
+            .collect();
+        let (k, unit) = length_unit(max_abs(errors.iter().flatten().map(|p| p.1)));
+        let series = errors
+            .into_iter()
+            .enumerate()
+            .map(|(i, points)| Series {
+                label: format!("EE {i}"),
+                color: color(i),
+                dashed: false,
+                points: points.into_iter().map(|(t, v)| (t, k * v)).collect(),
             })
             .collect();
         panels.push(Panel {
             title: "EE tracking error |p_ee - p_ee,ref|".into(),
-            ylabel: "error (mm)".into(),
+            ylabel: format!("error ({unit})"),
             series,
+            ..Panel::default()
         });
     }
     panels_svg(
@@ -429,15 +607,34 @@ pub fn ee_tracking_svg(scene: &Scene) -> String {
     )
 }
 
+/// Below this (m) a grasp error is the arithmetic's, not the plant's.
+const ROUND_OFF_M: f64 = 1e-9;
+
 /// The grasp error (Fig. 12): per adjacent robot pair, the EE distance minus the designed
-/// grasp-point distance, and the max-norm of the grasp residual.
+/// grasp-point distance, and the max-norm of the grasp residual, each in a unit for its
+/// size; at round-off level (a simulated plant without sensing noise holds the grasp
+/// exactly) the titles say so.
 pub fn grasp_error_svg(scene: &Scene) -> String {
     let n = scene.model.n_robots();
     let pairs = scene.frames.first().map_or(0, |f| f.grasp_pair_error.len());
+    let pair_max = max_abs(
+        scene
+            .frames
+            .iter()
+            .flat_map(|f| f.grasp_pair_error.iter().copied()),
+    );
+    let (k, unit) = length_unit(pair_max);
+    let round_off = |m: f64| {
+        if m < ROUND_OFF_M {
+            " — round-off level, the grasp is held exactly"
+        } else {
+            ""
+        }
+    };
     let series = (0..pairs)
-        .map(|k| Series {
-            label: format!("EE {}-{}", k + 1, (k + 1) % n + 1),
-            color: color(k),
+        .map(|p| Series {
+            label: format!("EE {p}-{}", (p + 1) % n),
+            color: color(p),
             dashed: false,
             points: scene
                 .frames
@@ -445,12 +642,20 @@ pub fn grasp_error_svg(scene: &Scene) -> String {
                 .map(|f| {
                     (
                         f.t,
-                        1e3 * f.grasp_pair_error.get(k).copied().unwrap_or(f64::NAN),
+                        k * f.grasp_pair_error.get(p).copied().unwrap_or(f64::NAN),
                     )
                 })
                 .collect(),
         })
         .collect();
+    let residual_max = max_abs(scene.frames.iter().map(|f| f.grasp_residual));
+    let (kr, unit_r) = length_unit(residual_max);
+    let angle_r = match unit_r {
+        "m" => "rad",
+        "mm" => "mrad",
+        "µm" => "µrad",
+        _ => "nrad",
+    };
     let residual = Series {
         label: "max |g(X)|".into(),
         color: color(6),
@@ -458,64 +663,28 @@ pub fn grasp_error_svg(scene: &Scene) -> String {
         points: scene
             .frames
             .iter()
-            .map(|f| (f.t, 1e3 * f.grasp_residual))
+            .map(|f| (f.t, kr * f.grasp_residual))
             .collect(),
     };
     let panels = [
         Panel {
-            title: "EE distance error |p_ee,i - p_ee,j| - |r_i - r_j|".into(),
-            ylabel: "error (mm)".into(),
+            title: format!(
+                "EE distance error |p_ee,i - p_ee,j| - |r_i - r_j|{}",
+                round_off(pair_max)
+            ),
+            ylabel: format!("error ({unit})"),
             series,
+            ..Panel::default()
         },
         Panel {
-            title: "grasp constraint residual (max-norm)".into(),
-            ylabel: "residual (mm | mrad)".into(),
+            title: format!(
+                "grasp constraint residual (max-norm){}",
+                round_off(residual_max)
+            ),
+            ylabel: format!("residual ({unit_r} | {angle_r})"),
             series: vec![residual],
+            ..Panel::default()
         },
     ];
     panels_svg(&caption(scene, "Grasp error"), &panels, "time (s)")
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// Over ranges from 1e-11 to 1e4 wide (grasp errors in mm, margins in m, times in s),
-    /// neighbouring tick labels differ and only a zero tick reads `0`.
-    #[test]
-    fn tick_labels_tell_neighbouring_ticks_apart() {
-        let ranges = [
-            (1.0e-11, 9.0e-11),
-            (-2.0e-11, 3.0e-11),
-            (0.05, 0.053),
-            (0.0, 1.0),
-            (0.0, 65.0),
-            (0.0, 250.0),
-            (-0.6, 0.6),
-            (0.192, 0.220),
-            (1.0e5, 4.0e6),
-            (3.0e-4, 4.0e-4),
-        ];
-        for (lo, hi) in ranges {
-            for n in [5, 8] {
-                let ticks = nice_ticks(lo, hi, n);
-                assert!(ticks.len() >= 2, "{lo}..{hi}: {ticks:?}");
-                let step = tick_step(&ticks);
-                let labels: Vec<String> = ticks.iter().map(|&v| fmt_tick(v, step)).collect();
-                for w in labels.windows(2) {
-                    assert_ne!(w[0], w[1], "{lo}..{hi} ({n} ticks): {labels:?}");
-                }
-                for (v, l) in ticks.iter().zip(&labels) {
-                    assert_eq!(l == "0", *v == 0.0, "{lo}..{hi}: tick {v} labelled {l}");
-                    let back: f64 = l
-                        .parse()
-                        .unwrap_or_else(|_| panic!("label {l} is not a number"));
-                    assert!(
-                        (back - v).abs() <= 0.5 * step,
-                        "{lo}..{hi}: tick {v} labelled {l}"
-                    );
-                }
-            }
-        }
-    }
 }

@@ -55,3 +55,40 @@ pub fn png(svg: &str, scale: f32, what: &str) -> Result<Vec<u8>> {
             message: e.to_string(),
         })
 }
+
+/// One text element as the rasteriser lays it out.
+#[derive(Debug, Clone)]
+pub struct TextBox {
+    /// The text.
+    pub text: String,
+    /// Its bounding box in image pixels `[x0, y0, x1, y1]`.
+    pub bounds: [f32; 4],
+}
+
+/// The image size `(width, height)` of `svg` and every text element in it as laid out with
+/// the system fonts (what a test needs to see that no label leaves the image).
+pub fn text_boxes(svg: &str, what: &str) -> Result<((f32, f32), Vec<TextBox>)> {
+    let tree = usvg::Tree::from_str(svg, options()).map_err(|e| RenderError::Raster {
+        what: what.to_string(),
+        message: e.to_string(),
+    })?;
+    fn walk(group: &usvg::Group, out: &mut Vec<TextBox>) {
+        for node in group.children() {
+            match node {
+                usvg::Node::Group(g) => walk(g, out),
+                usvg::Node::Text(t) => {
+                    let b = t.abs_bounding_box();
+                    out.push(TextBox {
+                        text: t.chunks().iter().map(|c| c.text()).collect(),
+                        bounds: [b.left(), b.top(), b.right(), b.bottom()],
+                    });
+                }
+                _ => {}
+            }
+        }
+    }
+    let mut boxes = Vec::new();
+    walk(tree.root(), &mut boxes);
+    let size = tree.size();
+    Ok(((size.width(), size.height()), boxes))
+}

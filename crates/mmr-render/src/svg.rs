@@ -1,139 +1,38 @@
-//! SVG drawings of the world, the plan and the formation: the small [`Canvas`], the
-//! `regions.svg`/`plan.svg` figures of `mmr regions`/`mmr plan`, and the snapshots of a
-//! run (the paper's Figs. 7–9).
+//! SVG drawings of the world, the plan and the formation on a [`Canvas`] (axes in metres,
+//! a legend): the `regions.svg`/`plan.svg` figures of `mmr regions`/`mmr plan`, and the
+//! snapshots of a run (the paper's Figs. 7–9).
 
 use crate::analysis::{Frame, Scene, Source};
+pub use crate::canvas::{Canvas, Symbol};
+pub use crate::text::escape;
 use mmr_core::geometry::Point2;
 use mmr_core::regions::{FreeRegions, SeedKind};
 use mmr_core::scenario::Scenario;
-use std::fmt::Write;
 
-/// World-to-SVG mapping: y up, a fixed pixel scale, a 20 px margin.
-pub struct Canvas {
-    bounds: [f64; 4],
-    scale: f64,
-    extra_height: f64,
-    body: String,
-}
-
-impl Canvas {
-    /// A canvas whose longer world side is 800 px.
-    pub fn new(bounds: [f64; 4]) -> Self {
-        Self::with_size(bounds, 800.0)
-    }
-
-    /// A canvas whose longer world side is `size_px`.
-    pub fn with_size(bounds: [f64; 4], size_px: f64) -> Self {
-        let span = (bounds[2] - bounds[0]).max(bounds[3] - bounds[1]).max(1e-9);
-        Self {
-            bounds,
-            scale: size_px / span,
-            extra_height: 0.0,
-            body: String::new(),
-        }
-    }
-
-    /// Pixels per metre.
-    pub fn scale(&self) -> f64 {
-        self.scale
-    }
-
-    /// World point to pixel coordinates.
-    pub fn px(&self, p: Point2) -> (f64, f64) {
-        (
-            (p[0] - self.bounds[0]) * self.scale + 20.0,
-            (self.bounds[3] - p[1]) * self.scale + 20.0,
-        )
-    }
-
-    /// A closed polygon with SVG attributes `style`.
-    pub fn polygon(&mut self, pts: &[Point2], style: &str) {
-        let d = self.points(pts);
-        let _ = writeln!(self.body, r#"<polygon points="{d}" {style}/>"#);
-    }
-
-    /// Closed rings as one path (a polygon with holes under `fill-rule="evenodd"`).
-    pub fn rings(&mut self, rings: &[&[Point2]], style: &str) {
-        let d: Vec<String> = rings
-            .iter()
-            .filter(|r| !r.is_empty())
-            .map(|r| format!("M{}Z", self.points(r)))
-            .collect();
-        let _ = writeln!(self.body, r#"<path d="{}" {style}/>"#, d.join(" "));
-    }
-
-    /// An open polyline.
-    pub fn polyline(&mut self, pts: &[Point2], style: &str) {
-        let d = self.points(pts);
-        let _ = writeln!(self.body, r#"<polyline points="{d}" {style}/>"#);
-    }
-
-    fn points(&self, pts: &[Point2]) -> String {
-        let mut d = String::new();
-        for p in pts {
-            let (x, y) = self.px(*p);
-            let _ = write!(d, "{x:.2},{y:.2} ");
-        }
-        d.trim_end().to_string()
-    }
-
-    /// A circle of radius `r_px` pixels.
-    pub fn circle(&mut self, c: Point2, r_px: f64, style: &str) {
-        let (x, y) = self.px(c);
-        let _ = writeln!(
-            self.body,
-            r#"<circle cx="{x:.2}" cy="{y:.2}" r="{r_px:.2}" {style}/>"#
-        );
-    }
-
-    /// A circle of radius `r_m` metres.
-    pub fn circle_m(&mut self, c: Point2, r_m: f64, style: &str) {
-        self.circle(c, r_m * self.scale, style);
-    }
-
-    /// Text at a world point, shifted by `dx` px right and up (`s` is XML-escaped).
-    pub fn text(&mut self, p: Point2, dx: f64, s: &str, style: &str) {
-        let (x, y) = self.px(p);
-        let _ = writeln!(
-            self.body,
-            r#"<text x="{:.2}" y="{:.2}" {style}>{}</text>"#,
-            x + dx,
-            y - dx,
-            escape(s)
-        );
-    }
-
-    /// Text at pixel coordinates below the world (in the caption band of
-    /// [`Self::caption_band`]).
-    pub fn raw(&mut self, svg: &str) {
-        self.body.push_str(svg);
-        self.body.push('\n');
-    }
-
-    /// Adds `h` px below the world for captions; returns the y pixel where it starts.
-    pub fn caption_band(&mut self, h: f64) -> f64 {
-        let y = (self.bounds[3] - self.bounds[1]) * self.scale + 40.0 + self.extra_height;
-        self.extra_height += h;
-        y
-    }
-
-    /// The SVG document.
-    pub fn finish(self) -> String {
-        let w = (self.bounds[2] - self.bounds[0]) * self.scale + 40.0;
-        let h = (self.bounds[3] - self.bounds[1]) * self.scale + 40.0 + self.extra_height;
-        format!(
-            "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w:.0}\" height=\"{h:.0}\" viewBox=\"0 0 {w:.0} {h:.0}\" font-family=\"DejaVu Sans, sans-serif\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n{}</svg>\n",
-            self.body
-        )
-    }
-}
-
-/// XML-escapes text content.
-pub fn escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-}
+// One style per kind of thing, used by the drawing and by its legend entry.
+const OBSTACLE: &str = r##"fill="#888" stroke="#444" stroke-width="1""##;
+const PATH_REGION: &str =
+    r##"fill="#2da44e" fill-opacity="0.16" stroke="#1a7f37" stroke-width="1.2""##;
+const OTHER_REGION: &str =
+    r##"fill="none" stroke="#0969da" stroke-opacity="0.35" stroke-width="0.8""##;
+const TARGETED_REGION: &str =
+    r##"fill="#2da44e" fill-opacity="0.18" stroke="#1a7f37" stroke-width="1.5""##;
+const RANDOM_REGION: &str =
+    r##"fill="#0969da" fill-opacity="0.10" stroke="#0969da" stroke-width="1""##;
+const REFERENCE: &str =
+    r##"fill="none" stroke="#cf222e" stroke-width="1.5" stroke-dasharray="6 3""##;
+const PATH: &str = r##"fill="none" stroke="black" stroke-width="2""##;
+const TRAVELLED: &str = r##"fill="none" stroke="#0550ae" stroke-width="2""##;
+const OBJECT: &str = r##"fill="#54aeff" fill-opacity="0.7" stroke="#0550ae" stroke-width="1""##;
+const BASE: &str = r##"fill="#4ac26b" fill-opacity="0.8" stroke="#116329" stroke-width="1""##;
+const ARM: &str = r##"stroke="#cf222e" stroke-width="2.5" stroke-linecap="round""##;
+const DYNAMIC: &str = r##"fill="#bf8700" stroke="#6e4b00" stroke-width="1.5""##;
+const PREDICTION: &str =
+    r##"fill="#bf8700" fill-opacity="0.2" stroke="#9a6700" stroke-opacity="0.3""##;
+const START: &str = r##"fill="#1a7f37" stroke="white" stroke-width="1.5""##;
+const GOAL: &str = r##"fill="#cf222e" stroke="white" stroke-width="1.5""##;
+const SEED: &str = r##"fill="#9a6700""##;
+const SKIPPED_SEED: &str = r##"fill="white" stroke="#9a6700" stroke-width="1.5""##;
 
 fn draw_bounds_and_obstacles(c: &mut Canvas, scenario: &Scenario) {
     let b = scenario.world.bounds;
@@ -142,10 +41,7 @@ fn draw_bounds_and_obstacles(c: &mut Canvas, scenario: &Scenario) {
         r#"class="bounds" fill="none" stroke="black" stroke-width="2""#,
     );
     for o in &scenario.world.obstacles {
-        c.polygon(
-            o,
-            r##"class="obstacle" fill="#888" stroke="#444" stroke-width="1""##,
-        );
+        c.polygon(o, &format!(r#"class="obstacle" {OBSTACLE}"#));
     }
     // the map's outlines as they are (holes left free by the even-odd rule), not the
     // convex pieces the planner uses
@@ -156,32 +52,37 @@ fn draw_bounds_and_obstacles(c: &mut Canvas, scenario: &Scenario) {
                 .collect();
             c.rings(
                 &rings,
-                r##"class="map" fill="#888" fill-rule="evenodd" stroke="#444" stroke-width="1""##,
+                &format!(r#"class="map" fill-rule="evenodd" {OBSTACLE}"#),
             );
         }
     }
 }
 
-fn draw_start_goal(c: &mut Canvas, scenario: &Scenario, labels: bool) {
+/// Start and goal object positions, drawn last (on top of the formation).
+fn draw_start_goal(c: &mut Canvas, scenario: &Scenario) {
     let s = scenario.task.start;
     let g = scenario.task.goal;
-    c.circle([s[0], s[1]], 6.0, r##"fill="#1a7f37""##);
-    c.circle([g[0], g[1]], 6.0, r##"fill="#cf222e""##);
-    if labels {
-        c.text([s[0], s[1]], 8.0, "start", r#"font-size="14""#);
-        c.text([g[0], g[1]], 8.0, "goal", r#"font-size="14""#);
-    }
+    c.circle([s[0], s[1]], 6.0, &format!(r#"class="start" {START}"#));
+    c.circle([g[0], g[1]], 6.0, &format!(r#"class="goal" {GOAL}"#));
 }
 
-fn draw_world(c: &mut Canvas, scenario: &Scenario) {
-    draw_bounds_and_obstacles(c, scenario);
-    draw_start_goal(c, scenario, true);
+/// Legend entries of the world (obstacles, start, goal).
+fn world_legend() -> [(Symbol, &'static str); 3] {
+    [
+        (Symbol::Area(OBSTACLE), "static obstacle"),
+        (Symbol::Dot(START), "start"),
+        (Symbol::Dot(GOAL), "goal"),
+    ]
 }
 
-const PATH_REGION: &str =
-    r##"class="region" fill="#2da44e" fill-opacity="0.16" stroke="#1a7f37" stroke-width="1.2""##;
-const OTHER_REGION: &str =
-    r##"class="region" fill="none" stroke="#0969da" stroke-opacity="0.35" stroke-width="0.8""##;
+/// Legend entries of the formation.
+fn formation_legend() -> [(Symbol, &'static str); 3] {
+    [
+        (Symbol::Area(OBJECT), "object"),
+        (Symbol::Area(BASE), "bases"),
+        (Symbol::Line(ARM), "arms"),
+    ]
+}
 
 /// Bounds, obstacles, regions (targeted in green, random in blue) and the numbered targeted
 /// seeds (hollow when skipped), like the paper's Figs. 4 and 5.
@@ -189,21 +90,17 @@ pub fn regions_svg(scenario: &Scenario, free: &FreeRegions) -> String {
     let mut c = Canvas::new(scenario.world.bounds);
     for r in &free.regions {
         let style = match r.kind {
-            SeedKind::Targeted => {
-                r##"fill="#2da44e" fill-opacity="0.18" stroke="#1a7f37" stroke-width="1.5""##
-            }
-            SeedKind::Random | SeedKind::Endpoint | SeedKind::Corridor => {
-                r##"fill="#0969da" fill-opacity="0.10" stroke="#0969da" stroke-width="1""##
-            }
+            SeedKind::Targeted => TARGETED_REGION,
+            SeedKind::Random | SeedKind::Endpoint | SeedKind::Corridor => RANDOM_REGION,
         };
-        c.polygon(&r.vertices, style);
+        c.polygon(&r.vertices, &format!(r#"class="region" {style}"#));
     }
-    draw_world(&mut c, scenario);
+    draw_bounds_and_obstacles(&mut c, scenario);
     for s in &free.targeted_seeds {
         let style = if s.region.is_some() {
-            r##"fill="#9a6700""##
+            SEED
         } else {
-            r##"fill="white" stroke="#9a6700" stroke-width="1.5""##
+            SKIPPED_SEED
         };
         c.circle(s.point, 4.0, style);
         c.text(
@@ -216,6 +113,18 @@ pub fn regions_svg(scenario: &Scenario, free: &FreeRegions) -> String {
     for r in free.regions.iter().filter(|r| r.kind == SeedKind::Random) {
         c.circle(r.seed, 2.5, r##"fill="#0969da""##);
     }
+    draw_start_goal(&mut c, scenario);
+    let mut legend = vec![
+        (Symbol::Area(TARGETED_REGION), "targeted region"),
+        (
+            Symbol::Area(RANDOM_REGION),
+            "endpoint, random, corridor region",
+        ),
+        (Symbol::Dot(SEED), "targeted seed (rank)"),
+        (Symbol::Dot(SKIPPED_SEED), "skipped seed"),
+    ];
+    legend.extend(world_legend());
+    c.legend(&legend);
     c.finish()
 }
 
@@ -266,60 +175,53 @@ pub(crate) fn plan_figure(
 ) -> String {
     let mut c = Canvas::new(scenario.world.bounds);
     for (v, on_path) in regions {
-        c.polygon(v, if *on_path { PATH_REGION } else { OTHER_REGION });
+        let style = if *on_path { PATH_REGION } else { OTHER_REGION };
+        c.polygon(v, &format!(r#"class="region" {style}"#));
     }
-    draw_world(&mut c, scenario);
-    c.polyline(
-        path,
-        r##"class="path" fill="none" stroke="black" stroke-width="2""##,
-    );
-    c.polyline(reference, r##"class="reference" fill="none" stroke="#cf222e" stroke-width="1.5" stroke-dasharray="6 3""##);
+    draw_bounds_and_obstacles(&mut c, scenario);
+    c.polyline(path, &format!(r#"class="path" {PATH}"#));
+    c.polyline(reference, &format!(r#"class="reference" {REFERENCE}"#));
     if let Some(model) = model {
         for x in configurations {
             draw_formation(&mut c, model, x);
         }
     }
+    draw_start_goal(&mut c, scenario);
+    let mut legend = vec![
+        (Symbol::Area(PATH_REGION), "free region of the path"),
+        (Symbol::Area(OTHER_REGION), "other free region"),
+        (Symbol::Line(PATH), "path (formation nodes)"),
+        (Symbol::Line(REFERENCE), "reference"),
+    ];
+    legend.extend(formation_legend());
+    legend.extend(world_legend());
+    c.legend(&legend);
     c.finish()
 }
 
 /// Bases, arms and the object of one formation configuration.
 pub fn draw_formation(c: &mut Canvas, model: &mmr_core::formation::FormationModel, x: &[f64]) {
     if let Ok(obj) = model.object_polygon_world(x) {
-        c.polygon(
-            &obj,
-            r##"fill="#54aeff" fill-opacity="0.6" stroke="#0550ae" stroke-width="1""##,
-        );
+        c.polygon(&obj, &format!(r#"class="object" {OBJECT}"#));
     }
     for i in 0..model.n_robots() {
         if let Ok(base) = model.base_footprint_world(x, i) {
-            c.polygon(
-                &base,
-                r##"fill="#4ac26b" fill-opacity="0.7" stroke="#116329" stroke-width="1""##,
-            );
+            c.polygon(&base, &format!(r#"class="base" {BASE}"#));
         }
         if let Ok((a, b)) = model.arm_segment(x, i) {
-            c.polyline(&[a, b], r##"stroke="#cf222e" stroke-width="2""##);
+            c.polyline(&[a, b], &format!(r#"class="arm" {ARM}"#));
         }
     }
 }
 
 fn draw_frame_formation(c: &mut Canvas, f: &Frame, arm_circles: bool) {
     c.raw(r#"<g class="formation">"#);
-    c.polygon(
-        &f.object,
-        r##"class="object" fill="#54aeff" fill-opacity="0.7" stroke="#0550ae" stroke-width="1""##,
-    );
+    c.polygon(&f.object, &format!(r#"class="object" {OBJECT}"#));
     for b in &f.bases {
-        c.polygon(
-            b,
-            r##"class="base" fill="#4ac26b" fill-opacity="0.8" stroke="#116329" stroke-width="1""##,
-        );
+        c.polygon(b, &format!(r#"class="base" {BASE}"#));
     }
     for a in &f.arms {
-        c.polyline(
-            a,
-            r##"class="arm" stroke="#cf222e" stroke-width="2.5" stroke-linecap="round""##,
-        );
+        c.polyline(a, &format!(r#"class="arm" {ARM}"#));
     }
     if arm_circles {
         for a in &f.arm_circles {
@@ -358,34 +260,31 @@ impl Default for SnapshotStyle {
 
 /// A snapshot at frame `k` like the paper's Figs. 7–9: bounds, static obstacles, the free
 /// regions around the path, the reference, the travelled object path, the dynamic
-/// obstacles now (solid) and predicted over the horizon (lighter), the formation.
+/// obstacles now (solid) and predicted over the horizon (lighter), the formation, axes in
+/// metres, a legend and a caption with the time and the margins.
 pub fn snapshot_svg(scene: &Scene, k: usize, style: &SnapshotStyle) -> String {
     let mut c = Canvas::with_size(scene.scenario.world.bounds, style.size_px);
-    let Some(f) = scene
-        .frames
-        .get(k.min(scene.frames.len().saturating_sub(1)))
-    else {
+    let Some(last) = scene.frames.len().checked_sub(1) else {
         return c.finish();
     };
+    let k = k.min(last);
+    let f = &scene.frames[k];
     if style.regions {
         for (v, on_path) in &scene.regions {
             if *on_path {
-                c.polygon(v, PATH_REGION);
+                c.polygon(v, &format!(r#"class="region" {PATH_REGION}"#));
             }
         }
     }
     draw_bounds_and_obstacles(&mut c, &scene.scenario);
     let reference: Vec<Point2> = scene.plan.reference.iter().map(|r| [r[1], r[2]]).collect();
-    c.polyline(&reference, r##"class="reference" fill="none" stroke="#cf222e" stroke-width="1.5" stroke-dasharray="6 3""##);
-    let travelled: Vec<Point2> = scene.frames[..=k.min(scene.frames.len() - 1)]
+    c.polyline(&reference, &format!(r#"class="reference" {REFERENCE}"#));
+    let travelled: Vec<Point2> = scene.frames[..=k]
         .iter()
         .map(|f| [f.x[0], f.x[1]])
         .collect();
-    c.polyline(
-        &travelled,
-        r##"class="travelled" fill="none" stroke="#0550ae" stroke-width="2""##,
-    );
-    draw_start_goal(&mut c, &scene.scenario, false);
+    c.polyline(&travelled, &format!(r#"class="travelled" {TRAVELLED}"#));
+    let has_dynamic = !f.dynamic.is_empty();
     if style.predictions {
         let steps = 4;
         for j in (1..=steps).rev() {
@@ -400,28 +299,49 @@ pub fn snapshot_svg(scene: &Scene, k: usize, style: &SnapshotStyle) -> String {
         c.circle_m(
             [o[0], o[1]],
             o[2],
-            r##"class="dynamic-obstacle" fill="#bf8700" stroke="#6e4b00" stroke-width="1.5""##,
+            &format!(r#"class="dynamic-obstacle" {DYNAMIC}"#),
         );
     }
     draw_frame_formation(&mut c, f, style.arm_circles);
+    draw_start_goal(&mut c, &scene.scenario);
+    let horizon = format!(
+        "predicted over {} s",
+        mmr_core::scenario::validate::show(scene.horizon_s)
+    );
+    let mut legend = Vec::new();
+    if style.regions {
+        legend.push((Symbol::Area(PATH_REGION), "free region of the path"));
+    }
+    legend.push((Symbol::Line(REFERENCE), "reference"));
+    legend.push((Symbol::Line(TRAVELLED), "travelled (object)"));
+    if has_dynamic {
+        legend.push((Symbol::Dot(DYNAMIC), "dynamic obstacle"));
+        if style.predictions {
+            legend.push((Symbol::Dot(PREDICTION), horizon.as_str()));
+        }
+    }
+    legend.extend(formation_legend());
+    legend.extend(world_legend());
+    c.legend(&legend);
     if style.caption {
-        let y = c.caption_band(34.0);
-        let dm = f
-            .dynamic_margin
-            .map_or("none".to_string(), |d| format!("{d:.3} m"));
+        let metres = |d: f64| {
+            if d.is_finite() {
+                format!("{d:.3} m")
+            } else {
+                "none".to_string()
+            }
+        };
+        let dm = f.dynamic_margin.map_or("none".to_string(), metres);
         let kind = match scene.source {
             Source::Run => "",
-            Source::PlanReplay => "  (reference replay, not a simulation)",
+            Source::PlanReplay => " (reference replay, not a simulation)",
         };
         let text = format!(
-            "t = {:.1} s · static margin {:.3} m · dynamic margin {dm}{kind}",
-            f.t, f.static_margin
+            "t = {:.1} s · static margin {} · dynamic margin {dm}{kind}",
+            f.t,
+            metres(f.static_margin)
         );
-        c.raw(&format!(
-            r#"<text class="caption" x="20" y="{:.1}" font-size="16">{}</text>"#,
-            y + 4.0,
-            escape(&text)
-        ));
+        c.caption(&text, "caption");
     }
     c.finish()
 }
