@@ -142,32 +142,68 @@ fn run_snapshots_are_valid_pngs_and_svgs_with_the_scene() {
                 && svg.contains(r#"class="reference""#)
                 && svg.contains("static margin")
         );
-        // the reference is drawn: its polyline has the run's samples (one every Tc over
-        // about a minute), not an empty point list
+        // the reference is drawn: its polyline has every sample of the run's reference
+        // (run.json's top-level `reference`), not an empty point list
         let line = svg
             .lines()
             .find(|l| l.contains(r#"class="reference""#))
             .unwrap();
-        let points = line
-            .split(r#"points=""#)
+        assert_eq!(
+            polyline_points(line),
+            run_reference_len(),
+            "points of the reference polyline"
+        );
+        assert!(
+            polyline_points(
+                svg.lines()
+                    .find(|l| l.contains(r#"class="travelled""#))
+                    .unwrap()
+            ) >= 1
+        );
+        check_png_of_svg(&out.join(format!("snapshot_t{t}s.png")), &svg);
+    }
+}
+
+/// Number of points of a `<polyline points="...">` element.
+fn polyline_points(line: &str) -> usize {
+    line.split(r#"points=""#)
+        .nth(1)
+        .and_then(|r| r.split('"').next())
+        .unwrap_or("")
+        .split_whitespace()
+        .count()
+}
+
+/// Number of samples of the fixture run.json's `reference`.
+fn run_reference_len() -> usize {
+    let run: Value = serde_json::from_str(&std::fs::read_to_string(&inputs().1).unwrap()).unwrap();
+    run["reference"].as_array().unwrap().len()
+}
+
+/// The `width` and `height` an SVG declares.
+fn svg_size(svg: &str) -> (u32, u32) {
+    let attr = |name: &str| -> u32 {
+        let head = &svg[..svg.find('>').unwrap()];
+        head.split(&format!(" {name}=\""))
             .nth(1)
             .and_then(|r| r.split('"').next())
-            .unwrap_or("");
-        assert!(
-            points.split_whitespace().count() > 100,
-            "reference polyline with {} points",
-            points.split_whitespace().count()
-        );
-        // 8 m world at 100 px/m + 2 * 20 px margin, plus the 34 px caption band.
-        check_png(&out.join(format!("snapshot_t{t}s.png")), 840, 874);
-    }
+            .and_then(|v| v.parse().ok())
+            .unwrap_or_else(|| panic!("no {name} in {head}"))
+    };
+    (attr("width"), attr("height"))
+}
+
+/// `check_png` at the size the SVG it was rasterised from declares.
+fn check_png_of_svg(path: &Path, svg: &str) {
+    let (w, h) = svg_size(svg);
+    check_png(path, w, h);
 }
 
 #[test]
 fn plots_are_valid_pngs_and_svgs() {
     let out = rendered_run();
     for (stem, panels, needle) in [
-        ("margins", 1, "d_safe_dyn"),
+        ("margins", 2, "d_safe_dyn"),
         ("base_pose", 3, "base heading"),
         ("joints", 3, "q2 (prismatic reach)"),
         ("ee_tracking", 3, "EE tracking error"),
@@ -187,6 +223,183 @@ fn plots_are_valid_pngs_and_svgs() {
             70 + 230 * panels as u32,
         );
     }
+    // ee_tracking draws the EE positions the reference asks for: a dashed line per robot
+    // with a point at every step
+    let svg = std::fs::read_to_string(out.join("ee_tracking.svg")).unwrap();
+    let steps = scene_of_run().frames.len();
+    let dashed: Vec<&str> = svg
+        .lines()
+        .filter(|l| l.contains(r#"class="series""#) && l.contains("stroke-dasharray"))
+        .collect();
+    assert_eq!(dashed.len(), 2 * 5, "x and y of five EE references");
+    for l in dashed {
+        let d = l.split(r#"d=""#).nth(1).unwrap().split('"').next().unwrap();
+        assert_eq!(d.split_whitespace().count(), steps, "{l}");
+    }
+}
+
+/// The scene of the fixture run.json, as `mmr render` reads it.
+fn scene_of_run() -> mmr_render::Scene {
+    let path = &inputs().1;
+    let mmr_render::Input::Run(run) = mmr_render::Input::from_file(path).unwrap() else {
+        panic!("run.json not read as a run")
+    };
+    mmr_render::Scene::from_run(&run, path).unwrap()
+}
+
+/// Every `<g class="axis" ...>` group of an SVG: its `data-axis` and its tick labels.
+fn axes(svg: &str) -> Vec<(String, Vec<String>)> {
+    svg.split(r#"<g class="axis" data-axis=""#)
+        .skip(1)
+        .map(|part| {
+            let name = part.split('"').next().unwrap().to_string();
+            let body = &part[..part.find("</g>").unwrap()];
+            let labels = body
+                .split(r#"<text class="tick""#)
+                .skip(1)
+                .map(|t| t[t.find('>').unwrap() + 1..t.find("</text>").unwrap()].to_string())
+                .collect();
+            (name, labels)
+        })
+        .collect()
+}
+
+/// Every axis has at least two tick labels and no two alike; every text element lies
+/// inside the image as the rasteriser lays it out with the system fonts.
+fn check_ticks_and_text(what: &str, svg: &str) {
+    let found = axes(svg);
+    assert!(!found.is_empty(), "{what}: no axes");
+    for (axis, labels) in found {
+        assert!(labels.len() >= 2, "{what} axis {axis}: {labels:?}");
+        let mut sorted = labels.clone();
+        sorted.sort();
+        sorted.dedup();
+        assert_eq!(sorted.len(), labels.len(), "{what} axis {axis}: {labels:?}");
+    }
+    let ((w, h), boxes) = mmr_render::raster::text_boxes(svg, what).unwrap();
+    assert!(
+        boxes.len() > 10,
+        "{what}: {} text elements laid out (are the system fonts missing?)",
+        boxes.len()
+    );
+    for b in boxes {
+        let [x0, y0, x1, y1] = b.bounds;
+        assert!(
+            x0 >= 0.0 && y0 >= 0.0 && x1 <= w && y1 <= h,
+            "{what}: {:?} at {:?} leaves the {w}x{h} image",
+            b.text,
+            b.bounds
+        );
+    }
+}
+
+#[test]
+fn every_figure_has_distinct_ticks_and_its_text_inside() {
+    let mut svgs: Vec<(String, String)> = Vec::new();
+    let mut add_dir = |dir: &Path| {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.extension().is_some_and(|x| x == "svg") {
+                svgs.push((
+                    p.display().to_string(),
+                    std::fs::read_to_string(&p).unwrap(),
+                ));
+            }
+        }
+    };
+    add_dir(rendered_run());
+    add_dir(&rendered_plan());
+    // the GIF's frames at its smallest and default sizes, and a replay's longer caption
+    let scene = scene_of_run();
+    for size_px in [200.0, 300.0, 360.0] {
+        let style = mmr_render::svg::SnapshotStyle {
+            size_px,
+            ..Default::default()
+        };
+        for k in [0, scene.frames.len() / 2, scene.frames.len() - 1] {
+            svgs.push((
+                format!("GIF frame {k} at {size_px} px"),
+                mmr_render::svg::snapshot_svg(&scene, k, &style),
+            ));
+        }
+    }
+    let mmr_render::Input::Plan(plan) = mmr_render::Input::from_file(&inputs().0).unwrap() else {
+        panic!()
+    };
+    let replay = mmr_render::Scene::from_plan_replay(&plan, &inputs().0, 5).unwrap();
+    svgs.push((
+        "replay snapshot at 300 px".into(),
+        mmr_render::svg::snapshot_svg(
+            &replay,
+            3,
+            &mmr_render::svg::SnapshotStyle {
+                size_px: 300.0,
+                ..Default::default()
+            },
+        ),
+    ));
+    svgs.push((
+        "replay margins".into(),
+        mmr_render::plots::margins_svg(&replay),
+    ));
+    assert!(svgs.len() >= 20, "{} figures", svgs.len());
+    for (what, svg) in &svgs {
+        check_ticks_and_text(what, svg);
+    }
+}
+
+fn rendered_plan() -> PathBuf {
+    static OUT: OnceLock<PathBuf> = OnceLock::new();
+    OUT.get_or_init(|| {
+        let out = temp_dir("plan-figures");
+        let o = mmr()
+            .arg("render")
+            .arg(&inputs().0)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        out
+    })
+    .clone()
+}
+
+/// A closed-loop run of case 1 with a sensing model has a grasp error of millimetres: the
+/// figure plots it in mm; the ideal fixture's is at round-off level and says so.
+#[test]
+fn grasp_error_is_readable_for_a_noisy_run_and_says_round_off_for_an_ideal_one() {
+    let dir = temp_dir("noisy");
+    let scenario = format!("{}/../../scenarios/case1.yaml", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(scenario).unwrap()
+        + "\nsensing:\n  noise_m: 0.005\n  noise_rad: 0.005\n  delay_s: 0.05\n  seed: 1\n";
+    let noisy = dir.join("case1_noisy.yaml");
+    std::fs::write(&noisy, text).unwrap();
+    let out = dir.join("run");
+    let o = mmr()
+        .arg("run")
+        .arg(&noisy)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let svg = std::fs::read_to_string(out.join("grasp_error.svg")).unwrap();
+    assert!(
+        svg.contains("error (mm)") && !svg.contains("round-off"),
+        "{svg}"
+    );
+    assert!(
+        svg.contains("sensing noise 0.005 m"),
+        "the title names the sensing model"
+    );
+    for stem in ["grasp_error", "margins", "ee_tracking"] {
+        let svg = std::fs::read_to_string(out.join(format!("{stem}.svg"))).unwrap();
+        check_ticks_and_text(stem, &svg);
+    }
+    let ideal = std::fs::read_to_string(rendered_run().join("grasp_error.svg")).unwrap();
+    assert!(ideal.contains("round-off level"));
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -196,7 +409,14 @@ fn gif_has_many_frames_of_one_size() {
     opts.set_color_output(gif::ColorOutput::Indexed);
     let mut dec = opts.read_info(file).unwrap();
     let (w, h) = (dec.width(), dec.height());
-    assert_eq!((w, h), (400, 434));
+    // the size of the snapshot drawing at the GIF's default size
+    let scene = scene_of_run();
+    let style = mmr_render::svg::SnapshotStyle {
+        size_px: mmr_render::animation::GifOptions::default().size_px,
+        ..Default::default()
+    };
+    let (sw, sh) = svg_size(&mmr_render::svg::snapshot_svg(&scene, 0, &style));
+    assert_eq!((u32::from(w), u32::from(h)), (sw, sh));
     let mut frames = 0;
     while let Some(f) = dec.read_next_frame().unwrap() {
         assert_eq!((f.width, f.height), (w, h));
@@ -250,6 +470,11 @@ fn viewer_embeds_the_frames_and_has_the_controls() {
         run["steps"].as_array().unwrap().len()
     );
     assert_eq!(data["kind"], "run");
+    assert_eq!(
+        data["reference"].as_array().unwrap().len(),
+        run["reference"].as_array().unwrap().len(),
+        "the viewer embeds the run's reference"
+    );
     assert!(data["frames"][0]["static_margin"].as_f64().unwrap() > 0.0);
 }
 
@@ -286,7 +511,7 @@ fn plan_input_writes_the_plan_snapshot_and_viewer() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let svg = std::fs::read_to_string(out.join("plan_snapshot.svg")).unwrap();
     assert!(svg.contains(r#"class="path""#) && svg.contains(r#"class="reference""#));
-    check_png(&out.join("plan_snapshot.png"), 840, 840);
+    check_png_of_svg(&out.join("plan_snapshot.png"), &svg);
     let html = std::fs::read_to_string(out.join("viewer.html")).unwrap();
     assert!(html.contains("plan-replay") && html.contains("reference replay, not a simulation"));
     assert!(
