@@ -9,6 +9,7 @@ with the reason, when Playwright, the `mmr` binary or Chromium is missing.
 from __future__ import annotations
 
 import json
+import math
 import os
 import re
 import shutil
@@ -154,3 +155,37 @@ def test_hovering_the_margin_chart_reads_the_margins(page) -> None:
     page.mouse.move(box["x"] + box["width"] * 0.5, box["y"] + box["height"] * 0.5)
     text = page.text_content("#hover-readout") or ""
     assert text.startswith("t = ") and "static" in text and "dynamic" in text
+
+
+def test_the_page_draws_the_runs_reference(page, viewer: Path) -> None:
+    # read from the page, not from the embedded data: the polyline the browser draws
+    points = page.get_attribute("#reference", "points") or ""
+    run = json.loads((viewer.parent / "run.json").read_text())
+    assert len(points.split()) == len(run["reference"]) > 100
+    first = [float(v) for v in points.split()[0].split(",")]
+    last = [float(v) for v in points.split()[-1].split(",")]
+    assert first != last, "the reference polyline is a single point"
+
+
+def test_chart_has_round_distinct_ticks_labelled_axes_and_its_legend_outside_the_data(page) -> None:
+    for axis in ("x", "y"):
+        labels = page.eval_on_selector_all(
+            f"#margin-chart .tick[data-axis='{axis}']", "es => es.map(e => e.textContent)"
+        )
+        assert len(labels) >= 3 and len(set(labels)) == len(labels), labels
+        values = [float(v) for v in labels]
+        steps = {round(b - a, 9) for a, b in zip(values, values[1:])}
+        assert len(steps) == 1, f"{axis} ticks not evenly spaced: {labels}"
+        (step,) = steps
+        mantissa = step / 10 ** math.floor(math.log10(step))
+        assert any(abs(mantissa - m) < 1e-6 for m in (1, 2, 2.5, 5)), f"{axis} step {step} is not round"
+    assert page.text_content("#chart-xlabel") == "time (s)"
+    assert page.text_content("#chart-ylabel") == "margin (m)"
+    plot = page.eval_on_selector("#margin-chart rect", "e => e.getBoundingClientRect().toJSON()")
+    legend = page.eval_on_selector("#chart-legend", "e => e.getBoundingClientRect().toJSON()")
+    chart = page.eval_on_selector("#margin-chart", "e => e.getBoundingClientRect().toJSON()")
+    assert legend["left"] >= plot["right"], (legend, plot)
+    assert legend["right"] <= chart["right"] + 0.5, (legend, chart)
+    scene_ticks = page.eval_on_selector_all("#scene-axes .tick", "es => es.map(e => e.textContent)")
+    assert "0" in scene_ticks and len(scene_ticks) >= 6
+    assert "reference" in (page.text_content("#scene-legend") or "")

@@ -4,7 +4,9 @@
 //! group, `data-frame`/`data-t` attributes), `#slider`, `#play`, `#speed`, `#time`,
 //! `#toggle-regions`, `#toggle-predictions`, `#toggle-arm-circles`, `#readout` (with
 //! `#readout-static`, `#readout-dynamic`, `#readout-grasp`, each with `data-value` in
-//! metres), `#margin-chart` and `#hover-readout`.
+//! metres), `#reference` (the reference polyline), `#scene-axes`, `#scene-legend`,
+//! `#margin-chart` (with `#chart-legend`, `#chart-xlabel`, `#chart-ylabel` and `.tick`
+//! labels with `data-axis`) and `#hover-readout`.
 
 use crate::analysis::{Scene, Source};
 use serde_json::{json, Value};
