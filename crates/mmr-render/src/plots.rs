@@ -275,21 +275,39 @@ pub fn panels_svg(title: &str, panels: &[Panel], xlabel: &str) -> String {
             );
         }
         s.push_str("</g>\n");
+        // boxes of the notes placed so far (x0, y0, x1, y1)
+        let mut placed: Vec<[f64; 4]> = Vec::new();
         for note in &panel.notes {
             let (x, y) = (xs(note.t), ys(note.value.clamp(lo, hi)));
-            // the text on the side of the mark with more room, above it unless near the
-            // top, on a white box that keeps the lines from crossing it
+            // the text on the side of the mark with more room, above it (or below near the
+            // top), further away where an earlier note is; on a white box that keeps the
+            // lines from crossing it
             let w = width_px(&note.text, 12.0);
             let tx = if x > left + pw / 2.0 {
                 x - 8.0 - w
             } else {
                 x + 8.0
             };
-            let ty = if y - 12.0 < y0 + 16.0 {
-                y + 20.0
-            } else {
-                y - 12.0
+            let fits = |ty: f64| {
+                ty - 12.0 >= y0 + 2.0
+                    && ty + 4.0 <= y0 + pih - 2.0
+                    && placed.iter().all(|b| {
+                        tx + w + 2.0 < b[0]
+                            || tx - 2.0 > b[2]
+                            || ty + 4.0 < b[1]
+                            || ty - 12.0 > b[3]
+                    })
             };
+            let ty = [-12.0, 20.0, -30.0, 38.0, -48.0, 56.0]
+                .iter()
+                .map(|dy| y + dy)
+                .find(|&ty| fits(ty))
+                .unwrap_or(if y - 12.0 < y0 + 16.0 {
+                    y + 20.0
+                } else {
+                    y - 12.0
+                });
+            placed.push([tx - 2.0, ty - 12.0, tx + w + 2.0, ty + 4.0]);
             let _ = writeln!(
                 s,
                 r##"<g class="note"><circle cx="{x:.1}" cy="{y:.1}" r="4" fill="none" stroke="{c}" stroke-width="2"/><rect x="{:.1}" y="{:.1}" width="{:.1}" height="16" fill="white" fill-opacity="0.85"/><text x="{tx:.1}" y="{ty:.1}" font-size="12" fill="{c}">{}</text></g>"##,
