@@ -9,6 +9,8 @@
 //! * [`polygons`]: which free polygon of the global plan constrains each step.
 //! * [`obstacles`]: constant-velocity prediction of the sensed dynamic obstacles.
 //! * [`fallback`]: the previous plan's tail or a controlled stop after a failed horizon.
+//! * `modes`: how each horizon is solved (one `rti` iteration or to convergence, with the
+//!   hold-back retry) and what the planner carries from one horizon to the next.
 //! * [`settings`]: the scenario's `nmpc:` section.
 //!
 //! [`NmpcPlanner`] owns one [`HorizonProblem`] and one [`SqpSolver`] (sparsity patterns and
@@ -26,6 +28,7 @@
 
 pub mod export;
 pub mod fallback;
+mod modes;
 pub mod obstacles;
 pub mod polygons;
 pub mod problem;
@@ -49,6 +52,7 @@ use crate::optim::{
 use crate::reference::ReferenceTrajectory;
 use crate::regions::FreeRegions;
 use crate::scenario::Scenario;
+use modes::AfterFailure;
 use serde::Serialize;
 use std::time::Instant;
 
@@ -246,22 +250,8 @@ pub struct NmpcPlanner {
     previous_multipliers: Option<Multipliers>,
     last_assigned: Vec<usize>,
     last_guess: Vec<Vec<f64>>,
-    /// The last horizon's assignment without its new switches (each step's region no
-    /// further than the previous plan's for the same instant), and its warm start without
-    /// the transition shape: the retry of a horizon that fails at a new switch.
-    held: Option<(Vec<usize>, Vec<Vec<f64>>)>,
-    /// `rti` mode: the last prepared horizon reaches a region further than the previous
-    /// plan did, and is solved as in `converged` (transition warm start, hold-back retry).
-    converge_now: bool,
-    /// `rti` mode: consecutive horizons whose last step stayed behind the reference
-    /// ([`polygons::behind`], rule 4 of [`polygons`]).
-    behind_horizons: usize,
-    /// `rti` mode: horizons still to keep the previous plan's regions after a held-back
-    /// full solve (rule 3 of [`polygons`]).
-    hold_cooldown: usize,
-    /// Whether the last full solve (every horizon in `converged` mode; in `rti` the first
-    /// and those where a further polygon enters) was held back (`switches_held`).
-    last_full_solve_held: bool,
+    /// What the polygon switching carries from one horizon to the next (`modes`).
+    switching: modes::SwitchMemory,
     /// The polygon chain ([`polygons::chain`]): entry `m` of `regions` is path edge
     /// `chain[m]`. Planner-internal region indices are chain indices; solutions report
     /// path-region indices.
@@ -459,11 +449,7 @@ impl NmpcPlanner {
             previous_multipliers: None,
             last_assigned: Vec::new(),
             last_guess: Vec::new(),
-            held: None,
-            converge_now: false,
-            behind_horizons: 0,
-            hold_cooldown: 0,
-            last_full_solve_held: false,
+            switching: modes::SwitchMemory::default(),
             chain,
             previous_regions: Vec::new(),
             transitions,
@@ -594,13 +580,13 @@ impl NmpcPlanner {
     /// Sets the horizon data for time `t` (s) from the measured state `x0` and the sensed
     /// obstacles (`obstacles[d]` is slot `d`; beyond `sensing_range_m` from the object
     /// centre, or with dynamic avoidance off, a slot is inactive) and returns the
-    /// warm-start vector and the shift used. Public for tests and benches.
-    pub fn prepare(
+    /// warm-start vector, the shift used and how the horizon is to be solved.
+    fn prepare(
         &mut self,
         t: f64,
         x0: &[f64],
         obstacles: &[ObstacleEstimate],
-    ) -> Result<(Vec<f64>, usize), NmpcError> {
+    ) -> Result<(Vec<f64>, usize, modes::Solve), NmpcError> {
         self.check_inputs(t, obstacles)?;
         self.problem.set_initial_state(x0)?;
         if let Some(index) = x0.iter().position(|v| !v.is_finite()) {
@@ -651,12 +637,13 @@ impl NmpcPlanner {
                     reference_last,
                     self.d_safe,
                 );
-                self.behind_horizons = if behind { self.behind_horizons + 1 } else { 0 };
-                if self.behind_horizons > self.settings.lookahead_steps(self.tc) {
-                    // asked once per Te: a failed attempt is held back (rule 3) and tried
-                    // again only after another Te
+                // asked once per Te: a failed attempt is held back (rule 3) and tried
+                // again only after another Te
+                if self
+                    .switching
+                    .behind_reference(behind, self.settings.lookahead_steps(self.tc))
+                {
                     *last += 1;
-                    self.behind_horizons = 0;
                 }
             }
         }
@@ -669,8 +656,7 @@ impl NmpcPlanner {
             .collect();
         // rti: after a held-back full solve the next Te of horizons keep the previous plan's
         // regions (one failing full solve per Te, not one per Tc)
-        if self.settings.mode == NmpcMode::Rti && self.hold_cooldown > 0 {
-            self.hold_cooldown -= 1;
+        if self.settings.mode == NmpcMode::Rti && self.switching.cooling_down() {
             assigned = held.clone();
         }
         // rti: the horizon that first reaches a further region is solved to convergence
@@ -680,10 +666,19 @@ impl NmpcPlanner {
             .last()
             .copied()
             .unwrap_or(self.progress);
-        self.converge_now = self.settings.mode == NmpcMode::Rti
-            && assigned.last().is_some_and(|&j| j > furthest_before);
-        let full = self.settings.mode == NmpcMode::Converged || self.converge_now;
-        self.held = (full && held != assigned).then(|| (held, guess.clone()));
+        let further = assigned.last().is_some_and(|&j| j > furthest_before);
+        let full = self.settings.mode == NmpcMode::Converged || further;
+        let hold_back = (full && held != assigned).then(|| modes::HoldBack {
+            regions: held,
+            guess: guess.clone(),
+        });
+        let solve = modes::Solve::decide(
+            self.settings.mode,
+            self.previous.is_some(),
+            further,
+            hold_back,
+            &self.switching,
+        );
         // full SQP solves (`nlp_solver: sqp`): a new region gets the plan's transition shape
         // in the warm start (rti iterations keep iterating on the previous plan, which a
         // reshaped start would break). The interior point starts from the plain shifted
@@ -732,7 +727,7 @@ impl NmpcPlanner {
         self.last_assigned = assigned;
         let z0 = self.problem.decision_vector(&guess)?;
         self.last_guess = guess;
-        Ok((z0, shift))
+        Ok((z0, shift, solve))
     }
 
     /// The time and the obstacle estimates of a horizon, checked before anything uses
@@ -937,11 +932,10 @@ impl NmpcPlanner {
         x0: &[f64],
         obstacles: &[ObstacleEstimate],
     ) -> Result<HorizonSolution, NmpcError> {
-        let (z0, shift) = self.prepare(t, x0, obstacles)?;
+        let (z0, shift, solve) = self.prepare(t, x0, obstacles)?;
         // RTI iterates from the last usable plan (the one a fallback executes, so the warm
         // start matches the measured motion); the first horizon is solved to convergence
-        let rti =
-            self.settings.mode == NmpcMode::Rti && self.previous.is_some() && !self.converge_now;
+        let rti = solve.is_iteration();
         let feasible_tolerance = if rti {
             self.settings.rti_feasibility_tolerance
         } else {
@@ -955,10 +949,12 @@ impl NmpcPlanner {
         let mut counts = SolveCounts::default();
         // a solve that may fall back on the hold-back retry gives up after a few elastic
         // steps in a row at its start (and, the first time, without the SQP: `solve_once`)
-        let after_failure = match (!rti && self.held.is_some(), self.last_full_solve_held) {
-            (false, _) => AfterFailure::Nothing,
-            (true, false) => AfterFailure::HoldBack,
-            (true, true) => AfterFailure::HoldBackAgain,
+        let (mut hold_back, after_failure) = match solve {
+            modes::Solve::Iteration => (None, AfterFailure::Nothing),
+            modes::Solve::Full {
+                hold_back,
+                after_failure,
+            } => (hold_back, after_failure),
         };
         let mut result = self.solve_once(&z0, duals.as_ref(), rti, after_failure, &mut counts)?;
         let mut switches_held = false;
@@ -968,7 +964,11 @@ impl NmpcPlanner {
             && result.status != SqpStatus::Converged
             && result.residuals.feasibility > FEASIBLE_TOLERANCE
         {
-            if let Some((held, guess)) = self.held.take() {
+            if let Some(modes::HoldBack {
+                regions: held,
+                guess,
+            }) = hold_back.take()
+            {
                 for (k, &j) in held.iter().enumerate() {
                     self.problem.set_polygon(k + 1, &self.regions[j])?;
                 }
@@ -984,13 +984,14 @@ impl NmpcPlanner {
                 self.last_guess = guess;
                 result = retry;
                 switches_held = true;
-                if self.settings.mode == NmpcMode::Rti {
-                    self.hold_cooldown = self.settings.lookahead_steps(self.tc);
-                }
             }
         }
         if !rti {
-            self.last_full_solve_held = switches_held;
+            self.switching.full_solve_ended(
+                switches_held,
+                self.settings.mode,
+                self.settings.lookahead_steps(self.tc),
+            );
         }
         // a full solve that no plan can make keep clear of the moving obstacles over the
         // whole horizon (their constant-velocity prediction sweeps over every way out of
@@ -1353,18 +1354,6 @@ impl NmpcPlanner {
             upper,
         }
     }
-}
-
-/// What follows a failed full solve of a horizon in [`NmpcPlanner`]'s `solve_once`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum AfterFailure {
-    /// Nothing: the result is the horizon's (the interior point hands a failure to the SQP).
-    Nothing,
-    /// The hold-back retry, for a new polygon asked for after a full solve that was not
-    /// held back: an interior point that ends infeasible goes to the retry without the SQP.
-    HoldBack,
-    /// The hold-back retry, after a full solve that was held back: the SQP tries first.
-    HoldBackAgain,
 }
 
 /// Interior-point statuses of a solve that ended at an infeasible point because the
