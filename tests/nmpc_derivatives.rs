@@ -359,3 +359,70 @@ fn limited_steps_are_within_the_input_limits_and_hold_the_grasp() {
         );
     }
 }
+
+/// The dual shift follows the problem's own row layout: the rows of a horizon one step
+/// later (started from the state the first one reaches at its step 1, the obstacle
+/// predictions moved on a step, the plan shifted) evaluate to the first horizon's rows
+/// moved by `HorizonProblem::shift_multipliers`, and the variables to its bounds' blocks
+/// moved alike. The plan ends at rest and the last prediction is held, so that the held
+/// last block is also the later horizon's.
+#[test]
+fn the_dual_shift_moves_every_row_to_the_same_constraint_a_step_later() {
+    use mmr_core::optim::Multipliers;
+    let team = TeamConfig::default();
+    let (p, mut z) = problem(&team);
+    let nh = 4;
+    let dim = z.len() / nh;
+    // at rest over the last step
+    let (head, last) = z.split_at_mut(3 * dim);
+    last.copy_from_slice(&head[2 * dim..]);
+    let states = p.states(&z);
+    let model = FormationModel::new(&team).unwrap();
+    let weights = Weights {
+        input: [0.05, 0.05, 0.25, 2.5, 2.5, 2.5],
+        tracking: [10.0, 10.0],
+        terminal: 1e3,
+    };
+    let mut q = HorizonProblem::new(model, nh, 0.25, 4, 2, 0.05, 0.1, weights, &states[1]).unwrap();
+    for k in 1..=nh {
+        q.set_polygon(
+            k,
+            &[([1.0, 0.0], 4.0), ([0.0, 1.0], 4.0), ([-0.6, -0.8], 1.0)],
+        )
+        .unwrap();
+    }
+    let circles: Vec<PredictedCircle> = [2, 3, 4, 4]
+        .into_iter()
+        .map(|k| PredictedCircle {
+            centre: [1.6 + 0.05 * k as f64, 2.3],
+            radius: 0.25,
+        })
+        .collect();
+    q.set_dynamic(0, Some(&circles)).unwrap();
+    q.set_dynamic(1, None).unwrap();
+    let zq: Vec<f64> = z[dim..].iter().chain(&z[3 * dim..]).copied().collect();
+    let (mut hp, mut hq) = (
+        vec![0.0; p.num_inequalities()],
+        vec![0.0; q.num_inequalities()],
+    );
+    p.inequalities(&z, &mut hp);
+    q.inequalities(&zq, &mut hq);
+    let shifted = p.shift_multipliers(
+        &Multipliers {
+            eq: Vec::new(),
+            ineq: hp,
+            lower: z.clone(),
+            upper: z.clone(),
+        },
+        1,
+    );
+    assert_eq!(shifted.ineq.len(), hq.len());
+    for (r, (a, b)) in shifted.ineq.iter().zip(&hq).enumerate() {
+        assert!(
+            (a - b).abs() <= 1e-12,
+            "row {r}: shifted {a}, a step later {b}"
+        );
+    }
+    assert_eq!(shifted.lower, zq);
+    assert_eq!(shifted.upper, zq);
+}

@@ -46,8 +46,8 @@ use crate::formation::{FormationError, FormationModel};
 use crate::geometry::Point2;
 use crate::global_plan::GlobalPlan;
 use crate::optim::{
-    HessianMode, Multipliers, NlpMethod, NlpProblem, QpSettings, QpSolver, SqpError, SqpResult,
-    SqpSettings, SqpSolver, SqpStatus,
+    HessianMode, InteriorPointSolver, Multipliers, NlpMethod, NlpProblem, QpSettings, QpSolver,
+    SqpError, SqpResult, SqpSettings, SqpSolver, SqpStatus,
 };
 use crate::reference::ReferenceTrajectory;
 use crate::regions::FreeRegions;
@@ -237,7 +237,7 @@ impl SolveCounts {
 /// The receding-horizon planner (see the module docs).
 pub struct NmpcPlanner {
     problem: HorizonProblem,
-    solver: SqpSolver,
+    solvers: HorizonSolvers,
     regions: Vec<Vec<Face>>,
     progress: usize,
     reference: ReferenceTrajectory,
@@ -409,7 +409,7 @@ impl NmpcPlanner {
             },
             ..SqpSettings::default()
         };
-        let solver = SqpSolver::new(&problem, settings)?;
+        let solvers = HorizonSolvers::new(&problem, settings, &s)?;
         let progress = polygons::progress(problem.model(), x0, &regions, 0, d_safe);
         let (lo, hi) = scenario.team.robot.input_bounds();
         let base_speed_max_mps = lo[0]
@@ -436,7 +436,7 @@ impl NmpcPlanner {
         }
         Ok(NmpcPlanner {
             problem,
-            solver,
+            solvers,
             regions,
             progress,
             reference,
@@ -943,7 +943,7 @@ impl NmpcPlanner {
         };
         let started = Instant::now();
         let duals = match &self.previous_multipliers {
-            Some(m) if self.previous.is_some() => Some(self.shift_multipliers(m, shift)),
+            Some(m) if self.previous.is_some() => Some(self.problem.shift_multipliers(m, shift)),
             _ => None,
         };
         let mut counts = SolveCounts::default();
@@ -1244,11 +1244,13 @@ impl NmpcPlanner {
     ) -> Result<SqpResult, NmpcError> {
         let hold_back_possible = after_failure != AfterFailure::Nothing;
         let interior_point = !rti && self.settings.nlp_solver == NmpcNlpSolver::InteriorPoint;
-        if interior_point {
-            let s = self.solver.settings_mut();
-            s.method = NlpMethod::InteriorPoint;
-            s.max_iterations = self.settings.max_interior_point_iterations;
-            let result = self.solver.solve_from(&self.problem, z0, duals)?;
+        if let Some(solver) = self
+            .solvers
+            .interior_point
+            .as_mut()
+            .filter(|_| interior_point)
+        {
+            let result = solver.solve_from(&self.problem, z0, duals)?;
             counts.add(&result);
             if result.status == SqpStatus::Converged {
                 return Ok(result);
@@ -1290,69 +1292,71 @@ impl NmpcPlanner {
         hold_back_possible: bool,
         counts: &mut SolveCounts,
     ) -> Result<SqpResult, NmpcError> {
-        let iterations = if rti {
-            1
-        } else {
-            self.settings.max_sqp_iterations
+        let solver = match (rti, hold_back_possible, self.solvers.iteration.as_mut()) {
+            (true, _, Some(iteration)) => iteration,
+            (_, true, _) => &mut self.solvers.sqp_hold_back,
+            _ => &mut self.solvers.sqp,
         };
-        let s = self.solver.settings_mut();
-        s.method = NlpMethod::Sqp;
-        s.max_iterations = iterations;
-        s.max_qp_solves = self
-            .settings
-            .qp_solves_per_iteration
-            .saturating_mul(iterations);
-        s.max_leading_elastic_iterations = if hold_back_possible {
-            HOLD_BACK_ELASTIC_BUDGET
-        } else {
-            usize::MAX
-        };
-        let result = self.solver.solve_from(&self.problem, z0, duals);
-        self.solver.settings_mut().max_leading_elastic_iterations = usize::MAX;
-        let result = result?;
+        let result = solver.solve_from(&self.problem, z0, duals)?;
         counts.add(&result);
         Ok(result)
     }
+}
 
-    /// Shifts per-step multiplier blocks by `s` steps (last block held).
-    fn shift_multipliers(&self, m: &Multipliers, s: usize) -> Multipliers {
-        let p = &self.problem;
-        let nh = p.steps();
-        let n = p.model().n_robots();
-        let shift = |v: &[f64], start: usize, block: usize, count: usize, out: &mut Vec<f64>| {
-            for k in 0..count {
-                let src = start + (k + s).min(count - 1) * block;
-                match v.get(src..src + block) {
-                    Some(b) => out.extend_from_slice(b),
-                    None => out.resize(out.len() + block, 0.0),
-                }
-            }
+/// The horizon's NLP solvers, each configured once for its one use (`modes`), so that no
+/// solve changes another's settings. They share the problem only; each keeps its own
+/// workspace (patterns, factorisations) from one horizon to the next.
+struct HorizonSolvers {
+    /// Full solves with `nlp_solver: interior_point`: at most
+    /// `max_interior_point_iterations` Newton iterations.
+    interior_point: Option<InteriorPointSolver>,
+    /// Full SQP solves (`nlp_solver: sqp`, and the SQP taking over a horizon the interior
+    /// point did not solve): at most `max_sqp_iterations` iterations.
+    sqp: SqpSolver,
+    /// The same for a horizon that may fall back on the hold-back retry: it gives up
+    /// after [`HOLD_BACK_ELASTIC_BUDGET`] elastic steps in a row at its start.
+    sqp_hold_back: SqpSolver,
+    /// `rti` mode: one SQP iteration.
+    iteration: Option<SqpSolver>,
+}
+
+impl HorizonSolvers {
+    /// The solvers of `problem` from the common `settings` and the scenario's `nmpc:`
+    /// section `s`.
+    fn new(
+        problem: &HorizonProblem,
+        settings: SqpSettings,
+        s: &NmpcSettings,
+    ) -> Result<Self, NmpcError> {
+        let sqp_settings = |iterations: usize, elastic: usize| SqpSettings {
+            method: NlpMethod::Sqp,
+            max_iterations: iterations,
+            max_qp_solves: s.qp_solves_per_iteration.saturating_mul(iterations),
+            max_leading_elastic_iterations: elastic,
+            ..settings.clone()
         };
-        let (ra, rb, _) = p.inequality_blocks();
-        let mut ineq = Vec::with_capacity(m.ineq.len());
-        shift(&m.ineq, 0, 12 * n, nh, &mut ineq);
-        shift(&m.ineq, ra, (n + 1) * p.faces_per_step(), nh, &mut ineq);
-        for d in 0..p.dynamic_slots() {
-            shift(
-                &m.ineq,
-                ra + rb + d * nh * (2 * n + 1),
-                2 * n + 1,
-                nh,
-                &mut ineq,
-            );
-        }
-        let dim = p.reduced_dim();
-        let mut lower = Vec::with_capacity(m.lower.len());
-        shift(&m.lower, 0, dim, nh, &mut lower);
-        let mut upper = Vec::with_capacity(m.upper.len());
-        shift(&m.upper, 0, dim, nh, &mut upper);
-        // Polygon rows may now belong to another region: their duals are only a guess.
-        Multipliers {
-            eq: Vec::new(),
-            ineq,
-            lower,
-            upper,
-        }
+        let interior_point = (s.nlp_solver == NmpcNlpSolver::InteriorPoint)
+            .then(|| {
+                let ip = SqpSettings {
+                    method: NlpMethod::InteriorPoint,
+                    max_iterations: s.max_interior_point_iterations,
+                    ..settings.clone()
+                };
+                InteriorPointSolver::new(problem, ip)
+            })
+            .transpose()?;
+        let iteration = (s.mode == NmpcMode::Rti)
+            .then(|| SqpSolver::new(problem, sqp_settings(1, usize::MAX)))
+            .transpose()?;
+        Ok(HorizonSolvers {
+            interior_point,
+            sqp: SqpSolver::new(problem, sqp_settings(s.max_sqp_iterations, usize::MAX))?,
+            sqp_hold_back: SqpSolver::new(
+                problem,
+                sqp_settings(s.max_sqp_iterations, HOLD_BACK_ELASTIC_BUDGET),
+            )?,
+            iteration,
+        })
     }
 }
 

@@ -53,7 +53,7 @@
 //! state, reference, polygons, predicted obstacles) are replaced through the setters.
 
 use crate::formation::{FormationError, FormationLayout, FormationModel};
-use crate::optim::{NlpProblem, PatternEntry};
+use crate::optim::{Multipliers, NlpProblem, PatternEntry};
 use std::f64::consts::PI;
 
 /// A face `a . c <= b` of a free polygon (unit outward normal `a`, metres).
@@ -825,6 +825,44 @@ impl HorizonProblem {
             self.rows_static(),
             self.ndyn * self.nh * self.rows_dyn_per(),
         )
+    }
+
+    /// The multipliers `m` of a solve of this horizon as a dual guess for the horizon
+    /// `s` steps later: every per-step block of rows (rates, polygons, each dynamic slot)
+    /// and of the variable bounds moved `s` steps earlier, the last step's held; the
+    /// equality multipliers dropped (none: the grasp is eliminated). Polygon rows may then
+    /// belong to another polygon: their duals are only a guess. Blocks missing from `m`
+    /// (a shorter vector) start at zero.
+    pub fn shift_multipliers(&self, m: &Multipliers, s: usize) -> Multipliers {
+        let nh = self.nh;
+        let shift = |v: &[f64], start: usize, block: usize, out: &mut Vec<f64>| {
+            for k in 0..nh {
+                let src = start + (k + s).min(nh - 1) * block;
+                match v.get(src..src + block) {
+                    Some(b) => out.extend_from_slice(b),
+                    None => out.resize(out.len() + block, 0.0),
+                }
+            }
+        };
+        let (rate, polygons, _) = self.inequality_blocks();
+        let mut ineq = Vec::with_capacity(m.ineq.len());
+        shift(&m.ineq, 0, rate / nh, &mut ineq);
+        shift(&m.ineq, rate, polygons / nh, &mut ineq);
+        let per = self.rows_dyn_per();
+        for d in 0..self.ndyn {
+            shift(&m.ineq, rate + polygons + d * nh * per, per, &mut ineq);
+        }
+        let dim = self.reduced_dim();
+        let mut lower = Vec::with_capacity(m.lower.len());
+        shift(&m.lower, 0, dim, &mut lower);
+        let mut upper = Vec::with_capacity(m.upper.len());
+        shift(&m.upper, 0, dim, &mut upper);
+        Multipliers {
+            eq: Vec::new(),
+            ineq,
+            lower,
+            upper,
+        }
     }
 
     fn residual_scale(&self) -> ([f64; 6], [f64; 2], f64) {
