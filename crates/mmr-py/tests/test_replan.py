@@ -131,6 +131,34 @@ def test_evade_an_obstacle_heading_at_the_formation(
     assert not np.array_equal(towards.velocity, [0.3, 0.0]) and towards.dynamic_slack_m >= kept.dynamic_slack_m - 1e-2
     with pytest.raises(mmr.InputError, match="previous_velocity"):
         nmpc.evade(0.0, start.pose, start.states, [(position, velocity, radius)], previous_velocity=(np.nan, 0.0))
+    # the rest of an escape under way: executed for ne steps, its continuation is scored
+    # too, and the executed states stop where it holds
+    assert evasion.move_s >= ne * tc
+    rest = nmpc.evade(
+        0.0,
+        start.pose,
+        start.states,
+        [(position, velocity, radius)],
+        previous_velocity=(v[0], v[1]),
+        previous_move_s=tc,
+    )
+    if rest.move_s < ne * tc:
+        # the continuation won: it moves for tc and then holds
+        np.testing.assert_array_equal(rest.velocity, v)
+        assert rest.move_s == pytest.approx(tc)
+        np.testing.assert_allclose(rest.poses[1:], np.broadcast_to(rest.poses[1], rest.poses[1:].shape), atol=1e-12)
+    else:
+        np.testing.assert_allclose(rest.poses[:, :2], start.pose[:2] + np.outer(rest.t, rest.velocity), atol=1e-12)
+    for bad in (0.0, -1.0, np.inf, np.nan):
+        with pytest.raises(mmr.InputError, match="previous_move_s"):
+            nmpc.evade(
+                0.0,
+                start.pose,
+                start.states,
+                [(position, velocity, radius)],
+                previous_velocity=(v[0], v[1]),
+                previous_move_s=bad,
+            )
     held_poses, held_states = nmpc.stop(start.pose, start.states)
 
     def closest(poses: FloatArray, states: FloatArray) -> float:
