@@ -27,10 +27,6 @@ impl ObstacleEdge {
         ]
     }
 
-    fn touches(&self, obstacle: usize) -> bool {
-        self.obstacles[0] == obstacle || self.obstacles[1] == obstacle
-    }
-
     fn other(&self, obstacle: usize) -> usize {
         if self.obstacles[0] == obstacle {
             self.obstacles[1]
@@ -178,30 +174,61 @@ pub fn connect_static_obstacles(
     edges: &[ObstacleEdge],
     rng: &mut impl Rng,
 ) -> Vec<ObstacleEdge> {
-    let mut remaining: Vec<ObstacleEdge> = edges.to_vec();
+    // "the shortest remaining edge of an obstacle, ties to the earliest listed": each
+    // obstacle's edges sorted by (length, listing order) once, a cursor past the taken ones
+    let mut taken = vec![false; edges.len()];
+    let mut by_obstacle: Vec<Vec<usize>> = vec![Vec::new(); obstacle_count];
+    for (k, e) in edges.iter().enumerate() {
+        for o in e.obstacles {
+            if let Some(list) = by_obstacle.get_mut(o) {
+                list.push(k);
+            }
+        }
+    }
+    for list in &mut by_obstacle {
+        list.sort_by(|&a, &b| {
+            edges[a]
+                .length_m
+                .total_cmp(&edges[b].length_m)
+                .then(a.cmp(&b))
+        });
+        list.dedup();
+    }
+    let mut cursor = vec![0usize; obstacle_count];
     let mut connected_edges = Vec::new();
-    let Some(first) = shortest_edge(&remaining, |_| true) else {
+    let Some(first) = shortest_edge(edges, |_| true) else {
         return connected_edges;
     };
-    let edge = remaining.remove(first);
+    taken[first] = true;
+    let edge = edges[first];
     let mut added: Vec<usize> = vec![edge.obstacles[0], edge.obstacles[1]];
     let mut connected: Vec<bool> = vec![false; obstacle_count];
-    connected[edge.obstacles[0]] = true;
-    connected[edge.obstacles[1]] = true;
+    for o in edge.obstacles {
+        if let Some(c) = connected.get_mut(o) {
+            *c = true;
+        }
+    }
     connected_edges.push(edge);
     while !added.is_empty() {
         let mut new: Vec<usize> = Vec::new();
         for &oi in &added {
-            let Some(k) = shortest_edge(&remaining, |e| e.touches(oi)) else {
+            let Some(list) = by_obstacle.get(oi) else {
                 continue;
             };
-            let edge = remaining.remove(k);
+            while cursor[oi] < list.len() && taken[list[cursor[oi]]] {
+                cursor[oi] += 1;
+            }
+            let Some(&k) = list.get(cursor[oi]) else {
+                continue;
+            };
+            taken[k] = true;
+            let edge = edges[k];
             new.push(edge.other(oi));
             connected_edges.push(edge);
         }
         added.clear();
         for o in new {
-            if !connected[o] && !added.contains(&o) {
+            if !connected.get(o).copied().unwrap_or(true) && !added.contains(&o) {
                 added.push(o);
             }
         }
