@@ -502,11 +502,7 @@ fn corridor(
         route::ROUTE_GRID_M,
     );
     let need = route.required_clearance_m;
-    let clearance: Vec<f64> = route
-        .points
-        .iter()
-        .map(|&p| route::point_clearance(p, obstacles, bounds))
-        .collect();
+    let clearance = route::point_clearances(&route.points, obstacles, bounds);
     for (k, &p) in route.points.iter().enumerate() {
         if regions.iter().any(|r| r.clearance(p) >= need) {
             continue;

@@ -82,6 +82,37 @@ pub fn point_clearance(p: Point2, obstacles: &[&[Point2]], bounds: [f64; 4]) -> 
     c
 }
 
+/// [`point_clearance`] of every point of `points`, the same values: the obstacles come
+/// from a spatial index of their bounding boxes, nearest box first, and the search stops at
+/// the first box no nearer than the clearance found so far (a box is never further than its
+/// polygon).
+pub fn point_clearances(points: &[Point2], obstacles: &[&[Point2]], bounds: [f64; 4]) -> Vec<f64> {
+    let index = crate::spatial::BoxIndex::new(
+        obstacles
+            .iter()
+            .map(|o| crate::spatial::aabb_of(o))
+            .collect(),
+        0.0,
+    );
+    points
+        .iter()
+        .map(|&p| {
+            let mut c = (p[0] - bounds[0])
+                .min(bounds[2] - p[0])
+                .min(p[1] - bounds[1])
+                .min(bounds[3] - p[1]);
+            let here = [p[0], p[1], p[0], p[1]];
+            for (box_distance, k) in index.nearest_first(&here, c.max(0.0)) {
+                if box_distance >= c && c >= 0.0 {
+                    break;
+                }
+                c = c.min(polygon_distance(p, obstacles[k]));
+            }
+            c
+        })
+        .collect()
+}
+
 /// Distance from `p` to a counter-clockwise convex polygon, `-1` inside it (m).
 fn polygon_distance(p: Point2, poly: &[Point2]) -> f64 {
     let n = poly.len();
@@ -170,7 +201,17 @@ impl ClearanceGrid {
             for j in j0..=j1 {
                 for i in i0..=i1 {
                     let k = j * nx + i;
-                    let d = polygon_distance(grid.centre(k), o);
+                    let c = grid.centre(k);
+                    // the box's distance bounds the polygon's from below: where it is no
+                    // nearer than the clearance so far, the polygon is not either
+                    let dx = (bb[0] - c[0]).max(c[0] - bb[2]).max(0.0);
+                    let dy = (bb[1] - c[1]).max(c[1] - bb[3]).max(0.0);
+                    if dx * dx + dy * dy >= grid.clearance[k] * grid.clearance[k]
+                        && grid.clearance[k] >= 0.0
+                    {
+                        continue;
+                    }
+                    let d = polygon_distance(c, o);
                     if d < grid.clearance[k] {
                         grid.clearance[k] = d;
                     }
