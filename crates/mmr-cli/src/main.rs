@@ -8,7 +8,7 @@ use mmr_core::io;
 use mmr_core::nmpc::export;
 use mmr_core::pipeline;
 use mmr_core::regions::{self, RegionError};
-use mmr_core::scenario::{Scenario, ScenarioError};
+use mmr_core::scenario::{PlannerAlgorithm, Scenario, ScenarioError};
 use mmr_core::simulation;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -89,6 +89,10 @@ enum Command {
         /// scenario): simulate only.
         #[arg(long)]
         plan: Option<PathBuf>,
+        /// The online planner, in place of the scenario's `planner.algorithm`: `mmr` or
+        /// the baseline `alonso_mora`.
+        #[arg(long, value_enum)]
+        planner: Option<PlannerArg>,
     },
     /// One random world (mmr_core::worlds) as a scenario file, with its seed and path
     /// certificate in a comment line; `mmr run FILE` reproduces any campaign run.
@@ -479,6 +483,26 @@ impl From<mmr_core::simulation::SimulationError> for Failure {
     }
 }
 
+/// The values of `mmr run --planner` (`planner.algorithm`).
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+enum PlannerArg {
+    /// mmr's NMPC.
+    #[value(name = "mmr")]
+    Mmr,
+    /// Alonso-Mora et al. 2017.
+    #[value(name = "alonso_mora")]
+    AlonsoMora,
+}
+
+impl From<PlannerArg> for PlannerAlgorithm {
+    fn from(p: PlannerArg) -> Self {
+        match p {
+            PlannerArg::Mmr => PlannerAlgorithm::Mmr,
+            PlannerArg::AlonsoMora => PlannerAlgorithm::AlonsoMora,
+        }
+    }
+}
+
 #[derive(Serialize)]
 struct RunFile<'a> {
     format: &'static str,
@@ -527,8 +551,12 @@ fn run_run(
     export_horizons: bool,
     no_render: bool,
     reuse: Reuse<'_>,
+    algorithm: Option<PlannerAlgorithm>,
 ) -> Result<u8, Failure> {
-    let scenario = Scenario::from_file(scenario_path)?;
+    let mut scenario = Scenario::from_file(scenario_path)?;
+    if let Some(a) = algorithm {
+        scenario.planner.algorithm = a;
+    }
     let offline = offline(&scenario, reuse)?;
     let mut exported = Vec::new();
     let mut team = None;
@@ -583,6 +611,7 @@ fn run_run(
     }
     let s = &result.summary;
     say!("scenario        {}", scenario_path.display());
+    say!("planner         {}", scenario.planner.algorithm.as_str());
     say_obstacles(&free, 16);
     say!(
         "path            {} nodes, reference {:.2} m, {:.1} s",
@@ -704,13 +733,21 @@ fn main() -> ExitCode {
             no_render,
             regions,
             plan,
+            planner,
         } => {
             let reuse = match (regions, plan) {
                 (_, Some(p)) => Reuse::Plan(p),
                 (Some(r), None) => Reuse::Regions(r),
                 (None, None) => Reuse::Nothing,
             };
-            run_run(scenario, out, *export_horizons, *no_render, reuse)
+            run_run(
+                scenario,
+                out,
+                *export_horizons,
+                *no_render,
+                reuse,
+                planner.map(PlannerAlgorithm::from),
+            )
         }
         Command::World { seed, out, class } => {
             campaign::run_world(*seed, out.as_deref(), class.as_deref()).map(|()| 0)

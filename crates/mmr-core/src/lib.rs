@@ -13,6 +13,7 @@
 
 #![deny(missing_docs)]
 
+pub mod baselines;
 pub mod estimation;
 pub mod formation;
 pub mod geometry;

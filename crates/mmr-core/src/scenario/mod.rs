@@ -20,7 +20,7 @@ pub use error::ScenarioError;
 pub use nmpc_settings::{NmpcMode, NmpcNlpSolver, NmpcQpSolver, NmpcSettings};
 pub use obstacles::{ConvexObstacle, NonConvex, ObstacleSource, StaticObstacles, UnknownCells};
 pub use sensing::SensingSettings;
-pub use settings::{IrisSettings, PlannerSettings, RegionSettings};
+pub use settings::{IrisSettings, PlannerAlgorithm, PlannerSettings, RegionSettings};
 
 use crate::formation::TeamConfig;
 use crate::geometry::{ConvexPolygon, Point2};

@@ -69,6 +69,31 @@ pub struct PlannerSettings {
     pub operating_speed_mps: f64,
     /// Discretisation step `Tc` of the reference and the NMPC (seconds).
     pub step_s: f64,
+    /// The online planner of the run: `mmr` (the NMPC) or a baseline of the paper's
+    /// comparisons.
+    pub algorithm: PlannerAlgorithm,
+}
+
+/// Which online planner a run uses (`planner.algorithm`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PlannerAlgorithm {
+    /// `mmr`: the NMPC in the free polygons (section "Online Motion Planning").
+    #[default]
+    Mmr,
+    /// `alonso_mora`: Alonso-Mora et al. 2017, a position-time convex region per horizon
+    /// and the formation's pose optimised in it ([`crate::baselines::alonso_mora`]).
+    AlonsoMora,
+}
+
+impl PlannerAlgorithm {
+    /// The snake-case name of the scenario file and run.json.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            PlannerAlgorithm::Mmr => "mmr",
+            PlannerAlgorithm::AlonsoMora => "alonso_mora",
+        }
+    }
 }
 
 impl Default for PlannerSettings {
@@ -78,6 +103,7 @@ impl Default for PlannerSettings {
             d_safe_dyn_m: 0.1,
             operating_speed_mps: 0.15,
             step_s: 0.25,
+            algorithm: PlannerAlgorithm::Mmr,
         }
     }
 }

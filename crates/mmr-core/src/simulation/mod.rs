@@ -30,6 +30,7 @@ mod sensed;
 pub use collision::{CollisionChecker, Margins};
 pub use sensed::{FEEDBACK_DEADBAND, FEEDBACK_TAU_S, MIN_MEASUREMENT_STD, PROCESS_STD, SETTLE_S};
 
+use crate::baselines::{AlonsoMoraError, AlonsoMoraPlanner, AlonsoMoraStatus};
 use crate::formation::{FormationError, FormationModel};
 use crate::global_plan::{self, GlobalPlan};
 use crate::nmpc::{
@@ -74,6 +75,9 @@ pub enum SimulationError {
     /// The state estimator of a `sensing` model rejected its input.
     #[error("state estimation: {0}")]
     Estimation(#[from] crate::estimation::EstimationError),
+    /// The Alonso-Mora baseline rejected its input or a subproblem failed.
+    #[error("alonso_mora: {0}")]
+    AlonsoMora(#[from] AlonsoMoraError),
 }
 
 /// The state at one `Tc` instant and the input applied until the next one.
@@ -154,6 +158,10 @@ pub struct HorizonRecord {
     pub executed: &'static str,
     /// Path-region index constraining the first and the last step.
     pub regions: [usize; 2],
+    /// With `planner.algorithm: alonso_mora`: how the baseline's horizon ended
+    /// (`solved`, `no_region`, `no_formation`; [`AlonsoMoraStatus`]); absent for mmr.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub alonso_mora: Option<AlonsoMoraStatus>,
 }
 
 /// Table-3-like figures of a run.
@@ -312,6 +320,13 @@ pub fn simulate_observed(
         }
     }
     let world = fallback::StaticWorld::of(scenario, free);
+    // the baseline of `planner.algorithm`, planning in place of the NMPC
+    let mut baseline = match scenario.planner.algorithm {
+        crate::scenario::PlannerAlgorithm::Mmr => None,
+        crate::scenario::PlannerAlgorithm::AlonsoMora => {
+            Some(AlonsoMoraPlanner::new(scenario, plan)?)
+        }
+    };
     // the sensing model (noise, delay): plan from the estimate, move the true team
     let mut sensed = sensed::SensedPlant::new(scenario, &model, &start)?;
     let tc = scenario.planner.step_s;
@@ -417,6 +432,9 @@ pub fn simulate_observed(
                         error: None,
                     });
                     planner = next;
+                    if let Some(b) = baseline.as_mut() {
+                        b.follow(&new_plan)?;
+                    }
                     failed = 0;
                 }
                 Err(e) => replans.push(Replan {
@@ -427,9 +445,25 @@ pub fn simulate_observed(
                 }),
             }
         }
-        let previous = planner.previous().cloned();
-        let sol = planner.plan(t, &xp, &estimates)?;
-        observer(&planner, &sol);
+        let (previous, sol, baseline_status) = match baseline.as_mut() {
+            Some(b) => {
+                let previous = b.previous().cloned();
+                let h = b.plan(t, &xp, &estimates)?;
+                (previous, h.solution, Some(h.status))
+            }
+            None => {
+                let previous = planner.previous().cloned();
+                let sol = planner.plan(t, &xp, &estimates)?;
+                observer(&planner, &sol);
+                (previous, sol, None)
+            }
+        };
+        // the polygon the fallback's escapes prefer: the NMPC's current one (none for a
+        // baseline, which does not follow the polygons)
+        let polygon: Vec<crate::nmpc::Face> = match baseline {
+            Some(_) => Vec::new(),
+            None => planner.current_polygon().to_vec(),
+        };
         let (seq, executed) = if sol.status.usable() {
             failed = 0;
             // a plan kept clear of the moving obstacles over part of the horizon only (no
@@ -454,7 +488,7 @@ pub fn simulate_observed(
                     k1 as f64 * tc,
                     &estimates,
                     &world,
-                    planner.current_polygon(),
+                    &polygon,
                     d_dyn,
                     s,
                     tc,
@@ -470,7 +504,7 @@ pub fn simulate_observed(
                         tc,
                         &estimates,
                         &world,
-                        planner.current_polygon(),
+                        &polygon,
                         d_dyn,
                         s.execution_s,
                         s.horizon_s,
@@ -505,7 +539,7 @@ pub fn simulate_observed(
                 tc,
                 &estimates,
                 &world,
-                planner.current_polygon(),
+                &polygon,
                 scenario.planner.d_safe_dyn_m,
                 s.execution_s,
                 s.horizon_s,
@@ -538,7 +572,7 @@ pub fn simulate_observed(
                         (tail.len() - 1) as f64 * tc,
                         &estimates,
                         &world,
-                        planner.current_polygon(),
+                        &polygon,
                         scenario.planner.d_safe_dyn_m,
                         s,
                         tc,
@@ -553,6 +587,9 @@ pub fn simulate_observed(
                 None => execute_evasion(&mut planner, &mut escape, evasion, ne as f64 * tc),
             }
         };
+        if let (Some(b), "evade" | "stop") = (baseline.as_mut(), executed) {
+            b.forget_plan();
+        }
         // every executed input within its limit (a plan's executed steps already are)
         let (seq, executed_fraction) = planner.limit_inputs(&seq);
         let executed_fraction = if executed == "plan" {
@@ -564,7 +601,10 @@ pub fn simulate_observed(
             t,
             executed_fraction,
             solve_s: sol.solve_s,
-            method: sol.method.as_str(),
+            method: match baseline_status {
+                Some(_) => "alonso_mora",
+                None => sol.method.as_str(),
+            },
             newton_iterations: sol.newton_iterations,
             sqp_iterations: sol.sqp_iterations,
             qp_solves: sol.qp_solves,
@@ -578,7 +618,11 @@ pub fn simulate_observed(
             rti_converged: sol.rti_converged,
             dynamic_foresight_steps: sol.dynamic_foresight_steps,
             status: sol.status,
-            solver_status: sol.solver_status.as_str(),
+            solver_status: match baseline_status {
+                Some(status) => status.as_str(),
+                None => sol.solver_status.as_str(),
+            },
+            alonso_mora: baseline_status,
             executed,
             regions: [
                 sol.regions.first().copied().unwrap_or(0),
