@@ -81,7 +81,10 @@ fn check_regions(name: &str) -> Vec<(f64, AlonsoMoraStatus)> {
                 }
                 for c in circles {
                     for p in disc_points(c.centre, c.radius + s.planner.d_safe_m, 24) {
-                        assert!(inside(p, tau), "{name} t = {t}: step {k} point {p:?} outside");
+                        assert!(
+                            inside(p, tau),
+                            "{name} t = {t}: step {k} point {p:?} outside"
+                        );
                     }
                 }
             }
@@ -92,7 +95,10 @@ fn check_regions(name: &str) -> Vec<(f64, AlonsoMoraStatus)> {
                 for o in estimates(&s, t) {
                     let p = o.after(dt).position;
                     for q in disc_points(p, o.radius + inflate, 24) {
-                        assert!(!strictly_inside(q, tau), "{name} t = {t}: obstacle at {q:?}");
+                        assert!(
+                            !strictly_inside(q, tau),
+                            "{name} t = {t}: obstacle at {q:?}"
+                        );
                     }
                 }
                 for poly in s.obstacle_polygons().unwrap() {

@@ -426,13 +426,29 @@ pub fn sqp_error(py: Python<'_>, e: &CoreSqpError) -> PyErr {
 
 /// Maps a core `SimulationError`: `Nmpc` as [`nmpc_error`], `Formation` to
 /// `mmr.FormationError`, `Geometry` to `mmr.SolverError` (kind `collision_check`),
-/// `Estimation` as [`estimation_error`].
+/// `Estimation` as [`estimation_error`], `AlonsoMora` by its cause (a solver failure of
+/// the baseline: `mmr.SolverError`, kind `alonso_mora`).
 pub fn simulation_error(py: Python<'_>, e: &CoreSimulationError) -> PyErr {
     match e {
         CoreSimulationError::Nmpc(n) => nmpc_error(py, n),
         CoreSimulationError::Formation(f) => formation_error(py, f),
         CoreSimulationError::Scenario(s) => scenario_error(py, s),
         CoreSimulationError::Estimation(e) => estimation_error(py, e),
+        CoreSimulationError::AlonsoMora(a) => {
+            use mmr_core::baselines::AlonsoMoraError as A;
+            match a {
+                A::Formation(f) => formation_error(py, f),
+                A::Scenario(s) => scenario_error(py, s),
+                A::Region(_) | A::Plan(_) => raise::<SolverError>(
+                    py,
+                    e.to_string(),
+                    vec![
+                        ("kind", some(py, Some("alonso_mora"))),
+                        ("reason", some(py, Some(a.to_string()))),
+                    ],
+                ),
+            }
+        }
         CoreSimulationError::Geometry(reason) => raise::<SolverError>(
             py,
             e.to_string(),

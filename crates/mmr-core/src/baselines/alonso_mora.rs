@@ -309,7 +309,9 @@ impl AlonsoMoraPlanner {
             let reach = self.speed * self.horizon_s();
             let dpsi_max = wrap(waypoint[2] - x0[l.psi()]);
             for &dpsi in &ROTATIONS_RAD {
-                if dpsi != 0.0 && (dpsi.signum() != dpsi_max.signum() || dpsi.abs() > dpsi_max.abs() + 1e-9) {
+                if dpsi != 0.0
+                    && (dpsi.signum() != dpsi_max.signum() || dpsi.abs() > dpsi_max.abs() + 1e-9)
+                {
                     continue;
                 }
                 let Some(target) = self.target(&region, &now, p0, dpsi, waypoint, reach, top)?

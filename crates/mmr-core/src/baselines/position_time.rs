@@ -68,9 +68,7 @@ impl Region {
     pub fn disc_slack(&self, centre: [f64; 2], radius: f64, tau: f64) -> f64 {
         self.halfspaces
             .iter()
-            .map(|h| {
-                h.slack([centre[0], centre[1], tau]) - h.normal[0].hypot(h.normal[1]) * radius
-            })
+            .map(|h| h.slack([centre[0], centre[1], tau]) - h.normal[0].hypot(h.normal[1]) * radius)
             .fold(f64::INFINITY, f64::min)
     }
 
@@ -236,7 +234,7 @@ fn settings() -> Result<clarabel::solver::DefaultSettings<f64>, RegionError3> {
 /// A compressed-column matrix of `rows x cols` from `(row, col, value)` triplets
 /// (duplicates summed).
 pub(crate) fn csc(rows: usize, cols: usize, mut t: Vec<(usize, usize, f64)>) -> CscMatrix<f64> {
-    t.sort_by(|a, b| (a.1, a.0).cmp(&(b.1, b.0)));
+    t.sort_by_key(|e| (e.1, e.0));
     let mut colptr = vec![0; cols + 1];
     let mut rowval: Vec<usize> = Vec::with_capacity(t.len());
     let mut nzval: Vec<f64> = Vec::with_capacity(t.len());
@@ -268,12 +266,11 @@ pub(crate) fn solve(
     b: &[f64],
     cones: &[SupportedConeT<f64>],
 ) -> Result<Option<Vec<f64>>, RegionError3> {
-    let mut solver = DefaultSolver::new(p, q, a, b, cones, settings()?).map_err(|e| {
-        RegionError3::Solver {
+    let mut solver =
+        DefaultSolver::new(p, q, a, b, cones, settings()?).map_err(|e| RegionError3::Solver {
             what,
             status: format!("{e:?}"),
-        }
-    })?;
+        })?;
     solver.solve();
     match solver.solution.status {
         SolverStatus::Solved | SolverStatus::AlmostSolved => Ok(Some(solver.solution.x.clone())),
@@ -395,20 +392,15 @@ mod tests {
 
     #[test]
     fn a_box_obstacle_is_cut_off_and_the_seed_kept() {
-        let obstacle: Vec<Point3> = [
-            [3.0, 0.0],
-            [4.0, 0.0],
-            [4.0, 10.0],
-            [3.0, 10.0],
-        ]
-        .iter()
-        .flat_map(|p| [[p[0], p[1], 0.0], [p[0], p[1], 10.0]])
-        .collect();
+        let obstacle: Vec<Point3> = [[3.0, 0.0], [4.0, 0.0], [4.0, 10.0], [3.0, 10.0]]
+            .iter()
+            .flat_map(|p| [[p[0], p[1], 0.0], [p[0], p[1], 10.0]])
+            .collect();
         let r = inflate(
             [1.0, 5.0, 5.0],
             0.1,
             &cube(0.0, 10.0),
-            &[obstacle.clone()],
+            std::slice::from_ref(&obstacle),
             10,
             0.01,
         )

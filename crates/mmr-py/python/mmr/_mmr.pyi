@@ -124,8 +124,9 @@ class SolverError(MmrError):
     ``kind``: the SQP error variant (``dimension_mismatch``, ``non_finite_input``,
     ``invalid_bounds``, ``pattern_out_of_range``, ``non_finite_evaluation``,
     ``invalid_settings``, ``unsupported_mode``, ``invalid_elimination_order``,
-    ``qp_setup``) or ``collision_check`` (a
-    simulation distance query failed); ``reason``: the message. A horizon that does not
+    ``qp_setup``), ``collision_check`` (a
+    simulation distance query failed) or ``alonso_mora`` (a subproblem of the
+    Alonso-Mora baseline was not solved); ``reason``: the message. A horizon that does not
     converge is never an error but a :attr:`Horizon.status`."""
 
     reason: str | None
