@@ -1,4 +1,4 @@
-"""Drives a team through the ROS 2 adapter (needs `pip install 'mmr[ros2]'`).
+"""Drives a team through the ROS 2 adapter (needs `pip install 'mmr-planner[ros2]'`).
 
     python crates/mmr-py/examples/ros2_hardware.py [SCENARIO] --robots mmr0 mmr1 [--mock]
 

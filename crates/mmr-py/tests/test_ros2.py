@@ -1,7 +1,7 @@
 """mmr.adapters.ros2 on loopback: the runner drives a mock team node through the ROS 2
 adapter (cmd_vel twists, 5-joint JointTrajectory commands, PoseStamped mocap poses,
 JointState, Float64MultiArray obstacles) to the goal of hardware_2mmr with the grasp
-kept. Skipped where rclpy is not installed (`pip install 'mmr[ros2]'`)."""
+kept. Skipped where rclpy is not installed (`pip install 'mmr-planner[ros2]'`)."""
 
 import os
 import threading
@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 pytest.importorskip(
-    "rclpy", reason="rclpy is not installed: pip install 'mmr[ros2]' (or -r crates/mmr-py/requirements-ros.txt)"
+    "rclpy", reason="rclpy is not installed: pip install 'mmr-planner[ros2]' (or -r crates/mmr-py/requirements-ros.txt)"
 )
 
 # Loopback only, and a domain no other test run uses (read by rclpy.init).

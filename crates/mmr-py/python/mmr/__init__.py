@@ -20,6 +20,7 @@ Errors derive from :class:`MmrError`; bad arguments (shapes, ranges, counts, NaN
 raise :class:`InputError`, which is also a :class:`ValueError`.
 """
 
+from . import scenarios as scenarios
 from ._mmr import (
     DEFAULT_EE_HEIGHT_M,
     ArmModel,
