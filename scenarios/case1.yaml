@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=scenario.schema.json
 # Case 1 of the paper: a warehouse-like map with two doorways (1.5 m and 1.85 m) and one
 # dynamic obstacle. Geometry and the reasons for it: scenarios/README.md.
 name: case1

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=scenario.schema.json
 # Case 2 of the paper: the case-1 map with one dynamic obstacle on a curvilinear path,
 # v = [0.12 cos(0.02 t), -0.12 sin(0.02 t)] m/s from [2, 4] (the planner only sees a
 # constant-velocity estimate). Geometry and the reasons for it: scenarios/README.md.

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=scenario.schema.json
 # Case 3 of the paper: the case-1 map with two dynamic obstacles (the paper's positions
 # and velocities). Geometry and the reasons for it: scenarios/README.md.
 name: case3

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=scenario.schema.json
 # The paper's comparison with Alonso-Mora et al.: the obstacle trajectory of its Table 5
 # run, p = [0.5 + 0.056 t, 1.0 - 0.112 t] m, crossing the formation's way. The paper does
 # not give the map; this is an 8 m x 6 m room with two boxes, start and goal on either

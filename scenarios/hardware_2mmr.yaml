@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=scenario.schema.json
 # The paper's hardware setup: a 4 m x 4 m lab, two holonomic MMRs carrying a plate whose
 # grasp points are 0.25 m apart, two static boxes and one walking obstacle.
 name: hardware_2mmr

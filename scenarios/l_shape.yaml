@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=scenario.schema.json
 # An L-shaped counter (one non-convex polygon) between the start and the goal. With the
 # default `world.non_convex: split` the planner uses two convex pieces whose union is the L;
 # with `hull` it uses the L's convex hull and gives up the free triangle in its corner.

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=scenario.schema.json
 # A U-shaped bay (one non-convex polygon, opening to the top) on the straight line from the
 # start to the goal. `split` keeps the bay free (three convex pieces); `hull` closes it.
 name: u_shape

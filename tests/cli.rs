@@ -338,3 +338,78 @@ fn stages_reuse_earlier_files() {
     assert!(err.contains("mmr-regions/0"), "{err}");
     let _ = std::fs::remove_dir_all(&out);
 }
+
+#[test]
+fn schema_prints_the_committed_schema_file() {
+    let o = mmr().arg("schema").output().unwrap();
+    assert_eq!(o.status.code(), Some(0));
+    let printed: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let committed: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(scenario("scenario.schema.json")).unwrap())
+            .unwrap();
+    // regenerate with `mmr schema > scenarios/scenario.schema.json`
+    assert_eq!(printed, committed);
+    assert_eq!(printed["title"], "Scenario");
+    assert_eq!(printed["additionalProperties"], false);
+}
+
+#[test]
+fn validate_checks_every_file_and_names_the_field() {
+    let dir = temp_dir("validate");
+    std::fs::create_dir_all(&dir).unwrap();
+    let o = mmr()
+        .arg("validate")
+        .arg(scenario("case1.yaml"))
+        .arg(scenario("scaling/n4.yaml"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(
+        out.lines().filter(|l| l.starts_with("ok ")).count(),
+        2,
+        "{out}"
+    );
+
+    let unknown = dir.join("unknown.yaml");
+    std::fs::write(&unknown, "world:\n  bounds: [0, 0, 8, 8]\ntask:\n  start: [1, 1, 0]\n  goal: [7, 7, 0]\n  speed: 3\n").unwrap();
+    let outside = dir.join("outside.yaml");
+    std::fs::write(
+        &outside,
+        "world:\n  bounds: [0, 0, 8, 8]\ntask:\n  start: [1, 1, 0]\n  goal: [9, 7, 0]\n",
+    )
+    .unwrap();
+    let o = mmr()
+        .arg("validate")
+        .arg(&unknown)
+        .arg(scenario("case1.yaml"))
+        .arg(&outside)
+        .arg(dir.join("missing.yaml"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let (out, err) = (
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr),
+    );
+    assert!(
+        out.contains("case1.yaml") && !out.contains("unknown.yaml"),
+        "{out}"
+    );
+    // the loader's messages: the field with line and column, one line per bad file
+    assert!(
+        err.contains("unknown.yaml:6:3: field `task.speed`"),
+        "{err}"
+    );
+    assert!(err.contains("task.goal"), "{err}");
+    assert!(err.contains("missing.yaml"), "{err}");
+    assert_eq!(
+        err.lines().filter(|l| l.starts_with("error: ")).count(),
+        3,
+        "{err}"
+    );
+
+    let o = mmr().arg("validate").output().unwrap();
+    assert_eq!(o.status.code(), Some(2), "no file is a usage error");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../scenario.schema.json
 # Scaling study: the case-1 map and obstacle with a team of 10 MMRs. The object that
 # gives 10 robots room (their convex cones) makes the formation too wide for the 1.5 m and
 # 1.85 m doors, so both doors are widened to 2.6 m and the shelves removed here (walls moved, the rest

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../scenario.schema.json
 # Scaling study: the case-1 map and obstacle with a team of 5 MMRs. Geometry and the reasons for it: scenarios/README.md.
 name: scaling_n5
 world:

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../scenario.schema.json
 # Scaling study, open floor: the team of scaling/n4.yaml on a 14 m x 8 m floor with one
 # pillar to pass and no doors, so that every team meets the same, loose geometry and the
 # per-horizon cost shows the effect of the team size alone (scenarios/README.md).

@@ -2,7 +2,7 @@
 //! pipeline on many random worlds, every run re-checked on the real shapes by a distance
 //! code of its own, and classified).
 
-use crate::{io_failure, write_json, write_text, Failure, RunFile, RunPlan};
+use crate::{io_failure, write_json, write_text, Failure};
 use mmr_core::global_plan::{self, PlanError};
 use mmr_core::nmpc::NmpcMode;
 use mmr_core::reference;
@@ -620,29 +620,7 @@ fn run_job(job: &Job, class: &WorldClass, sensing: &Sensing, keep: Option<&Path>
         ),
     };
     if let Some(dir) = &dir {
-        let file = RunFile {
-            format: mmr_core::io::RUN_FORMAT,
-            scenario: &scenario,
-            static_obstacles: &free.static_obstacles,
-            hull_added_area_m2: free.hull_added_area_m2,
-            regions: &free.regions,
-            plan: RunPlan {
-                nodes: &plan.nodes,
-                path: &plan.path,
-                path_regions: &plan.path_regions,
-                path_length_m: plan.path_length_m,
-            },
-            reference: reference
-                .samples
-                .iter()
-                .map(|s| [s.t, s.position[0], s.position[1], s.psi])
-                .collect(),
-            steps: &result.steps,
-            horizons: &result.horizons,
-            replans: &result.replans,
-            outcome: result.outcome,
-            summary: &result.summary,
-        };
+        let file = mmr_core::io::RunFile::new(&scenario, &free, &plan, &reference, &result);
         if let Err(f) = write_json(&dir.join("run.json"), &file) {
             rec.message = format!("{} (and {})", rec.message, f.message);
         }

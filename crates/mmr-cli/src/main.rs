@@ -3,7 +3,7 @@
 mod render;
 
 use clap::{Parser, Subcommand};
-use mmr_core::global_plan::{self, PlanError};
+use mmr_core::global_plan::PlanError;
 use mmr_core::io;
 use mmr_core::nmpc::export;
 use mmr_core::pipeline;
@@ -151,6 +151,17 @@ enum Command {
         #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
         delay_s: f64,
     },
+    /// Load every scenario file as `mmr run` would (parse, map, ranges, geometry) and print
+    /// `ok FILE` or the loader's error naming the field. Exit code 0: all valid; 2: any
+    /// invalid.
+    Validate {
+        /// Scenario YAML files.
+        #[arg(required = true)]
+        scenarios: Vec<PathBuf>,
+    },
+    /// Print the JSON Schema of scenario files (derived from the scenario types; the same
+    /// as scenarios/scenario.schema.json).
+    Schema,
     /// Figures of a run.json (snapshots, margins, base pose, joints, EE tracking, grasp
     /// error as SVG + PNG, run.gif, viewer.html) or of a plan.json (plan_snapshot.svg/png
     /// and viewer.html replaying the reference).
@@ -479,30 +490,6 @@ impl From<mmr_core::simulation::SimulationError> for Failure {
     }
 }
 
-#[derive(Serialize)]
-struct RunFile<'a> {
-    format: &'static str,
-    scenario: &'a Scenario,
-    static_obstacles: &'a [mmr_core::scenario::ConvexObstacle],
-    hull_added_area_m2: f64,
-    regions: &'a [regions::FreeRegion],
-    plan: RunPlan<'a>,
-    reference: Vec<[f64; 4]>,
-    steps: &'a [simulation::Step],
-    horizons: &'a [simulation::HorizonRecord],
-    replans: &'a [simulation::Replan],
-    outcome: simulation::Outcome,
-    summary: &'a simulation::Summary,
-}
-
-#[derive(Serialize)]
-struct RunPlan<'a> {
-    nodes: &'a [global_plan::PlanNode],
-    path: &'a [usize],
-    path_regions: &'a [usize],
-    path_length_m: f64,
-}
-
 fn robot_csv(result: &simulation::SimulationResult, i: usize) -> String {
     let mut s = String::from("t,x,y,phi,q1,q2,q3,vx,vy,omega,q1dot,q2dot,q3dot\n");
     for st in &result.steps {
@@ -553,29 +540,7 @@ fn run_run(
         reference,
         ..
     } = offline;
-    let file = RunFile {
-        format: io::RUN_FORMAT,
-        scenario: &scenario,
-        static_obstacles: &free.static_obstacles,
-        hull_added_area_m2: free.hull_added_area_m2,
-        regions: &free.regions,
-        plan: RunPlan {
-            nodes: &plan.nodes,
-            path: &plan.path,
-            path_regions: &plan.path_regions,
-            path_length_m: plan.path_length_m,
-        },
-        reference: reference
-            .samples
-            .iter()
-            .map(|s| [s.t, s.position[0], s.position[1], s.psi])
-            .collect(),
-        steps: &result.steps,
-        horizons: &result.horizons,
-        replans: &result.replans,
-        outcome: result.outcome,
-        summary: &result.summary,
-    };
+    let file = io::RunFile::new(&scenario, &free, &plan, &reference, &result);
     write_json(&out.join("run.json"), &file)?;
     let n = result.steps.first().map(|s| s.robots.len()).unwrap_or(0);
     for i in 0..n {
@@ -688,6 +653,30 @@ fn run_run(
     })
 }
 
+/// `mmr validate`: every file is loaded, each error printed; exit 2 if any is invalid.
+fn run_validate(paths: &[PathBuf]) -> u8 {
+    let mut code = 0;
+    for path in paths {
+        match Scenario::from_file(path) {
+            Ok(_) => say!("ok            {}", path.display()),
+            Err(e) => {
+                eprintln!("error: {e}");
+                code = 2;
+            }
+        }
+    }
+    code
+}
+
+fn run_schema() -> Result<(), Failure> {
+    let text = serde_json::to_string_pretty(&Scenario::json_schema()).map_err(|e| Failure {
+        code: 1,
+        message: format!("cannot print the schema: {e}"),
+    })?;
+    say!("{text}");
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
@@ -742,6 +731,8 @@ fn main() -> ExitCode {
             },
         )
         .map(|()| 0),
+        Command::Validate { scenarios } => Ok(run_validate(scenarios)),
+        Command::Schema => run_schema().map(|()| 0),
         Command::Render {
             input,
             out,

@@ -4,7 +4,7 @@
 //! |---|---|---|
 //! | regions.json | [`REGIONS_FORMAT`] | [`RegionsFile`]: the scenario and its free regions |
 //! | plan.json | [`PLAN_FORMAT`] | [`PlanFile`]: the scenario, its regions, the global plan and the reference |
-//! | run.json | [`RUN_FORMAT`] | the scenario, regions, plan, reference and the closed-loop run (written by `mmr run`, read by `mmr render`) |
+//! | run.json | [`RUN_FORMAT`] | [`RunFile`]: the scenario, regions, plan, reference and the closed-loop run (written by `mmr run` and `mmr.Simulation.to_dict`, read by `mmr render`) |
 //! | horizons.json | [`HORIZONS_FORMAT`] | every horizon problem of a run ([`crate::nmpc::export`]) |
 //!
 //! Every file names its format in a `format` field (`"mmr-<file>/<version>"`); the version
@@ -20,8 +20,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::global_plan::{DroppedIntersection, GlobalPlan, PlanNode, PlanTimings};
 use crate::pipeline::Offline;
+use crate::reference::ReferenceTrajectory;
 use crate::regions::FreeRegions;
 use crate::scenario::Scenario;
+use crate::simulation::{self, SimulationResult};
 
 /// Format of regions.json.
 pub const REGIONS_FORMAT: &str = "mmr-regions/1";
@@ -120,6 +122,84 @@ impl RegionsFile {
         let mut regions = file.regions;
         regions.scenario_key = scenario.world_key();
         Ok(regions)
+    }
+}
+
+/// run.json: the scenario, its convex obstacles and regions, the plan and reference, and
+/// the closed-loop run (the renderer reads it, `mmr_render::RunFile`).
+#[derive(Debug, Clone, Serialize)]
+pub struct RunFile<'a> {
+    /// [`RUN_FORMAT`].
+    pub format: &'static str,
+    /// The scenario run.
+    pub scenario: &'a Scenario,
+    /// The convex static obstacles the planners used.
+    pub static_obstacles: &'a [crate::scenario::ConvexObstacle],
+    /// Free area given up by convex hulls of non-convex obstacles (m^2).
+    pub hull_added_area_m2: f64,
+    /// The free regions.
+    pub regions: &'a [crate::regions::FreeRegion],
+    /// The global plan's nodes and path.
+    pub plan: RunPlan<'a>,
+    /// The reference `[t, x, y, psi]` every `Tc` (s, m, m, rad).
+    pub reference: Vec<[f64; 4]>,
+    /// Every `Tc` step of the run.
+    pub steps: &'a [simulation::Step],
+    /// Every horizon solve.
+    pub horizons: &'a [simulation::HorizonRecord],
+    /// Every replanning.
+    pub replans: &'a [simulation::Replan],
+    /// Why the run ended.
+    pub outcome: simulation::Outcome,
+    /// The run's figures.
+    pub summary: &'a simulation::Summary,
+}
+
+/// The plan part of [`RunFile`].
+#[derive(Debug, Clone, Serialize)]
+pub struct RunPlan<'a> {
+    /// Every feasible formation; node 0 is the start, node 1 the goal.
+    pub nodes: &'a [PlanNode],
+    /// The shortest path, node indices from start to goal.
+    pub path: &'a [usize],
+    /// The region each path edge runs through.
+    pub path_regions: &'a [usize],
+    /// Length of the path (m).
+    pub path_length_m: f64,
+}
+
+impl<'a> RunFile<'a> {
+    /// The run.json of `result`, run on `free`, `plan` and `reference` of `scenario`.
+    pub fn new(
+        scenario: &'a Scenario,
+        free: &'a FreeRegions,
+        plan: &'a GlobalPlan,
+        reference: &ReferenceTrajectory,
+        result: &'a SimulationResult,
+    ) -> Self {
+        RunFile {
+            format: RUN_FORMAT,
+            scenario,
+            static_obstacles: &free.static_obstacles,
+            hull_added_area_m2: free.hull_added_area_m2,
+            regions: &free.regions,
+            plan: RunPlan {
+                nodes: &plan.nodes,
+                path: &plan.path,
+                path_regions: &plan.path_regions,
+                path_length_m: plan.path_length_m,
+            },
+            reference: reference
+                .samples
+                .iter()
+                .map(|s| [s.t, s.position[0], s.position[1], s.psi])
+                .collect(),
+            steps: &result.steps,
+            horizons: &result.horizons,
+            replans: &result.replans,
+            outcome: result.outcome,
+            summary: &result.summary,
+        }
     }
 }
 

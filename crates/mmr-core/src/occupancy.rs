@@ -75,7 +75,9 @@ enum Flag {
 }
 
 /// How pixel values become occupancy (ROS `mode`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum MapMode {
     /// Occupied above `occupied_thresh`, free below `free_thresh`, unknown between.
@@ -447,7 +449,7 @@ fn classify(
 
 /// The outlines of a map's blocked cells, in world coordinates (m): what the planner's
 /// convex obstacles of the map are the split of, and what figures draw.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MapOutline {
     /// The map it came from (the YAML file as written in the scenario, or `<array>`).
@@ -484,7 +486,7 @@ impl MapOutline {
 }
 
 /// The outline of one group of blocked cells.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct OutlineComponent {
     /// The outer boundary, counter-clockwise when the map's yaw keeps orientation (m).

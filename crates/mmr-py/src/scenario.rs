@@ -30,6 +30,13 @@ impl Scenario {
         })
     }
 
+    /// The JSON Schema of scenario files (derived from the scenario types; what `mmr schema`
+    /// prints), as a dict.
+    #[staticmethod]
+    fn json_schema(py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
+        to_python_data(py, &core::Scenario::json_schema())
+    }
+
     /// Parses and validates YAML text; `origin` names the source in error messages.
     #[staticmethod]
     #[pyo3(signature = (text, origin = "<string>"))]

@@ -2,14 +2,21 @@
 //! ([`mmr_core::simulation::simulate`]) and its log, sampled every `Tc`.
 
 use crate::convert::{array1, array2, array_nd, to_python_data};
-use crate::errors::{planning_error, region_error, simulation_error};
+use crate::errors::{input_error, planning_error, region_error, simulation_error};
 use crate::plan::GlobalPlan;
 use crate::regions::FreeRegions;
 use crate::scenario::Scenario;
+use mmr_core::global_plan::GlobalPlan as CorePlan;
+use mmr_core::io::RunFile;
 use mmr_core::pipeline::{self, PipelineError};
+use mmr_core::reference::ReferenceTrajectory;
+use mmr_core::regions::FreeRegions as CoreRegions;
+use mmr_core::scenario::Scenario as CoreScenario;
 use mmr_core::simulation::{self as core, Outcome, SimulationResult};
 use numpy::{PyArray1, PyArray2, PyArrayDyn};
+use pyo3::exceptions::PyOSError;
 use pyo3::prelude::*;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 /// Runs the closed loop of `scenario` from the plan's start formation (the planner on
@@ -31,16 +38,29 @@ pub fn simulate(
 #[pyfunction]
 pub fn run(py: Python<'_>, scenario: &Scenario) -> PyResult<Simulation> {
     let s = Arc::clone(&scenario.inner);
-    let (_, result) = py.detach(|| pipeline::run(&s)).map_err(|e| match e {
+    let (offline, result) = py.detach(|| pipeline::run(&s)).map_err(|e| match e {
         PipelineError::Regions(e) => region_error(py, &e),
         PipelineError::Plan(e) => planning_error(py, &e),
         PipelineError::Simulation(e) => simulation_error(py, &e),
     })?;
     Ok(Simulation::new(
         result,
-        s.team.n_robots(),
-        s.dynamic_obstacles.len(),
+        Inputs {
+            scenario: s,
+            regions: Arc::new(offline.regions),
+            plan: Arc::new(offline.plan),
+            reference: Arc::new(offline.reference),
+        },
     ))
+}
+
+/// What a run was computed from (run.json holds them next to the run).
+#[derive(Debug, Clone)]
+struct Inputs {
+    scenario: Arc<CoreScenario>,
+    regions: Arc<CoreRegions>,
+    plan: Arc<CorePlan>,
+    reference: Arc<ReferenceTrajectory>,
 }
 
 /// The log of a closed-loop run, one row per `Tc` instant (T rows; the last row is the
@@ -49,17 +69,30 @@ pub fn run(py: Python<'_>, scenario: &Scenario) -> PyResult<Simulation> {
 #[derive(Debug, Clone)]
 pub struct Simulation {
     inner: Arc<SimulationResult>,
+    inputs: Inputs,
     n: usize,
     m: usize,
 }
 
 impl Simulation {
-    fn new(result: SimulationResult, n: usize, m: usize) -> Self {
+    fn new(result: SimulationResult, inputs: Inputs) -> Self {
         Simulation {
             inner: Arc::new(result),
-            n,
-            m,
+            n: inputs.scenario.team.n_robots(),
+            m: inputs.scenario.dynamic_obstacles.len(),
+            inputs,
         }
+    }
+
+    /// The run.json of this run.
+    fn run_file(&self) -> RunFile<'_> {
+        let i = &self.inputs;
+        RunFile::new(&i.scenario, &i.regions, &i.plan, &i.reference, &self.inner)
+    }
+
+    /// The run.json of this run as JSON data.
+    fn run_json(&self) -> PyResult<serde_json::Value> {
+        serde_json::to_value(self.run_file()).map_err(|e| PyOSError::new_err(e.to_string()))
     }
 
     fn column(&self, f: impl Fn(&core::Step) -> f64) -> Vec<f64> {
@@ -88,8 +121,12 @@ impl Simulation {
             .map_err(|e| simulation_error(py, &e))?;
         Ok(Simulation::new(
             result,
-            s.team.n_robots(),
-            s.dynamic_obstacles.len(),
+            Inputs {
+                scenario: s,
+                regions: free,
+                plan: p,
+                reference: r,
+            },
         ))
     }
 
@@ -214,10 +251,20 @@ impl Simulation {
         self.n
     }
 
-    /// The whole log as plain Python data (`steps`, `horizons`, `replans`, `outcome`,
-    /// `summary` as in run.json).
+    /// The run as plain Python data: what the CLI's run.json holds (`format`, `scenario`,
+    /// `static_obstacles`, `regions`, `plan`, `reference`, `steps`, `horizons`, `replans`,
+    /// `outcome`, `summary`), so `mmr render` reads it as JSON.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_python_data(py, &*self.inner)
+        to_python_data(py, &self.run_file())
+    }
+
+    /// Writes the run as run.json at `path` (what `mmr run` writes; `mmr render` and
+    /// `mmr.render` read it).
+    fn save(&self, path: PathBuf) -> PyResult<()> {
+        let text = serde_json::to_string_pretty(&self.run_file())
+            .map_err(|e| PyOSError::new_err(e.to_string()))?;
+        std::fs::write(&path, text)
+            .map_err(|e| PyOSError::new_err(format!("cannot write {}: {e}", path.display())))
     }
 
     fn __len__(&self) -> usize {
@@ -231,5 +278,51 @@ impl Simulation {
             self.inner.steps.len(),
             self.inner.horizons.len()
         )
+    }
+}
+
+/// `mmr.render(run, out_dir)`: the figures of `mmr render` (snapshots, plots, GIF,
+/// viewer.html) of a `Simulation` or of a run.json / plan.json file, written into
+/// `out_dir` (created if missing). Returns the files written. Raises `InputError`
+/// (argument `run`) for a file that is not a valid run or plan, `OSError` when a file
+/// cannot be written. Releases the GIL.
+#[pyfunction]
+#[pyo3(signature = (run, out_dir, *, gif = true))]
+pub fn render(
+    py: Python<'_>,
+    run: &Bound<'_, PyAny>,
+    out_dir: PathBuf,
+    gif: bool,
+) -> PyResult<Vec<PathBuf>> {
+    let opts = mmr_render::RenderOptions {
+        gif,
+        ..Default::default()
+    };
+    let rendered = if let Ok(sim) = run.extract::<PyRef<'_, Simulation>>() {
+        let value = sim.run_json()?;
+        let origin = Path::new("<Simulation>");
+        py.detach(|| {
+            mmr_render::Input::from_value(value, origin).and_then(|input| match input {
+                mmr_render::Input::Run(file) => {
+                    mmr_render::render_run(&file, origin, &out_dir, &opts)
+                }
+                mmr_render::Input::Plan(file) => {
+                    mmr_render::render_plan(&file, origin, &out_dir, &opts)
+                }
+            })
+        })
+    } else {
+        let path: PathBuf = run.extract().map_err(|_| {
+            input_error(
+                "run",
+                "expected a Simulation or the path of a run.json or plan.json",
+            )
+        })?;
+        py.detach(|| mmr_render::render_file(&path, &out_dir, &opts))
+    };
+    match rendered {
+        Ok(done) => Ok(done.files),
+        Err(e) if e.exit_code() == 2 => Err(input_error("run", e)),
+        Err(e) => Err(PyOSError::new_err(e.to_string())),
     }
 }

@@ -96,3 +96,49 @@ def test_simulate_from_stages() -> None:
     np.testing.assert_array_equal(a.states, b.states)
     assert a.dynamic_obstacles.shape == (len(a), 1, 3)
     np.testing.assert_allclose(a.dynamic_obstacles[0, 0, :2], scenario.dynamic_obstacles[0].position)
+
+
+def test_to_dict_is_the_cli_run_json(case1_run: tuple[mmr.Simulation, float], cli_run_json: dict[str, Any]) -> None:
+    d = case1_run[0].to_dict()
+    assert sorted(d) == sorted(cli_run_json)
+    # everything but the wall-clock solve times
+    for key in ("format", "scenario", "static_obstacles", "hull_added_area_m2", "regions", "plan", "reference"):
+        assert d[key] == cli_run_json[key], key
+    for key in ("steps", "replans", "outcome"):
+        assert d[key] == cli_run_json[key], key
+
+
+def test_render_a_simulation_and_its_dict(case1_run: tuple[mmr.Simulation, float], tmp_path: Path) -> None:
+    sim = case1_run[0]
+    # what to_dict gives, written as JSON, is a run.json for `mmr render`
+    as_json = tmp_path / "from_dict.json"
+    as_json.write_text(json.dumps(sim.to_dict()))
+    cli_out = tmp_path / "cli"
+    result = subprocess.run(
+        [*cli_command(), "render", str(as_json), "--out", str(cli_out), "--no-gif"],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert result.returncode == 0, result.stderr
+    files = mmr.render(sim, tmp_path / "py", gif=False)
+    assert all(f.parent == tmp_path / "py" and f.stat().st_size > 0 for f in files)
+    assert sorted(f.name for f in files) == sorted(p.name for p in cli_out.iterdir())
+    assert {"viewer.html", "margins.svg", "margins.png"} <= {f.name for f in files}
+    assert (tmp_path / "py" / "viewer.html").read_text() == (cli_out / "viewer.html").read_text()
+    # save writes the same run.json; render reads it back (with the GIF by default)
+    sim.save(tmp_path / "run.json")
+    assert json.loads((tmp_path / "run.json").read_text()) == json.loads(as_json.read_text())
+    again = mmr.render(str(tmp_path / "run.json"), tmp_path / "file")
+    assert "run.gif" in {f.name for f in again}
+
+
+def test_render_refuses_what_is_not_a_run(tmp_path: Path) -> None:
+    with pytest.raises(mmr.InputError, match="missing.json") as e:
+        mmr.render(tmp_path / "missing.json", tmp_path / "out")
+    assert e.value.argument == "run"
+    (tmp_path / "steps_only.json").write_text(json.dumps({"steps": []}))
+    with pytest.raises(mmr.InputError, match="scenario"):
+        mmr.render(tmp_path / "steps_only.json", tmp_path / "out")
+    with pytest.raises(mmr.InputError, match="Simulation"):
+        mmr.render(42, tmp_path / "out")  # type: ignore[arg-type]

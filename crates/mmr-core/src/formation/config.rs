@@ -10,7 +10,7 @@ use super::error::FormationError;
 use super::geometry;
 
 /// A closed interval `[lower, upper]` (units of the field it bounds).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Limits {
     /// Lower limit.
@@ -55,7 +55,7 @@ impl Limits {
 }
 
 /// One grasp on the object, in the object frame `{o}` ("Collaborative MMRs Formation").
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct GraspConfig {
     /// Grasp point `^o r_i` in the object frame (m).
@@ -67,7 +67,7 @@ pub struct GraspConfig {
 }
 
 /// The carried rigid object ("Collaborative MMRs Formation").
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ObjectConfig {
     /// Convex polygon `V_0` bounding the object, vertices in the object frame (m),
@@ -141,7 +141,7 @@ impl Default for ObjectConfig {
 }
 
 /// Mobile base velocity limits `u_m` (Eqn. AdmissiableLimits, ajrl), world frame.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct BaseVelocityLimits {
     /// World-frame x velocity of the base (m/s).
@@ -153,7 +153,7 @@ pub struct BaseVelocityLimits {
 }
 
 /// Arm joint rate limits `u_a` (Eqn. AdmissiableLimits, ajrl).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ArmRateLimits {
     /// Rate of the base revolute joint q1 (rad/s).
@@ -165,7 +165,7 @@ pub struct ArmRateLimits {
 }
 
 /// One mobile manipulator ("Mobile Manipulator's Model"); all robots of a team share it.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct RobotConfig {
     /// Convex base footprint `V_i` in the base frame (m): origin at the arm mount `p_i`,
@@ -224,7 +224,7 @@ impl RobotConfig {
 }
 
 /// A team: one object and `n = object.grasps.len()` identical robots.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct TeamConfig {
     /// The carried object.

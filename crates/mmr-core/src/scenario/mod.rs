@@ -28,7 +28,7 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// A full scenario: what the user wrote plus every default filled in.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
     /// A free-form name shown in reports.
@@ -70,7 +70,7 @@ fn default_random_seed() -> u64 {
 /// The bounded static world `W` with its obstacles `O` (section "Environment"): listed
 /// polygons and an occupancy-grid map, both turned into convex obstacles
 /// ([`Scenario::static_obstacles`]).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct World {
     /// `[xmin, ymin, xmax, ymax]` in metres.
@@ -128,7 +128,7 @@ impl World {
 }
 
 /// What to transport where.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Task {
     /// Start pose of the object's centre `[x, y, psi]` (metres, metres, radians).
@@ -145,7 +145,7 @@ fn default_goal_tolerance() -> f64 {
 }
 
 /// A circular moving obstacle (section "Dynamic Obstacle Avoidance").
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct DynamicObstacle {
     /// Position at t = 0, `[x, y]` metres.
@@ -162,7 +162,7 @@ pub struct DynamicObstacle {
 
 /// The true motion of a dynamic obstacle, `{type: linear}` or
 /// `{type: circular, angular_rate_radps: w}`.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum ObstacleMotion {
     /// Constant velocity: `p(t) = p0 + v0 t`.
@@ -302,6 +302,13 @@ impl Scenario {
                 found: key,
             })
         }
+    }
+
+    /// The JSON Schema (draft 2020-12) of a scenario file, derived from these types: the
+    /// fields, their types and defaults (what editors check while a file is written; the
+    /// ranges and the geometry are checked by [`Self::validate`] when it is loaded).
+    pub fn json_schema() -> serde_json::Value {
+        schemars::schema_for!(Scenario).to_value()
     }
 
     /// The scenario with every default filled in, as YAML.

@@ -8,7 +8,9 @@ use super::ScenarioError;
 use serde::{Deserialize, Serialize};
 
 /// How each horizon is solved.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum NmpcMode {
     /// `converged`: the SQP (Gauss-Newton) solves Eqn. lo to the KKT tolerance `tol_kkt`
@@ -31,7 +33,9 @@ pub enum NmpcMode {
 }
 
 /// Which solver runs the SQP's QP subproblems of a horizon.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum NmpcQpSolver {
     /// `banded`: the banded interior-point method ([`QpSolver::Banded`](crate::optim::QpSolver::Banded)),
@@ -43,7 +47,9 @@ pub enum NmpcQpSolver {
 }
 
 /// Which method solves a `converged` horizon.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum NmpcNlpSolver {
     /// `sqp`: the SQP ([`NlpMethod::Sqp`](crate::optim::NlpMethod::Sqp)), a banded QP per
@@ -64,7 +70,7 @@ pub enum NmpcNlpSolver {
 }
 
 /// NMPC (Eqn. lo) and simulation settings.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct NmpcSettings {
     /// Prediction horizon `Th` (s); `N_h = Th / Tc` steps (`Tc` = `planner.step_s`).

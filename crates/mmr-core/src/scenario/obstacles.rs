@@ -11,7 +11,9 @@ use crate::occupancy::MapOutline;
 use serde::{Deserialize, Serialize};
 
 /// How a non-convex listed obstacle becomes convex obstacles (the paper's conclusion).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum NonConvex {
     /// Convex pieces whose union is exactly the polygon.
@@ -29,7 +31,9 @@ impl NonConvex {
 }
 
 /// What unknown cells of an occupancy map are.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum UnknownCells {
     /// Blocked, like occupied cells (a robot should not drive where no one has looked).

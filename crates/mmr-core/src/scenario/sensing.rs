@@ -9,7 +9,7 @@ use super::ScenarioError;
 use serde::{Deserialize, Serialize};
 
 /// Measurement noise and command delay of the simulated robots.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct SensingSettings {
     /// Standard deviation of the Gaussian noise on every measured length of a robot state:

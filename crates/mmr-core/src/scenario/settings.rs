@@ -4,7 +4,7 @@ use serde::{Deserialize, Serialize};
 
 /// Free-space decomposition: targeted seeds (Algorithms 1 and 2), then random seeds until a
 /// coverage target; every seed grown by IRIS.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct RegionSettings {
     /// Stop adding random regions once this fraction of the free area is covered (0..1].
@@ -36,7 +36,7 @@ impl Default for RegionSettings {
 }
 
 /// IRIS region inflation (Deits and Tedrake) as used in section "Static Obstacle-free Region".
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct IrisSettings {
     /// Iteration cap (separating lines + maximum ellipse = one iteration).
@@ -58,7 +58,7 @@ impl Default for IrisSettings {
 }
 
 /// Settings shared by the offline and the online planner.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct PlannerSettings {
     /// Static safety distance `d_safe` (metres), Eqn. StaticObstacleConstr.

@@ -57,6 +57,7 @@ from ._mmr import (
     load_plan,
     load_regions,
     plan,
+    render,
     run,
     simulate,
 )
@@ -96,6 +97,7 @@ __all__ = [
     "load_plan",
     "load_regions",
     "plan",
+    "render",
     "run",
     "simulate",
     "__version__",

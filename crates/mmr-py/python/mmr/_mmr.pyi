@@ -6,6 +6,7 @@ Units: metres, radians, seconds.
 """
 
 import os
+import pathlib
 from collections.abc import Sequence
 from typing import Any, TypeAlias, final
 
@@ -49,6 +50,7 @@ __all__ = [
     "load_plan",
     "load_regions",
     "plan",
+    "render",
     "run",
     "simulate",
     "__version__",
@@ -152,6 +154,11 @@ class Scenario:
     @staticmethod
     def from_file(path: str | os.PathLike[str]) -> Scenario:
         """Reads and validates a YAML scenario file."""
+
+    @staticmethod
+    def json_schema() -> dict[str, Any]:
+        """The JSON Schema of scenario files (derived from the scenario types; what
+        ``mmr schema`` prints)."""
 
     @staticmethod
     def from_yaml(text: str, origin: str = "<string>") -> Scenario:
@@ -1174,6 +1181,15 @@ def run(scenario: Scenario) -> Simulation:
     """Decompose, plan and simulate, as ``mmr run`` does (its run.json holds the same
     log). Releases the GIL."""
 
+def render(
+    run: Simulation | str | os.PathLike[str], out_dir: str | os.PathLike[str], *, gif: bool = True
+) -> list[pathlib.Path]:
+    """The figures of ``mmr render`` (snapshots, plots, ``run.gif`` unless ``gif=False``,
+    ``viewer.html``) of a :class:`Simulation` or of a run.json / plan.json file, written
+    into ``out_dir`` (created if missing); returns the files written. Raises
+    :class:`InputError` (argument ``run``) for a file that is not a valid run or plan,
+    :class:`OSError` when a file cannot be written. Releases the GIL."""
+
 @final
 class Simulation:
     """The log of a closed-loop run, one row per ``Tc`` instant (T rows; the last holds
@@ -1245,7 +1261,12 @@ class Simulation:
         """Number of robots n."""
 
     def to_dict(self) -> dict[str, Any]:
-        """``steps``, ``horizons``, ``replans``, ``outcome``, ``summary`` as in run.json."""
+        """What the CLI's run.json holds: ``format``, ``scenario``, ``static_obstacles``,
+        ``regions``, ``plan``, ``reference``, ``steps``, ``horizons``, ``replans``,
+        ``outcome``, ``summary`` (``mmr render`` reads it written as JSON)."""
+
+    def save(self, path: str | os.PathLike[str]) -> None:
+        """Writes the run as run.json at ``path`` (what ``mmr run`` writes)."""
 
     def __len__(self) -> int: ...
 
