@@ -20,6 +20,7 @@ Errors derive from :class:`MmrError`; bad arguments (shapes, ranges, counts, NaN
 raise :class:`InputError`, which is also a :class:`ValueError`.
 """
 
+from . import scenarios as scenarios
 from ._mmr import (
     DEFAULT_EE_HEIGHT_M,
     ArmModel,
@@ -56,6 +57,7 @@ from ._mmr import (
     load_plan,
     load_regions,
     plan,
+    render,
     run,
     simulate,
 )
@@ -95,6 +97,7 @@ __all__ = [
     "load_plan",
     "load_regions",
     "plan",
+    "render",
     "run",
     "simulate",
     "__version__",
