@@ -75,7 +75,9 @@ pub struct PlannerSettings {
 }
 
 /// Which online planner a run uses (`planner.algorithm`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, schemars::JsonSchema)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum PlannerAlgorithm {
     /// `mmr`: the NMPC in the free polygons (section "Online Motion Planning").
