@@ -282,7 +282,7 @@ impl Simulation {
 }
 
 /// `mmr.render(run, out_dir)`: the figures of `mmr render` (snapshots, plots, GIF,
-/// viewer.html) of a `Simulation` or of a run.json / plan.json file, written into
+/// viewer.html) of a `Simulation`, of run.json / plan.json data (a dict) or of such a file, written into
 /// `out_dir` (created if missing). Returns the files written. Raises `InputError`
 /// (argument `run`) for a file that is not a valid run or plan, `OSError` when a file
 /// cannot be written. Releases the GIL.
@@ -311,11 +311,32 @@ pub fn render(
                 }
             })
         })
+    } else if run.is_instance_of::<pyo3::types::PyDict>() {
+        // run.json or plan.json data (e.g. `mmr.adapters.RunLog.to_run_dict`), read by the
+        // same checks as a file
+        let text: String = py
+            .import("json")?
+            .call_method1("dumps", (run,))
+            .and_then(|t| t.extract())
+            .map_err(|e| input_error("run", format!("not JSON data: {e}")))?;
+        let value: serde_json::Value = serde_json::from_str(&text)
+            .map_err(|e| input_error("run", format!("not JSON data: {e}")))?;
+        let origin = Path::new("<dict>");
+        py.detach(|| {
+            mmr_render::Input::from_value(value, origin).and_then(|input| match input {
+                mmr_render::Input::Run(file) => {
+                    mmr_render::render_run(&file, origin, &out_dir, &opts)
+                }
+                mmr_render::Input::Plan(file) => {
+                    mmr_render::render_plan(&file, origin, &out_dir, &opts)
+                }
+            })
+        })
     } else {
         let path: PathBuf = run.extract().map_err(|_| {
             input_error(
                 "run",
-                "expected a Simulation or the path of a run.json or plan.json",
+                "expected a Simulation, run.json or plan.json data (a dict) or the path of a run.json or plan.json",
             )
         })?;
         py.detach(|| mmr_render::render_file(&path, &out_dir, &opts))

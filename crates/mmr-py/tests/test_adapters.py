@@ -2,14 +2,17 @@
 on hardware_2mmr (goal with the grasp kept, fallback, stale measurement, lost robot,
 watchdog)."""
 
+import json
+import subprocess
 import time
+from pathlib import Path
 from typing import Any
 
 import mmr
 import numpy as np
 import numpy.typing as npt
 import pytest
-from conftest import SCENARIOS
+from conftest import SCENARIOS, cli_command
 from mmr.adapters import (
     FakeClock,
     FormationMeasurement,
@@ -242,3 +245,40 @@ def test_bad_control_period(hw: Setup) -> None:
             FakeClock(),
             RunnerConfig(control_period_s=0.1),
         )
+
+
+def test_a_noisy_simulated_adapter_run_renders_the_true_team(hw: Setup, tmp_path: Path) -> None:
+    scenario, regions, plan = hw
+    log, _, _ = drive(hw, noise_std=5e-3, delay_s=0.05, seed=11, scenario=scenario)
+    assert log.outcome == "reached_goal", log.reason
+    data = log.to_run_dict(scenario, regions, plan)
+    assert data["format"] == "mmr-run/1" and data["outcome"] == "reached_goal"
+    assert len(data["steps"]) == len(log.t) == len(log.truth)
+    # every step is the adapter's truth, not the noisy measurement
+    truth = np.array([s.states for s in log.truth if s is not None])
+    drawn = np.array([s["robots"] for s in data["steps"]])
+    np.testing.assert_array_equal(drawn, truth)
+    assert np.max(np.abs(drawn[:, :, :2] - log.states[:, :, :2])) > 2e-3
+    poses = np.array([s["object"] for s in data["steps"]])
+    np.testing.assert_array_equal(poses, np.array([s.object_pose for s in log.truth if s is not None]))
+    assert data["summary"]["max_true_grasp_error"] == pytest.approx(float(np.max(log.true_grasp_errors)))
+    assert data["summary"]["collisions"] == 0
+    files = mmr.render(data, tmp_path / "py", gif=False)
+    names = {f.name for f in files}
+    assert {"grasp_error.svg", "margins.svg", "viewer.html"} <= names
+    # the grasp error of the true team under noise and delay is millimetres, and its
+    # figure says so (not round-off, not metres)
+    assert 1e-4 < data["summary"]["max_true_grasp_error"] < 2e-2
+    svg = (tmp_path / "py" / "grasp_error.svg").read_text()
+    assert "error (mm)" in svg and "round-off" not in svg
+    # written as JSON it is a run.json for `mmr render`
+    (tmp_path / "run.json").write_text(json.dumps(data))
+    done = subprocess.run(
+        [*cli_command(), "render", str(tmp_path / "run.json"), "--out", str(tmp_path / "cli"), "--no-gif"],
+        capture_output=True,
+        text=True,
+    )
+    assert done.returncode == 0, done.stderr
+    # an outcome no run can have is refused, naming the field
+    with pytest.raises(mmr.InputError, match="outcome"):
+        mmr.render({**data, "outcome": "exploded"}, tmp_path / "bad", gif=False)

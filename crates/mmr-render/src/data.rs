@@ -308,8 +308,18 @@ fn invalid(path: &Path, message: String) -> RenderError {
     }
 }
 
-/// The outcomes `mmr run` writes (`mmr_core::simulation::Outcome`).
-pub const OUTCOMES: [&str; 4] = ["reached_goal", "collision", "stopped", "timeout"];
+/// The outcomes a run.json can hold: those `mmr run` writes
+/// (`mmr_core::simulation::Outcome`), then the safety stops of the Python adapters' runner
+/// (`mmr.adapters.RunLog.outcome`, written by `RunLog.to_run_dict`).
+pub const OUTCOMES: [&str; 7] = [
+    "reached_goal",
+    "collision",
+    "stopped",
+    "timeout",
+    "stale_measurement",
+    "robot_lost",
+    "watchdog",
+];
 
 /// `values` (x, y pairs at `xy`) of `field`: finite, coordinates within `range`.
 fn check_numbers(

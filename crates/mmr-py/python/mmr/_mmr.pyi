@@ -1183,12 +1183,13 @@ def run(scenario: Scenario) -> Simulation:
     log). Releases the GIL."""
 
 def render(
-    run: Simulation | str | os.PathLike[str], out_dir: str | os.PathLike[str], *, gif: bool = True
+    run: Simulation | dict[str, Any] | str | os.PathLike[str], out_dir: str | os.PathLike[str], *, gif: bool = True
 ) -> list[pathlib.Path]:
     """The figures of ``mmr render`` (snapshots, plots, ``run.gif`` unless ``gif=False``,
-    ``viewer.html``) of a :class:`Simulation` or of a run.json / plan.json file, written
+    ``viewer.html``) of a :class:`Simulation`, of run.json / plan.json data (a dict, e.g.
+    :meth:`mmr.adapters.RunLog.to_run_dict`) or of a run.json / plan.json file, written
     into ``out_dir`` (created if missing); returns the files written. Raises
-    :class:`InputError` (argument ``run``) for a file that is not a valid run or plan,
+    :class:`InputError` (argument ``run``) for data or a file that is not a valid run or plan,
     :class:`OSError` when a file cannot be written. Releases the GIL."""
 
 @final

@@ -109,12 +109,17 @@ class TruthSample:
     robot states, ``grasp_error`` the max-norm grasp residual of the true states at the
     object pose fitted to them (m / rad, what the grippers feel), ``margins`` the true
     clearances ``(static_m, dynamic_m)`` of the real shapes to the static obstacles and
-    world bounds and to the dynamic obstacles (m; ``<= 0`` is a collision)."""
+    world bounds and to the dynamic obstacles (m; ``<= 0`` is a collision), ``object_pose``
+    the object pose ``[x, y, psi]`` fitted to the true states and ``dynamic_obstacles`` the
+    scenario's moving obstacles ``[x, y, r]`` where they truly are, shape (m, 3) (each
+    ``None`` where the adapter does not give it)."""
 
     t: float
     states: FloatArray
     grasp_error: float
     margins: tuple[float, float]
+    object_pose: FloatArray | None = None
+    dynamic_obstacles: FloatArray | None = None
 
 
 class Adapter(ABC):

@@ -64,13 +64,14 @@ from typing import Any, Protocol
 import numpy as np
 import numpy.typing as npt
 
-from .. import FormationEstimator, FormationModel, ObstacleFilter, Scenario, feedback_rates
+from .. import FormationEstimator, FormationModel, FreeRegions, GlobalPlan, ObstacleFilter, Scenario, feedback_rates
 from .base import (
     Adapter,
     Clock,
     FloatArray,
     MonotonicClock,
     ObstacleEstimate,
+    TruthSample,
     object_pose_from_robots,
     world_to_body,
     wrap_pi,
@@ -242,11 +243,82 @@ class RunLog:
     """The adapter's true clearances at the ticks ``[static_m, dynamic_m]`` (m), shape
     (K, 2) (NaN where unknown); ``<= 0`` is a collision."""
 
+    truth: list[TruthSample | None] = field(default_factory=list)
+    """The adapter's :class:`~mmr.adapters.TruthSample` at each tick (``None`` where it
+    does not know the truth), K entries."""
+
     @property
     def collisions(self) -> int:
         """Ticks at which the true states touched an obstacle or the world bounds."""
         m = self.true_margins
         return int(np.sum(np.any(m <= 0.0, axis=1))) if len(m) else 0
+
+    def to_run_dict(self, scenario: Scenario, regions: FreeRegions, plan: GlobalPlan) -> dict[str, Any]:
+        """The run as run.json data (format ``mmr-run/1``, docs/reference.md), so
+        :func:`mmr.render` draws it and ``mmr render`` reads it once written as JSON.
+        ``scenario``, ``regions`` and ``plan`` are the ones the run's planner was built
+        from. One step per tick: the true object pose, robot states and moving obstacles
+        where the adapter knew them (a :class:`~mmr.adapters.SimulatedAdapter` given its
+        scenario; the figures then show the true team, its true clearances and grasp
+        error), else the measured ones with the scenario's obstacles at the tick's time.
+        ``horizons`` are the runner's (``t``, ``status``, ``method``, ``factorisations``,
+        ``solve_s``, ``executed``); ``outcome`` is the runner's outcome, and ``summary``
+        holds its ``reason``, ``collisions``, the largest true grasp error and the
+        smallest true clearances (``null`` where unknown)."""
+        regions_data = regions.to_dict()
+        plan_data = plan.to_dict()
+        reference = plan.reference
+        obstacles = scenario.dynamic_obstacles
+        steps: list[dict[str, Any]] = []
+        for k, t in enumerate(self.t):
+            truth = self.truth[k] if k < len(self.truth) else None
+            if truth is not None and truth.object_pose is not None and truth.dynamic_obstacles is not None:
+                pose, states, moving = truth.object_pose, truth.states, truth.dynamic_obstacles
+            else:
+                pose, states = self.poses[k], self.states[k]
+                moving = np.array([[*o.position_at(float(t)), o.radius] for o in obstacles]).reshape(-1, 3)
+            steps.append(
+                {
+                    "t": float(t),
+                    "object": [float(v) for v in pose],
+                    "robots": np.asarray(states, dtype=np.float64).tolist(),
+                    "dynamic_obstacles": np.asarray(moving, dtype=np.float64).tolist(),
+                }
+            )
+        known = [e for e in self.true_grasp_errors if math.isfinite(e)]
+        margins = [m for m in self.true_margins if np.all(np.isfinite(m))]
+
+        def finite_or_none(v: float) -> float | None:
+            return float(v) if math.isfinite(v) else None
+
+        return {
+            "format": "mmr-run/1",
+            "scenario": scenario.to_dict(),
+            "static_obstacles": regions_data.get("static_obstacles", []),
+            "hull_added_area_m2": regions_data.get("hull_added_area_m2", 0.0),
+            "regions": regions_data["regions"],
+            "plan": {
+                "nodes": plan_data["nodes"],
+                "path": plan_data["path"],
+                "path_regions": plan_data["path_regions"],
+                "path_length_m": plan_data["path_length_m"],
+            },
+            "reference": [
+                [float(t), float(p[0]), float(p[1]), float(s)]
+                for t, p, s in zip(reference.t, reference.positions, reference.psi, strict=True)
+            ],
+            "steps": steps,
+            "horizons": [dict(h) for h in self.horizons],
+            "replans": [],
+            "outcome": self.outcome,
+            "summary": {
+                "reason": self.reason,
+                "collisions": self.collisions,
+                "max_true_grasp_error": float(max(known)) if known else None,
+                "min_true_static_margin_m": finite_or_none(min((m[0] for m in margins), default=math.nan)),
+                "min_true_dynamic_margin_m": finite_or_none(min((m[1] for m in margins), default=math.nan)),
+            },
+        }
 
 
 class Runner:
@@ -351,6 +423,7 @@ class Runner:
         log_delay: list[float] = []
         log_true_error: list[float] = []
         log_margins: list[tuple[float, float]] = []
+        log_truth: list[TruthSample | None] = []
         horizons: list[dict[str, Any]] = []
         reference = None if initial_states is None else np.asarray(initial_states, dtype=np.float64).reshape(n, 6)
         psi = float(self.scenario.start[2])
@@ -399,6 +472,7 @@ class Runner:
                         )
                 truth = self.adapter.truth()
                 log_true_error.append(math.nan if truth is None else truth.grasp_error)
+                log_truth.append(truth)
                 log_margins.append((math.nan, math.nan) if truth is None else truth.margins)
                 # the formation the planner and the feedback start from: at the time the
                 # next command takes effect (now + delay) with estimation, else measured
@@ -557,4 +631,5 @@ class Runner:
             delays=np.asarray(log_delay, dtype=np.float64),
             true_grasp_errors=np.asarray(log_true_error, dtype=np.float64),
             true_margins=np.asarray(log_margins, dtype=np.float64).reshape(-1, 2),
+            truth=log_truth,
         )

@@ -144,7 +144,18 @@ class SimulatedAdapter(Adapter):
         self._psi = float(pose[2])
         error = self._model.grasp_residual(pose, x)
         margins = collision_margins(self._scenario, pose, x, t - self._t0)
-        return TruthSample(t=t, states=x, grasp_error=error, margins=margins)
+        obstacles = np.array(
+            [[*o.position_at(t - self._t0), o.radius] for o in self._scenario.dynamic_obstacles],
+            dtype=np.float64,
+        ).reshape(-1, 3)
+        return TruthSample(
+            t=t,
+            states=x,
+            grasp_error=error,
+            margins=margins,
+            object_pose=np.asarray(pose, dtype=np.float64),
+            dynamic_obstacles=obstacles,
+        )
 
     # -- fault injection ----------------------------------------------------------------
     def freeze_measurements(self) -> None:
