@@ -116,33 +116,45 @@ fn case1_goes_through_both_doorways() {
 }
 
 #[test]
-fn the_narrow_door_needs_turned_arms() {
-    // At the door the formation is in the door region (the 1.5 m strip): with the arms
-    // straight (q3 = 0) the default team cannot fit (scenarios/README.md), so some node in
-    // the door region has a turned arm.
-    let s = case1();
+fn a_door_too_narrow_for_straight_arms_is_passed_with_turned_arms() {
+    // Door 1 narrowed to 1.46 m (x in [2.27, 3.73]): with the arms straight (q3 = 0) the
+    // default team is at least 1.809 (0.35 + 0.192) + 2 (0.192 + 0.05) = 1.464 m wide
+    // across the door at every heading (a regular pentagon is narrowest between a vertex
+    // and the opposite edge), so the formation passes only with turned arms. Case 1's own
+    // 1.5 m door admits straight arms at the headings that put a vertex across it (1.490 m
+    // at mid reach), which the planner's rigid-formation shortcut then takes.
+    let mut s = case1();
+    s.world.obstacles[0] = vec![[0.0, 2.9], [2.27, 2.9], [2.27, 3.1], [0.0, 3.1]];
+    s.world.obstacles[1] = vec![[3.73, 2.9], [8.0, 2.9], [8.0, 3.1], [3.73, 3.1]];
+    s.validate().unwrap();
     let (free, p) = planned(&s);
     let door = free
         .targeted_seeds
         .iter()
-        .find(|t| (t.edge.length_m - 1.5).abs() < 1e-9)
+        .find(|t| (t.edge.length_m - 1.46).abs() < 1e-9)
         .and_then(|t| t.region)
         .unwrap();
-    let in_door: Vec<_> = p
+    // the path crosses y = 3 inside the door region: the node before the crossing and the
+    // one after are both in it, and at least one of them has turned arms (a translation of
+    // a straight-armed formation inside the convex door region would fit the door)
+    let crossing = p
         .path
-        .iter()
-        .map(|&k| &p.nodes[k])
-        .filter(|n| n.regions.contains(&door))
-        .collect();
-    assert!(!in_door.is_empty(), "no path node in the door region");
-    for n in in_door {
-        let max_q3 = n.robots.iter().map(|r| r[5].abs()).fold(0.0, f64::max);
-        assert!(
-            max_q3 > 0.1,
-            "node {:?} passes the 1.5 m door with straight arms (max |q3| = {max_q3})",
-            n.object
-        );
-    }
+        .windows(2)
+        .position(|w| (p.nodes[w[0]].object[1] - 3.0) * (p.nodes[w[1]].object[1] - 3.0) <= 0.0)
+        .expect("the path crosses wall A");
+    assert_eq!(
+        p.path_regions[crossing], door,
+        "crossing outside the door region"
+    );
+    let turned = [p.path[crossing], p.path[crossing + 1]].iter().any(|&k| {
+        p.nodes[k]
+            .robots
+            .iter()
+            .map(|r| r[5].abs())
+            .fold(0.0, f64::max)
+            > 0.1
+    });
+    assert!(turned, "the 1.46 m door passed with straight arms");
 }
 
 #[test]
@@ -292,4 +304,77 @@ fn generated_worlds_get_a_path_wherever_the_formation_disc_passes() {
         exists >= 8,
         "only {exists} of 24 generated worlds have a disc route"
     );
+}
+
+#[test]
+fn straight_armed_intersection_nodes_are_the_best_rigid_placements() {
+    // An intersection node with the arms at their nominal joints and no SQP iterations is
+    // the rigid formation's placement nearest the start-goal midpoint (the formation pose
+    // optimization's optimum with the arms held): no rigid placement at the same heading
+    // that fits the same intersection lies nearer, on a grid around it.
+    let mut s = case1();
+    s.world.obstacles.truncate(4);
+    let worlds = [
+        case1(),
+        s,
+        mmr_core::worlds::warehouse(20.0, Some(2)).unwrap(),
+    ];
+    let mut checked = 0;
+    for s in &worlds {
+        let (free, p) = planned(s);
+        let model = FormationModel::new(&s.team).unwrap();
+        let l = model.layout();
+        let arms = mmr_core::global_plan::formation_pose::nominal_joints(&model);
+        let d = s.planner.d_safe_m;
+        let m = [
+            0.5 * (s.task.start[0] + s.task.goal[0]),
+            0.5 * (s.task.start[1] + s.task.goal[1]),
+        ];
+        let fits = |x: &[f64], regions: &[usize]| {
+            regions.iter().all(|&k| {
+                let r = &free.regions[k];
+                r.clearance([x[l.px()], x[l.py()]]) >= model.r_obj() + d - 1e-7
+                    && (0..model.n_robots())
+                        .all(|i| r.clearance([x[l.x(i)], x[l.y(i)]]) >= model.r_base() + d - 1e-7)
+            })
+        };
+        for node in p.nodes.iter().skip(2) {
+            let x = node.configuration();
+            let nominal = node.robots.iter().zip(&arms).all(|(r, q)| {
+                (r[3] - q[0]).abs() < 1e-12
+                    && (r[4] - q[1]).abs() < 1e-12
+                    && (r[5] - q[2]).abs() < 1e-12
+            });
+            if node.sqp_iterations != 0 || !nominal || node.regions.len() != 2 {
+                continue;
+            }
+            assert!(
+                fits(&x, &node.regions),
+                "node {:?} does not fit",
+                node.object
+            );
+            let own = (node.object[0] - m[0]).hypot(node.object[1] - m[1]);
+            for i in -20..=20 {
+                for j in -20..=20 {
+                    let q = [
+                        node.object[0] + 0.02 * i as f64,
+                        node.object[1] + 0.02 * j as f64,
+                    ];
+                    if (q[0] - m[0]).hypot(q[1] - m[1]) >= own - 1e-9 {
+                        continue;
+                    }
+                    let y = model
+                        .formation_from_object_pose([q[0], q[1], node.object[2]], &arms)
+                        .unwrap();
+                    assert!(
+                        !fits(&y, &node.regions),
+                        "node {:?}: the rigid placement at {q:?} fits and is nearer the midpoint",
+                        node.object
+                    );
+                }
+            }
+            checked += 1;
+        }
+    }
+    assert!(checked >= 10, "only {checked} rigid nodes checked");
 }

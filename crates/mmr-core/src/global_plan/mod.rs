@@ -207,8 +207,10 @@ impl Planner<'_> {
     /// the heading is freed (started at the grid heading that came nearest to feasible), so
     /// an intersection that holds the formation only at a heading between the grid's still
     /// gets its node; a start or goal pose whose nominal arms give none is tried with the
-    /// arms started folded in and stretched out. `Err` carries the reasons when none
-    /// converged.
+    /// arms started folded in and stretched out. Every attempt with the heading held and
+    /// the arms nominal first tries the rigid formation ([`Self::rigid_optimum`]): where it
+    /// fits, its optimum is found in closed form and the SQP is not run. `Err` carries the
+    /// reasons when none converged.
     fn optimise(
         &self,
         faces: Vec<HalfPlane>,
@@ -332,6 +334,17 @@ impl Planner<'_> {
         let g = self.scenario.task.goal;
         let l = self.model.layout();
         let psi = attempt.psi;
+        if attempt.heading.is_some() || fixed.is_some() {
+            if let Some(x) = self.rigid_optimum(faces, fixed, psi, &attempt.arms)? {
+                if !found
+                    .iter()
+                    .any(|(y, _)| (y[l.psi()] - psi).abs() < DISTINCT_HEADING_RAD)
+                {
+                    found.push((x, 0));
+                }
+                return Ok(0.0);
+            }
+        }
         let problem = FormationPoseProblem::new(
             &self.model,
             faces.to_vec(),
@@ -381,6 +394,103 @@ impl Planner<'_> {
             ));
         }
         Ok(result.residuals.feasibility)
+    }
+
+    /// The optimum of the formation pose optimization with the heading held at `psi` and
+    /// the arms held at `arms` when these are the nominal joints (the regulariser's
+    /// minimum), found without the SQP: the formation is then rigid, the object centres at
+    /// which all its circles keep `d_safe` inside `faces` form a convex polygon (every face
+    /// moved in by the circle that reaches furthest across it), and the cost is
+    /// `2 |p - m|^2` plus a constant (`m` the midpoint of the start and goal centres), so
+    /// the optimum is the point of that polygon nearest to `m`. With `fixed` the object
+    /// pose is held, and the optimum is the rigid formation there where it fits. `None`
+    /// where the arms are not nominal or the rigid formation fits nowhere (then the SQP,
+    /// free to bend the arms, decides); every formation returned is checked against the
+    /// faces like the SQP's.
+    fn rigid_optimum(
+        &self,
+        faces: &[HalfPlane],
+        fixed: Option<[f64; 3]>,
+        psi: f64,
+        arms: &[[f64; 3]],
+    ) -> Result<Option<Vec<f64>>, PlanError> {
+        if arms != formation_pose::nominal_joints(&self.model).as_slice() {
+            return Ok(None);
+        }
+        let l = self.model.layout();
+        let n = self.model.n_robots();
+        let d = self.scenario.planner.d_safe_m;
+        let p = match fixed {
+            Some(pose) => [pose[0], pose[1]],
+            None => {
+                // the bodies' offsets from the object centre at this heading
+                let x0 = self
+                    .model
+                    .formation_from_object_pose([0.0, 0.0, psi], arms)?;
+                let bodies: Vec<(Point2, f64)> = std::iter::once(([0.0, 0.0], self.model.r_obj()))
+                    .chain((0..n).map(|i| ([x0[l.x(i)], x0[l.y(i)]], self.model.r_base())))
+                    .collect();
+                let shrunk: Vec<HalfPlane> = faces
+                    .iter()
+                    .map(|f| HalfPlane {
+                        normal: f.normal,
+                        offset: bodies
+                            .iter()
+                            .map(|(o, r)| {
+                                f.offset - r - d - (f.normal[0] * o[0] + f.normal[1] * o[1])
+                            })
+                            .fold(f64::INFINITY, f64::min),
+                    })
+                    .collect();
+                let (s, g) = (self.scenario.task.start, self.scenario.task.goal);
+                let m = [0.5 * (s[0] + g[0]), 0.5 * (s[1] + g[1])];
+                if shrunk.iter().all(|h| h.violation(m) <= 0.0) {
+                    m
+                } else {
+                    let b = self.scenario.world.bounds;
+                    let pad = 1.0
+                        + (b[2] - b[0]).max(b[3] - b[1])
+                        + (m[0] - b[0]).abs().max((m[1] - b[1]).abs());
+                    let poly = crate::geometry::vertices_of(
+                        &shrunk,
+                        [b[0] - pad, b[1] - pad, b[2] + pad, b[3] + pad],
+                    );
+                    if poly.len() < 3 {
+                        return Ok(None);
+                    }
+                    let k = poly.len();
+                    let Some(p) = (0..k)
+                        .map(|j| {
+                            crate::geometry::polygon::closest_point_on_segment(
+                                m,
+                                poly[j],
+                                poly[(j + 1) % k],
+                            )
+                        })
+                        .min_by(|a, c| {
+                            let da = (a[0] - m[0]).hypot(a[1] - m[1]);
+                            let dc = (c[0] - m[0]).hypot(c[1] - m[1]);
+                            da.total_cmp(&dc)
+                        })
+                    else {
+                        return Ok(None);
+                    };
+                    p
+                }
+            }
+        };
+        let x = self
+            .model
+            .formation_from_object_pose([p[0], p[1], psi], arms)?;
+        let circles = std::iter::once(([x[l.px()], x[l.py()]], self.model.r_obj()))
+            .chain((0..n).map(|i| ([x[l.x(i)], x[l.y(i)]], self.model.r_base())));
+        let mut fits = self.model.check_joint_limits(&x, 1e-9).is_ok();
+        for (c, r) in circles {
+            fits &= faces
+                .iter()
+                .all(|f| -f.violation(c) - r - d >= -CLEARANCE_TOLERANCE_M);
+        }
+        Ok(fits.then_some(x))
     }
 
     /// A necessary condition for a formation of heading `psi` to fit in `faces`: with each
