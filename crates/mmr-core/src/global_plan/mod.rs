@@ -216,6 +216,7 @@ impl Planner<'_> {
         faces: Vec<HalfPlane>,
         centre: Point2,
         fixed: Option<[f64; 3]>,
+        rigid_first: bool,
     ) -> OptimiseOutcome {
         let s = self.scenario.task.start;
         let n = self.model.n_robots();
@@ -253,6 +254,7 @@ impl Planner<'_> {
                 &faces,
                 centre,
                 fixed,
+                rigid_first,
                 attempt,
                 &mut solver,
                 &mut found,
@@ -299,6 +301,7 @@ impl Planner<'_> {
                     &faces,
                     centre,
                     fixed,
+                    rigid_first,
                     attempt,
                     &mut solver,
                     &mut found,
@@ -325,6 +328,7 @@ impl Planner<'_> {
         faces: &[HalfPlane],
         centre: Point2,
         fixed: Option<[f64; 3]>,
+        rigid_first: bool,
         attempt: &Attempt,
         solver: &mut Option<SqpSolver>,
         found: &mut Vec<(Vec<f64>, usize)>,
@@ -334,7 +338,7 @@ impl Planner<'_> {
         let g = self.scenario.task.goal;
         let l = self.model.layout();
         let psi = attempt.psi;
-        if attempt.heading.is_some() || fixed.is_some() {
+        if rigid_first && (attempt.heading.is_some() || fixed.is_some()) {
             if let Some(x) = self.rigid_optimum(faces, fixed, psi, &attempt.arms)? {
                 if !found
                     .iter()
@@ -748,7 +752,7 @@ impl Planner<'_> {
         }
         for k in candidates {
             let faces: Vec<HalfPlane> = self.regions[k].half_planes().collect();
-            match self.optimise(faces, [pose[0], pose[1]], Some(pose))? {
+            match self.optimise(faces, [pose[0], pose[1]], Some(pose), true)? {
                 Ok(mut found) => {
                     let (x, it) = found.swap_remove(0);
                     return Ok(self.node(x, vec![k], it));
@@ -971,6 +975,11 @@ fn plan_in_mode(
     graph.add(start_node);
     graph.add(goal_node);
     let mut search = graph.search(mode, 0, 1)?;
+    // Where the rigid nodes leave the start and goal apart, the free-arm nodes of the same
+    // hubs join them (a search that reaches new hubs may give new rigid ones: until none).
+    while search.path.is_none() && graph.add_free_arm_nodes()? {
+        search = graph.search(mode, 0, 1)?;
+    }
     if search.path.is_none() && !free.route.points.is_empty() {
         // Second pass: the formation's disc route. Nodes along it at nominal arms and the
         // start heading, one where the route leaves a polygon for the next, every one
@@ -1187,6 +1196,8 @@ struct Graph<'p, 'a> {
     /// Per region, the hubs whose intersection overlaps it with positive area.
     touching: Vec<Vec<usize>>,
     hub_done: Vec<bool>,
+    /// Hubs with a rigid node whose free-arm formations were not optimised yet.
+    rigid_hubs: Vec<usize>,
     nodes: Vec<PlanNode>,
     configs: Vec<Vec<f64>>,
     /// Per region, the nodes that belong to it.
@@ -1211,6 +1222,7 @@ impl<'p, 'a> Graph<'p, 'a> {
         Graph {
             planner,
             hub_done: vec![false; hubs.len()],
+            rigid_hubs: Vec::new(),
             hubs,
             touching,
             nodes: Vec::new(),
@@ -1247,6 +1259,21 @@ impl<'p, 'a> Graph<'p, 'a> {
     }
 
     /// The second pass: corridor regions count, every node's regions recomputed.
+    /// Adds the formation pose optimization's own nodes (the SQP at every held heading,
+    /// arms free) at every hub that got rigid nodes, beside those; returns whether there
+    /// were any. A rigid node with nominal arms can sit where no edge joins it to a
+    /// neighbour's bent-arm node (the arms' change along the edge leaves the polygon);
+    /// with these nodes the graph holds every node the optimization alone would give at
+    /// the hubs evaluated, so a path through them is not lost.
+    fn add_free_arm_nodes(&mut self) -> Result<bool, PlanError> {
+        let hubs = std::mem::take(&mut self.rigid_hubs);
+        if hubs.is_empty() {
+            return Ok(false);
+        }
+        self.optimise_hubs(hubs, false)?;
+        Ok(true)
+    }
+
     fn include_corridors(&mut self) {
         self.corridors = true;
         self.by_region.iter_mut().for_each(Vec::clear);
@@ -1260,8 +1287,11 @@ impl<'p, 'a> Graph<'p, 'a> {
     }
 
     /// Optimises the formations of the given hubs (in parallel over the cores, results
-    /// taken in hub order so the plan is deterministic) and adds their nodes.
-    fn optimise_hubs(&mut self, hubs: Vec<usize>) -> Result<(), PlanError> {
+    /// taken in hub order so the plan is deterministic) and adds their nodes; with
+    /// `rigid_first` each held heading tries the rigid formation first
+    /// ([`Planner::rigid_optimum`]), and a hub that got a rigid node is noted in
+    /// `rigid_hubs` for [`Self::add_free_arm_nodes`].
+    fn optimise_hubs(&mut self, hubs: Vec<usize>, rigid_first: bool) -> Result<(), PlanError> {
         if hubs.is_empty() {
             return Ok(());
         }
@@ -1275,7 +1305,8 @@ impl<'p, 'a> Graph<'p, 'a> {
         let mut outcomes: Vec<Option<OptimiseOutcome>> = (0..hubs.len()).map(|_| None).collect();
         if workers == 1 {
             for (slot, &h) in outcomes.iter_mut().zip(&hubs) {
-                *slot = Some(planner.optimise(all[h].faces.clone(), all[h].centre, None));
+                *slot =
+                    Some(planner.optimise(all[h].faces.clone(), all[h].centre, None, rigid_first));
             }
         } else {
             std::thread::scope(|scope| {
@@ -1293,7 +1324,12 @@ impl<'p, 'a> Graph<'p, 'a> {
                                 .map(|(k, h)| {
                                     (
                                         k,
-                                        planner.optimise(all[h].faces.clone(), all[h].centre, None),
+                                        planner.optimise(
+                                            all[h].faces.clone(),
+                                            all[h].centre,
+                                            None,
+                                            rigid_first,
+                                        ),
                                     )
                                 })
                                 .collect::<Vec<_>>()
@@ -1319,6 +1355,9 @@ impl<'p, 'a> Graph<'p, 'a> {
                 }),
                 Some(outcome) => match outcome? {
                     Ok(found) => {
+                        if rigid_first && found.iter().any(|(_, it)| *it == 0) {
+                            self.rigid_hubs.push(h);
+                        }
                         for (x, it) in found {
                             let node = planner.node(x, pair.to_vec(), it);
                             self.add(node);
@@ -1425,7 +1464,7 @@ impl<'p, 'a> Graph<'p, 'a> {
                     }
                 }
                 let before = self.nodes.len();
-                self.optimise_hubs(batch)?;
+                self.optimise_hubs(batch, true)?;
                 closed.resize(self.nodes.len(), None);
                 for w in before..self.nodes.len() {
                     let mut parents: Vec<usize> = self.nodes[w]
@@ -1519,7 +1558,7 @@ impl<'p, 'a> Graph<'p, 'a> {
         let todo: Vec<usize> = (0..self.hubs.len())
             .filter(|&h| !self.hub_done[h])
             .collect();
-        self.optimise_hubs(todo)?;
+        self.optimise_hubs(todo, true)?;
         let m = self.nodes.len();
         let mut adjacency: Vec<Vec<(usize, f64, usize)>> = vec![Vec::new(); m];
         for u in 0..m {
