@@ -355,6 +355,13 @@ impl DiscRoute {
         self.inner.grid_m
     }
 
+    /// Spacing of the coarse grid of the route's roomy middle (m), `None` where the whole
+    /// route is on the fine grid.
+    #[getter]
+    fn coarse_grid_m(&self) -> Option<f64> {
+        self.inner.coarse_grid_m
+    }
+
     /// Radius of the smallest disc about the object centre holding every circle of the
     /// formation (object and bases, nominal arms, at the start and the goal) plus
     /// `d_safe` (m).
@@ -363,7 +370,8 @@ impl DiscRoute {
         self.inner.formation_radius_m
     }
 
-    /// The clearance every point of `points` keeps: `formation_radius_m + sqrt(2) h` (m).
+    /// The least clearance a point of `points` keeps: `formation_radius_m + sqrt(2) h` (m);
+    /// each keeps `formation_radius_m` plus the distance to the next point where that is more.
     #[getter]
     fn required_clearance_m(&self) -> f64 {
         self.inner.required_clearance_m
@@ -389,9 +397,10 @@ impl DiscRoute {
         array1(py, &self.inner.bottleneck_point)
     }
 
-    /// The formation's route, start to goal, shape (P, 2) (m): points at most `sqrt(2) h`
-    /// apart that keep `required_clearance_m` (plus 0.2 m where a route can); shape (0, 2)
-    /// where there is none.
+    /// The formation's route, start to goal, shape (P, 2) (m): fine-grid points near the
+    /// start, the goal and narrow passages, coarse-grid points (`coarse_grid_m` apart)
+    /// between; each keeps `formation_radius_m` plus the distance to the next point, at
+    /// least `required_clearance_m`; shape (0, 2) where there is none.
     #[getter]
     fn points<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         array2(py, &self.inner.points)

@@ -688,7 +688,7 @@ impl Planner<'_> {
     /// nominal arms and the start heading at the route point before every place where it
     /// leaves the current polygon for one that holds it at both points, and at the goal
     /// position (from where the goal node turns it in place). Where the route's regions
-    /// hold the disc of `required_clearance_m` about every point ([`crate::regions`]'s
+    /// hold the disc the route keeps about every point ([`crate::regions`]'s
     /// corridor step), each of these nodes fits both its polygons, and consecutive ones
     /// differ by a translation inside one convex polygon: an edge by convexity.
     fn route_nodes(&self, route: &DiscRoute) -> Result<Vec<PlanNode>, PlanError> {

@@ -63,7 +63,7 @@ pub enum SeedKind {
     /// around it.
     Endpoint,
     /// A point of the formation's disc route ([`route::DiscRoute`]) that no region held
-    /// with the disc: the region holds the disc of `required_clearance_m` about it.
+    /// with the disc: the region holds the disc the route keeps there about it.
     Corridor,
 }
 
@@ -468,12 +468,13 @@ pub fn decompose(scenario: &Scenario) -> Result<FreeRegions, RegionError> {
 
 /// The corridor step of [`decompose`]: the formation's disc route ([`route::disc_route`],
 /// disc of the start formation with nominal arms, plus `d_safe`) and, at every route point
-/// that no region holds with the route's `required_clearance_m`, a new region that does:
-/// the polygon of one separating step around the clearance disc ([`iris::disc_polygon`])
-/// of the route point furthest ahead whose clearance disc still holds that disc. Consecutive
-/// route points are at most `required_clearance_m - formation_radius_m` apart, so the
-/// regions of two consecutive points both hold the formation's disc about the first: the
-/// formation fits in their intersection at any heading (see [`route`]).
+/// that no region holds with the clearance the route keeps there
+/// ([`route::DiscRoute::needed_clearance_m`]: the formation's disc radius plus the step to
+/// the next point), a new region that does: the polygon of one separating step around the
+/// clearance disc ([`iris::disc_polygon`]) of the route point furthest ahead whose
+/// clearance disc still holds that disc. The regions of two consecutive points then both
+/// hold the formation's disc about the second: the formation fits in their intersection at
+/// any heading (see [`route`]).
 fn corridor(
     scenario: &Scenario,
     obstacles: &[&[Point2]],
@@ -501,9 +502,9 @@ fn corridor(
         half_width,
         route::ROUTE_GRID_M,
     );
-    let need = route.required_clearance_m;
     let clearance = route::point_clearances(&route.points, obstacles, bounds);
     for (k, &p) in route.points.iter().enumerate() {
+        let need = route.needed_clearance_m(k);
         if regions.iter().any(|r| r.clearance(p) >= need) {
             continue;
         }

@@ -12,25 +12,32 @@
 //! * **Lower bound.** Consecutive centres of a cell route are at most `h sqrt 2` apart, so
 //!   the straight segments between them keep clearance `>= b - h / sqrt 2`.
 //!
+//! The searches run on a fine grid and on one [`ROUTE_COARSE_FACTOR`] times coarser; the
+//! facts hold on either with its own `h`.
+//!
 //! The first is the global planner's *no path certificate*: where even the formation's
 //! smallest width does not pass, no formation does. The second is what the corridor
-//! regions ([`super::decompose`]) rest on: along a route whose points keep clearance
-//! `>= R + delta` (`R` the formation's disc radius, `delta >= h sqrt 2` the largest step
-//! between route points), any polygon that holds the disc of radius `R + delta` about one
-//! route point also holds the disc of radius `R` about the next, so the formation fits in
-//! the intersection of the polygons of two consecutive route points.
+//! regions ([`super::decompose`]) rest on: along a route whose every point keeps clearance
+//! `>= R + delta` (`R` the formation's disc radius, `delta` the step to the next route
+//! point), any polygon that holds the disc of radius `R + delta` about one route point also
+//! holds the disc of radius `R` about the next, so the formation fits in the intersection
+//! of the polygons of two consecutive route points.
 
 use crate::geometry::Point2;
 use serde::Serialize;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
-/// Spacing of the clearance grid (m). The corridor's extra clearance beyond the
-/// formation's disc is `sqrt 2` times this (5.7 cm).
+/// Spacing of the fine clearance grid (m). The corridor's extra clearance beyond the
+/// formation's disc is at least `sqrt 2` times this (5.7 cm).
 pub const ROUTE_GRID_M: f64 = 0.04;
 
-/// Extra clearance the formation's route keeps where it can (m): see [`disc_route`].
-pub const ROUTE_SPARE_M: f64 = 0.2;
+/// How many times coarser the grid of a route's roomy stretches is (16 cm cells: points
+/// 16 to 23 cm apart that keep 22.6 cm beyond the formation's disc). A search's cost
+/// follows the cells it visits, and the shortest route across a hall visits most of those
+/// it could detour through: sixteen times fewer on this grid. The fine grid resolves the
+/// start, the goal and the passages the coarse one cannot.
+pub const ROUTE_COARSE_FACTOR: f64 = 4.0;
 
 /// Reads a number that JSON holds as `null` where it is infinite (serde_json writes
 /// non-finite numbers as `null`): `null` is `+∞`.
@@ -41,32 +48,49 @@ fn infinite_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Er
 /// The widest and the formation's routes between the start and the goal object centres.
 #[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct DiscRoute {
-    /// Grid spacing `h` (m).
+    /// Spacing `h` of the fine grid (m).
     pub grid_m: f64,
+    /// Spacing of the coarse grid (m) where the route's roomy middle lies on it (see
+    /// [`disc_route`]); `None` where the whole route is on the fine grid.
+    #[serde(default)]
+    pub coarse_grid_m: Option<f64>,
     /// Radius of the smallest disc about the object centre that holds every circle of the
     /// formation (object and bases, nominal arms) plus `d_safe` (m).
     pub formation_radius_m: f64,
-    /// The clearance every point of [`Self::points`] keeps: `formation_radius_m + sqrt 2 h`
-    /// (m).
+    /// The least clearance a point of [`Self::points`] keeps: `formation_radius_m + sqrt 2 h`
+    /// (m); each keeps `formation_radius_m` plus the step to the next point where that is
+    /// more ([`Self::needed_clearance_m`]).
     pub required_clearance_m: f64,
     /// Every continuous route from start to goal comes within this distance of an
-    /// obstacle or the bounds (m): the widest route's grid bottleneck plus `h / sqrt 2`;
+    /// obstacle or the bounds (m): the widest route's grid bottleneck plus half the
+    /// diagonal of a cell of that grid (the coarse one where the route has a coarse part);
     /// infinite (`null` in JSON) where the widest route is wider than the grid resolves
     /// (see [`disc_route`]).
     #[serde(deserialize_with = "infinite_if_null")]
     pub bottleneck_upper_m: f64,
     /// A route exists that keeps at least this clearance (m): the widest route's grid
-    /// bottleneck less `h / sqrt 2`.
+    /// bottleneck less half that grid's cell diagonal.
     pub bottleneck_lower_m: f64,
     /// Where the widest route's clearance is smallest (m): the narrowest gap on the way
     /// (on the shortest of the widest routes where that is narrower than the formation's
     /// smallest width).
     pub bottleneck_point: Point2,
-    /// The shortest route whose points keep `required_clearance_m` plus
-    /// [`ROUTE_SPARE_M`] where one exists, else the shortest that keeps
-    /// `required_clearance_m`, start to goal, points at most `sqrt 2 h` apart (empty when
-    /// there is none).
+    /// The formation's route, start to goal (see [`disc_route`]; empty when there is
+    /// none): point `k` keeps [`Self::needed_clearance_m`]`(k)`.
     pub points: Vec<Point2>,
+}
+
+impl DiscRoute {
+    /// The clearance route point `k` keeps (m): `formation_radius_m` plus the distance to
+    /// the next point, at least `required_clearance_m`. A polygon that holds the disc of
+    /// this radius about point `k` holds the formation's disc about point `k + 1` too.
+    pub fn needed_clearance_m(&self, k: usize) -> f64 {
+        let step = match (self.points.get(k), self.points.get(k + 1)) {
+            (Some(p), Some(q)) => (q[0] - p[0]).hypot(q[1] - p[1]),
+            _ => 0.0,
+        };
+        (self.formation_radius_m + step).max(self.required_clearance_m)
+    }
 }
 
 /// Exact clearance of `p`: distance to the nearest obstacle (negative inside one: `-1`) or
@@ -142,83 +166,142 @@ fn polygon_distance(p: Point2, poly: &[Point2]) -> f64 {
     }
 }
 
-/// Clearances at the cell centres of a grid over the bounds, capped at `cap` metres.
-struct ClearanceGrid {
-    bounds: [f64; 4],
-    h: f64,
+/// Cells per side of a block of the lazily filled grids.
+const BLOCK: usize = 32;
+
+/// Values over the cells of an `nx` x `ny` grid, stored in blocks of `BLOCK` x `BLOCK`
+/// cells allocated where a value is first set: the searches touch a band around their
+/// routes, not a hall's millions of cells.
+struct Blocked<T: Copy> {
     nx: usize,
-    ny: usize,
-    clearance: Vec<f64>,
+    blocks_x: usize,
+    default: T,
+    blocks: Vec<Option<Box<[T]>>>,
 }
 
-impl ClearanceGrid {
-    fn new(obstacles: &[&[Point2]], bounds: [f64; 4], h: f64, cap: f64) -> Self {
+impl<T: Copy> Blocked<T> {
+    fn new(nx: usize, ny: usize, default: T) -> Self {
+        let blocks_x = nx.div_ceil(BLOCK);
+        let blocks_y = ny.div_ceil(BLOCK);
+        let mut blocks = Vec::new();
+        blocks.resize_with(blocks_x * blocks_y, || None);
+        Blocked {
+            nx,
+            blocks_x,
+            default,
+            blocks,
+        }
+    }
+
+    /// The block of cell `k` and the cell's place in it.
+    fn locate(&self, k: usize) -> (usize, usize) {
+        let (i, j) = (k % self.nx, k / self.nx);
+        (
+            (j / BLOCK) * self.blocks_x + i / BLOCK,
+            (j % BLOCK) * BLOCK + i % BLOCK,
+        )
+    }
+
+    fn get(&self, k: usize) -> T {
+        let (b, o) = self.locate(k);
+        self.blocks[b]
+            .as_ref()
+            .map_or(self.default, |block| block[o])
+    }
+
+    fn set(&mut self, k: usize, value: T) {
+        let (b, o) = self.locate(k);
+        let default = self.default;
+        self.blocks[b].get_or_insert_with(|| vec![default; BLOCK * BLOCK].into_boxed_slice())[o] =
+            value;
+    }
+}
+
+/// Clearances at the cell centres of a grid over the bounds, capped at `cap` metres. A
+/// block's clearances are computed when a search first asks for one of its cells, from
+/// the obstacles whose bounding box lies within `cap` of the block (a spatial index), so
+/// the cost follows the cells the searches visit.
+struct ClearanceGrid<'a> {
+    obstacles: &'a [&'a [Point2]],
+    boxes: Vec<Option<crate::spatial::Aabb>>,
+    index: crate::spatial::BoxIndex,
+    bounds: [f64; 4],
+    h: f64,
+    cap: f64,
+    nx: usize,
+    ny: usize,
+    clearance: Blocked<f64>,
+    filled: Vec<bool>,
+}
+
+impl<'a> ClearanceGrid<'a> {
+    fn new(obstacles: &'a [&'a [Point2]], bounds: [f64; 4], h: f64, cap: f64) -> Self {
         let nx = (((bounds[2] - bounds[0]) / h).ceil() as usize).max(1);
         let ny = (((bounds[3] - bounds[1]) / h).ceil() as usize).max(1);
-        let mut clearance = Vec::with_capacity(nx * ny);
-        for j in 0..ny {
-            for i in 0..nx {
-                let p = [
-                    bounds[0] + (i as f64 + 0.5) * h,
-                    bounds[1] + (j as f64 + 0.5) * h,
-                ];
-                clearance.push(
-                    (p[0] - bounds[0])
-                        .min(bounds[2] - p[0])
-                        .min(p[1] - bounds[1])
-                        .min(bounds[3] - p[1])
-                        .min(cap),
-                );
-            }
-        }
-        let mut grid = ClearanceGrid {
+        let boxes: Vec<_> = obstacles
+            .iter()
+            .map(|o| crate::spatial::aabb_of(o))
+            .collect();
+        let index = crate::spatial::BoxIndex::new(boxes.clone(), 0.0);
+        let clearance = Blocked::new(nx, ny, f64::NAN);
+        let filled = vec![false; clearance.blocks.len()];
+        ClearanceGrid {
+            obstacles,
+            boxes,
+            index,
             bounds,
             h,
+            cap,
             nx,
             ny,
             clearance,
-        };
-        // only cells within `cap` of an obstacle's bounding box can be nearer than `cap`
-        for o in obstacles {
-            let bb = o.iter().fold(
-                [
-                    f64::INFINITY,
-                    f64::INFINITY,
-                    f64::NEG_INFINITY,
-                    f64::NEG_INFINITY,
-                ],
-                |b, v| {
-                    [
-                        b[0].min(v[0]),
-                        b[1].min(v[1]),
-                        b[2].max(v[0]),
-                        b[3].max(v[1]),
-                    ]
-                },
-            );
-            let (i0, j0) = grid.cell_floor([bb[0] - cap, bb[1] - cap]);
-            let (i1, j1) = grid.cell_floor([bb[2] + cap, bb[3] + cap]);
-            for j in j0..=j1 {
-                for i in i0..=i1 {
-                    let k = j * nx + i;
-                    let c = grid.centre(k);
-                    // the box's distance bounds the polygon's from below: where it is no
-                    // nearer than the clearance so far, the polygon is not either
+            filled,
+        }
+    }
+
+    /// The clearance of cell `k` (m, capped at `cap`; `-1` inside an obstacle).
+    fn at(&mut self, k: usize) -> f64 {
+        let (b, _) = self.clearance.locate(k);
+        if !self.filled[b] {
+            self.fill(b);
+        }
+        self.clearance.get(k)
+    }
+
+    /// Computes every clearance of block `b`: the distance to the bounds and to each
+    /// obstacle whose box is nearer than the clearance so far (a box is never further than
+    /// its polygon), capped at `cap`.
+    fn fill(&mut self, b: usize) {
+        self.filled[b] = true;
+        let bi = b % self.clearance.blocks_x;
+        let bj = b / self.clearance.blocks_x;
+        let (i0, j0) = (bi * BLOCK, bj * BLOCK);
+        let (i1, j1) = ((i0 + BLOCK).min(self.nx), (j0 + BLOCK).min(self.ny));
+        let lo = self.centre(j0 * self.nx + i0);
+        let hi = self.centre((j1 - 1) * self.nx + i1 - 1);
+        let near = self.index.within(&[lo[0], lo[1], hi[0], hi[1]], self.cap);
+        let bounds = self.bounds;
+        for j in j0..j1 {
+            for i in i0..i1 {
+                let k = j * self.nx + i;
+                let c = self.centre(k);
+                let mut clearance = (c[0] - bounds[0])
+                    .min(bounds[2] - c[0])
+                    .min(c[1] - bounds[1])
+                    .min(bounds[3] - c[1])
+                    .min(self.cap);
+                for &o in &near {
+                    let Some(bb) = self.boxes[o] else { continue };
                     let dx = (bb[0] - c[0]).max(c[0] - bb[2]).max(0.0);
                     let dy = (bb[1] - c[1]).max(c[1] - bb[3]).max(0.0);
-                    if dx * dx + dy * dy >= grid.clearance[k] * grid.clearance[k]
-                        && grid.clearance[k] >= 0.0
-                    {
+                    if dx * dx + dy * dy >= clearance * clearance && clearance >= 0.0 {
                         continue;
                     }
-                    let d = polygon_distance(c, o);
-                    if d < grid.clearance[k] {
-                        grid.clearance[k] = d;
-                    }
+                    clearance = clearance.min(polygon_distance(c, self.obstacles[o]));
                 }
+                self.clearance.set(k, clearance);
             }
         }
-        grid
     }
 
     fn centre(&self, k: usize) -> Point2 {
@@ -245,9 +328,10 @@ impl ClearanceGrid {
     }
 
     /// The 8 neighbours of cell `k` with the distance to each (m).
-    fn neighbours(&self, k: usize) -> impl Iterator<Item = (usize, f64)> + '_ {
+    fn neighbours(&self, k: usize) -> impl Iterator<Item = (usize, f64)> + use<> {
         let (i, j) = ((k % self.nx) as isize, (k / self.nx) as isize);
-        let diagonal = self.h * std::f64::consts::SQRT_2;
+        let (nx, ny) = (self.nx as isize, self.ny as isize);
+        let (h, diagonal) = (self.h, self.h * std::f64::consts::SQRT_2);
         [
             (-1, 0),
             (1, 0),
@@ -261,119 +345,166 @@ impl ClearanceGrid {
         .into_iter()
         .filter_map(move |(di, dj): (isize, isize)| {
             let (a, b) = (i + di, j + dj);
-            (a >= 0 && b >= 0 && (a as usize) < self.nx && (b as usize) < self.ny).then(|| {
+            (a >= 0 && b >= 0 && a < nx && b < ny).then(|| {
                 (
-                    (b as usize) * self.nx + a as usize,
-                    if di != 0 && dj != 0 { diagonal } else { self.h },
+                    (b * nx + a) as usize,
+                    if di != 0 && dj != 0 { diagonal } else { h },
                 )
             })
         })
     }
+
+    /// The length of the shortest 8-connected route between cells `a` and `b` on an empty
+    /// grid (the octile distance, m): a consistent A* heuristic for the grid's step lengths.
+    fn octile(&self, a: usize, b: usize) -> f64 {
+        let dx = (a % self.nx).abs_diff(b % self.nx) as f64;
+        let dy = (a / self.nx).abs_diff(b / self.nx) as f64;
+        self.h * (dx.max(dy) + (std::f64::consts::SQRT_2 - 1.0) * dx.min(dy))
+    }
 }
 
-/// A max-heap entry ordered by `key` (total order).
+/// A max-heap entry of the widest-route search: the larger bottleneck first, among equal
+/// ones the cell nearer the goal (any order among equal bottlenecks gives the same widest
+/// bottleneck; this one reaches the goal without flooding the rest of the level).
 #[derive(PartialEq)]
-struct Entry {
-    key: f64,
+struct WidestEntry {
+    bottleneck: f64,
+    to_goal: f64,
     cell: usize,
 }
-impl Eq for Entry {}
-impl PartialOrd for Entry {
+impl Eq for WidestEntry {}
+impl PartialOrd for WidestEntry {
     fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
         Some(self.cmp(other))
     }
 }
-impl Ord for Entry {
+impl Ord for WidestEntry {
     fn cmp(&self, other: &Self) -> Ordering {
-        self.key
-            .total_cmp(&other.key)
+        self.bottleneck
+            .total_cmp(&other.bottleneck)
+            .then(other.to_goal.total_cmp(&self.to_goal))
+            .then(self.cell.cmp(&other.cell))
+    }
+}
+
+/// A max-heap entry of the A* search: the smallest estimate first, among equal ones the
+/// cell furthest along (the largest cost so far), which on open ground follows one of the
+/// equally short routes instead of expanding them all.
+#[derive(PartialEq)]
+struct AstarEntry {
+    estimate: f64,
+    cost: f64,
+    cell: usize,
+}
+impl Eq for AstarEntry {}
+impl PartialOrd for AstarEntry {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for AstarEntry {
+    fn cmp(&self, other: &Self) -> Ordering {
+        other
+            .estimate
+            .total_cmp(&self.estimate)
+            .then(self.cost.total_cmp(&other.cost))
             .then(self.cell.cmp(&other.cell))
     }
 }
 
 /// The widest cell route from `from` to `to`: its bottleneck clearance and the cell where
 /// it is attained, or `None` when they are not connected through free cells.
-fn widest(grid: &ClearanceGrid, from: usize, to: usize) -> Option<(f64, usize)> {
-    let mut best = vec![f64::NEG_INFINITY; grid.clearance.len()];
-    let mut via: Vec<usize> = vec![usize::MAX; grid.clearance.len()];
-    best[from] = grid.clearance[from];
-    let mut heap = BinaryHeap::from([Entry {
-        key: best[from],
+fn widest(grid: &mut ClearanceGrid, from: usize, to: usize) -> Option<(f64, usize)> {
+    let mut best = Blocked::new(grid.nx, grid.ny, f64::NEG_INFINITY);
+    let mut via = Blocked::new(grid.nx, grid.ny, usize::MAX);
+    let start = grid.at(from);
+    best.set(from, start);
+    let mut heap = BinaryHeap::from([WidestEntry {
+        bottleneck: start,
+        to_goal: grid.octile(from, to),
         cell: from,
     }]);
-    while let Some(Entry { key, cell }) = heap.pop() {
-        if key < best[cell] {
+    while let Some(WidestEntry {
+        bottleneck, cell, ..
+    }) = heap.pop()
+    {
+        if bottleneck < best.get(cell) {
             continue;
         }
         if cell == to {
             break;
         }
         for (nb, _) in grid.neighbours(cell) {
-            let b = key.min(grid.clearance[nb]);
-            if b > best[nb] {
-                best[nb] = b;
-                via[nb] = cell;
-                heap.push(Entry { key: b, cell: nb });
+            let b = bottleneck.min(grid.at(nb));
+            if b > best.get(nb) {
+                best.set(nb, b);
+                via.set(nb, cell);
+                heap.push(WidestEntry {
+                    bottleneck: b,
+                    to_goal: grid.octile(nb, to),
+                    cell: nb,
+                });
             }
         }
     }
-    if !(best[to] > 0.0) {
+    if !(best.get(to) > 0.0) {
         return None;
     }
     // the narrowest cell on the route found
     let (mut cell, mut narrowest) = (to, to);
-    while cell != from && via[cell] != usize::MAX {
-        cell = via[cell];
-        if grid.clearance[cell] < grid.clearance[narrowest] {
+    while cell != from && via.get(cell) != usize::MAX {
+        cell = via.get(cell);
+        if grid.at(cell) < grid.at(narrowest) {
             narrowest = cell;
         }
     }
-    Some((best[to], narrowest))
+    Some((best.get(to), narrowest))
 }
 
 /// The shortest 8-connected cell route from `from` to `to` through cells of clearance
-/// `>= threshold` (A* with the straight-line distance), as cell indices.
-fn shortest(grid: &ClearanceGrid, from: usize, to: usize, threshold: f64) -> Option<Vec<usize>> {
-    if grid.clearance[from] < threshold || grid.clearance[to] < threshold {
+/// `>= threshold` (A* with the octile distance), as cell indices.
+fn shortest(
+    grid: &mut ClearanceGrid,
+    from: usize,
+    to: usize,
+    threshold: f64,
+) -> Option<Vec<usize>> {
+    if grid.at(from) < threshold || grid.at(to) < threshold {
         return None;
     }
-    let goal = grid.centre(to);
-    let heuristic = |k: usize| {
-        let c = grid.centre(k);
-        (c[0] - goal[0]).hypot(c[1] - goal[1])
-    };
-    let mut cost = vec![f64::INFINITY; grid.clearance.len()];
-    let mut via = vec![usize::MAX; grid.clearance.len()];
-    cost[from] = 0.0;
-    // max-heap on the negated estimate
-    let mut heap = BinaryHeap::from([Entry {
-        key: -heuristic(from),
+    let mut cost = Blocked::new(grid.nx, grid.ny, f64::INFINITY);
+    let mut via = Blocked::new(grid.nx, grid.ny, usize::MAX);
+    cost.set(from, 0.0);
+    let mut heap = BinaryHeap::from([AstarEntry {
+        estimate: grid.octile(from, to),
+        cost: 0.0,
         cell: from,
     }]);
-    while let Some(Entry { key, cell }) = heap.pop() {
-        if -key > cost[cell] + heuristic(cell) + 1e-12 {
+    while let Some(AstarEntry { cost: g0, cell, .. }) = heap.pop() {
+        if g0 > cost.get(cell) {
             continue;
         }
         if cell == to {
             let mut route = vec![to];
             let mut c = to;
             while c != from {
-                c = via[c];
+                c = via.get(c);
                 route.push(c);
             }
             route.reverse();
             return Some(route);
         }
         for (nb, step) in grid.neighbours(cell) {
-            if grid.clearance[nb] < threshold {
+            if grid.at(nb) < threshold {
                 continue;
             }
-            let g = cost[cell] + step;
-            if g < cost[nb] {
-                cost[nb] = g;
-                via[nb] = cell;
-                heap.push(Entry {
-                    key: -(g + heuristic(nb)),
+            let g = g0 + step;
+            if g < cost.get(nb) {
+                cost.set(nb, g);
+                via.set(nb, cell);
+                heap.push(AstarEntry {
+                    estimate: g + grid.octile(nb, to),
+                    cost: g,
                     cell: nb,
                 });
             }
@@ -382,8 +513,113 @@ fn shortest(grid: &ClearanceGrid, from: usize, to: usize, threshold: f64) -> Opt
     None
 }
 
+/// The fine cells from `from` outward, nearest first (Dijkstra on the 8-connected `fine`
+/// grid through cells of clearance `>= threshold`), up to the first whose clearance is at
+/// least `exit` and whose cell of `coarse` has a clearance of at least `exit` too: the
+/// route to it as fine cell indices, `from` first, or `None` when no such cell is reached.
+fn route_to_coarse(
+    fine: &mut ClearanceGrid,
+    coarse: &mut ClearanceGrid,
+    from: usize,
+    threshold: f64,
+    exit: f64,
+) -> Option<Vec<usize>> {
+    if fine.at(from) < threshold {
+        return None;
+    }
+    let mut cost = Blocked::new(fine.nx, fine.ny, f64::INFINITY);
+    let mut via = Blocked::new(fine.nx, fine.ny, usize::MAX);
+    cost.set(from, 0.0);
+    let mut heap = BinaryHeap::from([AstarEntry {
+        estimate: 0.0,
+        cost: 0.0,
+        cell: from,
+    }]);
+    while let Some(AstarEntry { cost: g0, cell, .. }) = heap.pop() {
+        if g0 > cost.get(cell) {
+            continue;
+        }
+        if fine.at(cell) >= exit && coarse.at(coarse.cell(fine.centre(cell))) >= exit {
+            let mut route = vec![cell];
+            let mut c = cell;
+            while c != from {
+                c = via.get(c);
+                route.push(c);
+            }
+            route.reverse();
+            return Some(route);
+        }
+        for (nb, step) in fine.neighbours(cell) {
+            if fine.at(nb) < threshold {
+                continue;
+            }
+            let g = g0 + step;
+            if g < cost.get(nb) {
+                cost.set(nb, g);
+                via.set(nb, cell);
+                heap.push(AstarEntry {
+                    estimate: g,
+                    cost: g,
+                    cell: nb,
+                });
+            }
+        }
+    }
+    None
+}
+
+/// The widest-route bounds of a grid: `(upper, lower, point)` as in [`DiscRoute`].
+fn bottleneck_bounds(
+    grid: &mut ClearanceGrid,
+    from: usize,
+    to: usize,
+    half_width_m: f64,
+    ends: f64,
+    start: Point2,
+) -> (f64, f64, Point2) {
+    let h = grid.h;
+    let slack = h / std::f64::consts::SQRT_2;
+    // where the route is narrower than the formation (a no-path certificate will name the
+    // place), the narrowest cell of the shortest route among the widest ones: the widest
+    // route itself may wander anywhere above its bottleneck
+    let widest_route = match widest(grid, from, to) {
+        Some((b, cell)) if b + slack < half_width_m => {
+            let narrowest = shortest(grid, from, to, b).and_then(|cells| {
+                cells
+                    .into_iter()
+                    .map(|k| (grid.at(k), k))
+                    .min_by(|a, c| a.0.total_cmp(&c.0))
+                    .map(|(_, k)| k)
+            });
+            Some((b, narrowest.unwrap_or(cell)))
+        }
+        other => other,
+    };
+    match widest_route {
+        Some((b, cell)) => (
+            if b < grid.cap - h {
+                (b + slack).min(ends)
+            } else {
+                f64::INFINITY
+            },
+            (b - slack).min(ends),
+            grid.centre(cell),
+        ),
+        None => (0.0, 0.0, start),
+    }
+}
+
 /// The disc routes between the object centres `start` and `goal` for a formation whose
-/// disc (with `d_safe`) has radius `formation_radius_m` (see the module docs).
+/// disc (with `d_safe`) has radius `formation_radius_m` (see the module docs), on the grid
+/// of spacing `grid_m` and one [`ROUTE_COARSE_FACTOR`] times coarser.
+///
+/// The route: from the start, the shortest fine-grid route to the nearest cell roomy enough
+/// for the coarse grid (clearance `formation_radius_m + sqrt 2 H`, `H` the coarse spacing,
+/// its coarse cell too), the shortest coarse-grid route from there to the goal side's such
+/// cell, and the goal's fine route to it; every point then keeps `formation_radius_m` plus
+/// the step to the next point (at least `sqrt 2 grid_m`), which is what the corridor regions
+/// rest on. Where that is not possible (a passage only the fine grid resolves), the
+/// shortest fine-grid route. The widest-route bounds come from the grid of the route.
 ///
 /// `half_width_m` is the largest clearance the widest route's bounds must resolve (the
 /// formation's smallest half width, for the no-path certificate): clearances beyond it
@@ -399,58 +635,80 @@ pub fn disc_route(
     grid_m: f64,
 ) -> DiscRoute {
     let h = grid_m;
+    let coarse_h = ROUTE_COARSE_FACTOR * h;
     let required = formation_radius_m + std::f64::consts::SQRT_2 * h;
-    let cap = required.max(half_width_m) + 2.0 * h;
-    let grid = ClearanceGrid::new(obstacles, bounds, h, cap);
-    let (from, to) = (grid.cell(start), grid.cell(goal));
-    let slack = h / std::f64::consts::SQRT_2;
+    let coarse_required = formation_radius_m + std::f64::consts::SQRT_2 * coarse_h;
+    let mut fine = ClearanceGrid::new(
+        obstacles,
+        bounds,
+        h,
+        coarse_required.max(half_width_m) + 2.0 * h,
+    );
+    let mut coarse = ClearanceGrid::new(
+        obstacles,
+        bounds,
+        coarse_h,
+        coarse_required.max(half_width_m) + 2.0 * coarse_h,
+    );
     let ends =
         point_clearance(start, obstacles, bounds).min(point_clearance(goal, obstacles, bounds));
-    // where the route is narrower than the formation (a no-path certificate will name the
-    // place), the narrowest cell of the shortest route among the widest ones: the widest
-    // route itself may wander anywhere above its bottleneck
-    let widest_route = widest(&grid, from, to).map(|(b, cell)| {
-        if b + slack >= half_width_m {
-            return (b, cell);
-        }
-        let narrowest = shortest(&grid, from, to, b).and_then(|cells| {
-            cells
-                .into_iter()
-                .min_by(|&a, &c| grid.clearance[a].total_cmp(&grid.clearance[c]))
-        });
-        (b, narrowest.unwrap_or(cell))
-    });
-    let (bottleneck_upper_m, bottleneck_lower_m, bottleneck_point) = match widest_route {
-        Some((b, cell)) => (
-            if b < cap - h {
-                (b + slack).min(ends)
-            } else {
-                f64::INFINITY
-            },
-            (b - slack).min(ends),
-            grid.centre(cell),
-        ),
-        None => (0.0, 0.0, start),
+    let (from, to) = (fine.cell(start), fine.cell(goal));
+    let route = |cells: &mut dyn Iterator<Item = Point2>| {
+        // the exact start and goal, within h / sqrt 2 of their cells' centres
+        std::iter::once(start)
+            .chain(cells)
+            .chain(std::iter::once(goal))
+            .collect::<Vec<Point2>>()
     };
-    let mut points = Vec::new();
     if ends >= required {
-        // a route with room to spare where there is one: its corridor polygons then hold
-        // the disc over longer stretches (fewer of them)
-        let roomy = required + ROUTE_SPARE_M;
-        let found = if ends >= roomy {
-            shortest(&grid, from, to, roomy)
-        } else {
-            None
-        };
-        if let Some(cells) = found.or_else(|| shortest(&grid, from, to, required)) {
-            // the exact start and goal, within h / sqrt 2 of their cells' centres
-            points.push(start);
-            points.extend(cells.iter().map(|&k| grid.centre(k)));
-            points.push(goal);
+        let stitched = route_to_coarse(&mut fine, &mut coarse, from, required, coarse_required)
+            .zip(route_to_coarse(
+                &mut fine,
+                &mut coarse,
+                to,
+                required,
+                coarse_required,
+            ))
+            .and_then(|(head, tail)| {
+                let a = coarse.cell(fine.centre(*head.last()?));
+                let b = coarse.cell(fine.centre(*tail.last()?));
+                let middle = shortest(&mut coarse, a, b, coarse_required)?;
+                Some((head, middle, tail))
+            });
+        if let Some((head, middle, tail)) = stitched {
+            let mut cells = head
+                .iter()
+                .map(|&k| fine.centre(k))
+                .chain(middle.iter().map(|&k| coarse.centre(k)))
+                .chain(tail.iter().rev().map(|&k| fine.centre(k)));
+            let points = route(&mut cells);
+            let (a, b) = (coarse.cell(start), coarse.cell(goal));
+            let (bottleneck_upper_m, bottleneck_lower_m, bottleneck_point) =
+                bottleneck_bounds(&mut coarse, a, b, half_width_m, ends, start);
+            return DiscRoute {
+                grid_m: h,
+                coarse_grid_m: Some(coarse_h),
+                formation_radius_m,
+                required_clearance_m: required,
+                bottleneck_upper_m,
+                bottleneck_lower_m,
+                bottleneck_point,
+                points,
+            };
         }
     }
+    let (bottleneck_upper_m, bottleneck_lower_m, bottleneck_point) =
+        bottleneck_bounds(&mut fine, from, to, half_width_m, ends, start);
+    let points = if ends >= required {
+        shortest(&mut fine, from, to, required)
+            .map(|cells| route(&mut cells.iter().map(|&k| fine.centre(k))))
+            .unwrap_or_default()
+    } else {
+        Vec::new()
+    };
     DiscRoute {
         grid_m: h,
+        coarse_grid_m: None,
         formation_radius_m,
         required_clearance_m: required,
         bottleneck_upper_m,
@@ -505,19 +763,47 @@ mod tests {
                 half < r.required_clearance_m,
                 "door {door}"
             );
-            for w in r.points.windows(2) {
-                let step = (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]);
-                assert!(
-                    step <= ROUTE_GRID_M * std::f64::consts::SQRT_2 + 1e-12,
-                    "step {step}"
-                );
+            assert_route_keeps_its_clearances(&r, &refs, [0.0, 0.0, 10.0, 10.0]);
+        }
+    }
+
+    /// Every route point keeps the formation's disc radius plus the step to the next point
+    /// (at least `required_clearance_m`), and no step is longer than a diagonal of the
+    /// coarser grid: what the corridor regions rest on.
+    fn assert_route_keeps_its_clearances(r: &DiscRoute, obstacles: &[&[Point2]], b: [f64; 4]) {
+        let longest = r.coarse_grid_m.unwrap_or(r.grid_m) * std::f64::consts::SQRT_2;
+        for (k, p) in r.points.iter().enumerate() {
+            let c = point_clearance(*p, obstacles, b);
+            assert!(r.needed_clearance_m(k) >= r.required_clearance_m);
+            assert!(
+                c >= r.needed_clearance_m(k) - 1e-12,
+                "point {k} at {p:?}: clearance {c} < {}",
+                r.needed_clearance_m(k)
+            );
+            if let Some(q) = r.points.get(k + 1) {
+                let step = (q[0] - p[0]).hypot(q[1] - p[1]);
+                assert!(step <= longest + 1e-12, "step {step} after point {k}");
+                assert!(c >= r.formation_radius_m + step - 1e-12);
             }
-            for p in &r.points {
-                assert!(
-                    point_clearance(*p, &refs, [0.0, 0.0, 10.0, 10.0])
-                        >= r.required_clearance_m - 1e-12
-                );
-            }
+        }
+    }
+
+    #[test]
+    fn a_roomy_route_runs_on_the_coarse_grid_and_a_door_only_the_fine_grid_resolves_on_the_fine_one(
+    ) {
+        let b = [0.0, 0.0, 10.0, 10.0];
+        let fine_required = 0.4 + std::f64::consts::SQRT_2 * ROUTE_GRID_M;
+        let coarse_required = 0.4 + std::f64::consts::SQRT_2 * ROUTE_COARSE_FACTOR * ROUTE_GRID_M;
+        for (door, coarse) in [(3.0, true), (fine_required + coarse_required, false)] {
+            let obs = walled(door);
+            let refs: Vec<&[Point2]> = obs.iter().map(|o| o.as_slice()).collect();
+            let r = disc_route(&refs, b, [2.0, 2.0], [8.0, 8.0], 0.4, 1.2, ROUTE_GRID_M);
+            assert!(!r.points.is_empty(), "door {door}: no route");
+            assert_eq!(r.coarse_grid_m.is_some(), coarse, "door {door}");
+            assert_route_keeps_its_clearances(&r, &refs, b);
+            // the route's ends are the exact start and goal
+            assert_eq!(r.points.first(), Some(&[2.0, 2.0]));
+            assert_eq!(r.points.last(), Some(&[8.0, 8.0]));
         }
     }
 

@@ -459,7 +459,12 @@ class DiscRoute:
 
     @property
     def grid_m(self) -> float:
-        """Spacing ``h`` of the clearance grid (m)."""
+        """Spacing ``h`` of the fine clearance grid (m)."""
+
+    @property
+    def coarse_grid_m(self) -> float | None:
+        """Spacing of the coarse grid of the route's roomy middle (m), ``None`` where the
+        whole route is on the fine grid."""
 
     @property
     def formation_radius_m(self) -> float:
@@ -469,7 +474,9 @@ class DiscRoute:
 
     @property
     def required_clearance_m(self) -> float:
-        """The clearance every route point keeps: ``formation_radius_m + sqrt(2) h`` (m)."""
+        """The least clearance a route point keeps: ``formation_radius_m + sqrt(2) h`` (m);
+        each keeps ``formation_radius_m`` plus the distance to the next point where that is
+        more."""
 
     @property
     def bottleneck_upper_m(self) -> float:
@@ -487,9 +494,10 @@ class DiscRoute:
 
     @property
     def points(self) -> _FloatArray:
-        """The formation's route, start to goal, shape (P, 2) (m): points at most
-        ``sqrt(2) h`` apart that keep ``required_clearance_m`` (plus 0.2 m where a route
-        can); shape (0, 2) where there is none."""
+        """The formation's route, start to goal, shape (P, 2) (m): fine-grid points near the
+        start, the goal and narrow passages, coarse-grid points between; each keeps
+        ``formation_radius_m`` plus the distance to the next point, at least
+        ``required_clearance_m``; shape (0, 2) where there is none."""
 
     def __len__(self) -> int: ...
     def __eq__(self, value: object, /) -> bool: ...
