@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=scenario.schema.json
 # The paper's Fig. 10 situation (Figs. 9-10, "Comparative Analysis"): on the map of
 # comparison.yaml, the moving obstacle crosses the formation's way head-on, so that about
 # 14 s in no position-time convex region over the horizon holds the formation and the

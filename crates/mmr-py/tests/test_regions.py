@@ -134,6 +134,7 @@ def test_route(case1_regions: mmr.FreeRegions, cli_regions_json: dict[str, Any])
     expected = cli_regions_json["route"]
     assert set(expected) == {
         "grid_m",
+        "coarse_grid_m",
         "formation_radius_m",
         "required_clearance_m",
         "bottleneck_upper_m",
@@ -168,4 +169,14 @@ task:
     assert len(route) >= 2 and route.bottleneck_lower_m >= route.required_clearance_m
     np.testing.assert_allclose(route.points[0], [1.2, 1.2], atol=route.grid_m)
     np.testing.assert_allclose(route.points[-1], [6.8, 6.8], atol=route.grid_m)
-    assert np.max(np.linalg.norm(np.diff(route.points, axis=0), axis=1)) <= np.sqrt(2) * route.grid_m + 1e-9
+    # the open middle runs on the coarse grid: steps up to its diagonal, and each point
+    # clear of the single obstacle by the disc radius plus the step to the next point
+    assert route.coarse_grid_m is not None and route.coarse_grid_m > route.grid_m
+    steps = np.linalg.norm(np.diff(route.points, axis=0), axis=1)
+    assert np.max(steps) <= np.sqrt(2) * route.coarse_grid_m + 1e-9
+    box = np.clip(route.points[:-1], 3.5, 4.5)
+    to_box = np.linalg.norm(route.points[:-1] - box, axis=1)
+    to_walls = np.min(np.hstack([route.points[:-1], 8.0 - route.points[:-1]]), axis=1)
+    clearance = np.minimum(to_box, to_walls)
+    needed = np.maximum(route.formation_radius_m + steps, route.required_clearance_m)
+    assert np.all(clearance >= needed - 1e-9)
