@@ -233,8 +233,12 @@ fn self_intersecting_obstacle_names_the_obstacle_and_edges() {
     assert!(m.contains("edge 0") && m.contains("edge 2"), "{m}");
 }
 
+/// A fresh directory per call: tests run in parallel, and two that wrote the same map
+/// into one directory could read each other's half-written file.
 fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("mmr-maps-{}-{name}", std::process::id()));
+    static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let d = std::env::temp_dir().join(format!("mmr-maps-{}-{name}-{call}", std::process::id()));
     std::fs::create_dir_all(&d).unwrap();
     d
 }
