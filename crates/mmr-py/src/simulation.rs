@@ -300,17 +300,7 @@ pub fn render(
     };
     let rendered = if let Ok(sim) = run.extract::<PyRef<'_, Simulation>>() {
         let value = sim.run_json()?;
-        let origin = Path::new("<Simulation>");
-        py.detach(|| {
-            mmr_render::Input::from_value(value, origin).and_then(|input| match input {
-                mmr_render::Input::Run(file) => {
-                    mmr_render::render_run(&file, origin, &out_dir, &opts)
-                }
-                mmr_render::Input::Plan(file) => {
-                    mmr_render::render_plan(&file, origin, &out_dir, &opts)
-                }
-            })
-        })
+        py.detach(|| mmr_render::render_value(value, Path::new("<Simulation>"), &out_dir, &opts))
     } else if run.is_instance_of::<pyo3::types::PyDict>() {
         // run.json or plan.json data (e.g. `mmr.adapters.RunLog.to_run_dict`), read by the
         // same checks as a file
@@ -321,17 +311,7 @@ pub fn render(
             .map_err(|e| input_error("run", format!("not JSON data: {e}")))?;
         let value: serde_json::Value = serde_json::from_str(&text)
             .map_err(|e| input_error("run", format!("not JSON data: {e}")))?;
-        let origin = Path::new("<dict>");
-        py.detach(|| {
-            mmr_render::Input::from_value(value, origin).and_then(|input| match input {
-                mmr_render::Input::Run(file) => {
-                    mmr_render::render_run(&file, origin, &out_dir, &opts)
-                }
-                mmr_render::Input::Plan(file) => {
-                    mmr_render::render_plan(&file, origin, &out_dir, &opts)
-                }
-            })
-        })
+        py.detach(|| mmr_render::render_value(value, Path::new("<dict>"), &out_dir, &opts))
     } else {
         let path: PathBuf = run.extract().map_err(|_| {
             input_error(

@@ -212,3 +212,17 @@ pub fn render_file(input: &Path, out: &Path, opts: &RenderOptions) -> Result<Ren
         Input::Plan(plan) => render_plan(&plan, input, out, opts),
     }
 }
+
+/// Renders run.json or plan.json data already parsed (e.g. handed over from Python), with the
+/// same checks as a file; `origin` names it in messages.
+pub fn render_value(
+    value: serde_json::Value,
+    origin: &Path,
+    out: &Path,
+    opts: &RenderOptions,
+) -> Result<Rendered> {
+    match Input::from_value(value, origin)? {
+        Input::Run(run) => render_run(&run, origin, out, opts),
+        Input::Plan(plan) => render_plan(&plan, origin, out, opts),
+    }
+}

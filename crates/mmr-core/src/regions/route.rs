@@ -469,14 +469,56 @@ fn shortest(
     to: usize,
     threshold: f64,
 ) -> Option<Vec<usize>> {
-    if grid.at(from) < threshold || grid.at(to) < threshold {
+    if grid.at(to) < threshold {
+        return None;
+    }
+    cheapest_route(
+        grid,
+        from,
+        threshold,
+        |g, k| g.octile(k, to),
+        |_, k| k == to,
+    )
+}
+
+/// The fine cells from `from` outward, nearest first (Dijkstra on the 8-connected `fine`
+/// grid through cells of clearance `>= threshold`), up to the first whose clearance is at
+/// least `exit` and whose cell of `coarse` has a clearance of at least `exit` too: the
+/// route to it as fine cell indices, `from` first, or `None` when no such cell is reached.
+fn route_to_coarse(
+    fine: &mut ClearanceGrid,
+    coarse: &mut ClearanceGrid,
+    from: usize,
+    threshold: f64,
+    exit: f64,
+) -> Option<Vec<usize>> {
+    cheapest_route(
+        fine,
+        from,
+        threshold,
+        |_, _| 0.0,
+        |fine, k| fine.at(k) >= exit && coarse.at(coarse.cell(fine.centre(k))) >= exit,
+    )
+}
+
+/// The shortest 8-connected route from `from` through cells of clearance `>= threshold`
+/// to the first cell `done` accepts, as cell indices (`from` first): A* with `heuristic`
+/// (consistent, so a cell's first pop is at its shortest distance; zero for Dijkstra).
+fn cheapest_route(
+    grid: &mut ClearanceGrid,
+    from: usize,
+    threshold: f64,
+    heuristic: impl Fn(&ClearanceGrid, usize) -> f64,
+    mut done: impl FnMut(&mut ClearanceGrid, usize) -> bool,
+) -> Option<Vec<usize>> {
+    if grid.at(from) < threshold {
         return None;
     }
     let mut cost = Blocked::new(grid.nx, grid.ny, f64::INFINITY);
     let mut via = Blocked::new(grid.nx, grid.ny, usize::MAX);
     cost.set(from, 0.0);
     let mut heap = BinaryHeap::from([AstarEntry {
-        estimate: grid.octile(from, to),
+        estimate: heuristic(grid, from),
         cost: 0.0,
         cell: from,
     }]);
@@ -484,9 +526,9 @@ fn shortest(
         if g0 > cost.get(cell) {
             continue;
         }
-        if cell == to {
-            let mut route = vec![to];
-            let mut c = to;
+        if done(grid, cell) {
+            let mut route = vec![cell];
+            let mut c = cell;
             while c != from {
                 c = via.get(c);
                 route.push(c);
@@ -503,62 +545,7 @@ fn shortest(
                 cost.set(nb, g);
                 via.set(nb, cell);
                 heap.push(AstarEntry {
-                    estimate: g + grid.octile(nb, to),
-                    cost: g,
-                    cell: nb,
-                });
-            }
-        }
-    }
-    None
-}
-
-/// The fine cells from `from` outward, nearest first (Dijkstra on the 8-connected `fine`
-/// grid through cells of clearance `>= threshold`), up to the first whose clearance is at
-/// least `exit` and whose cell of `coarse` has a clearance of at least `exit` too: the
-/// route to it as fine cell indices, `from` first, or `None` when no such cell is reached.
-fn route_to_coarse(
-    fine: &mut ClearanceGrid,
-    coarse: &mut ClearanceGrid,
-    from: usize,
-    threshold: f64,
-    exit: f64,
-) -> Option<Vec<usize>> {
-    if fine.at(from) < threshold {
-        return None;
-    }
-    let mut cost = Blocked::new(fine.nx, fine.ny, f64::INFINITY);
-    let mut via = Blocked::new(fine.nx, fine.ny, usize::MAX);
-    cost.set(from, 0.0);
-    let mut heap = BinaryHeap::from([AstarEntry {
-        estimate: 0.0,
-        cost: 0.0,
-        cell: from,
-    }]);
-    while let Some(AstarEntry { cost: g0, cell, .. }) = heap.pop() {
-        if g0 > cost.get(cell) {
-            continue;
-        }
-        if fine.at(cell) >= exit && coarse.at(coarse.cell(fine.centre(cell))) >= exit {
-            let mut route = vec![cell];
-            let mut c = cell;
-            while c != from {
-                c = via.get(c);
-                route.push(c);
-            }
-            route.reverse();
-            return Some(route);
-        }
-        for (nb, step) in fine.neighbours(cell) {
-            if fine.at(nb) < threshold {
-                continue;
-            }
-            let g = g0 + step;
-            if g < cost.get(nb) {
-                cost.set(nb, g);
-                via.set(nb, cell);
-                heap.push(AstarEntry {
-                    estimate: g,
+                    estimate: g + heuristic(grid, nb),
                     cost: g,
                     cell: nb,
                 });
