@@ -294,8 +294,8 @@ class RunLog:
         return {
             "format": "mmr-run/1",
             "scenario": scenario.to_dict(),
-            "static_obstacles": regions_data.get("static_obstacles", []),
-            "hull_added_area_m2": regions_data.get("hull_added_area_m2", 0.0),
+            "static_obstacles": regions_data["static_obstacles"],
+            "hull_added_area_m2": regions_data["hull_added_area_m2"],
             "regions": regions_data["regions"],
             "plan": {
                 "nodes": plan_data["nodes"],
