@@ -459,27 +459,11 @@ impl Planner<'_> {
                         &shrunk,
                         [b[0] - pad, b[1] - pad, b[2] + pad, b[3] + pad],
                     );
-                    if poly.len() < 3 {
-                        return Ok(None);
+                    // a shrunk region too thin to be a polygon holds no formation
+                    match crate::geometry::ConvexPolygon::new(&poly) {
+                        Ok(shape) => shape.closest_boundary_point(m),
+                        Err(_) => return Ok(None),
                     }
-                    let k = poly.len();
-                    let Some(p) = (0..k)
-                        .map(|j| {
-                            crate::geometry::polygon::closest_point_on_segment(
-                                m,
-                                poly[j],
-                                poly[(j + 1) % k],
-                            )
-                        })
-                        .min_by(|a, c| {
-                            let da = (a[0] - m[0]).hypot(a[1] - m[1]);
-                            let dc = (c[0] - m[0]).hypot(c[1] - m[1]);
-                            da.total_cmp(&dc)
-                        })
-                    else {
-                        return Ok(None);
-                    };
-                    p
                 }
             }
         };
@@ -1170,6 +1154,69 @@ impl Ord for Open {
     }
 }
 
+/// The lazy A*'s open list: candidate lists (each sorted so that its best entry, in
+/// [`Open`]'s order, is last) and a heap with one entry per non-empty list, its best
+/// entry. Popping takes the best entry of all, then drops the entries of that list that
+/// went stale (a closed node, an optimised intersection) before the list goes back on the
+/// heap under its next live entry. Stale entries thus never cost a heap operation, and the
+/// entries leave in the order one heap of them all would give, less the stale ones.
+#[derive(Default)]
+struct OpenLists {
+    lists: Vec<Vec<Open>>,
+    heap: std::collections::BinaryHeap<(Open, usize)>,
+}
+
+impl OpenLists {
+    fn stale(entry: &Open, closed: &[Option<(usize, usize, f64)>], hub_done: &[bool]) -> bool {
+        match entry.hub {
+            Some(hb) => hub_done.get(hb).copied().unwrap_or(false),
+            None => closed.get(entry.v).is_some_and(|c| c.is_some()),
+        }
+    }
+
+    /// Drops list `k`'s stale entries from its end and puts it on the heap under its best
+    /// live entry (if it has one).
+    fn requeue(&mut self, k: usize, closed: &[Option<(usize, usize, f64)>], hub_done: &[bool]) {
+        let list = &mut self.lists[k];
+        while list
+            .last()
+            .is_some_and(|e| Self::stale(e, closed, hub_done))
+        {
+            list.pop();
+        }
+        if let Some(&best) = list.last() {
+            self.heap.push((best, k));
+        }
+    }
+
+    fn push_list(
+        &mut self,
+        mut list: Vec<Open>,
+        closed: &[Option<(usize, usize, f64)>],
+        hub_done: &[bool],
+    ) {
+        if list.is_empty() {
+            return;
+        }
+        list.sort_unstable();
+        self.lists.push(list);
+        self.requeue(self.lists.len() - 1, closed, hub_done);
+    }
+
+    /// The best entry, without taking it.
+    fn peek(&self) -> Option<&Open> {
+        self.heap.peek().map(|(e, _)| e)
+    }
+
+    /// Takes the best entry.
+    fn pop(&mut self, closed: &[Option<(usize, usize, f64)>], hub_done: &[bool]) -> Option<Open> {
+        let (best, k) = self.heap.pop()?;
+        self.lists[k].pop();
+        self.requeue(k, closed, hub_done);
+        Some(best)
+    }
+}
+
 /// A search's result: the path `(nodes, region of each edge, length)` if one was found, and
 /// the nodes it closed (everything reachable from its start when there is no path).
 struct SearchOutcome {
@@ -1183,9 +1230,11 @@ struct SearchOutcome {
 /// **Why the lazy search finds the exhaustive graph's shortest path.** A node of the
 /// intersection `P_i ∩ P_j` has its object circle (radius `r_obj + d_safe > 0`) inside
 /// both, so it can belong to a region `P_k` only if `P_i ∩ P_j ∩ P_k` has positive area:
-/// those are the intersections listed in `touching[k]`. When the search expands a node it
-/// first optimises every intersection touching any region the node belongs to, so every
-/// node the exhaustive graph joins to it exists by then. Edge lengths are the object
+/// those are the intersections listed in `touching[k]`. When the search closes a node,
+/// every intersection touching a region the node belongs to and not optimised yet gets a
+/// placeholder whose priority bounds those of its nodes from below, so every node the
+/// exhaustive graph joins to it exists before an entry of higher priority is taken (see
+/// [`Graph::astar`]). Edge lengths are the object
 /// centres' distance, so the straight-line distance to the goal is a consistent
 /// heuristic, and checking an edge only when its entry leaves the open list (an edge is
 /// either of its length or absent) keeps A* exact: the first time a node is closed, it is
@@ -1415,16 +1464,22 @@ impl<'p, 'a> Graph<'p, 'a> {
         Ok(out)
     }
 
-    /// Lazy A* from `from` to `to` (see [`Graph`]). Expanding a node pushes its known
-    /// neighbours and, for every intersection touching one of its regions that is not
-    /// optimised yet, a placeholder whose priority is a lower bound on that of any of its
-    /// nodes through this node (`g` plus the shortest way from the node's object centre
-    /// through the intersection polygon to the goal, [`detour_lower_bound`]). An
+    /// Lazy A* from `from` to `to` (see [`Graph`]). Closing a node gives it a candidate
+    /// list: its known neighbours and, for every intersection touching one of its regions
+    /// that is not optimised yet, a placeholder whose priority is a lower bound on that of
+    /// any of its nodes through this node (`g` plus the shortest way from the node's object
+    /// centre through the intersection polygon to the goal, [`detour_lower_bound`]). An
     /// intersection is optimised when its placeholder leaves the open list (with the other
-    /// placeholders right behind it, up to one per core, optimised in parallel), and its
-    /// new nodes are pushed from every closed node they share a region with. Every node's
-    /// entry is thus in the open list before any entry of higher priority leaves it, which
-    /// is all A*'s exactness needs.
+    /// placeholders right behind it, up to one per core, optimised in parallel), and each
+    /// new node gets a candidate list of its edges from every closed node it shares a
+    /// region with. Every node's entry is thus in the open list before any entry of higher
+    /// priority leaves it, which is all A*'s exactness needs.
+    ///
+    /// The open list holds one entry per candidate list, keyed on the list's best live
+    /// candidate ([`OpenLists`]): a region of `m` nodes gives `m` lists of up to `m`
+    /// candidates, but a candidate whose node was closed (or whose intersection was
+    /// optimised) by the time it would come first is dropped in the list without touching
+    /// the heap, so the heap's work follows the nodes the search reaches, not the pairs.
     fn astar(&mut self, from: usize, to: usize) -> Result<SearchOutcome, PlanError> {
         let goal = self.nodes[to].object;
         let goal_xy = [goal[0], goal[1]];
@@ -1433,17 +1488,22 @@ impl<'p, 'a> Graph<'p, 'a> {
             .map(|n| n.get())
             .unwrap_or(1)
             .max(1);
-        let mut closed: Vec<Option<(usize, usize, f64)>> = Vec::new();
+        let mut closed: Vec<Option<(usize, usize, f64)>> = vec![None; self.nodes.len()];
+        let mut heuristic: Vec<f64> = self.nodes.iter().map(h).collect();
         let mut order = Vec::new();
-        let mut open = std::collections::BinaryHeap::new();
-        open.push(Open {
-            f: h(&self.nodes[from]),
-            g: 0.0,
-            v: from,
-            u: usize::MAX,
-            hub: None,
-        });
-        while let Some(entry) = open.pop() {
+        let mut open = OpenLists::default();
+        open.push_list(
+            vec![Open {
+                f: heuristic[from],
+                g: 0.0,
+                v: from,
+                u: usize::MAX,
+                hub: None,
+            }],
+            &closed,
+            &self.hub_done,
+        );
+        while let Some(entry) = open.pop(&closed, &self.hub_done) {
             if let Some(first) = entry.hub {
                 if self.hub_done[first] {
                     continue;
@@ -1455,7 +1515,7 @@ impl<'p, 'a> Graph<'p, 'a> {
                             hub: Some(next), ..
                         }) => {
                             let next = *next;
-                            open.pop();
+                            open.pop(&closed, &self.hub_done);
                             if !self.hub_done[next] && !batch.contains(&next) {
                                 batch.push(next);
                             }
@@ -1466,6 +1526,7 @@ impl<'p, 'a> Graph<'p, 'a> {
                 let before = self.nodes.len();
                 self.optimise_hubs(batch, true)?;
                 closed.resize(self.nodes.len(), None);
+                heuristic.extend(self.nodes[before..].iter().map(h));
                 for w in before..self.nodes.len() {
                     let mut parents: Vec<usize> = self.nodes[w]
                         .member_of
@@ -1475,23 +1536,24 @@ impl<'p, 'a> Graph<'p, 'a> {
                         .collect();
                     parents.sort_unstable();
                     parents.dedup();
-                    for c in parents {
-                        let gw = closed[c].map_or(f64::INFINITY, |x| x.2) + self.distance(c, w);
-                        open.push(Open {
-                            f: gw + h(&self.nodes[w]),
-                            g: gw,
-                            v: w,
-                            u: c,
-                            hub: None,
-                        });
-                    }
+                    let list = parents
+                        .into_iter()
+                        .map(|c| {
+                            let gw = closed[c].map_or(f64::INFINITY, |x| x.2) + self.distance(c, w);
+                            Open {
+                                f: gw + heuristic[w],
+                                g: gw,
+                                v: w,
+                                u: c,
+                                hub: None,
+                            }
+                        })
+                        .collect();
+                    open.push_list(list, &closed, &self.hub_done);
                 }
                 continue;
             }
             let Open { g, v, u, .. } = entry;
-            if closed.len() < self.nodes.len() {
-                closed.resize(self.nodes.len(), None);
-            }
             if closed[v].is_some() {
                 continue;
             }
@@ -1523,29 +1585,30 @@ impl<'p, 'a> Graph<'p, 'a> {
                 .collect();
             pending.sort_unstable();
             pending.dedup();
-            for hb in pending {
-                let f = g + detour_lower_bound(at, &self.hubs[hb].centres, goal_xy);
-                open.push(Open {
-                    f,
+            let mut list: Vec<Open> = pending
+                .into_iter()
+                .map(|hb| Open {
+                    f: g + detour_lower_bound(at, &self.hubs[hb].centres, goal_xy),
                     g,
                     v,
                     u: v,
                     hub: Some(hb),
-                });
-            }
+                })
+                .collect();
             for w in self.neighbours(v)? {
-                if closed.get(w).is_some_and(|c| c.is_some()) {
+                if closed[w].is_some() {
                     continue;
                 }
                 let gw = g + self.distance(v, w);
-                open.push(Open {
-                    f: gw + h(&self.nodes[w]),
+                list.push(Open {
+                    f: gw + heuristic[w],
                     g: gw,
                     v: w,
                     u: v,
                     hub: None,
                 });
             }
+            open.push_list(list, &closed, &self.hub_done);
         }
         Ok(SearchOutcome {
             path: None,
@@ -1817,7 +1880,70 @@ fn no_path_reason(
 
 #[cfg(test)]
 mod tests {
-    use super::chord_lower_bound;
+    use super::{chord_lower_bound, Open, OpenLists};
+    use rand::{Rng, SeedableRng};
+
+    /// The lists leave their live entries in the order of one heap of them all: every
+    /// entry taken is the best live entry left, none is lost, and no stale one comes out
+    /// (entries of a node go stale when it is closed, as in the search).
+    #[test]
+    fn open_lists_give_the_entries_of_one_heap_less_the_stale_ones() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        for _ in 0..50 {
+            let nodes = rng.random_range(2..40);
+            let mut closed: Vec<Option<(usize, usize, f64)>> = vec![None; nodes];
+            let hub_done = vec![false; 4];
+            let mut open = OpenLists::default();
+            let mut all: Vec<Open> = Vec::new();
+            let entry = |rng: &mut rand_chacha::ChaCha8Rng| Open {
+                f: f64::from(rng.random_range(0..20)),
+                g: f64::from(rng.random_range(0..5)),
+                v: rng.random_range(0..nodes),
+                u: rng.random_range(0..nodes),
+                hub: None,
+            };
+            for _ in 0..rng.random_range(1..8) {
+                let list: Vec<Open> = (0..rng.random_range(0..12))
+                    .map(|_| entry(&mut rng))
+                    .collect();
+                all.extend(&list);
+                open.push_list(list, &closed, &hub_done);
+            }
+            while let Some(e) = open.pop(&closed, &hub_done) {
+                let live = |o: &&Open| closed[o.v].is_none();
+                // the best live entry left, in `Open`'s order (greater is better)
+                let best = all.iter().filter(live).max().copied();
+                if closed[e.v].is_some() {
+                    // stale when taken: it went stale after its list was queued, which the
+                    // search skips; it still has to be a list's head, so nothing better
+                    // was left behind it
+                    assert!(best.is_none_or(|b| b <= e), "{e:?} came before {best:?}");
+                } else {
+                    assert_eq!(Some(e), best);
+                }
+                let k = all
+                    .iter()
+                    .position(|o| *o == e)
+                    .expect("taken entry was pushed");
+                all.swap_remove(k);
+                if closed[e.v].is_none() && rng.random_bool(0.5) {
+                    closed[e.v] = Some((e.u, 0, e.g));
+                    // sometimes a new list arrives, as a node's candidates do
+                    if rng.random_bool(0.3) {
+                        let list: Vec<Open> = (0..rng.random_range(0..6))
+                            .map(|_| entry(&mut rng))
+                            .collect();
+                        all.extend(&list);
+                        open.push_list(list, &closed, &hub_done);
+                    }
+                }
+            }
+            assert!(
+                all.iter().all(|o| closed[o.v].is_some()),
+                "a live entry was lost"
+            );
+        }
+    }
 
     #[test]
     fn chord_lower_bound_bounds_every_function_of_bounded_curvature() {
