@@ -81,6 +81,12 @@ enum Command {
         /// draws them later).
         #[arg(long)]
         no_render: bool,
+        /// Also write the run as an MCAP file for Foxglove here: the world, regions, plan
+        /// and reference, then every step's formation, moving obstacles and their
+        /// prediction, poses, margins and every horizon solve (topics in
+        /// docs/reference.md).
+        #[arg(long, value_name = "FILE")]
+        mcap: Option<PathBuf>,
         /// Reuse the regions of this regions.json (`mmr regions`, same scenario): plan and
         /// simulate only.
         #[arg(long, conflicts_with = "plan")]
@@ -537,6 +543,7 @@ fn run_run(
     out: &Path,
     export_horizons: bool,
     no_render: bool,
+    mcap: Option<&Path>,
     reuse: Reuse<'_>,
     algorithm: Option<PlannerAlgorithm>,
 ) -> Result<u8, Failure> {
@@ -666,6 +673,10 @@ fn run_run(
         "wrote           {}, robot_<i>.csv",
         out.join("run.json").display()
     );
+    if let Some(file) = mcap {
+        mmr_render::mcap_log::write_file(&out.join("run.json"), file)?;
+        say!("wrote           {} (MCAP)", file.display());
+    }
     if !no_render {
         let rendered = render::render_file(&out.join("run.json"), out, &Default::default())?;
         say!(
@@ -720,6 +731,7 @@ fn main() -> ExitCode {
             out,
             export_horizons,
             no_render,
+            mcap,
             regions,
             plan,
             planner,
@@ -734,6 +746,7 @@ fn main() -> ExitCode {
                 out,
                 *export_horizons,
                 *no_render,
+                mcap.as_deref(),
                 reuse,
                 planner.map(PlannerAlgorithm::from),
             )

@@ -56,6 +56,7 @@ fn _mmr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulation::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(simulation::run, m)?)?;
     m.add_function(wrap_pyfunction!(simulation::render, m)?)?;
+    m.add_function(wrap_pyfunction!(simulation::write_mcap, m)?)?;
     m.add_function(wrap_pyfunction!(files::load_regions, m)?)?;
     m.add_function(wrap_pyfunction!(files::load_plan, m)?)?;
     m.add_class::<estimation::FormationEstimator>()?;

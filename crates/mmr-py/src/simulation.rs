@@ -298,10 +298,31 @@ pub fn render(
         gif,
         ..Default::default()
     };
-    let rendered = if let Ok(sim) = run.extract::<PyRef<'_, Simulation>>() {
-        let value = sim.run_json()?;
-        py.detach(|| mmr_render::render_value(value, Path::new("<Simulation>"), &out_dir, &opts))
-    } else if run.is_instance_of::<pyo3::types::PyDict>() {
+    let rendered = match run_input(py, run)? {
+        RunInput::Data(value, origin) => {
+            py.detach(|| mmr_render::render_value(value, Path::new(origin), &out_dir, &opts))
+        }
+        RunInput::File(path) => py.detach(|| mmr_render::render_file(&path, &out_dir, &opts)),
+    };
+    match rendered {
+        Ok(done) => Ok(done.files),
+        Err(e) if e.exit_code() == 2 => Err(input_error("run", e)),
+        Err(e) => Err(PyOSError::new_err(e.to_string())),
+    }
+}
+
+/// What `mmr.render` and `mmr.write_mcap` were given: run data (with its name for
+/// messages) or a file.
+enum RunInput {
+    Data(serde_json::Value, &'static str),
+    File(PathBuf),
+}
+
+fn run_input(py: Python<'_>, run: &Bound<'_, PyAny>) -> PyResult<RunInput> {
+    if let Ok(sim) = run.extract::<PyRef<'_, Simulation>>() {
+        return Ok(RunInput::Data(sim.run_json()?, "<Simulation>"));
+    }
+    if run.is_instance_of::<pyo3::types::PyDict>() {
         // run.json or plan.json data (e.g. `mmr.adapters.RunLog.to_run_dict`), read by the
         // same checks as a file
         let text: String = py
@@ -311,18 +332,33 @@ pub fn render(
             .map_err(|e| input_error("run", format!("not JSON data: {e}")))?;
         let value: serde_json::Value = serde_json::from_str(&text)
             .map_err(|e| input_error("run", format!("not JSON data: {e}")))?;
-        py.detach(|| mmr_render::render_value(value, Path::new("<dict>"), &out_dir, &opts))
-    } else {
-        let path: PathBuf = run.extract().map_err(|_| {
-            input_error(
-                "run",
-                "expected a Simulation, run.json or plan.json data (a dict) or the path of a run.json or plan.json",
-            )
-        })?;
-        py.detach(|| mmr_render::render_file(&path, &out_dir, &opts))
+        return Ok(RunInput::Data(value, "<dict>"));
+    }
+    let path: PathBuf = run.extract().map_err(|_| {
+        input_error(
+            "run",
+            "expected a Simulation, run.json or plan.json data (a dict) or the path of a run.json or plan.json",
+        )
+    })?;
+    Ok(RunInput::File(path))
+}
+
+/// `mmr.write_mcap(run, path)`: the run as an MCAP file for Foxglove (topics and schemas
+/// in `mmr_render::mcap_log`: the world, regions, plan and reference, then every step's
+/// formation, moving obstacles with their prediction, poses, margins and every horizon
+/// solve) from a `Simulation`, run.json data (a dict, e.g. `RunLog.to_run_dict`) or a
+/// run.json file. Raises `InputError` (argument `run`) for input that is not a valid run
+/// (a plan included), `OSError` when the file cannot be written. Releases the GIL.
+#[pyfunction]
+pub fn write_mcap(py: Python<'_>, run: &Bound<'_, PyAny>, path: PathBuf) -> PyResult<()> {
+    let written = match run_input(py, run)? {
+        RunInput::Data(value, origin) => {
+            py.detach(|| mmr_render::mcap_log::write_value(value, Path::new(origin), &path))
+        }
+        RunInput::File(input) => py.detach(|| mmr_render::mcap_log::write_file(&input, &path)),
     };
-    match rendered {
-        Ok(done) => Ok(done.files),
+    match written {
+        Ok(()) => Ok(()),
         Err(e) if e.exit_code() == 2 => Err(input_error("run", e)),
         Err(e) => Err(PyOSError::new_err(e.to_string())),
     }

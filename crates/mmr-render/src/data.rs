@@ -80,6 +80,16 @@ pub struct Step {
     /// Dynamic obstacles `[x, y, r]` at this time.
     #[serde(default)]
     pub dynamic_obstacles: Vec<[f64; 3]>,
+    /// The simulation's smallest real-shape distance to the static obstacles and bounds
+    /// over the step (m), where the writer gave it.
+    #[serde(default)]
+    pub static_margin_m: Option<f64>,
+    /// The same to the moving obstacles (m); `null` or absent without any.
+    #[serde(default)]
+    pub dynamic_margin_m: Option<f64>,
+    /// Max-norm of the grasp residual (m / rad), where the writer gave it.
+    #[serde(default)]
+    pub grasp_residual: Option<f64>,
 }
 
 /// One NMPC horizon solve.

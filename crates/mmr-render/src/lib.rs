@@ -12,6 +12,7 @@ pub mod canvas;
 pub mod data;
 pub mod error;
 pub mod html;
+pub mod mcap_log;
 pub mod plots;
 pub mod raster;
 pub mod svg;

@@ -60,6 +60,7 @@ from ._mmr import (
     render,
     run,
     simulate,
+    write_mcap,
 )
 
 __all__ = [
@@ -100,5 +101,6 @@ __all__ = [
     "render",
     "run",
     "simulate",
+    "write_mcap",
     "__version__",
 ]

@@ -51,6 +51,7 @@ __all__ = [
     "load_regions",
     "plan",
     "render",
+    "write_mcap",
     "run",
     "simulate",
     "__version__",
@@ -1199,6 +1200,19 @@ def render(
     into ``out_dir`` (created if missing); returns the files written. Raises
     :class:`InputError` (argument ``run``) for data or a file that is not a valid run or plan,
     :class:`OSError` when a file cannot be written. Releases the GIL."""
+
+def write_mcap(run: Simulation | dict[str, Any] | str | os.PathLike[str], path: str | os.PathLike[str]) -> None:
+    """The run as an MCAP file at ``path`` for Foxglove: ``/mmr/world`` (obstacles,
+    regions, plan, reference; ``foxglove.SceneUpdate``, once), ``/mmr/team`` and
+    ``/mmr/dynamic_obstacles`` (``foxglove.SceneUpdate`` per step, the obstacles with their
+    constant-velocity prediction over the horizon), ``/mmr/object_pose``
+    (``foxglove.PoseInFrame``), ``/mmr/base_poses`` (``foxglove.PosesInFrame``),
+    ``/mmr/margins`` (``mmr.Margins``: ``t_s``, ``static_margin_m``, ``dynamic_margin_m``,
+    ``grasp_error_m``) and ``/mmr/horizons`` (``mmr.Horizon``, one per solve), JSON
+    messages at the simulated time, frame ``map``. ``run`` is a :class:`Simulation`,
+    run.json data (a dict, e.g. :meth:`mmr.adapters.RunLog.to_run_dict`) or a run.json
+    file. Raises :class:`InputError` (argument ``run``) for input that is not a valid run,
+    :class:`OSError` when the file cannot be written. Releases the GIL."""
 
 @final
 class Simulation:
