@@ -1,12 +1,13 @@
 """mmr.adapters.ros2 on loopback: the runner drives a mock team node through the ROS 2
 adapter (cmd_vel twists, 5-joint JointTrajectory commands, PoseStamped mocap poses,
 JointState, Float64MultiArray obstacles) to the goal of hardware_2mmr with the grasp
-kept. Skipped where rclpy is not installed (`pip install 'mmr-planner[ros2]'`)."""
+kept, and the adapter publishes its plans as RViz markers. Skipped where rclpy is not installed (`pip install 'mmr-planner[ros2]'`)."""
 
 import os
 import threading
 import time
 from collections.abc import Iterator
+from typing import Any
 
 import numpy as np
 import pytest
@@ -23,7 +24,10 @@ import mmr  # noqa: E402
 import rclpy  # type: ignore[import-not-found,unused-ignore]  # noqa: E402
 from conftest import SCENARIOS  # noqa: E402
 from mmr.adapters import Runner, RunnerConfig, ScaledClock  # noqa: E402
-from mmr.adapters.ros2 import MockTeam, RobotTopics, Ros2Adapter  # noqa: E402
+from mmr.adapters.ros2 import MARKERS_TOPIC, MockTeam, RobotTopics, Ros2Adapter  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # type: ignore[import-untyped,import-not-found,unused-ignore]  # noqa: E402
+from rclpy.node import Node  # type: ignore[import-untyped,import-not-found,unused-ignore]  # noqa: E402
+from visualization_msgs.msg import Marker, MarkerArray  # type: ignore[import-untyped,import-not-found,unused-ignore]  # noqa: E402
 
 # The ROS Python stack (lark, under rosidl_parser) imports deprecated stdlib modules.
 pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
@@ -74,7 +78,25 @@ def test_mock_team_reaches_the_goal_through_ros(ros: None) -> None:
     clock = ScaledClock(SPEED_UP)
     team = MockTeam(NAMES, start, obstacles=scenario.dynamic_obstacles, clock=clock, period_s=0.005)
     adapter = Ros2Adapter(NAMES, clock=clock)
+    # an RViz stand-in: every MarkerArray the adapter publishes
+    listener = Node("marker_listener")
+    markers: list[Any] = []
+    listener.create_subscription(MarkerArray, MARKERS_TOPIC, markers.append, 100)
+    executor = SingleThreadedExecutor()
+    executor.add_node(listener)
+    listening = threading.Event()
+
+    def listen() -> None:
+        while not listening.is_set():
+            executor.spin_once(timeout_sec=0.01)
+
+    listener_thread = threading.Thread(target=listen, daemon=True)
+    listener_thread.start()
     try:
+        deadline = time.monotonic() + 10.0
+        while listener.count_publishers(MARKERS_TOPIC) < 1:
+            assert time.monotonic() < deadline, "the marker publisher was not discovered"
+            time.sleep(0.05)
         wait_for_state(adapter)
         m = adapter.read_state()
         assert m is not None
@@ -132,7 +154,32 @@ def test_mock_team_reaches_the_goal_through_ros(ros: None) -> None:
         true = team.rpr_states()
         pose = mmr.adapters.object_pose_from_robots(grasps, true, float(log.poses[-1, 2]))
         assert np.linalg.norm(pose[:2] - scenario.goal[:2]) <= scenario.goal_tolerance_m + 0.02
+        # RViz markers: one array per replanning reached the listener (discovery was
+        # waited for; a few may still be in flight at the end), each showing the team
+        # where it was measured, its planned object path and the one obstacle estimate
+        time.sleep(0.2)
+        assert len(log.horizons) - 2 <= len(markers) <= len(log.horizons)
+        measured = np.asarray(log.states)
+        for array in markers:
+            by_ns: dict[str, list[Any]] = {}
+            assert array.markers[0].action == Marker.DELETEALL
+            for m in array.markers[1:]:
+                assert m.header.frame_id == "world" and m.action == Marker.ADD
+                by_ns.setdefault(m.ns, []).append(m)
+            assert {len(by_ns[k]) for k in ("bases", "base_paths")} == {len(NAMES)}
+            assert len(by_ns["object_path"]) == 1 and len(by_ns["object_path"][0].points) > 2
+            assert len(by_ns["obstacles"]) == len(by_ns["obstacle_predictions"]) == 1
+            assert by_ns["obstacles"][0].scale.x >= 2.0 * scenario.dynamic_obstacles[0].radius - 1e-9
+            bases = np.array([[m.pose.position.x, m.pose.position.y] for m in by_ns["bases"]])
+            # the plan starts from the team as measured then (within the estimator's
+            # prediction over its delay)
+            gap = np.min(np.max(np.linalg.norm(measured[:, :, :2] - bases[None], axis=2), axis=1))
+            assert gap < 0.05, gap
     finally:
+        listening.set()
+        listener_thread.join(timeout=2.0)
+        executor.remove_node(listener)
+        listener.destroy_node()
         adapter.close()
         team.close()
 

@@ -122,6 +122,26 @@ class TruthSample:
     dynamic_obstacles: FloatArray | None = None
 
 
+@dataclass(frozen=True)
+class PlanView:
+    """What the runner planned at one replanning, for an adapter to show (RViz markers,
+    a GUI): the horizon it will follow and the obstacle estimates it planned against."""
+
+    t: float
+    """Run time of the replanning (s)."""
+    poses: FloatArray
+    """Planned object poses ``(K, 3)`` over the horizon, ``[x, y, psi]`` (m, rad)."""
+    states: FloatArray
+    """Planned robot states ``(K, n, 6)``, rows ``[x, y, phi, q1, q2, q3]``."""
+    obstacles: list[ObstacleEstimate]
+    """The obstacle estimates of the solve (positions at ``t``, m/s velocities)."""
+    horizon_s: float
+    """The prediction horizon ``Th`` (s): the obstacles are predicted over it."""
+    executed: str
+    """What the team follows: ``"plan"`` (the solve), ``"tail"`` (the previous plan's
+    fallback) or ``"stop"``."""
+
+
 class Adapter(ABC):
     """The runner's view of a team of MMRs (real or simulated)."""
 
@@ -162,6 +182,11 @@ class Adapter(ABC):
     @abstractmethod
     def stop(self) -> None:
         """Stops every robot at once (zero twists, arms hold their positions)."""
+
+    def show(self, view: PlanView) -> None:  # noqa: B027 (optional to override: the default shows nothing)
+        """Called by the runner after every replanning with what it planned, for the
+        adapter to visualise (the ROS 2 adapter publishes RViz markers); the default
+        shows nothing. Must return quickly: it runs between two commands."""
 
     def close(self) -> None:  # noqa: B027 (optional to override: the default releases nothing)
         """Releases the adapter's resources (default: nothing)."""

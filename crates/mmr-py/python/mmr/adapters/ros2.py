@@ -18,6 +18,16 @@ Topics per robot (names are templates with ``{name}``, see :class:`RobotTopics`)
   picked by name (``joint_names``; a joint not in the message reads 0, e.g. the fixed
   joint 5 of the hardware arm), mapped to RPR by :meth:`mmr.ArmModel.to_rpr`.
 
+What the runner plans: ``/mmr/markers`` — ``visualization_msgs/MarkerArray``, published
+after every replanning (:meth:`Ros2Adapter.show`) in the motion-capture frame
+(``frame_id``, default ``world``) for RViz: a ``DELETEALL`` marker, then namespace
+``object_path`` (the planned object centre over the horizon, a line strip), ``base_paths``
+(one line strip per robot), ``bases`` (an arrow per robot at its planned pose now),
+``obstacles`` (a cylinder per obstacle estimate) and ``obstacle_predictions`` (each
+estimate's constant-velocity path over the horizon). Colours say what is followed: the
+object path is green for a solved plan, orange for the previous plan's fallback tail and
+red for a stop.
+
 Dynamic obstacles: ``/mmr/obstacles`` — ``std_msgs/Float64MultiArray``, subscribed, one
 row ``[x, y, vx, vy, radius]`` per obstacle (``data`` row-major, 5 values per
 obstacle, slot order; world frame, m and m/s).
@@ -49,12 +59,25 @@ from rclpy.node import Node  # type: ignore[import-untyped, import-not-found, un
 from sensor_msgs.msg import JointState  # type: ignore[import-untyped, import-not-found, unused-ignore]
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension  # type: ignore[import-untyped, import-not-found, unused-ignore]
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint  # type: ignore[import-untyped, import-not-found, unused-ignore]
+from visualization_msgs.msg import Marker, MarkerArray  # type: ignore[import-untyped, import-not-found, unused-ignore]
 
 from .. import DEFAULT_EE_HEIGHT_M, ArmModel, DynamicObstacle
-from .base import Adapter, Clock, FloatArray, FormationMeasurement, MonotonicClock, ObstacleEstimate, integrate_twist
+from .base import (
+    Adapter,
+    Clock,
+    FloatArray,
+    FormationMeasurement,
+    MonotonicClock,
+    ObstacleEstimate,
+    PlanView,
+    integrate_twist,
+)
 
 OBSTACLES_TOPIC = "/mmr/obstacles"
 """The default obstacle estimate topic."""
+MARKERS_TOPIC = "/mmr/markers"
+"""The default topic of the RViz markers of the runner's plans."""
+_FOLLOWED_COLOUR = {"plan": (0.1, 0.7, 0.2), "tail": (0.95, 0.55, 0.1), "stop": (0.9, 0.1, 0.1)}
 DEFAULT_JOINT_NAMES = ("joint1", "joint2", "joint3", "joint4", "joint5")
 """The default names of the arm's 5 joints in JointState / JointTrajectory."""
 
@@ -127,11 +150,14 @@ class Ros2Adapter(Adapter):
         clock: Clock | None = None,
         node_name: str = "mmr_adapter",
         hold_s: float = 0.5,
+        markers_topic: str = MARKERS_TOPIC,
+        frame_id: str = "world",
     ) -> None:
         """Subscribes and advertises the topics of ``robots`` (names or
         :class:`RobotTopics`). ``arm`` (default the hardware arm) maps RPR to the 5 joints
         ``joint_names`` at EE height ``ee_height``; ``clock`` stamps arrivals (give the
-        runner the same clock)."""
+        runner the same clock). The plan markers go to ``markers_topic`` in ``frame_id``
+        (the motion-capture frame)."""
         ensure_init()
         self.robots = [r if isinstance(r, RobotTopics) else RobotTopics(r) for r in robots]
         self.arm = arm if arm is not None else ArmModel.hardware()
@@ -139,6 +165,7 @@ class Ros2Adapter(Adapter):
         self.ee_height = float(ee_height)
         self.clock = clock if clock is not None else MonotonicClock()
         self.hold_s = float(hold_s)
+        self.frame_id = str(frame_id)
         n = len(self.robots)
         self._lock = threading.Lock()
         self._base: list[tuple[float, float, float] | None] = [None] * n
@@ -154,6 +181,8 @@ class Ros2Adapter(Adapter):
             node.create_subscription(PoseStamped, r.topic("pose"), lambda msg, i=i: self._on_pose(i, msg), 10)
             node.create_subscription(JointState, r.topic("joint_states"), lambda msg, i=i: self._on_joints(i, msg), 10)
         node.create_subscription(Float64MultiArray, obstacles_topic, self._on_obstacles, 10)
+        self._markers = node.create_publisher(MarkerArray, markers_topic, 10)
+        self._node = node
         self._spinner = _Spinner(node)
 
     # -- subscriptions ------------------------------------------------------------------
@@ -223,6 +252,10 @@ class Ros2Adapter(Adapter):
             msg.points = [_point(qf, rate, seconds), _point(qf + rate * self.hold_s, rate, seconds + self.hold_s)]
             pub.publish(msg)
 
+    def show(self, view: PlanView) -> None:
+        """Publishes the plan of one replanning as a ``MarkerArray`` (see the module docs)."""
+        self._markers.publish(plan_markers(view, self.frame_id, self._node.get_clock().now().to_msg()))
+
     def stop(self) -> None:
         """Publishes zero twists to every base (arms keep their last targets)."""
         self.send_base_twists(np.zeros((self.n_robots, 3)))
@@ -231,6 +264,56 @@ class Ros2Adapter(Adapter):
         """Stops the robots and destroys the node."""
         self.stop()
         self._spinner.close()
+
+
+def plan_markers(view: PlanView, frame_id: str, stamp: Any) -> Any:
+    """The ``MarkerArray`` of one plan (see the module docs): z = 0, metres."""
+    from geometry_msgs.msg import Point  # type: ignore[import-untyped, import-not-found, unused-ignore]
+
+    out = MarkerArray()
+    clear = Marker()
+    clear.header.frame_id = frame_id
+    clear.header.stamp = stamp
+    clear.action = Marker.DELETEALL
+    markers = [clear]
+
+    def marker(ns: str, ident: int, kind: int, rgb: tuple[float, float, float], alpha: float = 1.0) -> Any:
+        m = Marker()
+        m.header.frame_id = frame_id
+        m.header.stamp = stamp
+        m.ns, m.id, m.type, m.action = ns, ident, kind, Marker.ADD
+        m.pose.orientation.w = 1.0
+        m.color.r, m.color.g, m.color.b, m.color.a = (*rgb, alpha)
+        markers.append(m)
+        return m
+
+    def points(xy: Any) -> list[Any]:
+        return [Point(x=float(p[0]), y=float(p[1]), z=0.0) for p in xy]
+
+    path = marker("object_path", 0, Marker.LINE_STRIP, _FOLLOWED_COLOUR.get(view.executed, (0.5, 0.5, 0.5)))
+    path.scale.x = 0.03
+    path.points = points(np.asarray(view.poses)[:, :2])
+    states = np.asarray(view.states)
+    for i in range(states.shape[1]):
+        strip = marker("base_paths", i, Marker.LINE_STRIP, (0.3, 0.3, 0.8), 0.8)
+        strip.scale.x = 0.02
+        strip.points = points(states[:, i, :2])
+        arrow = marker("bases", i, Marker.ARROW, (0.3, 0.3, 0.8))
+        x, y, phi = (float(v) for v in states[0, i, :3])
+        arrow.pose.position.x, arrow.pose.position.y = x, y
+        arrow.pose.orientation.z, arrow.pose.orientation.w = math.sin(phi / 2), math.cos(phi / 2)
+        arrow.scale.x, arrow.scale.y, arrow.scale.z = 0.3, 0.05, 0.05
+    for k, o in enumerate(view.obstacles):
+        p, v, r = np.asarray(o.position, dtype=np.float64), np.asarray(o.velocity, dtype=np.float64), float(o.radius)
+        disc = marker("obstacles", k, Marker.CYLINDER, (0.9, 0.1, 0.1), 0.7)
+        disc.pose.position.x, disc.pose.position.y = float(p[0]), float(p[1])
+        disc.scale.x = disc.scale.y = 2.0 * r
+        disc.scale.z = 0.5
+        ahead = marker("obstacle_predictions", k, Marker.LINE_STRIP, (0.9, 0.1, 0.1), 0.5)
+        ahead.scale.x = 0.02
+        ahead.points = points([p, p + view.horizon_s * v])
+    out.markers = markers
+    return out
 
 
 def _point(positions: FloatArray, velocities: FloatArray, seconds: float) -> Any:

@@ -71,6 +71,7 @@ from .base import (
     FloatArray,
     MonotonicClock,
     ObstacleEstimate,
+    PlanView,
     TruthSample,
     object_pose_from_robots,
     world_to_body,
@@ -94,6 +95,10 @@ class HorizonLike(Protocol):
     @property
     def states(self) -> FloatArray:
         """Planned robot states ``(N+1, n, 6)``."""
+
+    @property
+    def poses(self) -> FloatArray:
+        """Planned object poses ``(N+1, 3)``."""
 
     @property
     def method(self) -> str:
@@ -363,6 +368,7 @@ class Runner:
             c.max_failed_horizons if c.max_failed_horizons is not None else nmpc["max_failed_horizons"]
         )
         self._te = float(nmpc["execution_s"])
+        self._th = float(nmpc["horizon_s"])
         self._goal = np.asarray(scenario.goal, dtype=np.float64)
         self._tolerance = scenario.goal_tolerance_m if c.goal_tolerance_m is None else float(c.goal_tolerance_m)
         model = FormationModel(scenario)
@@ -560,6 +566,24 @@ class Runner:
                         else:
                             seq, executed = np.broadcast_to(plan_states, (ne + 1, n, 6)).copy(), "stop"
                             stop()
+                    if executed == "plan":
+                        view_states = np.asarray(h.states)
+                        view_poses = np.asarray(h.poses)
+                    else:
+                        view_states = np.asarray(seq)
+                        view_poses = np.array(
+                            [object_pose_from_robots(self._grasps, x, float(plan_pose[2])) for x in view_states]
+                        )
+                    self.adapter.show(
+                        PlanView(
+                            t=t,
+                            poses=view_poses,
+                            states=view_states,
+                            obstacles=list(obstacles),
+                            horizon_s=self._th,
+                            executed=executed,
+                        )
+                    )
                     record = {
                         "t": t,
                         "status": h.status,
