@@ -49,12 +49,12 @@ def angle_gap(a: float, b: float) -> float:
 
 
 @pytest.fixture(scope="module")
-def comparison_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str, Any]]:
-    """`mmr run --mcap` on the comparison scenario (one moving obstacle, five robots)."""
+def case1_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str, Any]]:
+    """`mmr run --mcap` on case 1 (five robots, one moving obstacle, two doors)."""
     out = tmp_path_factory.mktemp("mcap-run")
     log = out / "run.mcap"
     result = subprocess.run(
-        [*cli_command(), "run", "scenarios/comparison.yaml", "--out", str(out), "--no-render", "--mcap", str(log)],
+        [*cli_command(), "run", "scenarios/case1.yaml", "--out", str(out), "--no-render", "--mcap", str(log)],
         cwd=REPO,
         capture_output=True,
         text=True,
@@ -64,8 +64,8 @@ def comparison_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict
     return log, json.loads((out / "run.json").read_text())
 
 
-def test_the_cli_log_holds_every_step_and_solve_at_its_time(comparison_run: tuple[Path, dict[str, Any]]) -> None:
-    log, run = comparison_run
+def test_the_cli_log_holds_every_step_and_solve_at_its_time(case1_run: tuple[Path, dict[str, Any]]) -> None:
+    log, run = case1_run
     topics = read(log)
     assert set(topics) == set(TOPICS)
     steps, horizons = run["steps"], run["horizons"]
@@ -77,8 +77,8 @@ def test_the_cli_log_holds_every_step_and_solve_at_its_time(comparison_run: tupl
     assert len(topics["/mmr/world"]) == 1
 
 
-def test_decoded_poses_and_obstacles_are_run_json_s(comparison_run: tuple[Path, dict[str, Any]]) -> None:
-    log, run = comparison_run
+def test_decoded_poses_and_obstacles_are_run_json_s(case1_run: tuple[Path, dict[str, Any]]) -> None:
+    log, run = case1_run
     topics = read(log)
     for (_, pose), (_, bases), (_, moving), step in zip(
         topics["/mmr/object_pose"],
@@ -102,8 +102,8 @@ def test_decoded_poses_and_obstacles_are_run_json_s(comparison_run: tuple[Path, 
             assert c["size"]["x"] == pytest.approx(2.0 * o[2])
 
 
-def test_margins_are_the_run_s(comparison_run: tuple[Path, dict[str, Any]]) -> None:
-    log, run = comparison_run
+def test_margins_are_the_run_s(case1_run: tuple[Path, dict[str, Any]]) -> None:
+    log, run = case1_run
     margins = [m for _, m in read(log)["/mmr/margins"]]
     for m, step in zip(margins, run["steps"], strict=True):
         assert m["t_s"] == step["t"]
