@@ -413,3 +413,55 @@ fn validate_checks_every_file_and_names_the_field() {
     assert_eq!(o.status.code(), Some(2), "no file is a usage error");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn sweep_gives_each_seed_its_own_zhang_path() {
+    let out = temp_dir("sweep");
+    let o = mmr()
+        .args([
+            "sweep",
+            &scenario("case1.yaml"),
+            "--seeds",
+            "0..10",
+            "--planner",
+            "zhang",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("sweep.json")).unwrap()).unwrap();
+    assert_eq!(json["planner"], "zhang");
+    let runs = json["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 10);
+    let mut lengths: Vec<f64> = runs
+        .iter()
+        .map(|r| r["path_length_m"].as_f64().unwrap())
+        .collect();
+    // the statistics are those of the runs
+    let stats = &json["path_length_m"];
+    let mean = lengths.iter().sum::<f64>() / 10.0;
+    assert!((stats["mean"].as_f64().unwrap() - mean).abs() < 1e-9);
+    lengths.sort_by(f64::total_cmp);
+    assert!((stats["min"].as_f64().unwrap() - lengths[0]).abs() < 1e-12);
+    assert!((stats["max"].as_f64().unwrap() - lengths[9]).abs() < 1e-12);
+    lengths.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+    assert_eq!(lengths.len(), 10, "a stochastic planner repeats a path");
+    // every path runs from the start to the goal, and its length is its polyline's
+    for r in runs {
+        let path = r["path"].as_array().unwrap();
+        let p: Vec<[f64; 2]> = path
+            .iter()
+            .map(|q| [q[0].as_f64().unwrap(), q[1].as_f64().unwrap()])
+            .collect();
+        assert_eq!(p[0], [1.2, 1.2]);
+        assert_eq!(*p.last().unwrap(), [6.8, 6.8]);
+        let length: f64 = p
+            .windows(2)
+            .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
+            .sum();
+        assert!((length - r["path_length_m"].as_f64().unwrap()).abs() < 1e-9);
+    }
+}

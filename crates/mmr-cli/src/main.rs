@@ -25,6 +25,7 @@ macro_rules! say {
 }
 
 mod campaign;
+mod sweep;
 
 #[derive(Parser)]
 #[command(
@@ -89,8 +90,8 @@ enum Command {
         /// scenario): simulate only.
         #[arg(long)]
         plan: Option<PathBuf>,
-        /// The online planner, in place of the scenario's `planner.algorithm`: `mmr` or
-        /// the baseline `alonso_mora`.
+        /// The planner, in place of the scenario's `planner.algorithm`: `mmr`, or the
+        /// baseline `alonso_mora` or `zhang`.
         #[arg(long, value_enum)]
         planner: Option<PlannerArg>,
     },
@@ -118,6 +119,22 @@ enum Command {
         /// Write the YAML here (default: print it).
         #[arg(long)]
         out: Option<PathBuf>,
+    },
+    /// The offline stage of one scenario for every `random_seed` of a range (the paper's
+    /// Table 6: path length over ten runs); prints each path length and min / mean / max /
+    /// SD, writes DIR/sweep.json with every path.
+    Sweep {
+        /// Scenario YAML file.
+        scenario: PathBuf,
+        /// Seed range A..B (B excluded).
+        #[arg(long)]
+        seeds: String,
+        /// The planner, in place of the scenario's `planner.algorithm`.
+        #[arg(long, value_enum)]
+        planner: Option<PlannerArg>,
+        /// Output directory (created if missing).
+        #[arg(long, default_value = "out/sweep")]
+        out: PathBuf,
     },
     /// Run the whole pipeline on the random worlds of a seed range, re-check every run on
     /// the real shapes independently, classify it; writes DIR/campaign.json and
@@ -503,6 +520,9 @@ enum PlannerArg {
     /// Alonso-Mora et al. 2017.
     #[value(name = "alonso_mora")]
     AlonsoMora,
+    /// Zhang et al. 2025.
+    #[value(name = "zhang")]
+    Zhang,
 }
 
 impl From<PlannerArg> for PlannerAlgorithm {
@@ -510,6 +530,7 @@ impl From<PlannerArg> for PlannerAlgorithm {
         match p {
             PlannerArg::Mmr => PlannerAlgorithm::Mmr,
             PlannerArg::AlonsoMora => PlannerAlgorithm::AlonsoMora,
+            PlannerArg::Zhang => PlannerAlgorithm::Zhang,
         }
     }
 }
@@ -743,6 +764,14 @@ fn main() -> ExitCode {
         }
         Command::Warehouse { side, shuffle, out } => {
             campaign::run_warehouse(*side, *shuffle, out.as_deref()).map(|()| 0)
+        }
+        Command::Sweep {
+            scenario,
+            seeds,
+            planner,
+            out,
+        } => {
+            sweep::run_sweep(scenario, seeds, planner.map(PlannerAlgorithm::from), out).map(|()| 0)
         }
         Command::Campaign {
             seeds,

@@ -11,7 +11,7 @@ use crate::global_plan::{self, GlobalPlan, PlanError};
 use crate::nmpc::{HorizonSolution, NmpcPlanner};
 use crate::reference::{self, ReferenceTrajectory};
 use crate::regions::{self, FreeRegions, RegionError};
-use crate::scenario::Scenario;
+use crate::scenario::{PlannerAlgorithm, Scenario};
 use crate::simulation::{self, SimulationError, SimulationResult};
 
 /// What the offline stage produces for a scenario: the convex free regions, the global
@@ -51,9 +51,16 @@ pub fn offline(scenario: &Scenario) -> Result<Offline, PipelineError> {
 }
 
 /// The offline stage after the decomposition: plan in the given regions (computed
-/// earlier, e.g. read back from a regions.json), then the reference.
+/// earlier, e.g. read back from a regions.json), then the reference. With
+/// `planner.algorithm: zhang` the plan is the Zhang et al. centralized layer's object path
+/// ([`crate::baselines::zhang_path::plan`]), else mmr's global plan.
 pub fn plan_in(scenario: &Scenario, regions: FreeRegions) -> Result<Offline, PipelineError> {
-    let plan = global_plan::plan(scenario, &regions)?;
+    let plan = match scenario.planner.algorithm {
+        PlannerAlgorithm::Zhang => crate::baselines::zhang_path::plan(scenario, &regions)?,
+        PlannerAlgorithm::Mmr | PlannerAlgorithm::AlonsoMora => {
+            global_plan::plan(scenario, &regions)?
+        }
+    };
     Ok(with_plan(scenario, regions, plan))
 }
 

@@ -69,8 +69,8 @@ pub struct PlannerSettings {
     pub operating_speed_mps: f64,
     /// Discretisation step `Tc` of the reference and the NMPC (seconds).
     pub step_s: f64,
-    /// The online planner of the run: `mmr` (the NMPC) or a baseline of the paper's
-    /// comparisons.
+    /// The planner of the run: `mmr` (the NMPC) or a baseline of the paper's
+    /// comparisons (`zhang` plans the offline path too).
     pub algorithm: PlannerAlgorithm,
 }
 
@@ -86,6 +86,10 @@ pub enum PlannerAlgorithm {
     /// `alonso_mora`: Alonso-Mora et al. 2017, a position-time convex region per horizon
     /// and the formation's pose optimised in it ([`crate::baselines::alonso_mora`]).
     AlonsoMora,
+    /// `zhang`: Zhang et al. 2025, the object's path planned offline by RRT* in the static
+    /// world ([`crate::baselines::zhang_path`]), each robot's redundancy resolved online
+    /// ([`crate::baselines::zhang`]).
+    Zhang,
 }
 
 impl PlannerAlgorithm {
@@ -94,6 +98,7 @@ impl PlannerAlgorithm {
         match self {
             PlannerAlgorithm::Mmr => "mmr",
             PlannerAlgorithm::AlonsoMora => "alonso_mora",
+            PlannerAlgorithm::Zhang => "zhang",
         }
     }
 }

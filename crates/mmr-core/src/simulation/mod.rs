@@ -30,7 +30,10 @@ mod sensed;
 pub use collision::{CollisionChecker, Margins};
 pub use sensed::{FEEDBACK_DEADBAND, FEEDBACK_TAU_S, MIN_MEASUREMENT_STD, PROCESS_STD, SETTLE_S};
 
-use crate::baselines::{AlonsoMoraError, AlonsoMoraPlanner, AlonsoMoraStatus};
+use crate::baselines::{
+    AlonsoMoraError, AlonsoMoraStatus, Baseline, BaselineError, BaselineStatus, ZhangError,
+    ZhangStatus,
+};
 use crate::formation::{FormationError, FormationModel};
 use crate::global_plan::{self, GlobalPlan};
 use crate::nmpc::{
@@ -78,6 +81,19 @@ pub enum SimulationError {
     /// The Alonso-Mora baseline rejected its input or a subproblem failed.
     #[error("alonso_mora: {0}")]
     AlonsoMora(#[from] AlonsoMoraError),
+}
+
+impl From<BaselineError> for SimulationError {
+    fn from(e: BaselineError) -> Self {
+        match e {
+            BaselineError::AlonsoMora(a) => SimulationError::AlonsoMora(a),
+            BaselineError::Zhang(ZhangError::Formation(f)) => SimulationError::Formation(f),
+            BaselineError::Zhang(ZhangError::Scenario(s)) => SimulationError::Scenario(s),
+            BaselineError::Zhang(ZhangError::Plan(p)) => {
+                SimulationError::Nmpc(NmpcError::Plan(format!("zhang: {p}")))
+            }
+        }
+    }
 }
 
 /// The state at one `Tc` instant and the input applied until the next one.
@@ -162,6 +178,10 @@ pub struct HorizonRecord {
     /// (`solved`, `no_region`, `no_formation`; [`AlonsoMoraStatus`]); absent for mmr.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub alonso_mora: Option<AlonsoMoraStatus>,
+    /// With `planner.algorithm: zhang`: how its decentralized layer's horizon ended
+    /// (`tracking`, `holding`, `blocked`; [`ZhangStatus`]); absent otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub zhang: Option<ZhangStatus>,
 }
 
 /// Table-3-like figures of a run.
@@ -321,12 +341,7 @@ pub fn simulate_observed(
     }
     let world = fallback::StaticWorld::of(scenario, free);
     // the baseline of `planner.algorithm`, planning in place of the NMPC
-    let mut baseline = match scenario.planner.algorithm {
-        crate::scenario::PlannerAlgorithm::Mmr => None,
-        crate::scenario::PlannerAlgorithm::AlonsoMora => {
-            Some(AlonsoMoraPlanner::new(scenario, plan)?)
-        }
-    };
+    let mut baseline = Baseline::of(scenario, plan)?;
     // the sensing model (noise, delay): plan from the estimate, move the true team
     let mut sensed = sensed::SensedPlant::new(scenario, &model, &start)?;
     let tc = scenario.planner.step_s;
@@ -414,6 +429,8 @@ pub fn simulate_observed(
         } else {
             None
         };
+        // (a baseline that plans its path once is never given another)
+        let reason = reason.filter(|_| baseline.as_ref().is_none_or(Baseline::replans));
         if let Some(reason) =
             reason.filter(|_| last_replan.is_none_or(|t0| t - t0 >= s.horizon_s - 1e-9))
         {
@@ -448,8 +465,8 @@ pub fn simulate_observed(
         let (previous, sol, baseline_status) = match baseline.as_mut() {
             Some(b) => {
                 let previous = b.previous().cloned();
-                let h = b.plan(t, &xp, &estimates)?;
-                (previous, h.solution, Some(h.status))
+                let (solution, status) = b.plan(t, &xp, &estimates)?;
+                (previous, solution, Some(status))
             }
             None => {
                 let previous = planner.previous().cloned();
@@ -601,8 +618,8 @@ pub fn simulate_observed(
             t,
             executed_fraction,
             solve_s: sol.solve_s,
-            method: match baseline_status {
-                Some(_) => "alonso_mora",
+            method: match &baseline {
+                Some(b) => b.name(),
                 None => sol.method.as_str(),
             },
             newton_iterations: sol.newton_iterations,
@@ -622,7 +639,14 @@ pub fn simulate_observed(
                 Some(status) => status.as_str(),
                 None => sol.solver_status.as_str(),
             },
-            alonso_mora: baseline_status,
+            alonso_mora: match baseline_status {
+                Some(BaselineStatus::AlonsoMora(a)) => Some(a),
+                _ => None,
+            },
+            zhang: match baseline_status {
+                Some(BaselineStatus::Zhang(z)) => Some(z),
+                _ => None,
+            },
             executed,
             regions: [
                 sol.regions.first().copied().unwrap_or(0),
