@@ -1,10 +1,14 @@
-"""The paper's Table 5: solve time per horizon of mmr and of the Alonso-Mora et al. 2017
-baseline on the altered obstacle p = [0.5 + 0.056 t, 1.0 - 0.112 t] (scenarios/comparison.yaml),
-and the Fig. 10 outcome of each planner (scenarios/comparison_fig10.yaml).
+"""The paper's comparisons: Table 5 (solve time per horizon of mmr and of the Alonso-Mora
+et al. 2017 baseline on the altered obstacle p = [0.5 + 0.056 t, 1.0 - 0.112 t],
+scenarios/comparison.yaml), the Fig. 10 outcome of each planner
+(scenarios/comparison_fig10.yaml), Table 6 (path length of mmr and of the Zhang et al. 2025
+baseline over ten `random_seed` values on case 1, `mmr sweep`) and the Fig. 13 overlay of
+those paths (docs/comparison_fig13.svg).
 
-Runs `mmr run --planner P --no-render` for both planners on both scenarios in one go, reads
-each run.json, and writes the table into docs/benchmarks.md between its `comparison`
-markers (the binary: `cargo build --release -p mmr-cli`; `MMR_CLI` overrides it).
+Runs `mmr run --planner P --no-render` and `mmr sweep` in one go, reads each run.json and
+sweep.json, and writes the tables between the `comparison` markers of every `--write` file
+(default: docs/benchmarks.md and README.md; appended where a file has none). The binary:
+`cargo build --release -p mmr-cli`; `MMR_CLI` overrides it.
 """
 
 from __future__ import annotations
@@ -21,7 +25,14 @@ ROOT = Path(__file__).resolve().parent.parent
 BEGIN, END = "<!-- comparison:begin -->", "<!-- comparison:end -->"
 # Table 5 of the paper (Python, AMD Ryzen 5800H): min, mean, max, SD (s)
 PAPER = {"mmr": (0.27, 0.48, 0.62, 0.09), "alonso_mora": (0.46, 0.86, 1.26, 0.26)}
-NAMES = {"mmr": "mmr (proposed)", "alonso_mora": "Alonso-Mora et al. 2017"}
+# Table 6 of the paper: path length (m) over 10 runs, min, mean, max, SD
+PAPER_PATH = {"mmr": (9.00, 9.09, 9.47, 0.18), "zhang": (10.18, 11.07, 11.89, 0.58)}
+NAMES = {"mmr": "mmr (proposed)", "alonso_mora": "Alonso-Mora et al. 2017", "zhang": "Zhang et al. 2025"}
+# the Table 6 map and seeds
+PATH_SCENARIO = "case1.yaml"
+PATH_SEEDS = "0..10"
+FIGURE = ROOT / "docs" / "comparison_fig13.svg"
+COLOURS = {"mmr": "#1f5fbf", "zhang": "#d9661f"}
 
 
 def run(mmr: str, scenario: str, planner: str, out: Path) -> dict:
@@ -68,24 +79,123 @@ def table(mmr: str) -> str:
     return "\n".join(rows + fig10)
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument(
-        "--mmr", default=os.environ.get("MMR_CLI", str(ROOT / "target" / "release" / "mmr")), help="the mmr binary"
+def sweep(mmr: str, planner: str, out: Path) -> dict:
+    subprocess.run(
+        [
+            mmr,
+            "sweep",
+            str(ROOT / "scenarios" / PATH_SCENARIO),
+            "--seeds",
+            PATH_SEEDS,
+            "--planner",
+            planner,
+            "--out",
+            str(out),
+        ],
+        check=True,
+        stdout=subprocess.DEVNULL,
     )
-    ap.add_argument("--doc", default=str(ROOT / "docs" / "benchmarks.md"), help="the file with the markers")
-    args = ap.parse_args()
-    text = table(args.mmr)
-    print(text)
-    doc = Path(args.doc)
-    body = doc.read_text()
+    return json.loads((out / "sweep.json").read_text())
+
+
+def figure(sweeps: dict[str, dict]) -> str:
+    """The Fig. 13 overlay as SVG: the obstacles, every run's object path (thin) and each
+    planner's shortest one (thick)."""
+    world = next(iter(sweeps.values()))["scenario"]["world"]
+    x0, y0, x1, y1 = world["bounds"]
+    scale = 60.0
+    w, h = (x1 - x0) * scale, (y1 - y0) * scale
+
+    def pt(p: list[float]) -> str:
+        return f"{(p[0] - x0) * scale:.1f},{(y1 - p[1]) * scale:.1f}"
+
+    out = [
+        f'<svg xmlns="http://www.w3.org/2000/svg" width="{w:.0f}" height="{h + 40:.0f}" '
+        f'viewBox="0 0 {w:.0f} {h + 40:.0f}">',
+        f'<rect x="0" y="0" width="{w:.0f}" height="{h:.0f}" fill="white" stroke="black"/>',
+    ]
+    for o in world["obstacles"]:
+        out.append(f'<polygon points="{" ".join(pt(p) for p in o)}" fill="#555"/>')
+    for planner, data in sweeps.items():
+        runs = data["runs"]
+        best = min(runs, key=lambda r: r["path_length_m"])
+        for r in runs:
+            width, opacity = (3.0, 1.0) if r is best else (1.0, 0.35)
+            out.append(
+                f'<polyline points="{" ".join(pt(p) for p in r["path"])}" fill="none" '
+                f'stroke="{COLOURS[planner]}" stroke-width="{width}" stroke-opacity="{opacity}"/>'
+            )
+    legend = [
+        f"{NAMES[p]}: shortest {min(r['path_length_m'] for r in d['runs']):.2f} m (thick), {len(d['runs'])} runs"
+        for p, d in sweeps.items()
+    ]
+    for k, (p, text) in enumerate(zip(sweeps, legend)):
+        out.append(
+            f'<text x="8" y="{h + 16 + 16 * k:.0f}" font-family="sans-serif" font-size="12" '
+            f'fill="{COLOURS[p]}">{text}</text>'
+        )
+    out.append("</svg>")
+    return "\n".join(out) + "\n"
+
+
+def path_table(mmr: str) -> str:
+    rows = [
+        "",
+        f"Path length (object centre, m) on `scenarios/{PATH_SCENARIO}` over `random_seed` {PATH_SEEDS} "
+        f"(`mmr sweep scenarios/{PATH_SCENARIO} --seeds {PATH_SEEDS} --planner P`; the paper's Table 6). "
+        "mmr's randomness is the random seeds of its free-space decomposition, Zhang's the RRT* "
+        "samples:",
+        "",
+        "| planner | runs | distinct paths | min | mean | max | SD | paper min / mean / max / SD |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    sweeps = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for planner in ("mmr", "zhang"):
+            data = sweep(mmr, planner, Path(tmp) / planner)
+            sweeps[planner] = data
+            lengths = [r["path_length_m"] for r in data["runs"]]
+            distinct = len({round(v, 9) for v in lengths})
+            paper = " / ".join(f"{v:.2f}" for v in PAPER_PATH[planner])
+            rows.append(
+                f"| {NAMES[planner]} | {len(lengths)} | {distinct} | {min(lengths):.2f} | "
+                f"{statistics.fmean(lengths):.2f} | {max(lengths):.2f} | {statistics.pstdev(lengths):.2f} | {paper} |"
+            )
+    FIGURE.write_text(figure(sweeps))
+    rows += [
+        "",
+        f"The Fig. 13 overlay of those paths: `{FIGURE.relative_to(ROOT)}`.",
+    ]
+    return "\n".join(rows)
+
+
+def write_section(path: Path, text: str) -> None:
+    body = path.read_text()
     if BEGIN in body and END in body:
         head, rest = body.split(BEGIN, 1)
         _, tail = rest.split(END, 1)
         body = f"{head}{BEGIN}\n{text}\n{END}{tail}"
     else:
-        body = f"{body.rstrip()}\n\n## Comparison with Alonso-Mora et al. 2017\n\n{BEGIN}\n{text}\n{END}\n"
-    doc.write_text(body)
+        body = f"{body.rstrip()}\n\n## Comparison with the paper's baselines\n\n{BEGIN}\n{text}\n{END}\n"
+    path.write_text(body)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument(
+        "--mmr", default=os.environ.get("MMR_CLI", str(ROOT / "target" / "release" / "mmr")), help="the mmr binary"
+    )
+    ap.add_argument(
+        "--write",
+        action="append",
+        help="file to put the tables into between the comparison markers (repeatable; default: "
+        "docs/benchmarks.md and README.md)",
+    )
+    args = ap.parse_args()
+    text = f"Generated by `python3 benches/comparison.py`.\n\n{table(args.mmr)}\n{path_table(args.mmr)}"
+    print(text)
+    for f in args.write or ["docs/benchmarks.md", "README.md"]:
+        write_section(ROOT / f if not Path(f).is_absolute() else Path(f), text)
 
 
 if __name__ == "__main__":
