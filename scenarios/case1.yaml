@@ -1,6 +1,8 @@
 # yaml-language-server: $schema=scenario.schema.json
 # Case 1 of the paper: a warehouse-like map with two doorways (1.5 m and 1.85 m) and one
-# dynamic obstacle. Geometry and the reasons for it: scenarios/README.md.
+# dynamic obstacle, retimed to meet the team just after the first door as in the paper's
+# Fig. 5c (the paper's velocity; its start moved). Geometry, timing and the reasons for
+# them: scenarios/README.md.
 name: case1
 world:
   bounds: [0.0, 0.0, 8.0, 8.0]
@@ -19,6 +21,6 @@ task:
   start: [1.2, 1.2, 0.0]
   goal: [6.8, 6.8, 0.0]
 dynamic_obstacles:
-  - position: [2.4, 1.0]
+  - position: [2.45, 2.65]
     velocity: [0.045, 0.090]
     radius: 0.25

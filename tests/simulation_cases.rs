@@ -654,10 +654,14 @@ fn scaling_n10_centred_warm_starts_keep_the_newton_iterations_low() {
 /// finished by the SQP from that iterate and its multipliers (`NmpcPlanner::solve_once`),
 /// not from the shifted plan again: on case 1's second horizon, with the interior point
 /// cut off after a few Newton iterations, the SQP then needs fewer iterations than the
-/// SQP alone from the shifted plan, and reaches the same optimum.
+/// SQP alone from the shifted plan, and reaches the same optimum. The obstacle starts where
+/// case 1's did before its retiming ([2.4, 1.0], in the start room): there the second
+/// horizon avoids it and takes the interior point more than the cut's iterations (with
+/// the obstacle beyond the first door it converges within five).
 #[test]
 fn the_sqp_finishes_a_feasible_interior_point_iterate() {
-    let (s, free, plan, x0) = case1_planning();
+    let (mut s, free, plan, x0) = case1_planning();
+    s.dynamic_obstacles[0].position = [2.4, 1.0];
     let second = |solver: NmpcNlpSolver, ipm_iterations: usize| {
         let mut sc = s.clone();
         let r = reference::for_plan(&sc, &free, &plan);

@@ -18,9 +18,10 @@ def case1_plan(case1: mmr.Scenario, case1_regions: mmr.FreeRegions) -> mmr.Globa
 def mid_run(
     case1: mmr.Scenario, case1_regions: mmr.FreeRegions, case1_plan: mmr.GlobalPlan
 ) -> tuple[float, FloatArray, FloatArray]:
-    """`(t, pose, states)` of the closed loop of case 1 at t = 20 s (between the doors)."""
+    """`(t, pose, states)` of the closed loop of case 1 at t = 30 s (between the doors, past the
+    first door it passes at about 19 s)."""
     sim = mmr.simulate(case1, case1_regions, case1_plan)
-    k = int(np.searchsorted(sim.t, 20.0))
+    k = int(np.searchsorted(sim.t, 30.0))
     return float(sim.t[k]), sim.poses[k], sim.states[k]
 
 

@@ -29,7 +29,7 @@ def test_case1_fields(case1: mmr.Scenario) -> None:
 def test_dynamic_obstacles(case1: mmr.Scenario) -> None:
     (d,) = case1.dynamic_obstacles
     assert isinstance(d, mmr.DynamicObstacle)
-    np.testing.assert_array_equal(d.position, [2.4, 1.0])
+    np.testing.assert_array_equal(d.position, [2.45, 2.65])
     np.testing.assert_array_equal(d.velocity, [0.045, 0.090])
     assert d.position.shape == (2,) and d.velocity.shape == (2,)
     assert d.radius == 0.25
