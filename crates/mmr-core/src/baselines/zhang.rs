@@ -138,6 +138,13 @@ impl ZhangPlanner {
             .and_then(|&k| plan.nodes.get(k))
             .ok_or_else(|| ZhangError::Plan("the plan has no path".into()))?;
         let nominal: Vec<[f64; 3]> = start.robots.iter().map(|r| [r[3], r[4], r[5]]).collect();
+        if nominal.len() != model.n_robots() || scenario.team.object.grasps.len() != nominal.len() {
+            return Err(ZhangError::Plan(format!(
+                "the start node has {} robots, the team {}",
+                nominal.len(),
+                model.n_robots()
+            )));
+        }
         let x = model.formation_from_object_pose(start.object, &nominal)?;
         let reach = crate::formation::extent::disc_radius(&model, &x, 0.0)?;
         let (lo, hi) = scenario.team.robot.input_bounds();
