@@ -5,7 +5,7 @@
 //!
 //! One file per pipeline stage: [`scenario`], [`regions`], [`formation`] (with the arm
 //! mapping in [`arm`]), [`plan`], [`nmpc`] (online planner, horizons, fallback) and
-//! [`simulation`] (closed loop); [`estimation`] for real robots (state estimation,
+//! [`simulation`] (closed loop), [`worlds`] (random worlds); [`estimation`] for real robots (state estimation,
 //! formation feedback, true-state collision margins).
 
 #![deny(missing_docs)]
@@ -21,6 +21,7 @@ pub mod plan;
 pub mod regions;
 pub mod scenario;
 pub mod simulation;
+pub mod worlds;
 
 use pyo3::prelude::*;
 
@@ -58,6 +59,9 @@ fn _mmr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulation::render, m)?)?;
     m.add_function(wrap_pyfunction!(files::load_regions, m)?)?;
     m.add_function(wrap_pyfunction!(files::load_plan, m)?)?;
+    m.add_class::<worlds::GeneratedWorld>()?;
+    m.add_function(wrap_pyfunction!(worlds::generate_world, m)?)?;
+    m.add_function(wrap_pyfunction!(worlds::world_class, m)?)?;
     m.add_class::<estimation::FormationEstimator>()?;
     m.add_class::<estimation::ObstacleFilter>()?;
     m.add_function(wrap_pyfunction!(estimation::feedback_rates, m)?)?;

@@ -12,14 +12,17 @@ core type. Arrays are numpy float64, shapes are documented in ``_mmr.pyi``:
 The online planner is :class:`Nmpc` (one :class:`Horizon` per ``step``; after a failed
 horizon ``fallback_tail`` or the :class:`Evasion` of ``evade``; ``replan`` from where the
 team is), the closed-loop simulation :func:`run` / :func:`simulate` (a :class:`Simulation`
-log); hardware adapters and the receding-horizon runner live in :mod:`mmr.adapters`,
-with the state estimation of real robots (:class:`FormationEstimator`,
-:func:`feedback_rates`) and the true-state check :func:`collision_margins`.
+log); many runs at once on any ``concurrent.futures`` executor (a process pool, Dask,
+Ray) in :mod:`mmr.batch`, over scenarios or the random worlds of :func:`generate_world`;
+hardware adapters and the receding-horizon runner live in :mod:`mmr.adapters`, with the
+state estimation of real robots (:class:`FormationEstimator`, :func:`feedback_rates`) and
+the true-state check :func:`collision_margins`.
 
 Errors derive from :class:`MmrError`; bad arguments (shapes, ranges, counts, NaN times)
 raise :class:`InputError`, which is also a :class:`ValueError`.
 """
 
+from . import batch as batch
 from . import scenarios as scenarios
 from ._mmr import (
     DEFAULT_EE_HEIGHT_M,
@@ -33,6 +36,7 @@ from ._mmr import (
     FormationModel,
     FreeRegion,
     FreeRegions,
+    GeneratedWorld,
     GlobalPlan,
     Horizon,
     InputError,
@@ -54,12 +58,14 @@ from ._mmr import (
     collision_margins,
     decompose,
     feedback_rates,
+    generate_world,
     load_plan,
     load_regions,
     plan,
     render,
     run,
     simulate,
+    world_class,
 )
 
 __all__ = [
@@ -74,6 +80,7 @@ __all__ = [
     "FormationModel",
     "FreeRegion",
     "FreeRegions",
+    "GeneratedWorld",
     "GlobalPlan",
     "Horizon",
     "MmrError",
@@ -94,11 +101,13 @@ __all__ = [
     "collision_margins",
     "decompose",
     "feedback_rates",
+    "generate_world",
     "load_plan",
     "load_regions",
     "plan",
     "render",
     "run",
     "simulate",
+    "world_class",
     "__version__",
 ]

@@ -27,6 +27,7 @@ __all__ = [
     "FormationModel",
     "FreeRegion",
     "FreeRegions",
+    "GeneratedWorld",
     "GlobalPlan",
     "Horizon",
     "InputError",
@@ -47,12 +48,14 @@ __all__ = [
     "collision_margins",
     "decompose",
     "feedback_rates",
+    "generate_world",
     "load_plan",
     "load_regions",
     "plan",
     "render",
     "run",
     "simulate",
+    "world_class",
     "__version__",
 ]
 
@@ -1177,6 +1180,44 @@ class Evasion:
         pass the rest as the next :meth:`Nmpc.evade`'s ``previous_move_s``."""
 
     def __len__(self) -> int: ...
+
+# ---------------------------------------------------------------------------------------
+# Random worlds
+# ---------------------------------------------------------------------------------------
+
+def generate_world(seed: int, world_class: dict[str, Any] | None = None) -> GeneratedWorld:
+    """Draws the random world of ``seed`` (what ``mmr world SEED`` writes) from a class of
+    worlds (``world_class``: a dict of the fields of ``mmr campaign --class``, missing ones
+    at their defaults; ``None``: the default class). The same seed and class always give the
+    same world. Raises :class:`InputError` naming ``seed`` or the field of ``world_class``
+    (``world_class.door_width_m``). Releases the GIL."""
+
+def world_class(world_class: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The class ``world_class`` (as for :func:`generate_world`) with every default filled
+    in, validated (:class:`InputError` naming the field of a bad one)."""
+
+@final
+class GeneratedWorld:
+    """A random world: its seed, its scenario and whether a route for the team provably
+    exists (the path certificate, computed independently of the planner)."""
+
+    @property
+    def seed(self) -> int:
+        """The seed it was drawn from."""
+
+    @property
+    def scenario(self) -> Scenario:
+        """The scenario (validated)."""
+
+    @property
+    def certificate_kind(self) -> str:
+        """``"exists"``, ``"blocked"`` or ``"unknown"``."""
+
+    @property
+    def certificate(self) -> dict[str, Any]:
+        """The certificate: ``kind`` and its figures (``disc_radius_m`` and ``path`` for
+        ``exists``; ``gap_width_m`` and ``formation_width_m`` for ``blocked``; and
+        ``disc_radius_m`` too for ``unknown``)."""
 
 # ---------------------------------------------------------------------------------------
 # Closed-loop simulation
