@@ -15,10 +15,10 @@
 //! estimate is never dropped; missing ones leave their slot inactive). Counts (`steps`)
 //! and times (`t`) are checked before anything is allocated or solved.
 
-use crate::convert::{array1, array2, array_nd, vector};
+use crate::convert::{array1, array2, array_nd, rows, vector, Dim};
 use crate::errors::{
-    count_argument, formation_error, input_error, nmpc_error, planning_error, sqp_error,
-    time_argument,
+    count_argument, formation_error, input_error, nmpc_error, planning_error, region_error,
+    sqp_error, time_argument,
 };
 use crate::formation::configuration;
 use crate::plan::GlobalPlan;
@@ -29,6 +29,7 @@ use mmr_core::global_plan::{self, PlanError};
 use mmr_core::nmpc::{self as core, fallback, HorizonSolution, NmpcPlanner, ObstacleEstimate};
 use mmr_core::optim::SqpError;
 use mmr_core::reference;
+use mmr_core::regions;
 use mmr_core::regions::FreeRegions as CoreFreeRegions;
 use mmr_core::scenario::Scenario as CoreScenario;
 use numpy::{PyArray1, PyArray2, PyArrayDyn};
@@ -114,6 +115,7 @@ fn non_finite_configuration(x: &[f64]) -> Option<FormationError> {
 enum ReplanError {
     Plan(PlanError),
     Nmpc(core::NmpcError),
+    Regions(mmr_core::regions::RegionError),
 }
 
 /// The online planner of one run (stateful: it warm-starts every horizon from the last
@@ -240,6 +242,84 @@ impl Nmpc {
             }
             Err(ReplanError::Plan(e)) => Err(planning_error(py, &e)),
             Err(ReplanError::Nmpc(e)) => Err(nmpc_error(py, &e)),
+            Err(ReplanError::Regions(e)) => Err(region_error(py, &e)),
+        }
+    }
+
+    /// A static convex obstacle appeared (`vertices (k, 2)`, m, either winding; a pallet
+    /// dropped in an aisle): it joins the static world, the free regions are decomposed
+    /// anew in that world with the start at the measured formation `pose (3,)` +
+    /// `states (n, 6)`, and the planner plans anew from that formation as
+    /// :meth:`replan` does, its reference starting at `t` (s). Returns the new plan. The
+    /// new `regions`, `scenario` (whose world holds the obstacle) and the evasive stop's
+    /// static world replace the previous ones. Raises `InputError` (argument `vertices`)
+    /// for a polygon that is not convex, leaves the bounds or has a degenerate area,
+    /// `RegionError`, `PlanningError` (with `certificate` where no path is proven) or
+    /// `SolverError`, and then keeps the previous world, regions, plan and planner.
+    /// Releases the GIL.
+    fn add_static_obstacle(
+        &mut self,
+        py: Python<'_>,
+        vertices: &Bound<'_, PyAny>,
+        pose: &Bound<'_, PyAny>,
+        states: &Bound<'_, PyAny>,
+        t: f64,
+    ) -> PyResult<GlobalPlan> {
+        let polygon = rows::<2>(vertices, "vertices", Dim::Any("k"))?;
+        let x = configuration(pose, states, self.n)?;
+        if let Some(e) = non_finite_configuration(&x) {
+            return Err(formation_error(py, &e));
+        }
+        time_argument(t, "t")?;
+        let world = self
+            .scenario
+            .with_obstacle(&polygon)
+            .map_err(|e| input_error("vertices", e))?;
+        let result = py.detach(move || {
+            // the regions of the new world, the start at the team's formation
+            let mut from = world.clone();
+            from.task.start = [x[0], x[1], x[2]];
+            let free = regions::decompose(&from).map_err(ReplanError::Regions)?;
+            let plan = global_plan::plan_from(&from, &free, &x).map_err(ReplanError::Plan)?;
+            let reference = reference::for_plan(&from, &free, &plan);
+            let mut planner = NmpcPlanner::new(&from, &free, &plan, reference.clone(), &x)
+                .map_err(ReplanError::Nmpc)?;
+            planner.set_reference_offset(t);
+            Ok((world, free, plan, reference, planner))
+        });
+        match result {
+            Ok((world, free, plan, reference, planner)) => {
+                self.world = fallback::StaticWorld::of(&world, &free);
+                self.scenario = Arc::new(world);
+                self.free = Arc::new(free);
+                self.planner = planner;
+                self.plan = GlobalPlan {
+                    inner: Arc::new(plan),
+                    reference: Arc::new(reference),
+                };
+                Ok(self.plan.clone())
+            }
+            Err(ReplanError::Plan(e)) => Err(planning_error(py, &e)),
+            Err(ReplanError::Nmpc(e)) => Err(nmpc_error(py, &e)),
+            Err(ReplanError::Regions(e)) => Err(region_error(py, &e)),
+        }
+    }
+
+    /// The free regions the planner plans in (those it was built with, or the last
+    /// decomposed by :meth:`add_static_obstacle`).
+    #[getter]
+    fn regions(&self) -> FreeRegions {
+        FreeRegions {
+            inner: Arc::clone(&self.free),
+        }
+    }
+
+    /// The scenario the planner plans in: the one it was built with, its world holding
+    /// the obstacles added by :meth:`add_static_obstacle`.
+    #[getter]
+    fn scenario(&self) -> Scenario {
+        Scenario {
+            inner: Arc::clone(&self.scenario),
         }
     }
 

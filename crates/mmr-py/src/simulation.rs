@@ -230,7 +230,7 @@ impl Simulation {
     }
 
     /// One dict per replanning from where the team was, in time order: `t` (s), `reason`
-    /// (`left_polygons`/`failed_horizons`/`stalled`), `path_length_m` (m; None where
+    /// (`left_polygons`/`failed_horizons`/`stalled`/`obstacle_appeared`), `path_length_m` (m; None where
     /// planning failed), `error` (why, or None) — the `replans` of run.json.
     #[getter]
     fn replans<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {

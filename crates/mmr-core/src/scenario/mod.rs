@@ -101,6 +101,22 @@ pub struct World {
     /// with `occupancy_map`, the file is not read again.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub map_outline: Option<crate::occupancy::MapOutline>,
+    /// Static convex obstacles that appear during a run (a pallet dropped in an aisle, seen
+    /// by the sensors at time `t`): not in `obstacles`, unknown to the offline plan; the
+    /// simulation adds each one to the world at the first replanning instant at or after
+    /// its `t`, recomputes the free regions and plans anew from where the team is.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub appearing_obstacles: Vec<AppearingObstacle>,
+}
+
+/// A static convex obstacle that appears at time `t` (see [`World::appearing_obstacles`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct AppearingObstacle {
+    /// When it appears (s, from the start of the run).
+    pub t: f64,
+    /// A convex polygon as a list of `[x, y]` vertices (m, either winding).
+    pub vertices: Vec<Point2>,
 }
 
 fn default_map_tolerance() -> f64 {
@@ -123,7 +139,15 @@ impl World {
             map_unknown: UnknownCells::default(),
             map_tolerance_cells: default_map_tolerance(),
             map_outline: None,
+            appearing_obstacles: Vec::new(),
         }
+    }
+
+    /// This world with `vertices` (a convex polygon, m) added to its static obstacles.
+    pub fn with_obstacle(&self, vertices: &[Point2]) -> World {
+        let mut world = self.clone();
+        world.obstacles.push(vertices.to_vec());
+        world
     }
 }
 
@@ -259,6 +283,18 @@ impl Scenario {
         for pose in [&mut self.task.start, &mut self.task.goal] {
             pose[2] = crate::formation::arm::wrap_pi(pose[2]);
         }
+    }
+
+    /// This scenario with the convex polygon `vertices` (m) added to the static obstacles
+    /// of its world ([`World::with_obstacle`]): an obstacle that appeared during a run. The
+    /// polygon is checked as an appearing obstacle is (convex, inside the bounds, its area
+    /// in range; errors name the field `vertices`); the rest is as validated before.
+    pub fn with_obstacle(&self, vertices: &[Point2]) -> Result<Scenario, ScenarioError> {
+        validate::check_convex_obstacle("vertices", vertices, self.world.bounds)?;
+        validate::OBSTACLE_COUNT.check("world.obstacles", self.world.obstacles.len() + 1)?;
+        let mut next = self.clone();
+        next.world = self.world.with_obstacle(vertices);
+        Ok(next)
     }
 
     /// The identity of what the free regions and a global plan are computed from: the

@@ -330,6 +330,13 @@ pub const TIME_LIMIT: Range = Range {
     unit: "s",
     why: "up to a day",
 };
+/// `world.appearing_obstacles[].t` (s): within a run's longest time limit.
+pub const APPEAR_TIME: Range = Range {
+    min: 0.0,
+    max: 86_400.0,
+    unit: "s",
+    why: "within the longest run, a day",
+};
 /// Simulation steps `time_limit_s / Tc`: every step is recorded.
 pub const SIMULATION_STEPS: f64 = 1e5;
 /// `nmpc.collision_substeps`.
@@ -444,6 +451,18 @@ impl Scenario {
                 });
             }
         }
+        OBSTACLE_COUNT.check(
+            "world.appearing_obstacles",
+            self.world.appearing_obstacles.len(),
+        )?;
+        for (i, a) in self.world.appearing_obstacles.iter().enumerate() {
+            APPEAR_TIME.check(&format!("world.appearing_obstacles[{i}].t"), a.t)?;
+            check_convex_obstacle(
+                &format!("world.appearing_obstacles[{i}].vertices"),
+                &a.vertices,
+                b,
+            )?;
+        }
         if self.world.occupancy_map.is_some() || self.world.map_outline.is_some() {
             MAP_TOLERANCE.check("world.map_tolerance_cells", self.world.map_tolerance_cells)?;
             PIECE_COUNT
@@ -516,6 +535,46 @@ impl Scenario {
         self.sensing.validate()?;
         Ok(())
     }
+}
+
+/// Checks a static obstacle that must be convex (an appearing one): its vertex count, a
+/// convex polygon of finite vertices inside `bounds` with its area in range. Errors name
+/// `field`.
+pub fn check_convex_obstacle(
+    field: &str,
+    vertices: &[crate::geometry::Point2],
+    bounds: [f64; 4],
+) -> Result<crate::geometry::ConvexPolygon, ScenarioError> {
+    OBSTACLE_VERTICES.check(field, vertices.len())?;
+    let polygon =
+        crate::geometry::ConvexPolygon::new(vertices).map_err(|e| ScenarioError::InvalidValue {
+            field: field.to_string(),
+            message: format!("must be a convex polygon: {e}"),
+        })?;
+    let b = bounds;
+    let tol = 1e-9 * (b[2] - b[0]).max(b[3] - b[1]);
+    for (k, v) in vertices.iter().enumerate() {
+        if v[0] < b[0] - tol || v[0] > b[2] + tol || v[1] < b[1] - tol || v[1] > b[3] + tol {
+            return Err(ScenarioError::InvalidValue {
+                field: field.to_string(),
+                message: format!(
+                    "vertex {k} = [{}, {}] lies outside world.bounds {b:?}",
+                    v[0], v[1]
+                ),
+            });
+        }
+    }
+    if !(OBSTACLE_AREA.min..=OBSTACLE_AREA.max).contains(&polygon.area()) {
+        return Err(ScenarioError::InvalidValue {
+            field: field.to_string(),
+            message: format!(
+                "area {:e} m^2 is out of range: {}",
+                polygon.area(),
+                OBSTACLE_AREA.describe()
+            ),
+        });
+    }
+    Ok(polygon)
 }
 
 /// The same error reported for `field` (a range check of a derived quantity).

@@ -235,6 +235,9 @@ pub enum ReplanReason {
     /// Every horizon for two horizon lengths has found the team stalled behind its
     /// reference ([`NmpcPlanner::stalled_since`]): the re-timing has not brought it on.
     Stalled,
+    /// A static obstacle appeared ([`World::appearing_obstacles`](crate::scenario::World::appearing_obstacles)):
+    /// the free regions were decomposed anew in the world that holds it.
+    ObstacleAppeared,
 }
 
 /// A replanning: at the start of a horizon the global plan is computed anew from the
@@ -301,7 +304,24 @@ pub fn simulate_observed(
         .ok_or_else(|| NmpcError::Plan("the plan has no start node".into()))?
         .configuration();
     let mut planner = NmpcPlanner::new(scenario, free, plan, reference.clone(), &start)?;
-    let checker = CollisionChecker::new(scenario, &model)?;
+    // the static world after each appearing obstacle, in time order (`worlds[k]` holds the
+    // first k), each with its collision checker
+    let mut appearing: Vec<&crate::scenario::AppearingObstacle> =
+        scenario.world.appearing_obstacles.iter().collect();
+    appearing.sort_by(|a, b| a.t.total_cmp(&b.t));
+    let mut worlds = vec![scenario.clone()];
+    for a in &appearing {
+        let next = worlds[worlds.len() - 1].with_obstacle(&a.vertices)?;
+        worlds.push(next);
+    }
+    let checkers = worlds
+        .iter()
+        .map(|w| CollisionChecker::new(w, &model))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut appeared = 0usize;
+    let mut checker = &checkers[0];
+    // the regions planned in since the last obstacle appeared (`None`: `free`)
+    let mut regions_now: Option<FreeRegions> = None;
     for (d, distance) in checker
         .dynamic_distances(&model, &start, 0.0)?
         .into_iter()
@@ -319,7 +339,7 @@ pub fn simulate_observed(
             .into());
         }
     }
-    let world = fallback::StaticWorld::of(scenario, free);
+    let mut world = fallback::StaticWorld::of(scenario, free);
     // the baseline of `planner.algorithm`, planning in place of the NMPC
     let mut baseline = match scenario.planner.algorithm {
         crate::scenario::PlannerAlgorithm::Mmr => None,
@@ -401,6 +421,61 @@ pub fn simulate_observed(
             }
             None => x.clone(),
         };
+        // a static obstacle appeared: the world holds it from now on, the regions are
+        // decomposed anew from where the team is and the team plans anew in them
+        if appeared < appearing.len() && appearing[appeared].t <= t + 1e-9 {
+            while appeared < appearing.len() && appearing[appeared].t <= t + 1e-9 {
+                appeared += 1;
+            }
+            checker = &checkers[appeared];
+            let changed = &worlds[appeared];
+            let mut from = changed.clone();
+            from.task.start = [xp[0], xp[1], xp[2]];
+            let replanned = crate::regions::decompose(&from)
+                .map_err(|e| e.to_string())
+                .and_then(|regions| {
+                    global_plan::plan_from(&from, &regions, &xp)
+                        .map(|plan| (regions, plan))
+                        .map_err(|e| e.to_string())
+                });
+            last_replan = Some(t);
+            match replanned {
+                Ok((regions, new_plan)) => {
+                    let new_reference = crate::reference::for_plan(&from, &regions, &new_plan);
+                    let mut next =
+                        NmpcPlanner::new(&from, &regions, &new_plan, new_reference, &xp)?;
+                    next.set_reference_offset(t);
+                    replans.push(Replan {
+                        t,
+                        reason: ReplanReason::ObstacleAppeared,
+                        path_length_m: Some(new_plan.path_length_m),
+                        error: None,
+                    });
+                    planner = next;
+                    if let Some(b) = baseline.as_mut() {
+                        b.follow(&new_plan)?;
+                    }
+                    failed = 0;
+                    escape = None;
+                    world = fallback::StaticWorld::of(changed, &regions);
+                    regions_now = Some(regions);
+                }
+                Err(error) => {
+                    // the previous plan goes on where it can (its regions may overlap the
+                    // obstacle: the stop and the replanning triggers take over)
+                    world =
+                        fallback::StaticWorld::of(changed, regions_now.as_ref().unwrap_or(free));
+                    replans.push(Replan {
+                        t,
+                        reason: ReplanReason::ObstacleAppeared,
+                        path_length_m: None,
+                        error: Some(error),
+                    });
+                }
+            }
+        }
+        // the world and regions a replanning plans in
+        let (scenario_now, free_now) = (&worlds[appeared], regions_now.as_ref().unwrap_or(free));
         // replanning from where the team is (see `Replan`), at most once per horizon length
         let reason = if !planner.holds(&xp) {
             Some(ReplanReason::LeftPolygons)
@@ -418,12 +493,14 @@ pub fn simulate_observed(
             reason.filter(|_| last_replan.is_none_or(|t0| t - t0 >= s.horizon_s - 1e-9))
         {
             last_replan = Some(t);
-            match global_plan::plan_from(scenario, free, &xp) {
+            match global_plan::plan_from(scenario_now, free_now, &xp) {
                 Ok(new_plan) => {
-                    let new_reference = crate::reference::for_plan(scenario, free, &new_plan);
-                    let mut from = scenario.clone();
+                    let new_reference =
+                        crate::reference::for_plan(scenario_now, free_now, &new_plan);
+                    let mut from = scenario_now.clone();
                     from.task.start = [xp[0], xp[1], xp[2]];
-                    let mut next = NmpcPlanner::new(&from, free, &new_plan, new_reference, &xp)?;
+                    let mut next =
+                        NmpcPlanner::new(&from, free_now, &new_plan, new_reference, &xp)?;
                     next.set_reference_offset(t);
                     replans.push(Replan {
                         t,
@@ -638,7 +715,7 @@ pub fn simulate_observed(
             let (a, b) = (&w[0], &w[1]);
             if let Some(p) = sensed.as_mut() {
                 // the sensing hook: a command with formation feedback, the true team moved
-                let (u, xs, m) = p.execute(&model, &checker, t, a, b, sub)?;
+                let (u, xs, m) = p.execute(&model, checker, t, a, b, sub)?;
                 steps.push(record(t, &x, u, m)?);
                 x = xs;
                 k_global += 1;

@@ -923,6 +923,28 @@ class Nmpc:
         :class:`SolverError`, and then keeps the previous plan and planner. Releases the
         GIL."""
 
+    def add_static_obstacle(self, vertices: _ArrayLike, pose: _ArrayLike, states: _ArrayLike, t: float) -> GlobalPlan:
+        """A static convex obstacle appeared (``vertices (k, 2)``, m, either winding; a
+        pallet dropped in an aisle): it joins the planner's static world, the free regions
+        are decomposed anew in that world with the start at the measured ``pose (3,)`` +
+        ``states (n, 6)``, and the planner plans anew from that formation as :meth:`replan`
+        does, its reference starting at ``t`` (s). Returns the new plan; :attr:`regions`,
+        :attr:`scenario` and the evasive stop's world are the new ones. Raises
+        :class:`InputError` (argument ``vertices``) for a polygon that is not convex,
+        leaves the bounds or has a degenerate area, :class:`RegionError`,
+        :class:`PlanningError` or :class:`SolverError`, and then keeps the previous world,
+        regions, plan and planner. Releases the GIL."""
+
+    @property
+    def regions(self) -> FreeRegions:
+        """The free regions the planner plans in (those it was built with, or the last
+        decomposed by :meth:`add_static_obstacle`)."""
+
+    @property
+    def scenario(self) -> Scenario:
+        """The scenario the planner plans in: the one it was built with, its world holding
+        the obstacles added by :meth:`add_static_obstacle`."""
+
     def holds(self, pose: _ArrayLike, states: _ArrayLike) -> bool:
         """Whether some polygon of the plan's chain from the current progress on holds the
         whole formation (base and object circles with ``d_safe``): ``False`` once it has
@@ -1299,7 +1321,7 @@ class Simulation:
     @property
     def replans(self) -> list[dict[str, Any]]:
         """One dict per replanning from where the team was, in time order: ``t`` (s),
-        ``reason`` (``left_polygons``/``failed_horizons``/``stalled``), ``path_length_m``
+        ``reason`` (``left_polygons``/``failed_horizons``/``stalled``/``obstacle_appeared``), ``path_length_m``
         (m, ``None`` where planning failed), ``error`` (why, or ``None``): run.json's
         ``replans``."""
 
