@@ -4,6 +4,7 @@ watchdog)."""
 
 import json
 import subprocess
+import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -282,3 +283,88 @@ def test_a_noisy_simulated_adapter_run_renders_the_true_team(hw: Setup, tmp_path
     # an outcome no run can have is refused, naming the field
     with pytest.raises(mmr.InputError, match="outcome"):
         mmr.render({**data, "outcome": "exploded"}, tmp_path / "bad", gif=False)
+
+
+class CommandsDuringSolve:
+    """An Nmpc whose solves in a worker thread end only once every command before their
+    replanning instant has been sent (`settle` ticks, then one per control period `dc`): a
+    solve that held those commands back would never end (it gives up after `patience_s`
+    and says so). Solves in the runner's own thread run at once."""
+
+    def __init__(
+        self, nmpc: mmr.Nmpc, adapter: SimulatedAdapter, settle: int, dc: float, patience_s: float = 20.0
+    ) -> None:
+        self.nmpc, self.settle, self.dc, self.patience_s = nmpc, settle, dc, patience_s
+        self.tc, self.execution_steps = nmpc.tc, nmpc.execution_steps
+        self.sent = 0
+        self.changed = threading.Condition()
+        self.solves: list[tuple[float, str, bool]] = []  # (t, thread, the commands before t went out during it)
+        original = adapter.send_base_twists
+
+        def send_base_twists(twists: Any) -> None:
+            original(twists)
+            with self.changed:
+                self.sent += 1
+                self.changed.notify_all()
+
+        adapter.send_base_twists = send_base_twists  # type: ignore[method-assign]
+
+    @property
+    def previous(self) -> mmr.Horizon | None:
+        return self.nmpc.previous
+
+    def step(self, pose: Any, states: Any, obstacles: Any = None, t: float = 0.0) -> Any:
+        if threading.current_thread() is threading.main_thread():
+            self.solves.append((round(t, 6), "runner", False))
+            return self.nmpc.step(pose, states, obstacles, t)
+        before = self.settle + round(t / self.dc)  # the commands of the ticks before t
+        with self.changed:
+            went_out = self.changed.wait_for(lambda: self.sent >= before, timeout=self.patience_s)
+        self.solves.append((round(t, 6), "worker", went_out))
+        return self.nmpc.step(pose, states, obstacles, t)
+
+    def fallback_tail(self, *args: Any, **kwargs: Any) -> Any:
+        return self.nmpc.fallback_tail(*args, **kwargs)
+
+    def grasp_residual(self, pose: Any, states: Any) -> float:
+        return self.nmpc.grasp_residual(pose, states)
+
+
+def test_solving_ahead_keeps_the_commands_going(hw: Setup) -> None:
+    scenario, regions, plan = hw
+    clock = FakeClock()
+    adapter = SimulatedAdapter(clock, plan.nodes[0].states, scenario.dynamic_obstacles)
+    # Tc = 0.25 s: a lead of two control periods, after the default settling second
+    config = RunnerConfig(solve_ahead_s=0.5)
+    planner = CommandsDuringSolve(mmr.Nmpc(scenario, regions, plan), adapter, settle=4, dc=0.25)
+    log = Runner(scenario, planner, adapter, clock, config, reference_duration_s=plan.reference.duration_s).run(
+        plan.nodes[0].states
+    )
+    assert log.outcome == "reached_goal", log.reason
+    assert len(planner.solves) == len(log.horizons) >= 5
+    # the first horizon is solved at its instant (no plan to predict from yet), every later
+    # one in the worker while the commands before its instant went out
+    assert planner.solves[0] == (0.0, "runner", False)
+    assert all(thread == "worker" and went_out for _, thread, went_out in planner.solves[1:]), planner.solves
+    # each taken at its own replanning instant, every Te = 2 s
+    assert [h["t"] for h in log.horizons] == pytest.approx([2.0 * i for i in range(len(log.horizons))])
+    assert [s[0] for s in planner.solves] == pytest.approx([h["t"] for h in log.horizons])
+    assert all(h["executed"] == "plan" for h in log.horizons)
+    assert np.max(log.grasp_residuals) < 1e-3
+    # without the worker the same planner's solves all run in the runner's thread
+    synchronous = CommandsDuringSolve(mmr.Nmpc(scenario, regions, plan), adapter, settle=4, dc=0.25)
+    drive(hw, planner=synchronous)
+    assert {thread for _, thread, _ in synchronous.solves} == {"runner"}
+
+
+def test_bad_solve_ahead(hw: Setup) -> None:
+    scenario, regions, plan = hw
+    for bad in (0.0, -1.0, float("nan")):
+        with pytest.raises(ValueError, match="solve_ahead_s"):
+            Runner(
+                scenario,
+                mmr.Nmpc(scenario, regions, plan),
+                SimulatedAdapter(FakeClock(), plan.nodes[0].states),
+                FakeClock(),
+                RunnerConfig(solve_ahead_s=bad),
+            )

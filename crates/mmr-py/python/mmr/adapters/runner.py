@@ -19,6 +19,10 @@ Safety rules, each ending the run with all robots stopped:
 * ``time_limit_s`` ends it as ``timeout``; the object centre within the goal tolerance
   as ``reached_goal``.
 
+With :attr:`RunnerConfig.solve_ahead_s` each horizon after the first is solved that long
+before its replanning instant in a worker thread, from the state the executed plan
+reaches at the instant, so the commands do not wait for the solve.
+
 A tick sent late (by more than a tenth of the period, e.g. after a long solve) re-anchors
 the schedule: the following ticks keep the full period, so the planner's time falls
 behind the clock by the accumulated latency rather than the plan being compressed.
@@ -58,6 +62,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -194,6 +199,14 @@ class RunnerConfig:
     """Position noise of the obstacle estimates (m), for that filter."""
     obstacle_widening: float = 2.0
     """Radius widening in standard deviations of the predicted obstacle centre."""
+    solve_ahead_s: float | None = None
+    """Solve each horizon ahead of time: this long (s; rounded up to control periods,
+    within ``[1, Te / period - 1]`` of them) before its replanning instant, in a worker
+    thread, from the state the executed plan reaches at that instant (its poses and states
+    there) and the obstacles predicted to then; the commands go on meanwhile and the
+    solved horizon is taken at the instant, waiting only for a solve longer than the lead.
+    After a stop (no plan to predict from) the next horizon is solved at its instant.
+    ``None``: every horizon is solved at its instant and the commands wait for it."""
     feedback_deadband: float = 2.0
     """The feedback leaves uncorrected the part of each error within this many times the
     part of the estimate's standard deviation that more measurements would still resolve,
@@ -366,6 +379,7 @@ class Runner:
         self._goal = np.asarray(scenario.goal, dtype=np.float64)
         self._tolerance = scenario.goal_tolerance_m if c.goal_tolerance_m is None else float(c.goal_tolerance_m)
         model = FormationModel(scenario)
+        self._model = model
         bounds = model.input_bounds
         self._rate_lo, self._rate_hi = np.ascontiguousarray(bounds[:, 0]), np.ascontiguousarray(bounds[:, 1])
         # the arms' physical joint limits (q1, q2, q3): every arm target is kept within
@@ -377,6 +391,8 @@ class Runner:
             raise ValueError(f"feedback_tau_s must be at least the control period {self._dc} s, got {c.feedback_tau_s}")
         if not (math.isfinite(c.settle_s) and c.settle_s >= 0.0):
             raise ValueError(f"settle_s must be finite and >= 0, got {c.settle_s}")
+        if c.solve_ahead_s is not None and not (math.isfinite(c.solve_ahead_s) and c.solve_ahead_s > 0.0):
+            raise ValueError(f"solve_ahead_s must be finite and > 0, got {c.solve_ahead_s}")
 
     def _estimator(self) -> FormationEstimator:
         """A fresh estimator with the configured (or the adapter's) noise model."""
@@ -431,8 +447,43 @@ class Runner:
         last_command: float | None = None
         failed = 0
         seq: FloatArray = np.zeros((ne + 1, n, 6))
+        # the object poses of `seq` where it is a plan or a tail (None after a stop)
+        seq_poses: FloatArray | None = None
+        # solving ahead: the lead in control periods, the worker, and the solve under way
+        # (its replanning time, the horizon, the planner's previous horizon before it)
+        lead = 0
+        if self.config.solve_ahead_s is not None and per_horizon > 1:
+            lead = min(max(1, math.ceil(self.config.solve_ahead_s / self._dc - 1e-9)), per_horizon - 1)
+        worker = ThreadPoolExecutor(1, thread_name_prefix="mmr-solve-ahead") if lead else None
+        ahead: tuple[float, Future[Any], Any] | None = None
         outcome, reason = "timeout", f"time limit {self._limit:.1f} s"
         k = 0
+
+        def obstacles_ahead(dt: float) -> list[Any]:
+            """The obstacle estimates, advanced by ``dt`` (s) at their velocity."""
+            obstacles = self.adapter.read_obstacles()
+            if obstacle_filter is not None and obstacles:
+                positions, velocities, sigma_p, sigma_v = obstacle_filter.estimates()
+                # the deviation of the predicted centre over the executed part of
+                # the plan (Te, until the next replan refreshes the estimate)
+                sigma = np.sqrt(sigma_p**2 + (sigma_v * self._te) ** 2)
+                widen = self.config.obstacle_widening
+                obstacles = [
+                    ObstacleEstimate(
+                        position=positions[i], velocity=velocities[i], radius=o.radius + widen * float(sigma[i])
+                    )
+                    for i, o in enumerate(obstacles)
+                ]
+            if dt > 0.0:
+                obstacles = [
+                    ObstacleEstimate(
+                        position=np.asarray(o.position) + dt * np.asarray(o.velocity),
+                        velocity=o.velocity,
+                        radius=o.radius,
+                    )
+                    for o in obstacles
+                ]
+            return list(obstacles)
 
         def stop() -> None:
             self.adapter.stop()
@@ -463,7 +514,8 @@ class Runner:
                 log_t.append(t)
                 log_pose.append(pose)
                 log_states.append(states)
-                log_residual.append(self.planner.grasp_residual(pose, states))
+                # (the team's model, not the planner's: a solve ahead may hold the planner)
+                log_residual.append(self._model.grasp_residual(pose, states))
                 if obstacle_filter is not None:
                     seen = self.adapter.read_obstacles()
                     if seen:
@@ -520,34 +572,31 @@ class Runner:
                     break
                 if t >= self._limit - 1e-9:
                     break
-                if (k - settle) % per_horizon == 0:
-                    obstacles = self.adapter.read_obstacles()
-                    if obstacle_filter is not None and obstacles:
-                        positions, velocities, sigma_p, sigma_v = obstacle_filter.estimates()
-                        # the deviation of the predicted centre over the executed part of
-                        # the plan (Te, until the next replan refreshes the estimate)
-                        sigma = np.sqrt(sigma_p**2 + (sigma_v * self._te) ** 2)
-                        widen = self.config.obstacle_widening
-                        obstacles = [
-                            ObstacleEstimate(
-                                position=positions[i], velocity=velocities[i], radius=o.radius + widen * float(sigma[i])
-                            )
-                            for i, o in enumerate(obstacles)
-                        ]
-                    if delay > 0.0:
-                        obstacles = [
-                            ObstacleEstimate(
-                                position=np.asarray(o.position) + delay * np.asarray(o.velocity),
-                                velocity=o.velocity,
-                                radius=o.radius,
-                            )
-                            for o in obstacles
-                        ]
+                phase = (k - settle) % per_horizon
+                if worker is not None and seq_poses is not None and ahead is None and phase == per_horizon - lead:
+                    # the next horizon, from where the executed plan reaches at its
+                    # instant, solved while this one's last commands go out
+                    t_next = t + lead * self._dc
+                    obstacles = obstacles_ahead(delay + lead * self._dc)
                     previous = self.planner.previous
-                    h = self.planner.step(plan_pose, plan_states, obstacles, t)
+                    future = worker.submit(self.planner.step, seq_poses[ne], seq[ne], obstacles, t_next)
+                    ahead = (t_next, future, previous)
+                if phase == 0:
+                    if ahead is not None and abs(ahead[0] - t) < 1e-6:
+                        _, future, previous = ahead
+                        ahead = None
+                        h = future.result()
+                    else:
+                        if ahead is not None:  # (a solve for another instant: not used)
+                            ahead[1].result()
+                            ahead = None
+                        obstacles = obstacles_ahead(delay)
+                        previous = self.planner.previous
+                        h = self.planner.step(plan_pose, plan_states, obstacles, t)
                     if h.usable:
                         failed = 0
                         seq, executed = np.asarray(h.states)[: ne + 1], "plan"
+                        seq_poses = np.asarray(h.poses)[: ne + 1]
                     else:
                         failed += 1
                         tail = (
@@ -557,8 +606,10 @@ class Runner:
                         )
                         if tail is not None:
                             seq, executed = np.asarray(tail[1]), "tail"
+                            seq_poses = np.asarray(tail[0])
                         else:
                             seq, executed = np.broadcast_to(plan_states, (ne + 1, n, 6)).copy(), "stop"
+                            seq_poses = None
                             stop()
                     record = {
                         "t": t,
@@ -615,6 +666,8 @@ class Runner:
                 k += 1
         finally:
             stop()
+            if worker is not None:
+                worker.shutdown(wait=True)
         while len(log_twist) < len(log_t):
             log_twist.append(np.zeros((n, 3)))
         return RunLog(
