@@ -27,6 +27,7 @@ __all__ = [
     "FormationModel",
     "FreeRegion",
     "FreeRegions",
+    "GeneratedWorld",
     "GlobalPlan",
     "Horizon",
     "InputError",
@@ -47,6 +48,7 @@ __all__ = [
     "collision_margins",
     "decompose",
     "feedback_rates",
+    "generate_world",
     "load_plan",
     "load_regions",
     "plan",
@@ -54,6 +56,7 @@ __all__ = [
     "write_mcap",
     "run",
     "simulate",
+    "world_class",
     "__version__",
 ]
 
@@ -921,6 +924,28 @@ class Nmpc:
         :class:`SolverError`, and then keeps the previous plan and planner. Releases the
         GIL."""
 
+    def add_static_obstacle(self, vertices: _ArrayLike, pose: _ArrayLike, states: _ArrayLike, t: float) -> GlobalPlan:
+        """A static convex obstacle appeared (``vertices (k, 2)``, m, either winding; a
+        pallet dropped in an aisle): it joins the planner's static world, the free regions
+        are decomposed anew in that world with the start at the measured ``pose (3,)`` +
+        ``states (n, 6)``, and the planner plans anew from that formation as :meth:`replan`
+        does, its reference starting at ``t`` (s). Returns the new plan; :attr:`regions`,
+        :attr:`scenario` and the evasive stop's world are the new ones. Raises
+        :class:`InputError` (argument ``vertices``) for a polygon that is not convex,
+        leaves the bounds or has a degenerate area, :class:`RegionError`,
+        :class:`PlanningError` or :class:`SolverError`, and then keeps the previous world,
+        regions, plan and planner. Releases the GIL."""
+
+    @property
+    def regions(self) -> FreeRegions:
+        """The free regions the planner plans in (those it was built with, or the last
+        decomposed by :meth:`add_static_obstacle`)."""
+
+    @property
+    def scenario(self) -> Scenario:
+        """The scenario the planner plans in: the one it was built with, its world holding
+        the obstacles added by :meth:`add_static_obstacle`."""
+
     def holds(self, pose: _ArrayLike, states: _ArrayLike) -> bool:
         """Whether some polygon of the plan's chain from the current progress on holds the
         whole formation (base and object circles with ``d_safe``): ``False`` once it has
@@ -1180,6 +1205,44 @@ class Evasion:
     def __len__(self) -> int: ...
 
 # ---------------------------------------------------------------------------------------
+# Random worlds
+# ---------------------------------------------------------------------------------------
+
+def generate_world(seed: int, world_class: dict[str, Any] | None = None) -> GeneratedWorld:
+    """Draws the random world of ``seed`` (what ``mmr world SEED`` writes) from a class of
+    worlds (``world_class``: a dict of the fields of ``mmr campaign --class``, missing ones
+    at their defaults; ``None``: the default class). The same seed and class always give the
+    same world. Raises :class:`InputError` naming ``seed`` or the field of ``world_class``
+    (``world_class.door_width_m``). Releases the GIL."""
+
+def world_class(world_class: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The class ``world_class`` (as for :func:`generate_world`) with every default filled
+    in, validated (:class:`InputError` naming the field of a bad one)."""
+
+@final
+class GeneratedWorld:
+    """A random world: its seed, its scenario and whether a route for the team provably
+    exists (the path certificate, computed independently of the planner)."""
+
+    @property
+    def seed(self) -> int:
+        """The seed it was drawn from."""
+
+    @property
+    def scenario(self) -> Scenario:
+        """The scenario (validated)."""
+
+    @property
+    def certificate_kind(self) -> str:
+        """``"exists"``, ``"blocked"`` or ``"unknown"``."""
+
+    @property
+    def certificate(self) -> dict[str, Any]:
+        """The certificate: ``kind`` and its figures (``disc_radius_m`` and ``path`` for
+        ``exists``; ``gap_width_m`` and ``formation_width_m`` for ``blocked``; and
+        ``disc_radius_m`` too for ``unknown``)."""
+
+# ---------------------------------------------------------------------------------------
 # Closed-loop simulation
 # ---------------------------------------------------------------------------------------
 
@@ -1272,7 +1335,7 @@ class Simulation:
     @property
     def replans(self) -> list[dict[str, Any]]:
         """One dict per replanning from where the team was, in time order: ``t`` (s),
-        ``reason`` (``left_polygons``/``failed_horizons``/``stalled``), ``path_length_m``
+        ``reason`` (``left_polygons``/``failed_horizons``/``stalled``/``obstacle_appeared``), ``path_length_m``
         (m, ``None`` where planning failed), ``error`` (why, or ``None``): run.json's
         ``replans``."""
 
