@@ -617,14 +617,15 @@ class Runner:
                             seq, executed = np.broadcast_to(plan_states, (ne + 1, n, 6)).copy(), "stop"
                             seq_poses = None
                             stop()
+                    # what the team follows: the whole solved horizon, the fallback tail,
+                    # or the stop where it stands
                     if executed == "plan":
-                        view_states = np.asarray(h.states)
-                        view_poses = np.asarray(h.poses)
+                        view_states, view_poses = np.asarray(h.states), np.asarray(h.poses)
+                    elif seq_poses is not None:
+                        view_states, view_poses = np.asarray(seq), np.asarray(seq_poses)
                     else:
                         view_states = np.asarray(seq)
-                        view_poses = np.array(
-                            [object_pose_from_robots(self._grasps, x, float(plan_pose[2])) for x in view_states]
-                        )
+                        view_poses = np.broadcast_to(np.asarray(plan_pose, dtype=np.float64), (len(seq), 3))
                     self.adapter.show(
                         PlanView(
                             t=t,
