@@ -65,8 +65,8 @@ from ._mmr import (
     render,
     run,
     simulate,
-    write_mcap,
     world_class,
+    write_mcap,
 )
 
 __all__ = [
