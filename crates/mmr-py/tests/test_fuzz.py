@@ -242,5 +242,11 @@ def test_fuzz_the_scenario_loader(field: str, value: object) -> None:
     try:
         mmr.Scenario.from_yaml(body)
     except mmr.ScenarioError as e:
-        assert e.field is not None and (e.field == field or e.field.startswith(section)), (field, text, e)
+        # the field itself, one of its section, or (a rule between two fields, such as
+        # nmpc.execution_s being a multiple of planner.step_s) a field whose message names it
+        assert e.field is not None and (e.field == field or e.field.startswith(section) or field in str(e)), (
+            field,
+            text,
+            e,
+        )
     assert time.monotonic() - started < 10
