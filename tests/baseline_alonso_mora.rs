@@ -161,10 +161,53 @@ fn in_the_fig10_situation_the_baseline_fails_and_mmr_passes() {
         .horizons
         .iter()
         .all(|h| h.alonso_mora.is_some() && h.method == "alonso_mora"));
+    // the region section recorded with each successful horizon (what the Fig. 9 snapshots
+    // draw) holds the object centre and every base of the formation it was solved from
+    let inside = |poly: &[[f64; 2]], p: [f64; 2]| {
+        let n = poly.len();
+        n >= 3
+            && (0..n).all(|k| {
+                let (a, b) = (poly[k], poly[(k + 1) % n]);
+                (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]) >= -1e-9
+            })
+    };
+    let mut checked = 0;
+    for h in baseline
+        .horizons
+        .iter()
+        .filter(|h| h.alonso_mora == Some(AlonsoMoraStatus::Solved))
+    {
+        let section = h
+            .alonso_mora_region
+            .as_ref()
+            .expect("a baseline horizon records its region");
+        let step = baseline
+            .steps
+            .iter()
+            .find(|st| (st.t - h.t).abs() < 1e-9)
+            .expect("a step at every solve");
+        assert!(
+            inside(section, [step.object[0], step.object[1]]),
+            "object outside the region at {} s",
+            h.t
+        );
+        for r in &step.robots {
+            assert!(
+                inside(section, [r[0], r[1]]),
+                "a base outside the region at {} s",
+                h.t
+            );
+        }
+        checked += 1;
+    }
+    assert!(checked > 10, "{checked} solved horizons");
 
     s.planner.algorithm = PlannerAlgorithm::Mmr;
     let (_, mmr) = pipeline::run(&s).unwrap();
     assert_eq!(mmr.outcome, Outcome::ReachedGoal);
     assert!(mmr.summary.min_dynamic_margin_m > 0.0);
-    assert!(mmr.horizons.iter().all(|h| h.alonso_mora.is_none()));
+    assert!(mmr
+        .horizons
+        .iter()
+        .all(|h| h.alonso_mora.is_none() && h.alonso_mora_region.is_none()));
 }

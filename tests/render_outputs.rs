@@ -560,3 +560,66 @@ fn bad_inputs_exit_2_with_the_path_and_the_problem() {
     expect_exit_2(&p, "steps[2].object");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A run of the Alonso-Mora et al. baseline draws, in its snapshots, the section of its
+/// position-time region in force (the paper's Fig. 9, right column) in place of the free
+/// regions of the path; an mmr run draws those regions and no baseline region.
+#[test]
+fn a_baseline_run_s_snapshots_draw_its_region_and_mmr_s_the_path_regions() {
+    let scenario = format!(
+        "{}/../../scenarios/comparison_fig10.yaml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    for (planner, baseline) in [("alonso_mora", true), ("mmr", false)] {
+        let dir = temp_dir(&format!("fig9-{planner}"));
+        let o = mmr()
+            .args([
+                "run",
+                &scenario,
+                "--no-render",
+                "--planner",
+                planner,
+                "--out",
+            ])
+            .arg(&dir)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let run: Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("run.json")).unwrap()).unwrap();
+        // the section in force at 8 s: the last solve at or before it
+        let recorded = run["horizons"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .rfind(|h| h["t"].as_f64().unwrap() <= 8.0 + 1e-9)
+            .and_then(|h| h["alonso_mora_region"].as_array().cloned());
+        assert_eq!(recorded.is_some(), baseline, "{planner}");
+        let o = mmr()
+            .arg("render")
+            .arg(dir.join("run.json"))
+            .args(["--times", "8", "--no-gif", "--out"])
+            .arg(dir.join("fig"))
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let svg = std::fs::read_to_string(dir.join("fig").join("snapshot_t008.0s.svg")).unwrap();
+        let drawn: Vec<&str> = svg
+            .lines()
+            .filter(|l| l.contains(r#"class="baseline-region""#))
+            .collect();
+        assert_eq!(drawn.len(), usize::from(baseline), "{planner}");
+        assert_eq!(svg.contains(r#"class="region""#), !baseline, "{planner}");
+        if let Some(vertices) = recorded {
+            // one polygon point per recorded vertex
+            let points = drawn[0]
+                .split("points=\"")
+                .nth(1)
+                .unwrap()
+                .split('"')
+                .next()
+                .unwrap();
+            assert_eq!(points.split_whitespace().count(), vertices.len());
+        }
+    }
+}

@@ -93,6 +93,10 @@ pub struct Scene {
     pub frames: Vec<Frame>,
     /// Obstacle prediction horizon (s).
     pub horizon_s: f64,
+    /// The Alonso-Mora et al. baseline's free areas: per horizon solve of a baseline run,
+    /// `(t, section of its position-time region at t)` (s; counter-clockwise vertices, m),
+    /// in time order; empty otherwise.
+    pub baseline_regions: Vec<(f64, Vec<Point2>)>,
 }
 
 fn model_of(scenario: &Scenario, origin: &Path) -> Result<FormationModel> {
@@ -287,6 +291,11 @@ impl Scene {
             plan: run.plan.clone(),
             frames,
             horizon_s: DEFAULT_HORIZON_S,
+            baseline_regions: run
+                .horizons
+                .iter()
+                .filter_map(|h| h.alonso_mora_region.clone().map(|v| (h.t, v)))
+                .collect(),
         })
     }
 
@@ -383,7 +392,18 @@ impl Scene {
             plan: p.clone(),
             frames,
             horizon_s: DEFAULT_HORIZON_S,
+            baseline_regions: Vec::new(),
         })
+    }
+
+    /// The baseline's free area in force at time `t`: that of the last solve at or before
+    /// `t` (`None` before the first, without a baseline, or where that solve found none).
+    pub fn baseline_region_at(&self, t: f64) -> Option<&[Point2]> {
+        let k = self
+            .baseline_regions
+            .partition_point(|(s, _)| *s <= t + 1e-9);
+        let (_, v) = self.baseline_regions.get(k.checked_sub(1)?)?;
+        (v.len() >= 3).then_some(v.as_slice())
     }
 
     /// Index of the frame closest to time `t`.

@@ -116,6 +116,10 @@ pub struct Horizon {
     /// Solver status.
     #[serde(default)]
     pub status: String,
+    /// The Alonso-Mora et al. baseline's free area around the formation at the solve
+    /// (its position-time region's section; counter-clockwise vertices, m).
+    #[serde(default)]
+    pub alonso_mora_region: Option<Vec<Point2>>,
 }
 
 /// A parsed `run.json`.

@@ -19,6 +19,7 @@ const TARGETED_REGION: &str =
     r##"fill="#2da44e" fill-opacity="0.18" stroke="#1a7f37" stroke-width="1.5""##;
 const RANDOM_REGION: &str =
     r##"fill="#0969da" fill-opacity="0.10" stroke="#0969da" stroke-width="1""##;
+const BASELINE_REGION: &str = r##"fill="#2da44e" fill-opacity="0.30" stroke="#116329" stroke-width="1.5" stroke-dasharray="5 3""##;
 const REFERENCE: &str =
     r##"fill="none" stroke="#cf222e" stroke-width="1.5" stroke-dasharray="6 3""##;
 const PATH: &str = r##"fill="none" stroke="black" stroke-width="2""##;
@@ -269,12 +270,20 @@ pub fn snapshot_svg(scene: &Scene, k: usize, style: &SnapshotStyle) -> String {
     };
     let k = k.min(last);
     let f = &scene.frames[k];
-    if style.regions {
+    // a baseline run shows the baseline's own free area, not the regions of the path it
+    // was given (the paper's Fig. 9, right column)
+    let baseline_run = !scene.baseline_regions.is_empty();
+    let path_regions = style.regions && !baseline_run;
+    if path_regions {
         for (v, on_path) in &scene.regions {
             if *on_path {
                 c.polygon(v, &format!(r#"class="region" {PATH_REGION}"#));
             }
         }
+    }
+    let baseline_region = scene.baseline_region_at(f.t);
+    if let Some(v) = baseline_region {
+        c.polygon(v, &format!(r#"class="baseline-region" {BASELINE_REGION}"#));
     }
     draw_bounds_and_obstacles(&mut c, &scene.scenario);
     let reference: Vec<Point2> = scene.plan.reference.iter().map(|r| [r[1], r[2]]).collect();
@@ -309,8 +318,14 @@ pub fn snapshot_svg(scene: &Scene, k: usize, style: &SnapshotStyle) -> String {
         mmr_core::scenario::validate::show(scene.horizon_s)
     );
     let mut legend = Vec::new();
-    if style.regions {
+    if path_regions {
         legend.push((Symbol::Area(PATH_REGION), "free region of the path"));
+    }
+    if baseline_region.is_some() {
+        legend.push((
+            Symbol::Area(BASELINE_REGION),
+            "position-time region now (Alonso-Mora et al.)",
+        ));
     }
     legend.push((Symbol::Line(REFERENCE), "reference"));
     legend.push((Symbol::Line(TRAVELLED), "travelled (object)"));

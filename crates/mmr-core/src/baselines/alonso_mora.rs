@@ -210,6 +210,11 @@ impl AlonsoMoraPlanner {
         out
     }
 
+    /// The world bounds `[xmin, ymin, xmax, ymax]` (m) its regions are closed by.
+    pub fn world_bounds(&self) -> [f64; 4] {
+        self.bounds
+    }
+
     /// The planes of the world bounds and of `0 <= tau <= v_op Th`.
     fn bounds(&self) -> Vec<Halfspace3> {
         let [x0, y0, x1, y1] = self.bounds;

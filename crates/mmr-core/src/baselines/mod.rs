@@ -9,6 +9,7 @@ pub mod zhang_path;
 pub use alonso_mora::{AlonsoMoraError, AlonsoMoraHorizon, AlonsoMoraPlanner, AlonsoMoraStatus};
 pub use zhang::{ZhangError, ZhangHorizon, ZhangPlanner, ZhangStatus};
 
+use crate::geometry::Point2;
 use crate::global_plan::GlobalPlan;
 use crate::nmpc::{HorizonSolution, ObstacleEstimate};
 use crate::scenario::{PlannerAlgorithm, Scenario};
@@ -93,21 +94,29 @@ impl Baseline {
         }
     }
 
-    /// Plans the horizon starting at `t` from `x0`.
+    /// Plans the horizon starting at `t` from `x0`: the plan, its status and, for
+    /// Alonso-Mora et al., the section of its position-time region at the horizon's
+    /// start ([`Region::section`](position_time::Region::section), counter-clockwise
+    /// vertices in metres: the free area it found around the formation).
     pub fn plan(
         &mut self,
         t: f64,
         x0: &[f64],
         estimates: &[ObstacleEstimate],
-    ) -> Result<(HorizonSolution, BaselineStatus), BaselineError> {
+    ) -> Result<(HorizonSolution, BaselineStatus, Option<Vec<Point2>>), BaselineError> {
         Ok(match self {
             Baseline::AlonsoMora(b) => {
                 let h = b.plan(t, x0, estimates)?;
-                (h.solution, BaselineStatus::AlonsoMora(h.status))
+                let section = h.region.section(0.0, b.world_bounds());
+                (
+                    h.solution,
+                    BaselineStatus::AlonsoMora(h.status),
+                    Some(section),
+                )
             }
             Baseline::Zhang(b) => {
                 let h = b.plan(t, x0, estimates)?;
-                (h.solution, BaselineStatus::Zhang(h.status))
+                (h.solution, BaselineStatus::Zhang(h.status), None)
             }
         })
     }

@@ -19,6 +19,7 @@
 //!
 //! The bounds of the world and `0 <= tau <= s T` close the region.
 
+use crate::geometry::{vertices_of, HalfPlane, Point2};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
@@ -70,6 +71,19 @@ impl Region {
             .iter()
             .map(|h| h.slack([centre[0], centre[1], tau]) - h.normal[0].hypot(h.normal[1]) * radius)
             .fold(f64::INFINITY, f64::min)
+    }
+
+    /// The region's cross-section at time coordinate `s` (m: `v_op` times the time after
+    /// the horizon's start), clipped to `bounds` `[xmin, ymin, xmax, ymax]`: the free area
+    /// around the formation at that instant, counter-clockwise (empty where the section
+    /// is). Half-spaces of time alone (`0 <= s <= v_op Th`) do not cut it.
+    pub fn section(&self, s: f64, bounds: [f64; 4]) -> Vec<Point2> {
+        let planes: Vec<HalfPlane> = self
+            .halfspaces
+            .iter()
+            .filter_map(|h| HalfPlane::new([h.normal[0], h.normal[1]], h.offset - h.normal[2] * s))
+            .collect();
+        vertices_of(&planes, bounds)
     }
 
     /// Whether `z` lies in the region within `tolerance` (m).

@@ -182,6 +182,11 @@ pub struct HorizonRecord {
     /// (`tracking`, `holding`, `blocked`; [`ZhangStatus`]); absent otherwise.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub zhang: Option<ZhangStatus>,
+    /// With `planner.algorithm: alonso_mora`: the section of its position-time region at
+    /// the horizon's start, counter-clockwise vertices (m), the free area it found around
+    /// the formation (the paper's Fig. 9, light green); empty where the region is empty.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub alonso_mora_region: Option<Vec<crate::geometry::Point2>>,
 }
 
 /// Table-3-like figures of a run.
@@ -539,17 +544,17 @@ pub fn simulate_observed(
                 }),
             }
         }
-        let (previous, sol, baseline_status) = match baseline.as_mut() {
+        let (previous, sol, baseline_status, baseline_region) = match baseline.as_mut() {
             Some(b) => {
                 let previous = b.previous().cloned();
-                let (solution, status) = b.plan(t, &xp, &estimates)?;
-                (previous, solution, Some(status))
+                let (solution, status, region) = b.plan(t, &xp, &estimates)?;
+                (previous, solution, Some(status), region)
             }
             None => {
                 let previous = planner.previous().cloned();
                 let sol = planner.plan(t, &xp, &estimates)?;
                 observer(&planner, &sol);
-                (previous, sol, None)
+                (previous, sol, None, None)
             }
         };
         // the polygon the fallback's escapes prefer: the NMPC's current one (none for a
@@ -724,6 +729,7 @@ pub fn simulate_observed(
                 Some(BaselineStatus::Zhang(z)) => Some(z),
                 _ => None,
             },
+            alonso_mora_region: baseline_region,
             executed,
             regions: [
                 sol.regions.first().copied().unwrap_or(0),
