@@ -118,6 +118,17 @@ enum ReplanError {
     Regions(mmr_core::regions::RegionError),
 }
 
+impl ReplanError {
+    /// The Python exception of the stage that failed.
+    fn into_py_err(self, py: Python<'_>) -> PyErr {
+        match self {
+            ReplanError::Plan(e) => planning_error(py, &e),
+            ReplanError::Nmpc(e) => nmpc_error(py, &e),
+            ReplanError::Regions(e) => region_error(py, &e),
+        }
+    }
+}
+
 /// The online planner of one run (stateful: it warm-starts every horizon from the last
 /// usable one and tracks the progress along the plan's regions).
 #[pyclass(module = "mmr", name = "Nmpc")]
@@ -240,9 +251,7 @@ impl Nmpc {
                 };
                 Ok(self.plan.clone())
             }
-            Err(ReplanError::Plan(e)) => Err(planning_error(py, &e)),
-            Err(ReplanError::Nmpc(e)) => Err(nmpc_error(py, &e)),
-            Err(ReplanError::Regions(e)) => Err(region_error(py, &e)),
+            Err(e) => Err(ReplanError::into_py_err(e, py)),
         }
     }
 
@@ -299,9 +308,7 @@ impl Nmpc {
                 };
                 Ok(self.plan.clone())
             }
-            Err(ReplanError::Plan(e)) => Err(planning_error(py, &e)),
-            Err(ReplanError::Nmpc(e)) => Err(nmpc_error(py, &e)),
-            Err(ReplanError::Regions(e)) => Err(region_error(py, &e)),
+            Err(e) => Err(ReplanError::into_py_err(e, py)),
         }
     }
 

@@ -26,8 +26,7 @@ use super::position_time::{self, csc, solve, Halfspace3, Point3, Region, RegionE
 use crate::formation::{Circle, FormationError, FormationModel};
 use crate::geometry::Point2;
 use crate::global_plan::GlobalPlan;
-use crate::nmpc::{HorizonSolution, HorizonStatus, ObstacleEstimate};
-use crate::optim::{NlpMethod, SqpStatus};
+use crate::nmpc::{HorizonSolution, ObstacleEstimate};
 use crate::scenario::Scenario;
 use clarabel::solver::SupportedConeT;
 use serde::Serialize;
@@ -358,39 +357,8 @@ impl AlonsoMoraPlanner {
             })
             .collect();
         let solved = status == AlonsoMoraStatus::Solved;
-        let solution = HorizonSolution {
-            t,
-            status: if solved {
-                HorizonStatus::Converged
-            } else {
-                HorizonStatus::Failed
-            },
-            method: NlpMethod::Sqp,
-            solver_status: if solved {
-                SqpStatus::Converged
-            } else {
-                SqpStatus::LocallyInfeasible
-            },
-            regions: vec![0; states.len().saturating_sub(1)],
-            states,
-            controls,
-            newton_iterations: 0,
-            sqp_iterations: 0,
-            switches_held: false,
-            rti_converged: false,
-            dynamic_foresight_steps: None,
-            executed_fraction: 1.0,
-            sqp_fallback: false,
-            sqp_from_interior_point: false,
-            qp_solves: 0,
-            qp_iterations: 0,
-            factorisations: 0,
-            solve_s: started.elapsed().as_secs_f64(),
-            infeasibility: 0.0,
-            objective: 0.0,
-            active_constraints: 0,
-            active_set_changes: 0,
-        };
+        let solution =
+            super::baseline_solution(t, solved, states, controls, started.elapsed().as_secs_f64());
         if solved {
             self.previous = Some(solution.clone());
         }

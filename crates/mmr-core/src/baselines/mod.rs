@@ -122,6 +122,54 @@ impl Baseline {
     }
 }
 
+/// A baseline's horizon as the simulator executes it: the plan `states` (every `Tc`, the
+/// current one first) and their `controls`, `Converged` when the baseline `solved` it and
+/// `Failed` otherwise (then the fallback rules take over), with no solver counters (a
+/// baseline runs no NLP) and its wall time `solve_s`.
+pub(crate) fn baseline_solution(
+    t: f64,
+    solved: bool,
+    states: Vec<Vec<f64>>,
+    controls: Vec<Vec<f64>>,
+    solve_s: f64,
+) -> HorizonSolution {
+    use crate::nmpc::HorizonStatus;
+    use crate::optim::{NlpMethod, SqpStatus};
+    HorizonSolution {
+        t,
+        status: if solved {
+            HorizonStatus::Converged
+        } else {
+            HorizonStatus::Failed
+        },
+        method: NlpMethod::Sqp,
+        solver_status: if solved {
+            SqpStatus::Converged
+        } else {
+            SqpStatus::LocallyInfeasible
+        },
+        regions: vec![0; states.len().saturating_sub(1)],
+        states,
+        controls,
+        newton_iterations: 0,
+        sqp_iterations: 0,
+        switches_held: false,
+        rti_converged: false,
+        dynamic_foresight_steps: None,
+        executed_fraction: 1.0,
+        sqp_fallback: false,
+        sqp_from_interior_point: false,
+        qp_solves: 0,
+        qp_iterations: 0,
+        factorisations: 0,
+        solve_s,
+        infeasibility: 0.0,
+        objective: 0.0,
+        active_constraints: 0,
+        active_set_changes: 0,
+    }
+}
+
 /// A baseline's error.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum BaselineError {
