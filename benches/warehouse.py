@@ -88,21 +88,28 @@ def table(pattern: str, rows: list[dict], runs: int, power_exponent) -> str:
     lines = [
         f"**{pattern}** pattern, median of {runs} run(s) of `mmr plan` per hall:",
         "",
-        "| side (m) | shelves | regions | intersections (evaluated) | path (m) | regions | formations | graph | total |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| side (m) | shelves | regions | intersections (evaluated) | path (m) | regions | formations "
+        "| graph | total | formations per evaluated intersection |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
+        per = 1e3 * r["formations_s"] / r["evaluated"] if r["evaluated"] else float("nan")
         lines.append(
             f"| {r['side']:g} | {r['shelves']} | {r['regions']} | {r['intersections']} ({r['evaluated']}) | {r['path_m']:.1f} | "
             + " | ".join(ms(r[s]) for s in STAGES)
-            + " |"
+            + f" | {per:.2f} ms |"
         )
     fit = [r for r in rows if r["shelves"] > 0]
     if len(fit) >= 2:
         ns = [r["shelves"] for r in fit]
         exps = [power_exponent(ns, [max(r[s], 1e-6) for r in fit]) for s in STAGES]
         lines.append(
-            "| growth exponent p (time ~ shelves^p) | | | | | " + " | ".join(f"p = {p:.2f}" for p in exps) + " |"
+            "| growth exponent p (time ~ shelves^p) | | | | | " + " | ".join(f"p = {p:.2f}" for p in exps) + " | |"
+        )
+        counts = [power_exponent(ns, [max(r[k], 1) for r in fit]) for k in ("regions", "intersections", "evaluated")]
+        lines.append(
+            f"| growth exponent p of the counts (count ~ shelves^p) | | p = {counts[0]:.2f} "
+            f"| p = {counts[1]:.2f} ({counts[2]:.2f}) | | | | | | |"
         )
     return "\n".join(lines)
 
