@@ -28,7 +28,6 @@ use mmr_core::formation::{FormationError, FormationLayout};
 use mmr_core::global_plan::{self, PlanError};
 use mmr_core::nmpc::{self as core, fallback, HorizonSolution, NmpcPlanner, ObstacleEstimate};
 use mmr_core::optim::SqpError;
-use mmr_core::reference;
 use mmr_core::regions;
 use mmr_core::regions::FreeRegions as CoreFreeRegions;
 use mmr_core::scenario::Scenario as CoreScenario;
@@ -233,13 +232,9 @@ impl Nmpc {
         let (s, free) = (Arc::clone(&self.scenario), Arc::clone(&self.free));
         let result = py.detach(move || {
             let plan = global_plan::plan_from(&s, &free, &x).map_err(ReplanError::Plan)?;
-            let reference = reference::for_plan(&s, &free, &plan);
             // the planner starts where the team is (as the simulation's replanning does)
-            let mut from = (*s).clone();
-            from.task.start = [x[0], x[1], x[2]];
-            let mut planner = NmpcPlanner::new(&from, &free, &plan, reference.clone(), &x)
-                .map_err(ReplanError::Nmpc)?;
-            planner.set_reference_offset(t);
+            let (planner, reference) =
+                NmpcPlanner::replanned(&s, &free, &plan, &x, t).map_err(ReplanError::Nmpc)?;
             Ok((plan, reference, planner))
         });
         match result {
@@ -290,10 +285,8 @@ impl Nmpc {
             from.task.start = [x[0], x[1], x[2]];
             let free = regions::decompose(&from).map_err(ReplanError::Regions)?;
             let plan = global_plan::plan_from(&from, &free, &x).map_err(ReplanError::Plan)?;
-            let reference = reference::for_plan(&from, &free, &plan);
-            let mut planner = NmpcPlanner::new(&from, &free, &plan, reference.clone(), &x)
-                .map_err(ReplanError::Nmpc)?;
-            planner.set_reference_offset(t);
+            let (planner, reference) =
+                NmpcPlanner::replanned(&from, &free, &plan, &x, t).map_err(ReplanError::Nmpc)?;
             Ok((world, free, plan, reference, planner))
         });
         match result {

@@ -122,10 +122,8 @@ def test_a_simulation_and_its_dict_give_the_same_log(tmp_path: Path) -> None:
     mmr.write_mcap(sim, tmp_path / "sim.mcap")
     mmr.write_mcap(sim.to_dict(), tmp_path / "dict.mcap")
     a, b = read(tmp_path / "sim.mcap"), read(tmp_path / "dict.mcap")
-    assert a.keys() == b.keys()
-    for topic in a:
-        if topic != "/mmr/horizons":  # solve times are wall clock, the same here as both come from one run
-            assert a[topic] == b[topic], topic
+    # one simulation, so every message is the same, its solve times included
+    assert a == b
     world = {e["id"]: e for e in a["/mmr/world"][0][1]["entities"]}
     assert set(world) == {"static_obstacles", "free_regions", "global_plan", "reference"}
     assert len(world["free_regions"]["lines"]) == len(sim.to_dict()["regions"])

@@ -433,95 +433,72 @@ fn world_update(scene: &Scene) -> SceneUpdate {
     }
 }
 
-/// Serialises a message (never fails for these types: no maps with non-string keys, no
-/// non-finite floats are rejected by serde_json, which writes them as null).
-fn json<T: Serialize>(message: &T, out: &Path) -> Result<Vec<u8>> {
-    serde_json::to_vec(message).map_err(|e| RenderError::write(out, e))
+/// An MCAP writer of JSON messages on channels with generated JSON Schemas; `out` names
+/// the file in errors.
+struct Log<'a, W: Write + Seek> {
+    writer: mcap::Writer<W>,
+    sequence: u32,
+    out: &'a Path,
 }
 
-fn schema_of<T: JsonSchema>() -> Vec<u8> {
-    serde_json::to_vec(&schemars::schema_for!(T)).unwrap_or_default()
+impl<W: Write + Seek> Log<'_, W> {
+    fn err(&self, e: impl std::fmt::Display) -> RenderError {
+        RenderError::write(self.out, e)
+    }
+
+    /// A channel on `topic` whose messages are the JSON of `T`, its schema named `name`.
+    fn channel<T: JsonSchema>(&mut self, topic: &str, name: &str) -> Result<u16> {
+        let schema = serde_json::to_vec(&schemars::schema_for!(T)).map_err(|e| self.err(e))?;
+        let id = self
+            .writer
+            .add_schema(name, "jsonschema", &schema)
+            .map_err(|e| self.err(e))?;
+        self.writer
+            .add_channel(id, topic, "json", &BTreeMap::new())
+            .map_err(|e| self.err(e))
+    }
+
+    /// Writes `message` on `channel_id` at the simulated time `t` (s).
+    fn put<T: Serialize>(&mut self, channel_id: u16, t: f64, message: &T) -> Result<()> {
+        let data = serde_json::to_vec(message).map_err(|e| self.err(e))?;
+        self.sequence += 1;
+        let header = mcap::records::MessageHeader {
+            channel_id,
+            sequence: self.sequence,
+            log_time: nanos(t),
+            publish_time: nanos(t),
+        };
+        self.writer
+            .write_to_known_channel(&header, &data)
+            .map_err(|e| self.err(e))
+    }
 }
 
 /// Writes the run of `scene` (with the horizon solves of `run`) as MCAP to `sink`. `out`
 /// names the file in errors.
 pub fn write_run<W: Write + Seek>(scene: &Scene, run: &RunFile, sink: W, out: &Path) -> Result<W> {
-    let err = |e: mcap::McapError| RenderError::write(out, e);
-    let mut writer = mcap::Writer::with_options(
+    let writer = mcap::Writer::with_options(
         sink,
         mcap::WriteOptions::new()
             .profile("")
             .library(concat!("mmr ", env!("CARGO_PKG_VERSION")))
             .compression(None),
     )
-    .map_err(err)?;
-    let none = BTreeMap::new();
-    let channel = |writer: &mut mcap::Writer<W>, topic: &str, name: &str, schema: Vec<u8>| {
-        let id = writer.add_schema(name, "jsonschema", &schema)?;
-        writer.add_channel(id, topic, "json", &none)
+    .map_err(|e| RenderError::write(out, e))?;
+    let mut log = Log {
+        writer,
+        sequence: 0,
+        out,
     };
-    let scene_schema = schema_of::<SceneUpdate>();
-    let world = channel(
-        &mut writer,
-        TOPICS[0],
-        "foxglove.SceneUpdate",
-        scene_schema.clone(),
-    )
-    .map_err(err)?;
-    let team = channel(
-        &mut writer,
-        TOPICS[1],
-        "foxglove.SceneUpdate",
-        scene_schema.clone(),
-    )
-    .map_err(err)?;
-    let dynamic =
-        channel(&mut writer, TOPICS[2], "foxglove.SceneUpdate", scene_schema).map_err(err)?;
-    let object_pose = channel(
-        &mut writer,
-        TOPICS[3],
-        "foxglove.PoseInFrame",
-        schema_of::<PoseInFrame>(),
-    )
-    .map_err(err)?;
-    let base_poses = channel(
-        &mut writer,
-        TOPICS[4],
-        "foxglove.PosesInFrame",
-        schema_of::<PosesInFrame>(),
-    )
-    .map_err(err)?;
-    let margins = channel(
-        &mut writer,
-        TOPICS[5],
-        "mmr.Margins",
-        schema_of::<Margins>(),
-    )
-    .map_err(err)?;
-    let horizons = channel(
-        &mut writer,
-        TOPICS[6],
-        "mmr.Horizon",
-        schema_of::<Horizon>(),
-    )
-    .map_err(err)?;
-    let mut sequence = 0u32;
-    let mut put = |writer: &mut mcap::Writer<W>, channel_id: u16, t: f64, data: &[u8]| {
-        sequence += 1;
-        writer
-            .write_to_known_channel(
-                &mcap::records::MessageHeader {
-                    channel_id,
-                    sequence,
-                    log_time: nanos(t),
-                    publish_time: nanos(t),
-                },
-                data,
-            )
-            .map_err(err)
-    };
+    let world = log.channel::<SceneUpdate>(TOPICS[0], "foxglove.SceneUpdate")?;
+    let team = log.channel::<SceneUpdate>(TOPICS[1], "foxglove.SceneUpdate")?;
+    let dynamic = log.channel::<SceneUpdate>(TOPICS[2], "foxglove.SceneUpdate")?;
+    let object_pose = log.channel::<PoseInFrame>(TOPICS[3], "foxglove.PoseInFrame")?;
+    let base_poses = log.channel::<PosesInFrame>(TOPICS[4], "foxglove.PosesInFrame")?;
+    let margins = log.channel::<Margins>(TOPICS[5], "mmr.Margins")?;
+    let horizons = log.channel::<Horizon>(TOPICS[6], "mmr.Horizon")?;
     let t0 = scene.frames.first().map_or(0.0, |f| f.t);
-    put(&mut writer, world, t0, &json(&world_update(scene), out)?)?;
+    log.put(world, t0, &world_update(scene))?;
     let l = scene.model.layout();
     let n = scene.model.n_robots();
     for (k, frame) in scene.frames.iter().enumerate() {
@@ -551,17 +528,13 @@ pub fn write_run<W: Write + Seek>(scene: &Scene, run: &RunFile, sink: W, out: &P
                 .spheres
                 .push(sphere(ee, 0.06, rgba(0.3, 0.3, 0.8, 1.0)));
         }
-        put(
-            &mut writer,
+        log.put(
             team,
             t,
-            &json(
-                &SceneUpdate {
-                    deletions: Vec::new(),
-                    entities: vec![formation],
-                },
-                out,
-            )?,
+            &SceneUpdate {
+                deletions: Vec::new(),
+                entities: vec![formation],
+            },
         )?;
         let mut moving = SceneEntity::new(t, "dynamic_obstacles");
         for &c in &frame.dynamic {
@@ -585,78 +558,58 @@ pub fn write_run<W: Write + Seek>(scene: &Scene, run: &RunFile, sink: W, out: &P
                     .push(disc(end, 0.05, rgba(0.9, 0.1, 0.1, 0.25)));
             }
         }
-        put(
-            &mut writer,
+        log.put(
             dynamic,
             t,
-            &json(
-                &SceneUpdate {
-                    deletions: Vec::new(),
-                    entities: vec![moving, predicted],
-                },
-                out,
-            )?,
+            &SceneUpdate {
+                deletions: Vec::new(),
+                entities: vec![moving, predicted],
+            },
         )?;
         let x = &frame.x;
-        put(
-            &mut writer,
+        log.put(
             object_pose,
             t,
-            &json(
-                &PoseInFrame {
-                    timestamp: Time::of(t),
-                    frame_id: FRAME_ID.into(),
-                    pose: Pose::planar(x[l.px()], x[l.py()], x[l.psi()]),
-                },
-                out,
-            )?,
+            &PoseInFrame {
+                timestamp: Time::of(t),
+                frame_id: FRAME_ID.into(),
+                pose: Pose::planar(x[l.px()], x[l.py()], x[l.psi()]),
+            },
         )?;
-        put(
-            &mut writer,
+        log.put(
             base_poses,
             t,
-            &json(
-                &PosesInFrame {
-                    timestamp: Time::of(t),
-                    frame_id: FRAME_ID.into(),
-                    poses: (0..n)
-                        .map(|i| Pose::planar(x[l.x(i)], x[l.y(i)], x[l.phi(i)]))
-                        .collect(),
-                },
-                out,
-            )?,
+            &PosesInFrame {
+                timestamp: Time::of(t),
+                frame_id: FRAME_ID.into(),
+                poses: (0..n)
+                    .map(|i| Pose::planar(x[l.x(i)], x[l.y(i)], x[l.phi(i)]))
+                    .collect(),
+            },
         )?;
-        put(
-            &mut writer,
+        log.put(
             margins,
             t,
-            &json(
-                &Margins {
-                    t_s: t,
-                    static_margin_m: step.and_then(|s| s.static_margin_m),
-                    dynamic_margin_m: step.and_then(|s| s.dynamic_margin_m),
-                    grasp_residual: step.and_then(|s| s.grasp_residual),
-                    grasp_error_m: frame.grasp_error(),
-                },
-                out,
-            )?,
+            &Margins {
+                t_s: t,
+                static_margin_m: step.and_then(|s| s.static_margin_m),
+                dynamic_margin_m: step.and_then(|s| s.dynamic_margin_m),
+                grasp_residual: step.and_then(|s| s.grasp_residual),
+                grasp_error_m: frame.grasp_error(),
+            },
         )?;
     }
     for h in &run.horizons {
-        put(
-            &mut writer,
+        log.put(
             horizons,
             h.t,
-            &json(
-                &Horizon {
-                    t_s: h.t,
-                    solve_s: h.solve_s,
-                    status: h.status.clone(),
-                    method: h.method.clone(),
-                    factorisations: h.factorisations,
-                },
-                out,
-            )?,
+            &Horizon {
+                t_s: h.t,
+                solve_s: h.solve_s,
+                status: h.status.clone(),
+                method: h.method.clone(),
+                factorisations: h.factorisations,
+            },
         )?;
     }
     let mut metadata = BTreeMap::new();
@@ -667,14 +620,14 @@ pub fn write_run<W: Write + Seek>(scene: &Scene, run: &RunFile, sink: W, out: &P
             .as_str()
             .map_or_else(|| run.outcome.to_string(), str::to_string),
     );
-    writer
+    log.writer
         .write_metadata(&mcap::records::Metadata {
             name: "mmr".into(),
             metadata,
         })
-        .map_err(err)?;
-    writer.finish().map_err(err)?;
-    Ok(writer.into_inner())
+        .map_err(|e| log.err(e))?;
+    log.writer.finish().map_err(|e| log.err(e))?;
+    Ok(log.writer.into_inner())
 }
 
 /// The MCAP bytes of a parsed run (`origin` names it in errors).

@@ -497,6 +497,28 @@ impl NmpcPlanner {
             .unwrap_or(&[])
     }
 
+    /// The planner of a replanning: the reference of the new global `plan` made at time
+    /// `t` (s) from the formation `x` in `world`, and the planner built from `x` with that
+    /// reference starting at `t` ([`Self::set_reference_offset`]). What the simulation's
+    /// replannings and Python's `Nmpc.replan` / `add_static_obstacle` build.
+    pub fn replanned(
+        world: &Scenario,
+        free: &FreeRegions,
+        plan: &GlobalPlan,
+        x: &[f64],
+        t: f64,
+    ) -> Result<(Self, ReferenceTrajectory), NmpcError> {
+        let reference = crate::reference::for_plan(world, free, plan);
+        // the planner starts where the team is
+        let mut from = world.clone();
+        if let [px, py, psi, ..] = *x {
+            from.task.start = [px, py, psi];
+        }
+        let mut planner = Self::new(&from, free, plan, reference.clone(), x)?;
+        planner.set_reference_offset(t);
+        Ok((planner, reference))
+    }
+
     /// The reference is read at `t - offset` from now on (s): a planner built for a new
     /// global plan at time `t0` (a replan, [`crate::simulation`]) starts its reference at
     /// `t0`. Also moved forward by the re-timing of a team that fell behind (below).

@@ -461,10 +461,7 @@ pub fn simulate_observed(
             last_replan = Some(t);
             match replanned {
                 Ok((regions, new_plan)) => {
-                    let new_reference = crate::reference::for_plan(&from, &regions, &new_plan);
-                    let mut next =
-                        NmpcPlanner::new(&from, &regions, &new_plan, new_reference, &xp)?;
-                    next.set_reference_offset(t);
+                    let (next, _) = NmpcPlanner::replanned(&from, &regions, &new_plan, &xp, t)?;
                     replans.push(Replan {
                         t,
                         reason: ReplanReason::ObstacleAppeared,
@@ -517,13 +514,8 @@ pub fn simulate_observed(
             last_replan = Some(t);
             match global_plan::plan_from(scenario_now, free_now, &xp) {
                 Ok(new_plan) => {
-                    let new_reference =
-                        crate::reference::for_plan(scenario_now, free_now, &new_plan);
-                    let mut from = scenario_now.clone();
-                    from.task.start = [xp[0], xp[1], xp[2]];
-                    let mut next =
-                        NmpcPlanner::new(&from, free_now, &new_plan, new_reference, &xp)?;
-                    next.set_reference_offset(t);
+                    let (next, _) =
+                        NmpcPlanner::replanned(scenario_now, free_now, &new_plan, &xp, t)?;
                     replans.push(Replan {
                         t,
                         reason,

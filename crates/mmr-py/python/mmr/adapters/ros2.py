@@ -53,7 +53,7 @@ if importlib.util.find_spec("rclpy") is None:  # pragma: no cover - where rclpy 
     raise ImportError("mmr.adapters.ros2 needs rclpy and the ROS message packages: pip install 'mmr[ros2]'")
 
 import rclpy  # type: ignore[import-untyped, import-not-found, unused-ignore]
-from geometry_msgs.msg import PoseStamped, Twist  # type: ignore[import-untyped, import-not-found, unused-ignore]
+from geometry_msgs.msg import Point, PoseStamped, Twist  # type: ignore[import-untyped, import-not-found, unused-ignore]
 from rclpy.executors import SingleThreadedExecutor  # type: ignore[import-untyped, import-not-found, unused-ignore]
 from rclpy.node import Node  # type: ignore[import-untyped, import-not-found, unused-ignore]
 from sensor_msgs.msg import JointState  # type: ignore[import-untyped, import-not-found, unused-ignore]
@@ -268,8 +268,6 @@ class Ros2Adapter(Adapter):
 
 def plan_markers(view: PlanView, frame_id: str, stamp: Any) -> Any:
     """The ``MarkerArray`` of one plan (see the module docs): z = 0, metres."""
-    from geometry_msgs.msg import Point  # type: ignore[import-untyped, import-not-found, unused-ignore]
-
     out = MarkerArray()
     clear = Marker()
     clear.header.frame_id = frame_id
