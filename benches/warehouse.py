@@ -2,20 +2,25 @@
 """Map-size study of the offline planner: `mmr plan` on generated warehouse halls.
 
 For every hall side (default 12, 20, 30, 40, 60, 100 m) and pattern (`fixed`: the regular
-shelf rows of `mmr warehouse SIDE`; `shuffled`: `mmr warehouse SIDE --shuffle SEED`, shelves
-missing, shorter and shifted), writes the hall with `mmr warehouse`, runs `mmr plan` on it
-`--runs` times and takes from its plan.json the median time of each stage (regions,
-formations, graph, total), the regions, the intersections (all, and those the lazy search
-optimised formations at) and the path length. Per pattern it then fits `time ~ N^p`
-(least squares in log-log, `benches/scaling.py`'s `power_exponent`) against the number of
-shelves N for every stage: p = 1 is growth in proportion to the map.
+shelf rows of `mmr warehouse SIDE`; `shuffled`: `mmr warehouse SIDE --shuffle SEED` for every
+seed of `--shuffle`, shelves missing, shorter and shifted), writes the hall with
+`mmr warehouse`, runs `mmr plan` on it `--runs` times and takes from its plan.json the
+median time of each stage (regions, formations, graph, total), the regions, the
+intersections (all, and those the lazy search optimised formations at) and the path
+length. Per pattern it then fits `time ~ N^p` (least squares in log-log,
+`benches/scaling.py`'s `power_exponent`) against the number of shelves N for every stage:
+p = 1 is growth in proportion to the map. The shuffled pattern's fit takes every hall of
+every seed (one random hall per side says more about that hall than about the pattern: a
+few tight crossings where only bent arms fit cost as much as hundreds of open ones), and
+the table also gives the range of the exponents fitted to each seed's halls alone; its
+rows give the medians over the seeds.
 
 Prints the tables as Markdown and, with `--write FILE`, puts them into FILE between the
 lines `<!-- warehouse:begin -->` and `<!-- warehouse:end -->` (appended when FILE has none;
 the benchmarks document is docs/benchmarks.md). Timings are of the machine it runs on.
 
 Usage: python3 benches/warehouse.py [--mmr target/release/mmr] [--runs 3]
-[--sides 12,20,30,40,60,100] [--shuffle 1] [--write docs/benchmarks.md]. The binary:
+[--sides 12,20,30,40,60,100] [--shuffle 1,2,3] [--write docs/benchmarks.md]. The binary:
 `cargo build --release -p mmr-cli` (`MMR_CLI` overrides the default path). No third-party
 packages are needed.
 """
@@ -84,29 +89,50 @@ def ms(v: float) -> str:
     return f"{1e3 * v:.0f} ms" if v < 10 else f"{v:.1f} s"
 
 
-def table(pattern: str, rows: list[dict], runs: int, power_exponent) -> str:
+def table(pattern: str, groups: list[list[dict]], runs: int, power_exponent) -> str:
+    """The Markdown table of one pattern: `groups` holds one list of rows (one per side)
+    per hall seed; a row gives the medians over the seeds, the fit takes every hall."""
+    seeds = len(groups)
     lines = [
-        f"**{pattern}** pattern, median of {runs} run(s) of `mmr plan` per hall:",
+        f"**{pattern}** pattern, median of {runs} run(s) of `mmr plan` per hall"
+        + (f", then the median over the {seeds} seeds' halls of each side:" if seeds > 1 else ":"),
         "",
         "| side (m) | shelves | regions | intersections (evaluated) | path (m) | regions | formations "
         "| graph | total | formations per evaluated intersection |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for r in rows:
-        per = 1e3 * r["formations_s"] / r["evaluated"] if r["evaluated"] else float("nan")
+    med = statistics.median
+    for k in range(len(groups[0])):
+        rs = [g[k] for g in groups]
+        per = med(1e3 * r["formations_s"] / r["evaluated"] if r["evaluated"] else float("nan") for r in rs)
+        count = {key: f"{med(r[key] for r in rs):g}" for key in ("shelves", "regions", "intersections", "evaluated")}
         lines.append(
-            f"| {r['side']:g} | {r['shelves']} | {r['regions']} | {r['intersections']} ({r['evaluated']}) | {r['path_m']:.1f} | "
-            + " | ".join(ms(r[s]) for s in STAGES)
+            f"| {rs[0]['side']:g} | {count['shelves']} | {count['regions']} | {count['intersections']} "
+            f"({count['evaluated']}) | {med(r['path_m'] for r in rs):.1f} | "
+            + " | ".join(ms(med(r[s] for r in rs)) for s in STAGES)
             + f" | {per:.2f} ms |"
         )
-    fit = [r for r in rows if r["shelves"] > 0]
-    if len(fit) >= 2:
+
+    def exponents(rows: list[dict], keys: list[str], floor: float) -> list[float] | None:
+        fit = [r for r in rows if r["shelves"] > 0]
+        if len(fit) < 2:
+            return None
         ns = [r["shelves"] for r in fit]
-        exps = [power_exponent(ns, [max(r[s], 1e-6) for r in fit]) for s in STAGES]
-        lines.append(
-            "| growth exponent p (time ~ shelves^p) | | | | | " + " | ".join(f"p = {p:.2f}" for p in exps) + " | |"
-        )
-        counts = [power_exponent(ns, [max(r[k], 1) for r in fit]) for k in ("regions", "intersections", "evaluated")]
+        return [power_exponent(ns, [max(r[key], floor) for r in fit]) for key in keys]
+
+    pooled = [r for g in groups for r in g]
+    times = exponents(pooled, STAGES, 1e-6)
+    counts = exponents(pooled, ["regions", "intersections", "evaluated"], 1)
+    if times is not None and counts is not None:
+        cells = [f"p = {p:.2f}" for p in times]
+        if seeds > 1:
+            each = [exponents(g, STAGES, 1e-6) for g in groups]
+            for i in range(len(STAGES)):
+                ps = [e[i] for e in each if e is not None]
+                if ps:
+                    cells[i] += f" ({min(ps):.2f} to {max(ps):.2f})"
+        label = "growth exponent p (time ~ shelves^p)" + (", all halls (each seed's halls alone)" if seeds > 1 else "")
+        lines.append(f"| {label} | | | | | " + " | ".join(cells) + " | |")
         lines.append(
             f"| growth exponent p of the counts (count ~ shelves^p) | | p = {counts[0]:.2f} "
             f"| p = {counts[1]:.2f} ({counts[2]:.2f}) | | | | | | |"
@@ -135,22 +161,32 @@ def main() -> None:
     )
     ap.add_argument("--runs", type=int, default=3)
     ap.add_argument("--sides", default="12,20,30,40,60,100")
-    ap.add_argument("--shuffle", type=int, default=1, help="seed of the shuffled pattern")
+    ap.add_argument("--shuffle", default="1,2,3", help="seeds of the shuffled pattern's halls (comma-separated)")
     ap.add_argument("--write", type=Path, help="put the tables into this Markdown file")
     args = ap.parse_args()
     sides = [float(s) for s in args.sides.split(",") if s]
+    try:
+        seeds = [int(s) for s in args.shuffle.split(",") if s]
+    except ValueError:
+        sys.exit(f"error: --shuffle must be comma-separated integers, got {args.shuffle!r}")
+    if not seeds:
+        sys.exit("error: --shuffle needs at least one seed")
     power_exponent = scaling_module().power_exponent
     parts = []
     with tempfile.TemporaryDirectory() as tmp:
         scratch = Path(tmp)
-        for pattern, shuffle in [("fixed", None), ("shuffled", args.shuffle)]:
-            rows = [measure(args.mmr, args.generator or args.mmr, side, shuffle, args.runs, scratch) for side in sides]
-            name = pattern if shuffle is None else f"{pattern} (--shuffle {shuffle})"
-            parts.append(table(name, rows, args.runs, power_exponent))
+        for pattern, shuffles in [("fixed", [None]), ("shuffled", seeds)]:
+            groups = [
+                [measure(args.mmr, args.generator or args.mmr, side, shuffle, args.runs, scratch) for side in sides]
+                for shuffle in shuffles
+            ]
+            name = pattern if shuffles == [None] else f"{pattern} (--shuffle {', '.join(map(str, shuffles))})"
+            parts.append(table(name, groups, args.runs, power_exponent))
     text = (
         "Generated by `python3 benches/warehouse.py"
         + (f" --runs {args.runs}" if args.runs != 3 else "")
         + (f" --sides {args.sides}" if args.sides != "12,20,30,40,60,100" else "")
+        + (f" --shuffle {args.shuffle}" if args.shuffle != "1,2,3" else "")
         + "`: the halls of `mmr warehouse SIDE`.\n\n"
         + "\n\n".join(parts)
     )

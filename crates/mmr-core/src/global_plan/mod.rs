@@ -24,6 +24,7 @@ use crate::regions::{FreeRegion, FreeRegions, SeedKind};
 use crate::scenario::Scenario;
 use crate::spatial::{aabb_of, BoxIndex};
 use formation_pose::FormationPoseProblem;
+use rayon::prelude::*;
 use serde::Serialize;
 use std::time::Instant;
 use thiserror::Error;
@@ -1335,7 +1336,7 @@ impl<'p, 'a> Graph<'p, 'a> {
         }
     }
 
-    /// Optimises the formations of the given hubs (in parallel over the cores, results
+    /// Optimises the formations of the given hubs (in parallel on rayon's pool, results
     /// taken in hub order so the plan is deterministic) and adds their nodes; with
     /// `rigid_first` each held heading tries the rigid formation first
     /// ([`Planner::rigid_optimum`]), and a hub that got a rigid node is noted in
@@ -1345,55 +1346,20 @@ impl<'p, 'a> Graph<'p, 'a> {
             return Ok(());
         }
         let started = Instant::now();
-        let workers = std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1)
-            .clamp(1, hubs.len());
         let planner = self.planner;
         let all = &self.hubs;
-        let mut outcomes: Vec<Option<OptimiseOutcome>> = (0..hubs.len()).map(|_| None).collect();
-        if workers == 1 {
-            for (slot, &h) in outcomes.iter_mut().zip(&hubs) {
-                *slot =
-                    Some(planner.optimise(all[h].faces.clone(), all[h].centre, None, rigid_first));
-            }
-        } else {
-            std::thread::scope(|scope| {
-                let handles: Vec<_> = (0..workers)
-                    .map(|w| {
-                        let mine: Vec<(usize, usize)> = hubs
-                            .iter()
-                            .copied()
-                            .enumerate()
-                            .skip(w)
-                            .step_by(workers)
-                            .collect();
-                        scope.spawn(move || {
-                            mine.into_iter()
-                                .map(|(k, h)| {
-                                    (
-                                        k,
-                                        planner.optimise(
-                                            all[h].faces.clone(),
-                                            all[h].centre,
-                                            None,
-                                            rigid_first,
-                                        ),
-                                    )
-                                })
-                                .collect::<Vec<_>>()
-                        })
-                    })
-                    .collect();
-                for handle in handles {
-                    if let Ok(results) = handle.join() {
-                        for (k, r) in results {
-                            outcomes[k] = Some(r);
-                        }
-                    }
-                }
-            });
-        }
+        // rayon's pool lives for the process, so a batch of a few hubs costs no thread
+        // start; a panic in one optimization drops that hub with a reason instead of
+        // unwinding through the planner
+        let outcomes: Vec<Option<OptimiseOutcome>> = hubs
+            .par_iter()
+            .map(|&h| {
+                std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                    planner.optimise(all[h].faces.clone(), all[h].centre, None, rigid_first)
+                }))
+                .ok()
+            })
+            .collect();
         for (&h, outcome) in hubs.iter().zip(outcomes) {
             self.hub_done[h] = true;
             let pair = self.hubs[h].regions;
@@ -1484,10 +1450,7 @@ impl<'p, 'a> Graph<'p, 'a> {
         let goal = self.nodes[to].object;
         let goal_xy = [goal[0], goal[1]];
         let h = |node: &PlanNode| (node.object[0] - goal[0]).hypot(node.object[1] - goal[1]);
-        let workers = std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1)
-            .max(1);
+        let workers = rayon::current_num_threads().max(1);
         let mut closed: Vec<Option<(usize, usize, f64)>> = vec![None; self.nodes.len()];
         let mut heuristic: Vec<f64> = self.nodes.iter().map(h).collect();
         let mut order = Vec::new();
