@@ -1446,6 +1446,14 @@ impl<'p, 'a> Graph<'p, 'a> {
     /// candidates, but a candidate whose node was closed (or whose intersection was
     /// optimised) by the time it would come first is dropped in the list without touching
     /// the heap, so the heap's work follows the nodes the search reaches, not the pairs.
+    ///
+    /// A node closed from `p` through region `k` leaves out of its lists what `p`'s lists
+    /// already hold at no higher priority: the nodes of `k` and the placeholders of the
+    /// intersections touching `k` (the triangle inequality: `g_p + |p w|` is at most
+    /// `g_p + |p c| + |c w|`). Only the edge check can tell `p -> w` apart from `c -> w`,
+    /// so when `p -> w` fails its check, the entries it stood for (from the nodes closed
+    /// from `p` through a region of `w`) are pushed then, at no lower priority than the
+    /// one leaving.
     fn astar(&mut self, from: usize, to: usize) -> Result<SearchOutcome, PlanError> {
         let goal = self.nodes[to].object;
         let goal_xy = [goal[0], goal[1]];
@@ -1455,6 +1463,26 @@ impl<'p, 'a> Graph<'p, 'a> {
         let mut heuristic: Vec<f64> = self.nodes.iter().map(h).collect();
         let mut order = Vec::new();
         let mut open = OpenLists::default();
+        // Per closed node, the nodes closed from it and the region of that edge; and the
+        // edges that failed their check (see `dominated`).
+        let mut children: Vec<Vec<(usize, usize)>> = vec![Vec::new(); self.nodes.len()];
+        let mut failed: std::collections::HashSet<(usize, usize)> = Default::default();
+        // The entry `c -> w` is dominated when `c` was closed from `p` through a region `k`
+        // that `w` belongs to too, and `p -> w` has not failed: `p -> w` is then in the
+        // open list or will be (pushed by `p`, or by `p`'s own dominator's failure), and
+        // `g_p + |p w| <= g_p + |p c| + |c w| = g_c + |c w|` (the triangle inequality), so
+        // the entry `c -> w` can only matter once `p -> w` fails, and then it is pushed.
+        let dominated = |nodes: &[PlanNode],
+                         closed: &[Option<(usize, usize, f64)>],
+                         failed: &std::collections::HashSet<(usize, usize)>,
+                         c: usize,
+                         w: usize| {
+            matches!(closed[c], Some((p, k, _)) if p != usize::MAX
+                && nodes[w].member_of.contains(&k)
+                && !failed.contains(&(p, w)))
+        };
+        // hubs marked by the current closing (a stamp per hub)
+        let mut stamp: Vec<usize> = vec![usize::MAX; self.hubs.len()];
         open.push_list(
             vec![Open {
                 f: heuristic[from],
@@ -1489,13 +1517,16 @@ impl<'p, 'a> Graph<'p, 'a> {
                 let before = self.nodes.len();
                 self.optimise_hubs(batch, true)?;
                 closed.resize(self.nodes.len(), None);
+                children.resize(self.nodes.len(), Vec::new());
                 heuristic.extend(self.nodes[before..].iter().map(h));
                 for w in before..self.nodes.len() {
                     let mut parents: Vec<usize> = self.nodes[w]
                         .member_of
                         .iter()
                         .flat_map(|&k| self.by_region[k].iter().copied())
-                        .filter(|&c| closed[c].is_some())
+                        .filter(|&c| {
+                            closed[c].is_some() && !dominated(&self.nodes, &closed, &failed, c, w)
+                        })
                         .collect();
                     parents.sort_unstable();
                     parents.dedup();
@@ -1528,10 +1559,33 @@ impl<'p, 'a> Graph<'p, 'a> {
                         self.accepted.push((u, v, k));
                         k
                     }
-                    None => continue,
+                    None => {
+                        // the entries this one dominated come back
+                        failed.insert((u, v));
+                        let list: Vec<Open> = children[u]
+                            .iter()
+                            .filter(|&&(_, k)| self.nodes[v].member_of.contains(&k))
+                            .map(|&(c, _)| {
+                                let gv =
+                                    closed[c].map_or(f64::INFINITY, |x| x.2) + self.distance(c, v);
+                                Open {
+                                    f: gv + heuristic[v],
+                                    g: gv,
+                                    v,
+                                    u: c,
+                                    hub: None,
+                                }
+                            })
+                            .collect();
+                        open.push_list(list, &closed, &self.hub_done);
+                        continue;
+                    }
                 }
             };
             closed[v] = Some((u, region, g));
+            if u != usize::MAX {
+                children[u].push((v, region));
+            }
             order.push(v);
             if v == to {
                 return Ok(SearchOutcome {
@@ -1540,11 +1594,19 @@ impl<'p, 'a> Graph<'p, 'a> {
                 });
             }
             let at = [self.nodes[v].object[0], self.nodes[v].object[1]];
+            // a hub touching the region `v` was reached through got its placeholder from
+            // `v`'s parent (or is optimised): through `v` its bound is no lower (the
+            // triangle inequality, as for `dominated`)
+            if region != usize::MAX {
+                for &hb in &self.touching[region] {
+                    stamp[hb] = v;
+                }
+            }
             let mut pending: Vec<usize> = self.nodes[v]
                 .member_of
                 .iter()
                 .flat_map(|&k| self.touching[k].iter().copied())
-                .filter(|&hb| !self.hub_done[hb])
+                .filter(|&hb| !self.hub_done[hb] && stamp[hb] != v)
                 .collect();
             pending.sort_unstable();
             pending.dedup();
@@ -1559,7 +1621,7 @@ impl<'p, 'a> Graph<'p, 'a> {
                 })
                 .collect();
             for w in self.neighbours(v)? {
-                if closed[w].is_some() {
+                if closed[w].is_some() || dominated(&self.nodes, &closed, &failed, v, w) {
                     continue;
                 }
                 let gw = g + self.distance(v, w);
