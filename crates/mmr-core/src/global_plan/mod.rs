@@ -1072,6 +1072,20 @@ pub fn detour_lower_bound(a: Point2, poly: &[Point2], b: Point2) -> f64 {
     (best.max(direct)) * (1.0 - 1e-12)
 }
 
+/// The vertex centroid of `poly` and the largest distance from it to a vertex (m): a disc
+/// that holds the polygon.
+fn disc_about(poly: &[Point2]) -> (Point2, f64) {
+    let k = poly.len().max(1) as f64;
+    let c = poly
+        .iter()
+        .fold([0.0, 0.0], |c, p| [c[0] + p[0] / k, c[1] + p[1] / k]);
+    let rho = poly
+        .iter()
+        .map(|p| (p[0] - c[0]).hypot(p[1] - c[1]))
+        .fold(0.0, f64::max);
+    (c, rho)
+}
+
 fn sub(a: Point2, b: Point2) -> Point2 {
     [a[0] - b[0], a[1] - b[1]]
 }
@@ -1389,9 +1403,12 @@ impl<'p, 'a> Graph<'p, 'a> {
         Ok(())
     }
 
+    /// The object centres' distance (m); `sqrt` of the squares (no overflow at map scale,
+    /// and several times faster than `hypot` in the search's inner loop).
     fn distance(&self, u: usize, v: usize) -> f64 {
         let (a, b) = (&self.nodes[u].object, &self.nodes[v].object);
-        (a[0] - b[0]).hypot(a[1] - b[1])
+        let (dx, dy) = (a[0] - b[0], a[1] - b[1]);
+        (dx * dx + dy * dy).sqrt()
     }
 
     /// The region the edge `u -> v` runs in: the first region of `u` (in its `member_of`
@@ -1430,30 +1447,26 @@ impl<'p, 'a> Graph<'p, 'a> {
         Ok(out)
     }
 
-    /// Lazy A* from `from` to `to` (see [`Graph`]). Closing a node gives it a candidate
-    /// list: its known neighbours and, for every intersection touching one of its regions
-    /// that is not optimised yet, a placeholder whose priority is a lower bound on that of
-    /// any of its nodes through this node (`g` plus the shortest way from the node's object
-    /// centre through the intersection polygon to the goal, [`detour_lower_bound`]). An
+    /// Lazy A* from `from` to `to` (see [`Graph`]). Closing a node pushes its known
+    /// neighbours and, for every intersection touching one of its regions that is not
+    /// optimised yet, a placeholder whose priority is a lower bound on that of any of its
+    /// nodes through this node (`g` plus the shortest way from the node's object centre
+    /// through the intersection polygon to the goal, [`detour_lower_bound`]). An
     /// intersection is optimised when its placeholder leaves the open list (with the other
     /// placeholders right behind it, up to one per core, optimised in parallel), and each
-    /// new node gets a candidate list of its edges from every closed node it shares a
-    /// region with. Every node's entry is thus in the open list before any entry of higher
-    /// priority leaves it, which is all A*'s exactness needs.
+    /// new node gets its entry from the closed node it shares a region with that reaches
+    /// it at the lowest cost. Every node's best entry is thus in the open list before any
+    /// entry of higher priority leaves it, which is all A*'s exactness needs.
     ///
-    /// The open list holds one entry per candidate list, keyed on the list's best live
-    /// candidate ([`OpenLists`]): a region of `m` nodes gives `m` lists of up to `m`
-    /// candidates, but a candidate whose node was closed (or whose intersection was
-    /// optimised) by the time it would come first is dropped in the list without touching
-    /// the heap, so the heap's work follows the nodes the search reaches, not the pairs.
-    ///
-    /// A node closed from `p` through region `k` leaves out of its lists what `p`'s lists
-    /// already hold at no higher priority: the nodes of `k` and the placeholders of the
-    /// intersections touching `k` (the triangle inequality: `g_p + |p w|` is at most
-    /// `g_p + |p c| + |c w|`). Only the edge check can tell `p -> w` apart from `c -> w`,
-    /// so when `p -> w` fails its check, the entries it stood for (from the nodes closed
-    /// from `p` through a region of `w`) are pushed then, at no lower priority than the
-    /// one leaving.
+    /// Only entries that improve on what the open list holds are pushed: a neighbour's
+    /// entry when it lowers the neighbour's best `g` so far, a placeholder when it lowers
+    /// the intersection's best priority so far (a disc about the intersection's centre
+    /// polygon gives a cheap bound that rules most out before [`detour_lower_bound`] is
+    /// computed). So a region of `m` nodes costs `m` distance comparisons per closed node,
+    /// but heap work only for the entries that can matter. Only the edge check tells a
+    /// node's best entry from the ones it made redundant: when the best one fails its
+    /// check, the node's next best entry from the closed nodes is pushed in its place (the
+    /// failed edges left out), at no lower priority than the one leaving.
     fn astar(&mut self, from: usize, to: usize) -> Result<SearchOutcome, PlanError> {
         let goal = self.nodes[to].object;
         let goal_xy = [goal[0], goal[1]];
@@ -1463,26 +1476,18 @@ impl<'p, 'a> Graph<'p, 'a> {
         let mut heuristic: Vec<f64> = self.nodes.iter().map(h).collect();
         let mut order = Vec::new();
         let mut open = OpenLists::default();
-        // Per closed node, the nodes closed from it and the region of that edge; and the
-        // edges that failed their check (see `dominated`).
-        let mut children: Vec<Vec<(usize, usize)>> = vec![Vec::new(); self.nodes.len()];
+        // Per node, the lowest `g` of the entries pushed for it whose edge has not failed
+        // its check; per hub, the lowest priority of its placeholders, and a disc about
+        // its object-centre polygon for a cheap bound below `detour_lower_bound`.
+        let mut best_g: Vec<f64> = vec![f64::INFINITY; self.nodes.len()];
         let mut failed: std::collections::HashSet<(usize, usize)> = Default::default();
-        // The entry `c -> w` is dominated when `c` was closed from `p` through a region `k`
-        // that `w` belongs to too, and `p -> w` has not failed: `p -> w` is then in the
-        // open list or will be (pushed by `p`, or by `p`'s own dominator's failure), and
-        // `g_p + |p w| <= g_p + |p c| + |c w| = g_c + |c w|` (the triangle inequality), so
-        // the entry `c -> w` can only matter once `p -> w` fails, and then it is pushed.
-        let dominated = |nodes: &[PlanNode],
-                         closed: &[Option<(usize, usize, f64)>],
-                         failed: &std::collections::HashSet<(usize, usize)>,
-                         c: usize,
-                         w: usize| {
-            matches!(closed[c], Some((p, k, _)) if p != usize::MAX
-                && nodes[w].member_of.contains(&k)
-                && !failed.contains(&(p, w)))
-        };
-        // hubs marked by the current closing (a stamp per hub)
-        let mut stamp: Vec<usize> = vec![usize::MAX; self.hubs.len()];
+        let mut best_hub: Vec<f64> = vec![f64::INFINITY; self.hubs.len()];
+        let discs: Vec<(Point2, f64)> = self
+            .hubs
+            .iter()
+            .map(|hub| disc_about(&hub.centres))
+            .collect();
+        best_g[from] = 0.0;
         open.push_list(
             vec![Open {
                 f: heuristic[from],
@@ -1517,33 +1522,13 @@ impl<'p, 'a> Graph<'p, 'a> {
                 let before = self.nodes.len();
                 self.optimise_hubs(batch, true)?;
                 closed.resize(self.nodes.len(), None);
-                children.resize(self.nodes.len(), Vec::new());
+                best_g.resize(self.nodes.len(), f64::INFINITY);
                 heuristic.extend(self.nodes[before..].iter().map(h));
                 for w in before..self.nodes.len() {
-                    let mut parents: Vec<usize> = self.nodes[w]
-                        .member_of
-                        .iter()
-                        .flat_map(|&k| self.by_region[k].iter().copied())
-                        .filter(|&c| {
-                            closed[c].is_some() && !dominated(&self.nodes, &closed, &failed, c, w)
-                        })
-                        .collect();
-                    parents.sort_unstable();
-                    parents.dedup();
-                    let list = parents
-                        .into_iter()
-                        .map(|c| {
-                            let gw = closed[c].map_or(f64::INFINITY, |x| x.2) + self.distance(c, w);
-                            Open {
-                                f: gw + heuristic[w],
-                                g: gw,
-                                v: w,
-                                u: c,
-                                hub: None,
-                            }
-                        })
-                        .collect();
-                    open.push_list(list, &closed, &self.hub_done);
+                    if let Some(e) = self.best_entry(w, &closed, &failed, heuristic[w]) {
+                        best_g[w] = e.g;
+                        open.push_list(vec![e], &closed, &self.hub_done);
+                    }
                 }
                 continue;
             }
@@ -1560,32 +1545,21 @@ impl<'p, 'a> Graph<'p, 'a> {
                         k
                     }
                     None => {
-                        // the entries this one dominated come back
+                        // where the failed entry was the best one, the next best of the
+                        // candidates left out takes its place
                         failed.insert((u, v));
-                        let list: Vec<Open> = children[u]
-                            .iter()
-                            .filter(|&&(_, k)| self.nodes[v].member_of.contains(&k))
-                            .map(|&(c, _)| {
-                                let gv =
-                                    closed[c].map_or(f64::INFINITY, |x| x.2) + self.distance(c, v);
-                                Open {
-                                    f: gv + heuristic[v],
-                                    g: gv,
-                                    v,
-                                    u: c,
-                                    hub: None,
-                                }
-                            })
-                            .collect();
-                        open.push_list(list, &closed, &self.hub_done);
+                        if g <= best_g[v] {
+                            best_g[v] = f64::INFINITY;
+                            if let Some(e) = self.best_entry(v, &closed, &failed, heuristic[v]) {
+                                best_g[v] = e.g;
+                                open.push_list(vec![e], &closed, &self.hub_done);
+                            }
+                        }
                         continue;
                     }
                 }
             };
             closed[v] = Some((u, region, g));
-            if u != usize::MAX {
-                children[u].push((v, region));
-            }
             order.push(v);
             if v == to {
                 return Ok(SearchOutcome {
@@ -1594,44 +1568,49 @@ impl<'p, 'a> Graph<'p, 'a> {
                 });
             }
             let at = [self.nodes[v].object[0], self.nodes[v].object[1]];
-            // a hub touching the region `v` was reached through got its placeholder from
-            // `v`'s parent (or is optimised): through `v` its bound is no lower (the
-            // triangle inequality, as for `dominated`)
-            if region != usize::MAX {
-                for &hb in &self.touching[region] {
-                    stamp[hb] = v;
+            let mut list: Vec<Open> = Vec::new();
+            for &k in &self.nodes[v].member_of {
+                for &hb in &self.touching[k] {
+                    if self.hub_done[hb] {
+                        continue;
+                    }
+                    // |v x| + |x goal| over the polygon is at least the distances to and
+                    // from its disc
+                    let (c, rho) = discs[hb];
+                    let norm = |dx: f64, dy: f64| (dx * dx + dy * dy).sqrt();
+                    let cheap = (norm(at[0] - c[0], at[1] - c[1]) - rho).max(0.0)
+                        + (norm(c[0] - goal_xy[0], c[1] - goal_xy[1]) - rho).max(0.0);
+                    if g + cheap >= best_hub[hb] {
+                        continue;
+                    }
+                    let f = g + detour_lower_bound(at, &self.hubs[hb].centres, goal_xy);
+                    if f < best_hub[hb] {
+                        best_hub[hb] = f;
+                        list.push(Open {
+                            f,
+                            g,
+                            v,
+                            u: v,
+                            hub: Some(hb),
+                        });
+                    }
                 }
-            }
-            let mut pending: Vec<usize> = self.nodes[v]
-                .member_of
-                .iter()
-                .flat_map(|&k| self.touching[k].iter().copied())
-                .filter(|&hb| !self.hub_done[hb] && stamp[hb] != v)
-                .collect();
-            pending.sort_unstable();
-            pending.dedup();
-            let mut list: Vec<Open> = pending
-                .into_iter()
-                .map(|hb| Open {
-                    f: g + detour_lower_bound(at, &self.hubs[hb].centres, goal_xy),
-                    g,
-                    v,
-                    u: v,
-                    hub: Some(hb),
-                })
-                .collect();
-            for w in self.neighbours(v)? {
-                if closed[w].is_some() || dominated(&self.nodes, &closed, &failed, v, w) {
-                    continue;
+                for &w in &self.by_region[k] {
+                    if w == v || closed[w].is_some() {
+                        continue;
+                    }
+                    let gw = g + self.distance(v, w);
+                    if gw < best_g[w] {
+                        best_g[w] = gw;
+                        list.push(Open {
+                            f: gw + heuristic[w],
+                            g: gw,
+                            v: w,
+                            u: v,
+                            hub: None,
+                        });
+                    }
                 }
-                let gw = g + self.distance(v, w);
-                list.push(Open {
-                    f: gw + heuristic[w],
-                    g: gw,
-                    v: w,
-                    u: v,
-                    hub: None,
-                });
             }
             open.push_list(list, &closed, &self.hub_done);
         }
@@ -1639,6 +1618,37 @@ impl<'p, 'a> Graph<'p, 'a> {
             path: None,
             closed: order,
         })
+    }
+
+    /// The entry of `w` from the closed node it shares a region with that gives it the
+    /// lowest `g`, leaving out the edges that failed their check (`None` when there is
+    /// none); `hw` is `w`'s heuristic.
+    fn best_entry(
+        &self,
+        w: usize,
+        closed: &[Option<(usize, usize, f64)>],
+        failed: &std::collections::HashSet<(usize, usize)>,
+        hw: f64,
+    ) -> Option<Open> {
+        let mut best: Option<Open> = None;
+        for &k in &self.nodes[w].member_of {
+            for &c in &self.by_region[k] {
+                let Some((_, _, gc)) = closed[c] else {
+                    continue;
+                };
+                let gw = gc + self.distance(c, w);
+                if best.is_none_or(|b| gw < b.g) && !failed.contains(&(c, w)) {
+                    best = Some(Open {
+                        f: gw + hw,
+                        g: gw,
+                        v: w,
+                        u: c,
+                        hub: None,
+                    });
+                }
+            }
+        }
+        best
     }
 
     /// Every hub optimised, every edge checked, then Dijkstra from `from` to `to`.
