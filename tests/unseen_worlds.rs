@@ -351,6 +351,27 @@ fn generated_worlds_with_a_disc_route_reach_the_goal_without_collision() {
     assert!(reached >= 6, "only {reached} of 24 worlds had a disc route");
 }
 
+/// The circles keep `d_safe` between the steps, where the horizon switches polygons too:
+/// on this generated world the team once cut the corner between two polygons (a base
+/// 2 mm inside `d_safe` between two steps, each step in its own polygon), before a
+/// switching step was held to the intersection of both (`nmpc::polygons::step_faces`).
+#[test]
+fn the_team_keeps_d_safe_between_steps_where_the_horizon_switches_polygons() {
+    let world = generate(150075, &WorldClass::default()).unwrap();
+    let s = &world.scenario;
+    let free = decompose(s).unwrap();
+    let plan = global_plan::plan(s, &free).unwrap();
+    let r = reference::for_plan(s, &free, &plan);
+    let result = simulate(s, &free, &plan, &r).unwrap();
+    assert_eq!(result.outcome, Outcome::ReachedGoal);
+    assert!(
+        result.summary.min_static_margin_m >= s.planner.d_safe_m - 1e-6,
+        "static margin {} m, d_safe {} m",
+        result.summary.min_static_margin_m,
+        s.planner.d_safe_m
+    );
+}
+
 /// A deterministic stream of uniform numbers in [0, 1) (splitmix64).
 struct Uniform(u64);
 

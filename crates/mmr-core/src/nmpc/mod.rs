@@ -239,6 +239,10 @@ pub struct NmpcPlanner {
     problem: HorizonProblem,
     solvers: HorizonSolvers,
     regions: Vec<Vec<Face>>,
+    /// Per chain entry `m`, the faces of the intersection of polygons `m` and `m + 1`: the
+    /// polygon of a step whose region is `m + 1` while the step before it had `m`
+    /// ([`polygons::step_faces`]).
+    joins: Vec<Vec<Face>>,
     progress: usize,
     reference: ReferenceTrajectory,
     settings: NmpcSettings,
@@ -308,6 +312,7 @@ impl NmpcPlanner {
         }
         let chain = polygons::chain(&plan.path_regions);
         let mut regions = Vec::with_capacity(chain.len());
+        let mut chain_regions = Vec::with_capacity(chain.len());
         for &j in &chain {
             let r = plan.path_regions[j];
             let region = free
@@ -322,8 +327,18 @@ impl NmpcPlanner {
                     .zip(region.offsets.iter().copied())
                     .collect::<Vec<Face>>(),
             );
+            chain_regions.push(region);
         }
-        let fmax = regions.iter().map(Vec::len).max().unwrap_or(0);
+        let joins: Vec<Vec<Face>> = chain_regions
+            .windows(2)
+            .map(|w| polygons::join_faces(w[0], w[1]))
+            .collect();
+        let fmax = regions
+            .iter()
+            .chain(&joins)
+            .map(Vec::len)
+            .max()
+            .unwrap_or(0);
         let weights = Weights {
             input: s.weight_input,
             tracking: s.weight_tracking,
@@ -438,6 +453,7 @@ impl NmpcPlanner {
             problem,
             solvers,
             regions,
+            joins,
             progress,
             reference,
             execution_steps: s.execution_steps(tc),
@@ -717,8 +733,11 @@ impl NmpcPlanner {
         } else {
             guess
         };
-        for (k, &j) in assigned.iter().enumerate() {
-            self.problem.set_polygon(k + 1, &self.regions[j])?;
+        for (k, faces) in polygons::step_faces(&self.regions, &self.joins, self.progress, &assigned)
+            .into_iter()
+            .enumerate()
+        {
+            self.problem.set_polygon(k + 1, faces)?;
         }
         let reference = self.step_references(t, &assigned);
         self.problem.set_reference(&reference)?;
@@ -991,8 +1010,12 @@ impl NmpcPlanner {
                 guess,
             }) = hold_back.take()
             {
-                for (k, &j) in held.iter().enumerate() {
-                    self.problem.set_polygon(k + 1, &self.regions[j])?;
+                for (k, faces) in
+                    polygons::step_faces(&self.regions, &self.joins, self.progress, &held)
+                        .into_iter()
+                        .enumerate()
+                {
+                    self.problem.set_polygon(k + 1, faces)?;
                 }
                 let z_held = self.problem.decision_vector(&guess)?;
                 let retry = self.solve_once(

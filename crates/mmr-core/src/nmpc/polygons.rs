@@ -146,6 +146,56 @@ pub fn progress(
         .unwrap_or(j)
 }
 
+/// The faces constraining each step `1..=Nh` for the chain indices `assigned` (`start`:
+/// the index of `X^0`'s polygon, the progress): a step whose index is one more than the
+/// step before it (or than `start`) gets the intersection of both polygons (`joins`),
+/// every other step its own polygon.
+///
+/// **Why.** A step's constraints hold at the step, and the first-order model moves every
+/// circle centre on a segment between two steps. Where both ends of a segment are in one
+/// convex polygon (with `d_safe`), so is the whole segment: with every switching step in
+/// the intersection, each segment has both ends in the polygon of its later step, and the
+/// circles keep `d_safe` at every instant, not only at the steps. Without it, the circles
+/// of a step in the next polygon and of the step before in the current one could cut the
+/// corner between them (2 mm inside `d_safe` on `mmr world 150075`, converged mode).
+pub fn step_faces<'a>(
+    regions: &'a [Vec<Face>],
+    joins: &'a [Vec<Face>],
+    start: usize,
+    assigned: &[usize],
+) -> Vec<&'a [Face]> {
+    let mut before = start;
+    assigned
+        .iter()
+        .map(|&j| {
+            let faces = match j.checked_sub(1) {
+                Some(m) if m == before && m < joins.len() => &joins[m],
+                _ => &regions[j],
+            };
+            before = j;
+            faces.as_slice()
+        })
+        .collect()
+}
+
+/// The faces of the intersection of two regions that carry one of its edges (the other
+/// faces of the two are redundant there); both regions' faces where they do not overlap.
+pub fn join_faces(a: &crate::regions::FreeRegion, b: &crate::regions::FreeRegion) -> Vec<Face> {
+    let poly = crate::regions::intersection_vertices(a, b);
+    let all = a.half_planes().chain(b.half_planes());
+    if poly.len() < 3 {
+        return all.map(|h| (h.normal, h.offset)).collect();
+    }
+    all.filter(|h| {
+        poly.iter()
+            .filter(|&&v| h.violation(v).abs() <= 1e-9)
+            .count()
+            >= 2
+    })
+    .map(|h| (h.normal, h.offset))
+    .collect()
+}
+
 /// Step 2 of the rule: the region index of each step `1..=Nh` from the predictions.
 pub fn assign(
     model: &FormationModel,
@@ -235,6 +285,78 @@ mod tests {
             polygons.len(),
             "a polygon repeats in {polygons:?}"
         );
+    }
+
+    fn region_of(vertices: Vec<[f64; 2]>) -> crate::regions::FreeRegion {
+        let n = vertices.len();
+        let (mut normals, mut offsets) = (Vec::new(), Vec::new());
+        for i in 0..n {
+            let (a, b) = (vertices[i], vertices[(i + 1) % n]);
+            let len = (b[0] - a[0]).hypot(b[1] - a[1]);
+            let nrm = [(b[1] - a[1]) / len, -(b[0] - a[0]) / len];
+            normals.push(nrm);
+            offsets.push(nrm[0] * a[0] + nrm[1] * a[1]);
+        }
+        crate::regions::FreeRegion {
+            seed: vertices[0],
+            kind: crate::regions::SeedKind::Random,
+            normals,
+            offsets,
+            area_m2: crate::geometry::polygon::signed_area(&vertices),
+            vertices,
+            ellipse: crate::regions::iris::Ellipse::circle([0.0, 0.0], 1.0),
+            iterations: 1,
+        }
+    }
+
+    fn inside(faces: &[Face], p: [f64; 2]) -> bool {
+        faces
+            .iter()
+            .all(|(a, b)| a[0] * p[0] + a[1] * p[1] <= b + 1e-12)
+    }
+
+    /// The join's faces admit exactly the points of both polygons (a square and a tilted
+    /// triangle, sampled on a grid), and a step that switches gets them: then the step
+    /// before it and the step itself are both in the later step's polygon, so the segment
+    /// between them is (convexity).
+    #[test]
+    fn a_switching_step_is_held_to_the_intersection_of_both_polygons() {
+        let a = region_of(vec![[0.0, 0.0], [4.0, 0.0], [4.0, 4.0], [0.0, 4.0]]);
+        let b = region_of(vec![[3.0, -1.0], [9.0, 1.0], [2.5, 5.0]]);
+        let join = join_faces(&a, &b);
+        assert!(
+            join.len() < a.normals.len() + b.normals.len(),
+            "redundant faces kept"
+        );
+        let faces = |r: &crate::regions::FreeRegion| -> Vec<Face> {
+            r.normals
+                .iter()
+                .copied()
+                .zip(r.offsets.iter().copied())
+                .collect()
+        };
+        let (fa, fb) = (faces(&a), faces(&b));
+        for i in 0..=100 {
+            for j in 0..=100 {
+                let p = [-1.0 + 0.1 * i as f64, -2.0 + 0.08 * j as f64];
+                assert_eq!(inside(&join, p), inside(&fa, p) && inside(&fb, p), "{p:?}");
+            }
+        }
+        let regions = vec![fa.clone(), fb.clone()];
+        let joins = vec![join.clone()];
+        // from X^0's polygon 0: steps 1-2 in 0, step 3 switches, steps 4-5 in 1
+        let steps = step_faces(&regions, &joins, 0, &[0, 0, 1, 1, 1]);
+        assert_eq!(steps[0], fa.as_slice());
+        assert_eq!(steps[1], fa.as_slice());
+        assert_eq!(steps[2], join.as_slice());
+        assert_eq!(steps[3], fb.as_slice());
+        // a switch at the first step: X^0 is in polygon 0, so step 1 joins both
+        let steps = step_faces(&regions, &joins, 0, &[1, 1]);
+        assert_eq!(steps[0], join.as_slice());
+        assert_eq!(steps[1], fb.as_slice());
+        // already past the switch at X^0: no join
+        let steps = step_faces(&regions, &joins, 1, &[1, 1]);
+        assert_eq!(steps[0], fb.as_slice());
     }
 
     /// Rule 4's condition: the reference object circle has left the last step's region,
