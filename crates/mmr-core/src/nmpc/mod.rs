@@ -241,7 +241,7 @@ pub struct NmpcPlanner {
     regions: Vec<Vec<Face>>,
     /// Per chain entry `m`, the faces of the intersection of polygons `m` and `m + 1`: the
     /// polygon of a step whose region is `m + 1` while the step before it had `m`
-    /// ([`polygons::step_faces`]).
+    /// ([`polygons::step_faces`]); empty in `rti` mode.
     joins: Vec<Vec<Face>>,
     progress: usize,
     reference: ReferenceTrajectory,
@@ -329,10 +329,17 @@ impl NmpcPlanner {
             );
             chain_regions.push(region);
         }
-        let joins: Vec<Vec<Face>> = chain_regions
-            .windows(2)
-            .map(|w| polygons::join_faces(w[0], w[1]))
-            .collect();
+        // converged mode only: rti's single iterations enter a new polygon at the last step
+        // and could not bring the formation into the intersection there (see
+        // `polygons::step_faces`)
+        let joins: Vec<Vec<Face>> = if s.mode == NmpcMode::Converged {
+            chain_regions
+                .windows(2)
+                .map(|w| polygons::join_faces(w[0], w[1]))
+                .collect()
+        } else {
+            Vec::new()
+        };
         let fmax = regions
             .iter()
             .chain(&joins)

@@ -158,6 +158,13 @@ pub fn progress(
 /// circles keep `d_safe` at every instant, not only at the steps. Without it, the circles
 /// of a step in the next polygon and of the step before in the current one could cut the
 /// corner between them (2 mm inside `d_safe` on `mmr world 150075`, converged mode).
+///
+/// The planner gives the joins in `converged` mode only. In `rti` mode a new polygon
+/// enters at the last step from the object circle alone, and the full solve there must
+/// then bring the whole formation into the intersection 6 s ahead: on `mmr world 160435`
+/// (rti) that solve failed at every try, every switch was held back and the team timed
+/// out 3.3 m from the goal, where it reaches the goal without the joins. So in `rti` mode
+/// the steps keep `d_safe` at the steps only, as before.
 pub fn step_faces<'a>(
     regions: &'a [Vec<Face>],
     joins: &'a [Vec<Face>],
