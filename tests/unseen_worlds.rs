@@ -372,6 +372,34 @@ fn the_team_keeps_d_safe_between_steps_where_the_horizon_switches_polygons() {
     );
 }
 
+/// A switch the formation can only make straddling both polygons is still made, and the
+/// circles keep `d_safe` across it: on this generated world no plan of the horizons at
+/// one door holds the whole formation in the intersection at the switching step, and
+/// with switches held back there until the time limit the team stopped 7.4 m short of
+/// the goal. Every straddled switch must have been checked clear
+/// (`nmpc::polygons::switch_segments_clear`), which the margin measured between the
+/// steps confirms.
+#[test]
+fn a_switch_made_straddling_both_polygons_keeps_d_safe_and_reaches_the_goal() {
+    let world = generate(180029, &WorldClass::default()).unwrap();
+    let s = &world.scenario;
+    let free = decompose(s).unwrap();
+    let plan = global_plan::plan(s, &free).unwrap();
+    let r = reference::for_plan(s, &free, &plan);
+    let result = simulate(s, &free, &plan, &r).unwrap();
+    assert!(
+        result.summary.switches_straddled > 0,
+        "no switch was straddled: the test no longer exercises the retry"
+    );
+    assert_eq!(result.outcome, Outcome::ReachedGoal);
+    assert!(
+        result.summary.min_static_margin_m >= s.planner.d_safe_m - 1e-6,
+        "static margin {} m, d_safe {} m",
+        result.summary.min_static_margin_m,
+        s.planner.d_safe_m
+    );
+}
+
 /// A deterministic stream of uniform numbers in [0, 1) (splitmix64).
 struct Uniform(u64);
 

@@ -824,6 +824,14 @@ impl Horizon {
         self.inner.switches_held
     }
 
+    /// Whether a switching step could not hold the formation in the intersection of both
+    /// polygons and the plan solved with every step in its own polygon was kept, its
+    /// motion across each switch checked clear of the obstacles.
+    #[getter]
+    fn switches_straddled(&self) -> bool {
+        self.inner.switches_straddled
+    }
+
     /// `rti` mode: whether the horizon's single iteration was not executable (infeasible
     /// in its first steps, or an executed input beyond its limit by more than 0.1 %) and
     /// the horizon was solved in full instead.

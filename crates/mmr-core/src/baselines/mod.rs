@@ -154,6 +154,7 @@ pub(crate) fn baseline_solution(
         newton_iterations: 0,
         sqp_iterations: 0,
         switches_held: false,
+        switches_straddled: false,
         rti_converged: false,
         dynamic_foresight_steps: None,
         executed_fraction: 1.0,

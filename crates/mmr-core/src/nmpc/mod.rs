@@ -139,6 +139,12 @@ pub struct HorizonSolution {
     /// solved again with every step's polygon held at the previous plan's (see
     /// [`polygons`]); `solve_s` and the iteration counts cover both solves.
     pub switches_held: bool,
+    /// `converged` mode: a switching step could not hold the whole formation in the
+    /// intersection of both polygons, so the horizon was solved again with every step in
+    /// its own polygon and kept because every circle's motion across each switch lies in
+    /// the two polygons together with `d_safe` ([`polygons::switch_segments_clear`]);
+    /// `solve_s` and the counts cover both solves.
+    pub switches_straddled: bool,
     /// `rti` mode: the horizon's single iteration was not executable (its first
     /// `max_failed_horizons` steps infeasible after the step shortening, or an executed
     /// input beyond its limit by more than [`RTI_INPUT_TOLERANCE`] of the limit) and the
@@ -1005,6 +1011,51 @@ impl NmpcPlanner {
             } => (hold_back, after_failure),
         };
         let mut result = self.solve_once(&z0, duals.as_ref(), rti, after_failure, &mut counts)?;
+        // a switching step held to the intersection of both polygons asks the whole
+        // formation to be in it at that instant; where no plan can do that, the same
+        // switches are solved with every step in its own polygon, and that plan is kept if
+        // every circle's motion across each switch is checked clear of the obstacles
+        // (`polygons::switch_segments_clear`): the guarantee is the same, the formation
+        // may straddle the two polygons at the switch
+        let mut switches_straddled = false;
+        if !rti
+            && result.status != SqpStatus::Converged
+            && result.residuals.feasibility > FEASIBLE_TOLERANCE
+            && polygons::has_join(&self.joins, self.progress, &self.last_assigned)
+        {
+            let assigned = self.last_assigned.clone();
+            for (k, faces) in polygons::step_faces(&self.regions, &[], self.progress, &assigned)
+                .into_iter()
+                .enumerate()
+            {
+                self.problem.set_polygon(k + 1, faces)?;
+            }
+            let retry =
+                self.solve_once(&z0, duals.as_ref(), rti, AfterFailure::Nothing, &mut counts)?;
+            let usable = retry.status == SqpStatus::Converged
+                || retry.residuals.feasibility <= FEASIBLE_TOLERANCE;
+            if usable
+                && polygons::switch_segments_clear(
+                    self.problem.model(),
+                    &self.regions,
+                    self.progress,
+                    &assigned,
+                    &self.problem.states(&retry.x),
+                    self.problem.d_safe(),
+                )
+            {
+                result = retry;
+                switches_straddled = true;
+            } else {
+                for (k, faces) in
+                    polygons::step_faces(&self.regions, &self.joins, self.progress, &assigned)
+                        .into_iter()
+                        .enumerate()
+                {
+                    self.problem.set_polygon(k + 1, faces)?;
+                }
+            }
+        }
         let mut switches_held = false;
         // a full solve that fails where it asks for a new region is solved again without the
         // new switches (they come back at the next horizon, from a formation further along)
@@ -1162,6 +1213,7 @@ impl NmpcPlanner {
             newton_iterations: counts.newton_iterations,
             sqp_iterations: counts.sqp_iterations,
             switches_held,
+            switches_straddled,
             rti_converged,
             dynamic_foresight_steps,
             sqp_fallback: counts.sqp_fallback,

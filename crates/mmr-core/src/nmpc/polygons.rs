@@ -164,7 +164,9 @@ pub fn progress(
 /// then bring the whole formation into the intersection 6 s ahead: on `mmr world 160435`
 /// (rti) that solve failed at every try, every switch was held back and the team timed
 /// out 3.3 m from the goal, where it reaches the goal without the joins. So in `rti` mode
-/// the steps keep `d_safe` at the steps only, as before.
+/// the circles keep `d_safe` at the steps only. In `converged` mode a horizon whose
+/// joined switching step no plan can meet is solved again without the joins and kept
+/// where [`switch_segments_clear`] passes.
 pub fn step_faces<'a>(
     regions: &'a [Vec<Face>],
     joins: &'a [Vec<Face>],
@@ -183,6 +185,17 @@ pub fn step_faces<'a>(
             faces.as_slice()
         })
         .collect()
+}
+
+/// Whether [`step_faces`] holds any step of `assigned` to a join (a switch to the next
+/// polygon with its join given).
+pub fn has_join(joins: &[Vec<Face>], start: usize, assigned: &[usize]) -> bool {
+    let mut before = start;
+    assigned.iter().any(|&j| {
+        let switch = j == before + 1 && before < joins.len();
+        before = j;
+        switch
+    })
 }
 
 /// The faces of the intersection of two regions that carry one of its edges (the other
@@ -253,6 +266,105 @@ pub fn object_circle_fits(
 
 /// Clearance beyond `d_safe` of the circle (centre `c`, radius `r`) to the polygon's
 /// faces (m; negative where it is closer, or outside).
+/// Whether every circle keeps `d_safe` at every instant of the segments the first-order
+/// model moves it on across each switch of `assigned` (steps `1..=Nh`, `start` the index
+/// of `X^0`'s polygon, `states` the plan's `X^0..X^Nh`), in a plan whose steps were each
+/// held to their own polygon only.
+///
+/// A circle of radius `r` whose centre lies in a free polygon shrunk by `r + d_safe`
+/// keeps `d_safe` from every obstacle, and so does every centre of a segment that the
+/// two polygons of a switch cover together: the check clips the segment against both
+/// shrunk polygons and asks whether the two parameter intervals cover `[0, 1]`. Exact
+/// for convex polygons; what [`step_faces`]' joins enforce by construction, checked on a
+/// plan solved without them.
+pub fn switch_segments_clear(
+    model: &FormationModel,
+    regions: &[Vec<Face>],
+    start: usize,
+    assigned: &[usize],
+    states: &[Vec<f64>],
+    d_safe: f64,
+) -> bool {
+    let l = model.layout();
+    let circles = |x: &[f64]| {
+        std::iter::once(([x[l.px()], x[l.py()]], model.r_obj()))
+            .chain((0..model.n_robots()).map(move |i| ([x[l.x(i)], x[l.y(i)]], model.r_base())))
+            .collect::<Vec<_>>()
+    };
+    let mut before = start;
+    for (k, &j) in assigned.iter().enumerate() {
+        let (from, to) = (before, j);
+        before = j;
+        if from == to {
+            continue;
+        }
+        let (Some(a), Some(b), Some(pa), Some(pb)) = (
+            states.get(k),
+            states.get(k + 1),
+            regions.get(from),
+            regions.get(to),
+        ) else {
+            return false;
+        };
+        if a.len() < l.len() || b.len() < l.len() {
+            return false;
+        }
+        for ((ca, r), (cb, _)) in circles(a).into_iter().zip(circles(b)) {
+            if !segment_covered(ca, cb, pa, pb, r + d_safe - FIT_TOLERANCE_M) {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+/// Whether every point of the segment `a -> b` lies in the polygon `pa` or the polygon
+/// `pb`, each shrunk by `clearance` (m).
+fn segment_covered(a: [f64; 2], b: [f64; 2], pa: &[Face], pb: &[Face], clearance: f64) -> bool {
+    intervals_cover_unit(
+        segment_interval(a, b, pa, clearance),
+        segment_interval(a, b, pb, clearance),
+    )
+}
+
+/// The parameters `t` in `[0, 1]` (an interval, or `None`) at which `a + t (b - a)` lies
+/// in the polygon `faces` shrunk by `clearance` (m).
+fn segment_interval(
+    a: [f64; 2],
+    b: [f64; 2],
+    faces: &[Face],
+    clearance: f64,
+) -> Option<(f64, f64)> {
+    let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
+    for (n, o) in faces {
+        let s0 = n[0] * a[0] + n[1] * a[1] - (o - clearance);
+        let ds = n[0] * (b[0] - a[0]) + n[1] * (b[1] - a[1]);
+        if ds > 0.0 {
+            hi = hi.min(-s0 / ds);
+        } else if ds < 0.0 {
+            lo = lo.max(-s0 / ds);
+        } else if s0 > 0.0 {
+            return None;
+        }
+    }
+    (lo <= hi).then_some((lo, hi))
+}
+
+/// Whether two sub-intervals of `[0, 1]` together cover all of it.
+fn intervals_cover_unit(a: Option<(f64, f64)>, b: Option<(f64, f64)>) -> bool {
+    let whole = |i: (f64, f64)| i.0 <= 0.0 && i.1 >= 1.0;
+    match (a, b) {
+        (Some(a), Some(b)) => {
+            whole(a)
+                || whole(b)
+                || (a.0 <= 0.0 && b.1 >= 1.0 && b.0 <= a.1)
+                || (b.0 <= 0.0 && a.1 >= 1.0 && a.0 <= b.1)
+        }
+        (Some(i), None) | (None, Some(i)) => whole(i),
+        (None, None) => false,
+    }
+}
+
 fn circle_clearance(c: [f64; 2], r: f64, faces: &[Face], d_safe: f64) -> f64 {
     faces
         .iter()
@@ -364,6 +476,67 @@ mod tests {
         // already past the switch at X^0: no join
         let steps = step_faces(&regions, &joins, 1, &[1, 1]);
         assert_eq!(steps[0], fb.as_slice());
+    }
+
+    /// The segment test of [`switch_segments_clear`] against dense sampling: random
+    /// segments with one end in each arm of an L of two overlapping boxes (shrunk by the
+    /// clearance), some straight through the overlap, some cutting the inner corner.
+    #[test]
+    fn a_segment_is_covered_exactly_when_every_point_of_it_is_in_one_of_the_polygons() {
+        let boxed = |x0: f64, x1: f64, y0: f64, y1: f64| -> Vec<Face> {
+            vec![
+                ([1.0, 0.0], x1),
+                ([-1.0, 0.0], -x0),
+                ([0.0, 1.0], y1),
+                ([0.0, -1.0], -y0),
+            ]
+        };
+        let (pa, pb) = (boxed(0.0, 4.0, 0.0, 1.0), boxed(3.0, 4.0, 0.0, 4.0));
+        let c = 0.2;
+        let mut seed = 7_u64;
+        let mut uniform = |lo: f64, hi: f64| {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            lo + (hi - lo) * ((seed >> 11) as f64 / (1_u64 << 53) as f64)
+        };
+        let (mut covered, mut cut) = (0, 0);
+        for _ in 0..2000 {
+            let a = [uniform(0.2, 3.8), uniform(0.2, 0.8)];
+            let b = [uniform(3.2, 3.8), uniform(0.2, 3.8)];
+            let sampled = (0..=2000).all(|i| {
+                let t = i as f64 / 2000.0;
+                let p = [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
+                circle_clearance(p, 0.0, &pa, c) >= -1e-9
+                    || circle_clearance(p, 0.0, &pb, c) >= -1e-9
+            });
+            let exact = segment_covered(a, b, &pa, &pb, c);
+            assert!(
+                sampled || !exact,
+                "{a:?} -> {b:?} passes but leaves both polygons"
+            );
+            if exact {
+                covered += 1;
+            } else {
+                // both ends are inside, so the gap lies between the two intervals: its
+                // midpoint is outside both polygons (sampling may step over a short gap)
+                let (Some((_, ha)), Some((lb, _))) = (
+                    segment_interval(a, b, &pa, c),
+                    segment_interval(a, b, &pb, c),
+                ) else {
+                    panic!("{a:?} -> {b:?}: an end outside its polygon");
+                };
+                let t = 0.5 * (ha + lb);
+                let p = [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
+                assert!(
+                    circle_clearance(p, 0.0, &pa, c) < 0.0
+                        && circle_clearance(p, 0.0, &pb, c) < 0.0,
+                    "{a:?} -> {b:?} fails but {p:?} is inside"
+                );
+                cut += 1;
+            }
+        }
+        assert!(covered > 200 && cut > 200, "{covered} covered, {cut} cut");
     }
 
     /// Rule 4's condition: the reference object circle has left the last step's region,

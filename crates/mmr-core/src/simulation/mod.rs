@@ -154,6 +154,11 @@ pub struct HorizonRecord {
     /// The horizon failed where it asked for a new polygon and was solved again with the
     /// previous plan's polygons ([`HorizonSolution::switches_held`](crate::nmpc::HorizonSolution::switches_held)).
     pub switches_held: bool,
+    /// A switching step could not hold the formation in the intersection of both
+    /// polygons, and the plan solved with every step in its own polygon was kept, its
+    /// motion across each switch checked clear
+    /// ([`HorizonSolution::switches_straddled`](crate::nmpc::HorizonSolution::switches_straddled)).
+    pub switches_straddled: bool,
     /// `rti` mode: the single iteration was not executable and the horizon was solved in
     /// full instead ([`HorizonSolution::rti_converged`](crate::nmpc::HorizonSolution::rti_converged)).
     pub rti_converged: bool,
@@ -205,6 +210,9 @@ pub struct Summary {
     /// Horizons solved again with their new polygon switches held back
     /// ([`HorizonRecord::switches_held`]).
     pub switches_held: usize,
+    /// Horizons whose switches were made with the formation straddling both polygons
+    /// ([`HorizonRecord::switches_straddled`]).
+    pub switches_straddled: usize,
     /// `rti` horizons whose single iteration was replaced by a full solve
     /// ([`HorizonRecord::rti_converged`]).
     pub rti_converged: usize,
@@ -706,6 +714,7 @@ pub fn simulate_observed(
             active_constraints: sol.active_constraints,
             active_set_changes: sol.active_set_changes,
             switches_held: sol.switches_held,
+            switches_straddled: sol.switches_straddled,
             rti_converged: sol.rti_converged,
             dynamic_foresight_steps: sol.dynamic_foresight_steps,
             status: sol.status,
@@ -900,6 +909,7 @@ fn summarize(
         horizons: horizons.len(),
         status_counts: counts,
         switches_held: horizons.iter().filter(|h| h.switches_held).count(),
+        switches_straddled: horizons.iter().filter(|h| h.switches_straddled).count(),
         rti_converged: horizons.iter().filter(|h| h.rti_converged).count(),
         rti_converged_max_s: horizons
             .iter()

@@ -62,6 +62,7 @@ _SUMMARY_FIELDS = (
     "max_grasp_residual",
     "horizons",
     "switches_held",
+    "switches_straddled",
     "rti_converged",
     "replans",
     "newton_iterations_mean",
