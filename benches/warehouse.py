@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Map-size study of the offline planner: `mmr plan` on generated warehouse halls.
 
-For every hall side (default 12, 20, 30, 40, 60, 100 m) and pattern (`fixed`: the regular
+For every hall side (default 12, 20, 30, 40, 60, 100, 140 m) and pattern (`fixed`: the regular
 shelf rows of `mmr warehouse SIDE`; `shuffled`: `mmr warehouse SIDE --shuffle SEED` for every
 seed of `--shuffle`, shelves missing, shorter and shifted), writes the hall with
 `mmr warehouse`, runs `mmr plan` on it `--runs` times and takes from its plan.json the
@@ -13,14 +13,17 @@ p = 1 is growth in proportion to the map. The shuffled pattern's fit takes every
 every seed (one random hall per side says more about that hall than about the pattern: a
 few tight crossings where only bent arms fit cost as much as hundreds of open ones), and
 the table also gives the range of the exponents fitted to each seed's halls alone; its
-rows give the medians over the seeds.
+rows give the medians over the seeds. A second fit takes the two largest sides only: the
+growth the stages are heading for, apart from the small halls, whose shuffled pattern has
+hardly a tight crossing (the SQP solves per evaluated intersection, from plan.json's
+`sqp_solves`, show where the bent-arm optimizations begin).
 
 Prints the tables as Markdown and, with `--write FILE`, puts them into FILE between the
 lines `<!-- warehouse:begin -->` and `<!-- warehouse:end -->` (appended when FILE has none;
 the benchmarks document is docs/benchmarks.md). Timings are of the machine it runs on.
 
 Usage: python3 benches/warehouse.py [--mmr target/release/mmr] [--runs 3]
-[--sides 12,20,30,40,60,100] [--shuffle 1,2,3] [--write docs/benchmarks.md]. The binary:
+[--sides 12,20,30,40,60,100,140] [--shuffle 1,2,3] [--write docs/benchmarks.md]. The binary:
 `cargo build --release -p mmr-cli` (`MMR_CLI` overrides the default path). No third-party
 packages are needed.
 """
@@ -78,6 +81,7 @@ def measure(mmr: str, generator: str, side: float, shuffle: int | None, runs: in
         "regions": len(first["regions"]),
         "intersections": first["intersections"],
         "evaluated": first.get("evaluated_intersections", first["intersections"]),
+        "sqp": first.get("sqp_solves", float("nan")),
         "path_m": first["path_length_m"],
     }
     for stage in STAGES:
@@ -98,19 +102,20 @@ def table(pattern: str, groups: list[list[dict]], runs: int, power_exponent) -> 
         + (f", then the median over the {seeds} seeds' halls of each side:" if seeds > 1 else ":"),
         "",
         "| side (m) | shelves | regions | intersections (evaluated) | path (m) | regions | formations "
-        "| graph | total | formations per evaluated intersection |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| graph | total | formations per evaluated intersection | SQP solves per evaluated intersection |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     med = statistics.median
     for k in range(len(groups[0])):
         rs = [g[k] for g in groups]
         per = med(1e3 * r["formations_s"] / r["evaluated"] if r["evaluated"] else float("nan") for r in rs)
+        sqp = med(r["sqp"] / r["evaluated"] if r["evaluated"] else float("nan") for r in rs)
         count = {key: f"{med(r[key] for r in rs):g}" for key in ("shelves", "regions", "intersections", "evaluated")}
         lines.append(
             f"| {rs[0]['side']:g} | {count['shelves']} | {count['regions']} | {count['intersections']} "
             f"({count['evaluated']}) | {med(r['path_m'] for r in rs):.1f} | "
             + " | ".join(ms(med(r[s] for r in rs)) for s in STAGES)
-            + f" | {per:.2f} ms |"
+            + f" | {per:.2f} ms | {sqp:.2f} |"
         )
 
     def exponents(rows: list[dict], keys: list[str], floor: float) -> list[float] | None:
@@ -122,7 +127,7 @@ def table(pattern: str, groups: list[list[dict]], runs: int, power_exponent) -> 
 
     pooled = [r for g in groups for r in g]
     times = exponents(pooled, STAGES, 1e-6)
-    counts = exponents(pooled, ["regions", "intersections", "evaluated"], 1)
+    counts = exponents(pooled, ["regions", "intersections", "evaluated", "sqp"], 1)
     if times is not None and counts is not None:
         cells = [f"p = {p:.2f}" for p in times]
         if seeds > 1:
@@ -132,10 +137,25 @@ def table(pattern: str, groups: list[list[dict]], runs: int, power_exponent) -> 
                 if ps:
                     cells[i] += f" ({min(ps):.2f} to {max(ps):.2f})"
         label = "growth exponent p (time ~ shelves^p)" + (", all halls (each seed's halls alone)" if seeds > 1 else "")
-        lines.append(f"| {label} | | | | | " + " | ".join(cells) + " | |")
+        lines.append(f"| {label} | | | | | " + " | ".join(cells) + " | | |")
+        # the same fit over the two largest sides only: the growth the map size is heading
+        # for, without the small halls (where a stage's fixed costs, or a pattern without
+        # its tight crossings, weigh in)
+        sides = sorted({r["side"] for r in pooled})
+        if len(sides) > 2:
+            top = [r for r in pooled if r["side"] in sides[-2:]]
+            local = exponents(top, STAGES, 1e-6)
+            local_counts = exponents(top, ["regions", "intersections", "evaluated", "sqp"], 1)
+            if local is not None and local_counts is not None:
+                lines.append(
+                    f"| growth exponent p between the {sides[-2]:g} m and {sides[-1]:g} m halls | | "
+                    f"p = {local_counts[0]:.2f} | p = {local_counts[1]:.2f} ({local_counts[2]:.2f}) | | "
+                    + " | ".join(f"p = {p:.2f}" for p in local)
+                    + f" | | p = {local_counts[3]:.2f} |"
+                )
         lines.append(
             f"| growth exponent p of the counts (count ~ shelves^p) | | p = {counts[0]:.2f} "
-            f"| p = {counts[1]:.2f} ({counts[2]:.2f}) | | | | | | |"
+            f"| p = {counts[1]:.2f} ({counts[2]:.2f}) | | | | | | | p = {counts[3]:.2f} |"
         )
     return "\n".join(lines)
 
@@ -160,7 +180,7 @@ def main() -> None:
         help="the mmr binary that writes the halls (default: --mmr), to time an mmr without `mmr warehouse`",
     )
     ap.add_argument("--runs", type=int, default=3)
-    ap.add_argument("--sides", default="12,20,30,40,60,100")
+    ap.add_argument("--sides", default="12,20,30,40,60,100,140")
     ap.add_argument("--shuffle", default="1,2,3", help="seeds of the shuffled pattern's halls (comma-separated)")
     ap.add_argument("--write", type=Path, help="put the tables into this Markdown file")
     args = ap.parse_args()
@@ -185,7 +205,7 @@ def main() -> None:
     text = (
         "Generated by `python3 benches/warehouse.py"
         + (f" --runs {args.runs}" if args.runs != 3 else "")
-        + (f" --sides {args.sides}" if args.sides != "12,20,30,40,60,100" else "")
+        + (f" --sides {args.sides}" if args.sides != "12,20,30,40,60,100,140" else "")
         + (f" --shuffle {args.shuffle}" if args.shuffle != "1,2,3" else "")
         + "`: the halls of `mmr warehouse SIDE`.\n\n"
         + "\n\n".join(parts)

@@ -89,3 +89,69 @@ fn algorithm_2_draws_unconnected_obstacles_reproducibly() {
         "the far pair's 0.3 m gap must be an edge: {a:?}"
     );
 }
+
+/// The targeted seeds come from a search that computes each obstacle's edges only out to
+/// the radius Algorithm 2 reaches into them (a spatial index of the obstacles' boxes, the
+/// radius doubling). They must be exactly the seeds of the paper's all-pairs statement:
+/// `closest_group_pairs` over every pair, `connect_static_obstacles` over that list,
+/// sorted. Random maps with scattered boxes and rotated polygons, obstacles made of two
+/// pieces, overlapping obstacles, and a regular grid (many edges of equal length, where
+/// the ties decide), each with the same random stream for both.
+#[test]
+fn the_seeds_searched_near_each_obstacle_are_those_of_all_pairs() {
+    use mmr_core::regions::seeding::{closest_group_pairs, targeted_group_seeds};
+    use rand::Rng;
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let mut maps: Vec<(Vec<ConvexPolygon>, Vec<usize>, usize)> = Vec::new();
+    for case in 0..40 {
+        let n = rng.random_range(2..60);
+        let side = rng.random_range(5.0..80.0);
+        let mut pieces = Vec::new();
+        let mut groups = Vec::new();
+        let mut group = 0;
+        while group < n {
+            let (x, y) = (rng.random_range(0.0..side), rng.random_range(0.0..side));
+            let (w, h) = (rng.random_range(0.05..4.0), rng.random_range(0.05..4.0));
+            let angle: f64 = rng.random_range(0.0..std::f64::consts::PI);
+            let (s, c) = angle.sin_cos();
+            let corner = |u: f64, v: f64| [x + c * u - s * v, y + s * u + c * v];
+            pieces.push(
+                ConvexPolygon::new(&[
+                    corner(0.0, 0.0),
+                    corner(w, 0.0),
+                    corner(w, h),
+                    corner(0.0, h),
+                ])
+                .unwrap(),
+            );
+            groups.push(group);
+            // some obstacles of two pieces (an L), from case 10 on
+            if case >= 10 && rng.random_range(0.0..1.0) < 0.3 {
+                pieces.push(rect(x, y - 1.0, x + 0.3, y));
+                groups.push(group);
+            }
+            group += 1;
+        }
+        maps.push((pieces, groups, n));
+    }
+    // a shelf grid: rows and columns of equal gaps
+    let mut grid = Vec::new();
+    for i in 0..12 {
+        for j in 0..8 {
+            let (x, y) = (6.4 * i as f64, 3.4 * j as f64);
+            grid.push(rect(x, y, x + 4.0, y + 1.0));
+        }
+    }
+    let n = grid.len();
+    maps.push((grid, (0..n).collect(), n));
+    for (k, (pieces, groups, count)) in maps.iter().enumerate() {
+        let mut all_rng = ChaCha8Rng::seed_from_u64(k as u64);
+        let edges = closest_group_pairs(pieces, groups, *count);
+        let mut want = connect_static_obstacles(*count, &edges, &mut all_rng);
+        want.sort_by(|a, b| a.length_m.total_cmp(&b.length_m));
+        let mut near_rng = ChaCha8Rng::seed_from_u64(k as u64);
+        let got = targeted_group_seeds(pieces, groups, *count, &mut near_rng);
+        let got: Vec<_> = got.into_iter().map(|(_, e)| e).collect();
+        assert_eq!(got, want, "map {k}: {} obstacles", count);
+    }
+}

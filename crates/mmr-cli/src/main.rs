@@ -473,11 +473,12 @@ fn run_plan(scenario_path: &Path, out: &Path, regions: Option<&Path>) -> Result<
         100.0 * free.coverage
     );
     say!(
-        "intersections {} ({} evaluated: {} nodes, {} dropped; {} edge checks)",
+        "intersections {} ({} evaluated: {} nodes, {} dropped; {} SQP solves, {} edge checks)",
         plan.intersections,
         plan.evaluated_intersections,
         plan.nodes.len() - 2,
         plan.dropped.len(),
+        plan.sqp_solves,
         plan.edges_checked
     );
     say!(

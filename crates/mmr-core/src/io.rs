@@ -247,6 +247,8 @@ pub struct PlanFile {
     pub evaluated_intersections: usize,
     /// Node pairs checked for an edge.
     pub edges_checked: usize,
+    /// Formation pose optimizations run by the SQP.
+    pub sqp_solves: usize,
     /// Radius of the disc about the object centre holding the formation (m).
     pub object_radius_m: f64,
     /// The reference `[t, x, y, psi]` every `Tc` (s, m, m, rad).
@@ -277,6 +279,7 @@ impl PlanFile {
             intersections: plan.intersections,
             evaluated_intersections: plan.evaluated_intersections,
             edges_checked: plan.edges_checked,
+            sqp_solves: plan.sqp_solves,
             object_radius_m: plan.object_radius_m,
             reference: reference
                 .samples
@@ -313,6 +316,7 @@ impl PlanFile {
             intersections: file.intersections,
             evaluated_intersections: file.evaluated_intersections,
             edges_checked: file.edges_checked,
+            sqp_solves: file.sqp_solves,
             object_radius_m: file.object_radius_m,
             timings: PlanTimings {
                 formations_s: file.timings.formations_s,

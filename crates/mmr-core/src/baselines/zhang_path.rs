@@ -469,6 +469,7 @@ pub fn plan(scenario: &Scenario, free: &FreeRegions) -> Result<GlobalPlan, PlanE
         intersections: 0,
         evaluated_intersections: 0,
         edges_checked: path.edges_checked,
+        sqp_solves: 0,
         object_radius_m: model.r_obj(),
         timings: PlanTimings {
             formations_s: 0.0,

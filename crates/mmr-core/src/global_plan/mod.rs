@@ -162,6 +162,11 @@ pub struct GlobalPlan {
     pub evaluated_intersections: usize,
     /// Edge checks done (one per node pair and shared region the search tried).
     pub edges_checked: usize,
+    /// Formation pose optimizations the SQP ran at the evaluated intersections and the
+    /// endpoints (the other headings took the rigid formation's optimum in closed form, or
+    /// were ruled out by the relaxation without a solve): what the formations stage's time
+    /// is mostly made of.
+    pub sqp_solves: usize,
     /// Radius of the object's circumscribing circle `r_obj` (m), for the reference's
     /// clearance check.
     pub object_radius_m: f64,
@@ -196,6 +201,8 @@ struct Planner<'a> {
     reach_spacing: f64,
     /// The regions' bounding boxes.
     index: BoxIndex,
+    /// SQP runs so far ([`GlobalPlan::sqp_solves`]; the optimizations run on rayon's pool).
+    sqp_solves: std::sync::atomic::AtomicUsize,
 }
 
 impl Planner<'_> {
@@ -369,6 +376,8 @@ impl Planner<'_> {
             None => solver.insert(SqpSolver::new(&problem, self.settings.clone())?),
         };
         let result = solver.solve(&problem, &x0)?;
+        self.sqp_solves
+            .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         // A formation is a valid node once it is feasible; optimality only shortens the
         // path. So an iterate that stopped short of the KKT tolerances (iteration cap, no
         // merit decrease) with every constraint and joint limit met is kept too.
@@ -848,6 +857,7 @@ fn plan_in_mode(
         reach,
         reach_spacing,
         index,
+        sqp_solves: std::sync::atomic::AtomicUsize::new(0),
     };
 
     let min_formation_width = minimum_formation_width(&planner.model, scenario.planner.d_safe_m);
@@ -1009,6 +1019,9 @@ fn plan_in_mode(
         intersections,
         evaluated_intersections,
         edges_checked: graph.edges_checked,
+        sqp_solves: planner
+            .sqp_solves
+            .load(std::sync::atomic::Ordering::Relaxed),
         object_radius_m,
         timings: PlanTimings {
             formations_s,

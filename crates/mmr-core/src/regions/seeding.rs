@@ -2,10 +2,12 @@
 //! Algorithm 2 (ConnectStaticObstacles), exactly as stated there.
 
 use crate::geometry::{ConvexPolygon, Point2};
+use crate::spatial::{Aabb, BoxIndex};
 use parry2d_f64::math::Isometry;
 use parry2d_f64::query::{self, ClosestPoints};
 use rand::Rng;
 use serde::Serialize;
+use std::collections::HashMap;
 
 /// A shortest segment between two obstacles (an element of `L_edge`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
@@ -54,12 +56,43 @@ pub fn closest_group_pairs(
     groups: &[usize],
     group_count: usize,
 ) -> Vec<ObstacleEdge> {
-    let shapes: Vec<Option<parry2d_f64::shape::ConvexPolygon>> =
-        pieces.iter().map(|o| o.to_parry()).collect();
-    let boxes: Vec<[f64; 4]> = pieces.iter().map(|p| p.bounding_box()).collect();
-    let id = Isometry::identity();
-    let pair_of = |i: usize, j: usize| -> (Point2, Point2) {
-        let pair = match (&shapes[i], &shapes[j]) {
+    let geometry = PairGeometry::new(pieces);
+    let g = group_count;
+    let mut best: Vec<Option<ObstacleEdge>> = vec![None; g * g];
+    for i in 0..pieces.len() {
+        for j in (i + 1)..pieces.len() {
+            let (gi, gj) = (groups[i], groups[j]);
+            if gi == gj || gi >= g || gj >= g {
+                continue;
+            }
+            geometry.offer(&mut best[gi.min(gj) * g + gi.max(gj)], i, j, gi, gj);
+        }
+    }
+    best.into_iter().flatten().collect()
+}
+
+/// The closest points of pieces, computed with parry (the exact vertex-edge routine where
+/// parry refuses a pair), and the pieces' bounding boxes.
+struct PairGeometry<'a> {
+    pieces: &'a [ConvexPolygon],
+    shapes: Vec<Option<parry2d_f64::shape::ConvexPolygon>>,
+    boxes: Vec<[f64; 4]>,
+}
+
+impl<'a> PairGeometry<'a> {
+    fn new(pieces: &'a [ConvexPolygon]) -> Self {
+        Self {
+            pieces,
+            shapes: pieces.iter().map(|o| o.to_parry()).collect(),
+            boxes: pieces.iter().map(|p| p.bounding_box()).collect(),
+        }
+    }
+
+    /// The (centred) closest points of pieces `i` and `j`.
+    fn pair_of(&self, i: usize, j: usize) -> (Point2, Point2) {
+        let id = Isometry::identity();
+        let pieces = self.pieces;
+        let pair = match (&self.shapes[i], &self.shapes[j]) {
             (Some(a), Some(b)) => match query::closest_points(&id, a, &id, b, f64::INFINITY) {
                 Ok(ClosestPoints::WithinMargin(p, q)) => Some(([p.x, p.y], [q.x, q.y])),
                 Ok(ClosestPoints::Intersecting) => {
@@ -78,42 +111,200 @@ pub fn closest_group_pairs(
             (p, q)
         });
         centred_pair(pieces[i].vertices(), pieces[j].vertices(), p, q)
-    };
-    let g = group_count;
-    let mut best: Vec<Option<ObstacleEdge>> = vec![None; g * g];
-    for i in 0..pieces.len() {
-        for j in (i + 1)..pieces.len() {
-            let (gi, gj) = (groups[i], groups[j]);
-            if gi == gj || gi >= g || gj >= g {
-                continue;
-            }
-            let (lo, hi, a, b) = if gi < gj {
-                (gi, gj, i, j)
-            } else {
-                (gj, gi, j, i)
-            };
-            let slot = &mut best[lo * g + hi];
-            if let Some(e) = slot {
-                // boxes further apart than the best pair so far cannot do better
-                let (ba, bb) = (boxes[a], boxes[b]);
-                let dx = (ba[0] - bb[2]).max(bb[0] - ba[2]).max(0.0);
-                let dy = (ba[1] - bb[3]).max(bb[1] - ba[3]).max(0.0);
-                if dx.hypot(dy) >= e.length_m {
-                    continue;
-                }
-            }
-            let (p, q) = pair_of(a, b);
-            let length_m = (p[0] - q[0]).hypot(p[1] - q[1]);
-            if slot.is_none_or(|e| length_m < e.length_m) {
-                *slot = Some(ObstacleEdge {
-                    obstacles: [lo, hi],
-                    points: [p, q],
-                    length_m,
-                });
+    }
+
+    /// Offers the pair of pieces `i < j` (of groups `gi != gj`) to the edge `slot` of their
+    /// two groups: it replaces the edge there when strictly shorter. Pieces whose boxes lie
+    /// further apart than the edge already there are skipped (they cannot be shorter).
+    fn offer(&self, slot: &mut Option<ObstacleEdge>, i: usize, j: usize, gi: usize, gj: usize) {
+        let (lo, hi, a, b) = if gi < gj {
+            (gi, gj, i, j)
+        } else {
+            (gj, gi, j, i)
+        };
+        if let Some(e) = slot {
+            let (ba, bb) = (self.boxes[a], self.boxes[b]);
+            let dx = (ba[0] - bb[2]).max(bb[0] - ba[2]).max(0.0);
+            let dy = (ba[1] - bb[3]).max(bb[1] - ba[3]).max(0.0);
+            if dx.hypot(dy) >= e.length_m {
+                return;
             }
         }
+        let (p, q) = self.pair_of(a, b);
+        let length_m = (p[0] - q[0]).hypot(p[1] - q[1]);
+        if slot.is_none_or(|e| length_m < e.length_m) {
+            *slot = Some(ObstacleEdge {
+                obstacles: [lo, hi],
+                points: [p, q],
+                length_m,
+            });
+        }
     }
-    best.into_iter().flatten().collect()
+}
+
+/// The edges of [`closest_group_pairs`] on demand, for Algorithm 2, which takes from each
+/// obstacle only its shortest edges not yet taken: per obstacle, its edges sorted by
+/// (length, listing order), known out to a radius that doubles when the sorted prefix runs
+/// out. An obstacle whose bounding box lies further than `r` from another's has no edge
+/// with it shorter than `r`, so the prefix of edges up to `r` (found through a spatial
+/// index of the obstacles' boxes) is exactly the prefix of the full sorted list, and every
+/// edge is the one `closest_group_pairs` computes (the same pieces offered in the same
+/// order). Cost: the edges near each obstacle, not all `n^2 / 2` pairs.
+struct LazyEdges<'a> {
+    geometry: PairGeometry<'a>,
+    /// Per group, its pieces in increasing order.
+    members: Vec<Vec<usize>>,
+    group_boxes: Vec<Option<Aabb>>,
+    index: BoxIndex,
+    /// A radius beyond which every group box lies within reach of every other.
+    span_m: f64,
+    edges: HashMap<(usize, usize), Option<ObstacleEdge>>,
+    /// Per group: its edges sorted by (length, lo, hi), complete up to `reach[o]` metres
+    /// (all of them once `reach[o] >= span_m`).
+    sorted: Vec<Vec<ObstacleEdge>>,
+    reach: Vec<f64>,
+    start_m: f64,
+}
+
+/// Edges shorter than the reach by this much (m) are certain to be in the prefix: the
+/// computed closest-point distance may fall below the box distance by rounding.
+const REACH_TOLERANCE_M: f64 = 1e-9;
+
+impl<'a> LazyEdges<'a> {
+    fn new(pieces: &'a [ConvexPolygon], groups: &[usize], group_count: usize) -> Self {
+        let geometry = PairGeometry::new(pieces);
+        let mut members = vec![Vec::new(); group_count];
+        for (k, &g) in groups.iter().enumerate().take(pieces.len()) {
+            if g < group_count {
+                members[g].push(k);
+            }
+        }
+        let group_boxes: Vec<Option<Aabb>> = members
+            .iter()
+            .map(|m| {
+                m.iter()
+                    .map(|&k| geometry.boxes[k])
+                    .fold(None, |acc: Option<Aabb>, b| {
+                        Some(acc.map_or(b, |a| {
+                            [
+                                a[0].min(b[0]),
+                                a[1].min(b[1]),
+                                a[2].max(b[2]),
+                                a[3].max(b[3]),
+                            ]
+                        }))
+                    })
+            })
+            .collect();
+        let all = group_boxes
+            .iter()
+            .flatten()
+            .fold(None, |acc: Option<Aabb>, b| {
+                Some(acc.map_or(*b, |a| {
+                    [
+                        a[0].min(b[0]),
+                        a[1].min(b[1]),
+                        a[2].max(b[2]),
+                        a[3].max(b[3]),
+                    ]
+                }))
+            });
+        let span_m = all.map_or(0.0, |a| (a[2] - a[0]).hypot(a[3] - a[1])) + 1.0;
+        let extents: Vec<f64> = group_boxes
+            .iter()
+            .flatten()
+            .map(|b| (b[2] - b[0]).max(b[3] - b[1]))
+            .collect();
+        let start_m = if extents.is_empty() {
+            1.0
+        } else {
+            (extents.iter().sum::<f64>() / extents.len() as f64).max(1e-3)
+        };
+        let index = BoxIndex::new(group_boxes.clone(), 1e-3);
+        Self {
+            geometry,
+            members,
+            group_boxes,
+            index,
+            span_m,
+            edges: HashMap::new(),
+            sorted: vec![Vec::new(); group_count],
+            reach: vec![0.0; group_count],
+            start_m,
+        }
+    }
+
+    /// The edge of groups `a != b`, as [`closest_group_pairs`] lists it.
+    fn edge(&mut self, a: usize, b: usize) -> Option<ObstacleEdge> {
+        let key = (a.min(b), a.max(b));
+        if let Some(e) = self.edges.get(&key) {
+            return *e;
+        }
+        // the pieces of both groups, offered pair by pair in the all-pairs loop's order
+        let mut pieces: Vec<(usize, usize)> = self.members[key.0]
+            .iter()
+            .map(|&k| (k, key.0))
+            .chain(self.members[key.1].iter().map(|&k| (k, key.1)))
+            .collect();
+        pieces.sort_unstable();
+        let mut slot = None;
+        for (x, &(i, gi)) in pieces.iter().enumerate() {
+            for &(j, gj) in &pieces[x + 1..] {
+                if gi != gj {
+                    self.geometry.offer(&mut slot, i, j, gi, gj);
+                }
+            }
+        }
+        self.edges.insert(key, slot);
+        slot
+    }
+
+    /// Entry `k` of group `o`'s sorted edges, extending the prefix as needed; `None` past
+    /// the last.
+    fn sorted_edge(&mut self, o: usize, k: usize) -> Option<ObstacleEdge> {
+        loop {
+            if let Some(e) = self.sorted.get(o).and_then(|l| l.get(k)) {
+                return Some(*e);
+            }
+            if o >= self.sorted.len() || self.reach[o] >= self.span_m {
+                return None;
+            }
+            self.extend(o);
+        }
+    }
+
+    /// Doubles the radius out to which group `o`'s sorted edges are known.
+    fn extend(&mut self, o: usize) {
+        let reach = if self.reach[o] > 0.0 {
+            2.0 * self.reach[o]
+        } else {
+            self.start_m
+        };
+        let complete = reach >= self.span_m;
+        self.reach[o] = if complete { self.span_m } else { reach };
+        let Some(b) = self.group_boxes[o] else {
+            self.reach[o] = self.span_m;
+            return;
+        };
+        let near = self.index.within(&b, reach);
+        let mut list: Vec<ObstacleEdge> = Vec::with_capacity(near.len());
+        for c in near {
+            if c == o {
+                continue;
+            }
+            if let Some(e) = self.edge(o, c) {
+                if complete || e.length_m <= reach - REACH_TOLERANCE_M {
+                    list.push(e);
+                }
+            }
+        }
+        list.sort_by(|x, y| {
+            x.length_m
+                .total_cmp(&y.length_m)
+                .then(x.obstacles.cmp(&y.obstacles))
+        });
+        self.sorted[o] = list;
+    }
 }
 
 /// When the closest points are not unique (two parallel faces, as at a doorway between two
@@ -259,15 +450,99 @@ pub fn targeted_seeds(
 }
 
 /// [`targeted_seeds`] over obstacles made of convex pieces ([`closest_group_pairs`]): the
-/// edges' obstacle indices are group indices.
+/// edges' obstacle indices are group indices. The result is that of
+/// [`connect_static_obstacles`] over [`closest_group_pairs`], sorted, but each obstacle's
+/// edges are computed only as far as Algorithm 2 reaches into its sorted list (a spatial
+/// index, see `LazyEdges`): on maps of bounded density the cost grows with the number of
+/// obstacles, not with its square.
 pub fn targeted_group_seeds(
     pieces: &[ConvexPolygon],
     groups: &[usize],
     group_count: usize,
     rng: &mut impl Rng,
 ) -> Vec<(Point2, ObstacleEdge)> {
-    let edges = closest_group_pairs(pieces, groups, group_count);
-    let mut connected = connect_static_obstacles(group_count, &edges, rng);
+    let mut edges = LazyEdges::new(pieces, groups, group_count);
+    let mut connected = connect_lazily(group_count, &mut edges, rng);
     connected.sort_by(|a, b| a.length_m.total_cmp(&b.length_m));
     connected.into_iter().map(|e| (e.midpoint(), e)).collect()
+}
+
+/// [`connect_static_obstacles`] over the edges of [`LazyEdges`]: the same rounds, the
+/// same edges taken in the same order, each obstacle's sorted edges computed only as far
+/// as the rounds reach into them.
+fn connect_lazily(
+    obstacle_count: usize,
+    edges: &mut LazyEdges<'_>,
+    rng: &mut impl Rng,
+) -> Vec<ObstacleEdge> {
+    let mut taken: std::collections::HashSet<[usize; 2]> = Default::default();
+    let mut cursor = vec![0usize; obstacle_count];
+    let mut connected_edges = Vec::new();
+    // the shortest edge of all, ties to the earliest listed: the least of every
+    // obstacle's shortest edge by (length, listing order)
+    let mut first: Option<ObstacleEdge> = None;
+    for o in 0..obstacle_count {
+        if let Some(e) = edges.sorted_edge(o, 0) {
+            let better = first.is_none_or(|f| {
+                e.length_m
+                    .total_cmp(&f.length_m)
+                    .then(e.obstacles.cmp(&f.obstacles))
+                    .is_lt()
+            });
+            if better {
+                first = Some(e);
+            }
+        }
+    }
+    let Some(edge) = first else {
+        return connected_edges;
+    };
+    taken.insert(edge.obstacles);
+    let mut added: Vec<usize> = vec![edge.obstacles[0], edge.obstacles[1]];
+    let mut connected: Vec<bool> = vec![false; obstacle_count];
+    for o in edge.obstacles {
+        if let Some(c) = connected.get_mut(o) {
+            *c = true;
+        }
+    }
+    connected_edges.push(edge);
+    while !added.is_empty() {
+        let mut new: Vec<usize> = Vec::new();
+        for &oi in &added {
+            if oi >= obstacle_count {
+                continue;
+            }
+            let edge = loop {
+                match edges.sorted_edge(oi, cursor[oi]) {
+                    Some(e) if taken.contains(&e.obstacles) => cursor[oi] += 1,
+                    other => break other,
+                }
+            };
+            let Some(edge) = edge else {
+                continue;
+            };
+            taken.insert(edge.obstacles);
+            new.push(edge.other(oi));
+            connected_edges.push(edge);
+        }
+        added.clear();
+        for o in new {
+            if !connected.get(o).copied().unwrap_or(true) && !added.contains(&o) {
+                added.push(o);
+            }
+        }
+        if !added.is_empty() {
+            for &o in &added {
+                connected[o] = true;
+            }
+        } else {
+            let unconnected: Vec<usize> = (0..obstacle_count).filter(|&o| !connected[o]).collect();
+            if !unconnected.is_empty() {
+                let o = unconnected[rng.random_range(0..unconnected.len())];
+                connected[o] = true;
+                added.push(o);
+            }
+        }
+    }
+    connected_edges
 }
