@@ -125,6 +125,10 @@ def table(pattern: str, groups: list[list[dict]], runs: int, power_exponent) -> 
         ns = [r["shelves"] for r in fit]
         return [power_exponent(ns, [max(r[key], floor) for r in fit]) for key in keys]
 
+    def sqp_cell(rows: list[dict], p: float) -> str:
+        # a pattern whose halls all fit rigid formations has no SQP solve to fit
+        return f"p = {p:.2f}" if any(r["sqp"] > 0 for r in rows) else "no SQP solve"
+
     pooled = [r for g in groups for r in g]
     times = exponents(pooled, STAGES, 1e-6)
     counts = exponents(pooled, ["regions", "intersections", "evaluated", "sqp"], 1)
@@ -151,11 +155,11 @@ def table(pattern: str, groups: list[list[dict]], runs: int, power_exponent) -> 
                     f"| growth exponent p between the {sides[-2]:g} m and {sides[-1]:g} m halls | | "
                     f"p = {local_counts[0]:.2f} | p = {local_counts[1]:.2f} ({local_counts[2]:.2f}) | | "
                     + " | ".join(f"p = {p:.2f}" for p in local)
-                    + f" | | p = {local_counts[3]:.2f} |"
+                    + f" | | {sqp_cell(top, local_counts[3])} |"
                 )
         lines.append(
             f"| growth exponent p of the counts (count ~ shelves^p) | | p = {counts[0]:.2f} "
-            f"| p = {counts[1]:.2f} ({counts[2]:.2f}) | | | | | | | p = {counts[3]:.2f} |"
+            f"| p = {counts[1]:.2f} ({counts[2]:.2f}) | | | | | | | {sqp_cell(pooled, counts[3])} |"
         )
     return "\n".join(lines)
 
