@@ -9,7 +9,8 @@ use mmr_core::nmpc::fallback::{evade, StaticWorld};
 use mmr_core::nmpc::{Face, ObstacleEstimate};
 use mmr_core::reference;
 use mmr_core::regions::decompose;
-use mmr_core::simulation::{simulate, Outcome};
+use mmr_core::scenario::Scenario;
+use mmr_core::simulation::{simulate, Outcome, SimulationResult};
 use mmr_core::worlds::{generate, PathCertificate, WorldClass};
 
 fn open_world() -> StaticWorld {
@@ -357,13 +358,24 @@ fn generated_worlds_with_a_disc_route_reach_the_goal_without_collision() {
 /// switching step was held to the intersection of both (`nmpc::polygons::step_faces`).
 #[test]
 fn the_team_keeps_d_safe_between_steps_where_the_horizon_switches_polygons() {
-    let world = generate(150075, &WorldClass::default()).unwrap();
-    let s = &world.scenario;
-    let free = decompose(s).unwrap();
-    let plan = global_plan::plan(s, &free).unwrap();
-    let r = reference::for_plan(s, &free, &plan);
-    let result = simulate(s, &free, &plan, &r).unwrap();
+    let (s, result) = run_generated_world(150075);
     assert_eq!(result.outcome, Outcome::ReachedGoal);
+    assert_keeps_d_safe(&s, &result);
+}
+
+/// The closed loop on the generated world of `seed` (default class), with its scenario.
+fn run_generated_world(seed: u64) -> (Scenario, SimulationResult) {
+    let world = generate(seed, &WorldClass::default()).unwrap();
+    let s = world.scenario;
+    let free = decompose(&s).unwrap();
+    let plan = global_plan::plan(&s, &free).unwrap();
+    let r = reference::for_plan(&s, &free, &plan);
+    let result = simulate(&s, &free, &plan, &r).unwrap();
+    (s, result)
+}
+
+/// The run's smallest static margin (real shapes, between the steps too) is `d_safe`.
+fn assert_keeps_d_safe(s: &Scenario, result: &SimulationResult) {
     assert!(
         result.summary.min_static_margin_m >= s.planner.d_safe_m - 1e-6,
         "static margin {} m, d_safe {} m",
@@ -381,23 +393,13 @@ fn the_team_keeps_d_safe_between_steps_where_the_horizon_switches_polygons() {
 /// steps confirms.
 #[test]
 fn a_switch_made_straddling_both_polygons_keeps_d_safe_and_reaches_the_goal() {
-    let world = generate(180029, &WorldClass::default()).unwrap();
-    let s = &world.scenario;
-    let free = decompose(s).unwrap();
-    let plan = global_plan::plan(s, &free).unwrap();
-    let r = reference::for_plan(s, &free, &plan);
-    let result = simulate(s, &free, &plan, &r).unwrap();
+    let (s, result) = run_generated_world(180029);
     assert!(
         result.summary.switches_straddled > 0,
         "no switch was straddled: the test no longer exercises the retry"
     );
     assert_eq!(result.outcome, Outcome::ReachedGoal);
-    assert!(
-        result.summary.min_static_margin_m >= s.planner.d_safe_m - 1e-6,
-        "static margin {} m, d_safe {} m",
-        result.summary.min_static_margin_m,
-        s.planner.d_safe_m
-    );
+    assert_keeps_d_safe(&s, &result);
 }
 
 /// A deterministic stream of uniform numbers in [0, 1) (splitmix64).

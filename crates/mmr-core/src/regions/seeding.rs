@@ -366,8 +366,7 @@ pub fn connect_static_obstacles(
     rng: &mut impl Rng,
 ) -> Vec<ObstacleEdge> {
     // "the shortest remaining edge of an obstacle, ties to the earliest listed": each
-    // obstacle's edges sorted by (length, listing order) once, a cursor past the taken ones
-    let mut taken = vec![false; edges.len()];
+    // obstacle's edges sorted by (length, listing order) once
     let mut by_obstacle: Vec<Vec<usize>> = vec![Vec::new(); obstacle_count];
     for (k, e) in edges.iter().enumerate() {
         for o in e.obstacles {
@@ -385,13 +384,30 @@ pub fn connect_static_obstacles(
         });
         list.dedup();
     }
+    let first = shortest_edge(edges, |_| true).map(|k| (k, edges[k]));
+    connect_rounds(
+        obstacle_count,
+        first,
+        |o, j| by_obstacle.get(o)?.get(j).map(|&k| (k, edges[k])),
+        rng,
+    )
+}
+
+/// The rounds of Algorithm 2 from the shortest edge `first`, with `sorted(o, j)` the
+/// `j`-th shortest edge of obstacle `o` (and a key naming the edge, for the taken set).
+fn connect_rounds<K: std::hash::Hash + Eq>(
+    obstacle_count: usize,
+    first: Option<(K, ObstacleEdge)>,
+    mut sorted: impl FnMut(usize, usize) -> Option<(K, ObstacleEdge)>,
+    rng: &mut impl Rng,
+) -> Vec<ObstacleEdge> {
+    let mut taken: std::collections::HashSet<K> = Default::default();
     let mut cursor = vec![0usize; obstacle_count];
     let mut connected_edges = Vec::new();
-    let Some(first) = shortest_edge(edges, |_| true) else {
+    let Some((key, edge)) = first else {
         return connected_edges;
     };
-    taken[first] = true;
-    let edge = edges[first];
+    taken.insert(key);
     let mut added: Vec<usize> = vec![edge.obstacles[0], edge.obstacles[1]];
     let mut connected: Vec<bool> = vec![false; obstacle_count];
     for o in edge.obstacles {
@@ -403,17 +419,20 @@ pub fn connect_static_obstacles(
     while !added.is_empty() {
         let mut new: Vec<usize> = Vec::new();
         for &oi in &added {
-            let Some(list) = by_obstacle.get(oi) else {
+            if oi >= obstacle_count {
                 continue;
-            };
-            while cursor[oi] < list.len() && taken[list[cursor[oi]]] {
-                cursor[oi] += 1;
             }
-            let Some(&k) = list.get(cursor[oi]) else {
+            // the shortest edge of `oi` not yet taken, past the cursor
+            let next = loop {
+                match sorted(oi, cursor[oi]) {
+                    Some((key, _)) if taken.contains(&key) => cursor[oi] += 1,
+                    other => break other,
+                }
+            };
+            let Some((key, edge)) = next else {
                 continue;
             };
-            taken[k] = true;
-            let edge = edges[k];
+            taken.insert(key);
             new.push(edge.other(oi));
             connected_edges.push(edge);
         }
@@ -475,9 +494,6 @@ fn connect_lazily(
     edges: &mut LazyEdges<'_>,
     rng: &mut impl Rng,
 ) -> Vec<ObstacleEdge> {
-    let mut taken: std::collections::HashSet<[usize; 2]> = Default::default();
-    let mut cursor = vec![0usize; obstacle_count];
-    let mut connected_edges = Vec::new();
     // the shortest edge of all, ties to the earliest listed: the least of every
     // obstacle's shortest edge by (length, listing order)
     let mut first: Option<ObstacleEdge> = None;
@@ -494,55 +510,10 @@ fn connect_lazily(
             }
         }
     }
-    let Some(edge) = first else {
-        return connected_edges;
-    };
-    taken.insert(edge.obstacles);
-    let mut added: Vec<usize> = vec![edge.obstacles[0], edge.obstacles[1]];
-    let mut connected: Vec<bool> = vec![false; obstacle_count];
-    for o in edge.obstacles {
-        if let Some(c) = connected.get_mut(o) {
-            *c = true;
-        }
-    }
-    connected_edges.push(edge);
-    while !added.is_empty() {
-        let mut new: Vec<usize> = Vec::new();
-        for &oi in &added {
-            if oi >= obstacle_count {
-                continue;
-            }
-            let edge = loop {
-                match edges.sorted_edge(oi, cursor[oi]) {
-                    Some(e) if taken.contains(&e.obstacles) => cursor[oi] += 1,
-                    other => break other,
-                }
-            };
-            let Some(edge) = edge else {
-                continue;
-            };
-            taken.insert(edge.obstacles);
-            new.push(edge.other(oi));
-            connected_edges.push(edge);
-        }
-        added.clear();
-        for o in new {
-            if !connected.get(o).copied().unwrap_or(true) && !added.contains(&o) {
-                added.push(o);
-            }
-        }
-        if !added.is_empty() {
-            for &o in &added {
-                connected[o] = true;
-            }
-        } else {
-            let unconnected: Vec<usize> = (0..obstacle_count).filter(|&o| !connected[o]).collect();
-            if !unconnected.is_empty() {
-                let o = unconnected[rng.random_range(0..unconnected.len())];
-                connected[o] = true;
-                added.push(o);
-            }
-        }
-    }
-    connected_edges
+    connect_rounds(
+        obstacle_count,
+        first.map(|e| (e.obstacles, e)),
+        |o, j| edges.sorted_edge(o, j).map(|e| (e.obstacles, e)),
+        rng,
+    )
 }
