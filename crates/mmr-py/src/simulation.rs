@@ -221,7 +221,7 @@ impl Simulation {
     /// One dict per horizon: `t`, `solve_s`, `method`, `newton_iterations`,
     /// `sqp_iterations`, `qp_solves`, `qp_iterations`, `factorisations`, `sqp_fallback`,
     /// `sqp_from_interior_point`, `active_constraints`, `active_set_changes`,
-    /// `switches_held`, `status` (`converged`/`feasible`/`failed`), `solver_status`, `executed`
+    /// `switches_held`, `switches_straddled`, `status` (`converged`/`feasible`/`failed`), `solver_status`, `executed`
     /// (`plan`/`tail`/`evade`/`stop`), `regions` (first and last step) — the `horizons` of
     /// run.json.
     #[getter]

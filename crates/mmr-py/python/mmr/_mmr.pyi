@@ -1099,6 +1099,12 @@ class Horizon:
         with the previous plan's polygons (``iterations`` and ``solve_s`` cover both)."""
 
     @property
+    def switches_straddled(self) -> bool:
+        """Whether a switching step could not hold the formation in the intersection of both
+        polygons and the plan solved with every step in its own polygon was kept, its motion
+        across each switch checked clear of the obstacles."""
+
+    @property
     def rti_converged(self) -> bool:
         """``rti`` mode: whether the single iteration was not executable (infeasible in its
         first steps, or an executed input beyond its limit by more than 0.1 %) and the
@@ -1328,7 +1334,7 @@ class Simulation:
         """One dict per horizon (``t``, ``solve_s``, ``method``, ``newton_iterations``,
         ``sqp_iterations``, ``qp_solves``, ``qp_iterations``, ``factorisations``,
         ``sqp_fallback``, ``sqp_from_interior_point``, ``active_constraints``,
-        ``active_set_changes``, ``switches_held``, ``status``, ``solver_status``,
+        ``active_set_changes``, ``switches_held``, ``switches_straddled``, ``status``, ``solver_status``,
         ``executed`` = ``plan``/``tail``/``evade``/``stop``,
         ``regions``)."""
 
