@@ -1030,8 +1030,9 @@ impl NmpcPlanner {
             {
                 self.problem.set_polygon(k + 1, faces)?;
             }
-            let retry =
-                self.solve_once(&z0, duals.as_ref(), rti, AfterFailure::Nothing, &mut counts)?;
+            // with the first solve's policy: where a hold-back would follow a failure, an
+            // interior point that ends infeasible goes on to it without the SQP
+            let retry = self.solve_once(&z0, duals.as_ref(), rti, after_failure, &mut counts)?;
             let usable = retry.status == SqpStatus::Converged
                 || retry.residuals.feasibility <= FEASIBLE_TOLERANCE;
             if usable
