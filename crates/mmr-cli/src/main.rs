@@ -614,13 +614,14 @@ fn run_run(
         reference.duration_s
     );
     say!(
-        "horizons        {} ({} converged, {} feasible, {} failed; {} with switches held, {} straddled)",
+        "horizons        {} ({} converged, {} feasible, {} failed; {} with switches held, {} straddled, {} at steps only)",
         s.horizons,
         s.status_counts[0],
         s.status_counts[1],
         s.status_counts[2],
         s.switches_held,
-        s.switches_straddled
+        s.switches_straddled,
+        s.switches_at_steps_only
     );
     say!(
         "solve time      min {:.1} ms, mean {:.1} ms, median {:.1} ms, max {:.1} ms, SD {:.1} ms",

@@ -832,6 +832,14 @@ impl Horizon {
         self.inner.switches_straddled
     }
 
+    /// Whether a switch was kept with `d_safe` at the steps only: solved with every step in
+    /// its own polygon, a circle's motion across it leaves both polygons, and no hold-back
+    /// was possible.
+    #[getter]
+    fn switches_at_steps_only(&self) -> bool {
+        self.inner.switches_at_steps_only
+    }
+
     /// `rti` mode: whether the horizon's single iteration was not executable (infeasible
     /// in its first steps, or an executed input beyond its limit by more than 0.1 %) and
     /// the horizon was solved in full instead.

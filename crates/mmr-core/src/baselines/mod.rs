@@ -155,6 +155,7 @@ pub(crate) fn baseline_solution(
         sqp_iterations: 0,
         switches_held: false,
         switches_straddled: false,
+        switches_at_steps_only: false,
         rti_converged: false,
         dynamic_foresight_steps: None,
         executed_fraction: 1.0,

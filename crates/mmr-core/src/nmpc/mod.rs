@@ -145,6 +145,14 @@ pub struct HorizonSolution {
     /// the two polygons together with `d_safe` ([`polygons::switch_segments_clear`]);
     /// `solve_s` and the counts cover both solves.
     pub switches_straddled: bool,
+    /// `converged` mode: as with `switches_straddled` the horizon was solved with every
+    /// step in its own polygon, but a circle's motion across a switch leaves the two
+    /// polygons (with `d_safe`) and no hold-back was possible (the warm start had already
+    /// made the switch): the plan was kept, so the circles keep `d_safe` at the steps and
+    /// may come closer between two of them there, instead of the horizon failing. A
+    /// measured formation pushed off its plan by noise can leave no plan with the
+    /// switching step in the intersection.
+    pub switches_at_steps_only: bool,
     /// `rti` mode: the horizon's single iteration was not executable (its first
     /// `max_failed_horizons` steps infeasible after the step shortening, or an executed
     /// input beyond its limit by more than [`RTI_INPUT_TOLERANCE`] of the limit) and the
@@ -1018,6 +1026,7 @@ impl NmpcPlanner {
         // (`polygons::switch_segments_clear`): the guarantee is the same, the formation
         // may straddle the two polygons at the switch
         let mut switches_straddled = false;
+        let mut switches_at_steps_only = false;
         if !rti
             && result.status != SqpStatus::Converged
             && result.residuals.feasibility > FEASIBLE_TOLERANCE
@@ -1035,7 +1044,7 @@ impl NmpcPlanner {
             let retry = self.solve_once(&z0, duals.as_ref(), rti, after_failure, &mut counts)?;
             let usable = retry.status == SqpStatus::Converged
                 || retry.residuals.feasibility <= FEASIBLE_TOLERANCE;
-            if usable
+            let clear = usable
                 && polygons::switch_segments_clear(
                     self.problem.model(),
                     &self.regions,
@@ -1043,10 +1052,15 @@ impl NmpcPlanner {
                     &assigned,
                     &self.problem.states(&retry.x),
                     self.problem.d_safe(),
-                )
-            {
+                );
+            if clear {
                 result = retry;
                 switches_straddled = true;
+            } else if usable && hold_back.is_none() {
+                // no hold-back to fall back on: a plan that keeps d_safe at the steps
+                // rather than a failed horizon
+                result = retry;
+                switches_at_steps_only = true;
             } else {
                 for (k, faces) in
                     polygons::step_faces(&self.regions, &self.joins, self.progress, &assigned)
@@ -1215,6 +1229,7 @@ impl NmpcPlanner {
             sqp_iterations: counts.sqp_iterations,
             switches_held,
             switches_straddled,
+            switches_at_steps_only,
             rti_converged,
             dynamic_foresight_steps,
             sqp_fallback: counts.sqp_fallback,

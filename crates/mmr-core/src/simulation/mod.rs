@@ -159,6 +159,9 @@ pub struct HorizonRecord {
     /// motion across each switch checked clear
     /// ([`HorizonSolution::switches_straddled`](crate::nmpc::HorizonSolution::switches_straddled)).
     pub switches_straddled: bool,
+    /// A switch was kept with `d_safe` at the steps only, no hold-back being possible
+    /// ([`HorizonSolution::switches_at_steps_only`](crate::nmpc::HorizonSolution::switches_at_steps_only)).
+    pub switches_at_steps_only: bool,
     /// `rti` mode: the single iteration was not executable and the horizon was solved in
     /// full instead ([`HorizonSolution::rti_converged`](crate::nmpc::HorizonSolution::rti_converged)).
     pub rti_converged: bool,
@@ -213,6 +216,9 @@ pub struct Summary {
     /// Horizons whose switches were made with the formation straddling both polygons
     /// ([`HorizonRecord::switches_straddled`]).
     pub switches_straddled: usize,
+    /// Horizons whose switches kept `d_safe` at the steps only
+    /// ([`HorizonRecord::switches_at_steps_only`]).
+    pub switches_at_steps_only: usize,
     /// `rti` horizons whose single iteration was replaced by a full solve
     /// ([`HorizonRecord::rti_converged`]).
     pub rti_converged: usize,
@@ -715,6 +721,7 @@ pub fn simulate_observed(
             active_set_changes: sol.active_set_changes,
             switches_held: sol.switches_held,
             switches_straddled: sol.switches_straddled,
+            switches_at_steps_only: sol.switches_at_steps_only,
             rti_converged: sol.rti_converged,
             dynamic_foresight_steps: sol.dynamic_foresight_steps,
             status: sol.status,
@@ -910,6 +917,7 @@ fn summarize(
         status_counts: counts,
         switches_held: horizons.iter().filter(|h| h.switches_held).count(),
         switches_straddled: horizons.iter().filter(|h| h.switches_straddled).count(),
+        switches_at_steps_only: horizons.iter().filter(|h| h.switches_at_steps_only).count(),
         rti_converged: horizons.iter().filter(|h| h.rti_converged).count(),
         rti_converged_max_s: horizons
             .iter()

@@ -1105,6 +1105,12 @@ class Horizon:
         across each switch checked clear of the obstacles."""
 
     @property
+    def switches_at_steps_only(self) -> bool:
+        """Whether a switch was kept with ``d_safe`` at the steps only: solved with every step
+        in its own polygon, a circle's motion across it leaves both polygons, and no hold-back
+        was possible."""
+
+    @property
     def rti_converged(self) -> bool:
         """``rti`` mode: whether the single iteration was not executable (infeasible in its
         first steps, or an executed input beyond its limit by more than 0.1 %) and the
@@ -1334,7 +1340,7 @@ class Simulation:
         """One dict per horizon (``t``, ``solve_s``, ``method``, ``newton_iterations``,
         ``sqp_iterations``, ``qp_solves``, ``qp_iterations``, ``factorisations``,
         ``sqp_fallback``, ``sqp_from_interior_point``, ``active_constraints``,
-        ``active_set_changes``, ``switches_held``, ``switches_straddled``, ``status``, ``solver_status``,
+        ``active_set_changes``, ``switches_held``, ``switches_straddled``, ``switches_at_steps_only``, ``status``, ``solver_status``,
         ``executed`` = ``plan``/``tail``/``evade``/``stop``,
         ``regions``)."""
 

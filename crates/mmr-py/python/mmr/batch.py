@@ -63,6 +63,7 @@ _SUMMARY_FIELDS = (
     "horizons",
     "switches_held",
     "switches_straddled",
+    "switches_at_steps_only",
     "rti_converged",
     "replans",
     "newton_iterations_mean",
