@@ -754,12 +754,7 @@ impl NmpcPlanner {
         } else {
             guess
         };
-        for (k, faces) in polygons::step_faces(&self.regions, &self.joins, self.progress, &assigned)
-            .into_iter()
-            .enumerate()
-        {
-            self.problem.set_polygon(k + 1, faces)?;
-        }
+        self.set_step_polygons(&assigned, true)?;
         let reference = self.step_references(t, &assigned);
         self.problem.set_reference(&reference)?;
         let centre = [x0[0], x0[1]];
@@ -986,6 +981,20 @@ impl NmpcPlanner {
         }
     }
 
+    /// Sets the polygon of every step `1..=Nh` from the chain indices `assigned`
+    /// ([`polygons::step_faces`]), a switching step held to the intersection of both
+    /// polygons where `joined` (and the planner has the joins).
+    fn set_step_polygons(&mut self, assigned: &[usize], joined: bool) -> Result<(), NmpcError> {
+        let joins: &[Vec<Face>] = if joined { &self.joins } else { &[] };
+        for (k, faces) in polygons::step_faces(&self.regions, joins, self.progress, assigned)
+            .into_iter()
+            .enumerate()
+        {
+            self.problem.set_polygon(k + 1, faces)?;
+        }
+        Ok(())
+    }
+
     /// Plans one horizon at time `t` from the measured state `x0` (Eqn. lo). A usable
     /// solution becomes the warm start of the next horizon.
     pub fn plan(
@@ -1023,8 +1032,9 @@ impl NmpcPlanner {
         // formation to be in it at that instant; where no plan can do that, the same
         // switches are solved with every step in its own polygon, and that plan is kept if
         // every circle's motion across each switch is checked clear of the obstacles
-        // (`polygons::switch_segments_clear`): the guarantee is the same, the formation
-        // may straddle the two polygons at the switch
+        // (`polygons::switch_segments_clear`: the same guarantee, the formation straddling
+        // the two polygons at the switch), or where no hold-back is possible (then with
+        // d_safe at the steps only)
         let mut switches_straddled = false;
         let mut switches_at_steps_only = false;
         if !rti
@@ -1033,12 +1043,7 @@ impl NmpcPlanner {
             && polygons::has_join(&self.joins, self.progress, &self.last_assigned)
         {
             let assigned = self.last_assigned.clone();
-            for (k, faces) in polygons::step_faces(&self.regions, &[], self.progress, &assigned)
-                .into_iter()
-                .enumerate()
-            {
-                self.problem.set_polygon(k + 1, faces)?;
-            }
+            self.set_step_polygons(&assigned, false)?;
             // with the first solve's policy: where a hold-back would follow a failure, an
             // interior point that ends infeasible goes on to it without the SQP
             let retry = self.solve_once(&z0, duals.as_ref(), rti, after_failure, &mut counts)?;
@@ -1062,13 +1067,7 @@ impl NmpcPlanner {
                 result = retry;
                 switches_at_steps_only = true;
             } else {
-                for (k, faces) in
-                    polygons::step_faces(&self.regions, &self.joins, self.progress, &assigned)
-                        .into_iter()
-                        .enumerate()
-                {
-                    self.problem.set_polygon(k + 1, faces)?;
-                }
+                self.set_step_polygons(&assigned, true)?;
             }
         }
         let mut switches_held = false;
@@ -1083,13 +1082,7 @@ impl NmpcPlanner {
                 guess,
             }) = hold_back.take()
             {
-                for (k, faces) in
-                    polygons::step_faces(&self.regions, &self.joins, self.progress, &held)
-                        .into_iter()
-                        .enumerate()
-                {
-                    self.problem.set_polygon(k + 1, faces)?;
-                }
+                self.set_step_polygons(&held, true)?;
                 let z_held = self.problem.decision_vector(&guess)?;
                 let retry = self.solve_once(
                     &z_held,
