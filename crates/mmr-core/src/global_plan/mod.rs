@@ -1038,7 +1038,10 @@ fn plan_in_mode(
 /// sum is convex along the edge, so the clamped point is the edge's minimum), less a
 /// relative 1e-12 for rounding.
 pub fn detour_lower_bound(a: Point2, poly: &[Point2], b: Point2) -> f64 {
-    let direct = (a[0] - b[0]).hypot(a[1] - b[1]);
+    // sqrt of the sum of squares, not `hypot`: several times faster in the search's
+    // inner loop, and exact to rounding for the metre-scale values here
+    let norm = |dx: f64, dy: f64| (dx * dx + dy * dy).sqrt();
+    let direct = norm(a[0] - b[0], a[1] - b[1]);
     let n = poly.len();
     if n < 3 {
         return direct;
@@ -1079,7 +1082,7 @@ pub fn detour_lower_bound(a: Point2, poly: &[Point2], b: Point2) -> f64 {
             return direct;
         };
         let p = [p0[0] + s * e[0], p0[1] + s * e[1]];
-        let sum = (a[0] - p[0]).hypot(a[1] - p[1]) + (p[0] - b[0]).hypot(p[1] - b[1]);
+        let sum = norm(a[0] - p[0], a[1] - p[1]) + norm(p[0] - b[0], p[1] - b[1]);
         best = best.min(sum);
     }
     (best.max(direct)) * (1.0 - 1e-12)
@@ -1583,7 +1586,12 @@ impl<'p, 'a> Graph<'p, 'a> {
             let at = [self.nodes[v].object[0], self.nodes[v].object[1]];
             let mut list: Vec<Open> = Vec::new();
             for &k in &self.nodes[v].member_of {
-                for &hb in &self.touching[k] {
+                // Reached from `u` along a straight edge in region `k` (g = g_u + |u v|),
+                // `v` bounds no intersection of `k` below what `u` did: by the triangle
+                // inequality g_u + |u x| + |x goal| <= g + |v x| + |x goal| for every point
+                // x. So the intersections of the edge's own region are left out.
+                let hubs: &[usize] = if k == region { &[] } else { &self.touching[k] };
+                for &hb in hubs {
                     if self.hub_done[hb] {
                         continue;
                     }
