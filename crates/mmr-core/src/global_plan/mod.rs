@@ -1289,6 +1289,8 @@ struct Graph<'p, 'a> {
     edges_checked: usize,
     /// Every edge the searches accepted: `(u, v, region)`.
     accepted: Vec<(usize, usize, usize)>,
+    /// Per region, its faces ([`FreeRegion::half_planes`]).
+    region_faces: Vec<Vec<HalfPlane>>,
 }
 
 impl<'p, 'a> Graph<'p, 'a> {
@@ -1313,6 +1315,11 @@ impl<'p, 'a> Graph<'p, 'a> {
             formations_s: 0.0,
             edges_checked: 0,
             accepted: Vec::new(),
+            region_faces: planner
+                .regions
+                .iter()
+                .map(|r| r.half_planes().collect())
+                .collect(),
         }
     }
 
@@ -1449,6 +1456,35 @@ impl<'p, 'a> Graph<'p, 'a> {
         Ok(None)
     }
 
+    /// A necessary condition for [`Self::check_edge`] to pass: in some region both nodes
+    /// belong to, the edge's formation at its midpoint `t = 1/2` keeps every circle inside
+    /// with `d_safe` (the slacks and tolerance of the check). Where the check's bound
+    /// certifies an interval it certifies that point too, and where it samples the point
+    /// outside it fails; so an edge whose midpoint is outside every shared region fails
+    /// its check. It costs one formation and its face slacks, against the check's end
+    /// formations, curvature bounds and interval halving: the search leaves entries that
+    /// fail it out of the open list (most are long edges that turn the formation in a
+    /// region too narrow for the turn).
+    fn midpoint_inside(&self, u: usize, v: usize, buf: &mut Vec<f64>) -> Result<bool, PlanError> {
+        for &k in &self.nodes[u].member_of {
+            if !self.nodes[v].member_of.contains(&k) {
+                continue;
+            }
+            self.planner.edge_slacks(
+                &self.configs[u],
+                &self.configs[v],
+                0.5,
+                &self.region_faces[k],
+                buf,
+            )?;
+            // (1 nm looser than the check: rounding cannot make the test the stricter)
+            if buf.iter().all(|&g| g >= -CLEARANCE_TOLERANCE_M - 1e-9) {
+                return Ok(true);
+            }
+        }
+        Ok(false)
+    }
+
     /// The nodes known so far that share a region with `u` (each once, in increasing
     /// order).
     fn neighbours(&mut self, u: usize) -> Result<Vec<usize>, PlanError> {
@@ -1541,7 +1577,7 @@ impl<'p, 'a> Graph<'p, 'a> {
                 best_g.resize(self.nodes.len(), f64::INFINITY);
                 heuristic.extend(self.nodes[before..].iter().map(h));
                 for w in before..self.nodes.len() {
-                    if let Some(e) = self.best_entry(w, &closed, &failed, heuristic[w]) {
+                    if let Some(e) = self.best_entry(w, &closed, &mut failed, heuristic[w])? {
                         best_g[w] = e.g;
                         open.push_list(vec![e], &closed, &self.hub_done);
                     }
@@ -1566,7 +1602,9 @@ impl<'p, 'a> Graph<'p, 'a> {
                         failed.insert((u, v));
                         if g <= best_g[v] {
                             best_g[v] = f64::INFINITY;
-                            if let Some(e) = self.best_entry(v, &closed, &failed, heuristic[v]) {
+                            if let Some(e) =
+                                self.best_entry(v, &closed, &mut failed, heuristic[v])?
+                            {
                                 best_g[v] = e.g;
                                 open.push_list(vec![e], &closed, &self.hub_done);
                             }
@@ -1585,6 +1623,7 @@ impl<'p, 'a> Graph<'p, 'a> {
             }
             let at = [self.nodes[v].object[0], self.nodes[v].object[1]];
             let mut list: Vec<Open> = Vec::new();
+            let mut slacks = Vec::new();
             for &k in &self.nodes[v].member_of {
                 // Reached from `u` along a straight edge in region `k` (g = g_u + |u v|),
                 // `v` bounds no intersection of `k` below what `u` did: by the triangle
@@ -1621,7 +1660,7 @@ impl<'p, 'a> Graph<'p, 'a> {
                         continue;
                     }
                     let gw = g + self.distance(v, w);
-                    if gw < best_g[w] {
+                    if gw < best_g[w] && self.midpoint_inside(v, w, &mut slacks)? {
                         best_g[w] = gw;
                         list.push(Open {
                             f: gw + heuristic[w],
@@ -1642,34 +1681,44 @@ impl<'p, 'a> Graph<'p, 'a> {
     }
 
     /// The entry of `w` from the closed node it shares a region with that gives it the
-    /// lowest `g`, leaving out the edges that failed their check (`None` when there is
+    /// lowest `g`, leaving out the edges that failed their check or fail
+    /// [`Self::midpoint_inside`] (those are added to `failed`; `None` when there is
     /// none); `hw` is `w`'s heuristic.
     fn best_entry(
         &self,
         w: usize,
         closed: &[Option<(usize, usize, f64)>],
-        failed: &std::collections::HashSet<(usize, usize)>,
+        failed: &mut std::collections::HashSet<(usize, usize)>,
         hw: f64,
-    ) -> Option<Open> {
-        let mut best: Option<Open> = None;
-        for &k in &self.nodes[w].member_of {
-            for &c in &self.by_region[k] {
-                let Some((_, _, gc)) = closed[c] else {
-                    continue;
-                };
-                let gw = gc + self.distance(c, w);
-                if best.is_none_or(|b| gw < b.g) && !failed.contains(&(c, w)) {
-                    best = Some(Open {
-                        f: gw + hw,
-                        g: gw,
-                        v: w,
-                        u: c,
-                        hub: None,
-                    });
+    ) -> Result<Option<Open>, PlanError> {
+        let mut slacks = Vec::new();
+        loop {
+            let mut best: Option<Open> = None;
+            for &k in &self.nodes[w].member_of {
+                for &c in &self.by_region[k] {
+                    let Some((_, _, gc)) = closed[c] else {
+                        continue;
+                    };
+                    let gw = gc + self.distance(c, w);
+                    if best.is_none_or(|b| gw < b.g) && !failed.contains(&(c, w)) {
+                        best = Some(Open {
+                            f: gw + hw,
+                            g: gw,
+                            v: w,
+                            u: c,
+                            hub: None,
+                        });
+                    }
                 }
             }
+            let Some(entry) = best else {
+                return Ok(None);
+            };
+            if self.midpoint_inside(entry.u, w, &mut slacks)? {
+                return Ok(Some(entry));
+            }
+            failed.insert((entry.u, w));
         }
-        best
     }
 
     /// Every hub optimised, every edge checked, then Dijkstra from `from` to `to`.
