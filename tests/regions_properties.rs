@@ -2,7 +2,7 @@
 //! checked with parry independently of how the regions were built.
 
 use mmr_core::geometry::{ConvexPolygon, Point2};
-use mmr_core::regions::{decompose, FreeRegion};
+use mmr_core::regions::{decompose, FreeRegion, SeedKind};
 use mmr_core::scenario::{Scenario, Task, World};
 use parry2d_f64::math::Isometry;
 use parry2d_f64::query;
@@ -133,6 +133,53 @@ proptest! {
             match s.region {
                 Some(k) => prop_assert!(free.regions[k].contains(s.point, 1e-9)),
                 None => prop_assert!(s.skipped.is_some()),
+            }
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 32, .. ProptestConfig::default() })]
+
+    /// `regions.max_extent_m`: every region grown from a seed lies in its window (the seed's
+    /// box grown by half the extent, here smaller than the 10 m map) and keeps every other
+    /// property of a region; with an extent of twice the map the regions are those of an
+    /// unbounded one.
+    #[test]
+    fn regions_stay_in_their_windows_and_a_window_past_the_map_changes_nothing(
+        obstacles in prop::collection::vec(obstacle(), 1..9),
+        seed in 0u64..1000,
+        extent in 2.0..9.0f64,
+    ) {
+        let Some(mut scenario) = scenario_for(obstacles, seed) else { return Ok(()); };
+        let polys = scenario.obstacle_polygons().map_err(|e| TestCaseError::fail(e.to_string()))?;
+        scenario.regions.max_extent_m = 20.0;
+        let unbounded = {
+            let mut s = scenario.clone();
+            s.regions.max_extent_m = 1000.0;
+            decompose(&s).map_err(|e| TestCaseError::fail(e.to_string()))?
+        };
+        let twice = decompose(&scenario).map_err(|e| TestCaseError::fail(e.to_string()))?;
+        prop_assert_eq!(&twice.regions, &unbounded.regions);
+        scenario.regions.max_extent_m = extent;
+        let free = decompose(&scenario).map_err(|e| TestCaseError::fail(e.to_string()))?;
+        let half = 0.5 * extent;
+        for (k, r) in free.regions.iter().enumerate() {
+            check_region(r, &polys).map_err(|e| TestCaseError::fail(format!("region {k}: {e}")))?;
+            // the seed's box: the targeted seed's connecting edge, else the seed point
+            let edge = free.targeted_seeds.iter().find(|s| s.region == Some(k)).map(|s| s.edge.points);
+            let [a, b] = match (r.kind, edge) {
+                (SeedKind::Corridor, _) => continue,
+                (_, Some(points)) => points,
+                (_, None) => [r.seed, r.seed],
+            };
+            for v in &r.vertices {
+                prop_assert!(
+                    v[0] >= a[0].min(b[0]) - half - 1e-9 && v[0] <= a[0].max(b[0]) + half + 1e-9
+                        && v[1] >= a[1].min(b[1]) - half - 1e-9 && v[1] <= a[1].max(b[1]) + half + 1e-9,
+                    "region {k} ({:?}) has vertex {v:?} outside its window about {a:?}..{b:?} (extent {extent} m)",
+                    r.kind
+                );
             }
         }
     }

@@ -200,6 +200,12 @@ fn bad_settings() {
         "regions:\n  coverage_target: 1.5\n",
         "regions.coverage_target",
     );
+    for bad in ["0", "-5", ".inf", ".nan"] {
+        invalid_value(
+            &format!("regions:\n  max_extent_m: {bad}\n"),
+            "regions.max_extent_m",
+        );
+    }
     invalid_value(
         "planner:\n  operating_speed_mps: 0\n",
         "planner.operating_speed_mps",

@@ -221,6 +221,81 @@ struct RegionComponents {
     boxes: Vec<Option<crate::spatial::Aabb>>,
 }
 
+/// The regions' boxes in a uniform grid, filled as regions are added: the regions near a
+/// point or a box are found among those of a few cells, not by scanning every region (a
+/// region is at most `regions.max_extent_m` across, the cell side, so it lies in a few
+/// cells). A map smaller than a cell has one cell, which holds every region.
+struct RegionGrid {
+    origin: Point2,
+    cell_m: f64,
+    nx: usize,
+    ny: usize,
+    cells: Vec<Vec<usize>>,
+}
+
+impl RegionGrid {
+    fn new(bounds: [f64; 4], cell_m: f64) -> Self {
+        let span = (bounds[2] - bounds[0]).max(bounds[3] - bounds[1]);
+        let cell_m = cell_m.max(span / 1024.0).max(1e-9);
+        let nx = (((bounds[2] - bounds[0]) / cell_m).floor() as usize + 1).min(1025);
+        let ny = (((bounds[3] - bounds[1]) / cell_m).floor() as usize + 1).min(1025);
+        Self {
+            origin: [bounds[0], bounds[1]],
+            cell_m,
+            nx,
+            ny,
+            cells: vec![Vec::new(); nx * ny],
+        }
+    }
+
+    fn range(&self, b: &crate::spatial::Aabb) -> (usize, usize, usize, usize) {
+        let cell = |v: f64, o: f64, n: usize| {
+            (((v - o) / self.cell_m).floor().max(0.0) as usize).min(n - 1)
+        };
+        (
+            cell(b[0], self.origin[0], self.nx),
+            cell(b[1], self.origin[1], self.ny),
+            cell(b[2], self.origin[0], self.nx),
+            cell(b[3], self.origin[1], self.ny),
+        )
+    }
+
+    /// Adds region `k` (added in increasing order).
+    fn insert(&mut self, k: usize, region: &FreeRegion) {
+        let Some(b) = crate::spatial::aabb_of(&region.vertices) else {
+            return;
+        };
+        let (i0, j0, i1, j1) = self.range(&b);
+        for j in j0..=j1 {
+            for i in i0..=i1 {
+                self.cells[j * self.nx + i].push(k);
+            }
+        }
+    }
+
+    /// The regions whose cells overlap the box `b`, in increasing order: every region
+    /// whose box overlaps `b` is among them.
+    fn near(&self, b: &crate::spatial::Aabb) -> Vec<usize> {
+        let (i0, j0, i1, j1) = self.range(b);
+        let mut out: Vec<usize> = Vec::new();
+        for j in j0..=j1 {
+            for i in i0..=i1 {
+                out.extend_from_slice(&self.cells[j * self.nx + i]);
+            }
+        }
+        out.sort_unstable();
+        out.dedup();
+        out
+    }
+
+    /// The first region (lowest index) of `regions` that contains `p`.
+    fn first_containing(&self, regions: &[FreeRegion], p: Point2) -> Option<usize> {
+        self.near(&[p[0], p[1], p[0], p[1]])
+            .into_iter()
+            .find(|&r| regions[r].contains(p, 0.0))
+    }
+}
+
 impl RegionComponents {
     fn find(&mut self, mut k: usize) -> usize {
         while self.parent[k] != k {
@@ -230,13 +305,14 @@ impl RegionComponents {
         k
     }
 
-    /// Adds region `k` (all before it added already) and joins it to those it overlaps.
-    fn add(&mut self, regions: &[FreeRegion], k: usize) {
+    /// Adds region `k` (all before it added already, and in `grid`) and joins it to those
+    /// it overlaps.
+    fn add(&mut self, regions: &[FreeRegion], k: usize, grid: &RegionGrid) {
         self.parent.push(k);
         let b = crate::spatial::aabb_of(&regions[k].vertices);
         self.boxes.push(b);
         let Some(b) = b else { return };
-        for j in 0..k {
+        for j in grid.near(&b).into_iter().filter(|&j| j < k) {
             let overlaps = self.boxes[j].is_some_and(|bj| crate::spatial::aabb_overlap(&b, &bj));
             if overlaps
                 && self.find(j) != self.find(k)
@@ -302,6 +378,7 @@ pub fn decompose(scenario: &Scenario) -> Result<FreeRegions, RegionError> {
     let set = scenario.static_obstacles()?;
     let obstacles = &set.pieces;
     let obstacle_vertices: Vec<&[Point2]> = obstacles.iter().map(|o| o.vertices()).collect();
+    let near = NearObstacles::new(&obstacle_vertices, settings.max_extent_m);
     let mut rng = ChaCha8Rng::seed_from_u64(scenario.random_seed);
     let mut workspace = IrisWorkspace::default();
 
@@ -321,7 +398,13 @@ pub fn decompose(scenario: &Scenario) -> Result<FreeRegions, RegionError> {
 
     let inside_bounds =
         |p: Point2| p[0] > bounds[0] && p[0] < bounds[2] && p[1] > bounds[1] && p[1] < bounds[3];
-    let in_obstacle = |p: Point2| obstacles.iter().position(|o| o.contains(p, 1e-9));
+    let in_obstacle = |p: Point2| {
+        near.index
+            .query(&[p[0], p[1], p[0], p[1]])
+            .into_iter()
+            .find(|&k| obstacles[k].contains(p, 1e-9))
+    };
+    let mut grid = RegionGrid::new(bounds, settings.max_extent_m);
 
     let mut regions: Vec<FreeRegion> = Vec::new();
     let mut targeted_seeds = Vec::with_capacity(seeds.len());
@@ -330,24 +413,21 @@ pub fn decompose(scenario: &Scenario) -> Result<FreeRegions, RegionError> {
             Some("outside the world bounds".to_string())
         } else if let Some(o) = in_obstacle(point) {
             Some(format!("inside (or on) obstacle {}", set.groups[o]))
-        } else if let Some(r) = regions.iter().position(|r| r.contains(point, 0.0)) {
-            Some(format!("inside region {r}"))
         } else {
-            regions
-                .iter()
-                .position(|r| r.contains(point, 0.0))
+            grid.first_containing(&regions, point)
                 .map(|r| format!("inside region {r}"))
         };
         let region = if skipped.is_none() {
-            let segment = targeted_segment(&edge, &obstacle_vertices);
+            let segment = targeted_segment(&edge, &near.around(&edge.points));
             regions.push(grow(
                 segment,
                 SeedKind::Targeted,
-                &obstacle_vertices,
+                &near,
                 bounds,
                 scenario,
                 &mut workspace,
             )?);
+            grid.insert(regions.len() - 1, &regions[regions.len() - 1]);
             Some(regions.len() - 1)
         } else {
             None
@@ -365,11 +445,12 @@ pub fn decompose(scenario: &Scenario) -> Result<FreeRegions, RegionError> {
         regions.push(grow(
             [[p[0], p[1]], [p[0], p[1]]],
             SeedKind::Endpoint,
-            &obstacle_vertices,
+            &near,
             bounds,
             scenario,
             &mut workspace,
         )?);
+        grid.insert(regions.len() - 1, &regions[regions.len() - 1]);
     }
 
     // Coverage bookkeeping on free sample points.
@@ -379,7 +460,7 @@ pub fn decompose(scenario: &Scenario) -> Result<FreeRegions, RegionError> {
         .collect();
     let mut covered: Vec<bool> = samples
         .iter()
-        .map(|&p| regions.iter().any(|r| r.contains(p, 0.0)))
+        .map(|&p| grid.first_containing(&regions, p).is_some())
         .collect();
     let mut covered_count = covered.iter().filter(|&&c| c).count();
     let original = samples.len();
@@ -392,7 +473,7 @@ pub fn decompose(scenario: &Scenario) -> Result<FreeRegions, RegionError> {
     let goal_region = regions.len() - 1;
     let mut components = RegionComponents::default();
     for k in 0..regions.len() {
-        components.add(&regions, k);
+        components.add(&regions, k, &grid);
     }
     let mut batch = 1;
     loop {
@@ -417,7 +498,7 @@ pub fn decompose(scenario: &Scenario) -> Result<FreeRegions, RegionError> {
                 .into_iter()
                 .skip(batch * settings.coverage_samples)
                 .filter(|&p| {
-                    in_obstacle(p).is_none() && !regions.iter().any(|r| r.contains(p, 0.0))
+                    in_obstacle(p).is_none() && grid.first_containing(&regions, p).is_none()
                 })
                 .collect();
             batch += 1;
@@ -434,7 +515,7 @@ pub fn decompose(scenario: &Scenario) -> Result<FreeRegions, RegionError> {
         let region = grow(
             [seed, seed],
             SeedKind::Random,
-            &obstacle_vertices,
+            &near,
             bounds,
             scenario,
             &mut workspace,
@@ -448,10 +529,17 @@ pub fn decompose(scenario: &Scenario) -> Result<FreeRegions, RegionError> {
             }
         }
         regions.push(region);
-        components.add(&regions, regions.len() - 1);
+        grid.insert(regions.len() - 1, &regions[regions.len() - 1]);
+        components.add(&regions, regions.len() - 1, &grid);
     }
     let start_goal_joined = components.joined(start_region, goal_region);
-    let route = corridor(scenario, &obstacle_vertices, &mut regions, &mut workspace)?;
+    let route = corridor(
+        scenario,
+        &obstacle_vertices,
+        &mut regions,
+        &mut grid,
+        &mut workspace,
+    )?;
     Ok(FreeRegions {
         regions,
         targeted_seeds,
@@ -479,6 +567,7 @@ fn corridor(
     scenario: &Scenario,
     obstacles: &[&[Point2]],
     regions: &mut Vec<FreeRegion>,
+    grid: &mut RegionGrid,
     workspace: &mut IrisWorkspace,
 ) -> Result<route::DiscRoute, RegionError> {
     let model = crate::formation::FormationModel::new(&scenario.team)?;
@@ -505,7 +594,12 @@ fn corridor(
     let clearance = route::point_clearances(&route.points, obstacles, bounds);
     for (k, &p) in route.points.iter().enumerate() {
         let need = route.needed_clearance_m(k);
-        if regions.iter().any(|r| r.clearance(p) >= need) {
+        // (a region with that clearance at `p` holds `p`, so its box does)
+        if grid
+            .near(&[p[0], p[1], p[0], p[1]])
+            .into_iter()
+            .any(|r| regions[r].clearance(p) >= need)
+        {
             continue;
         }
         // the seed: the route point furthest ahead whose clearance disc still holds the
@@ -525,6 +619,7 @@ fn corridor(
         let q = route.points[seed];
         let inflation = iris::disc_polygon(q, clearance[seed], obstacles, bounds, workspace)?;
         regions.push(FreeRegion::of(q, SeedKind::Corridor, inflation));
+        grid.insert(regions.len() - 1, &regions[regions.len() - 1]);
     }
     Ok(route)
 }
@@ -558,15 +653,67 @@ fn targeted_segment(edge: &ObstacleEdge, obstacles: &[&[Point2]]) -> [Point2; 2]
 /// (metres): a targeted region contains its whole connecting edge up to this distance.
 pub const TARGETED_SEGMENT_INSET_M: f64 = 1e-6;
 
+/// The obstacles indexed by their boxes, for the window a region is grown in
+/// (`regions.max_extent_m`).
+struct NearObstacles<'a> {
+    all: &'a [&'a [Point2]],
+    index: crate::spatial::BoxIndex,
+    extent_m: f64,
+}
+
+impl<'a> NearObstacles<'a> {
+    fn new(all: &'a [&'a [Point2]], extent_m: f64) -> Self {
+        let boxes = all.iter().map(|o| crate::spatial::aabb_of(o)).collect();
+        Self {
+            all,
+            index: crate::spatial::BoxIndex::new(boxes, 1e-3),
+            extent_m,
+        }
+    }
+
+    /// The obstacles whose boxes overlap the box of `points` (in their order).
+    fn around(&self, points: &[Point2]) -> Vec<&'a [Point2]> {
+        let Some(b) = crate::spatial::aabb_of(points) else {
+            return Vec::new();
+        };
+        self.index
+            .query(&b)
+            .into_iter()
+            .map(|k| self.all[k])
+            .collect()
+    }
+
+    /// The window of a seed segment: its box grown by half the extent on every side,
+    /// clipped to `bounds`; and the obstacles whose boxes overlap it (in their order). The
+    /// others lie outside the window, so no region grown in it can meet them. Where the
+    /// window is the whole bounds, every obstacle (the region is the one without a window).
+    fn window(&self, seed: [Point2; 2], bounds: [f64; 4]) -> ([f64; 4], Vec<&'a [Point2]>) {
+        let half = 0.5 * self.extent_m;
+        let window = [
+            (seed[0][0].min(seed[1][0]) - half).max(bounds[0]),
+            (seed[0][1].min(seed[1][1]) - half).max(bounds[1]),
+            (seed[0][0].max(seed[1][0]) + half).min(bounds[2]),
+            (seed[0][1].max(seed[1][1]) + half).min(bounds[3]),
+        ];
+        if window == bounds {
+            return (window, self.all.to_vec());
+        }
+        let near = self.index.query(&window);
+        (window, near.into_iter().map(|k| self.all[k]).collect())
+    }
+}
+
+/// One region by IRIS from `seed`, inside the seed's window (`regions.max_extent_m`).
 fn grow(
     seed: [Point2; 2],
     kind: SeedKind,
-    obstacles: &[&[Point2]],
+    obstacles: &NearObstacles,
     bounds: [f64; 4],
     scenario: &Scenario,
     workspace: &mut IrisWorkspace,
 ) -> Result<FreeRegion, RegionError> {
-    let inflation = iris::inflate(seed, obstacles, bounds, &scenario.regions.iris, workspace)?;
+    let (window, near) = obstacles.window(seed, bounds);
+    let inflation = iris::inflate(seed, &near, window, &scenario.regions.iris, workspace)?;
     let seed = [
         (seed[0][0] + seed[1][0]) / 2.0,
         (seed[0][1] + seed[1][1]) / 2.0,

@@ -19,6 +19,12 @@ pub struct RegionSettings {
     /// in the paper, where only the static obstacles are connected: walls that touch the
     /// boundary would otherwise take their shortest (zero-length) edges to the boundary.
     pub bounds_as_obstacles: bool,
+    /// Side of the square (metres) each region is grown in, centred on its seed (and
+    /// clipped to the world bounds): a region is at most this wide and long, so the
+    /// intersections and formations it holds and the obstacles its inflation separates
+    /// stay bounded on a map of any size. A map at most half of it across is decomposed as
+    /// without the bound.
+    pub max_extent_m: f64,
     /// Region inflation settings.
     pub iris: IrisSettings,
 }
@@ -30,6 +36,7 @@ impl Default for RegionSettings {
             max_random_seeds: 200,
             coverage_samples: 4000,
             bounds_as_obstacles: false,
+            max_extent_m: 30.0,
             iris: IrisSettings::default(),
         }
     }

@@ -180,6 +180,13 @@ pub const TURN_RATE: Range = Range {
     unit: "rad/s",
     why: "a full turn in 0.6 s at most",
 };
+/// `regions.max_extent_m` (m): from a metre to a kilometre.
+pub const REGION_EXTENT: Range = Range {
+    min: 1.0,
+    max: 1000.0,
+    unit: "m",
+    why: "a region from a metre to a kilometre across",
+};
 /// `regions.coverage_target`: a fraction of the free area.
 pub const COVERAGE_TARGET: Range = Range {
     min: 1e-3,
@@ -509,6 +516,7 @@ impl Scenario {
         COVERAGE_TARGET.check("regions.coverage_target", r.coverage_target)?;
         RANDOM_SEEDS.check("regions.max_random_seeds", r.max_random_seeds)?;
         COVERAGE_SAMPLES.check("regions.coverage_samples", r.coverage_samples)?;
+        REGION_EXTENT.check("regions.max_extent_m", r.max_extent_m)?;
         IRIS_ITERATIONS.check("regions.iris.max_iterations", r.iris.max_iterations)?;
         IRIS_TOLERANCE.check(
             "regions.iris.relative_area_tolerance",
