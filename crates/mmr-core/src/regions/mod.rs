@@ -398,9 +398,13 @@ pub fn decompose(scenario: &Scenario) -> Result<FreeRegions, RegionError> {
 
     let inside_bounds =
         |p: Point2| p[0] > bounds[0] && p[0] < bounds[2] && p[1] > bounds[1] && p[1] < bounds[3];
+    // (the test holds `p` within 1e-9 m of every edge's line, which reaches past a vertex
+    // of angle `a` by 1e-9 / sin(a / 2): the query box's 1 um margin covers every vertex
+    // wider than 0.12 degrees)
     let in_obstacle = |p: Point2| {
+        let m = 1e-6;
         near.index
-            .query(&[p[0], p[1], p[0], p[1]])
+            .query(&[p[0] - m, p[1] - m, p[0] + m, p[1] + m])
             .into_iter()
             .find(|&k| obstacles[k].contains(p, 1e-9))
     };
