@@ -971,8 +971,10 @@ fn plan_in_mode(
     graph.add(goal_node);
     let mut search = graph.search(mode, 0, 1)?;
     // Where the rigid nodes leave the start and goal apart, the free-arm nodes of the same
-    // hubs join them (a search that reaches new hubs may give new rigid ones: until none).
-    while search.path.is_none() && graph.add_free_arm_nodes()? {
+    // hubs join them (a search that reaches new hubs may give new rigid ones: until none),
+    // unless the start or the goal is cut off from anything that pass can add.
+    let cut_off = graph.cut_off(0) || graph.cut_off(1);
+    while search.path.is_none() && !cut_off && graph.add_free_arm_nodes()? {
         search = graph.search(mode, 0, 1)?;
     }
     if search.path.is_none() && !free.route.points.is_empty() {
@@ -1359,6 +1361,23 @@ impl<'p, 'a> Graph<'p, 'a> {
         }
         self.optimise_hubs(hubs, false)?;
         Ok(true)
+    }
+
+    /// Whether node `e` (the start or the goal) can get no neighbour from
+    /// [`Self::add_free_arm_nodes`] or the searches after it: every region it belongs to
+    /// holds no other node, and every hub touching such a region is optimised and got no
+    /// rigid node (the free-arm pass adds formations only at hubs that got rigid ones, and
+    /// a node can belong to a region only through a hub touching it). On a large map an
+    /// endpoint in a corner can sit in a region too small for any other formation; the
+    /// free-arm pass would then run the SQP at every evaluated hub and still find no path,
+    /// and the corridor pass is what joins it.
+    fn cut_off(&self, e: usize) -> bool {
+        self.nodes[e].member_of.iter().all(|&k| {
+            self.by_region[k].iter().all(|&w| w == e)
+                && self.touching[k]
+                    .iter()
+                    .all(|&h| self.hub_done[h] && !self.rigid_hubs.contains(&h))
+        })
     }
 
     fn include_corridors(&mut self) {
