@@ -106,7 +106,7 @@ fn lazy_search_gives_the_exhaustive_path_length_on_case1_and_a_shuffled_hall() {
 #[test]
 fn warehouse_halls_where_a_path_certainly_exists_get_one() {
     // (the 100 m hall of shuffle 7 has its goal in a corner region too small for any other
-    // formation: the corridor pass joins it, the free-arm pass is skipped)
+    // formation: only the corridor pass joins it)
     for (side, shuffle) in [
         (12.0, None),
         (30.0, None),

@@ -124,6 +124,43 @@ impl BoxIndex {
         index
     }
 
+    /// An empty index whose grid covers `extent` with cells of `cell_m` metres (coarser
+    /// where `extent` would need more than 1024 cells a side), for items added one at a
+    /// time ([`Self::push`]) whose sizes are known in advance rather than from the items:
+    /// the regions of a decomposition, at most `regions.max_extent_m` across. Items
+    /// reaching beyond `extent` are kept in its border cells, so the guarantee holds for
+    /// them too.
+    pub fn over(extent: Aabb, cell_m: f64) -> Self {
+        let span = (extent[2] - extent[0]).max(extent[3] - extent[1]);
+        let cell_m = cell_m.max(span / MAX_CELLS_PER_SIDE as f64).max(1e-9);
+        let nx = (((extent[2] - extent[0]) / cell_m).floor() as usize + 1).min(MAX_CELLS_PER_SIDE);
+        let ny = (((extent[3] - extent[1]) / cell_m).floor() as usize + 1).min(MAX_CELLS_PER_SIDE);
+        BoxIndex {
+            origin: [extent[0], extent[1]],
+            cell_m,
+            nx,
+            ny,
+            cells: vec![Vec::new(); nx * ny],
+            boxes: Vec::new(),
+        }
+    }
+
+    /// Adds an item with box `b` (`None`: listed nowhere) and returns its index, the next
+    /// one after those already held.
+    pub fn push(&mut self, b: Option<Aabb>) -> usize {
+        let k = self.boxes.len();
+        if let Some(b) = &b {
+            let (i0, j0, i1, j1) = self.cell_range(b);
+            for j in j0..=j1 {
+                for i in i0..=i1 {
+                    self.cells[j * self.nx + i].push(k);
+                }
+            }
+        }
+        self.boxes.push(b);
+        k
+    }
+
     /// Number of items (including those without a box).
     pub fn len(&self) -> usize {
         self.boxes.len()
@@ -232,5 +269,34 @@ mod tests {
                 .collect();
             assert_eq!(index.within(&q, r), near);
         }
+    }
+
+    /// Items pushed one at a time into a grid over part of the map (some reaching past it)
+    /// are found exactly as by an index built over all of them.
+    #[test]
+    fn an_index_filled_by_push_answers_as_one_built_at_once() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let mut pushed = BoxIndex::over([0.0, 0.0, 40.0, 40.0], 3.0);
+        let mut boxes: Vec<Option<Aabb>> = Vec::new();
+        for step in 0..250 {
+            let x = rng.random_range(-5.0..50.0);
+            let y = rng.random_range(-5.0..50.0);
+            let b = (step % 50 != 7).then(|| {
+                [
+                    x,
+                    y,
+                    x + rng.random_range(0.0..6.0),
+                    y + rng.random_range(0.0..6.0),
+                ]
+            });
+            assert_eq!(pushed.push(b), boxes.len());
+            boxes.push(b);
+            let q = [x - 2.0, y - 2.0, x + rng.random_range(0.0..9.0), y + 1.0];
+            let brute: Vec<usize> = (0..boxes.len())
+                .filter(|&k| boxes[k].is_some_and(|b| aabb_overlap(&b, &q)))
+                .collect();
+            assert_eq!(pushed.query(&q), brute);
+        }
+        assert_eq!(pushed.len(), boxes.len());
     }
 }

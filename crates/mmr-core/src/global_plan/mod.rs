@@ -589,8 +589,8 @@ impl Planner<'_> {
     }
 
     /// Whether the grasp-consistent interpolation of the edge `a -> b` (object pose and arm
-    /// joints linear in `t`) keeps every circle inside `region` with `d_safe`, proven, not
-    /// sampled (see the module docs): each circle centre `c_i(t)` has a bounded second
+    /// joints linear in `t`) keeps every circle inside the region of `faces` with `d_safe`,
+    /// proven, not sampled (see the module docs): each circle centre `c_i(t)` has a bounded second
     /// derivative `|c_i''| <= M_i` ([`Self::curvature_bounds`]), so on an interval
     /// `[t0, t1]` every face slack `g(t) = b - a . c_i(t) - r` is at least its chord less
     /// `M_i (t - t0) (t1 - t) / 2`. Intervals are halved (coarse to fine, so an exit is
@@ -602,16 +602,15 @@ impl Planner<'_> {
         &self,
         a: &[f64],
         b: &[f64],
-        region: &FreeRegion,
+        faces: &[HalfPlane],
     ) -> Result<bool, PlanError> {
-        let faces: Vec<HalfPlane> = region.half_planes().collect();
         let m_faces = faces.len();
         let bounds = self.curvature_bounds(a, b);
         let mut samples = 2usize;
         let mut g0 = Vec::new();
         let mut g1 = Vec::new();
-        self.edge_slacks(a, b, 0.0, &faces, &mut g0)?;
-        self.edge_slacks(a, b, 1.0, &faces, &mut g1)?;
+        self.edge_slacks(a, b, 0.0, faces, &mut g0)?;
+        self.edge_slacks(a, b, 1.0, faces, &mut g1)?;
         if g0.iter().chain(&g1).any(|&g| g < -CLEARANCE_TOLERANCE_M) {
             return Ok(false);
         }
@@ -630,7 +629,7 @@ impl Planner<'_> {
             }
             let tm = 0.5 * (t0 + t1);
             let mut gm = Vec::new();
-            self.edge_slacks(a, b, tm, &faces, &mut gm)?;
+            self.edge_slacks(a, b, tm, faces, &mut gm)?;
             samples += 1;
             if gm.iter().any(|&g| g < -CLEARANCE_TOLERANCE_M) {
                 return Ok(false);
@@ -1040,9 +1039,6 @@ fn plan_in_mode(
 /// sum is convex along the edge, so the clamped point is the edge's minimum), less a
 /// relative 1e-12 for rounding.
 pub fn detour_lower_bound(a: Point2, poly: &[Point2], b: Point2) -> f64 {
-    // sqrt of the sum of squares, not `hypot`: several times faster in the search's
-    // inner loop, and exact to rounding for the metre-scale values here
-    let norm = |dx: f64, dy: f64| (dx * dx + dy * dy).sqrt();
     let direct = norm(a[0] - b[0], a[1] - b[1]);
     let n = poly.len();
     if n < 3 {
@@ -1102,6 +1098,12 @@ fn disc_about(poly: &[Point2]) -> (Point2, f64) {
         .map(|p| (p[0] - c[0]).hypot(p[1] - c[1]))
         .fold(0.0, f64::max);
     (c, rho)
+}
+
+/// The length of `(dx, dy)` (m): the square root of the sum of squares, not `hypot`, which
+/// is several times slower in the search's inner loops (no overflow at map scale).
+fn norm(dx: f64, dy: f64) -> f64 {
+    (dx * dx + dy * dy).sqrt()
 }
 
 fn sub(a: Point2, b: Point2) -> Point2 {
@@ -1291,7 +1293,8 @@ struct Graph<'p, 'a> {
     edges_checked: usize,
     /// Every edge the searches accepted: `(u, v, region)`.
     accepted: Vec<(usize, usize, usize)>,
-    /// Per region, its faces ([`FreeRegion::half_planes`]).
+    /// Per region, its faces ([`FreeRegion::half_planes`]), collected once for the edge
+    /// checks and midpoint tests.
     region_faces: Vec<Vec<HalfPlane>>,
 }
 
@@ -1445,12 +1448,10 @@ impl<'p, 'a> Graph<'p, 'a> {
         Ok(())
     }
 
-    /// The object centres' distance (m); `sqrt` of the squares (no overflow at map scale,
-    /// and several times faster than `hypot` in the search's inner loop).
+    /// The object centres' distance (m, [`norm`]).
     fn distance(&self, u: usize, v: usize) -> f64 {
         let (a, b) = (&self.nodes[u].object, &self.nodes[v].object);
-        let (dx, dy) = (a[0] - b[0], a[1] - b[1]);
-        (dx * dx + dy * dy).sqrt()
+        norm(a[0] - b[0], a[1] - b[1])
     }
 
     /// The region the edge `u -> v` runs in: the first region of `u` (in its `member_of`
@@ -1467,7 +1468,7 @@ impl<'p, 'a> Graph<'p, 'a> {
             if self.planner.edge_stays_inside(
                 &self.configs[u],
                 &self.configs[v],
-                &self.planner.regions[k],
+                &self.region_faces[k],
             )? {
                 return Ok(Some(k));
             }
@@ -1656,7 +1657,6 @@ impl<'p, 'a> Graph<'p, 'a> {
                     // |v x| + |x goal| over the polygon is at least the distances to and
                     // from its disc
                     let (c, rho) = discs[hb];
-                    let norm = |dx: f64, dy: f64| (dx * dx + dy * dy).sqrt();
                     let cheap = (norm(at[0] - c[0], at[1] - c[1]) - rho).max(0.0)
                         + (norm(c[0] - goal_xy[0], c[1] - goal_xy[1]) - rho).max(0.0);
                     if g + cheap >= best_hub[hb] {

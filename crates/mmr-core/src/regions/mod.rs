@@ -218,82 +218,19 @@ pub const CONNECTING_BATCHES: usize = 4;
 #[derive(Debug, Default)]
 struct RegionComponents {
     parent: Vec<usize>,
-    boxes: Vec<Option<crate::spatial::Aabb>>,
 }
 
-/// The regions' boxes in a uniform grid, filled as regions are added: the regions near a
-/// point or a box are found among those of a few cells, not by scanning every region (a
-/// region is at most `regions.max_extent_m` across, the cell side, so it lies in a few
-/// cells). A map smaller than a cell has one cell, which holds every region.
-struct RegionGrid {
-    origin: Point2,
-    cell_m: f64,
-    nx: usize,
-    ny: usize,
-    cells: Vec<Vec<usize>>,
-}
-
-impl RegionGrid {
-    fn new(bounds: [f64; 4], cell_m: f64) -> Self {
-        let span = (bounds[2] - bounds[0]).max(bounds[3] - bounds[1]);
-        let cell_m = cell_m.max(span / 1024.0).max(1e-9);
-        let nx = (((bounds[2] - bounds[0]) / cell_m).floor() as usize + 1).min(1025);
-        let ny = (((bounds[3] - bounds[1]) / cell_m).floor() as usize + 1).min(1025);
-        Self {
-            origin: [bounds[0], bounds[1]],
-            cell_m,
-            nx,
-            ny,
-            cells: vec![Vec::new(); nx * ny],
-        }
-    }
-
-    fn range(&self, b: &crate::spatial::Aabb) -> (usize, usize, usize, usize) {
-        let cell = |v: f64, o: f64, n: usize| {
-            (((v - o) / self.cell_m).floor().max(0.0) as usize).min(n - 1)
-        };
-        (
-            cell(b[0], self.origin[0], self.nx),
-            cell(b[1], self.origin[1], self.ny),
-            cell(b[2], self.origin[0], self.nx),
-            cell(b[3], self.origin[1], self.ny),
-        )
-    }
-
-    /// Adds region `k` (added in increasing order).
-    fn insert(&mut self, k: usize, region: &FreeRegion) {
-        let Some(b) = crate::spatial::aabb_of(&region.vertices) else {
-            return;
-        };
-        let (i0, j0, i1, j1) = self.range(&b);
-        for j in j0..=j1 {
-            for i in i0..=i1 {
-                self.cells[j * self.nx + i].push(k);
-            }
-        }
-    }
-
-    /// The regions whose cells overlap the box `b`, in increasing order: every region
-    /// whose box overlaps `b` is among them.
-    fn near(&self, b: &crate::spatial::Aabb) -> Vec<usize> {
-        let (i0, j0, i1, j1) = self.range(b);
-        let mut out: Vec<usize> = Vec::new();
-        for j in j0..=j1 {
-            for i in i0..=i1 {
-                out.extend_from_slice(&self.cells[j * self.nx + i]);
-            }
-        }
-        out.sort_unstable();
-        out.dedup();
-        out
-    }
-
-    /// The first region (lowest index) of `regions` that contains `p`.
-    fn first_containing(&self, regions: &[FreeRegion], p: Point2) -> Option<usize> {
-        self.near(&[p[0], p[1], p[0], p[1]])
-            .into_iter()
-            .find(|&r| regions[r].contains(p, 0.0))
-    }
+/// The first region (lowest index) of `regions` that contains `p`, looked up in `index`
+/// (the regions' boxes, [`crate::spatial::BoxIndex::push`]ed as regions are added).
+fn first_containing(
+    index: &crate::spatial::BoxIndex,
+    regions: &[FreeRegion],
+    p: Point2,
+) -> Option<usize> {
+    index
+        .query(&[p[0], p[1], p[0], p[1]])
+        .into_iter()
+        .find(|&r| regions[r].contains(p, 0.0))
 }
 
 impl RegionComponents {
@@ -305,17 +242,13 @@ impl RegionComponents {
         k
     }
 
-    /// Adds region `k` (all before it added already, and in `grid`) and joins it to those
-    /// it overlaps.
-    fn add(&mut self, regions: &[FreeRegion], k: usize, grid: &RegionGrid) {
+    /// Adds region `k` (all before it added already, and in `index`, the regions' boxes)
+    /// and joins it to those it overlaps.
+    fn add(&mut self, regions: &[FreeRegion], k: usize, index: &crate::spatial::BoxIndex) {
         self.parent.push(k);
-        let b = crate::spatial::aabb_of(&regions[k].vertices);
-        self.boxes.push(b);
-        let Some(b) = b else { return };
-        for j in grid.near(&b).into_iter().filter(|&j| j < k) {
-            let overlaps = self.boxes[j].is_some_and(|bj| crate::spatial::aabb_overlap(&b, &bj));
-            if overlaps
-                && self.find(j) != self.find(k)
+        let Some(b) = index.aabb(k) else { return };
+        for j in index.query(&b).into_iter().filter(|&j| j < k) {
+            if self.find(j) != self.find(k)
                 && !intersection_vertices(&regions[j], &regions[k]).is_empty()
             {
                 let (rj, rk) = (self.find(j), self.find(k));
@@ -408,7 +341,9 @@ pub fn decompose(scenario: &Scenario) -> Result<FreeRegions, RegionError> {
             .into_iter()
             .find(|&k| obstacles[k].contains(p, 1e-9))
     };
-    let mut grid = RegionGrid::new(bounds, settings.max_extent_m);
+    // the regions' boxes, added with the regions (a region is at most the window across,
+    // so it lies in a few cells of that side)
+    let mut grid = crate::spatial::BoxIndex::over(bounds, settings.max_extent_m);
 
     let mut regions: Vec<FreeRegion> = Vec::new();
     let mut targeted_seeds = Vec::with_capacity(seeds.len());
@@ -418,8 +353,7 @@ pub fn decompose(scenario: &Scenario) -> Result<FreeRegions, RegionError> {
         } else if let Some(o) = in_obstacle(point) {
             Some(format!("inside (or on) obstacle {}", set.groups[o]))
         } else {
-            grid.first_containing(&regions, point)
-                .map(|r| format!("inside region {r}"))
+            first_containing(&grid, &regions, point).map(|r| format!("inside region {r}"))
         };
         let region = if skipped.is_none() {
             let segment = targeted_segment(&edge, &near.around(&edge.points));
@@ -431,7 +365,9 @@ pub fn decompose(scenario: &Scenario) -> Result<FreeRegions, RegionError> {
                 scenario,
                 &mut workspace,
             )?);
-            grid.insert(regions.len() - 1, &regions[regions.len() - 1]);
+            grid.push(crate::spatial::aabb_of(
+                &regions[regions.len() - 1].vertices,
+            ));
             Some(regions.len() - 1)
         } else {
             None
@@ -454,7 +390,9 @@ pub fn decompose(scenario: &Scenario) -> Result<FreeRegions, RegionError> {
             scenario,
             &mut workspace,
         )?);
-        grid.insert(regions.len() - 1, &regions[regions.len() - 1]);
+        grid.push(crate::spatial::aabb_of(
+            &regions[regions.len() - 1].vertices,
+        ));
     }
 
     // Coverage bookkeeping on free sample points.
@@ -464,7 +402,7 @@ pub fn decompose(scenario: &Scenario) -> Result<FreeRegions, RegionError> {
         .collect();
     let mut covered: Vec<bool> = samples
         .iter()
-        .map(|&p| grid.first_containing(&regions, p).is_some())
+        .map(|&p| first_containing(&grid, &regions, p).is_some())
         .collect();
     let mut covered_count = covered.iter().filter(|&&c| c).count();
     let original = samples.len();
@@ -502,7 +440,7 @@ pub fn decompose(scenario: &Scenario) -> Result<FreeRegions, RegionError> {
                 .into_iter()
                 .skip(batch * settings.coverage_samples)
                 .filter(|&p| {
-                    in_obstacle(p).is_none() && grid.first_containing(&regions, p).is_none()
+                    in_obstacle(p).is_none() && first_containing(&grid, &regions, p).is_none()
                 })
                 .collect();
             batch += 1;
@@ -533,7 +471,9 @@ pub fn decompose(scenario: &Scenario) -> Result<FreeRegions, RegionError> {
             }
         }
         regions.push(region);
-        grid.insert(regions.len() - 1, &regions[regions.len() - 1]);
+        grid.push(crate::spatial::aabb_of(
+            &regions[regions.len() - 1].vertices,
+        ));
         components.add(&regions, regions.len() - 1, &grid);
     }
     let start_goal_joined = components.joined(start_region, goal_region);
@@ -571,7 +511,7 @@ fn corridor(
     scenario: &Scenario,
     obstacles: &[&[Point2]],
     regions: &mut Vec<FreeRegion>,
-    grid: &mut RegionGrid,
+    grid: &mut crate::spatial::BoxIndex,
     workspace: &mut IrisWorkspace,
 ) -> Result<route::DiscRoute, RegionError> {
     let model = crate::formation::FormationModel::new(&scenario.team)?;
@@ -600,7 +540,7 @@ fn corridor(
         let need = route.needed_clearance_m(k);
         // (a region with that clearance at `p` holds `p`, so its box does)
         if grid
-            .near(&[p[0], p[1], p[0], p[1]])
+            .query(&[p[0], p[1], p[0], p[1]])
             .into_iter()
             .any(|r| regions[r].clearance(p) >= need)
         {
@@ -623,7 +563,9 @@ fn corridor(
         let q = route.points[seed];
         let inflation = iris::disc_polygon(q, clearance[seed], obstacles, bounds, workspace)?;
         regions.push(FreeRegion::of(q, SeedKind::Corridor, inflation));
-        grid.insert(regions.len() - 1, &regions[regions.len() - 1]);
+        grid.push(crate::spatial::aabb_of(
+            &regions[regions.len() - 1].vertices,
+        ));
     }
     Ok(route)
 }
