@@ -218,12 +218,9 @@ impl Simulation {
         array1(py, &self.column(|s| s.grasp_residual))
     }
 
-    /// One dict per horizon: `t`, `solve_s`, `method`, `newton_iterations`,
-    /// `sqp_iterations`, `qp_solves`, `qp_iterations`, `factorisations`, `sqp_fallback`,
-    /// `sqp_from_interior_point`, `active_constraints`, `active_set_changes`,
-    /// `switches_held`, `switches_straddled`, `status` (`converged`/`feasible`/`failed`), `solver_status`, `executed`
-    /// (`plan`/`tail`/`evade`/`stop`), `regions` (first and last step) — the `horizons` of
-    /// run.json.
+    /// One dict per horizon, the `horizons` of run.json with the same fields (`t`,
+    /// `solve_s`, the iteration counts, the switch flags, `status`, `executed`, `regions`
+    /// and the others: docs/reference.md, run.json).
     #[getter]
     fn horizons<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         to_python_data(py, &self.inner.horizons)

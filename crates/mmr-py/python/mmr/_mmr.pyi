@@ -1337,12 +1337,9 @@ class Simulation:
 
     @property
     def horizons(self) -> list[dict[str, Any]]:
-        """One dict per horizon (``t``, ``solve_s``, ``method``, ``newton_iterations``,
-        ``sqp_iterations``, ``qp_solves``, ``qp_iterations``, ``factorisations``,
-        ``sqp_fallback``, ``sqp_from_interior_point``, ``active_constraints``,
-        ``active_set_changes``, ``switches_held``, ``switches_straddled``, ``switches_at_steps_only``, ``status``, ``solver_status``,
-        ``executed`` = ``plan``/``tail``/``evade``/``stop``,
-        ``regions``)."""
+        """One dict per horizon, the ``horizons`` of run.json with the same fields (``t``,
+        ``solve_s``, the iteration counts, the switch flags, ``status``, ``executed``,
+        ``regions`` and the others: docs/reference.md, run.json)."""
 
     @property
     def replans(self) -> list[dict[str, Any]]:
